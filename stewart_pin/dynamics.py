@@ -1,0 +1,349 @@
+"""Exact reduced dynamics of the closed chain in task space (Eq. 18) and cylinder space (Eq. 19).
+
+With ``S = dQ/dq`` the map from pose rates to tree velocities
+(:mod:`stewart_pin.velocity_map`) and Pinocchio's tree terms ``M``, ``C``
+(``computeCoriolisMatrix``, for which ``Mdot - 2C`` is skew) and ``g``:
+
+.. math::
+    M_P = S^T M S, \\quad C_P = S^T C S + S^T M \\dot S, \\quad G_P = S^T g,
+    \\quad J = B^T S
+
+and ``M_P qdd + C_P qd + G_P = J^T f`` (Eq. 18), ``f`` the axial leg forces
+(positive pushing the platform away from the base). In cylinder space (Eq. 19):
+
+.. math::
+    \\tilde M = J^{-T} M_P J^{-1}, \\quad
+    \\tilde C = J^{-T} M_P \\tfrac{d}{dt}(J^{-1}) + J^{-T} C_P J^{-1}, \\quad
+    \\tilde G = J^{-T} G_P
+
+with ``d/dt(J^{-1}) = -J^{-1} Jdot J^{-1}``, so that ``M~ ldd + C~ ld + G~ = f``.
+Every body of the URDF (platform, payload, crosses, cylinders, rods) enters
+through Pinocchio; nothing is lumped or neglected.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError, SingularityError, as_finite_array
+from .kinematics import StewartKinematics
+from .urdf_loader import URDFDescription
+from .velocity_map import leg_row_directions, velocity_map, velocity_map_dot
+
+__all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState"]
+
+
+@dataclass(frozen=True, eq=False)
+class TreeState:
+    """Full tree configuration and velocity map of one or more poses.
+
+    Attributes:
+        Q: Pinocchio configurations, shape (N, nq).
+        S: ``dQd/dqd``, shape (N, nv, 6).
+        Sdot: ``dS/dt`` (``None`` when no velocity was given), shape (N, nv, 6).
+        Qd: Tree velocities ``S qd`` (``None`` without velocity), shape (N, nv).
+    """
+
+    Q: np.ndarray
+    S: np.ndarray
+    Sdot: np.ndarray | None
+    Qd: np.ndarray | None
+
+
+@dataclass(frozen=True, eq=False)
+class TaskSpaceDynamics:
+    """Task-space terms of Eq. 18: ``M qdd + C qd + G = J^T f``.
+
+    Attributes:
+        M: Inertia matrix ``M_P`` [kg, kg m, kg m^2], shape (6, 6) (or (N, 6, 6)).
+        C: Coriolis/centrifugal matrix ``C_P``, shape (6, 6).
+        G: Gravity vector ``G_P`` [N, N m], shape (6,).
+        J: Leg Jacobian ``dl/dq``, shape (6, 6).
+        Jdot: ``dJ/dt``, shape (6, 6).
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+    J: np.ndarray
+    Jdot: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class CylinderSpaceDynamics:
+    """Cylinder-space terms of Eq. 19: ``M ldd + C ld + G = f``.
+
+    Attributes:
+        M: ``M~ = J^-T M_P J^-1`` [kg], shape (6, 6).
+        C: ``C~ = J^-T M_P d(J^-1)/dt + J^-T C_P J^-1`` [kg/s], shape (6, 6).
+        G: ``G~ = J^-T G_P`` [N], shape (6,).
+        J: Leg Jacobian, shape (6, 6).
+        Jinv: ``J^-1``, shape (6, 6).
+        Jinv_dot: ``d(J^-1)/dt = -J^-1 Jdot J^-1``, shape (6, 6).
+        condition_number: 1-norm condition number of ``J``.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+    J: np.ndarray
+    Jinv: np.ndarray
+    Jinv_dot: np.ndarray
+    condition_number: float
+
+
+class ClosedChainDynamics:
+    """Reduced dynamics of the 6-UPS closed chain on a Pinocchio tree model.
+
+    Base class of :class:`stewart_pin.StewartPlatform`, which builds it from a URDF.
+
+    Args:
+        model: Pinocchio model of the open tree.
+        kinematics: Closed-form kinematics of the same mechanism.
+        description: Checked URDF description (joint names of each leg).
+    """
+
+    def __init__(self, model: pin.Model, kinematics: StewartKinematics, description: URDFDescription) -> None:
+        """Index the tree and preallocate work arrays."""
+        self.model = model
+        self.data = model.createData()
+        self.kinematics = kinematics
+        nv = model.nv
+        if model.nq != nv + 1 or nv != 24:
+            raise InputError("model", f"expected nq 25, nv 24 for six 3-dof legs and a free flyer, got {model.nq}, {nv}")
+        jid = model.getJointId
+        fj = jid(description.platform_joint)
+        self._platform_jid = fj
+        self._ff_q = model.joints[fj].idx_q
+        self._ff_v = model.joints[fj].idx_v
+        rows, qrows, rods = [], [], []
+        for leg in description.legs:
+            ids = [jid(leg.ujoint_x.name), jid(leg.ujoint_y.name), jid(leg.prismatic.name)]
+            rows.append([model.joints[i].idx_v for i in ids])
+            qrows.append([model.joints[i].idx_q for i in ids])
+            rods.append(ids[2])
+        self._rows_leg = np.array(rows)
+        self._q_leg = np.array(qrows)
+        self._rod_jids = rods
+        self._rows_ff = slice(self._ff_v, self._ff_v + 6)
+        self._prismatic_rows = self._rows_leg[:, 2].copy()
+        self._axis1 = np.ascontiguousarray(kinematics.ujoint_frames[:, :, 0])
+        self._home = self._find_home()
+
+    def _find_home(self) -> np.ndarray:
+        """Home pose: the height at which every leg points along its joint frame's z axis."""
+        kin = self.kinematics
+        hs, res = [], 0.0
+        for k in range(6):
+            A = np.column_stack([kin.ujoint_frames[k][:, 2], [0.0, 0.0, -1.0]])
+            rhs = kin.platform_joints[k] - kin.base_joints[k]
+            sol, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+            res = max(res, float(np.linalg.norm(A @ sol - rhs)))
+            hs.append(sol[1])
+        if res < 1e-9 and np.ptp(hs) < 1e-9 and hs[0] > 0:
+            return np.array([0.0, 0.0, float(np.mean(hs)), 0.0, 0.0, 0.0])
+        return kin.home_guess(float(np.mean(kin.stroke)))
+
+    # ---------------------------------------------------------- tree state
+    def _tree(self, q: np.ndarray, qd: np.ndarray | None) -> tuple[TreeState, object]:
+        """Tree configuration, ``S`` and ``Sdot`` of N poses (no input checks)."""
+        kin = self.kinematics
+        s = kin.leg_state(q)
+        N = q.shape[0]
+        model = self.model
+        Q = np.empty((N, model.nq))
+        ang = kin.ujoint_angles_from_state(s)
+        Q[:, self._q_leg[:, 0]] = ang[..., 0]
+        Q[:, self._q_leg[:, 1]] = ang[..., 1]
+        Q[:, self._q_leg[:, 2]] = s.lengths
+        f = self._ff_q
+        Q[:, f : f + 3] = q[:, :3]
+        Q[:, f + 3 : f + 7] = _rpy_to_quaternion(q[:, 3:])
+        n, c, s1 = leg_row_directions(s, self._axis1)
+        S = np.empty((N, model.nv, 6))
+        velocity_map(s, n, S, self._rows_ff, self._rows_leg)
+        Sdot = Qd = None
+        if qd is not None:
+            Sdot = np.empty((N, model.nv, 6))
+            velocity_map_dot(s, n, c, s1, self._axis1, qd, Sdot, self._rows_ff, self._rows_leg)
+            Qd = np.matmul(S, qd[..., None])[..., 0]
+        return TreeState(Q, S, Sdot, Qd), s
+
+    def _state_args(self, q: np.ndarray, qd: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None, bool]:
+        qq, single = self.kinematics._poses(q, "q")
+        vv = None
+        if qd is not None:
+            vv, _ = self.kinematics._poses(qd, "qd")
+            if vv.shape != qq.shape:
+                raise InputError("qd", f"must have the shape of q {qq.shape}, got {vv.shape}")
+        return qq, vv, single
+
+    def tree_state(self, q: np.ndarray, qd: np.ndarray | None = None) -> TreeState:
+        """Closed-loop tree configuration ``Q``, ``S``, ``Sdot`` and ``Qd`` of pose(s) ``q``.
+
+        Args:
+            q: Pose(s), shape (6,) or (N, 6).
+            qd: Pose rate(s), same shape, or ``None``.
+
+        Returns:
+            A :class:`TreeState` with a leading batch axis (N = 1 for one pose).
+        """
+        qq, vv, _ = self._state_args(q, qd)
+        return self._tree(qq, vv)[0]
+
+    def configuration(self, q: np.ndarray) -> np.ndarray:
+        """Full Pinocchio configuration (nq,) of pose ``q`` (shape (6,)), every loop closed."""
+        return self.tree_state(as_finite_array(q, "q", (6,))).Q[0]
+
+    # ------------------------------------------------------------ task space
+    def _task_terms(self, Q: np.ndarray, Qd: np.ndarray, S: np.ndarray, Sdot: np.ndarray) -> tuple[np.ndarray, ...]:
+        model, data = self.model, self.data
+        M = pin.crba(model, data, Q)
+        C = pin.computeCoriolisMatrix(model, data, Q, Qd)
+        g = pin.computeGeneralizedGravity(model, data, Q)
+        StM = S.T @ M
+        return StM @ S, S.T @ (C @ S) + StM @ Sdot, S.T @ g
+
+    def task_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> TaskSpaceDynamics:
+        """Task-space dynamics of Eq. 18 at one state or a batch.
+
+        Args:
+            q: Pose [m, rad], shape (6,) or (N, 6).
+            qd: Pose rate [m/s, rad/s], same shape.
+
+        Returns:
+            ``M``, ``C``, ``G``, ``J``, ``Jdot`` (with a leading N axis for a batch).
+        """
+        qq, vv, single = self._state_args(q, qd)
+        ts, _ = self._tree(qq, vv)
+        assert ts.Sdot is not None and ts.Qd is not None
+        N = qq.shape[0]
+        M = np.empty((N, 6, 6))
+        C = np.empty((N, 6, 6))
+        G = np.empty((N, 6))
+        for i in range(N):
+            M[i], C[i], G[i] = self._task_terms(ts.Q[i], ts.Qd[i], ts.S[i], ts.Sdot[i])
+        J = ts.S[:, self._prismatic_rows, :]
+        Jd = ts.Sdot[:, self._prismatic_rows, :]
+        if single:
+            return TaskSpaceDynamics(M[0], C[0], G[0], J[0], Jd[0])
+        return TaskSpaceDynamics(M, C, G, J, Jd)
+
+    def cylinder_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> CylinderSpaceDynamics:
+        """Cylinder-space dynamics of Eq. 19 at one state.
+
+        Args:
+            q: Pose [m, rad], shape (6,).
+            qd: Pose rate [m/s, rad/s], shape (6,).
+
+        Raises:
+            SingularityError: ``J`` is singular or its condition number exceeds
+                ``kinematics.condition_limit``.
+        """
+        ts = self.task_space_dynamics(as_finite_array(q, "q", (6,)), as_finite_array(qd, "qd", (6,)))
+        return self.cylinder_space_from_task(ts)
+
+    def cylinder_space_from_task(self, ts: TaskSpaceDynamics) -> CylinderSpaceDynamics:
+        """Carry single-state task-space terms into cylinder space (Eq. 19)."""
+        J = ts.J
+        try:
+            Jinv = np.linalg.inv(J)
+        except np.linalg.LinAlgError as exc:
+            raise SingularityError(float("inf"), self.kinematics.condition_limit) from exc
+        cond = float(np.abs(J).sum(axis=0).max() * np.abs(Jinv).sum(axis=0).max())
+        if not cond <= self.kinematics.condition_limit:
+            raise SingularityError(cond, self.kinematics.condition_limit)
+        JinvT = Jinv.T
+        Jinv_dot = -Jinv @ ts.Jdot @ Jinv
+        MJ = ts.M @ Jinv
+        M = JinvT @ MJ
+        C = JinvT @ (ts.M @ Jinv_dot + ts.C @ Jinv)
+        G = JinvT @ ts.G
+        return CylinderSpaceDynamics(M, C, G, J, Jinv, Jinv_dot, cond)
+
+    # --------------------------------------------------- forward / inverse
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """Pose acceleration under leg forces: solve Eq. 18 for ``qdd``.
+
+        Uses ``S^T rnea(Q, Qd, Sdot qd) = C_P qd + G_P`` and ``M_P = S^T crba S``.
+
+        Args:
+            q: Pose [m, rad], shape (6,).
+            qd: Pose rate [m/s, rad/s], shape (6,).
+            f: Axial leg forces [N], shape (6,).
+
+        Returns:
+            ``qdd`` [m/s^2, rad/s^2], shape (6,).
+        """
+        q = as_finite_array(q, "q", (6,))
+        qd = as_finite_array(qd, "qd", (6,))
+        f = as_finite_array(f, "f", (6,))
+        ts, _ = self._tree(q[None], qd[None])
+        assert ts.Sdot is not None and ts.Qd is not None
+        S, Q = ts.S[0], ts.Q[0]
+        model, data = self.model, self.data
+        Mt = pin.crba(model, data, Q)
+        h = pin.rnea(model, data, Q, ts.Qd[0], ts.Sdot[0] @ qd)
+        MP = S.T @ Mt @ S
+        rhs = S[self._prismatic_rows].T @ f - S.T @ h
+        return np.linalg.solve(MP, rhs)
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Leg forces that produce ``qdd``: ``f = J^-T S^T rnea(Q, Qd, S qdd + Sdot qd)``.
+
+        Args:
+            q: Pose [m, rad], shape (6,).
+            qd: Pose rate [m/s, rad/s], shape (6,).
+            qdd: Pose acceleration [m/s^2, rad/s^2], shape (6,).
+
+        Returns:
+            Axial leg forces ``f`` [N], shape (6,).
+
+        Raises:
+            SingularityError: ``J`` is singular.
+        """
+        q = as_finite_array(q, "q", (6,))
+        qd = as_finite_array(qd, "qd", (6,))
+        qdd = as_finite_array(qdd, "qdd", (6,))
+        ts, _ = self._tree(q[None], qd[None])
+        assert ts.Sdot is not None and ts.Qd is not None
+        S = ts.S[0]
+        tau = pin.rnea(self.model, self.data, ts.Q[0], ts.Qd[0], S @ qdd + ts.Sdot[0] @ qd)
+        J = S[self._prismatic_rows]
+        try:
+            return np.linalg.solve(J.T, S.T @ tau)
+        except np.linalg.LinAlgError as exc:
+            raise SingularityError(float("inf"), self.kinematics.condition_limit) from exc
+
+    # ---------------------------------------------------------------- energy
+    def kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """Kinetic energy of every body [J] (Pinocchio on the closed-loop tree state)."""
+        q = as_finite_array(q, "q", (6,))
+        qd = as_finite_array(qd, "qd", (6,))
+        ts, _ = self._tree(q[None], qd[None])
+        assert ts.Qd is not None
+        return float(pin.computeKineticEnergy(self.model, self.data, ts.Q[0], ts.Qd[0]))
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """Gravitational potential energy of every body [J] (zero at z = 0 of the base)."""
+        q = as_finite_array(q, "q", (6,))
+        ts, _ = self._tree(q[None], None)
+        return float(pin.computePotentialEnergy(self.model, self.data, ts.Q[0]))
+
+
+def _rpy_to_quaternion(rpy: np.ndarray) -> np.ndarray:
+    """Quaternions ``[x, y, z, w]`` (Pinocchio's order) of rpy angles, shape (N, 4)."""
+    h = 0.5 * rpy
+    c = np.cos(h)
+    s = np.sin(h)
+    cr, cp, cy = c[:, 0], c[:, 1], c[:, 2]
+    sr, sp, sy = s[:, 0], s[:, 1], s[:, 2]
+    out = np.empty((rpy.shape[0], 4))
+    out[:, 0] = sr * cp * cy - cr * sp * sy
+    out[:, 1] = cr * sp * cy + sr * cp * sy
+    out[:, 2] = cr * cp * sy - sr * sp * cy
+    out[:, 3] = cr * cp * cy + sr * sp * sy
+    return out

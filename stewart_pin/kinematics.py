@@ -1,0 +1,376 @@
+"""Analytic kinematics of the 6-UPS platform (pure numpy, batched).
+
+Pose ``q = [x, y, z, roll, pitch, yaw]`` [m, rad] of the platform frame in the
+base frame, ``R = Rz(yaw) Ry(pitch) Rx(roll)``. Leg ``i`` runs from the
+universal-joint centre ``b_i`` (base frame) to the spherical-joint centre
+``a_i`` (platform frame):
+
+.. math::
+    d_i = p + R a_i - b_i, \\quad l_i = \\lVert d_i \\rVert, \\quad u_i = d_i / l_i
+
+The leg Jacobian ``J = dl/dq`` (``ld = J qd``, with ``qd`` the plain time
+derivative of ``q``) has rows
+
+.. math::
+    J_i = [\\, u_i^T, \\; ((R a_i) \\times u_i)^T E(q) \\,]
+
+where ``E`` maps rpy rates to the world angular velocity. Every function
+accepts a batch: arrays of shape ``(N, 6)`` for ``N`` poses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import (
+    ForwardKinematicsError,
+    InputError,
+    JointLimitError,
+    SingularityError,
+    StrokeLimitError,
+    as_finite_array,
+)
+from .rotations import cross, rpy_rate_map, rpy_rate_map_dot, rpy_to_matrix
+
+__all__ = ["StewartKinematics", "LegState"]
+
+
+@dataclass(frozen=True)
+class LegState:
+    """Leg quantities at a batch of poses (all arrays carry the batch axis first).
+
+    Attributes:
+        rpy: Platform roll, pitch, yaw [rad], shape (N, 3).
+        R: Platform rotation, shape (N, 3, 3).
+        E: rpy-rate to world angular-velocity map, shape (N, 3, 3).
+        ra: Spherical-joint offsets ``R a_i`` [m], shape (N, 6, 3).
+        lengths: Leg lengths ``l_i`` [m], shape (N, 6).
+        u: Leg unit vectors ``u_i`` (base to platform), shape (N, 6, 3).
+    """
+
+    rpy: np.ndarray
+    R: np.ndarray
+    E: np.ndarray
+    ra: np.ndarray
+    lengths: np.ndarray
+    u: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class StewartKinematics:
+    """Closed-form kinematics of a 6-UPS platform.
+
+    Attributes:
+        base_joints: Universal-joint centres ``b_i`` in the base frame [m], shape (6, 3).
+        platform_joints: Spherical-joint centres ``a_i`` in the platform frame [m], shape (6, 3).
+        ujoint_frames: Universal-joint frame orientations in the base frame, shape
+            (6, 3, 3); column 0 is the first revolute axis, column 1 the second
+            axis at zero angle, column 2 the leg direction at zero angles.
+        stroke: Leg length limits ``[min, max]`` per leg [m], shape (6, 2).
+        ujoint_limits: Limits of the two universal-joint angles per leg [rad],
+            shape (6, 2, 2) as ``[[x_min, x_max], [y_min, y_max]]``.
+        spherical_limits: Largest leg angle from the platform normal [rad], shape (6,).
+        condition_limit: Largest accepted condition number of ``J`` (1-norm estimate).
+    """
+
+    base_joints: np.ndarray
+    platform_joints: np.ndarray
+    ujoint_frames: np.ndarray
+    stroke: np.ndarray
+    ujoint_limits: np.ndarray
+    spherical_limits: np.ndarray
+    condition_limit: float = 1e6
+    _frames_T: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        """Freeze copies of the arrays and check shapes."""
+        shapes = {
+            "base_joints": (6, 3),
+            "platform_joints": (6, 3),
+            "ujoint_frames": (6, 3, 3),
+            "stroke": (6, 2),
+            "ujoint_limits": (6, 2, 2),
+            "spherical_limits": (6,),
+        }
+        for name, shape in shapes.items():
+            arr = as_finite_array(getattr(self, name), name, shape).copy()
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        if not np.all(self.stroke[:, 0] < self.stroke[:, 1]):
+            raise ValueError(f"StewartKinematics.stroke = {self.stroke}: each min must be < max")
+        if not self.condition_limit > 1:
+            raise ValueError(f"StewartKinematics.condition_limit = {self.condition_limit}: must be > 1")
+        ft = np.ascontiguousarray(np.swapaxes(self.ujoint_frames, 1, 2))
+        ft.setflags(write=False)
+        object.__setattr__(self, "_frames_T", ft)
+
+    # ------------------------------------------------------------ core, batched
+    def leg_state(self, q: np.ndarray) -> LegState:
+        """Leg vectors of a batch of poses (no input checks; see :meth:`leg_lengths`).
+
+        Args:
+            q: Poses, shape (N, 6).
+        """
+        R = rpy_to_matrix(q[:, 3:])
+        ra = np.matmul(self.platform_joints, np.swapaxes(R, 1, 2))
+        d = ra + (q[:, None, :3] - self.base_joints)
+        lengths = np.sqrt(np.einsum("nki,nki->nk", d, d))
+        u = d / lengths[..., None]
+        return LegState(q[:, 3:], R, rpy_rate_map(q[:, 3:]), ra, lengths, u)
+
+    def jacobian_from_state(self, s: LegState) -> np.ndarray:
+        """Leg Jacobian from a :class:`LegState`, shape (N, 6, 6)."""
+        J = np.empty(s.u.shape[:2] + (6,))
+        J[..., :3] = s.u
+        J[..., 3:] = np.matmul(cross(s.ra, s.u), s.E)
+        return J
+
+    def jacobian_dot_from_state(self, s: LegState, qd: np.ndarray) -> np.ndarray:
+        """Time derivative of ``J`` along ``qd`` (shape (N, 6)), shape (N, 6, 6).
+
+        .. math::
+            \\dot u_i = (v_i - (u_i^T v_i) u_i) / l_i, \\quad
+            v_i = \\dot p + \\omega \\times R a_i
+        """
+        omega = np.matmul(s.E, qd[:, 3:, None])[..., 0]
+        ra_dot = cross(omega[:, None, :], s.ra)
+        v = qd[:, None, :3] + ra_dot
+        u_dot = (v - np.einsum("nki,nki->nk", s.u, v)[..., None] * s.u) / s.lengths[..., None]
+        Ed = rpy_rate_map_dot(s.rpy, qd[:, 3:])
+        Jd = np.empty(s.u.shape[:2] + (6,))
+        Jd[..., :3] = u_dot
+        Jd[..., 3:] = np.matmul(cross(ra_dot, s.u) + cross(s.ra, u_dot), s.E) + np.matmul(cross(s.ra, s.u), Ed)
+        return Jd
+
+    def ujoint_angles_from_state(self, s: LegState) -> np.ndarray:
+        """Universal-joint angles ``[theta_x, theta_y]`` per leg [rad], shape (N, 6, 2).
+
+        In the joint frame the leg direction is
+        ``Rx(theta_x) Ry(theta_y) e_z = [s_y, -s_x c_y, c_x c_y]``.
+        """
+        ul = np.matmul(self._frames_T, s.u[..., None])[..., 0]
+        out = np.empty(s.u.shape[:2] + (2,))
+        out[..., 0] = np.arctan2(-ul[..., 1], ul[..., 2])
+        out[..., 1] = np.arcsin(np.clip(ul[..., 0], -1.0, 1.0))
+        return out
+
+    # ------------------------------------------------------------- public API
+    @staticmethod
+    def _poses(q: np.ndarray, name: str = "q") -> tuple[np.ndarray, bool]:
+        arr = as_finite_array(q, name)
+        if arr.shape == (6,):
+            return arr[None, :], True
+        if arr.ndim == 2 and arr.shape[1] == 6:
+            return arr, False
+        raise InputError(name, f"expected shape (6,) or (N, 6), got {arr.shape}")
+
+    def leg_lengths(self, q: np.ndarray) -> np.ndarray:
+        """Leg lengths (inverse kinematics).
+
+        Args:
+            q: Pose [m, rad], shape (6,) or (N, 6).
+
+        Returns:
+            Leg lengths [m], shape (6,) or (N, 6).
+        """
+        qq, single = self._poses(q)
+        lengths = self.leg_state(qq).lengths
+        return lengths[0] if single else lengths
+
+    def leg_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Leg Jacobian ``J = dl/dq`` (``ld = J qd``).
+
+        Args:
+            q: Pose [m, rad], shape (6,) or (N, 6).
+
+        Returns:
+            ``J``, shape (6, 6) or (N, 6, 6).
+        """
+        qq, single = self._poses(q)
+        J = self.jacobian_from_state(self.leg_state(qq))
+        return J[0] if single else J
+
+    def leg_lengths_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Leg lengths and Jacobian in one pass (shapes as the two calls)."""
+        qq, single = self._poses(q)
+        s = self.leg_state(qq)
+        J = self.jacobian_from_state(s)
+        return (s.lengths[0], J[0]) if single else (s.lengths, J)
+
+    def leg_jacobian_dot(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Time derivative of the leg Jacobian, ``Jdot = dJ/dt`` along ``qd``.
+
+        Args:
+            q: Pose [m, rad], shape (6,) or (N, 6).
+            qd: Pose rate [m/s, rad/s], same shape as ``q``.
+
+        Returns:
+            ``Jdot``, shape (6, 6) or (N, 6, 6).
+        """
+        qq, single = self._poses(q)
+        vv, _ = self._poses(qd, "qd")
+        if vv.shape != qq.shape:
+            raise InputError("qd", f"must have the shape of q {qq.shape}, got {vv.shape}")
+        Jd = self.jacobian_dot_from_state(self.leg_state(qq), vv)
+        return Jd[0] if single else Jd
+
+    def ujoint_angles(self, q: np.ndarray) -> np.ndarray:
+        """Passive universal-joint angles, shape (6, 2) or (N, 6, 2) [rad]."""
+        qq, single = self._poses(q)
+        ang = self.ujoint_angles_from_state(self.leg_state(qq))
+        return ang[0] if single else ang
+
+    def spherical_angles(self, q: np.ndarray) -> np.ndarray:
+        """Angle between each leg and the platform normal, shape (6,) or (N, 6) [rad]."""
+        qq, single = self._poses(q)
+        s = self.leg_state(qq)
+        cosang = np.einsum("nki,ni->nk", s.u, s.R[:, :, 2])
+        ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+        return ang[0] if single else ang
+
+    @staticmethod
+    def condition_number(J: np.ndarray) -> np.ndarray:
+        """1-norm condition number of ``J``, shape () or (N,); ``inf`` if singular."""
+        Jb = J[None] if J.ndim == 2 else J
+        out = np.full(Jb.shape[0], np.inf)
+        det = np.linalg.det(Jb)
+        ok = np.abs(det) > 0
+        if np.any(ok):
+            inv = np.linalg.inv(Jb[ok])
+            out[ok] = np.abs(Jb[ok]).sum(axis=1).max(axis=1) * np.abs(inv).sum(axis=1).max(axis=1)
+        return out[0] if J.ndim == 2 else out
+
+    def workspace_mask(self, q: np.ndarray) -> np.ndarray:
+        """Which poses satisfy every workspace limit (stroke, joints, conditioning).
+
+        Args:
+            q: Poses, shape (N, 6) (or (6,)).
+
+        Returns:
+            Boolean mask, shape (N,) (or ()).
+        """
+        qq, single = self._poses(q)
+        s = self.leg_state(qq)
+        ok = np.all((s.lengths >= self.stroke[:, 0]) & (s.lengths <= self.stroke[:, 1]), axis=1)
+        ang = self.ujoint_angles_from_state(s)
+        lim = self.ujoint_limits
+        ok &= np.all((ang >= lim[..., 0]) & (ang <= lim[..., 1]), axis=(1, 2))
+        sph = np.arccos(np.clip(np.einsum("nki,ni->nk", s.u, s.R[:, :, 2]), -1, 1))
+        ok &= np.all(sph <= self.spherical_limits, axis=1)
+        ok &= self.condition_number(self.jacobian_from_state(s)) <= self.condition_limit
+        return ok[0] if single else ok
+
+    def check_lengths(self, lengths: np.ndarray) -> np.ndarray:
+        """Check six leg lengths against the stroke; return them as an array.
+
+        Raises:
+            StrokeLimitError: The first leg outside its stroke.
+        """
+        arr = as_finite_array(lengths, "lengths", (6,))
+        for i in range(6):
+            lo, hi = self.stroke[i]
+            if not lo <= arr[i] <= hi:
+                raise StrokeLimitError(i + 1, float(arr[i]), float(lo), float(hi))
+        return arr
+
+    def check_pose(self, q: np.ndarray) -> None:
+        """Raise if a single pose violates a workspace limit.
+
+        Raises:
+            StrokeLimitError: A leg outside its stroke (which leg, length, limits).
+            JointLimitError: A universal or spherical joint past its limit.
+            SingularityError: ``J`` too ill-conditioned (its condition number).
+        """
+        qq, _ = self._poses(q)
+        if qq.shape[0] != 1:
+            raise InputError("q", "check_pose takes one pose of shape (6,)")
+        s = self.leg_state(qq)
+        self.check_lengths(s.lengths[0])
+        ang = self.ujoint_angles_from_state(s)[0]
+        for i in range(6):
+            for k, axis in enumerate(("universal joint x", "universal joint y")):
+                lo, hi = self.ujoint_limits[i, k]
+                if not lo <= ang[i, k] <= hi:
+                    raise JointLimitError(i + 1, axis, float(ang[i, k]), float(max(-lo, hi)))
+        sph = self.spherical_angles(qq[0])
+        for i in range(6):
+            if sph[i] > self.spherical_limits[i]:
+                raise JointLimitError(i + 1, "spherical joint", float(sph[i]), float(self.spherical_limits[i]))
+        cond = float(self.condition_number(self.jacobian_from_state(s)[0]))
+        if cond > self.condition_limit:
+            raise SingularityError(cond, self.condition_limit)
+
+    def forward_kinematics(
+        self,
+        lengths: np.ndarray,
+        guess: np.ndarray | None = None,
+        *,
+        tol: float = 1e-13,
+        max_iterations: int = 50,
+    ) -> np.ndarray:
+        """Pose from six leg lengths by Newton's method on the closed form.
+
+        Each step solves ``J(q_k) dq = l(q_k) - l*`` and halves the step while
+        it does not reduce the residual, so it converges from the home pose
+        over the whole workspace.
+
+        Args:
+            lengths: Leg lengths [m], shape (6,), within the stroke.
+            guess: Start pose, shape (6,); ``None`` starts at ``[0, 0, h, 0, 0, 0]``
+                with ``h`` the mean length's height.
+            tol: Leg-length residual at which to stop [m].
+            max_iterations: Newton iterations allowed.
+
+        Returns:
+            Pose ``q`` [m, rad], shape (6,).
+
+        Raises:
+            StrokeLimitError: A length outside the stroke.
+            ForwardKinematicsError: No convergence (residual and iterations), or a
+                singular Jacobian on the way.
+        """
+        target = self.check_lengths(lengths)
+        if guess is None:
+            q = self.home_guess(float(np.mean(target)))
+        else:
+            q = as_finite_array(guess, "guess", (6,)).copy()
+        s = self.leg_state(q[None])
+        res = s.lengths[0] - target
+        err = float(np.max(np.abs(res)))
+        for it in range(1, max_iterations + 1):
+            if err <= tol:
+                return q
+            J = self.jacobian_from_state(s)[0]
+            try:
+                step = np.linalg.solve(J, res)
+            except np.linalg.LinAlgError as exc:
+                raise ForwardKinematicsError(err, it, target, "singular Jacobian") from exc
+            alpha = 1.0
+            while True:
+                q_new = q - alpha * step
+                s_new = self.leg_state(q_new[None])
+                res_new = s_new.lengths[0] - target
+                err_new = float(np.max(np.abs(res_new)))
+                if err_new < err or alpha < 1e-6 or err_new <= tol:
+                    break
+                alpha *= 0.5
+            if not err_new < err and err_new > tol:
+                # Stalled at round-off: accept if already tiny, else fail.
+                if err < 1e-11:
+                    return q
+                raise ForwardKinematicsError(err, it, target, "no descent direction")
+            q, s, res, err = q_new, s_new, res_new, err_new
+        if err <= tol:
+            return q
+        raise ForwardKinematicsError(err, max_iterations, target)
+
+    def home_guess(self, length: float) -> np.ndarray:
+        """Pose ``[0, 0, h, 0, 0, 0]`` whose leg lengths are closest to ``length`` [m]."""
+        b = self.base_joints
+        a = self.platform_joints
+        horiz = np.linalg.norm((a - b)[:, :2], axis=1)
+        dz = (a - b)[:, 2]
+        h = float(np.mean(np.sqrt(np.maximum(length**2 - horiz**2, 1e-6)) - dz))
+        return np.array([0.0, 0.0, h, 0.0, 0.0, 0.0])

@@ -1,0 +1,196 @@
+"""The :class:`StewartPlatform`: a closed-chain URDF loaded in Pinocchio.
+
+It joins the checked URDF description (:mod:`stewart_pin.urdf_loader`), the
+Pinocchio model of the open tree, the closed-form kinematics
+(:mod:`stewart_pin.kinematics`) and the exact reduced dynamics
+(:mod:`stewart_pin.dynamics`).
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .dynamics import ClosedChainDynamics
+from .errors import URDFError, as_finite_array
+from .geometry import StewartGeometry
+from .kinematics import StewartKinematics
+from .urdf_loader import URDFDescription, load_urdf_file, parse_urdf
+from .urdf_writer import generate_urdf
+
+__all__ = ["StewartPlatform", "reference_urdf_path"]
+
+STANDARD_GRAVITY = 9.81
+
+
+def reference_urdf_path() -> Path:
+    """Path of the packaged reference URDF (found through ``importlib.resources``)."""
+    return Path(str(resources.files("stewart_pin.urdf").joinpath("stewart_platform.urdf")))
+
+
+class StewartPlatform(ClosedChainDynamics):
+    """A 6-UPS hydraulic Stewart platform with exact closed-chain kinematics and dynamics.
+
+    Build it with :meth:`from_urdf` or :meth:`from_geometry`. It owns one
+    Pinocchio ``Data`` as a workspace, so one instance must not be shared by
+    threads; :meth:`copy` gives an independent one.
+
+    Attributes:
+        urdf_path: File the platform was loaded from (``None`` if built from text).
+        description: The checked URDF description.
+        model: Pinocchio model of the open tree (nq 25, nv 24).
+        kinematics: Closed-form kinematics.
+    """
+
+    def __init__(
+        self,
+        description: URDFDescription,
+        urdf_path: Path | None = None,
+        gravity: float = STANDARD_GRAVITY,
+    ) -> None:
+        """Build from a checked description (use :meth:`from_urdf` instead)."""
+        if not (math.isfinite(gravity) and gravity >= 0):
+            raise ValueError(f"gravity = {gravity!r}: must be finite and >= 0 [m/s^2]")
+        self.urdf_path = urdf_path
+        self.description = description
+        self.gravity = float(gravity)
+        try:
+            model = pin.buildModelFromXML(description.text)
+        except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
+            raise URDFError(description.file, "", f"Pinocchio cannot build the model: {exc}") from exc
+        model.gravity = pin.Motion(np.array([0.0, 0.0, -self.gravity, 0.0, 0.0, 0.0]))
+        kin = _kinematics_from(description)
+        super().__init__(model, kin, description)
+
+    # ------------------------------------------------------------ construction
+    @classmethod
+    def from_urdf(cls, path: str | Path | None = None, *, gravity: float = STANDARD_GRAVITY) -> StewartPlatform:
+        """Load a closed-chain 6-UPS URDF.
+
+        Args:
+            path: URDF file; ``None`` loads the packaged reference platform.
+            gravity: Gravitational acceleration along -z [m/s^2]; 0 switches it off.
+
+        Raises:
+            URDFError: The file is unreadable, malformed, or not a 6-UPS platform.
+            UnsafeURDFError: It declares a DOCTYPE or entities.
+        """
+        p = reference_urdf_path() if path is None else Path(path)
+        desc = load_urdf_file(p)
+        _validate_with_yourdfpy(desc)
+        return cls(desc, urdf_path=p.resolve(), gravity=gravity)
+
+    @classmethod
+    def from_geometry(
+        cls, geometry: StewartGeometry | None = None, *, gravity: float = STANDARD_GRAVITY
+    ) -> StewartPlatform:
+        """Build a platform from a geometry through the URDF generator (no file written)."""
+        text = generate_urdf(geometry)
+        return cls(parse_urdf(text, "<generated>"), urdf_path=None, gravity=gravity)
+
+    def copy(self) -> StewartPlatform:
+        """An independent platform (own Pinocchio data) for another thread or process."""
+        return type(self)(self.description, self.urdf_path, self.gravity)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle by description, so platforms travel to worker processes."""
+        return (type(self), (self.description, self.urdf_path, self.gravity))
+
+    # --------------------------------------------------------------- summary
+    @property
+    def home_pose(self) -> np.ndarray:
+        """Home pose ``[0, 0, h0, 0, 0, 0]`` [m, rad], shape (6,)."""
+        return self._home.copy()
+
+    @property
+    def stroke_limits(self) -> np.ndarray:
+        """Leg length limits ``[[min, max], ...]`` [m], shape (6, 2)."""
+        return np.array(self.kinematics.stroke)
+
+    def body_masses(self) -> dict[str, float]:
+        """Mass of every body of the URDF tree [kg] (fixed children merged into their parent)."""
+        out: dict[str, float] = {}
+        for jid in range(1, self.model.njoints):
+            out[self.model.names[jid]] = float(self.model.inertias[jid].mass)
+        return out
+
+    @property
+    def total_moving_mass(self) -> float:
+        """Mass of everything that moves: platform, payload and six legs [kg]."""
+        return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
+
+    # ----------------------------------------------------------- kinematics
+    def leg_lengths(self, q: np.ndarray) -> np.ndarray:
+        """Leg lengths [m] of pose(s) ``q`` (shape (6,) or (N, 6)); see :class:`StewartKinematics`."""
+        return self.kinematics.leg_lengths(q)
+
+    def leg_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Leg Jacobian ``J = dl/dq``, shape (6, 6) or (N, 6, 6)."""
+        return self.kinematics.leg_jacobian(q)
+
+    def leg_jacobian_dot(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """``dJ/dt`` along ``qd``, shape (6, 6) or (N, 6, 6)."""
+        return self.kinematics.leg_jacobian_dot(q, qd)
+
+    def forward_kinematics(self, lengths: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
+        """Pose [m, rad] from six leg lengths; see :meth:`StewartKinematics.forward_kinematics`."""
+        return self.kinematics.forward_kinematics(lengths, guess)
+
+    def check_pose(self, q: np.ndarray) -> None:
+        """Raise the package's workspace error if pose ``q`` violates a limit."""
+        self.kinematics.check_pose(q)
+
+    def loop_closure_error(self, Q: np.ndarray) -> np.ndarray:
+        """Distance between each rod tip and its platform anchor [m], shape (6,).
+
+        Computed by Pinocchio's forward kinematics of the full tree configuration ``Q``.
+        """
+        Q = as_finite_array(Q, "Q", (self.model.nq,))
+        pin.forwardKinematics(self.model, self.data, Q)
+        oMp = self.data.oMi[self._platform_jid]
+        out = np.empty(6)
+        for k in range(6):
+            tip = self.data.oMi[self._rod_jids[k]].translation
+            anchor = oMp.act(self.kinematics.platform_joints[k])
+            out[k] = np.linalg.norm(tip - anchor)
+        return out
+
+
+def _kinematics_from(desc: URDFDescription) -> StewartKinematics:
+    legs = desc.legs
+    stroke = np.array([[leg.prismatic.lower, leg.prismatic.upper] for leg in legs], dtype=float)
+    ujl = np.array(
+        [[[leg.ujoint_x.lower, leg.ujoint_x.upper], [leg.ujoint_y.lower, leg.ujoint_y.upper]] for leg in legs],
+        dtype=float,
+    )
+    sph = np.array([leg.closure.limit for leg in legs], dtype=float)
+    return StewartKinematics(
+        base_joints=desc.base_joint_centres(),
+        platform_joints=desc.platform_joint_centres(),
+        ujoint_frames=desc.ujoint_frames(),
+        stroke=stroke,
+        ujoint_limits=ujl,
+        spherical_limits=sph,
+    )
+
+
+def _validate_with_yourdfpy(desc: URDFDescription) -> None:
+    """Let yourdfpy load and validate the tree (links, joints, materials)."""
+    import io
+
+    import yourdfpy
+
+    try:
+        urdf = yourdfpy.URDF.load(
+            io.StringIO(desc.text), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
+        )
+        ok = urdf.validate()
+    except Exception as exc:
+        raise URDFError(desc.file, "", f"yourdfpy cannot load the tree: {exc}") from exc
+    if not ok:
+        raise URDFError(desc.file, "", "yourdfpy's validation of the tree failed")

@@ -1,0 +1,292 @@
+"""Read a closed-chain 6-UPS URDF: the tree, the loop closures, and their checks.
+
+The XML is parsed by the standard library after refusing any ``<!DOCTYPE>`` or
+``<!ENTITY>`` declaration, so no entity (internal or external) is ever expanded
+or fetched. The document is then checked to describe a 6-UPS platform in the
+project's convention (see :mod:`stewart_pin.urdf_writer`): six legs, each a chain
+``revolute x -> revolute y -> prismatic z`` from the base, each rod joined to the
+platform by one spherical ``<loop_joint>``, the platform on a floating joint.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UnsafeURDFError, URDFError
+from .rotations import rpy_to_matrix
+from .urdf_writer import LOOP_JOINT_TAG
+
+__all__ = ["LoopClosure", "JointSpec", "LegSpec", "URDFDescription", "parse_urdf", "read_urdf_text"]
+
+_FORBIDDEN = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """One ``<joint>`` of the tree (as written, before any model is built)."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    lower: float | None
+    upper: float | None
+
+
+@dataclass(frozen=True)
+class LoopClosure:
+    """A declared spherical loop closure between two links.
+
+    Attributes:
+        name: Name of the ``<loop_joint>``.
+        link1: Link on the leg side (the rod).
+        xyz1: Joint centre in ``link1``'s frame [m].
+        link2: Link on the platform side.
+        xyz2: Joint centre in ``link2``'s frame [m].
+        limit: Largest angle between the leg and the platform normal [rad].
+    """
+
+    name: str
+    link1: str
+    xyz1: tuple[float, float, float]
+    link2: str
+    xyz2: tuple[float, float, float]
+    limit: float
+
+
+@dataclass(frozen=True)
+class LegSpec:
+    """The three tree joints and the loop closure of one leg."""
+
+    ujoint_x: JointSpec
+    ujoint_y: JointSpec
+    prismatic: JointSpec
+    closure: LoopClosure
+
+
+@dataclass(frozen=True)
+class URDFDescription:
+    """What the loader found in a URDF that checks out as a 6-UPS platform.
+
+    Attributes:
+        file: Source path or ``"<string>"``.
+        text: The document (already checked to declare no entities).
+        base_link: Link carrying the universal joints and the floating joint.
+        platform_link: Child link of the floating joint.
+        platform_joint: Name of the floating joint.
+        legs: Six legs in file order of their loop closures.
+    """
+
+    file: str
+    text: str
+    base_link: str
+    platform_link: str
+    platform_joint: str
+    legs: tuple[LegSpec, ...]
+
+    def base_joint_centres(self) -> np.ndarray:
+        """Universal-joint centres ``b_i`` in the base frame [m], shape (6, 3)."""
+        return np.array([leg.ujoint_x.xyz for leg in self.legs])
+
+    def ujoint_frames(self) -> np.ndarray:
+        """Orientations of the universal-joint frames in the base frame, shape (6, 3, 3)."""
+        return rpy_to_matrix(np.array([leg.ujoint_x.rpy for leg in self.legs]))
+
+    def platform_joint_centres(self) -> np.ndarray:
+        """Spherical-joint centres ``a_i`` in the platform frame [m], shape (6, 3)."""
+        return np.array([leg.closure.xyz2 for leg in self.legs])
+
+
+def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
+    """Parse URDF text safely.
+
+    Args:
+        data: The document.
+        file: Name used in error messages.
+
+    Returns:
+        The root ``<robot>`` element.
+
+    Raises:
+        UnsafeURDFError: The document declares a DOCTYPE or entities.
+        URDFError: It is not well-formed XML or its root is not ``<robot>``.
+    """
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    if _FORBIDDEN.search(raw):
+        raise UnsafeURDFError(
+            file, "DOCTYPE", "declares a DOCTYPE or entities; refused (entities are never resolved)"
+        )
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise URDFError(file, "", f"not well-formed XML: {exc}") from exc
+    if root.tag != "robot":
+        raise URDFError(file, root.tag, "the root element must be <robot>")
+    return root
+
+
+def _floats(text: str | None, n: int, file: str, where: str, default: tuple[float, ...]) -> tuple[float, ...]:
+    if text is None:
+        return default
+    try:
+        vals = tuple(float(v) for v in text.split())
+    except ValueError as exc:
+        raise URDFError(file, where, f"cannot read numbers from {text!r}") from exc
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise URDFError(file, where, f"expected {n} finite numbers, got {text!r}")
+    return vals
+
+
+def _joint(el: ET.Element, file: str) -> JointSpec:
+    name = el.get("name")
+    jtype = el.get("type")
+    where = f"joint {name!r}"
+    if not name or not jtype:
+        raise URDFError(file, "joint", "a <joint> needs name and type attributes")
+    parent = el.find("parent")
+    child = el.find("child")
+    if parent is None or child is None or not parent.get("link") or not child.get("link"):
+        raise URDFError(file, where, "needs <parent link=..> and <child link=..>")
+    origin = el.find("origin")
+    xyz = _floats(origin.get("xyz") if origin is not None else None, 3, file, where, (0.0, 0.0, 0.0))
+    rpy = _floats(origin.get("rpy") if origin is not None else None, 3, file, where, (0.0, 0.0, 0.0))
+    axis_el = el.find("axis")
+    axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, file, where, (1.0, 0.0, 0.0))
+    limit = el.find("limit")
+    lower = upper = None
+    if limit is not None:
+        if limit.get("lower") is not None:
+            lower = _floats(limit.get("lower"), 1, file, where, (0.0,))[0]
+        if limit.get("upper") is not None:
+            upper = _floats(limit.get("upper"), 1, file, where, (0.0,))[0]
+    return JointSpec(name, jtype, parent.get("link", ""), child.get("link", ""), xyz, rpy, axis, lower, upper)  # type: ignore[arg-type]
+
+
+def _closure(el: ET.Element, file: str, links: set[str]) -> LoopClosure:
+    name = el.get("name", "")
+    where = f"{LOOP_JOINT_TAG} {name!r}"
+    if el.get("type") != "spherical":
+        raise URDFError(file, where, f"type must be 'spherical', got {el.get('type')!r}")
+    ends = []
+    for tag in ("link1", "link2"):
+        sub = el.find(tag)
+        if sub is None or not sub.get("link"):
+            raise URDFError(file, where, f"missing <{tag} link=..>")
+        link = sub.get("link", "")
+        if link not in links:
+            raise URDFError(file, where, f"<{tag}> names link {link!r}, which does not exist")
+        ends.append((link, _floats(sub.get("xyz"), 3, file, where, (0.0, 0.0, 0.0))))
+    lim_el = el.find("limit")
+    limit = math.pi / 2
+    if lim_el is not None and lim_el.get("upper") is not None:
+        limit = _floats(lim_el.get("upper"), 1, file, where, (limit,))[0]
+    return LoopClosure(name, ends[0][0], ends[0][1], ends[1][0], ends[1][1], limit)  # type: ignore[arg-type]
+
+
+def _require_axis(j: JointSpec, axis: tuple[float, float, float], jtype: str, file: str) -> None:
+    if j.type != jtype:
+        raise URDFError(file, f"joint {j.name!r}", f"must be {jtype}, got {j.type}")
+    if not np.allclose(j.axis, axis, atol=1e-12):
+        raise URDFError(file, f"joint {j.name!r}", f"axis must be {axis}, got {j.axis}")
+    if j.lower is None or j.upper is None or not j.lower < j.upper:
+        raise URDFError(file, f"joint {j.name!r}", "needs <limit lower=.. upper=..> with lower < upper")
+
+
+def parse_urdf(data: bytes | str, file: str = "<string>") -> URDFDescription:
+    """Parse and check a closed-chain 6-UPS URDF.
+
+    Args:
+        data: The document.
+        file: Name used in error messages.
+
+    Returns:
+        The checked description.
+
+    Raises:
+        UnsafeURDFError: DOCTYPE or entity declarations.
+        URDFError: Malformed XML, a missing or dangling loop closure, or a tree
+            that is not six ``revolute x, revolute y, prismatic z`` legs.
+    """
+    root = read_urdf_text(data, file)
+    text = data.decode("utf-8") if isinstance(data, bytes) else data
+    links = {el.get("name", "") for el in root.findall("link")}
+    joints = [_joint(el, file) for el in root.findall("joint")]
+    by_child = {j.child: j for j in joints}
+    for j in joints:
+        for end in (j.parent, j.child):
+            if end not in links:
+                raise URDFError(file, f"joint {j.name!r}", f"names link {end!r}, which does not exist")
+    closures = [_closure(el, file, links) for el in root.findall(LOOP_JOINT_TAG)]
+    if len(closures) != 6:
+        raise URDFError(
+            file, LOOP_JOINT_TAG, f"a 6-UPS platform needs six spherical loop closures, found {len(closures)}"
+        )
+    floating = [j for j in joints if j.type == "floating"]
+    if len(floating) != 1:
+        raise URDFError(file, "joint", f"exactly one floating joint (the platform) is needed, found {len(floating)}")
+    fj = floating[0]
+    if not np.allclose(fj.xyz, 0, atol=1e-12) or not np.allclose(fj.rpy, 0, atol=1e-12):
+        raise URDFError(file, f"joint {fj.name!r}", "the floating joint's origin must be the identity")
+    platform = fj.child
+    legs = []
+    for c in closures:
+        where = f"{LOOP_JOINT_TAG} {c.name!r}"
+        if c.link2 != platform:
+            raise URDFError(file, where, f"<link2> must be the platform link {platform!r}, got {c.link2!r}")
+        if not np.allclose(c.xyz1, 0, atol=1e-12):
+            raise URDFError(file, where, "<link1 xyz> must be 0 0 0: the rod frame is the spherical-joint centre")
+        chain = []
+        link = c.link1
+        for _ in range(3):
+            j = by_child.get(link)
+            if j is None:
+                raise URDFError(file, where, f"link {link!r} has no parent joint; a leg needs three joints")
+            chain.append(j)
+            link = j.parent
+        pz, ry, rx = chain
+        _require_axis(pz, (0.0, 0.0, 1.0), "prismatic", file)
+        _require_axis(ry, (0.0, 1.0, 0.0), "revolute", file)
+        _require_axis(rx, (1.0, 0.0, 0.0), "revolute", file)
+        for j in (pz, ry):
+            if not (np.allclose(j.xyz, 0, atol=1e-12) and np.allclose(j.rpy, 0, atol=1e-12)):
+                raise URDFError(
+                    file, f"joint {j.name!r}", "origin must be the identity (axes of a leg meet at the joint centre)"
+                )
+        if rx.parent != fj.parent:
+            raise URDFError(
+                file, f"joint {rx.name!r}", f"a leg must start on the base link {fj.parent!r}, not {rx.parent!r}"
+            )
+        legs.append(LegSpec(rx, ry, pz, c))
+    if len({leg.closure.link1 for leg in legs}) != 6:
+        raise URDFError(file, LOOP_JOINT_TAG, "each of the six loop closures must close a different leg")
+    desc = URDFDescription(file, text, fj.parent, platform, fj.name, tuple(legs))
+    for name, pts in (("base", desc.base_joint_centres()), ("platform", desc.platform_joint_centres())):
+        centroid = pts.mean(axis=0)
+        if np.linalg.norm(centroid) > 1e-9:
+            raise URDFError(
+                file, f"{name} frame", f"origin must be the centroid of the six {name} joints; centroid is {centroid}"
+            )
+    return desc
+
+
+def load_urdf_file(path: str | Path) -> URDFDescription:
+    """Read and check a URDF file.
+
+    Raises:
+        URDFError: The file cannot be read or fails the checks of :func:`parse_urdf`.
+    """
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise URDFError(str(p), "", f"cannot read the file: {exc}") from exc
+    return parse_urdf(data, str(p))

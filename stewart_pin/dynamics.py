@@ -31,7 +31,7 @@ import pinocchio as pin
 from .errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .urdf_loader import URDFDescription
-from .velocity_map import leg_row_directions, velocity_map, velocity_map_dot
+from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_kernel
 
 __all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState"]
 
@@ -131,6 +131,22 @@ class ClosedChainDynamics:
         self._rows_ff = slice(self._ff_v, self._ff_v + 6)
         self._prismatic_rows = self._rows_leg[:, 2].copy()
         self._axis1 = np.ascontiguousarray(kinematics.ujoint_frames[:, :, 0])
+        self._kernel_args = (
+            np.ascontiguousarray(kinematics.base_joints),
+            np.ascontiguousarray(kinematics.platform_joints),
+            self._axis1,
+            np.ascontiguousarray(kinematics._frames_T),
+            np.ascontiguousarray(self._q_leg, dtype=np.int64),
+            np.ascontiguousarray(self._rows_leg, dtype=np.int64),
+            int(self._ff_q),
+            int(self._ff_v),
+        )
+        self._prismatic_rows = np.ascontiguousarray(self._prismatic_rows, dtype=np.int64)
+        # one-state work arrays for the hot path (this object is not thread-safe)
+        self._Q1 = np.empty(model.nq)
+        self._Qd1 = np.empty(nv)
+        self._S1 = np.empty((nv, 6))
+        self._Sd1 = np.empty((nv, 6))
         self._home = self._find_home()
 
     def _find_home(self) -> np.ndarray:
@@ -148,29 +164,22 @@ class ClosedChainDynamics:
         return kin.home_guess(float(np.mean(kin.stroke)))
 
     # ---------------------------------------------------------- tree state
-    def _tree(self, q: np.ndarray, qd: np.ndarray | None) -> tuple[TreeState, object]:
+    def _tree(self, q: np.ndarray, qd: np.ndarray | None) -> TreeState:
         """Tree configuration, ``S`` and ``Sdot`` of N poses (no input checks)."""
-        kin = self.kinematics
-        s = kin.leg_state(q)
         N = q.shape[0]
         model = self.model
         Q = np.empty((N, model.nq))
-        ang = kin.ujoint_angles_from_state(s)
-        Q[:, self._q_leg[:, 0]] = ang[..., 0]
-        Q[:, self._q_leg[:, 1]] = ang[..., 1]
-        Q[:, self._q_leg[:, 2]] = s.lengths
-        f = self._ff_q
-        Q[:, f : f + 3] = q[:, :3]
-        Q[:, f + 3 : f + 7] = _rpy_to_quaternion(q[:, 3:])
-        n, c, s1 = leg_row_directions(s, self._axis1)
         S = np.empty((N, model.nv, 6))
-        velocity_map(s, n, S, self._rows_ff, self._rows_leg)
-        Sdot = Qd = None
-        if qd is not None:
-            Sdot = np.empty((N, model.nv, 6))
-            velocity_map_dot(s, n, c, s1, self._axis1, qd, Sdot, self._rows_ff, self._rows_leg)
-            Qd = np.matmul(S, qd[..., None])[..., 0]
-        return TreeState(Q, S, Sdot, Qd), s
+        with_v = qd is not None
+        Sdot = np.empty((N, model.nv, 6)) if with_v else np.empty((N, 0, 0))
+        Qd = np.empty((N, model.nv)) if with_v else np.empty((N, 0))
+        vv = qd if qd is not None else np.zeros_like(q)
+        args = self._kernel_args
+        for i in range(N):
+            if not tree_state_kernel(q[i], vv[i], with_v, *args, Q[i], Qd[i], S[i], Sdot[i]):
+                as_finite_array(q[i], f"q[{i}]")
+                as_finite_array(vv[i], f"qd[{i}]")
+        return TreeState(Q, S, Sdot if with_v else None, Qd if with_v else None)
 
     def _state_args(self, q: np.ndarray, qd: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None, bool]:
         qq, single = self.kinematics._poses(q, "q")
@@ -192,20 +201,39 @@ class ClosedChainDynamics:
             A :class:`TreeState` with a leading batch axis (N = 1 for one pose).
         """
         qq, vv, _ = self._state_args(q, qd)
-        return self._tree(qq, vv)[0]
+        return self._tree(qq, vv)
 
     def configuration(self, q: np.ndarray) -> np.ndarray:
         """Full Pinocchio configuration (nq,) of pose ``q`` (shape (6,)), every loop closed."""
         return self.tree_state(as_finite_array(q, "q", (6,))).Q[0]
 
     # ------------------------------------------------------------ task space
-    def _task_terms(self, Q: np.ndarray, Qd: np.ndarray, S: np.ndarray, Sdot: np.ndarray) -> tuple[np.ndarray, ...]:
-        model, data = self.model, self.data
+    def _one_state(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """Fill the one-state work arrays ``Q``, ``Qd``, ``S``, ``Sdot`` (inputs checked finite)."""
+        if not tree_state_kernel(q, qd, True, *self._kernel_args, self._Q1, self._Qd1, self._S1, self._Sd1):
+            as_finite_array(q, "q")
+            as_finite_array(qd, "qd")
+
+    def _reduce(self, cylinder: bool) -> tuple[np.ndarray, np.ndarray, float]:
+        """Pinocchio's tree terms at the one-state arrays, reduced by :func:`reduce_dynamics`."""
+        model, data, Q = self.model, self.data, self._Q1
         M = pin.crba(model, data, Q)
-        C = pin.computeCoriolisMatrix(model, data, Q, Qd)
+        C = pin.computeCoriolisMatrix(model, data, Q, self._Qd1)
         g = pin.computeGeneralizedGravity(model, data, Q)
-        StM = S.T @ M
-        return StM @ S, S.T @ (C @ S) + StM @ Sdot, S.T @ g
+        mats = np.empty((8, 6, 6))
+        vecs = np.empty((2, 6))
+        cond = reduce_dynamics(M, C, g, self._S1, self._Sd1, self._prismatic_rows, cylinder, mats, vecs)
+        return mats, vecs, cond
+
+    def _task_terms(self) -> TaskSpaceDynamics:
+        mats, vecs, _ = self._reduce(False)
+        return TaskSpaceDynamics(mats[0], mats[1], vecs[0], mats[2], mats[3])
+
+    def _cylinder_terms(self) -> CylinderSpaceDynamics:
+        mats, vecs, cond = self._reduce(True)
+        if not cond <= self.kinematics.condition_limit:
+            raise SingularityError(cond, self.kinematics.condition_limit)
+        return CylinderSpaceDynamics(mats[4], mats[5], vecs[1], mats[2], mats[6], mats[7], cond)
 
     def task_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> TaskSpaceDynamics:
         """Task-space dynamics of Eq. 18 at one state or a batch.
@@ -218,18 +246,20 @@ class ClosedChainDynamics:
             ``M``, ``C``, ``G``, ``J``, ``Jdot`` (with a leading N axis for a batch).
         """
         qq, vv, single = self._state_args(q, qd)
-        ts, _ = self._tree(qq, vv)
-        assert ts.Sdot is not None and ts.Qd is not None
+        assert vv is not None
+        if single:
+            self._one_state(qq[0], vv[0])
+            return self._task_terms()
         N = qq.shape[0]
         M = np.empty((N, 6, 6))
         C = np.empty((N, 6, 6))
         G = np.empty((N, 6))
+        J = np.empty((N, 6, 6))
+        Jd = np.empty((N, 6, 6))
         for i in range(N):
-            M[i], C[i], G[i] = self._task_terms(ts.Q[i], ts.Qd[i], ts.S[i], ts.Sdot[i])
-        J = ts.S[:, self._prismatic_rows, :]
-        Jd = ts.Sdot[:, self._prismatic_rows, :]
-        if single:
-            return TaskSpaceDynamics(M[0], C[0], G[0], J[0], Jd[0])
+            self._one_state(qq[i], vv[i])
+            t = self._task_terms()
+            M[i], C[i], G[i], J[i], Jd[i] = t.M, t.C, t.G, t.J, t.Jdot
         return TaskSpaceDynamics(M, C, G, J, Jd)
 
     def cylinder_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> CylinderSpaceDynamics:
@@ -243,26 +273,27 @@ class ClosedChainDynamics:
             SingularityError: ``J`` is singular or its condition number exceeds
                 ``kinematics.condition_limit``.
         """
-        ts = self.task_space_dynamics(as_finite_array(q, "q", (6,)), as_finite_array(qd, "qd", (6,)))
-        return self.cylinder_space_from_task(ts)
+        self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
+        return self._cylinder_terms()
 
-    def cylinder_space_from_task(self, ts: TaskSpaceDynamics) -> CylinderSpaceDynamics:
-        """Carry single-state task-space terms into cylinder space (Eq. 19)."""
-        J = ts.J
-        try:
-            Jinv = np.linalg.inv(J)
-        except np.linalg.LinAlgError as exc:
-            raise SingularityError(float("inf"), self.kinematics.condition_limit) from exc
-        cond = float(np.abs(J).sum(axis=0).max() * np.abs(Jinv).sum(axis=0).max())
-        if not cond <= self.kinematics.condition_limit:
-            raise SingularityError(cond, self.kinematics.condition_limit)
-        JinvT = Jinv.T
-        Jinv_dot = -Jinv @ ts.Jdot @ Jinv
-        MJ = ts.M @ Jinv
-        M = JinvT @ MJ
-        C = JinvT @ (ts.M @ Jinv_dot + ts.C @ Jinv)
-        G = JinvT @ ts.G
-        return CylinderSpaceDynamics(M, C, G, J, Jinv, Jinv_dot, cond)
+    def cylinder_space_dynamics_batch(self, q: np.ndarray, qd: np.ndarray) -> CylinderSpaceDynamics:
+        """Eq. 19 for N states (shapes (N, 6)); arrays carry a leading N axis.
+
+        Raises:
+            SingularityError: At the first state whose ``J`` is too ill-conditioned.
+        """
+        qq, vv, _ = self._state_args(q, qd)
+        assert vv is not None
+        N = qq.shape[0]
+        out = [np.empty((N, 6, 6)) for _ in range(5)]
+        G = np.empty((N, 6))
+        cond = np.empty(N)
+        for i in range(N):
+            self._one_state(qq[i], vv[i])
+            cs = self._cylinder_terms()
+            out[0][i], out[1][i], out[2][i], out[3][i], out[4][i] = cs.M, cs.C, cs.J, cs.Jinv, cs.Jinv_dot
+            G[i], cond[i] = cs.G, cs.condition_number
+        return CylinderSpaceDynamics(out[0], out[1], G, out[2], out[3], out[4], cond)  # type: ignore[arg-type]
 
     # --------------------------------------------------- forward / inverse
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -278,18 +309,16 @@ class ClosedChainDynamics:
         Returns:
             ``qdd`` [m/s^2, rad/s^2], shape (6,).
         """
-        q = as_finite_array(q, "q", (6,))
-        qd = as_finite_array(qd, "qd", (6,))
+        q = _vector6(q, "q")
+        qd = _vector6(qd, "qd")
         f = as_finite_array(f, "f", (6,))
-        ts, _ = self._tree(q[None], qd[None])
-        assert ts.Sdot is not None and ts.Qd is not None
-        S, Q = ts.S[0], ts.Q[0]
+        self._one_state(q, qd)
         model, data = self.model, self.data
-        Mt = pin.crba(model, data, Q)
-        h = pin.rnea(model, data, Q, ts.Qd[0], ts.Sdot[0] @ qd)
-        MP = S.T @ Mt @ S
-        rhs = S[self._prismatic_rows].T @ f - S.T @ h
-        return np.linalg.solve(MP, rhs)
+        M = pin.crba(model, data, self._Q1)
+        h = pin.rnea(model, data, self._Q1, self._Qd1, self._Sd1 @ qd)
+        qdd = np.empty(6)
+        solve_forward_dynamics(M, h, self._S1, self._prismatic_rows, f, qdd)
+        return qdd
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Leg forces that produce ``qdd``: ``f = J^-T S^T rnea(Q, Qd, S qdd + Sdot qd)``.
@@ -308,10 +337,9 @@ class ClosedChainDynamics:
         q = as_finite_array(q, "q", (6,))
         qd = as_finite_array(qd, "qd", (6,))
         qdd = as_finite_array(qdd, "qdd", (6,))
-        ts, _ = self._tree(q[None], qd[None])
-        assert ts.Sdot is not None and ts.Qd is not None
-        S = ts.S[0]
-        tau = pin.rnea(self.model, self.data, ts.Q[0], ts.Qd[0], S @ qdd + ts.Sdot[0] @ qd)
+        self._one_state(q, qd)
+        S = self._S1
+        tau = pin.rnea(self.model, self.data, self._Q1, self._Qd1, S @ qdd + self._Sd1 @ qd)
         J = S[self._prismatic_rows]
         try:
             return np.linalg.solve(J.T, S.T @ tau)
@@ -323,27 +351,18 @@ class ClosedChainDynamics:
         """Kinetic energy of every body [J] (Pinocchio on the closed-loop tree state)."""
         q = as_finite_array(q, "q", (6,))
         qd = as_finite_array(qd, "qd", (6,))
-        ts, _ = self._tree(q[None], qd[None])
-        assert ts.Qd is not None
-        return float(pin.computeKineticEnergy(self.model, self.data, ts.Q[0], ts.Qd[0]))
+        self._one_state(q, qd)
+        return float(pin.computeKineticEnergy(self.model, self.data, self._Q1, self._Qd1))
 
     def potential_energy(self, q: np.ndarray) -> float:
         """Gravitational potential energy of every body [J] (zero at z = 0 of the base)."""
         q = as_finite_array(q, "q", (6,))
-        ts, _ = self._tree(q[None], None)
-        return float(pin.computePotentialEnergy(self.model, self.data, ts.Q[0]))
+        return float(pin.computePotentialEnergy(self.model, self.data, self._tree(q[None], None).Q[0]))
 
 
-def _rpy_to_quaternion(rpy: np.ndarray) -> np.ndarray:
-    """Quaternions ``[x, y, z, w]`` (Pinocchio's order) of rpy angles, shape (N, 4)."""
-    h = 0.5 * rpy
-    c = np.cos(h)
-    s = np.sin(h)
-    cr, cp, cy = c[:, 0], c[:, 1], c[:, 2]
-    sr, sp, sy = s[:, 0], s[:, 1], s[:, 2]
-    out = np.empty((rpy.shape[0], 4))
-    out[:, 0] = sr * cp * cy - cr * sp * sy
-    out[:, 1] = cr * sp * cy + sr * cp * sy
-    out[:, 2] = cr * cp * sy - sr * sp * cy
-    out[:, 3] = cr * cp * cy + sr * sp * sy
-    return out
+def _vector6(value: np.ndarray, name: str) -> np.ndarray:
+    """A (6,) float array view or copy of ``value`` (finiteness is checked by the kernel)."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (6,):
+        raise InputError(name, f"expected shape (6,), got {arr.shape}")
+    return arr

@@ -1,0 +1,158 @@
+"""The ``stewart-pin`` command line.
+
+Subcommands:
+    info        Model summary: masses, home leg lengths, workspace figures.
+    decompose   Check the dynamics identities and show what the perturbation is made of.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main"]
+
+
+def _platform(args: argparse.Namespace):  # noqa: ANN202
+    from stewart_pin import StewartPlatform
+
+    return StewartPlatform.from_urdf(args.urdf)
+
+
+def model_summary(platform) -> dict[str, object]:  # noqa: ANN001
+    """Masses, home geometry and workspace figures of a platform (JSON-ready)."""
+    from stewart_pin.validation import sample_states
+
+    kin = platform.kinematics
+    home = platform.home_pose
+    lengths = platform.leg_lengths(home)
+    J = platform.leg_jacobian(home)
+    rng = np.random.default_rng(0)
+    span = np.array([0.3, 0.3, 0.3, np.radians(30), np.radians(30), np.radians(40)])
+    cand = home + rng.uniform(-1, 1, size=(20000, 6)) * span
+    mask = kin.workspace_mask(cand)
+    inside = cand[mask]
+    axes = ["x", "y", "z", "roll", "pitch", "yaw"]
+    reach = {}
+    for i, ax in enumerate(axes):
+        # pure single-axis excursion from home, found by bisection on the workspace mask
+        lim = []
+        for sign in (-1.0, 1.0):
+            lo, hi = 0.0, span[i] * 2
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                qq = home.copy()
+                qq[i] += sign * mid
+                if kin.workspace_mask(qq):
+                    lo = mid
+                else:
+                    hi = mid
+            lim.append(sign * lo)
+        reach[ax] = lim
+    sample_states(platform, rng, 1)
+    return {
+        "urdf": str(platform.urdf_path) if platform.urdf_path else None,
+        "total_moving_mass_kg": platform.total_moving_mass,
+        "body_masses_kg": platform.body_masses(),
+        "home_pose": home.tolist(),
+        "home_leg_lengths_m": lengths.tolist(),
+        "stroke_limits_m": platform.stroke_limits.tolist(),
+        "home_jacobian_condition": float(kin.condition_number(J)),
+        "single_axis_reach": reach,
+        "workspace_fraction_of_box": float(mask.mean()),
+        "workspace_samples": int(inside.shape[0]),
+    }
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    p = _platform(args)
+    s = model_summary(p)
+    if args.json:
+        Path(args.json).write_text(json.dumps(s, indent=2))
+    print(f"stewart-pin model: {s['urdf'] or '<generated>'}")
+    print(f"  moving mass            {s['total_moving_mass_kg']:.1f} kg")
+    for name, m in s["body_masses_kg"].items():  # type: ignore[union-attr]
+        if m > 0:
+            print(f"    {name:<20} {m:8.2f} kg")
+    print(f"  home pose              z = {s['home_pose'][2]:.4f} m")  # type: ignore[index]
+    print("  home leg lengths       " + " ".join(f"{x:.4f}" for x in s["home_leg_lengths_m"]) + " m")  # type: ignore[union-attr]
+    lo, hi = p.stroke_limits[0]
+    print(f"  stroke                 [{lo:.3f}, {hi:.3f}] m")
+    print(f"  cond(J) at home        {s['home_jacobian_condition']:.3f}")
+    print("  single-axis reach from home (stroke, joint limits, conditioning):")
+    for ax, (a, b) in s["single_axis_reach"].items():  # type: ignore[union-attr]
+        if ax in ("roll", "pitch", "yaw"):
+            print(f"    {ax:<6} {np.degrees(a):+8.2f} .. {np.degrees(b):+8.2f} deg")
+        else:
+            print(f"    {ax:<6} {a * 1000:+8.1f} .. {b * 1000:+8.1f} mm")
+    return 0
+
+
+def _cmd_decompose(args: argparse.Namespace) -> int:
+    from stewart_pin import HydraulicActuator, NominalModel
+    from stewart_pin.validation import check_identities, perturbation_budget
+
+    p = _platform(args)
+    act = HydraulicActuator()
+    nominal = NominalModel.analytic(act.total_dynamics(p.cylinder_space_dynamics(p.home_pose, np.zeros(6))), act)
+    checks = check_identities(p, act, nominal, n=args.samples, seed=args.seed)
+    budget = perturbation_budget(p, act, nominal)
+    print(f"identities over {args.samples} random workspace states (seed {args.seed}):")
+    for c in checks:
+        flag = "ok  " if c.passed else "FAIL"
+        print(f"  {flag} {c.name:<58} worst {c.worst:9.2e}  tol {c.tolerance:.0e} ({c.reason})")
+    print("perturbation parts over the standard motion, RMS relative to the nominal force "
+          f"(RMS {budget['nominal_rms_N']:.1f} N):")
+    for k, v in budget.items():
+        if k != "nominal_rms_N":
+            print(f"  {k:<12} {v:8.3f}")
+    if args.json:
+        out = {
+            "samples": args.samples,
+            "seed": args.seed,
+            "nominal": nominal.to_dict(),
+            "identities": [
+                {"name": c.name, "worst": c.worst, "tolerance": c.tolerance, "reason": c.reason, "passed": c.passed}
+                for c in checks
+            ],
+            "perturbation_budget": budget,
+        }
+        Path(args.json).write_text(json.dumps(out, indent=2))
+    return 0 if all(c.passed for c in checks) else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests)."""
+    ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
+    ap.add_argument("--urdf", default=None, help="closed-chain URDF (default: the packaged reference platform)")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p_info = sub.add_parser("info", help="model summary")
+    p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
+    p_info.set_defaults(func=_cmd_info)
+    p_dec = sub.add_parser("decompose", help="check the dynamics identities and the perturbation split")
+    p_dec.add_argument("--samples", type=int, default=50, help="random workspace states (default 50)")
+    p_dec.add_argument("--seed", type=int, default=0)
+    p_dec.add_argument("--json", default=None, help="also write the results to this JSON file")
+    p_dec.set_defaults(func=_cmd_decompose)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``stewart-pin``; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    from stewart_pin.errors import StewartError
+
+    try:
+        return int(args.func(args))
+    except StewartError as exc:
+        print(f"stewart-pin: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

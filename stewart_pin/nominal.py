@@ -1,0 +1,179 @@
+"""Nominal linear model (Eq. 22) and the ground-truth perturbation it leaves.
+
+The controllers see each leg as the constant linear system
+
+.. math::
+    M_{TL} \\ddot l + C_{TL} \\dot l + \\Psi = K_{sv} u \\qquad (Eq.~22)
+
+with ``M_TL``, ``C_TL`` constant diagonal. Everything else is the perturbation
+``Psi``. Along any trajectory of the true plant (Eq. 21)
+
+.. math::
+    \\Psi = K_{sv} u - M_{TL} \\ddot l - C_{TL} \\dot l
+         = (M_T - M_{TL}) \\ddot l + (C_T - C_{TL}) \\dot l + G_T + F_{fr}
+           - J^{-T} w + (K_{sv} - K_{sv}^{true})\\, \\mathrm{sat}(u)
+
+(the last term vanishes when the nominal spool constant is the true one). In
+the observer's state form the perturbation is an acceleration,
+``Psi_a = -Psi / M_TL`` (``xdd = -(C_TL/M_TL) xd + (K_sv/M_TL) u + Psi_a``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .actuator import HydraulicActuator, TotalDynamics
+from .errors import as_finite_array
+
+__all__ = ["NominalModel", "PerturbationDecomposition", "decompose_perturbation", "perturbation_from_input"]
+
+
+def _positive6(value: np.ndarray | float, name: str) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise ValueError(f"NominalModel.{name} = {value!r}: every leg's value must be finite and > 0")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class NominalModel:
+    """Constant diagonal nominal model of Eq. 22 (one value per leg).
+
+    Attributes:
+        M_TL: Nominal leg mass [kg], shape (6,).
+        C_TL: Nominal leg damping [N s/m], shape (6,).
+        K_sv: Nominal spool constant [N/V], shape (6,).
+        source: Where the numbers come from (``"analytic"``, ``"identified"``, ...).
+    """
+
+    M_TL: np.ndarray | float
+    C_TL: np.ndarray | float
+    K_sv: np.ndarray | float
+    source: str = "given"
+
+    def __post_init__(self) -> None:
+        """Broadcast to six legs and require positive values."""
+        for name in ("M_TL", "C_TL", "K_sv"):
+            object.__setattr__(self, name, _positive6(getattr(self, name), name))
+
+    @classmethod
+    def analytic(cls, total_at_home: TotalDynamics, actuator: HydraulicActuator) -> NominalModel:
+        """Diagonals of ``M_T`` and ``C_T`` at rest at the home pose.
+
+        At rest ``C~ = 0``, so ``C_TL = C_A + viscous friction``; ``K_sv`` is the
+        actuator's. Build ``total_at_home`` on a platform carrying the payload
+        the controller is designed for.
+        """
+        M = np.diag(total_at_home.M_T).copy()
+        C = np.diag(total_at_home.C_T) + np.asarray(actuator.viscous_friction)
+        return cls(M, C, np.array(actuator.K_sv), source="analytic")
+
+    @classmethod
+    def identified(cls, M_TL: np.ndarray, C_TL: np.ndarray, K_sv: np.ndarray) -> NominalModel:
+        """A nominal model from fitted values (for example, signal-compression identification)."""
+        return cls(M_TL, C_TL, K_sv, source="identified")
+
+    def acceleration_form(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(a, b)`` of the observer's model ``xdd = -a xd + b u + Psi_a``: ``a = C_TL/M_TL``, ``b = K_sv/M_TL``."""
+        return np.asarray(self.C_TL) / self.M_TL, np.asarray(self.K_sv) / self.M_TL
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-data form (JSON-ready)."""
+        return {
+            "M_TL": np.asarray(self.M_TL).tolist(),
+            "C_TL": np.asarray(self.C_TL).tolist(),
+            "K_sv": np.asarray(self.K_sv).tolist(),
+            "source": self.source,
+        }
+
+
+def perturbation_from_input(nominal: NominalModel, u_applied: np.ndarray, ld: np.ndarray, ldd: np.ndarray) -> np.ndarray:
+    """``Psi = K_sv u - M_TL ldd - C_TL ld`` [N] (Eq. 22 solved for Psi), shape (6,) or (N, 6).
+
+    Args:
+        nominal: The nominal model.
+        u_applied: Valve command after saturation [V].
+        ld: Leg velocities [m/s].
+        ldd: Leg accelerations [m/s^2].
+    """
+    return nominal.K_sv * u_applied - nominal.M_TL * ldd - nominal.C_TL * ld  # type: ignore[operator]
+
+
+@dataclass(frozen=True, eq=False)
+class PerturbationDecomposition:
+    """The parts of ``Psi`` at one state [N], each of shape (6,).
+
+    Attributes:
+        inertia: Own-leg, configuration-dependent inertia ``(diag M_T - M_TL) ldd``.
+        coupling: Inertial coupling between legs ``(M_T - diag M_T) ldd``.
+        coriolis: Coriolis and centrifugal ``C~ ld``.
+        damping: Damping mismatch ``(C_A - C_TL) ld``.
+        gravity: ``G_T``.
+        friction: Seal friction ``F_fr(ld)``.
+        disturbance: External wrench seen by the legs, ``-J^-T w``.
+        gain: Spool-constant mismatch ``(K_sv,nominal - K_sv,true) sat(u)``.
+    """
+
+    inertia: np.ndarray
+    coupling: np.ndarray
+    coriolis: np.ndarray
+    damping: np.ndarray
+    gravity: np.ndarray
+    friction: np.ndarray
+    disturbance: np.ndarray
+    gain: np.ndarray
+
+    PARTS = ("inertia", "coupling", "coriolis", "damping", "gravity", "friction", "disturbance", "gain")
+
+    @property
+    def total(self) -> np.ndarray:
+        """``Psi``, the sum of the parts [N], shape (6,)."""
+        return sum((getattr(self, p) for p in self.PARTS), np.zeros(6))
+
+    def acceleration(self, nominal: NominalModel) -> np.ndarray:
+        """``Psi_a = -Psi / M_TL`` [m/s^2], the observer's form."""
+        return -self.total / nominal.M_TL
+
+
+def decompose_perturbation(
+    total: TotalDynamics,
+    actuator: HydraulicActuator,
+    nominal: NominalModel,
+    u: np.ndarray,
+    ld: np.ndarray,
+    ldd: np.ndarray,
+    wrench: np.ndarray | None = None,
+) -> PerturbationDecomposition:
+    """Split the perturbation of Eq. 22 into its physical parts at one state.
+
+    Args:
+        total: Eq. 21 terms at the state.
+        actuator: True actuator.
+        nominal: The controller's nominal model.
+        u: Valve command before saturation [V], shape (6,).
+        ld: Leg velocities [m/s], shape (6,).
+        ldd: Leg accelerations [m/s^2], shape (6,).
+        wrench: External wrench on the platform in pose coordinates
+            (generalised force conjugate to ``q``) [N, N m], shape (6,), or ``None``.
+    """
+    u = as_finite_array(u, "u", (6,))
+    ld = as_finite_array(ld, "ld", (6,))
+    ldd = as_finite_array(ldd, "ldd", (6,))
+    cyl = total.cylinder
+    d_MT = np.diag(total.M_T)
+    disturbance = np.zeros(6)
+    if wrench is not None:
+        disturbance = -(cyl.Jinv.T @ as_finite_array(wrench, "wrench", (6,)))
+    return PerturbationDecomposition(
+        inertia=(d_MT - nominal.M_TL) * ldd,
+        coupling=total.M_T @ ldd - d_MT * ldd,
+        coriolis=cyl.C @ ld,
+        damping=(np.asarray(actuator.C_A) - nominal.C_TL) * ld,
+        gravity=total.G_T.copy(),
+        friction=actuator.friction(ld),
+        disturbance=disturbance,
+        gain=(np.asarray(nominal.K_sv) - np.asarray(actuator.K_sv)) * actuator.saturate(u),
+    )

@@ -26,8 +26,6 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
 
 def model_summary(platform) -> dict[str, object]:  # noqa: ANN001
     """Masses, home geometry and workspace figures of a platform (JSON-ready)."""
-    from stewart_pin.validation import sample_states
-
     kin = platform.kinematics
     home = platform.home_pose
     lengths = platform.leg_lengths(home)
@@ -54,7 +52,6 @@ def model_summary(platform) -> dict[str, object]:  # noqa: ANN001
                     hi = mid
             lim.append(sign * lo)
         reach[ax] = lim
-    sample_states(platform, rng, 1)
     return {
         "urdf": str(platform.urdf_path) if platform.urdf_path else None,
         "total_moving_mass_kg": platform.total_moving_mass,
@@ -76,9 +73,10 @@ def _cmd_info(args: argparse.Namespace) -> int:
         Path(args.json).write_text(json.dumps(s, indent=2))
     print(f"stewart-pin model: {s['urdf'] or '<generated>'}")
     print(f"  moving mass            {s['total_moving_mass_kg']:.1f} kg")
-    for name, m in s["body_masses_kg"].items():  # type: ignore[union-attr]
-        if m > 0:
-            print(f"    {name:<20} {m:8.2f} kg")
+    masses = s["body_masses_kg"]
+    leg1 = {k: v for k, v in masses.items() if k.startswith("leg1_")}  # type: ignore[union-attr]
+    print(f"    {p.description.platform_link:<22} {masses[p.description.platform_link]:8.2f} kg (with fixed payload)")  # type: ignore[index]
+    print("    each leg               " + ", ".join(f"{k[5:]} {v:.2f}" for k, v in leg1.items()) + " kg")
     print(f"  home pose              z = {s['home_pose'][2]:.4f} m")  # type: ignore[index]
     print("  home leg lengths       " + " ".join(f"{x:.4f}" for x in s["home_leg_lengths_m"]) + " m")  # type: ignore[union-attr]
     lo, hi = p.stroke_limits[0]

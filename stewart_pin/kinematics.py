@@ -160,6 +160,8 @@ class StewartKinematics:
     @staticmethod
     def _poses(q: np.ndarray, name: str = "q") -> tuple[np.ndarray, bool]:
         arr = as_finite_array(q, name)
+        if np.any(np.abs(arr) > 1e6):
+            raise InputError(name, "values beyond 1e6 [m, rad] are not a pose of this mechanism")
         if arr.shape == (6,):
             return arr[None, :], True
         if arr.ndim == 2 and arr.shape[1] == 6:

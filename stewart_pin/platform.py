@@ -113,11 +113,15 @@ class StewartPlatform(ClosedChainDynamics):
         return np.array(self.kinematics.stroke)
 
     def body_masses(self) -> dict[str, float]:
-        """Mass of every body of the URDF tree [kg] (fixed children merged into their parent)."""
-        out: dict[str, float] = {}
-        for jid in range(1, self.model.njoints):
-            out[self.model.names[jid]] = float(self.model.inertias[jid].mass)
-        return out
+        """Mass of every moving body, by link name [kg] (fixed children such as the payload merged into their parent)."""
+        child = {self.description.platform_joint: self.description.platform_link}
+        for leg in self.description.legs:
+            for j in (leg.ujoint_x, leg.ujoint_y, leg.prismatic):
+                child[j.name] = j.child
+        return {
+            child.get(self.model.names[jid], self.model.names[jid]): float(self.model.inertias[jid].mass)
+            for jid in range(1, self.model.njoints)
+        }
 
     @property
     def total_moving_mass(self) -> float:

@@ -1,0 +1,206 @@
+"""Closed-form kinematics: loop closure, forward kinematics, Jacobians, workspace errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import stewart_pin as sp
+from stewart_pin.validation import sample_states
+
+
+def test_ik_configuration_closes_every_loop_to_machine_precision(platform):
+    q, _ = sample_states(platform, np.random.default_rng(1), 1000)
+    worst = max(float(platform.loop_closure_error(platform.configuration(qi)).max()) for qi in q)
+    # Pinocchio's own forward kinematics of the full tree; 1e-12 m is ~1e4 ulps at 1.4 m
+    assert worst < 1e-12
+
+
+def test_forward_kinematics_inverts_leg_lengths(platform):
+    q, _ = sample_states(platform, np.random.default_rng(2), 1000)
+    worst = 0.0
+    for qi in q:
+        worst = max(worst, float(np.abs(platform.forward_kinematics(platform.leg_lengths(qi)) - qi).max()))
+    # Newton converges quadratically to 1e-13 m in lengths; cond(J) ~ 20 keeps poses within 1e-10
+    assert worst < 1e-10
+
+
+def test_forward_kinematics_from_home_over_the_edge_of_the_workspace(platform, rng):
+    kin = platform.kinematics
+    span = np.array([0.3, 0.3, 0.28, 0.45, 0.45, 0.7])
+    cand = platform.home_pose + rng.uniform(-1, 1, (20000, 6)) * span
+    edge = cand[kin.workspace_mask(cand)]
+    assert len(edge) > 200
+    for qi in edge[:300]:
+        np.testing.assert_allclose(kin.forward_kinematics(kin.leg_lengths(qi)), qi, atol=1e-10)
+
+
+def test_leg_jacobian_matches_central_differences(workspace_states, platform):
+    h = 1e-6
+    for q in workspace_states[0][:50]:
+        J = platform.leg_jacobian(q)
+        Jfd = np.column_stack(
+            [(platform.leg_lengths(q + h * e) - platform.leg_lengths(q - h * e)) / (2 * h) for e in np.eye(6)]
+        )
+        # central differences: O(h^2) truncation + O(eps/h) round-off, ~1e-10 here
+        assert np.abs(J - Jfd).max() / np.abs(J).max() < 1e-6
+
+
+def test_leg_jacobian_dot_matches_central_differences(workspace_states, platform):
+    h = 1e-6
+    for q, qd in zip(*workspace_states):
+        Jd = platform.leg_jacobian_dot(q, qd)
+        Jdfd = (platform.leg_jacobian(q + h * qd) - platform.leg_jacobian(q - h * qd)) / (2 * h)
+        assert np.abs(Jd - Jdfd).max() / np.abs(Jd).max() < 1e-6
+
+
+def test_batched_forms_equal_single_calls(platform, workspace_states):
+    q, qd = workspace_states
+    L, J = platform.kinematics.leg_lengths_and_jacobian(q)
+    for i in range(0, 200, 37):
+        np.testing.assert_array_equal(L[i], platform.leg_lengths(q[i]))
+        np.testing.assert_allclose(J[i], platform.leg_jacobian(q[i]), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(platform.leg_jacobian_dot(q, qd)[i], platform.leg_jacobian_dot(q[i], qd[i]),
+                                   atol=1e-14)
+
+
+def test_ujoint_angles_reproduce_the_leg_direction(platform, workspace_states):
+    kin = platform.kinematics
+    for q in workspace_states[0][:20]:
+        ang = kin.ujoint_angles(q)
+        s = kin.leg_state(q[None])
+        for k in range(6):
+            tx, ty = ang[k]
+            local = np.array([np.sin(ty), -np.sin(tx) * np.cos(ty), np.cos(tx) * np.cos(ty)])
+            np.testing.assert_allclose(kin.ujoint_frames[k] @ local, s.u[0, k], atol=1e-15)
+
+
+def test_inputs_are_never_mutated(platform):
+    q = platform.home_pose + 0.01
+    keep = q.copy()
+    platform.leg_lengths(q)
+    platform.forward_kinematics(platform.leg_lengths(q), guess=q)
+    np.testing.assert_array_equal(q, keep)
+
+
+# ------------------------------------------------------------------ bad input
+def test_pose_outside_stroke_names_the_leg_and_limits(platform):
+    q = platform.home_pose.copy()
+    q[2] += 0.35
+    with pytest.raises(sp.StrokeLimitError) as info:
+        platform.check_pose(q)
+    e = info.value
+    assert e.leg == 1 and e.length > e.upper == pytest.approx(1.62) and e.lower == pytest.approx(1.12)
+    assert isinstance(e, sp.WorkspaceError) and isinstance(e, ValueError)
+
+
+def test_lengths_outside_stroke_are_refused_by_forward_kinematics(platform):
+    lengths = np.full(6, 1.4)
+    lengths[3] = 1.0
+    with pytest.raises(sp.StrokeLimitError, match="leg 4"):
+        platform.forward_kinematics(lengths)
+
+
+def test_universal_joint_limit_names_leg_joint_and_angle():
+    g = sp.StewartGeometry(ujoint_limit=np.radians(10.0))
+    p = sp.StewartPlatform.from_geometry(g)
+    q = p.home_pose.copy()
+    q[0] = 0.3  # 300 mm surge: legs tilt by more than 10 deg, stroke is fine
+    p.kinematics.check_lengths(p.leg_lengths(q))
+    with pytest.raises(sp.JointLimitError) as info:
+        p.check_pose(q)
+    e = info.value
+    assert 1 <= e.leg <= 6 and "universal joint" in e.joint
+    assert abs(e.angle) > np.radians(10.0) and e.limit == pytest.approx(np.radians(10.0))
+
+
+def test_spherical_joint_limit():
+    g = sp.StewartGeometry(spherical_limit=np.radians(25.0))  # home legs lean 29 deg from the normal
+    p = sp.StewartPlatform.from_geometry(g)
+    with pytest.raises(sp.JointLimitError, match="spherical"):
+        p.check_pose(p.home_pose)
+
+
+def test_check_pose_raises_singularity_inside_joint_limits():
+    # widen the limits so that the torsional singularity at yaw = 90 deg lies inside them
+    g = sp.StewartGeometry(ujoint_limit=np.radians(80), spherical_limit=np.radians(85), stroke_min=1.0, stroke_max=2.0)
+    kin = sp.StewartPlatform.from_geometry(g).kinematics
+    q = np.array([0, 0, g.home_height, 0, 0, np.pi / 2])
+    with pytest.raises(sp.SingularityError) as info:
+        kin.check_pose(q)
+    assert info.value.condition_number > kin.condition_limit
+    assert isinstance(info.value, np.linalg.LinAlgError)
+
+
+def test_forward_kinematics_that_cannot_converge_says_so(platform):
+    # six lengths far from home: two Newton iterations cannot reach 1e-13 m
+    lengths = np.array([1.13, 1.61, 1.13, 1.61, 1.13, 1.61])
+    with pytest.raises(sp.ForwardKinematicsError) as info:
+        platform.kinematics.forward_kinematics(lengths, max_iterations=2)
+    assert info.value.iterations == 2 and info.value.residual > 1e-6
+    np.testing.assert_array_equal(info.value.lengths, lengths)
+    assert isinstance(info.value, RuntimeError)
+
+
+def test_forward_kinematics_through_a_singular_guess_fails_cleanly():
+    g = sp.StewartGeometry(ujoint_limit=np.radians(80), spherical_limit=np.radians(85), stroke_min=1.0, stroke_max=2.0)
+    kin = sp.StewartPlatform.from_geometry(g).kinematics
+    guess = np.array([0, 0, g.home_height, 0, 0, np.pi / 2])
+    with pytest.raises(sp.ForwardKinematicsError):
+        kin.forward_kinematics(kin.leg_lengths(guess) + 0.01, guess=guess)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_inputs_are_rejected(platform, bad):
+    q = platform.home_pose.copy()
+    q[4] = bad
+    for call in (platform.leg_lengths, platform.leg_jacobian, platform.check_pose):
+        with pytest.raises(sp.InputError, match="NaN or inf"):
+            call(q)
+    with pytest.raises(sp.InputError):
+        platform.forward_kinematics(np.where(np.arange(6) == 2, bad, 1.4))
+    with pytest.raises(sp.InputError):
+        platform.leg_jacobian_dot(platform.home_pose, q - platform.home_pose)
+
+
+def test_wrong_shapes_are_rejected(platform):
+    with pytest.raises(sp.InputError, match="shape"):
+        platform.leg_lengths(np.zeros(5))
+    with pytest.raises(sp.InputError, match="shape"):
+        platform.forward_kinematics(np.ones(7))
+    with pytest.raises(sp.InputError, match="cannot be read"):
+        platform.leg_lengths("home")
+
+
+finite = st.floats(min_value=-3.0, max_value=3.0, allow_nan=False)
+anything = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@settings(max_examples=300, deadline=None)
+@given(arrays(np.float64, 6, elements=st.one_of(finite, anything)))
+def test_property_pose_calls_return_finite_values_or_raise_the_package_error(platform, dq):
+    q = platform.home_pose + dq
+    try:
+        lengths = platform.leg_lengths(q)
+        J = platform.leg_jacobian(q)
+    except sp.StewartError:
+        return
+    assert np.all(np.isfinite(lengths)) and np.all(np.isfinite(J))
+    try:
+        platform.check_pose(q)
+    except sp.StewartError:
+        return
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, 6, elements=st.one_of(st.floats(0.9, 1.9), anything)))
+def test_property_forward_kinematics_returns_a_consistent_pose_or_raises(platform, lengths):
+    try:
+        q = platform.forward_kinematics(lengths)
+    except sp.StewartError:
+        return
+    assert np.all(np.isfinite(q))
+    np.testing.assert_allclose(platform.leg_lengths(q), lengths, atol=1e-12)

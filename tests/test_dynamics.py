@@ -1,0 +1,206 @@
+"""Exact closed-chain dynamics (Eq. 18-19): checked by identities, not by eye."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import stewart_pin as sp
+from stewart_pin.validation import constraint_dynamics
+
+
+def test_reduced_forward_dynamics_equals_pinocchio_constraint_dynamics(platform, workspace_states, rng):
+    worst = 0.0
+    for q, qd in zip(*workspace_states):
+        f = rng.normal(scale=3000.0, size=6) + 1000.0
+        qdd = platform.forward_dynamics(q, qd, f)
+        ts = platform.tree_state(q, qd)
+        ours = ts.S[0] @ qdd + ts.Sdot[0] @ qd  # tree accelerations implied by qdd
+        ref = constraint_dynamics(platform, q, qd, f)
+        worst = max(worst, float(np.abs(ours - ref).max() / np.abs(ref).max()))
+    # two exact methods, only round-off between them (measured ~1e-14)
+    assert worst < 1e-10
+
+
+def test_inverse_dynamics_inverts_forward_dynamics(platform, workspace_states, rng):
+    for q, qd in list(zip(*workspace_states))[:50]:
+        f = rng.normal(scale=3000.0, size=6)
+        np.testing.assert_allclose(platform.inverse_dynamics(q, qd, platform.forward_dynamics(q, qd, f)), f,
+                                   rtol=0, atol=1e-8)
+
+
+def test_task_space_terms_satisfy_eq18(platform, workspace_states, rng):
+    for q, qd in list(zip(*workspace_states))[:50]:
+        f = rng.normal(scale=3000.0, size=6)
+        qdd = platform.forward_dynamics(q, qd, f)
+        t = platform.task_space_dynamics(q, qd)
+        np.testing.assert_allclose(t.M @ qdd + t.C @ qd + t.G, t.J.T @ f, rtol=0, atol=1e-9 * np.abs(f).max())
+        np.testing.assert_allclose(t.J, platform.leg_jacobian(q), atol=1e-14)
+        np.testing.assert_allclose(t.Jdot, platform.leg_jacobian_dot(q, qd), atol=1e-13)
+
+
+def test_velocity_map_and_its_derivative_match_finite_differences(platform, workspace_states):
+    import pinocchio as pin
+
+    h = 1e-6
+    for q, qd in list(zip(*workspace_states))[:30]:
+        ts = platform.tree_state(q, qd)
+        v_fd = pin.difference(platform.model, platform.configuration(q - h * qd), platform.configuration(q + h * qd))
+        np.testing.assert_allclose(ts.Qd[0], v_fd / (2 * h), atol=1e-8)
+        Sd_fd = (platform.tree_state(q + h * qd).S[0] - platform.tree_state(q - h * qd).S[0]) / (2 * h)
+        assert np.abs(ts.Sdot[0] - Sd_fd).max() / np.abs(ts.Sdot[0]).max() < 1e-6
+
+
+def _mdot(fn, q, qd, h=1e-6):
+    return (fn(q + h * qd, qd).M - fn(q - h * qd, qd).M) / (2 * h)
+
+
+def test_mass_matrix_time_derivative_and_skew_symmetry(platform, workspace_states):
+    for q, qd in list(zip(*workspace_states))[:40]:
+        t = platform.task_space_dynamics(q, qd)
+        Md = _mdot(platform.task_space_dynamics, q, qd)
+        # Mdot = C + C^T is the same statement as skew(Mdot - 2C); finite-difference limited
+        np.testing.assert_allclose(Md, t.C + t.C.T, atol=1e-6 * np.abs(Md).max())
+        N = Md - 2 * t.C
+        assert np.abs(N + N.T).max() / np.abs(Md).max() < 1e-6
+        c = platform.cylinder_space_dynamics(q, qd)
+        Mcd = _mdot(platform.cylinder_space_dynamics, q, qd)
+        Nc = Mcd - 2 * c.C
+        assert np.abs(Nc + Nc.T).max() / np.abs(Mcd).max() < 1e-6
+
+
+def test_cylinder_space_terms_satisfy_eq19(platform, workspace_states, rng):
+    for q, qd in list(zip(*workspace_states))[:50]:
+        f = rng.normal(scale=3000.0, size=6)
+        qdd = platform.forward_dynamics(q, qd, f)
+        c = platform.cylinder_space_dynamics(q, qd)
+        ld = c.J @ qd
+        ldd = c.J @ qdd + platform.leg_jacobian_dot(q, qd) @ qd
+        np.testing.assert_allclose(c.M @ ldd + c.C @ ld + c.G, f, rtol=0, atol=1e-9 * np.abs(f).max())
+        np.testing.assert_allclose(c.Jinv @ c.J, np.eye(6), atol=1e-12)
+        # d(J^-1)/dt against central differences of J^-1 along the motion
+        h = 1e-6
+        fd = (np.linalg.inv(platform.leg_jacobian(q + h * qd)) - np.linalg.inv(platform.leg_jacobian(q - h * qd))) / (2 * h)
+        assert np.abs(c.Jinv_dot - fd).max() / np.abs(fd).max() < 1e-6
+
+
+def test_batched_dynamics_equal_single_calls(platform, workspace_states):
+    q, qd = workspace_states[0][:5], workspace_states[1][:5]
+    tb = platform.task_space_dynamics(q, qd)
+    cb = platform.cylinder_space_dynamics_batch(q, qd)
+    for i in range(5):
+        t = platform.task_space_dynamics(q[i], qd[i])
+        c = platform.cylinder_space_dynamics(q[i], qd[i])
+        np.testing.assert_array_equal(tb.M[i], t.M)
+        np.testing.assert_array_equal(cb.C[i], c.C)
+
+
+def _rk4(platform, q, qd, dt, steps, force=lambda q, qd: np.zeros(6)):
+    def f(x):
+        return np.concatenate([x[6:], platform.forward_dynamics(x[:6], x[6:], force(x[:6], x[6:]))])
+
+    x = np.concatenate([q, qd])
+    for _ in range(steps):
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x[:6], x[6:]
+
+
+@pytest.mark.slow
+def test_kinetic_energy_is_conserved_without_gravity_or_force(platform_no_gravity):
+    p = platform_no_gravity
+    q0 = p.home_pose + np.array([0.02, -0.01, 0.03, 0.02, -0.03, 0.05])
+    qd0 = np.array([0.05, -0.04, 0.06, 0.1, -0.08, 0.12])
+    e0 = p.kinetic_energy(q0, qd0)
+    np.testing.assert_allclose(e0, 0.5 * qd0 @ p.task_space_dynamics(q0, qd0).M @ qd0, rtol=1e-12)
+    q, qd = _rk4(p, q0, qd0, 1e-3, 3000)
+    # RK4 at 1 kHz on a slow free motion: truncation ~1e-14 per step; 1e-9 relative leaves margin
+    assert abs(p.kinetic_energy(q, qd) - e0) / e0 < 1e-9
+
+
+@pytest.mark.slow
+def test_energy_drift_with_gravity_and_spring_legs_converges_at_fourth_order(platform):
+    k = 2.0e5  # [N/m] conservative springs on the legs, rest length = home leg length
+    l0 = platform.leg_lengths(platform.home_pose)
+
+    def spring(q, qd):
+        return -k * (platform.leg_lengths(q) - l0)
+
+    def energy(q, qd):
+        dl = platform.leg_lengths(q) - l0
+        return platform.kinetic_energy(q, qd) + platform.potential_energy(q) + 0.5 * k * dl @ dl
+
+    q0 = platform.home_pose + np.array([0.01, 0.0, 0.02, 0.0, 0.02, 0.0])
+    qd0 = np.zeros(6)
+    e0 = energy(q0, qd0)
+    drifts = []
+    for dt in (4e-3, 2e-3, 1e-3):
+        q, qd = _rk4(platform, q0, qd0, dt, int(round(0.5 / dt)), spring)
+        drifts.append(abs(energy(q, qd) - e0))
+    orders = np.log2(np.array(drifts[:-1]) / np.array(drifts[1:]))
+    # RK4's energy error scales as dt^4 (order 4 +- 0.5 allows for the asymptotic regime)
+    assert np.all(orders > 3.5), (drifts, orders)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=12, max_size=12))
+def test_property_inertia_matrices_are_symmetric_positive_definite(platform, x):
+    x = np.array(x)
+    q = platform.home_pose + x[:6] * np.array([0.15, 0.15, 0.15, 0.25, 0.25, 0.25])
+    if not platform.kinematics.workspace_mask(q):
+        return
+    qd = x[6:]
+    t = platform.task_space_dynamics(q, qd)
+    c = platform.cylinder_space_dynamics(q, qd)
+    MT = sp.HydraulicActuator().total_dynamics(c).M_T
+    for M in (t.M, c.M, MT):
+        np.testing.assert_allclose(M, M.T, rtol=0, atol=1e-10 * np.abs(M).max())
+        assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 0
+
+
+def test_cylinder_space_raises_near_a_singular_pose():
+    g = sp.StewartGeometry(ujoint_limit=np.radians(80), spherical_limit=np.radians(85), stroke_min=1.0, stroke_max=2.0)
+    p = sp.StewartPlatform.from_geometry(g)
+    for yaw_deg in (90.0, 90.0 + 1e-6):
+        q = np.array([0, 0, g.home_height, 0, 0, np.radians(yaw_deg)])
+        with pytest.raises(sp.SingularityError) as info:
+            p.cylinder_space_dynamics(q, np.zeros(6))
+        assert info.value.condition_number > p.kinematics.condition_limit
+    # task space stays defined there: it is the leg-space inverse that breaks down
+    assert np.all(np.isfinite(p.task_space_dynamics(q, np.zeros(6)).M))
+
+
+@pytest.mark.parametrize("payload", [0.0, 250.0, 350.0])
+def test_payload_changes_heave_inertia_by_the_rigid_body_formula(payload):
+    g = sp.StewartGeometry(payload_mass=payload)
+    p = sp.StewartPlatform.from_geometry(g)
+    q = p.home_pose
+    M = p.task_space_dynamics(q, np.zeros(6)).M
+    # pure heave: the platform and payload move with z; each leg's bodies move as its
+    # joints do, so M_zz = m_platform + m_payload + sum over legs of e_z^T S_leg^T M_leg S_leg e_z
+    ts = p.tree_state(q)
+    S = ts.S[0]
+    import pinocchio as pin
+
+    Mt = pin.crba(p.model, p.model.createData(), ts.Q[0])
+    leg_rows = p._rows_leg.ravel()
+    legs = S[leg_rows][:, 2] @ Mt[np.ix_(leg_rows, leg_rows)] @ S[leg_rows][:, 2]
+    assert M[2, 2] == pytest.approx(g.platform_mass + payload + legs, rel=1e-12)
+    base = sp.StewartPlatform.from_geometry(g.replace(payload_mass=0.0)).task_space_dynamics(q, np.zeros(6)).M
+    assert M[2, 2] - base[2, 2] == pytest.approx(payload, rel=1e-12, abs=1e-9)
+    # the legs add between their rod mass and their full mass, seen through the legs' direction
+    assert 6 * 8.0 * 0.5 < legs < 6 * 23.5
+
+
+def test_bad_inputs_to_dynamics(platform):
+    with pytest.raises(sp.InputError, match="qd"):
+        platform.cylinder_space_dynamics(platform.home_pose, [0, 0, np.nan, 0, 0, 0])
+    with pytest.raises(sp.InputError, match="shape"):
+        platform.forward_dynamics(platform.home_pose, np.zeros(5), np.zeros(6))
+    with pytest.raises(sp.InputError, match="f"):
+        platform.forward_dynamics(platform.home_pose, np.zeros(6), [np.inf] * 6)

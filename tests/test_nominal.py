@@ -1,0 +1,128 @@
+"""Actuator (Eq. 20-21), nominal model and the perturbation decomposition (Eq. 22)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import stewart_pin as sp
+from stewart_pin.nominal import decompose_perturbation, perturbation_from_input
+
+
+@pytest.fixture(scope="module")
+def actuator():
+    return sp.HydraulicActuator()
+
+
+@pytest.fixture(scope="module")
+def nominal(platform, actuator):
+    return sp.NominalModel.analytic(
+        actuator.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6))), actuator
+    )
+
+
+def test_analytic_nominal_is_the_home_diagonal(platform, actuator, nominal):
+    c = platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6))
+    np.testing.assert_allclose(nominal.M_TL, np.diag(c.M) + 5.0, rtol=1e-14)
+    np.testing.assert_allclose(nominal.C_TL, 4000.0 + 500.0)  # C~ = 0 at rest
+    assert nominal.source == "analytic"
+    a, b = nominal.acceleration_form()
+    np.testing.assert_allclose(b, 2000.0 / nominal.M_TL)
+
+
+def _simulate_linear_plant(platform, actuator, duration=0.5, dt=1e-3, wrench=None):
+    """RK4 of Eq. 21 in pose coordinates with a fixed open-loop command; returns samples."""
+    t_samples, out = [], []
+
+    def u_of(t):
+        return 0.6 + 0.3 * np.sin(2 * np.pi * np.array([0.7, 1.1, 1.3, 0.9, 1.7, 0.5]) * t)
+
+    def accel(t, q, qd):
+        c = platform.cylinder_space_dynamics(q, qd)
+        total = actuator.total_dynamics(c)
+        ld = c.J @ qd
+        dist = None if wrench is None else c.Jinv.T @ wrench
+        ldd = total.leg_acceleration(actuator, u_of(t), ld, dist)
+        # ldd = J qdd + Jdot qd
+        return c.Jinv @ (ldd - platform.leg_jacobian_dot(q, qd) @ qd), (c, total, ld, ldd)
+
+    q, qd, t = platform.home_pose.copy(), np.zeros(6), 0.0
+    for _ in range(int(round(duration / dt))):
+        qdd, info = accel(t, q, qd)
+        out.append((u_of(t), *info))
+        t_samples.append(t)
+
+        def f(tt, x):
+            return np.concatenate([x[6:], accel(tt, x[:6], x[6:])[0]])
+
+        x = np.concatenate([q, qd])
+        k1 = f(t, x)
+        k2 = f(t + dt / 2, x + dt / 2 * k1)
+        k3 = f(t + dt / 2, x + dt / 2 * k2)
+        k4 = f(t + dt, x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        q, qd, t = x[:6], x[6:], t + dt
+    return out
+
+
+def test_eq19_and_eq22_identities_hold_along_a_simulated_trajectory(platform, actuator, nominal):
+    wrench = np.array([50.0, -30.0, 100.0, 10.0, -5.0, 8.0])
+    samples = _simulate_linear_plant(platform, actuator, wrench=wrench)
+    worst19 = worst22 = 0.0
+    for u, c, total, ld, ldd in samples:
+        # Eq. 19: the rigid-body part alone gives the leg forces f = K_sv u - M_A ldd - C_A ld - friction
+        f = actuator.force(u) - actuator.M_A * ldd - actuator.C_A * ld - actuator.friction(ld)
+        lhs = c.M @ ldd + c.C @ ld + c.G - c.Jinv.T @ wrench
+        worst19 = max(worst19, float(np.abs(lhs - f).max() / np.abs(f).max()))
+        d = decompose_perturbation(total, actuator, nominal, u, ld, ldd, wrench)
+        psi = perturbation_from_input(nominal, actuator.saturate(u), ld, ldd)
+        worst22 = max(worst22, float(np.abs(d.total - psi).max() / np.abs(psi).max()))
+    # both are exact rearrangements of the same equations: round-off only
+    assert worst19 < 1e-9 and worst22 < 1e-9
+    # and the trajectory moved: the check is not on a resting platform
+    assert max(np.abs(s[3]).max() for s in samples) > 1e-3
+
+
+def test_decomposition_parts_are_what_they_say(platform, actuator, nominal):
+    q = platform.home_pose
+    c = platform.cylinder_space_dynamics(q, np.zeros(6))
+    total = actuator.total_dynamics(c)
+    d = decompose_perturbation(total, actuator, nominal, np.zeros(6), np.zeros(6), np.zeros(6))
+    # at rest at home only gravity is left, and it carries the static load
+    np.testing.assert_allclose(d.total, c.G)
+    assert np.all(c.G > 0)
+    # virtual work: J^T G~ = G_P = dV/dq; its heave component is dV/dz (central differences)
+    h = 1e-5
+    e = np.eye(6)[2]
+    dVdz = (platform.potential_energy(q + h * e) - platform.potential_energy(q - h * e)) / (2 * h)
+    heave = np.sum(c.G * platform.leg_jacobian(q)[:, 2])
+    assert heave == pytest.approx(dVdz, rel=1e-8)
+    # platform and payload hang fully on the legs, the legs' own weight partly on the base joints
+    assert 400.0 * 9.81 < heave < 541.0 * 9.81
+    for part in ("inertia", "coupling", "coriolis", "friction", "disturbance", "gain"):
+        np.testing.assert_array_equal(getattr(d, part), 0.0)
+    np.testing.assert_allclose(d.acceleration(nominal), -c.G / nominal.M_TL)
+
+
+def test_gain_mismatch_part(platform, actuator, nominal):
+    wrong = sp.NominalModel(nominal.M_TL, nominal.C_TL, 1.2 * np.asarray(actuator.K_sv))
+    c = platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6))
+    u = np.full(6, 20.0)  # beyond saturation
+    d = decompose_perturbation(actuator.total_dynamics(c), actuator, wrong, u, np.zeros(6), np.zeros(6))
+    np.testing.assert_allclose(d.gain, 0.2 * 2000.0 * 10.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"K_sv": 0.0}, "K_sv"), ({"M_A": -1.0}, "M_A"), ({"u_max": float("nan")}, "u_max"), ({"C_A": [1.0] * 5}, "")],
+)
+def test_actuator_validation(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        sp.HydraulicActuator(**kwargs)
+
+
+def test_nominal_validation():
+    with pytest.raises(ValueError, match="M_TL"):
+        sp.NominalModel(M_TL=-1.0, C_TL=1.0, K_sv=1.0)
+    with pytest.raises(ValueError, match="K_sv"):
+        sp.NominalModel(M_TL=1.0, C_TL=1.0, K_sv=[1.0, 2.0, 3.0, 4.0, 5.0, np.nan])

@@ -33,7 +33,10 @@ __all__ = ["HydraulicActuator", "TotalDynamics"]
 
 
 def _per_leg(value: float | np.ndarray | tuple[float, ...], name: str, minimum: float, strict: bool) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"HydraulicActuator.{name} = {value!r}: must be a number or six numbers") from exc
     bad = ~np.isfinite(arr) | ((arr <= minimum) if strict else (arr < minimum))
     if np.any(bad):
         rel = ">" if strict else ">="

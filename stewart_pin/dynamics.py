@@ -245,11 +245,11 @@ class ClosedChainDynamics:
         Returns:
             ``M``, ``C``, ``G``, ``J``, ``Jdot`` (with a leading N axis for a batch).
         """
-        qq, vv, single = self._state_args(q, qd)
-        assert vv is not None
-        if single:
-            self._one_state(qq[0], vv[0])
+        if np.ndim(q) == 1:
+            self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
             return self._task_terms()
+        qq, vv, _ = self._state_args(q, qd)
+        assert vv is not None
         N = qq.shape[0]
         M = np.empty((N, 6, 6))
         C = np.empty((N, 6, 6))

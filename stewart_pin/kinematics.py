@@ -20,8 +20,10 @@ accepts a batch: arrays of shape ``(N, 6)`` for ``N`` poses.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from .errors import (
@@ -35,6 +37,47 @@ from .errors import (
 from .rotations import cross, rpy_rate_map, rpy_rate_map_dot, rpy_to_matrix
 
 __all__ = ["StewartKinematics", "LegState"]
+
+
+@numba.njit(cache=True, nogil=True)
+def _one_pose_kernel(
+    q: np.ndarray, b: np.ndarray, a: np.ndarray, want_J: bool, lengths: np.ndarray, J: np.ndarray
+) -> bool:  # pragma: no cover - compiled
+    """Leg lengths and (if ``want_J``) the leg Jacobian of one pose; ``False`` if ``q`` is not finite or beyond 1e6.
+
+    The same closed form as :meth:`StewartKinematics.leg_state` and
+    :meth:`StewartKinematics.jacobian_from_state`, without numpy's per-call
+    overhead on 3-vectors (a single pose is the hot path of simulations).
+    """
+    for i in range(6):
+        if not (math.isfinite(q[i]) and abs(q[i]) <= 1e6):
+            return False
+    cr, sr = math.cos(q[3]), math.sin(q[3])
+    cp, sp = math.cos(q[4]), math.sin(q[4])
+    cy, sy = math.cos(q[5]), math.sin(q[5])
+    R00, R01, R02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R10, R11, R12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R20, R21, R22 = -sp, cp * sr, cp * cr
+    for k in range(6):
+        r0 = R00 * a[k, 0] + R01 * a[k, 1] + R02 * a[k, 2]
+        r1 = R10 * a[k, 0] + R11 * a[k, 1] + R12 * a[k, 2]
+        r2 = R20 * a[k, 0] + R21 * a[k, 1] + R22 * a[k, 2]
+        d0 = q[0] + r0 - b[k, 0]
+        d1 = q[1] + r1 - b[k, 1]
+        d2 = q[2] + r2 - b[k, 2]
+        ln = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        lengths[k] = ln
+        if want_J:
+            u0, u1, u2 = d0 / ln, d1 / ln, d2 / ln
+            m0 = r1 * u2 - r2 * u1
+            m1 = r2 * u0 - r0 * u2
+            m2 = r0 * u1 - r1 * u0
+            J[k, 0], J[k, 1], J[k, 2] = u0, u1, u2
+            # (R a x u)^T E with E = [[cy cp, -sy, 0], [sy cp, cy, 0], [-sp, 0, 1]]
+            J[k, 3] = m0 * cy * cp + m1 * sy * cp - m2 * sp
+            J[k, 4] = -m0 * sy + m1 * cy
+            J[k, 5] = m2
+    return True
 
 
 @dataclass(frozen=True)
@@ -177,9 +220,10 @@ class StewartKinematics:
         Returns:
             Leg lengths [m], shape (6,) or (N, 6).
         """
+        if _is_pose(q):
+            return self._one_pose(q, False)[0]
         qq, single = self._poses(q)
-        lengths = self.leg_state(qq).lengths
-        return lengths[0] if single else lengths
+        return self.leg_state(qq).lengths
 
     def leg_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Leg Jacobian ``J = dl/dq`` (``ld = J qd``).
@@ -190,16 +234,26 @@ class StewartKinematics:
         Returns:
             ``J``, shape (6, 6) or (N, 6, 6).
         """
-        qq, single = self._poses(q)
-        J = self.jacobian_from_state(self.leg_state(qq))
-        return J[0] if single else J
+        if _is_pose(q):
+            return self._one_pose(q, True)[1]
+        qq, _ = self._poses(q)
+        return self.jacobian_from_state(self.leg_state(qq))
 
     def leg_lengths_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Leg lengths and Jacobian in one pass (shapes as the two calls)."""
-        qq, single = self._poses(q)
+        if _is_pose(q):
+            return self._one_pose(q, True)
+        qq, _ = self._poses(q)
         s = self.leg_state(qq)
-        J = self.jacobian_from_state(s)
-        return (s.lengths[0], J[0]) if single else (s.lengths, J)
+        return s.lengths, self.jacobian_from_state(s)
+
+    def _one_pose(self, q: np.ndarray, want_J: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Compiled single-pose path; falls back to the checked path for a clear error."""
+        lengths = np.empty(6)
+        J = np.empty((6, 6))
+        if not _one_pose_kernel(q, self.base_joints, self.platform_joints, want_J, lengths, J):
+            self._poses(q)  # raises the package's InputError
+        return lengths, J
 
     def leg_jacobian_dot(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Time derivative of the leg Jacobian, ``Jdot = dJ/dt`` along ``qd``.
@@ -376,3 +430,8 @@ class StewartKinematics:
         dz = (a - b)[:, 2]
         h = float(np.mean(np.sqrt(np.maximum(length**2 - horiz**2, 1e-6)) - dz))
         return np.array([0.0, 0.0, h, 0.0, 0.0, 0.0])
+
+
+def _is_pose(q: object) -> bool:
+    """Whether ``q`` is already a contiguous float64 array of shape (6,) (the fast path)."""
+    return type(q) is np.ndarray and q.shape == (6,) and q.dtype == np.float64

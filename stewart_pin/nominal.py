@@ -31,7 +31,10 @@ __all__ = ["NominalModel", "PerturbationDecomposition", "decompose_perturbation"
 
 
 def _positive6(value: np.ndarray | float, name: str) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"NominalModel.{name} = {value!r}: must be a number or six numbers") from exc
     if not np.all(np.isfinite(arr) & (arr > 0)):
         raise ValueError(f"NominalModel.{name} = {value!r}: every leg's value must be finite and > 0")
     arr.setflags(write=False)

@@ -61,7 +61,7 @@ def test_batched_forms_equal_single_calls(platform, workspace_states):
     q, qd = workspace_states
     L, J = platform.kinematics.leg_lengths_and_jacobian(q)
     for i in range(0, 200, 37):
-        np.testing.assert_array_equal(L[i], platform.leg_lengths(q[i]))
+        np.testing.assert_allclose(L[i], platform.leg_lengths(q[i]), rtol=0, atol=1e-15)  # compiled vs numpy
         np.testing.assert_allclose(J[i], platform.leg_jacobian(q[i]), rtol=0, atol=1e-15)
         np.testing.assert_allclose(platform.leg_jacobian_dot(q, qd)[i], platform.leg_jacobian_dot(q[i], qd[i]),
                                    atol=1e-14)

@@ -114,7 +114,7 @@ def test_gain_mismatch_part(platform, actuator, nominal):
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"K_sv": 0.0}, "K_sv"), ({"M_A": -1.0}, "M_A"), ({"u_max": float("nan")}, "u_max"), ({"C_A": [1.0] * 5}, "")],
+    [({"K_sv": 0.0}, "K_sv"), ({"M_A": -1.0}, "M_A"), ({"u_max": float("nan")}, "u_max"), ({"C_A": [1.0] * 5}, "C_A")],
 )
 def test_actuator_validation(kwargs, field):
     with pytest.raises(ValueError, match=field):

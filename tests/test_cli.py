@@ -1,0 +1,46 @@
+"""The command line, run as a user would (console script in a subprocess) and in-process."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from stewart_pin.analysis.cli import main
+
+
+def _exe() -> list[str]:
+    exe = shutil.which("stewart-pin")
+    return [exe] if exe else [sys.executable, "-m", "stewart_pin.analysis.cli"]
+
+
+def test_info_console_script_prints_the_model_summary(tmp_path):
+    out = subprocess.run([*_exe(), "info", "--json", str(tmp_path / "info.json")], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "moving mass            541.0 kg" in out.stdout
+    assert "1.3714" in out.stdout
+    data = json.loads((tmp_path / "info.json").read_text())
+    assert data["total_moving_mass_kg"] == pytest.approx(541.0)
+    assert data["single_axis_reach"]["z"][1] > 0.2  # a motion simulator heaves by more than 200 mm
+
+
+def test_decompose_reports_every_identity_and_passes(tmp_path, capsys):
+    path = tmp_path / "dec.json"
+    assert main(["decompose", "--samples", "5", "--json", str(path)]) == 0
+    data = json.loads(path.read_text())
+    assert len(data["identities"]) == 7 and all(c["passed"] for c in data["identities"])
+    budget = data["perturbation_budget"]
+    # gravity dominates the perturbation of a platform carrying 400 kg; every part is reported
+    assert budget["gravity"] > budget["coriolis"] and set(budget) >= {"inertia", "coupling", "friction", "total"}
+    assert "FAIL" not in capsys.readouterr().out
+
+
+def test_bad_urdf_gives_a_clear_error_and_exit_status(tmp_path, capsys):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot>")
+    assert main(["--urdf", str(bad), "info"]) == 2
+    assert "not well-formed XML" in capsys.readouterr().err

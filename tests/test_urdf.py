@@ -121,3 +121,19 @@ def test_yourdfpy_validates_the_tree():
     u = yourdfpy.URDF.load(io.StringIO(_reference_text()), build_scene_graph=False, load_meshes=False)
     assert u.validate()
     assert len(u.robot.links) == 1 + 1 + 18 + 2  # world, base, legs, platform, payload
+
+
+def _example_robot_data_urdf(relative: str) -> Path:
+    from importlib.metadata import distribution
+
+    root = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")))
+    return root / relative
+
+
+def test_a_real_serial_robot_urdf_is_refused_with_a_clear_reason():
+    # example-robot-data ships real robot descriptions: a UR5 is well-formed and safe, but no 6-UPS platform
+    path = _example_robot_data_urdf("ur_description/urdf/ur5_robot.urdf")
+    assert path.is_file()
+    with pytest.raises(sp.URDFError, match="six spherical loop closures, found 0") as info:
+        sp.StewartPlatform.from_urdf(path)
+    assert info.value.file == str(path)

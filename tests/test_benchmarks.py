@@ -1,0 +1,19 @@
+"""The benchmark scripts run (quick mode): timing figures live there, never in tests."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+@pytest.mark.parametrize("script", ["bench_kinematics.py", "bench_dynamics.py"])
+def test_benchmark_runs_in_quick_mode(script):
+    out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert "ratio" in out.stdout

@@ -1,0 +1,71 @@
+"""The built wheel: import names, packaged data, and python-control left alone."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_control_guard_refuses_the_bare_name():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("control", REPO / "control" / "__init__.py")
+    module = importlib.util.module_from_spec(spec)
+    with pytest.raises(ImportError, match="stewart_pin.control"):
+        spec.loader.exec_module(module)
+
+
+def test_importing_control_does_not_load_pinocchio():
+    code = "import sys, stewart_pin.control; print('pinocchio' in sys.modules, 'numba' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd="/", timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "False"]
+
+
+@pytest.mark.slow
+def test_wheel_in_a_fresh_venv(tmp_path):
+    dist = tmp_path / "dist"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(REPO)],
+                   check=True, timeout=600)
+    (wheel,) = dist.glob("stewart_pin-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
+    assert tops == {"stewart_pin"}, f"the wheel installs top-level {tops}"
+    assert "stewart_pin/control/__init__.py" in names and "stewart_pin/analysis/cli.py" in names
+    assert "stewart_pin/urdf/stewart_platform.urdf" in names and "stewart_pin/py.typed" in names
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    py = venv / "bin" / "python"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True, env=env, timeout=600)
+    probe = (
+        "import importlib.util, stewart_pin.control, stewart_pin;"
+        "print(stewart_pin.control.__name__);"
+        "s = importlib.util.find_spec('control');"
+        "print('none' if s is None else s.origin)"
+    )
+    out = subprocess.run([str(py), "-c", probe], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    name, origin = out.stdout.split()
+    assert name == "stewart_pin.control" and origin == "none"  # the bare name resolves to nothing of ours
+
+    # with python-control installed beside it, `control` is python-control's, untouched
+    got = subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "control"], env=env, timeout=600,
+                         capture_output=True, text=True)
+    if got.returncode != 0:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"could not install python-control in CI: {got.stderr[-500:]}")
+        pytest.skip("python-control could not be installed here (no package index)")
+    out = subprocess.run([str(py), "-c", probe], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    name, origin = out.stdout.split()
+    text = Path(origin).read_text()
+    assert "stewart_pin" not in text and "python-control" in text.lower()

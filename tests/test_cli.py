@@ -44,3 +44,15 @@ def test_bad_urdf_gives_a_clear_error_and_exit_status(tmp_path, capsys):
     bad.write_text("<robot>")
     assert main(["--urdf", str(bad), "info"]) == 2
     assert "not well-formed XML" in capsys.readouterr().err
+
+
+def test_readme_python_usage_runs(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    env: dict = {}
+    exec(compile(block, "README.md", "exec"), env)
+    assert (tmp_path / "my_platform.urdf").is_file()
+    assert abs(env["q_back"] - env["q"]).max() < 1e-10

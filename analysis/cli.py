@@ -104,8 +104,10 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     for c in checks:
         flag = "ok  " if c.passed else "FAIL"
         print(f"  {flag} {c.name:<58} worst {c.worst:9.2e}  tol {c.tolerance:.0e} ({c.reason})")
-    print("perturbation parts over the standard motion, RMS relative to the nominal force "
-          f"(RMS {budget['nominal_rms_N']:.1f} N):")
+    print(
+        "perturbation parts over the standard motion, RMS relative to the nominal force "
+        f"(RMS {budget['nominal_rms_N']:.1f} N):"
+    )
     for k, v in budget.items():
         if k != "nominal_rms_N":
             print(f"  {k:<12} {v:8.3f}")

@@ -59,11 +59,18 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     print(f"  floor (the five kernels Eq. 19 needs)          {floor * 1e6:8.2f} us")
     print(f"  task_space_dynamics                            {task * 1e6:8.2f} us")
     print(f"  cylinder_space_dynamics                        {cyl * 1e6:8.2f} us   ratio to floor {cyl / floor:.2f}")
-    print(f"  forward_dynamics                               {fwd * 1e6:8.2f} us   ratio to crba+rnea {fwd / fd_floor:.2f}")
+    print(
+        f"  forward_dynamics                               {fwd * 1e6:8.2f} us   ratio to crba+rnea {fwd / fd_floor:.2f}"
+    )
     print(f"  inverse_dynamics                               {inv * 1e6:8.2f} us")
     print(f"  cylinder_space_dynamics_batch per state (N={batch}) {bat * 1e6:8.2f} us")
-    return {"floor_us": floor * 1e6, "cylinder_us": cyl * 1e6, "ratio": cyl / floor, "forward_us": fwd * 1e6,
-            "batch_per_state_us": bat * 1e6}
+    return {
+        "floor_us": floor * 1e6,
+        "cylinder_us": cyl * 1e6,
+        "ratio": cyl / floor,
+        "forward_us": fwd * 1e6,
+        "batch_per_state_us": bat * 1e6,
+    }
 
 
 if __name__ == "__main__":

@@ -62,6 +62,7 @@ class HydraulicActuator:
         coulomb_friction: Seal Coulomb friction amplitude [N].
         coulomb_velocity: Velocity scale of the smooth Coulomb term ``tanh(ld / v_s)`` [m/s].
         u_max: Valve command saturation [V].
+
     """
 
     M_A: np.ndarray | float = 5.0
@@ -115,6 +116,7 @@ class TotalDynamics:
         C_T: ``C~ + C_A`` [kg/s], shape (6, 6).
         G_T: ``G~`` [N], shape (6,).
         cylinder: The rigid-body terms it was built from.
+
     """
 
     M_T: np.ndarray
@@ -132,6 +134,7 @@ class TotalDynamics:
             u: Valve command [V], shape (6,).
             ld: Leg velocities [m/s], shape (6,).
             disturbance: Leg-space disturbance force ``J^-T w`` [N], shape (6,), or ``None``.
+
         """
         u = as_finite_array(u, "u", (6,))
         ld = as_finite_array(ld, "ld", (6,))

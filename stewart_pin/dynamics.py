@@ -45,6 +45,7 @@ class TreeState:
         S: ``dQd/dqd``, shape (N, nv, 6).
         Sdot: ``dS/dt`` (``None`` when no velocity was given), shape (N, nv, 6).
         Qd: Tree velocities ``S qd`` (``None`` without velocity), shape (N, nv).
+
     """
 
     Q: np.ndarray
@@ -63,6 +64,7 @@ class TaskSpaceDynamics:
         G: Gravity vector ``G_P`` [N, N m], shape (6,).
         J: Leg Jacobian ``dl/dq``, shape (6, 6).
         Jdot: ``dJ/dt``, shape (6, 6).
+
     """
 
     M: np.ndarray
@@ -84,6 +86,7 @@ class CylinderSpaceDynamics:
         Jinv: ``J^-1``, shape (6, 6).
         Jinv_dot: ``d(J^-1)/dt = -J^-1 Jdot J^-1``, shape (6, 6).
         condition_number: 1-norm condition number of ``J``.
+
     """
 
     M: np.ndarray
@@ -104,6 +107,7 @@ class ClosedChainDynamics:
         model: Pinocchio model of the open tree.
         kinematics: Closed-form kinematics of the same mechanism.
         description: Checked URDF description (joint names of each leg).
+
     """
 
     def __init__(self, model: pin.Model, kinematics: StewartKinematics, description: URDFDescription) -> None:
@@ -113,7 +117,9 @@ class ClosedChainDynamics:
         self.kinematics = kinematics
         nv = model.nv
         if model.nq != nv + 1 or nv != 24:
-            raise InputError("model", f"expected nq 25, nv 24 for six 3-dof legs and a free flyer, got {model.nq}, {nv}")
+            raise InputError(
+                "model", f"expected nq 25, nv 24 for six 3-dof legs and a free flyer, got {model.nq}, {nv}"
+            )
         jid = model.getJointId
         fj = jid(description.platform_joint)
         self._platform_jid = fj
@@ -199,6 +205,7 @@ class ClosedChainDynamics:
 
         Returns:
             A :class:`TreeState` with a leading batch axis (N = 1 for one pose).
+
         """
         qq, vv, _ = self._state_args(q, qd)
         return self._tree(qq, vv)
@@ -244,6 +251,7 @@ class ClosedChainDynamics:
 
         Returns:
             ``M``, ``C``, ``G``, ``J``, ``Jdot`` (with a leading N axis for a batch).
+
         """
         if np.ndim(q) == 1:
             self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
@@ -272,6 +280,7 @@ class ClosedChainDynamics:
         Raises:
             SingularityError: ``J`` is singular or its condition number exceeds
                 ``kinematics.condition_limit``.
+
         """
         self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
         return self._cylinder_terms()
@@ -281,6 +290,7 @@ class ClosedChainDynamics:
 
         Raises:
             SingularityError: At the first state whose ``J`` is too ill-conditioned.
+
         """
         qq, vv, _ = self._state_args(q, qd)
         assert vv is not None
@@ -308,6 +318,7 @@ class ClosedChainDynamics:
 
         Returns:
             ``qdd`` [m/s^2, rad/s^2], shape (6,).
+
         """
         q = _vector6(q, "q")
         qd = _vector6(qd, "qd")
@@ -333,6 +344,7 @@ class ClosedChainDynamics:
 
         Raises:
             SingularityError: ``J`` is singular.
+
         """
         q = as_finite_array(q, "q", (6,))
         qd = as_finite_array(qd, "qd", (6,))

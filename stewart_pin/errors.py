@@ -24,6 +24,7 @@ class InputError(StewartError, ValueError):
     Attributes:
         name: Name of the offending argument.
         problem: What is wrong with it.
+
     """
 
     def __init__(self, name: str, problem: str) -> None:
@@ -44,6 +45,7 @@ class StrokeLimitError(WorkspaceError):
         length: The leg length that was asked for [m].
         lower: Shortest admissible length [m].
         upper: Longest admissible length [m].
+
     """
 
     def __init__(self, leg: int, length: float, lower: float, upper: float) -> None:
@@ -51,10 +53,7 @@ class StrokeLimitError(WorkspaceError):
         self.length = length
         self.lower = lower
         self.upper = upper
-        super().__init__(
-            f"leg {leg}: length {length:.6g} m is outside the stroke "
-            f"[{lower:.6g}, {upper:.6g}] m"
-        )
+        super().__init__(f"leg {leg}: length {length:.6g} m is outside the stroke [{lower:.6g}, {upper:.6g}] m")
 
 
 class JointLimitError(WorkspaceError):
@@ -65,6 +64,7 @@ class JointLimitError(WorkspaceError):
         joint: Name of the joint.
         angle: The angle reached [rad].
         limit: The largest admissible magnitude [rad].
+
     """
 
     def __init__(self, leg: int, joint: str, angle: float, limit: float) -> None:
@@ -73,8 +73,7 @@ class JointLimitError(WorkspaceError):
         self.angle = angle
         self.limit = limit
         super().__init__(
-            f"leg {leg}: {joint} angle {np.degrees(angle):.4g} deg exceeds the "
-            f"limit of {np.degrees(limit):.4g} deg"
+            f"leg {leg}: {joint} angle {np.degrees(angle):.4g} deg exceeds the limit of {np.degrees(limit):.4g} deg"
         )
 
 
@@ -85,6 +84,7 @@ class SingularityError(StewartError, np.linalg.LinAlgError):
         condition_number: Estimated condition number of the matrix.
         limit: The largest condition number accepted.
         what: Which matrix.
+
     """
 
     def __init__(self, condition_number: float, limit: float, what: str = "leg Jacobian J") -> None:
@@ -92,8 +92,7 @@ class SingularityError(StewartError, np.linalg.LinAlgError):
         self.limit = limit
         self.what = what
         super().__init__(
-            f"{what} is singular or nearly so: condition number {condition_number:.3e} "
-            f"exceeds {limit:.3e}"
+            f"{what} is singular or nearly so: condition number {condition_number:.3e} exceeds {limit:.3e}"
         )
 
 
@@ -104,6 +103,7 @@ class ForwardKinematicsError(StewartError, RuntimeError):
         residual: Largest leg-length residual at the last iterate [m].
         iterations: Number of iterations performed.
         lengths: The leg lengths that were asked for [m], shape (6,).
+
     """
 
     def __init__(self, residual: float, iterations: int, lengths: np.ndarray, reason: str = "") -> None:
@@ -124,6 +124,7 @@ class URDFError(StewartError, ValueError):
         file: Path of the file (or ``"<string>"``).
         element: The element concerned (tag and name), or ``""``.
         problem: What is missing or wrong.
+
     """
 
     def __init__(self, file: str, element: str, problem: str) -> None:
@@ -149,6 +150,7 @@ class SimulationError(StewartError, RuntimeError):
         time: Simulation time at which it stopped [s].
         state: The last finite state, or ``None``.
         partial: Whatever the simulator computed up to the failure.
+
     """
 
     def __init__(self, message: str, time: float, state: Any = None, partial: Any = None) -> None:
@@ -172,6 +174,7 @@ def as_finite_array(value: Any, name: str, shape: tuple[int, ...] | None = None)
 
     Raises:
         InputError: On wrong shape, non-numeric or non-finite values.
+
     """
     try:
         arr = np.asarray(value, dtype=float)

@@ -64,6 +64,7 @@ class StewartGeometry:
         rod_length: Length of a rod, measured back from the spherical joint [m].
         rod_radius: Radius of a rod [m].
         base_plate_radius: Radius of the (fixed) base plate, visual only [m].
+
     """
 
     base_radius: float = 1.0
@@ -154,9 +155,7 @@ class StewartGeometry:
     def platform_joints(self) -> np.ndarray:
         """Spherical-joint centres ``a_i`` in the platform frame [m], shape (6, 3)."""
         ang = self.platform_joint_angles()
-        return np.column_stack(
-            [self.platform_radius * np.cos(ang), self.platform_radius * np.sin(ang), np.zeros(6)]
-        )
+        return np.column_stack([self.platform_radius * np.cos(ang), self.platform_radius * np.sin(ang), np.zeros(6)])
 
     @property
     def home_pose(self) -> np.ndarray:

@@ -91,6 +91,7 @@ class LegState:
         ra: Spherical-joint offsets ``R a_i`` [m], shape (N, 6, 3).
         lengths: Leg lengths ``l_i`` [m], shape (N, 6).
         u: Leg unit vectors ``u_i`` (base to platform), shape (N, 6, 3).
+
     """
 
     rpy: np.ndarray
@@ -116,6 +117,7 @@ class StewartKinematics:
             shape (6, 2, 2) as ``[[x_min, x_max], [y_min, y_max]]``.
         spherical_limits: Largest leg angle from the platform normal [rad], shape (6,).
         condition_limit: Largest accepted condition number of ``J`` (1-norm estimate).
+
     """
 
     base_joints: np.ndarray
@@ -155,6 +157,7 @@ class StewartKinematics:
 
         Args:
             q: Poses, shape (N, 6).
+
         """
         R = rpy_to_matrix(q[:, 3:])
         ra = np.matmul(self.platform_joints, np.swapaxes(R, 1, 2))
@@ -219,6 +222,7 @@ class StewartKinematics:
 
         Returns:
             Leg lengths [m], shape (6,) or (N, 6).
+
         """
         if _is_pose(q):
             return self._one_pose(q, False)[0]
@@ -233,6 +237,7 @@ class StewartKinematics:
 
         Returns:
             ``J``, shape (6, 6) or (N, 6, 6).
+
         """
         if _is_pose(q):
             return self._one_pose(q, True)[1]
@@ -264,6 +269,7 @@ class StewartKinematics:
 
         Returns:
             ``Jdot``, shape (6, 6) or (N, 6, 6).
+
         """
         qq, single = self._poses(q)
         vv, _ = self._poses(qd, "qd")
@@ -306,6 +312,7 @@ class StewartKinematics:
 
         Returns:
             Boolean mask, shape (N,) (or ()).
+
         """
         qq, single = self._poses(q)
         s = self.leg_state(qq)
@@ -323,6 +330,7 @@ class StewartKinematics:
 
         Raises:
             StrokeLimitError: The first leg outside its stroke.
+
         """
         arr = as_finite_array(lengths, "lengths", (6,))
         for i in range(6):
@@ -338,6 +346,7 @@ class StewartKinematics:
             StrokeLimitError: A leg outside its stroke (which leg, length, limits).
             JointLimitError: A universal or spherical joint past its limit.
             SingularityError: ``J`` too ill-conditioned (its condition number).
+
         """
         qq, _ = self._poses(q)
         if qq.shape[0] != 1:
@@ -386,6 +395,7 @@ class StewartKinematics:
             StrokeLimitError: A length outside the stroke.
             ForwardKinematicsError: No convergence (residual and iterations), or a
                 singular Jacobian on the way.
+
         """
         target = self.check_lengths(lengths)
         if guess is None:

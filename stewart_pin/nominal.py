@@ -50,6 +50,7 @@ class NominalModel:
         C_TL: Nominal leg damping [N s/m], shape (6,).
         K_sv: Nominal spool constant [N/V], shape (6,).
         source: Where the numbers come from (``"analytic"``, ``"identified"``, ...).
+
     """
 
     M_TL: np.ndarray | float
@@ -93,7 +94,9 @@ class NominalModel:
         }
 
 
-def perturbation_from_input(nominal: NominalModel, u_applied: np.ndarray, ld: np.ndarray, ldd: np.ndarray) -> np.ndarray:
+def perturbation_from_input(
+    nominal: NominalModel, u_applied: np.ndarray, ld: np.ndarray, ldd: np.ndarray
+) -> np.ndarray:
     """``Psi = K_sv u - M_TL ldd - C_TL ld`` [N] (Eq. 22 solved for Psi), shape (6,) or (N, 6).
 
     Args:
@@ -101,6 +104,7 @@ def perturbation_from_input(nominal: NominalModel, u_applied: np.ndarray, ld: np
         u_applied: Valve command after saturation [V].
         ld: Leg velocities [m/s].
         ldd: Leg accelerations [m/s^2].
+
     """
     return nominal.K_sv * u_applied - nominal.M_TL * ldd - nominal.C_TL * ld  # type: ignore[operator]
 
@@ -118,6 +122,7 @@ class PerturbationDecomposition:
         friction: Seal friction ``F_fr(ld)``.
         disturbance: External wrench seen by the legs, ``-J^-T w``.
         gain: Spool-constant mismatch ``(K_sv,nominal - K_sv,true) sat(u)``.
+
     """
 
     inertia: np.ndarray
@@ -161,6 +166,7 @@ def decompose_perturbation(
         ldd: Leg accelerations [m/s^2], shape (6,).
         wrench: External wrench on the platform in pose coordinates
             (generalised force conjugate to ``q``) [N, N m], shape (6,), or ``None``.
+
     """
     u = as_finite_array(u, "u", (6,))
     ld = as_finite_array(ld, "ld", (6,))

@@ -45,6 +45,7 @@ class StewartPlatform(ClosedChainDynamics):
         description: The checked URDF description.
         model: Pinocchio model of the open tree (nq 25, nv 24).
         kinematics: Closed-form kinematics.
+
     """
 
     def __init__(
@@ -79,6 +80,7 @@ class StewartPlatform(ClosedChainDynamics):
         Raises:
             URDFError: The file is unreadable, malformed, or not a 6-UPS platform.
             UnsafeURDFError: It declares a DOCTYPE or entities.
+
         """
         p = reference_urdf_path() if path is None else Path(path)
         desc = load_urdf_file(p)

@@ -28,6 +28,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
     Returns:
         ``a x b``, shape the broadcast of both.
+
     """
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
@@ -48,6 +49,7 @@ def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
 
     Returns:
         Rotation matrices, shape (..., 3, 3).
+
     """
     rpy = np.asarray(rpy, dtype=float)
     c = np.cos(rpy)
@@ -75,6 +77,7 @@ def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
 
     Returns:
         Angles ``[roll, pitch, yaw]`` [rad], shape (..., 3).
+
     """
     R = np.asarray(R, dtype=float)
     out = np.empty(R.shape[:-2] + (3,))
@@ -96,6 +99,7 @@ def rpy_rate_map(rpy: np.ndarray) -> np.ndarray:
 
     Returns:
         ``E``, shape (..., 3, 3).
+
     """
     rpy = np.asarray(rpy, dtype=float)
     cp, sp = np.cos(rpy[..., 1]), np.sin(rpy[..., 1])
@@ -119,6 +123,7 @@ def rpy_rate_map_dot(rpy: np.ndarray, rpy_dot: np.ndarray) -> np.ndarray:
 
     Returns:
         ``dE/dt``, shape (..., 3, 3).
+
     """
     rpy = np.asarray(rpy, dtype=float)
     cp, sp = np.cos(rpy[..., 1]), np.sin(rpy[..., 1])

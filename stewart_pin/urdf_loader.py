@@ -53,6 +53,7 @@ class LoopClosure:
         link2: Link on the platform side.
         xyz2: Joint centre in ``link2``'s frame [m].
         limit: Largest angle between the leg and the platform normal [rad].
+
     """
 
     name: str
@@ -84,6 +85,7 @@ class URDFDescription:
         platform_link: Child link of the floating joint.
         platform_joint: Name of the floating joint.
         legs: Six legs in file order of their loop closures.
+
     """
 
     file: str
@@ -119,12 +121,11 @@ def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
     Raises:
         UnsafeURDFError: The document declares a DOCTYPE or entities.
         URDFError: It is not well-formed XML or its root is not ``<robot>``.
+
     """
     raw = data.encode("utf-8") if isinstance(data, str) else data
     if _FORBIDDEN.search(raw):
-        raise UnsafeURDFError(
-            file, "DOCTYPE", "declares a DOCTYPE or entities; refused (entities are never resolved)"
-        )
+        raise UnsafeURDFError(file, "DOCTYPE", "declares a DOCTYPE or entities; refused (entities are never resolved)")
     try:
         root = ET.fromstring(raw)
     except ET.ParseError as exc:
@@ -215,6 +216,7 @@ def parse_urdf(data: bytes | str, file: str = "<string>") -> URDFDescription:
         UnsafeURDFError: DOCTYPE or entity declarations.
         URDFError: Malformed XML, a missing or dangling loop closure, or a tree
             that is not six ``revolute x, revolute y, prismatic z`` legs.
+
     """
     root = read_urdf_text(data, file)
     text = data.decode("utf-8") if isinstance(data, bytes) else data
@@ -283,6 +285,7 @@ def load_urdf_file(path: str | Path) -> URDFDescription:
 
     Raises:
         URDFError: The file cannot be read or fails the checks of :func:`parse_urdf`.
+
     """
     p = Path(path)
     try:

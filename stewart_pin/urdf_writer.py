@@ -90,6 +90,7 @@ def generate_urdf(geometry: StewartGeometry | None = None, name: str = "stewart_
 
     Returns:
         The URDF document as a string (deterministic for a given geometry).
+
     """
     g = geometry if geometry is not None else StewartGeometry()
     b = g.base_joints()
@@ -108,9 +109,7 @@ def generate_urdf(geometry: StewartGeometry | None = None, name: str = "stewart_
         '    <origin xyz="0 0 0" rpy="0 0 0"/>\n  </joint>\n'
     )
     out.append('  <link name="base">\n')
-    out.append(
-        _visual(f'<cylinder radius="{_f(g.base_plate_radius)}" length="0.05"/>', "base", (0, 0, -0.025))
-    )
+    out.append(_visual(f'<cylinder radius="{_f(g.base_plate_radius)}" length="0.05"/>', "base", (0, 0, -0.025)))
     out.append("  </link>\n")
 
     lim = _f(g.ujoint_limit)
@@ -194,6 +193,7 @@ def write_urdf(path: str | os.PathLike[str], geometry: StewartGeometry | None = 
 
     Returns:
         The path written.
+
     """
     dest = Path(path)
     text = generate_urdf(geometry)

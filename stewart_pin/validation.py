@@ -73,6 +73,7 @@ def sample_states(
 
     Returns:
         Poses (n, 6) that pass every workspace limit, and velocities (n, 6).
+
     """
     span = np.array([translation] * 3 + [rotation] * 3)
     out: list[np.ndarray] = []
@@ -139,7 +140,9 @@ def check_identities(
         Jdfd = (platform.leg_jacobian(q + h * qd) - platform.leg_jacobian(q - h * qd)) / (2 * h)
         worst["Jdot"] = max(worst["Jdot"], _rel(Jd, Jdfd))
         tsd = platform.task_space_dynamics(q, qd)
-        Mdot = (platform.task_space_dynamics(q + h * qd, qd).M - platform.task_space_dynamics(q - h * qd, qd).M) / (2 * h)
+        Mdot = (platform.task_space_dynamics(q + h * qd, qd).M - platform.task_space_dynamics(q - h * qd, qd).M) / (
+            2 * h
+        )
         N = Mdot - 2 * tsd.C
         worst["skew_task"] = max(worst["skew_task"], float(np.max(np.abs(N + N.T)) / np.max(np.abs(Mdot))))
         cyl = platform.cylinder_space_dynamics(q, qd)
@@ -169,8 +172,9 @@ def check_identities(
 
 
 def standard_motion(platform: StewartPlatform, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A smooth multi-axis motion cue about home: 50 mm heave at 0.5 Hz, 5 deg pitch at 0.3 Hz,
-    30 mm surge at 0.4 Hz, 3 deg roll at 0.6 Hz.
+    """A smooth multi-axis motion cue about home.
+
+    50 mm heave at 0.5 Hz, 5 deg pitch at 0.3 Hz, 30 mm surge at 0.4 Hz, 3 deg roll at 0.6 Hz.
 
     Returns:
         ``q, qd, qdd`` of shape (len(t), 6).
@@ -199,6 +203,7 @@ def perturbation_budget(
 
     Returns:
         Part name -> RMS(part) / RMS(nominal), plus ``"total"``.
+
     """
     t = np.linspace(0.0, duration, samples)
     qs, qds, qdds = standard_motion(platform, t)

@@ -62,6 +62,7 @@ def tree_state_kernel(
 
     Returns:
         ``False`` (and fills nothing) if ``q`` or ``qd`` holds a NaN or inf.
+
     """
     for i in range(6):
         if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
@@ -219,16 +220,27 @@ def tree_state_kernel(
             for j in range(3):
                 Sdot[row, j] = nd[r, j]
                 Sdot[row, 3 + j] = (
-                    m2[0] * E[0, j] + m2[1] * E[1, j] + m2[2] * E[2, j]
-                    + m1[0] * Ed[0, j] + m1[1] * Ed[1, j] + m1[2] * Ed[2, j]
+                    m2[0] * E[0, j]
+                    + m2[1] * E[1, j]
+                    + m2[2] * E[2, j]
+                    + m1[0] * Ed[0, j]
+                    + m1[1] * Ed[1, j]
+                    + m1[2] * Ed[2, j]
                 )
     return True
 
 
 @_jit
 def reduce_dynamics(
-    M: np.ndarray, C: np.ndarray, g: np.ndarray, S: np.ndarray, Sdot: np.ndarray, rows_p: np.ndarray,
-    cylinder: bool, mats: np.ndarray, vecs: np.ndarray,
+    M: np.ndarray,
+    C: np.ndarray,
+    g: np.ndarray,
+    S: np.ndarray,
+    Sdot: np.ndarray,
+    rows_p: np.ndarray,
+    cylinder: bool,
+    mats: np.ndarray,
+    vecs: np.ndarray,
 ) -> float:  # pragma: no cover - compiled
     """Task-space (Eq. 18) and, if ``cylinder``, cylinder-space (Eq. 19) terms, in place.
 
@@ -239,6 +251,7 @@ def reduce_dynamics(
     Returns:
         The 1-norm condition number of ``J`` (``inf`` if singular), or 0 when
         ``cylinder`` is false.
+
     """
     StM = S.T @ M
     MP = StM @ S

@@ -8,7 +8,6 @@ import subprocess
 import sys
 
 import pytest
-
 from stewart_pin.analysis.cli import main
 
 
@@ -18,8 +17,13 @@ def _exe() -> list[str]:
 
 
 def test_info_console_script_prints_the_model_summary(tmp_path):
-    out = subprocess.run([*_exe(), "info", "--json", str(tmp_path / "info.json")], capture_output=True, text=True,
-                         cwd=tmp_path, timeout=300)
+    out = subprocess.run(
+        [*_exe(), "info", "--json", str(tmp_path / "info.json")],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr
     assert "moving mass            541.0 kg" in out.stdout
     assert "1.3714" in out.stdout

@@ -27,8 +27,9 @@ def test_reduced_forward_dynamics_equals_pinocchio_constraint_dynamics(platform,
 def test_inverse_dynamics_inverts_forward_dynamics(platform, workspace_states, rng):
     for q, qd in list(zip(*workspace_states))[:50]:
         f = rng.normal(scale=3000.0, size=6)
-        np.testing.assert_allclose(platform.inverse_dynamics(q, qd, platform.forward_dynamics(q, qd, f)), f,
-                                   rtol=0, atol=1e-8)
+        np.testing.assert_allclose(
+            platform.inverse_dynamics(q, qd, platform.forward_dynamics(q, qd, f)), f, rtol=0, atol=1e-8
+        )
 
 
 def test_task_space_terms_satisfy_eq18(platform, workspace_states, rng):
@@ -82,7 +83,9 @@ def test_cylinder_space_terms_satisfy_eq19(platform, workspace_states, rng):
         np.testing.assert_allclose(c.Jinv @ c.J, np.eye(6), atol=1e-12)
         # d(J^-1)/dt against central differences of J^-1 along the motion
         h = 1e-6
-        fd = (np.linalg.inv(platform.leg_jacobian(q + h * qd)) - np.linalg.inv(platform.leg_jacobian(q - h * qd))) / (2 * h)
+        fd = (np.linalg.inv(platform.leg_jacobian(q + h * qd)) - np.linalg.inv(platform.leg_jacobian(q - h * qd))) / (
+            2 * h
+        )
         assert np.abs(c.Jinv_dot - fd).max() / np.abs(fd).max() < 1e-6
 
 

@@ -63,8 +63,9 @@ def test_batched_forms_equal_single_calls(platform, workspace_states):
     for i in range(0, 200, 37):
         np.testing.assert_allclose(L[i], platform.leg_lengths(q[i]), rtol=0, atol=1e-15)  # compiled vs numpy
         np.testing.assert_allclose(J[i], platform.leg_jacobian(q[i]), rtol=0, atol=1e-15)
-        np.testing.assert_allclose(platform.leg_jacobian_dot(q, qd)[i], platform.leg_jacobian_dot(q[i], qd[i]),
-                                   atol=1e-14)
+        np.testing.assert_allclose(
+            platform.leg_jacobian_dot(q, qd)[i], platform.leg_jacobian_dot(q[i], qd[i]), atol=1e-14
+        )
 
 
 def test_ujoint_angles_reproduce_the_leg_direction(platform, workspace_states):

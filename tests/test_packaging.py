@@ -32,8 +32,9 @@ def test_importing_control_does_not_load_pinocchio():
 @pytest.mark.slow
 def test_wheel_in_a_fresh_venv(tmp_path):
     dist = tmp_path / "dist"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(REPO)],
-                   check=True, timeout=600)
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(REPO)], check=True, timeout=600
+    )
     (wheel,) = dist.glob("stewart_pin-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
@@ -58,8 +59,13 @@ def test_wheel_in_a_fresh_venv(tmp_path):
     assert name == "stewart_pin.control" and origin == "none"  # the bare name resolves to nothing of ours
 
     # with python-control installed beside it, `control` is python-control's, untouched
-    got = subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "control"], env=env, timeout=600,
-                         capture_output=True, text=True)
+    got = subprocess.run(
+        [str(py), "-m", "pip", "install", "-q", "--no-deps", "control"],
+        env=env,
+        timeout=600,
+        capture_output=True,
+        text=True,
+    )
     if got.returncode != 0:
         if os.environ.get("CI") == "true":
             pytest.fail(f"could not install python-control in CI: {got.stderr[-500:]}")

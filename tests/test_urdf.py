@@ -39,8 +39,15 @@ def test_reference_platform_summary(platform):
 
 
 def test_user_geometry_round_trips_through_a_file(tmp_path):
-    g = sp.StewartGeometry(base_radius=1.2, platform_radius=0.5, home_height=1.3, payload_mass=100.0,
-                           stroke_min=1.2, stroke_max=1.8, rod_length=1.0)
+    g = sp.StewartGeometry(
+        base_radius=1.2,
+        platform_radius=0.5,
+        home_height=1.3,
+        payload_mass=100.0,
+        stroke_min=1.2,
+        stroke_max=1.8,
+        rod_length=1.0,
+    )
     path = sp.write_urdf(tmp_path / "mine.urdf", g)
     p = sp.StewartPlatform.from_urdf(path)
     np.testing.assert_allclose(p.home_pose, g.home_pose, atol=1e-12)
@@ -90,10 +97,14 @@ def test_malformed_xml_is_refused(tmp_path):
 def test_external_entity_is_refused_and_never_resolved(tmp_path):
     secret = tmp_path / "secret.txt"
     secret.write_text("TOP-SECRET")
-    text = _reference_text().replace(
-        '<?xml version="1.0"?>\n',
-        f'<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY xxe SYSTEM "file://{secret}">]>\n',
-    ).replace('<robot name="stewart_platform">', '<robot name="&xxe;">')
+    text = (
+        _reference_text()
+        .replace(
+            '<?xml version="1.0"?>\n',
+            f'<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY xxe SYSTEM "file://{secret}">]>\n',
+        )
+        .replace('<robot name="stewart_platform">', '<robot name="&xxe;">')
+    )
     with pytest.raises(sp.UnsafeURDFError, match="entities") as info:
         sp.StewartPlatform.from_urdf(_write(tmp_path, text))
     assert "TOP-SECRET" not in str(info.value)

@@ -153,6 +153,7 @@ class ClosedChainDynamics:
         self._Qd1 = np.empty(nv)
         self._S1 = np.empty((nv, 6))
         self._Sd1 = np.empty((nv, 6))
+        self._tree_acc = np.zeros(nv)
         self._home = self._find_home()
 
     def _find_home(self) -> np.ndarray:
@@ -328,7 +329,53 @@ class ClosedChainDynamics:
         M = pin.crba(model, data, self._Q1)
         h = pin.rnea(model, data, self._Q1, self._Qd1, self._Sd1 @ qd)
         qdd = np.empty(6)
-        solve_forward_dynamics(M, h, self._S1, self._prismatic_rows, f, qdd)
+        solve_forward_dynamics(M, h, self._S1, self._prismatic_rows, f, _ZERO6, _ZERO6, qdd)
+        return qdd
+
+    # ------------------------------------------- plant path (used by the simulator)
+    def leg_rates(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Leg lengths, velocities and ``Jdot qd`` at one state (sets the work arrays).
+
+        First half of :meth:`accelerate`: a plant computes its leg forces from
+        these, then calls :meth:`accelerate`. Arrays are fresh copies.
+
+        Returns:
+            ``l`` [m], ``ld = J qd`` [m/s] and ``Jdot qd`` [m/s^2], each (6,).
+        """
+        self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
+        self._tree_acc = self._Sd1 @ qd
+        rows = self._prismatic_rows
+        return self._Q1[self._q_leg[:, 2]], self._Qd1[rows], self._tree_acc[rows]
+
+    def accelerate(self, f: np.ndarray, leg_mass: np.ndarray | None = None, wrench: np.ndarray | None = None) -> np.ndarray:
+        """Pose acceleration at the state of the last :meth:`leg_rates` call.
+
+        Solves ``(M_P + J^T diag(m) J) qdd + C_P qd + G_P = J^T f + w`` (Eq. 18, with
+        the actuators' own inertia ``m = M_A`` reflected through the legs when given).
+
+        Args:
+            f: Leg forces [N], shape (6,); with ``leg_mass`` they must already
+                include ``-M_A Jdot qd``.
+            leg_mass: Actuator masses ``M_A`` [kg], shape (6,), or ``None``.
+            wrench: External generalised force on the platform [N, N m], shape (6,), or ``None``.
+
+        Returns:
+            ``qdd`` [m/s^2, rad/s^2], shape (6,).
+        """
+        model, data = self.model, self.data
+        M = pin.crba(model, data, self._Q1)
+        h = pin.rnea(model, data, self._Q1, self._Qd1, self._tree_acc)
+        qdd = np.empty(6)
+        solve_forward_dynamics(
+            M,
+            h,
+            self._S1,
+            self._prismatic_rows,
+            f,
+            _ZERO6 if leg_mass is None else leg_mass,
+            _ZERO6 if wrench is None else wrench,
+            qdd,
+        )
         return qdd
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -370,6 +417,10 @@ class ClosedChainDynamics:
         """Gravitational potential energy of every body [J] (zero at z = 0 of the base)."""
         q = as_finite_array(q, "q", (6,))
         return float(pin.computePotentialEnergy(self.model, self.data, self._tree(q[None], None).Q[0]))
+
+
+_ZERO6 = np.zeros(6)
+_ZERO6.setflags(write=False)
 
 
 def _vector6(value: np.ndarray, name: str) -> np.ndarray:

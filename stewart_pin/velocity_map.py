@@ -294,13 +294,30 @@ def reduce_dynamics(
 
 @_jit
 def solve_forward_dynamics(
-    M: np.ndarray, h: np.ndarray, S: np.ndarray, rows_p: np.ndarray, f: np.ndarray, qdd: np.ndarray
+    M: np.ndarray,
+    h: np.ndarray,
+    S: np.ndarray,
+    rows_p: np.ndarray,
+    f: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    qdd: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    """``qdd = M_P^{-1} (J^T f - S^T h)`` with ``h = rnea(Q, Qd, Sdot qd)`` (Eq. 18), in place."""
+    """Solve ``(M_P + J^T diag(m) J) qdd = J^T f - S^T h + w`` for ``qdd``, in place.
+
+    With ``h = rnea(Q, Qd, Sdot qd) = S``-lifted ``C_P qd + G_P`` this is Eq. 18
+    (``m = 0``), or Eq. 18 with the actuators' own inertia ``M_A`` reflected
+    through the legs (``m = M_A``; ``f`` must then already hold ``-M_A Jdot qd``).
+    """
     MP = S.T @ (M @ S)
     rhs = -(S.T @ h)
+    for j in range(6):
+        rhs[j] += wrench[j]
     for k in range(6):
         r = rows_p[k]
         for j in range(6):
             rhs[j] += S[r, j] * f[k]
+            if leg_mass[k] != 0.0:
+                for i in range(6):
+                    MP[j, i] += S[r, j] * leg_mass[k] * S[r, i]
     qdd[:] = np.linalg.solve(MP, rhs)

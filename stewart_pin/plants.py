@@ -1,0 +1,369 @@
+"""Plants the simulator integrates: the paper's linear cylinder model and a hydraulic one.
+
+Both sit on the exact closed-chain rigid-body dynamics and expose the same
+small interface (:class:`Plant`), so any controller runs on either.
+
+``linear`` (Eq. 20-21): the valve command maps to a cylinder force through
+``K_sv``; the state is the pose and its rate, ``x = [q, qd]`` (12).
+
+``hydraulic``: a servo valve per leg (second order, saturated spool), orifice
+flow with the square-root pressure law on each control edge, two chamber
+pressures with bulk modulus and stroke-dependent volumes, internal leakage,
+and the cylinder force ``A_A p_A - A_B p_B``; ``x = [q, qd, x_v, x_v', p_A, p_B]`` (36).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from .actuator import HydraulicActuator
+from .errors import StrokeLimitError
+from .platform import StewartPlatform
+
+__all__ = ["Plant", "LinearPlant", "HydraulicParameters", "HydraulicPlant", "EndStops"]
+
+Disturbance = Callable[[float], np.ndarray]
+
+
+class Plant(Protocol):
+    """What the simulator needs of a plant."""
+
+    name: str
+    platform: StewartPlatform
+    n_states: int
+
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
+        """State at rest at pose ``q0`` (holding the static load)."""
+        ...
+
+    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``dx/dt`` under the valve command ``u`` [V] (held), shape (n_states,)."""
+        ...
+
+    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Leg lengths, velocities and accelerations at ``(t, x)`` under ``u``."""
+        ...
+
+    def applied_command(self, u: np.ndarray) -> np.ndarray:
+        """The command as the valve sees it (after saturation) [V]."""
+        ...
+
+
+@dataclass(frozen=True)
+class EndStops:
+    """Stiff spring-damper end stops at the stroke limits, used when a run asks for them.
+
+    Attributes:
+        stiffness: Contact stiffness [N/m].
+        damping: Contact damping [N s/m].
+    """
+
+    stiffness: float = 2.0e6
+    damping: float = 2.0e4
+
+    def force(self, lengths: np.ndarray, ld: np.ndarray, stroke: np.ndarray) -> np.ndarray:
+        """Force on each leg past an end stop [N] (pushes back into the stroke), shape (6,)."""
+        below = np.minimum(lengths - stroke[:, 0], 0.0)
+        above = np.maximum(lengths - stroke[:, 1], 0.0)
+        pen = below + above
+        return np.where(pen != 0.0, -self.stiffness * pen - self.damping * ld, 0.0)
+
+
+def _check_stroke(lengths: np.ndarray, stroke: np.ndarray, margin: float) -> None:
+    if lengths.min() >= stroke[0, 0] - margin and lengths.max() <= stroke[0, 1] + margin and np.ptp(stroke, axis=0).max() == 0:
+        return
+    for i in range(6):
+        lo, hi = stroke[i]
+        if not (lo - margin <= lengths[i] <= hi + margin):
+            raise StrokeLimitError(i + 1, float(lengths[i]), float(lo), float(hi))
+
+
+class LinearPlant:
+    """Eq. 20-21 on the exact rigid body: ``M_A ldd + C_A ld + f + friction = K_sv sat(u)``.
+
+    Args:
+        platform: The mechanism (its payload is the true payload).
+        actuator: Cylinder parameters.
+        disturbance: External generalised force on the platform as a function of
+            time [N, N m] (shape (6,)), or ``None``.
+        end_stops: End stops to clamp at, or ``None`` to stop the run with a
+            :class:`~stewart_pin.errors.StrokeLimitError` when a leg leaves its stroke.
+    """
+
+    name = "linear"
+    n_states = 12
+
+    def __init__(
+        self,
+        platform: StewartPlatform,
+        actuator: HydraulicActuator | None = None,
+        disturbance: Disturbance | None = None,
+        end_stops: EndStops | None = None,
+    ) -> None:
+        """Store the parts; nothing is computed until the first derivative."""
+        self.platform = platform
+        self.actuator = actuator if actuator is not None else HydraulicActuator()
+        self.disturbance = disturbance
+        self.end_stops = end_stops
+        self._stroke = platform.stroke_limits
+        self._M_A = np.asarray(self.actuator.M_A, dtype=float)
+        self._u_held: np.ndarray | None = None
+        self._force_held = np.zeros(6)
+
+    def _valve_force(self, u: np.ndarray) -> np.ndarray:
+        """``K_sv sat(u)``, computed once per held command (the same array object)."""
+        if u is not self._u_held:
+            self._force_held = self.actuator.force(u)
+            self._u_held = u
+        return self._force_held
+
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
+        """Rest at ``q0``: ``[q0, 0]``."""
+        return np.concatenate([np.asarray(q0, dtype=float), np.zeros(6)])
+
+    def applied_command(self, u: np.ndarray) -> np.ndarray:
+        """``sat(u)`` at ``+-u_max``."""
+        return self.actuator.saturate(u)
+
+    def _acc(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        q, qd = x[:6], x[6:12]
+        p = self.platform
+        lengths, ld, bias = p.leg_rates(q, qd)
+        act = self.actuator
+        f = self._valve_force(u) - act.C_A * ld - act.friction(ld) - self._M_A * bias  # type: ignore[operator]
+        if self.end_stops is not None:
+            f = f + self.end_stops.force(lengths, ld, self._stroke)
+        else:
+            _check_stroke(lengths, self._stroke, 0.0)
+        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+        qdd = p.accelerate(f, self._M_A, w)
+        return qdd, lengths, ld, bias
+
+    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``[qd, qdd]``."""
+        qdd = self._acc(t, x, u)[0]
+        out = np.empty(12)
+        out[:6] = x[6:12]
+        out[6:] = qdd
+        return out
+
+    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``l, ld, ldd = J qdd + Jdot qd``."""
+        qdd, lengths, ld, bias = self._acc(t, x, u)
+        J = self.platform._S1[self.platform._prismatic_rows]
+        return lengths, ld, J @ qdd + bias
+
+
+@dataclass(frozen=True)
+class HydraulicParameters:
+    """Servo valve and cylinder of the reference platform (one set for all legs).
+
+    Values are those of a 100 mm-bore / 56 mm-rod differential cylinder with a
+    0.5 m stroke (ISO 6020/2 sizes) fed at 210 bar by a 100 Hz servo valve rated
+    60 L/min at 70 bar total drop (35 bar per edge), the catalogue class of
+    flight-simulator actuators. Effective bulk modulus 1.0 GPa (mineral oil
+    1.4-1.7 GPa, lowered by hoses and entrained air, as usual in design studies).
+
+    Attributes:
+        supply_pressure: ``p_s`` [Pa], 50-350 bar.
+        return_pressure: ``p_r`` [Pa], 0-10 bar, < supply.
+        bulk_modulus: Effective bulk modulus ``beta`` [Pa], 0.2-2 GPa.
+        bore_diameter: Piston diameter [m].
+        rod_diameter: Rod diameter [m], < bore.
+        dead_volume: Volume of each chamber at its end of stroke, lines included [m^3].
+        rated_flow: Valve flow at full spool and ``rated_drop`` [m^3/s].
+        rated_drop: Pressure drop across the valve (two edges) at ``rated_flow`` [Pa].
+        valve_frequency: Spool natural frequency [Hz], 20-300 (the paper's valve: 100 Hz).
+        valve_damping: Spool damping ratio, 0.3-1.5.
+        leakage: Internal (cross-piston) leakage coefficient [m^3/(s Pa)].
+        smoothing_pressure: Pressure below which the square-root law is rounded [Pa],
+            so the flow is smooth at zero drop (integrators need it).
+        u_max: Command that opens the spool fully [V].
+    """
+
+    supply_pressure: float = 210e5
+    return_pressure: float = 2e5
+    bulk_modulus: float = 1.0e9
+    bore_diameter: float = 0.100
+    rod_diameter: float = 0.056
+    dead_volume: float = 8.0e-4
+    rated_flow: float = 60.0 / 60000.0
+    rated_drop: float = 70e5
+    valve_frequency: float = 100.0
+    valve_damping: float = 0.7
+    leakage: float = 2.0e-13
+    smoothing_pressure: float = 1e5
+    u_max: float = 10.0
+
+    def __post_init__(self) -> None:
+        """Validate every field (``ValueError`` with field, value and range)."""
+        ranges = {
+            "supply_pressure": (50e5, 350e5),
+            "return_pressure": (0.0, 10e5),
+            "bulk_modulus": (0.2e9, 2.0e9),
+            "bore_diameter": (0.01, 0.5),
+            "rod_diameter": (0.005, 0.45),
+            "dead_volume": (1e-6, 1e-1),
+            "rated_flow": (1e-6, 1e-1),
+            "rated_drop": (1e5, 350e5),
+            "valve_frequency": (20.0, 300.0),
+            "valve_damping": (0.3, 1.5),
+            "leakage": (0.0, 1e-9),
+            "smoothing_pressure": (1e2, 1e6),
+            "u_max": (1e-3, 1e3),
+        }
+        for name, (lo, hi) in ranges.items():
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"HydraulicParameters.{name} = {v!r}: must lie in [{lo:g}, {hi:g}]")
+        if self.rod_diameter >= self.bore_diameter:
+            raise ValueError(f"HydraulicParameters.rod_diameter = {self.rod_diameter!r}: must be < bore_diameter")
+        if self.return_pressure >= self.supply_pressure:
+            raise ValueError("HydraulicParameters.return_pressure must be < supply_pressure")
+
+    @property
+    def area_cap(self) -> float:
+        """Piston area on the cap side ``A_A`` [m^2]."""
+        return math.pi * self.bore_diameter**2 / 4
+
+    @property
+    def area_rod(self) -> float:
+        """Annulus area on the rod side ``A_B`` [m^2]."""
+        return math.pi * (self.bore_diameter**2 - self.rod_diameter**2) / 4
+
+    @property
+    def flow_gain(self) -> float:
+        """Orifice coefficient per edge ``K = Q_n / sqrt(dp_n / 2)`` [m^3/(s sqrt(Pa))]."""
+        return self.rated_flow / math.sqrt(self.rated_drop / 2)
+
+
+class HydraulicPlant:
+    """Servo-valve-controlled differential cylinders on the exact rigid body.
+
+    Per leg, with spool opening ``x_v`` in [-1, 1], cap-side pressure ``p_A`` and
+    rod-side ``p_B``:
+
+    .. math::
+        \\ddot x_v = \\omega_v^2 (u/u_{max} - x_v) - 2 \\zeta \\omega_v \\dot x_v
+
+        Q_A = K x_v \\sqrt[s]{p_s - p_A}\\ (x_v>0), \\; K x_v \\sqrt[s]{p_A - p_r}\\ (x_v<0)
+
+        \\dot p_A = \\frac{\\beta}{V_A}(Q_A - A_A \\dot l - C_l (p_A - p_B)), \\quad
+        \\dot p_B = \\frac{\\beta}{V_B}(Q_B + A_B \\dot l + C_l (p_A - p_B))
+
+        M_A \\ddot l + f + F_{fr} = A_A p_A - A_B p_B
+
+    with ``V_A = V_0 + A_A (l - l_min)``, ``V_B = V_0 + A_B (l_max - l)`` and the
+    signed square root rounded below ``smoothing_pressure``. The spool is
+    clamped at its stops (its rate is zeroed there).
+
+    Args:
+        platform: The mechanism.
+        hydraulics: Valve and cylinder parameters.
+        actuator: Supplies the seal friction and ``M_A`` (its ``K_sv``, ``C_A`` are unused).
+        disturbance: External generalised force on the platform (time -> (6,)), or ``None``.
+        end_stops: As in :class:`LinearPlant`.
+    """
+
+    name = "hydraulic"
+    n_states = 36
+
+    def __init__(
+        self,
+        platform: StewartPlatform,
+        hydraulics: HydraulicParameters | None = None,
+        actuator: HydraulicActuator | None = None,
+        disturbance: Disturbance | None = None,
+        end_stops: EndStops | None = None,
+    ) -> None:
+        """Store the parts and precompute areas and gains."""
+        self.platform = platform
+        self.hydraulics = hp = hydraulics if hydraulics is not None else HydraulicParameters()
+        self.actuator = actuator if actuator is not None else HydraulicActuator(C_A=0.0)
+        self.disturbance = disturbance
+        self.end_stops = end_stops
+        self._stroke = platform.stroke_limits
+        self._M_A = np.asarray(self.actuator.M_A, dtype=float)
+        self._wv = 2 * math.pi * hp.valve_frequency
+        self._AA, self._AB = hp.area_cap, hp.area_rod
+        self._K = hp.flow_gain
+
+    def applied_command(self, u: np.ndarray) -> np.ndarray:
+        """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
+        return np.clip(u, -self.hydraulics.u_max, self.hydraulics.u_max)
+
+    def _ssqrt(self, dp: np.ndarray) -> np.ndarray:
+        d = self.hydraulics.smoothing_pressure
+        return dp / np.sqrt(np.sqrt(dp * dp + d * d))
+
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
+        """Rest at ``q0`` with spools centred and the pressures that hold the static load.
+
+        With the valve closed the flows vanish, so any ``(p_A, p_B)`` is an
+        equilibrium; the one chosen balances ``A_A p_A - A_B p_B = f_static``
+        around the null-point pressure of a critically lapped valve,
+        ``p_A A_A + p_B A_B = p_s (A_A + A_B) / 2`` shifted by the load.
+        """
+        q0 = np.asarray(q0, dtype=float)
+        c = self.platform.cylinder_space_dynamics(q0, np.zeros(6))
+        f = c.G  # static leg forces
+        hp = self.hydraulics
+        AA, AB = self._AA, self._AB
+        # equal valve pressure drops on both edges at null: (p_s - p_A) = (p_B - p_r)
+        # with A_A p_A - A_B p_B = f  ->  p_A (A_A + A_B) = f + A_B (p_s + p_r)
+        pA = (f + AB * (hp.supply_pressure + hp.return_pressure)) / (AA + AB)
+        pB = hp.supply_pressure + hp.return_pressure - pA
+        return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
+
+    def _parts(self, t: float, x: np.ndarray, u: np.ndarray):  # noqa: ANN202
+        q, qd = x[:6], x[6:12]
+        xv, xvd, pA, pB = x[12:18], x[18:24], x[24:30], x[30:36]
+        hp = self.hydraulics
+        p = self.platform
+        lengths, ld, bias = p.leg_rates(q, qd)
+        if self.end_stops is None:
+            _check_stroke(lengths, self._stroke, 0.0)
+        ps, pr = hp.supply_pressure, hp.return_pressure
+        xv_c = np.clip(xv, -1.0, 1.0)
+        pos = xv_c >= 0
+        QA = self._K * xv_c * np.where(pos, self._ssqrt(ps - pA), self._ssqrt(pA - pr))
+        QB = -self._K * xv_c * np.where(pos, self._ssqrt(pB - pr), self._ssqrt(ps - pB))
+        s = np.clip(lengths - self._stroke[:, 0], 0.0, None)
+        VA = hp.dead_volume + self._AA * s
+        VB = hp.dead_volume + self._AB * np.clip(self._stroke[:, 1] - lengths, 0.0, None)
+        leak = hp.leakage * (pA - pB)
+        dpA = hp.bulk_modulus / VA * (QA - self._AA * ld - leak)
+        dpB = hp.bulk_modulus / VB * (QB + self._AB * ld + leak)
+        F = self._AA * pA - self._AB * pB
+        f = F - self.actuator.friction(ld) - self._M_A * bias
+        if self.end_stops is not None:
+            f = f + self.end_stops.force(lengths, ld, self._stroke)
+        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+        qdd = p.accelerate(f, self._M_A, w)
+        cmd = self.applied_command(u) / hp.u_max
+        xvdd = self._wv * self._wv * (cmd - xv) - 2 * hp.valve_damping * self._wv * xvd
+        # spool stops: no motion further into a stop
+        at_stop = ((xv >= 1.0) & (xvd > 0) | (xv <= -1.0) & (xvd < 0))
+        xvd_eff = np.where(at_stop, 0.0, xvd)
+        xvdd = np.where(at_stop & (np.sign(xvdd) == np.sign(xv)), 0.0, xvdd)
+        return qdd, xvd_eff, xvdd, dpA, dpB, lengths, ld, bias
+
+    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``[qd, qdd, x_v', x_v'', p_A', p_B']``."""
+        qdd, xvd, xvdd, dpA, dpB, *_ = self._parts(t, x, u)
+        return np.concatenate([x[6:12], qdd, xvd, xvdd, dpA, dpB])
+
+    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``l, ld, ldd``."""
+        qdd, *_, lengths, ld, bias = self._parts(t, x, u)
+        J = self.platform._S1[self.platform._prismatic_rows]
+        return lengths, ld, J @ qdd + bias
+
+    def cylinder_force(self, x: np.ndarray) -> np.ndarray:
+        """Hydraulic force ``A_A p_A - A_B p_B`` [N] of state ``x``, shape (6,)."""
+        return self._AA * x[24:30] - self._AB * x[30:36]

@@ -1,0 +1,281 @@
+"""Sampled-data simulation: continuous plant, controller every ``T`` with zero-order hold.
+
+The simulator owns the small interface it calls on a controller
+(:class:`Controller`): at each sample ``t_k = k T`` it passes the time, the
+measured leg lengths and the leg reference, and holds the six valve commands it
+gets back until ``t_{k+1}``. Any object with a ``step`` method of that shape
+serves; ``reset`` and ``report`` are optional.
+
+Integrators (between two samples the command is constant):
+
+- ``"rk4"``: classical Runge-Kutta with ``steps_per_sample`` fixed steps (default);
+- ``"scipy"``: ``scipy.integrate.solve_ivp`` (``DOP853`` by default) per interval
+  with ``rtol``/``atol``, restarted at each sample (the command jumps there).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from .errors import InputError, SimulationError, StewartError
+from .nominal import NominalModel
+from .plants import Plant
+from .results import SimulationResult
+from .trajectory import LegReference, PoseReference
+
+__all__ = ["Controller", "Sensor", "simulate", "leg_reference"]
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the simulator calls on a controller.
+
+    ``step(t, lengths, reference)`` gets the sample time [s], the measured leg
+    lengths [m] (shape (6,)) and the :class:`~stewart_pin.trajectory.LegReference`,
+    and returns six valve commands [V]. Optional: ``reset(t0, lengths)`` before
+    the first sample, and ``report() -> Mapping[str, array]`` after each step
+    for the internals it wants recorded (estimates, observer errors).
+    """
+
+    def step(self, t: float, lengths: np.ndarray, reference: LegReference) -> np.ndarray:
+        """Six valve commands [V] for the interval starting at ``t``."""
+        ...
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """Leg-length sensors: Gaussian noise, then quantisation.
+
+    Attributes:
+        noise: Standard deviation of the noise [m], >= 0.
+        resolution: Quantisation step [m], >= 0 (0: none).
+    """
+
+    noise: float = 0.0
+    resolution: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Validate."""
+        for name in ("noise", "resolution"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"Sensor.{name} = {v!r}: must be finite and >= 0 [m]")
+
+    def measure(self, lengths: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Measured lengths [m], shape (6,)."""
+        out = lengths + self.noise * rng.standard_normal(6) if self.noise > 0 else lengths.copy()
+        if self.resolution > 0:
+            out = np.round(out / self.resolution) * self.resolution
+        return out
+
+
+def leg_reference(platform: Any, reference: PoseReference, t: float) -> LegReference:
+    """Leg-space reference of a pose reference at ``t``: IK, ``J qd``, ``J qdd + Jdot qd``."""
+    q, qd, qdd = reference.pose(t)
+    lengths, ld, bias = platform.leg_rates(q, qd)
+    J = platform._S1[platform._prismatic_rows]
+    return LegReference(lengths, ld, J @ qdd + bias, np.array(q, dtype=float))
+
+
+def _rk4(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float, n: int) -> np.ndarray:
+    h = dt / n
+    for i in range(n):
+        ti = t + i * h
+        k1 = f(ti, x)
+        k2 = f(ti + 0.5 * h, x + (0.5 * h) * k1)
+        k3 = f(ti + 0.5 * h, x + (0.5 * h) * k2)
+        k4 = f(ti + h, x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    return x
+
+
+class _Recorder:
+    """Collects rows; builds a :class:`SimulationResult` at the end or at a failure."""
+
+    def __init__(self, n: int, meta: dict[str, Any], with_psi: bool) -> None:
+        self.n = 0
+        self.meta = meta
+        shape = (n, 6)
+        self.arrays = {k: np.full(shape, np.nan) for k in
+                       ("q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")}
+        self.t = np.full(n, np.nan)
+        self.psi = np.full(shape, np.nan) if with_psi else None
+        self.internals: dict[str, list[np.ndarray]] = {}
+
+    def result(self, status: str, message: str, final_state: np.ndarray | None) -> SimulationResult:
+        k = self.n
+        meta = dict(self.meta, status=status, message=message, samples=k)
+        return SimulationResult(
+            t=self.t[:k].copy(),
+            **{name: arr[:k].copy() for name, arr in self.arrays.items()},
+            psi=None if self.psi is None else self.psi[:k].copy(),
+            internals={name: np.array(v[:k]) for name, v in self.internals.items()},
+            meta=meta,
+            final_state=None if final_state is None else np.array(final_state),
+        )
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    reference: PoseReference,
+    duration: float,
+    *,
+    dt: float = 0.01,
+    integrator: str = "rk4",
+    steps_per_sample: int = 3,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "DOP853",
+    sensor: Sensor | None = None,
+    seed: int = 0,
+    nominal: NominalModel | None = None,
+    q0: np.ndarray | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimulationResult:
+    """Run a closed loop: the plant integrated between samples, the controller every ``dt``.
+
+    Args:
+        plant: A :class:`~stewart_pin.plants.Plant`.
+        controller: A :class:`Controller`.
+        reference: A :class:`~stewart_pin.trajectory.PoseReference`.
+        duration: Run length [s]; the controller is called ``round(duration / dt)`` times.
+        dt: Control period ``T`` [s] (the paper: 10 ms).
+        integrator: ``"rk4"`` (fixed step) or ``"scipy"`` (adaptive).
+        steps_per_sample: RK4 steps per control period.
+        rtol: Relative tolerance of the adaptive integrator.
+        atol: Absolute tolerance of the adaptive integrator.
+        method: ``solve_ivp`` method of the adaptive integrator.
+        sensor: Leg-length sensors (``None``: exact).
+        seed: Seed of the sensor noise (same seed, same result, bit for bit).
+        nominal: If given, the true perturbation ``Psi`` of Eq. 22 with respect
+            to this nominal model is recorded at every sample.
+        q0: Initial pose at rest (default: the reference pose at ``t = 0``).
+        progress: Called as ``progress(k, n)`` after each sample.
+
+    Returns:
+        The :class:`~stewart_pin.results.SimulationResult`.
+
+    Raises:
+        SimulationError: The run stopped early (non-finite state, a leg out of
+            its stroke, a kinematic failure, a bad controller output); its
+            ``partial`` attribute holds the result up to the failure.
+    """
+    if not (math.isfinite(duration) and duration > 0):
+        raise InputError("duration", f"must be finite and > 0 [s], got {duration!r}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError("dt", f"must be finite and > 0 [s], got {dt!r}")
+    if integrator not in ("rk4", "scipy"):
+        raise InputError("integrator", f"must be 'rk4' or 'scipy', got {integrator!r}")
+    if not (isinstance(steps_per_sample, int) and steps_per_sample >= 1):
+        raise InputError("steps_per_sample", f"must be an integer >= 1, got {steps_per_sample!r}")
+    n = int(round(duration / dt))
+    if n < 1 or abs(n * dt - duration) > 1e-9 * max(1.0, duration):
+        raise InputError("duration", f"must be a whole number of control periods dt = {dt} s, got {duration}")
+    sensor = sensor if sensor is not None else Sensor()
+    rng = np.random.default_rng(seed)
+    platform = plant.platform
+    if q0 is None:
+        q0 = reference.pose(0.0)[0]
+    x = plant.initial_state(np.asarray(q0, dtype=float))
+    meta = {
+        "plant": plant.name,
+        "controller": type(controller).__name__,
+        "integrator": integrator,
+        "steps_per_sample": steps_per_sample if integrator == "rk4" else None,
+        "rtol": rtol if integrator == "scipy" else None,
+        "dt": dt,
+        "duration": duration,
+        "seed": seed,
+        "sensor_noise": sensor.noise,
+        "sensor_resolution": sensor.resolution,
+        "nominal": None if nominal is None else nominal.to_dict(),
+    }
+    rec = _Recorder(n, meta, nominal is not None)
+    reset = getattr(controller, "reset", None)
+    report = getattr(controller, "report", None)
+    t = 0.0
+    wall0 = _time.perf_counter()
+
+    def fail(message: str, cause: BaseException | None = None) -> SimulationError:
+        res = rec.result("failed", message, x)
+        res.meta["wall_time_s"] = _time.perf_counter() - wall0
+        err = SimulationError(message, t, state=np.array(x), partial=res)
+        if cause is not None:
+            err.__cause__ = cause
+        return err
+
+    for k in range(n):
+        t = k * dt
+        q, qd = x[:6], x[6:12]
+        try:
+            ref = leg_reference(platform, reference, t)
+            lengths, ld, _ = platform.leg_rates(q, qd)
+        except StewartError as exc:
+            raise fail(f"plant or reference failed: {exc}", exc) from exc
+        measured = sensor.measure(lengths, rng)
+        if k == 0 and callable(reset):
+            reset(t, measured.copy())
+        try:
+            u = controller.step(t, measured.copy(), ref)
+        except StewartError as exc:
+            raise fail(f"controller failed: {exc}", exc) from exc
+        u = np.asarray(u, dtype=float) if not isinstance(u, np.ndarray) else u
+        if u.shape != (6,):
+            raise fail(f"controller returned shape {u.shape}, expected (6,)")
+        if not np.all(np.isfinite(u)):
+            raise fail(f"controller returned a non-finite command {u}")
+        u = u.astype(float, copy=True)
+        i = rec.n
+        rec.t[i] = t
+        a = rec.arrays
+        a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
+        a["q_ref"][i], a["l_ref"][i], a["ld_ref"][i], a["ldd_ref"][i] = ref.q, ref.l, ref.ld, ref.ldd
+        a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
+        if nominal is not None and rec.psi is not None:
+            _, ld_k, ldd_k = plant.leg_motion(t, x, u)
+            rec.psi[i] = nominal.K_sv * a["u_applied"][i] - nominal.M_TL * ldd_k - nominal.C_TL * ld_k  # type: ignore[operator]
+        if callable(report):
+            for name, value in dict(report()).items():  # type: ignore[arg-type]
+                rec.internals.setdefault(name, []).append(np.array(value, dtype=float))
+        rec.n += 1
+        try:
+            x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method)
+        except StewartError as exc:
+            raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
+        if not np.all(np.isfinite(x)):
+            raise fail("the plant state became non-finite")
+        if progress is not None:
+            progress(k + 1, n)
+    t = n * dt
+    res = rec.result("completed", "", x)
+    res.meta["wall_time_s"] = _time.perf_counter() - wall0
+    return res
+
+
+def _advance(
+    plant: Plant, x: np.ndarray, u: np.ndarray, t: float, dt: float, integrator: str, steps: int,
+    rtol: float, atol: float, method: str,
+) -> np.ndarray:
+    def f(tt: float, xx: np.ndarray) -> np.ndarray:
+        return plant.derivative(tt, xx, u)
+
+    if integrator == "rk4":
+        return _rk4(f, t, x, dt, steps)
+    from scipy.integrate import solve_ivp
+
+    sol = solve_ivp(f, (t, t + dt), x, method=method, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise SimulationError(f"solve_ivp failed: {sol.message}", t, state=x)
+    return sol.y[:, -1]
+
+
+def summarize_internals(internals: Mapping[str, np.ndarray]) -> dict[str, tuple[int, ...]]:
+    """Shapes of the recorded internals (a small helper for reports)."""
+    return {k: tuple(v.shape) for k, v in internals.items()}

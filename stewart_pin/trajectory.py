@@ -1,0 +1,146 @@
+"""Pose references: a sum of sines per pose axis about the home pose, ramped in from rest.
+
+A reference is any object with ``pose(t) -> (q, qd, qdd)`` (shapes (6,)); the
+simulator turns it into the leg-space reference the controllers see through the
+kinematics (``l_d = l(q_d)``, ``ld_d = J qd_d``, ``ldd_d = J qdd_d + Jdot qd_d``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .errors import as_finite_array
+
+__all__ = ["PoseReference", "Sine", "SumOfSines", "LegReference", "AXES"]
+
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+@runtime_checkable
+class PoseReference(Protocol):
+    """Anything that gives the desired pose, its rate and its acceleration at time ``t`` [s]."""
+
+    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, qd, qdd)`` [m, rad; /s; /s^2], each of shape (6,)."""
+        ...
+
+
+@dataclass(frozen=True)
+class Sine:
+    """One sine component ``amplitude * sin(2 pi frequency t + phase)``.
+
+    Attributes:
+        amplitude: [m] for x, y, z; [rad] for roll, pitch, yaw.
+        frequency: [Hz], > 0.
+        phase: [rad].
+    """
+
+    amplitude: float
+    frequency: float
+    phase: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Validate the fields."""
+        for name in ("amplitude", "frequency", "phase"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise ValueError(f"Sine.{name} = {v!r}: must be a finite number")
+        if self.frequency <= 0:
+            raise ValueError(f"Sine.frequency = {self.frequency!r}: must be > 0 [Hz]")
+
+
+def _ramp(t: float, T: float) -> tuple[float, float, float]:
+    """Smooth 0 -> 1 ramp over ``[0, T]`` (quintic smoothstep) and its two derivatives."""
+    if T <= 0 or t >= T:
+        return 1.0, 0.0, 0.0
+    if t <= 0:
+        return 0.0, 0.0, 0.0
+    s = t / T
+    r = s**3 * (10 - 15 * s + 6 * s * s)
+    rd = 30 * s * s * (1 - s) ** 2 / T
+    rdd = 60 * s * (1 - s) * (1 - 2 * s) / (T * T)
+    return r, rd, rdd
+
+
+@dataclass(frozen=True)
+class SumOfSines:
+    """Sum of sines per pose axis about a centre pose, multiplied by a smooth ramp.
+
+    ``q(t) = centre + r(t) * sum_k A_k sin(2 pi f_k t + phi_k)`` per axis, with ``r``
+    a quintic ramp from 0 to 1 over ``ramp_time``, so the motion starts from rest
+    at the centre with zero velocity and acceleration.
+
+    Attributes:
+        centre: Centre pose [m, rad], shape (6,) (usually the home pose).
+        components: Per axis (``x y z roll pitch yaw``) a tuple of :class:`Sine`.
+        ramp_time: Ramp-in duration [s], >= 0.
+    """
+
+    centre: tuple[float, ...]
+    components: dict[str, tuple[Sine, ...]] = field(default_factory=dict)
+    ramp_time: float = 1.0
+
+    def __post_init__(self) -> None:
+        """Validate axes and the centre."""
+        c = as_finite_array(self.centre, "centre", (6,))
+        object.__setattr__(self, "centre", tuple(float(x) for x in c))
+        for axis, comps in self.components.items():
+            if axis not in AXES:
+                raise ValueError(f"SumOfSines.components: unknown axis {axis!r}; expected one of {AXES}")
+            for s in comps:
+                if not isinstance(s, Sine):
+                    raise ValueError(f"SumOfSines.components[{axis!r}]: expected Sine, got {type(s).__name__}")
+        if not (math.isfinite(self.ramp_time) and self.ramp_time >= 0):
+            raise ValueError(f"SumOfSines.ramp_time = {self.ramp_time!r}: must be finite and >= 0 [s]")
+        amp = np.zeros(0)
+        rows = [(AXES.index(a), s) for a, comps in self.components.items() for s in comps]
+        amp = np.array([s.amplitude for _, s in rows])
+        object.__setattr__(self, "_axis", np.array([i for i, _ in rows], dtype=int))
+        object.__setattr__(self, "_amp", amp)
+        object.__setattr__(self, "_w", np.array([2 * math.pi * s.frequency for _, s in rows]))
+        object.__setattr__(self, "_phi", np.array([s.phase for _, s in rows]))
+
+    def raw(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sines without the ramp: offset, rate, acceleration, each (6,)."""
+        arg = self._w * t + self._phi  # type: ignore[attr-defined]
+        s = self._amp * np.sin(arg)  # type: ignore[attr-defined]
+        sd = self._amp * self._w * np.cos(arg)  # type: ignore[attr-defined]
+        sdd = -self._amp * self._w**2 * np.sin(arg)  # type: ignore[attr-defined]
+        out = [np.zeros(6), np.zeros(6), np.zeros(6)]
+        for arr, vals in zip(out, (s, sd, sdd)):
+            np.add.at(arr, self._axis, vals)  # type: ignore[attr-defined]
+        return out[0], out[1], out[2]
+
+    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, qd, qdd)`` at time ``t`` [s]."""
+        s, sd, sdd = self.raw(t)
+        r, rd, rdd = _ramp(t, self.ramp_time)
+        q = np.array(self.centre) + r * s
+        qd = r * sd + rd * s
+        qdd = r * sdd + 2 * rd * sd + rdd * s
+        return q, qd, qdd
+
+    def poses(self, t: np.ndarray) -> np.ndarray:
+        """Poses at many times, shape (len(t), 6) (for workspace checks before a run)."""
+        return np.array([self.pose(float(ti))[0] for ti in np.asarray(t, dtype=float)])
+
+
+@dataclass(frozen=True, eq=False)
+class LegReference:
+    """The leg-space reference a controller sees at one sample.
+
+    Attributes:
+        l: Desired leg lengths ``l_d`` [m], shape (6,).
+        ld: Desired leg velocities [m/s], shape (6,).
+        ldd: Desired leg accelerations [m/s^2], shape (6,).
+        q: Desired pose [m, rad], shape (6,).
+    """
+
+    l: np.ndarray
+    ld: np.ndarray
+    ldd: np.ndarray
+    q: np.ndarray

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
+import numba
 import numpy as np
 
 from .actuator import HydraulicActuator
@@ -53,6 +54,29 @@ class Plant(Protocol):
         """The command as the valve sees it (after saturation) [V]."""
         ...
 
+    def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """True leg lengths [m] and velocities [m/s] of state ``x``."""
+        ...
+
+    def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pose [m, rad] and pose rate of state ``x``."""
+        ...
+
+
+class _PoseStatePlant:
+    """Shared by plants whose state starts with ``[q, qd]``."""
+
+    platform: StewartPlatform
+
+    def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Leg lengths and velocities from the pose state."""
+        lengths, ld, _ = self.platform.leg_rates(x[:6], x[6:12])
+        return lengths, ld
+
+    def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, qd)``: the first twelve states."""
+        return x[:6].copy(), x[6:12].copy()
+
 
 @dataclass(frozen=True)
 class EndStops:
@@ -75,15 +99,15 @@ class EndStops:
 
 
 def _check_stroke(lengths: np.ndarray, stroke: np.ndarray, margin: float) -> None:
-    if lengths.min() >= stroke[0, 0] - margin and lengths.max() <= stroke[0, 1] + margin and np.ptp(stroke, axis=0).max() == 0:
-        return
+    if lengths.min() >= stroke[:, 0].max() - margin and lengths.max() <= stroke[:, 1].min() + margin:
+        return  # the common case, two reductions
     for i in range(6):
         lo, hi = stroke[i]
         if not (lo - margin <= lengths[i] <= hi + margin):
             raise StrokeLimitError(i + 1, float(lengths[i]), float(lo), float(hi))
 
 
-class LinearPlant:
+class LinearPlant(_PoseStatePlant):
     """Eq. 20-21 on the exact rigid body: ``M_A ldd + C_A ld + f + friction = K_sv sat(u)``.
 
     Args:
@@ -97,6 +121,9 @@ class LinearPlant:
 
     name = "linear"
     n_states = 12
+    #: RK4 steps per 10 ms sample that keep the pose within 1e-6 m of a 10 kHz
+    #: RK4 reference on the paper motion (3: 2.8e-7 m measured).
+    rk4_steps_per_sample = 3
 
     def __init__(
         self,
@@ -242,7 +269,45 @@ class HydraulicParameters:
         return self.rated_flow / math.sqrt(self.rated_drop / 2)
 
 
-class HydraulicPlant:
+@numba.njit(cache=True, nogil=True)
+def _hydraulic_rates(
+    xv: np.ndarray, xvd: np.ndarray, pA: np.ndarray, pB: np.ndarray, lengths: np.ndarray, ld: np.ndarray,
+    cmd: np.ndarray, stroke: np.ndarray, par: np.ndarray, out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Valve, orifice and chamber equations of :class:`HydraulicPlant` for six legs, in place.
+
+    ``par = [p_s, p_r, beta, A_A, A_B, V_0, K, w_v, zeta, C_l, p_smooth]``;
+    ``out`` rows: spool rate, spool acceleration, ``dp_A``, ``dp_B``, cylinder force.
+    """
+    ps, pr, beta, AA, AB, V0, K, wv, zeta, Cl, pd = par
+    pd2 = pd * pd
+    for i in range(6):
+        x = min(1.0, max(-1.0, xv[i]))
+        if x >= 0.0:
+            dA = ps - pA[i]
+            dB = pB[i] - pr
+        else:
+            dA = pA[i] - pr
+            dB = ps - pB[i]
+        QA = K * x * dA / (dA * dA + pd2) ** 0.25
+        QB = -K * x * dB / (dB * dB + pd2) ** 0.25
+        VA = V0 + AA * max(lengths[i] - stroke[i, 0], 0.0)
+        VB = V0 + AB * max(stroke[i, 1] - lengths[i], 0.0)
+        leak = Cl * (pA[i] - pB[i])
+        acc = wv * wv * (cmd[i] - xv[i]) - 2.0 * zeta * wv * xvd[i]
+        rate = xvd[i]
+        if (xv[i] >= 1.0 and rate > 0.0) or (xv[i] <= -1.0 and rate < 0.0):
+            rate = 0.0
+            if acc * xv[i] > 0.0:
+                acc = 0.0
+        out[0, i] = rate
+        out[1, i] = acc
+        out[2, i] = beta / VA * (QA - AA * ld[i] - leak)
+        out[3, i] = beta / VB * (QB + AB * ld[i] + leak)
+        out[4, i] = AA * pA[i] - AB * pB[i]
+
+
+class HydraulicPlant(_PoseStatePlant):
     """Servo-valve-controlled differential cylinders on the exact rigid body.
 
     Per leg, with spool opening ``x_v`` in [-1, 1], cap-side pressure ``p_A`` and
@@ -272,6 +337,10 @@ class HydraulicPlant:
 
     name = "hydraulic"
     n_states = 36
+    #: RK4 steps per 10 ms sample for 1e-6 m against a 10 kHz RK4 reference (12: 5.8e-7 m): the
+    #: spool (100 Hz) and the oil columns (about 90 Hz) are stiff, and the valve's
+    #: edge switch at zero opening is only continuous, which lowers RK4's order.
+    rk4_steps_per_sample = 12
 
     def __init__(
         self,
@@ -292,14 +361,16 @@ class HydraulicPlant:
         self._wv = 2 * math.pi * hp.valve_frequency
         self._AA, self._AB = hp.area_cap, hp.area_rod
         self._K = hp.flow_gain
+        self._par = np.array(
+            [hp.supply_pressure, hp.return_pressure, hp.bulk_modulus, self._AA, self._AB, hp.dead_volume,
+             self._K, self._wv, hp.valve_damping, hp.leakage, hp.smoothing_pressure]
+        )
+        self._u_held: np.ndarray | None = None
+        self._cmd = np.zeros(6)
 
     def applied_command(self, u: np.ndarray) -> np.ndarray:
         """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
         return np.clip(u, -self.hydraulics.u_max, self.hydraulics.u_max)
-
-    def _ssqrt(self, dp: np.ndarray) -> np.ndarray:
-        d = self.hydraulics.smoothing_pressure
-        return dp / np.sqrt(np.sqrt(dp * dp + d * d))
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0`` with spools centred and the pressures that hold the static load.
@@ -320,43 +391,32 @@ class HydraulicPlant:
         pB = hp.supply_pressure + hp.return_pressure - pA
         return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
 
-    def _parts(self, t: float, x: np.ndarray, u: np.ndarray):  # noqa: ANN202
+    def _parts(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, ...]:
         q, qd = x[:6], x[6:12]
-        xv, xvd, pA, pB = x[12:18], x[18:24], x[24:30], x[30:36]
-        hp = self.hydraulics
         p = self.platform
         lengths, ld, bias = p.leg_rates(q, qd)
         if self.end_stops is None:
             _check_stroke(lengths, self._stroke, 0.0)
-        ps, pr = hp.supply_pressure, hp.return_pressure
-        xv_c = np.clip(xv, -1.0, 1.0)
-        pos = xv_c >= 0
-        QA = self._K * xv_c * np.where(pos, self._ssqrt(ps - pA), self._ssqrt(pA - pr))
-        QB = -self._K * xv_c * np.where(pos, self._ssqrt(pB - pr), self._ssqrt(ps - pB))
-        s = np.clip(lengths - self._stroke[:, 0], 0.0, None)
-        VA = hp.dead_volume + self._AA * s
-        VB = hp.dead_volume + self._AB * np.clip(self._stroke[:, 1] - lengths, 0.0, None)
-        leak = hp.leakage * (pA - pB)
-        dpA = hp.bulk_modulus / VA * (QA - self._AA * ld - leak)
-        dpB = hp.bulk_modulus / VB * (QB + self._AB * ld + leak)
-        F = self._AA * pA - self._AB * pB
-        f = F - self.actuator.friction(ld) - self._M_A * bias
+        if u is not self._u_held:
+            self._cmd = self.applied_command(u) / self.hydraulics.u_max
+            self._u_held = u
+        rates = np.empty((5, 6))
+        _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, self._cmd, self._stroke, self._par, rates)
+        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias
         if self.end_stops is not None:
             f = f + self.end_stops.force(lengths, ld, self._stroke)
         w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
         qdd = p.accelerate(f, self._M_A, w)
-        cmd = self.applied_command(u) / hp.u_max
-        xvdd = self._wv * self._wv * (cmd - xv) - 2 * hp.valve_damping * self._wv * xvd
-        # spool stops: no motion further into a stop
-        at_stop = ((xv >= 1.0) & (xvd > 0) | (xv <= -1.0) & (xvd < 0))
-        xvd_eff = np.where(at_stop, 0.0, xvd)
-        xvdd = np.where(at_stop & (np.sign(xvdd) == np.sign(xv)), 0.0, xvdd)
-        return qdd, xvd_eff, xvdd, dpA, dpB, lengths, ld, bias
+        return qdd, rates, lengths, ld, bias
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``[qd, qdd, x_v', x_v'', p_A', p_B']``."""
-        qdd, xvd, xvdd, dpA, dpB, *_ = self._parts(t, x, u)
-        return np.concatenate([x[6:12], qdd, xvd, xvdd, dpA, dpB])
+        qdd, rates, *_ = self._parts(t, x, u)
+        out = np.empty(36)
+        out[:6] = x[6:12]
+        out[6:12] = qdd
+        out[12:] = rates[:4].ravel()
+        return out
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd``."""
@@ -367,3 +427,76 @@ class HydraulicPlant:
     def cylinder_force(self, x: np.ndarray) -> np.ndarray:
         """Hydraulic force ``A_A p_A - A_B p_B`` [N] of state ``x``, shape (6,)."""
         return self._AA * x[24:30] - self._AB * x[30:36]
+
+
+class DecoupledLegPlant:
+    """Six independent legs that obey the nominal model exactly: ``M ldd + C ld = K_sv sat(u) - d``.
+
+    Not a Stewart platform: the known linear system for checking identification
+    and control laws against (Eq. 22 with ``Psi = d``, a constant or
+    time-varying force per leg). The pose is recovered by forward kinematics
+    for the records only.
+
+    Args:
+        platform: Supplies the kinematics (stroke, forward kinematics).
+        M: Leg masses [kg], (6,) or scalar.
+        C: Leg damping [N s/m].
+        K_sv: Spool constants [N/V].
+        u_max: Command saturation [V].
+        perturbation: ``d(t, l, ld)`` [N] (shape (6,)), or ``None``.
+    """
+
+    name = "decoupled-legs"
+    n_states = 12
+    rk4_steps_per_sample = 4
+
+    def __init__(
+        self,
+        platform: StewartPlatform,
+        M: float | np.ndarray,
+        C: float | np.ndarray,
+        K_sv: float | np.ndarray,
+        u_max: float = 10.0,
+        perturbation: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
+    ) -> None:
+        """Store the parameters (broadcast to six legs)."""
+        self.platform = platform
+        self.M = np.broadcast_to(np.asarray(M, dtype=float), (6,)).copy()
+        self.C = np.broadcast_to(np.asarray(C, dtype=float), (6,)).copy()
+        self.K_sv = np.broadcast_to(np.asarray(K_sv, dtype=float), (6,)).copy()
+        if not (np.all(self.M > 0) and np.all(self.C >= 0) and np.all(self.K_sv > 0)):
+            raise ValueError("DecoupledLegPlant: M and K_sv must be > 0 and C >= 0")
+        self.u_max = float(u_max)
+        self.perturbation = perturbation
+        self._q_guess: np.ndarray | None = None
+
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
+        """Rest at the leg lengths of pose ``q0``."""
+        return np.concatenate([self.platform.leg_lengths(np.asarray(q0, dtype=float)), np.zeros(6)])
+
+    def applied_command(self, u: np.ndarray) -> np.ndarray:
+        """``u`` clipped at ``+-u_max``."""
+        return np.clip(u, -self.u_max, self.u_max)
+
+    def _ldd(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        lengths, ld = x[:6], x[6:]
+        d = 0.0 if self.perturbation is None else self.perturbation(t, lengths, ld)
+        return (self.K_sv * self.applied_command(u) - self.C * ld - d) / self.M
+
+    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``[ld, ldd]``."""
+        return np.concatenate([x[6:], self._ldd(t, x, u)])
+
+    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``l, ld, ldd``."""
+        return x[:6].copy(), x[6:].copy(), self._ldd(t, x, u)
+
+    def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state itself."""
+        return x[:6].copy(), x[6:].copy()
+
+    def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pose by forward kinematics (warm-started), and ``J^-1 ld``."""
+        q = self.platform.forward_kinematics(x[:6], self._q_guess)
+        self._q_guess = q
+        return q, np.linalg.solve(self.platform.leg_jacobian(q), x[6:])

@@ -129,7 +129,7 @@ def simulate(
     *,
     dt: float = 0.01,
     integrator: str = "rk4",
-    steps_per_sample: int = 3,
+    steps_per_sample: int | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     method: str = "DOP853",
@@ -148,7 +148,8 @@ def simulate(
         duration: Run length [s]; the controller is called ``round(duration / dt)`` times.
         dt: Control period ``T`` [s] (the paper: 10 ms).
         integrator: ``"rk4"`` (fixed step) or ``"scipy"`` (adaptive).
-        steps_per_sample: RK4 steps per control period.
+        steps_per_sample: RK4 steps per control period (``None``: the plant's
+            ``rk4_steps_per_sample``, chosen for 1e-6 m accuracy).
         rtol: Relative tolerance of the adaptive integrator.
         atol: Absolute tolerance of the adaptive integrator.
         method: ``solve_ivp`` method of the adaptive integrator.
@@ -173,6 +174,8 @@ def simulate(
         raise InputError("dt", f"must be finite and > 0 [s], got {dt!r}")
     if integrator not in ("rk4", "scipy"):
         raise InputError("integrator", f"must be 'rk4' or 'scipy', got {integrator!r}")
+    if steps_per_sample is None:
+        steps_per_sample = int(getattr(plant, "rk4_steps_per_sample", 4))
     if not (isinstance(steps_per_sample, int) and steps_per_sample >= 1):
         raise InputError("steps_per_sample", f"must be an integer >= 1, got {steps_per_sample!r}")
     n = int(round(duration / dt))
@@ -213,10 +216,10 @@ def simulate(
 
     for k in range(n):
         t = k * dt
-        q, qd = x[:6], x[6:12]
         try:
+            q, qd = plant.pose(x)
             ref = leg_reference(platform, reference, t)
-            lengths, ld, _ = platform.leg_rates(q, qd)
+            lengths, ld = plant.legs(x)
         except StewartError as exc:
             raise fail(f"plant or reference failed: {exc}", exc) from exc
         measured = sensor.measure(lengths, rng)

@@ -1,0 +1,68 @@
+"""Simulation speed and accuracy: 10 s of the paper motion under a PD controller at 100 Hz.
+
+Usage: python benchmarks/bench_simulation.py [--quick]
+
+For each plant and integrator it prints the wall time (median of repeats), the
+real-time factor, and the largest pose difference from an RK4 reference at
+10 kHz computed in the same run. Targets: linear <= 0.5 s, hydraulic <= 1.5 s,
+both within 1e-6 m of the reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+import stewart_pin as sp
+from stewart_pin.plants import HydraulicPlant, LinearPlant
+from stewart_pin.simulation import simulate
+from stewart_pin.trajectory import Sine, SumOfSines
+
+
+class PD:
+    def __init__(self, kp: float, kd: float, bias: float) -> None:
+        self.kp, self.kd, self.bias, self.prev = kp, kd, bias, None
+
+    def step(self, t, lengths, ref):  # noqa: ANN001, ANN201
+        ld = np.zeros(6) if self.prev is None else (lengths - self.prev) / 0.01
+        self.prev = lengths
+        return self.kp * (ref.l - lengths) + self.kd * (ref.ld - ld) + self.bias
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    duration, repeats = (1.0, 1) if args.quick else (10.0, 3)
+    p = sp.StewartPlatform.from_urdf()
+    ref = SumOfSines(tuple(p.home_pose), {"z": (Sine(0.05, 0.5),), "pitch": (Sine(0.087, 0.3),)}, 1.0)
+    cases = [
+        ("linear", LinearPlant(p, sp.HydraulicActuator()), (100.0, 5.0, 0.5)),
+        ("hydraulic", HydraulicPlant(p), (300.0, 0.0, 0.0)),
+    ]
+    print(f"{duration:.0f} s of the paper motion, PD at 100 Hz (median of {repeats}; one core)")
+    for name, plant, gains in cases:
+        reference = simulate(plant, PD(*gains), ref, duration, steps_per_sample=100)
+        options = [
+            ("rk4 default", {}),
+            ("rk4 x2 steps", {"steps_per_sample": 2 * plant.rk4_steps_per_sample}),
+            ("scipy DOP853 1e-8", {"integrator": "scipy", "rtol": 1e-8, "atol": 1e-10}),
+        ]
+        for label, kw in options:
+            walls, res = [], None
+            for _ in range(repeats if "scipy" not in label else 1):
+                t0 = time.perf_counter()
+                res = simulate(plant, PD(*gains), ref, duration, **kw)
+                walls.append(time.perf_counter() - t0)
+            wall = statistics.median(walls)
+            err = float(np.abs(res.q - reference.q).max())
+            steps = res.meta["steps_per_sample"]
+            print(f"  {name:<9} {label:<18} steps/sample {steps!s:>4}  wall {wall:6.3f} s  "
+                  f"x{duration / wall:6.1f} real time  max |q - q_ref| {err:.2e} m")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,281 @@
+"""Closed-loop simulation: accuracy, zero-order hold, determinism, files, failures, identification."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import stewart_pin as sp
+from stewart_pin.identification import compress, identify_nominal, tsp
+from stewart_pin.plants import DecoupledLegPlant, EndStops, HydraulicParameters, HydraulicPlant, LinearPlant
+from stewart_pin.simulation import Sensor, simulate
+from stewart_pin.trajectory import Sine, SumOfSines
+
+
+class PD:
+    """A fixed leg-space PD with feed-forward of the static load (the test's 'fixed controller')."""
+
+    def __init__(self, kp=100.0, kd=5.0, bias=0.5):
+        self.kp, self.kd, self.bias, self.calls = kp, kd, bias, 0
+        self.prev = None
+
+    def step(self, t, lengths, ref):
+        self.calls += 1
+        ld = np.zeros(6) if self.prev is None else (lengths - self.prev) / 0.01
+        self.prev = lengths
+        return self.kp * (ref.l - lengths) + self.kd * (ref.ld - ld) + self.bias
+
+
+def paper_motion(platform):
+    return SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.05, 0.5),), "pitch": (Sine(0.087, 0.3),)}, 1.0)
+
+
+@pytest.fixture(scope="module")
+def actuator():
+    return sp.HydraulicActuator()
+
+
+@pytest.mark.slow
+def test_linear_plant_default_integrator_matches_a_10_khz_rk4_reference(platform, actuator):
+    plant = LinearPlant(platform, actuator)
+    ref = paper_motion(platform)
+    fast = simulate(plant, PD(), ref, 10.0)
+    exact = simulate(plant, PD(), ref, 10.0, steps_per_sample=100)
+    assert fast.completed and exact.completed
+    # the issue's accuracy target for the default step (measured 2.8e-7 m)
+    assert np.abs(fast.q - exact.q).max() < 1e-6
+    assert np.abs(fast.final_state[:6] - exact.final_state[:6]).max() < 1e-6
+    assert np.abs(fast.leg_error[200:]).max() < 0.05  # it did track
+
+
+@pytest.mark.slow
+def test_hydraulic_plant_default_integrator_matches_a_10_khz_rk4_reference(platform):
+    plant = HydraulicPlant(platform)
+    ref = paper_motion(platform)
+
+    def ctrl():
+        return PD(kp=300.0, kd=0.0, bias=0.0)
+
+    fast = simulate(plant, ctrl(), ref, 10.0)
+    exact = simulate(plant, ctrl(), ref, 10.0, steps_per_sample=100)
+    assert np.abs(fast.q - exact.q).max() < 1e-6  # measured 5.8e-7 m with 12 steps per sample
+
+
+def test_linear_plant_satisfies_eq21_at_every_sample(platform, actuator):
+    plant = LinearPlant(platform, actuator)
+    res = simulate(plant, PD(), paper_motion(platform), 2.0)
+    worst = 0.0
+    for k in range(0, len(res), 5):
+        x = np.concatenate([res.q[k], res.qd[k]])
+        lengths, ld, ldd = plant.leg_motion(res.t[k], x, res.u[k])
+        total = actuator.total_dynamics(platform.cylinder_space_dynamics(res.q[k], res.qd[k]))
+        lhs = total.M_T @ ldd + total.C_T @ ld + total.G_T + actuator.friction(ld)
+        rhs = actuator.force(res.u[k])
+        worst = max(worst, float(np.abs(lhs - rhs).max() / np.abs(rhs).max()))
+    # the plant integrates in pose space with M_A reflected; Eq. 21 is leg space: round-off only
+    assert worst < 1e-8
+
+
+def test_scipy_integrator_agrees(platform, actuator):
+    plant = LinearPlant(platform, actuator)
+    ref = paper_motion(platform)
+    a = simulate(plant, PD(), ref, 1.0, integrator="scipy", rtol=1e-10, atol=1e-12)
+    b = simulate(plant, PD(), ref, 1.0, steps_per_sample=20)
+    assert np.abs(a.q - b.q).max() < 1e-8 and a.meta["integrator"] == "scipy"
+
+
+def test_hydraulic_pressures_settle_to_hold_the_static_load(platform):
+    plant = HydraulicPlant(platform)
+    home = platform.home_pose
+    hold = SumOfSines(tuple(home), {}, 0.0)
+    res = simulate(plant, PD(kp=300.0, kd=0.0, bias=0.0), hold, 3.0, q0=home + [0, 0, 0.01, 0, 0, 0])
+    x = res.final_state
+    static = platform.cylinder_space_dynamics(x[:6], np.zeros(6)).G
+    # at rest friction vanishes (smooth Coulomb), so the cylinder force is the static leg force
+    np.testing.assert_allclose(plant.cylinder_force(x), static, rtol=1e-3)
+    assert np.abs(x[6:12]).max() < 1e-4
+
+
+def test_valve_closed_platform_stays_put(platform):
+    home = platform.home_pose
+    hold = SumOfSines(tuple(home), {}, 0.0)
+
+    class Closed:
+        def step(self, t, lengths, ref):
+            return np.zeros(6)
+
+    tight = HydraulicPlant(platform, HydraulicParameters(leakage=0.0))
+    res = simulate(tight, Closed(), hold, 1.0)
+    # no leakage: the initial state is an exact equilibrium
+    assert np.abs(res.q - home).max() < 1e-9
+    leaky = simulate(HydraulicPlant(platform), Closed(), hold, 1.0)
+    drift = np.abs(leaky.q - home).max()
+    # leakage across the pistons lets it creep, slowly
+    assert 1e-9 < drift < 1e-3
+
+
+def test_a_step_on_one_valve_moves_its_leg_the_right_way(platform):
+    home = platform.home_pose
+    hold = SumOfSines(tuple(home), {}, 0.0)
+
+    class Step:
+        def step(self, t, lengths, ref):
+            u = np.zeros(6)
+            u[2] = 2.0 if t > 0.02 else 0.0
+            return u
+
+    res = simulate(HydraulicPlant(platform), Step(), hold, 0.2)
+    dl = res.l[-1] - res.l[0]
+    assert dl[2] > 1e-3 and dl[2] == dl.max()  # opening valve 3 extends leg 3 most
+    assert res.ld[-1, 2] > 0
+
+
+def test_zero_order_hold_and_call_count(platform):
+    plant = DecoupledLegPlant(platform, M=100.0, C=0.0, K_sv=1000.0)
+    hold = SumOfSines(tuple(platform.home_pose), {}, 0.0)
+
+    class Ramp:
+        calls = 0
+
+        def step(self, t, lengths, ref):
+            Ramp.calls += 1
+            return np.full(6, 0.1 * (Ramp.calls % 3) - 0.1)
+
+    res = simulate(plant, Ramp(), hold, 0.5, dt=0.01)
+    assert Ramp.calls == 50 == len(res)
+    # constant command over each interval: the velocity changes by K u dt / M exactly
+    dv = np.diff(res.ld, axis=0)
+    np.testing.assert_allclose(dv, 1000.0 * res.u_applied[:-1] * 0.01 / 100.0, atol=1e-14)
+
+
+def test_same_seed_same_result_bit_for_bit_and_npz_round_trip(platform, actuator, tmp_path):
+    plant = LinearPlant(platform, actuator)
+    ref = paper_motion(platform)
+    sensor = Sensor(noise=1e-5, resolution=1e-6)
+    a = simulate(plant, PD(), ref, 1.0, sensor=sensor, seed=7)
+    b = simulate(plant, PD(), ref, 1.0, sensor=sensor, seed=7)
+    c = simulate(plant, PD(), ref, 1.0, sensor=sensor, seed=8)
+    for name in ("q", "l_measured", "u"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert not np.array_equal(a.l_measured, c.l_measured)
+    assert np.all(np.abs(np.round(a.l_measured / 1e-6) * 1e-6 - a.l_measured) < 1e-12)  # quantised
+    path = a.save(tmp_path / "run.npz")
+    back = sp.results.SimulationResult.load(path)
+    for name in ("t", "q", "qd", "l", "u", "u_applied", "ldd_ref"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(a, name))
+    assert back.meta == a.meta
+    csv = a.to_csv(tmp_path / "run.csv")
+    lines = csv.read_text().splitlines()
+    assert len(lines) == len(a) + 1 and lines[0].startswith("t,q_1,")
+
+
+def test_psi_recorded_equals_eq22(platform, actuator):
+    nominal = sp.NominalModel.analytic(
+        actuator.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6))), actuator
+    )
+    plant = LinearPlant(platform, actuator)
+    res = simulate(plant, PD(), paper_motion(platform), 1.0, nominal=nominal)
+    k = 57
+    x = np.concatenate([res.q[k], res.qd[k]])
+    _, ld, ldd = plant.leg_motion(res.t[k], x, res.u[k])
+    np.testing.assert_allclose(res.psi[k], nominal.K_sv * res.u_applied[k] - nominal.M_TL * ldd - nominal.C_TL * ld)
+    # at rest at t = 0 the perturbation is the static load
+    assert np.all(res.psi[0] > 500)
+
+
+# ------------------------------------------------------------------ failures
+def test_leg_leaving_its_stroke_stops_the_run_with_the_partial_result(platform, actuator):
+    class Push:
+        def step(self, t, lengths, ref):
+            return np.array([8.0, 0, 0, 0, 0, 0])
+
+    hold = SumOfSines(tuple(platform.home_pose), {}, 0.0)
+    with pytest.raises(sp.SimulationError) as info:
+        simulate(LinearPlant(platform, actuator), Push(), hold, 5.0)
+    err = info.value
+    assert isinstance(err.__cause__, sp.StrokeLimitError)
+    assert "leg" in str(err) and 0 < err.time < 5.0
+    part = err.partial
+    assert part.meta["status"] == "failed" and 0 < len(part) < 500
+    assert np.all(np.isfinite(part.q))
+
+
+def test_end_stops_clamp_instead(platform, actuator):
+    class Push:
+        def step(self, t, lengths, ref):
+            return np.array([8.0, 0, 0, 0, 0, 0])
+
+    hold = SumOfSines(tuple(platform.home_pose), {}, 0.0)
+    res = simulate(LinearPlant(platform, actuator, end_stops=EndStops()), Push(), hold, 2.0)
+    assert res.completed
+    assert res.l[:, 0].max() < platform.stroke_limits[0, 1] + 0.02  # a stiff stop, a few mm of penetration
+
+
+@pytest.mark.parametrize("bad", [np.zeros(5), np.array([0, 0, np.nan, 0, 0, 0])])
+def test_bad_controller_output_stops_the_run(platform, actuator, bad):
+    class Bad:
+        def step(self, t, lengths, ref):
+            return bad if t > 0.1 else np.zeros(6)
+
+    with pytest.raises(sp.SimulationError, match="controller returned") as info:
+        simulate(LinearPlant(platform, actuator), Bad(), paper_motion(platform), 1.0)
+    assert len(info.value.partial) == 11
+
+
+def test_non_finite_state_stops_the_run(platform):
+    plant = DecoupledLegPlant(platform, 300.0, 4500.0, 2000.0,
+                              perturbation=lambda t, l, ld: np.full(6, np.nan if t > 0.3 else 0.0))
+    hold = SumOfSines(tuple(platform.home_pose), {}, 0.0)
+    with pytest.raises(sp.SimulationError, match="non-finite") as info:
+        simulate(plant, PD(), hold, 1.0)
+    assert 25 <= len(info.value.partial) <= 32
+
+
+def test_forward_kinematics_failure_stops_the_run(platform):
+    plant = DecoupledLegPlant(platform, 50.0, 100.0, 2000.0)
+
+    class Tear:
+        def step(self, t, lengths, ref):
+            return np.array([10.0, -10.0, 10.0, -10.0, 10.0, -10.0])
+
+    hold = SumOfSines(tuple(platform.home_pose), {}, 0.0)
+    with pytest.raises(sp.SimulationError) as info:
+        simulate(plant, Tear(), hold, 2.0)
+    assert isinstance(info.value.__cause__, (sp.ForwardKinematicsError, sp.StrokeLimitError))
+    assert len(info.value.partial) > 0
+
+
+def test_bad_arguments(platform, actuator):
+    plant = LinearPlant(platform, actuator)
+    with pytest.raises(sp.InputError, match="duration"):
+        simulate(plant, PD(), paper_motion(platform), 0.015)
+    with pytest.raises(sp.InputError, match="integrator"):
+        simulate(plant, PD(), paper_motion(platform), 1.0, integrator="euler")
+    with pytest.raises(ValueError, match="noise"):
+        Sensor(noise=-1.0)
+
+
+# ------------------------------------------------------------ identification
+def test_tsp_compresses_to_an_impulse():
+    v, H = tsp(256)
+    np.testing.assert_allclose(np.abs(np.fft.fft(v)), np.abs(H), rtol=1e-10)
+    g = compress(v, H)
+    assert abs(g[0] - 1.0) < 1e-10 and np.abs(g[1:]).max() < 1e-10
+
+
+def test_identification_recovers_a_known_linear_plant(platform):
+    plant = DecoupledLegPlant(platform, M=300.0, C=4500.0, K_sv=2000.0)
+    r = identify_nominal(plant, 2000.0, N=512, legs=(0, 3))
+    # the fitted model is the exact ZOH equivalent; only round-off separates them
+    np.testing.assert_allclose(r.nominal.M_TL, 300.0, rtol=0.02)
+    np.testing.assert_allclose(r.nominal.C_TL, 4500.0, rtol=0.02)
+    assert r.validation_nrmse.max() < 1e-3 and r.nominal.source == "identified"
+
+
+@pytest.mark.slow
+def test_identification_on_the_full_plant_reports_its_prediction_error(platform, actuator):
+    r = identify_nominal(LinearPlant(platform, actuator), 2000.0, N=512, legs=(0,))
+    assert np.all(np.isfinite(r.validation_nrmse)) and 0 < r.validation_nrmse[0] < 1
+    # the legs are coupled through the platform and the seals have Coulomb friction, so a
+    # second-order model does not fit exactly: the error is what it is, and it is reported
+    assert 50.0 < r.nominal.M_TL[0] < 1000.0

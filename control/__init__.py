@@ -9,3 +9,41 @@ if __name__ != "stewart_pin.control":  # pragma: no cover - guard against a wron
         f"this package must be imported as 'stewart_pin.control', not {__name__!r}; "
         "the top-level name 'control' belongs to python-control"
     )
+
+from .errors import ControlError, ControlInputError, ControllerStateError, GainError, UnknownControllerError
+from .estimator import PerturbationEstimator
+from .fuzzy import FANConfig, FuzzyAdaptiveNetwork, bell
+from .gains import ObserverGains, SlidingGains, SPOGains
+from .model import NominalLegModel, StateForm, state_form
+from .observer import SlidingPerturbationObserver, SlidingStateObserver, observer_error_matrix
+from .pid import LegPID, PIDGains
+from .registry import ControllerRegistry, default_registry
+from .smc import ConventionalSMC, SMCWithFAN, SMCWithSPO
+
+__all__ = [
+    "ControlError",
+    "ControlInputError",
+    "ControllerStateError",
+    "GainError",
+    "UnknownControllerError",
+    "PerturbationEstimator",
+    "FANConfig",
+    "FuzzyAdaptiveNetwork",
+    "bell",
+    "ObserverGains",
+    "SlidingGains",
+    "SPOGains",
+    "NominalLegModel",
+    "StateForm",
+    "state_form",
+    "SlidingPerturbationObserver",
+    "SlidingStateObserver",
+    "observer_error_matrix",
+    "LegPID",
+    "PIDGains",
+    "ControllerRegistry",
+    "default_registry",
+    "ConventionalSMC",
+    "SMCWithFAN",
+    "SMCWithSPO",
+]

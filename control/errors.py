@@ -1,0 +1,52 @@
+"""Errors of the control layer (numpy only, independent of the model package).
+
+``ControlError`` is the root; each specific error also derives from the builtin
+a caller would catch. The simulator of the model package wraps them, with the
+run's partial result, in its own ``SimulationError``.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ControlError", "GainError", "ControlInputError", "ControllerStateError", "UnknownControllerError"]
+
+
+class ControlError(Exception):
+    """Root of every error raised by ``stewart_pin.control``."""
+
+
+class GainError(ControlError, ValueError):
+    """A gain, boundary layer or model parameter is out of range.
+
+    Attributes:
+        field: ``Class.field`` that is wrong.
+        value: The value given.
+        allowed: The allowed range, in words.
+    """
+
+    def __init__(self, field: str, value: object, allowed: str) -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r}: must be {allowed}")
+
+
+class ControlInputError(ControlError, ValueError):
+    """A measurement or reference has the wrong shape or is not finite."""
+
+
+class ControllerStateError(ControlError, FloatingPointError):
+    """The controller's internal state became non-finite; it refuses to command the valve.
+
+    Attributes:
+        time: Sample time [s].
+        what: Which internal quantity.
+    """
+
+    def __init__(self, time: float, what: str) -> None:
+        self.time = time
+        self.what = what
+        super().__init__(f"t = {time:.6g} s: controller state {what} is not finite")
+
+
+class UnknownControllerError(ControlError, KeyError):
+    """No controller is registered under that name."""

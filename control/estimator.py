@@ -1,0 +1,79 @@
+"""Perturbation estimator of Eq. 12: the sliding state observer with a fuzzy adaptive network.
+
+At each sample ``k`` with measurement ``y_k``: the network reads the estimated
+state, gives ``Psi_a^ = theta^T phibar(x^)`` (Eq. 10); the controller uses it;
+then the observer advances with the applied command and the weights adapt with
+the observer errors (Eq. 11).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
+from .gains import ObserverGains
+from .model import StateForm
+from .observer import SlidingStateObserver
+
+__all__ = ["PerturbationEstimator"]
+
+
+class PerturbationEstimator:
+    """Observer-based fuzzy adaptive network for six legs (Eq. 12).
+
+    Args:
+        observer: Observer gains.
+        fan: Network configuration.
+        form: Nominal state-form coefficients.
+        dt: Sample period [s].
+    """
+
+    def __init__(self, observer: ObserverGains, fan: FANConfig, form: StateForm, dt: float) -> None:
+        """Build the observer and the network."""
+        self.observer = SlidingStateObserver(observer, form, dt)
+        self.network = FuzzyAdaptiveNetwork(fan)
+        self.form = form
+        self.dt = dt
+        self._phibar = np.full((6, fan.rules), 1.0 / fan.rules)
+        self.psi_a = np.zeros(6)
+        self.x1_err = np.zeros(6)
+        self.x2_err = np.zeros(6)
+
+    def reset(self, lengths: np.ndarray) -> None:
+        """Observer at the measured lengths, weights at zero."""
+        self.observer.reset(lengths)
+        self.network.reset()
+        self.psi_a = np.zeros(6)
+
+    def estimate(self, y: np.ndarray) -> np.ndarray:
+        """``Psi_a^`` [m/s^2] at the current estimated state; also sets ``x1_err``."""
+        obs = self.observer
+        self.x1_err = obs.error(y)
+        z = self.network.normalise(obs.x1, obs.x2)
+        self._phibar = self.network.basis(z)
+        self.psi_a = self.network.output(self._phibar)
+        return self.psi_a
+
+    def advance(self, y: np.ndarray, u: np.ndarray, x2_true: np.ndarray | None = None) -> None:
+        """Advance the observer under the applied ``u`` and adapt the weights.
+
+        Args:
+            y: The measurement used in :meth:`estimate` [m].
+            u: Applied command [V].
+            x2_true: True leg velocities [m/s] for the ``"oracle"`` velocity error;
+                ignored in ``"measurable"`` mode (``x~2 = L1 x~1``).
+        """
+        cfg = self.network.config
+        if cfg.velocity_error == "oracle":
+            if x2_true is None:
+                raise ValueError("FANConfig.velocity_error = 'oracle' needs the true velocity x2_true")
+            self.x2_err = self.observer.x2 - x2_true
+        else:
+            self.x2_err = self.observer.gains.L1 * self.x1_err
+        self.network.adapt(self._phibar, self.x1_err, self.x2_err, self.dt)
+        self.observer.advance(y, u, self.psi_a)
+
+    @property
+    def psi(self) -> np.ndarray:
+        """``Psi^`` in force units [N]: ``-M_TL Psi_a^`` (Eq. 22's sign)."""
+        return -self.form.M_TL * self.psi_a

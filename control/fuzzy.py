@@ -1,0 +1,146 @@
+"""Fuzzy adaptive network of Eq. 6-11 (the paper's 2-6-9-9-1 network), one per leg, vectorised.
+
+Layer 1: two inputs per leg (estimated position and velocity, normalised to
+[-1, 1]), each with ``n`` bell membership functions (Jang's bell)
+
+.. math:: \\mu(z) = 1 / (1 + |(z - c)/a|^{2 b})
+
+(centres -1, 0, 1, ``a = 0.5``, ``b = 3.278``; it gives 0.5 halfway between
+centres). Layer 2: product inference over all ``n^2`` rules (Eq. 7). Layer 3:
+normalisation (Eq. 8). Layers 4-5: singleton output ``theta^T phibar`` (Eq. 9).
+
+The adaptive law (Eq. 11, with the observer errors the print means)
+
+.. math:: \\dot\\theta = -\\gamma (w_1 \\tilde x_1 + w_2 \\tilde x_2)\\, \\bar\\phi - \\sigma \\theta
+
+with ``x~2`` measurable as ``L1 x~1`` inside the observer's boundary layer, or the
+true ``x~2`` given from outside (the "oracle" form, for studies). A leakage
+``sigma`` and a projection ``|theta| <= theta_max`` keep the weights bounded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import GainError
+from .model import check_positive
+
+__all__ = ["FANConfig", "FuzzyAdaptiveNetwork", "bell"]
+
+
+def bell(z: np.ndarray, centre: float, a: float, b: float) -> np.ndarray:
+    """Jang's generalised bell ``1 / (1 + |(z - c)/a|^(2b))``."""
+    return 1.0 / (1.0 + np.abs((z - centre) / a) ** (2.0 * b))
+
+
+@dataclass(frozen=True)
+class FANConfig:
+    """Structure, input scaling and adaptation of the fuzzy adaptive network.
+
+    Attributes:
+        centres: Membership centres on the normalised inputs (default -1, 0, 1).
+        width: Bell half-width ``a`` (default 0.5).
+        slope: Bell exponent ``b`` (default 3.278, the paper's).
+        gamma: Learning constant (paper: 0.95).
+        w1: Weight of the position error (paper: 20) [1/m].
+        w2: Weight of the velocity error (paper: 100) [s/m].
+        position_centre: Leg length mapped to 0 [m] (mid-stroke of the reference platform).
+        position_scale: Leg-length half-range mapped to +-1 [m] (half the stroke).
+        velocity_scale: Leg velocity mapped to +-1 [m/s].
+        leakage: ``sigma`` [1/s], >= 0.
+        theta_max: Projection bound on each weight [m/s^2] (in the acceleration form).
+        velocity_error: ``"measurable"`` (``x~2 = L1 x~1``) or ``"oracle"`` (given).
+    """
+
+    centres: tuple[float, ...] = (-1.0, 0.0, 1.0)
+    width: float = 0.5
+    slope: float = 3.278
+    gamma: float = 0.95
+    w1: float = 20.0
+    w2: float = 100.0
+    position_centre: float = 1.37
+    position_scale: float = 0.25
+    velocity_scale: float = 0.3
+    leakage: float = 0.0
+    theta_max: float = 50.0
+    velocity_error: str = "measurable"
+
+    def __post_init__(self) -> None:
+        """Validate every field."""
+        check_positive(
+            self, "width", "slope", "gamma", "w1", "w2", "position_centre", "position_scale", "velocity_scale",
+            "leakage", "theta_max", allow_zero=("w1", "w2", "leakage"),
+        )
+        if len(self.centres) < 2 or not all(np.isfinite(self.centres)) or list(self.centres) != sorted(self.centres):
+            raise GainError("FANConfig.centres", self.centres, "two or more finite, increasing numbers")
+        if self.velocity_error not in ("measurable", "oracle"):
+            raise GainError("FANConfig.velocity_error", self.velocity_error, "'measurable' or 'oracle'")
+
+    @classmethod
+    def paper(cls) -> FANConfig:
+        """The paper's network: 3 bells per input, 9 rules, gamma 0.95, w1 20, w2 100."""
+        return cls()
+
+    @property
+    def rules(self) -> int:
+        """Number of rules, ``len(centres)^2``."""
+        return len(self.centres) ** 2
+
+
+class FuzzyAdaptiveNetwork:
+    """Six independent networks (one per leg) with on-line adaptation.
+
+    Args:
+        config: Structure and adaptation.
+        legs: Number of legs (6).
+    """
+
+    def __init__(self, config: FANConfig | None = None, legs: int = 6) -> None:
+        """Weights start at zero."""
+        self.config = config if config is not None else FANConfig()
+        self.legs = legs
+        self.theta = np.zeros((legs, self.config.rules))
+        self._c = np.asarray(self.config.centres, dtype=float)
+
+    def reset(self) -> None:
+        """Weights back to zero."""
+        self.theta[:] = 0.0
+
+    def normalise(self, position: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """Inputs scaled to [-1, 1] and clipped, shape (legs, 2)."""
+        cfg = self.config
+        z = np.empty((self.legs, 2))
+        z[:, 0] = (position - cfg.position_centre) / cfg.position_scale
+        z[:, 1] = velocity / cfg.velocity_scale
+        return np.clip(z, -1.0, 1.0)
+
+    def memberships(self, z: np.ndarray) -> np.ndarray:
+        """Layer 1: ``mu[leg, input, set]``, shape (legs, 2, n)."""
+        cfg = self.config
+        return 1.0 / (1.0 + np.abs((z[:, :, None] - self._c) / cfg.width) ** (2.0 * cfg.slope))
+
+    def basis(self, z: np.ndarray) -> np.ndarray:
+        """Layers 2-3: normalised firing strengths ``phibar``, shape (legs, n^2) (Eq. 7-8)."""
+        mu = self.memberships(z)
+        phi = (mu[:, 0, :, None] * mu[:, 1, None, :]).reshape(self.legs, -1)
+        return phi / phi.sum(axis=1, keepdims=True)
+
+    def output(self, phibar: np.ndarray) -> np.ndarray:
+        """Layers 4-5: ``theta^T phibar`` per leg, shape (legs,) (Eq. 9)."""
+        return np.einsum("lr,lr->l", self.theta, phibar)
+
+    def adapt(self, phibar: np.ndarray, x1_err: np.ndarray, x2_err: np.ndarray, dt: float) -> None:
+        """One Euler step of Eq. 11 with leakage and projection.
+
+        Args:
+            phibar: Basis at the current inputs, shape (legs, n^2).
+            x1_err: Position estimation errors ``x~1 = x1^ - x1`` [m], shape (legs,).
+            x2_err: Velocity estimation errors [m/s], shape (legs,).
+            dt: Step [s].
+        """
+        cfg = self.config
+        drive = cfg.gamma * (cfg.w1 * x1_err + cfg.w2 * x2_err)
+        self.theta += dt * (-drive[:, None] * phibar - cfg.leakage * self.theta)
+        np.clip(self.theta, -cfg.theta_max, cfg.theta_max, out=self.theta)

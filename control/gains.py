@@ -1,0 +1,150 @@
+"""Gains of the observers and sliding mode controllers, as validated frozen dataclasses.
+
+Presets: ``paper()`` carries the paper's numbers (section IV); ``tuned()`` what
+works at the paper's 10 ms sample time where the printed numbers do not, with
+the reason in its docstring.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import GainError
+from .model import check_positive
+
+__all__ = ["ObserverGains", "SlidingGains", "SPOGains"]
+
+
+@dataclass(frozen=True)
+class ObserverGains:
+    """Sliding state observer of Eq. 4 (corrected, PHYSICS.md section 5).
+
+    Attributes:
+        k1: Switching gain of the position equation [m/s].
+        k2: Switching gain of the velocity equation [m/s^2].
+        a1: Linear gain of the position equation [1/s].
+        a2: Linear gain of the velocity equation [1/s^2].
+        eps: Observer boundary layer [m].
+    """
+
+    k1: float = 0.12
+    k2: float = 2.4
+    a1: float = 3.0
+    a2: float = 5.0
+    eps: float = 0.002
+
+    def __post_init__(self) -> None:
+        """Every gain finite and > 0 (``a1``, ``a2`` may be 0)."""
+        check_positive(self, "k1", "k2", "a1", "a2", "eps", allow_zero=("a1", "a2"))
+
+    @classmethod
+    def paper(cls) -> ObserverGains:
+        """The paper's observer: k1 0.12, k2 2.4, a1 3, a2 5, eps 0.002.
+
+        Inside the boundary layer ``L1 = k1/eps + a1 = 63`` and
+        ``L2 = k2/eps + a2 = 1205``: poles -31.5 +- 14.6j, stable with forward
+        Euler at 10 ms (``|z| = 0.70``).
+        """
+        return cls()
+
+    @property
+    def L1(self) -> float:
+        """``k1/eps + a1`` [1/s]: the linear gain inside the boundary layer."""
+        return self.k1 / self.eps + self.a1
+
+    @property
+    def L2(self) -> float:
+        """``k2/eps + a2`` [1/s^2]."""
+        return self.k2 / self.eps + self.a2
+
+
+@dataclass(frozen=True)
+class SlidingGains:
+    """Sliding surface and reaching law: ``s = e' + c e``, ``s' = -K sat(s / Phi)``.
+
+    Attributes:
+        c: Surface slope (control bandwidth) [1/s].
+        K: Reaching gain [m/s^2].
+        Phi: Boundary layer of the sliding variable [m/s].
+    """
+
+    c: float = 20.0
+    K: float = 40.0
+    Phi: float = 0.4
+
+    def __post_init__(self) -> None:
+        """All finite and > 0."""
+        check_positive(self, "c", "K", "Phi")
+
+    @classmethod
+    def paper(cls) -> SlidingGains:
+        """The paper's numbers: c 20, K 40, boundary layer 0.002.
+
+        The paper uses its observer's ``eps = 0.002`` as the control boundary
+        layer too. Sampled at ``T = 10 ms`` the reaching law then has
+        ``K T / Phi = 200``: far beyond the discrete limit of 2, so the
+        command chatters between its extremes. Kept to show exactly that.
+        """
+        return cls(c=20.0, K=40.0, Phi=0.002)
+
+    @classmethod
+    def tuned(cls) -> SlidingGains:
+        """c 20, K 40 as in the paper, with ``Phi = 0.4 m/s`` so ``K T / Phi = 1``.
+
+        A boundary layer makes the sampled reaching law a linear contraction
+        ``s_{k+1} = (1 - K T / Phi) s_k`` inside it; ``K T / Phi = 1`` is deadbeat,
+        the fastest that does not overshoot, and well inside the stable range (0, 2).
+        """
+        return cls(c=20.0, K=40.0, Phi=0.4)
+
+    def discrete_ratio(self, dt: float) -> float:
+        """``K dt / Phi``: inside (0, 2) the sampled reaching law contracts."""
+        return self.K * dt / self.Phi
+
+
+@dataclass(frozen=True)
+class SPOGains:
+    """Sliding perturbation observer with a third state (Moura, Elmali, Olgac 1997).
+
+    All three poles of the linearised estimation error sit at ``-lambda``:
+    ``k1/eps = 3 lambda``, ``k2/eps = 3 lambda^2``, ``a3 = sqrt(lambda / 3)``.
+
+    The default ``lambda = 20`` was measured on the reference platform at
+    10 ms: with the control law's observer-compensation terms the sampled loop
+    becomes oscillatory from about ``lambda = 25`` (at 30 the estimate is lost and
+    the command chatters), and below about 12 the estimate lags the motion.
+
+    Attributes:
+        lam: Observer pole [1/s].
+        eps: Observer boundary layer [m].
+    """
+
+    lam: float = 20.0
+    eps: float = 0.002
+
+    def __post_init__(self) -> None:
+        """Both finite and > 0."""
+        check_positive(self, "lam", "eps")
+
+    @property
+    def k1(self) -> float:
+        """``3 lambda eps`` [m/s]."""
+        return 3 * self.lam * self.eps
+
+    @property
+    def k2(self) -> float:
+        """``3 lambda^2 eps`` [m/s^2]."""
+        return 3 * self.lam**2 * self.eps
+
+    @property
+    def a3(self) -> float:
+        """``sqrt(lambda / 3)`` [1/sqrt(s)]."""
+        return math.sqrt(self.lam / 3)
+
+
+def check_dt(dt: float) -> float:
+    """Control period [s]: finite and > 0."""
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise GainError("dt", dt, "a finite number > 0 [s]")
+    return float(dt)

@@ -1,0 +1,95 @@
+"""What a controller may know: a nominal leg model, measurements and the reference.
+
+The controllers never see the plant. They take any object with the fields of
+:class:`NominalLegModel` (``M_TL``, ``C_TL``, ``K_sv`` per leg, the Eq. 22 model
+``M_TL ldd + C_TL ld + Psi = K_sv u``), measured leg lengths, and a reference
+with fields ``l``, ``ld``, ``ldd``. In the observer's state form
+
+.. math:: \\ddot x = f(x) + b u + \\Psi_a, \\quad f = -(C_{TL}/M_{TL})\\,\\dot x, \\quad b = K_{sv}/M_{TL}
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from .errors import ControlInputError, GainError
+
+__all__ = ["NominalLegModel", "LegReferenceLike", "StateForm", "state_form", "vector6", "check_positive", "sat"]
+
+
+class NominalLegModel(Protocol):
+    """The nominal model of Eq. 22, one value per leg."""
+
+    M_TL: Any
+    C_TL: Any
+    K_sv: Any
+
+
+class LegReferenceLike(Protocol):
+    """Desired leg lengths [m], velocities [m/s] and accelerations [m/s^2], each (6,)."""
+
+    l: np.ndarray
+    ld: np.ndarray
+    ldd: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class StateForm:
+    """Per-leg state-form coefficients: ``xdd = -a xd + b u + Psi_a``.
+
+    Attributes:
+        a: ``C_TL / M_TL`` [1/s], shape (6,).
+        b: ``K_sv / M_TL`` [m/(s^2 V)], shape (6,).
+        M_TL: Nominal mass [kg], shape (6,) (to turn ``Psi_a`` back into force).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    M_TL: np.ndarray
+
+
+def state_form(model: NominalLegModel) -> StateForm:
+    """Validate a nominal model and return its state-form coefficients.
+
+    Raises:
+        GainError: A non-positive or non-finite mass, damping or spool constant.
+    """
+    vals = {}
+    for name in ("M_TL", "C_TL", "K_sv"):
+        try:
+            arr = np.broadcast_to(np.asarray(getattr(model, name), dtype=float), (6,)).copy()
+        except (AttributeError, TypeError, ValueError) as exc:
+            raise GainError(f"nominal.{name}", getattr(model, name, None), "six finite numbers > 0") from exc
+        if not np.all(np.isfinite(arr) & (arr > 0)):
+            raise GainError(f"nominal.{name}", arr.tolist(), "finite and > 0 for every leg")
+        vals[name] = arr
+    return StateForm(vals["C_TL"] / vals["M_TL"], vals["K_sv"] / vals["M_TL"], vals["M_TL"])
+
+
+def vector6(value: Any, name: str) -> np.ndarray:
+    """A finite float array of shape (6,), or :class:`ControlInputError`."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (6,):
+        raise ControlInputError(f"{name}: expected shape (6,), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ControlInputError(f"{name}: contains NaN or inf")
+    return arr
+
+
+def check_positive(obj: object, *names: str, allow_zero: tuple[str, ...] = ()) -> None:
+    """Raise :class:`GainError` unless each named field is a finite number > 0 (>= 0 if allowed)."""
+    for name in names:
+        v = getattr(obj, name)
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        ok = ok and (v >= 0 if name in allow_zero else v > 0)
+        if not ok:
+            raise GainError(f"{type(obj).__name__}.{name}", v, ">= 0" if name in allow_zero else "a finite number > 0")
+
+
+def sat(x: np.ndarray) -> np.ndarray:
+    """Unit saturation: ``x`` inside [-1, 1], its sign outside."""
+    return np.clip(x, -1.0, 1.0)

@@ -1,0 +1,125 @@
+"""Sliding state observers, discrete-time at the control period (forward Euler).
+
+:class:`SlidingStateObserver` is Eq. 4 / Eq. 12 of the paper with the print's
+errors corrected (PHYSICS.md section 5): per leg, with ``x~1 = x1^ - x1``,
+
+.. math::
+    \\dot{\\hat x}_1 = \\hat x_2 - k_1 \\mathrm{sat}(\\tilde x_1/\\varepsilon) - a_1 \\tilde x_1
+
+    \\dot{\\hat x}_2 = f(\\hat x) + b u + \\hat\\Psi_a - k_2 \\mathrm{sat}(\\tilde x_1/\\varepsilon) - a_2 \\tilde x_1
+
+(the print's ``sgn`` in the second line chatters at 10 ms; the same ``sat`` is
+used). Inside the boundary layer the error dynamics are linear with
+``L1 = k1/eps + a1`` and ``L2 = k2/eps + a2``.
+
+:class:`SlidingPerturbationObserver` adds a third state that estimates the
+perturbation directly (the sliding perturbation observer of Moura, Elmali and
+Olgac, here in extended-state form with all three error poles at ``-lambda``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gains import ObserverGains, SPOGains
+from .model import StateForm, sat
+
+__all__ = ["SlidingStateObserver", "SlidingPerturbationObserver", "observer_error_matrix"]
+
+
+def observer_error_matrix(gains: ObserverGains, a: float = 0.0) -> np.ndarray:
+    """Linearised estimation-error dynamics inside the boundary layer, ``d/dt [x~1, x~2] = A [x~1, x~2]``.
+
+    With the nominal damping ``a = C_TL/M_TL`` the second row gains ``-a`` on ``x~2``.
+    """
+    return np.array([[-gains.L1, 1.0], [-gains.L2, -a]])
+
+
+class SlidingStateObserver:
+    """Eq. 4 / Eq. 12 for six legs.
+
+    Args:
+        gains: Observer gains.
+        form: Nominal state-form coefficients.
+        dt: Sample period [s].
+    """
+
+    def __init__(self, gains: ObserverGains, form: StateForm, dt: float) -> None:
+        """Start at rest at zero length (call :meth:`reset`)."""
+        self.gains, self.form, self.dt = gains, form, dt
+        self.x1 = np.zeros(6)
+        self.x2 = np.zeros(6)
+
+    def reset(self, lengths: np.ndarray) -> None:
+        """Start at the measured lengths with zero velocity."""
+        self.x1 = np.array(lengths, dtype=float)
+        self.x2 = np.zeros(6)
+
+    def error(self, y: np.ndarray) -> np.ndarray:
+        """``x~1 = x1^ - y`` [m]."""
+        return self.x1 - y
+
+    def position_rate(self, x1_err: np.ndarray) -> np.ndarray:
+        """``x1^'`` [m/s], the observer's own derivative of the position estimate."""
+        g = self.gains
+        return self.x2 - g.k1 * sat(x1_err / g.eps) - g.a1 * x1_err
+
+    def advance(self, y: np.ndarray, u: np.ndarray, psi_a: np.ndarray) -> None:
+        """One Euler step under the applied command ``u`` [V] and the estimate ``Psi_a^`` [m/s^2]."""
+        g = self.gains
+        e = self.x1 - y
+        s = sat(e / g.eps)
+        x1d = self.x2 - g.k1 * s - g.a1 * e
+        x2d = -self.form.a * self.x2 + self.form.b * u + psi_a - g.k2 * s - g.a2 * e
+        self.x1 = self.x1 + self.dt * x1d
+        self.x2 = self.x2 + self.dt * x2d
+
+
+class SlidingPerturbationObserver:
+    """Third-order sliding perturbation observer for six legs.
+
+    .. math::
+        \\dot{\\hat x}_1 = \\hat x_2 - k_1 s, \\quad
+        \\dot{\\hat x}_2 = f(\\hat x) + b u + \\hat x_3 - k_2 s, \\quad
+        \\dot{\\hat x}_3 = -k_3 s, \\qquad s = \\mathrm{sat}(\\tilde x_1/\\varepsilon)
+
+    with ``k1/eps = 3 lambda``, ``k2/eps = 3 lambda^2``, ``k3/eps = lambda^3``:
+    inside the boundary layer the error has the characteristic polynomial
+    ``(s + lambda)^3`` (for ``f = 0``) and ``x3^ = Psi_a^``.
+    """
+
+    def __init__(self, gains: SPOGains, form: StateForm, dt: float) -> None:
+        """Zero state (call :meth:`reset`)."""
+        self.gains, self.form, self.dt = gains, form, dt
+        self.x1 = np.zeros(6)
+        self.x2 = np.zeros(6)
+        self.x3 = np.zeros(6)
+
+    @property
+    def L(self) -> tuple[float, float, float]:
+        """``(k1, k2, k3) / eps`` = ``(3 lam, 3 lam^2, lam^3)``."""
+        lam = self.gains.lam
+        return 3 * lam, 3 * lam**2, lam**3
+
+    def reset(self, lengths: np.ndarray) -> None:
+        """Start at the measured lengths, at rest, with no perturbation estimate."""
+        self.x1 = np.array(lengths, dtype=float)
+        self.x2 = np.zeros(6)
+        self.x3 = np.zeros(6)
+
+    def position_rate(self, x1_err: np.ndarray) -> np.ndarray:
+        """``x1^'`` [m/s]."""
+        eps = self.gains.eps
+        return self.x2 - self.L[0] * eps * sat(x1_err / eps)
+
+    def advance(self, y: np.ndarray, u: np.ndarray) -> None:
+        """One Euler step under the applied command ``u`` [V]."""
+        eps = self.gains.eps
+        l1, l2, l3 = self.L
+        s = eps * sat((self.x1 - y) / eps)
+        x1d = self.x2 - l1 * s
+        x2d = -self.form.a * self.x2 + self.form.b * u + self.x3 - l2 * s
+        x3d = -l3 * s
+        self.x1 = self.x1 + self.dt * x1d
+        self.x2 = self.x2 + self.dt * x2d
+        self.x3 = self.x3 + self.dt * x3d

@@ -1,0 +1,88 @@
+"""A PID per leg, scaled by the nominal model: the practitioner's baseline (``pid``).
+
+.. math:: u = \\frac{1}{b}\\left(k_p e + k_i \\int e\\,dt + k_d \\dot e_f\\right) + \\frac{a}{b}\\dot x_{d}
+
+with ``e = l_d - l``, ``e_f`` the derivative through a first-order filter, the
+integral frozen while the valve saturates (anti-windup), and the gains placed
+from a closed-loop bandwidth ``omega`` on the nominal double integrator:
+``k_p = 3 omega^2``, ``k_d = 3 omega``, ``k_i = omega^3`` (a triple pole at ``-omega``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ControllerStateError
+from .gains import check_dt
+from .model import LegReferenceLike, NominalLegModel, check_positive, state_form, vector6
+
+__all__ = ["PIDGains", "LegPID"]
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """PID tuning.
+
+    Attributes:
+        omega: Closed-loop bandwidth [rad/s] (triple pole); ``omega * dt`` well below 1.
+        derivative_filter: Time constant of the derivative filter [s].
+    """
+
+    omega: float = 12.0
+    derivative_filter: float = 0.02
+
+    def __post_init__(self) -> None:
+        """Both finite and > 0."""
+        check_positive(self, "omega", "derivative_filter")
+
+
+class LegPID:
+    """PID with feed-forward of the reference velocity and acceleration.
+
+    Args:
+        nominal: Nominal model (scales the gains to volts).
+        dt: Control period [s].
+        gains: PID tuning.
+        u_max: Valve command limit [V].
+    """
+
+    def __init__(
+        self, nominal: NominalLegModel, dt: float = 0.01, gains: PIDGains | None = None, u_max: float = 10.0
+    ) -> None:
+        """Validate."""
+        self.form = state_form(nominal)
+        self.dt = check_dt(dt)
+        self.gains = gains if gains is not None else PIDGains()
+        self.u_max = float(u_max)
+        self._integral = np.zeros(6)
+        self._prev: np.ndarray | None = None
+        self._ed = np.zeros(6)
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Zero the integral and the derivative filter."""
+        self._integral = np.zeros(6)
+        self._prev = None
+        self._ed = np.zeros(6)
+
+    def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
+        """Six valve commands [V]."""
+        y = vector6(lengths, "lengths")
+        l_d = vector6(reference.l, "reference.l")
+        ld_d = vector6(reference.ld, "reference.ld")
+        ldd_d = vector6(reference.ldd, "reference.ldd")
+        w, tf, dt = self.gains.omega, self.gains.derivative_filter, self.dt
+        e = l_d - y
+        if self._prev is not None:
+            raw = (e - self._prev) / dt
+            alpha = dt / (tf + dt)
+            self._ed = self._ed + alpha * (raw - self._ed)
+        self._prev = e
+        v = 3 * w * w * e + w**3 * self._integral + 3 * w * self._ed + ldd_d + self.form.a * ld_d
+        u = v / self.form.b
+        sat_u = np.clip(u, -self.u_max, self.u_max)
+        self._integral = self._integral + np.where(sat_u == u, e * dt, 0.0)
+        if not np.all(np.isfinite(sat_u)):
+            raise ControllerStateError(t, "u")
+        return sat_u

@@ -1,0 +1,81 @@
+"""Controllers found by name, so the comparison CLI and a user's script use the same names.
+
+A factory is called as ``factory(nominal, dt, **options)`` and returns a
+controller. The registry is an explicit object: :data:`default_registry` holds
+the built-ins (``smc``, ``smc-fan``, ``smc-spo``, ``pid``); the analysis layer adds
+``ctc``, which needs the exact model; a user adds their own with
+:meth:`ControllerRegistry.register`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from .errors import UnknownControllerError
+from .pid import LegPID
+from .smc import ConventionalSMC, SMCWithFAN, SMCWithSPO
+
+__all__ = ["ControllerRegistry", "default_registry"]
+
+Factory = Callable[..., Any]
+
+
+class ControllerRegistry:
+    """Name -> controller factory."""
+
+    def __init__(self) -> None:
+        """Empty registry."""
+        self._factories: dict[str, Factory] = {}
+        self._docs: dict[str, str] = {}
+
+    def register(self, name: str, factory: Factory, description: str = "", *, replace: bool = False) -> None:
+        """Add a factory under ``name`` (``replace=True`` to overwrite an existing one)."""
+        if not name or not isinstance(name, str):
+            raise ValueError(f"controller name must be a non-empty string, got {name!r}")
+        if name in self._factories and not replace:
+            raise ValueError(f"a controller named {name!r} is already registered (pass replace=True)")
+        self._factories[name] = factory
+        self._docs[name] = description
+
+    def create(self, name: str, nominal: Any, dt: float = 0.01, **options: Any) -> Any:
+        """Build the controller registered as ``name``.
+
+        Raises:
+            UnknownControllerError: No such name (the message lists the known ones).
+        """
+        try:
+            factory = self._factories[name]
+        except KeyError:
+            raise UnknownControllerError(f"unknown controller {name!r}; known: {', '.join(self.names())}") from None
+        return factory(nominal, dt, **options)
+
+    def names(self) -> list[str]:
+        """Registered names, sorted."""
+        return sorted(self._factories)
+
+    def describe(self) -> dict[str, str]:
+        """Name -> one-line description."""
+        return {n: self._docs[n] for n in self.names()}
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._factories
+
+    def copy(self) -> ControllerRegistry:
+        """An independent registry with the same entries."""
+        new = ControllerRegistry()
+        new._factories = dict(self._factories)
+        new._docs = dict(self._docs)
+        return new
+
+
+def _builtins() -> ControllerRegistry:
+    r = ControllerRegistry()
+    r.register("smc-fan", SMCWithFAN, "SMC with the observer-based fuzzy adaptive network estimator (the paper's)")
+    r.register("smc", ConventionalSMC, "conventional SMC of Eq. 25 with the same nominal model")
+    r.register("smc-spo", SMCWithSPO, "SMC with a third-order sliding perturbation observer")
+    r.register("pid", LegPID, "PID per leg with feed-forward, scaled by the nominal model")
+    return r
+
+
+default_registry = _builtins()

@@ -1,0 +1,241 @@
+"""Sliding mode controllers: with the FAN perturbation estimator (the paper's), conventional, and with an SPO.
+
+All act per leg on the nominal model ``xdd = -a xd + b u + Psi_a`` (Eq. 22 in
+state form) and satisfy the simulator's controller interface structurally:
+``reset(t, lengths)``, ``step(t, lengths, reference) -> u`` [V], ``report()``.
+
+SMC with perturbation estimator (Eq. 14-17, corrected; PHYSICS.md section 5):
+with ``e^ = x1^ - x1d`` and ``s^ = e^' + c e^`` (``e^'`` the observer's own
+derivative), asking ``s^' = -K sat(s^/Phi)`` gives
+
+.. math::
+    u = \\frac{1}{b}\\Big[-f(\\hat x) - \\hat\\Psi_a - K\\,\\mathrm{sat}(\\hat s/\\Phi)
+        + L_1 \\tilde x_2 + (L_2 + c L_1 - L_1^2)\\,\\tilde x_1 + \\ddot x_{1d}
+        - c(\\hat x_2 - \\dot x_{1d})\\Big] \\qquad (17c)
+
+and with the measurable ``x~2 = L1 x~1`` (17m) the ``x~1`` coefficient becomes
+``L2 + c L1``. The print's ``-(k1/eps) x~2`` is ``+``, and ``a1``, ``a2`` belong in
+``L1``, ``L2``.
+
+Conventional SMC (Eq. 25) is given the same nominal model for a fair
+comparison: ``u = (1/b)[-f(x) - K sat(s/Phi) - c e' + x1d'']`` with ``x2`` the
+backward difference of the measurements.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .errors import ControllerStateError
+from .estimator import PerturbationEstimator
+from .fuzzy import FANConfig
+from .gains import ObserverGains, SlidingGains, SPOGains, check_dt
+from .model import LegReferenceLike, NominalLegModel, sat, state_form, vector6
+from .observer import SlidingPerturbationObserver
+
+__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO"]
+
+
+def _finite(t: float, **arrays: np.ndarray) -> None:
+    for name, arr in arrays.items():
+        if not np.all(np.isfinite(arr)):
+            raise ControllerStateError(t, name)
+
+
+def _reference(ref: LegReferenceLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return vector6(ref.l, "reference.l"), vector6(ref.ld, "reference.ld"), vector6(ref.ldd, "reference.ldd")
+
+
+class SMCWithFAN:
+    """The paper's controller: SMC with the observer-based FAN perturbation estimator (``smc-fan``).
+
+    Args:
+        nominal: Any object with ``M_TL``, ``C_TL``, ``K_sv`` (six values each).
+        dt: Control period [s].
+        observer: Observer gains (default: the paper's).
+        sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
+        fan: Network (default: the paper's).
+        law: ``"17m"`` (measurable ``x~2 = L1 x~1``) or ``"17c"`` (uses the
+            estimator's ``x~2``, the same unless the FAN runs in oracle mode).
+        u_max: Valve command limit [V]; the observer is driven by the clipped command.
+    """
+
+    def __init__(
+        self,
+        nominal: NominalLegModel,
+        dt: float = 0.01,
+        observer: ObserverGains | None = None,
+        sliding: SlidingGains | None = None,
+        fan: FANConfig | None = None,
+        law: str = "17m",
+        u_max: float = 10.0,
+    ) -> None:
+        """Validate and build the estimator."""
+        self.form = state_form(nominal)
+        self.dt = check_dt(dt)
+        self.obs_gains = observer if observer is not None else ObserverGains.paper()
+        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
+        if law not in ("17m", "17c"):
+            raise ValueError(f"SMCWithFAN.law = {law!r}: must be '17m' or '17c'")
+        self.law = law
+        self.u_max = float(u_max)
+        self.estimator = PerturbationEstimator(self.obs_gains, fan or FANConfig.paper(), self.form, self.dt)
+        self._report: dict[str, np.ndarray] = {}
+        self.x2_true: np.ndarray | None = None  # set from outside for oracle studies
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Observer at the first measurement, weights at zero."""
+        self.estimator.reset(vector6(lengths, "lengths"))
+
+    def control_law(
+        self, x1_err: np.ndarray, x2_err: np.ndarray, psi_a: np.ndarray, ref: tuple[np.ndarray, ...]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 17 (corrected): the command [V] and ``s^`` [m/s], before clipping."""
+        obs = self.estimator.observer
+        g, sg, form = self.obs_gains, self.sliding, self.form
+        l_d, ld_d, ldd_d = ref
+        L1, L2, c = g.L1, g.L2, sg.c
+        s_hat = (obs.position_rate(x1_err) - ld_d) + c * (obs.x1 - l_d)
+        f = -form.a * obs.x2
+        if self.law == "17m":
+            comp = (L2 + c * L1) * x1_err
+        else:
+            comp = L1 * x2_err + (L2 + c * L1 - L1 * L1) * x1_err
+        v = -f - psi_a - sg.K * sat(s_hat / sg.Phi) + comp + ldd_d - c * (obs.x2 - ld_d)
+        return v / form.b, s_hat
+
+    def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
+        """Six valve commands [V] for the interval starting at ``t``."""
+        y = vector6(lengths, "lengths")
+        ref = _reference(reference)
+        est = self.estimator
+        psi_a = est.estimate(y)
+        x2_err = est.observer.gains.L1 * est.x1_err if self.x2_true is None else est.observer.x2 - self.x2_true
+        u, s_hat = self.control_law(est.x1_err, x2_err, psi_a, ref)
+        u = np.clip(u, -self.u_max, self.u_max)
+        _finite(t, u=u, theta=est.network.theta, x1_hat=est.observer.x1, x2_hat=est.observer.x2)
+        self._report = {
+            "psi_hat": est.psi.copy(),
+            "psi_a_hat": psi_a.copy(),
+            "x1_hat": est.observer.x1.copy(),
+            "x2_hat": est.observer.x2.copy(),
+            "x1_err": est.x1_err.copy(),
+            "x2_err": x2_err.copy(),
+            "s_hat": s_hat,
+        }
+        est.advance(y, u, self.x2_true)
+        return u
+
+    def report(self) -> dict[str, np.ndarray]:
+        """Estimates and errors of the last step (``psi_hat`` in force units [N])."""
+        return self._report
+
+
+class ConventionalSMC:
+    """Conventional SMC of Eq. 25 with the same nominal model (``smc``).
+
+    Args:
+        nominal: Nominal model.
+        dt: Control period [s].
+        sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
+        u_max: Valve command limit [V].
+    """
+
+    def __init__(
+        self, nominal: NominalLegModel, dt: float = 0.01, sliding: SlidingGains | None = None, u_max: float = 10.0
+    ) -> None:
+        """Validate."""
+        self.form = state_form(nominal)
+        self.dt = check_dt(dt)
+        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
+        self.u_max = float(u_max)
+        self._prev: np.ndarray | None = None
+        self._report: dict[str, np.ndarray] = {}
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Forget the previous measurement."""
+        self._prev = vector6(lengths, "lengths").copy()
+
+    def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
+        """Six valve commands [V]."""
+        y = vector6(lengths, "lengths")
+        l_d, ld_d, ldd_d = _reference(reference)
+        x2 = np.zeros(6) if self._prev is None else (y - self._prev) / self.dt
+        self._prev = y.copy()
+        sg, form = self.sliding, self.form
+        e, ed = y - l_d, x2 - ld_d
+        s = ed + sg.c * e
+        u = (form.a * x2 - sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d) / form.b
+        u = np.clip(u, -self.u_max, self.u_max)
+        _finite(t, u=u)
+        self._report = {"s": s, "x2": x2}
+        return u
+
+    def report(self) -> dict[str, np.ndarray]:
+        """Sliding variable and velocity estimate of the last step."""
+        return self._report
+
+
+class SMCWithSPO:
+    """SMC with a third-order sliding perturbation observer (``smc-spo``), the classical baseline.
+
+    The control law is that of :class:`SMCWithFAN` (17m) with ``Psi_a^ = x3^``
+    and the observer's ``L1 = 3 lambda``, ``L2 = 3 lambda^2``.
+
+    Args:
+        nominal: Nominal model.
+        dt: Control period [s].
+        observer: SPO gains.
+        sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
+        u_max: Valve command limit [V].
+    """
+
+    def __init__(
+        self,
+        nominal: NominalLegModel,
+        dt: float = 0.01,
+        observer: SPOGains | None = None,
+        sliding: SlidingGains | None = None,
+        u_max: float = 10.0,
+    ) -> None:
+        """Validate and build the observer."""
+        self.form = state_form(nominal)
+        self.dt = check_dt(dt)
+        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
+        self.observer = SlidingPerturbationObserver(observer or SPOGains(), self.form, self.dt)
+        self.u_max = float(u_max)
+        self._report: dict[str, np.ndarray] = {}
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Observer at the first measurement."""
+        self.observer.reset(vector6(lengths, "lengths"))
+
+    def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
+        """Six valve commands [V]."""
+        y = vector6(lengths, "lengths")
+        l_d, ld_d, ldd_d = _reference(reference)
+        obs, sg, form = self.observer, self.sliding, self.form
+        L1, L2, _ = obs.L
+        x1_err = obs.x1 - y
+        s_hat = (obs.position_rate(x1_err) - ld_d) + sg.c * (obs.x1 - l_d)
+        v = (form.a * obs.x2 - obs.x3 - sg.K * sat(s_hat / sg.Phi) + (L2 + sg.c * L1) * x1_err + ldd_d
+             - sg.c * (obs.x2 - ld_d))
+        u = np.clip(v / form.b, -self.u_max, self.u_max)
+        _finite(t, u=u, x3_hat=obs.x3)
+        self._report = {
+            "psi_hat": -form.M_TL * obs.x3,
+            "psi_a_hat": obs.x3.copy(),
+            "x1_err": x1_err,
+            "x2_err": L1 * x1_err,
+            "s_hat": s_hat,
+        }
+        obs.advance(y, u)
+        return u
+
+    def report(self) -> dict[str, np.ndarray]:
+        """Estimates of the last step (``psi_hat`` in force units [N])."""
+        return self._report
+
+

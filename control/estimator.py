@@ -38,6 +38,8 @@ class PerturbationEstimator:
         self.psi_a = np.zeros(6)
         self.x1_err = np.zeros(6)
         self.x2_err = np.zeros(6)
+        self._innovation: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._L1 = observer.L1
 
     def reset(self, lengths: np.ndarray) -> None:
         """Observer at the measured lengths, weights at zero."""
@@ -48,7 +50,8 @@ class PerturbationEstimator:
     def estimate(self, y: np.ndarray) -> np.ndarray:
         """``Psi_a^`` [m/s^2] at the current estimated state; also sets ``x1_err``."""
         obs = self.observer
-        self.x1_err = obs.error(y)
+        self._innovation = obs.innovation(y)
+        self.x1_err = self._innovation[0]
         z = self.network.normalise(obs.x1, obs.x2)
         self._phibar = self.network.basis(z)
         self.psi_a = self.network.output(self._phibar)
@@ -69,9 +72,20 @@ class PerturbationEstimator:
                 raise ValueError("FANConfig.velocity_error = 'oracle' needs the true velocity x2_true")
             self.x2_err = self.observer.x2 - x2_true
         else:
-            self.x2_err = self.observer.gains.L1 * self.x1_err
+            self.x2_err = self._L1 * self.x1_err
         self.network.adapt(self._phibar, self.x1_err, self.x2_err, self.dt)
-        self.observer.advance(y, u, self.psi_a)
+        # psi_a is replaced (not mutated) by the next estimate, so callers may keep it
+        if self._innovation is None:
+            self._innovation = self.observer.innovation(y)
+        self.observer.advance_with(*self._innovation, u, self.psi_a)
+        self._innovation = None
+
+    @property
+    def x1_rate(self) -> np.ndarray:
+        """The observer's ``x1^'`` at the last :meth:`estimate` [m/s]."""
+        if self._innovation is None:
+            raise RuntimeError("x1_rate is defined between estimate() and advance()")
+        return self._innovation[2]
 
     @property
     def psi(self) -> np.ndarray:

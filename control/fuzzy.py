@@ -70,11 +70,13 @@ class FANConfig:
     def __post_init__(self) -> None:
         """Validate every field."""
         check_positive(
-            self, "width", "slope", "gamma", "w1", "w2", "position_centre", "position_scale", "velocity_scale",
+            self, "width", "slope", "gamma", "w1", "w2", "position_scale", "velocity_scale",
             "leakage", "theta_max", allow_zero=("w1", "w2", "leakage"),
         )
         if len(self.centres) < 2 or not all(np.isfinite(self.centres)) or list(self.centres) != sorted(self.centres):
             raise GainError("FANConfig.centres", self.centres, "two or more finite, increasing numbers")
+        if not (isinstance(self.position_centre, (int, float)) and np.isfinite(self.position_centre)):
+            raise GainError("FANConfig.position_centre", self.position_centre, "a finite number [m]")
         if self.velocity_error not in ("measurable", "oracle"):
             raise GainError("FANConfig.velocity_error", self.velocity_error, "'measurable' or 'oracle'")
 
@@ -103,6 +105,12 @@ class FuzzyAdaptiveNetwork:
         self.legs = legs
         self.theta = np.zeros((legs, self.config.rules))
         self._c = np.asarray(self.config.centres, dtype=float)
+        cfg = self.config
+        self._offset = np.array([cfg.position_centre, 0.0])
+        self._inv_scale = np.array([1.0 / cfg.position_scale, 1.0 / cfg.velocity_scale])
+        self._ca = self._c / cfg.width
+        self._two_b = 2.0 * cfg.slope
+        self._z = np.empty((legs, 2))
 
     def reset(self) -> None:
         """Weights back to zero."""
@@ -110,16 +118,16 @@ class FuzzyAdaptiveNetwork:
 
     def normalise(self, position: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Inputs scaled to [-1, 1] and clipped, shape (legs, 2)."""
-        cfg = self.config
         z = np.empty((self.legs, 2))
-        z[:, 0] = (position - cfg.position_centre) / cfg.position_scale
-        z[:, 1] = velocity / cfg.velocity_scale
-        return np.clip(z, -1.0, 1.0)
+        z[:, 0] = position
+        z[:, 1] = velocity
+        z = (z - self._offset) * self._inv_scale
+        return np.minimum(np.maximum(z, -1.0, out=z), 1.0, out=z)
 
     def memberships(self, z: np.ndarray) -> np.ndarray:
         """Layer 1: ``mu[leg, input, set]``, shape (legs, 2, n)."""
-        cfg = self.config
-        return 1.0 / (1.0 + np.abs((z[:, :, None] - self._c) / cfg.width) ** (2.0 * cfg.slope))
+        r = np.abs(z[:, :, None] * (1.0 / self.config.width) - self._ca)
+        return 1.0 / (1.0 + r**self._two_b)
 
     def basis(self, z: np.ndarray) -> np.ndarray:
         """Layers 2-3: normalised firing strengths ``phibar``, shape (legs, n^2) (Eq. 7-8)."""
@@ -141,6 +149,9 @@ class FuzzyAdaptiveNetwork:
             dt: Step [s].
         """
         cfg = self.config
-        drive = cfg.gamma * (cfg.w1 * x1_err + cfg.w2 * x2_err)
-        self.theta += dt * (-drive[:, None] * phibar - cfg.leakage * self.theta)
-        np.clip(self.theta, -cfg.theta_max, cfg.theta_max, out=self.theta)
+        drive = (-dt * cfg.gamma) * (cfg.w1 * x1_err + cfg.w2 * x2_err)
+        th = self.theta
+        if cfg.leakage:
+            th *= 1.0 - dt * cfg.leakage
+        th += drive[:, None] * phibar
+        np.minimum(np.maximum(th, -cfg.theta_max, out=th), cfg.theta_max, out=th)

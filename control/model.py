@@ -70,12 +70,14 @@ def state_form(model: NominalLegModel) -> StateForm:
     return StateForm(vals["C_TL"] / vals["M_TL"], vals["K_sv"] / vals["M_TL"], vals["M_TL"])
 
 
-def vector6(value: Any, name: str) -> np.ndarray:
-    """A finite float array of shape (6,), or :class:`ControlInputError`."""
+def vector6(value: Any, name: str, check_finite: bool = True) -> np.ndarray:
+    """A float array of shape (6,) (finite unless ``check_finite`` is false), or :class:`ControlInputError`."""
+    if type(value) is np.ndarray and value.shape == (6,) and value.dtype == np.float64 and not check_finite:
+        return value
     arr = np.asarray(value, dtype=float)
     if arr.shape != (6,):
         raise ControlInputError(f"{name}: expected shape (6,), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if check_finite and not np.isfinite(arr).all():
         raise ControlInputError(f"{name}: contains NaN or inf")
     return arr
 
@@ -91,5 +93,5 @@ def check_positive(obj: object, *names: str, allow_zero: tuple[str, ...] = ()) -
 
 
 def sat(x: np.ndarray) -> np.ndarray:
-    """Unit saturation: ``x`` inside [-1, 1], its sign outside."""
-    return np.clip(x, -1.0, 1.0)
+    """Unit saturation: ``x`` inside [-1, 1], its sign outside (NaN stays NaN)."""
+    return np.minimum(np.maximum(x, -1.0), 1.0)

@@ -49,6 +49,8 @@ class SlidingStateObserver:
         self.gains, self.form, self.dt = gains, form, dt
         self.x1 = np.zeros(6)
         self.x2 = np.zeros(6)
+        self._k1, self._k2, self._a1, self._a2 = gains.k1, gains.k2, gains.a1, gains.a2
+        self._inv_eps = 1.0 / gains.eps
 
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths with zero velocity."""
@@ -59,20 +61,28 @@ class SlidingStateObserver:
         """``x~1 = x1^ - y`` [m]."""
         return self.x1 - y
 
+    def innovation(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``x~1`` [m], ``sat(x~1/eps)`` and the observer's own ``x1^'`` [m/s] for measurement ``y``."""
+        e = self.x1 - y
+        s = sat(e * self._inv_eps)
+        return e, s, self.x2 - self._k1 * s - self._a1 * e
+
     def position_rate(self, x1_err: np.ndarray) -> np.ndarray:
         """``x1^'`` [m/s], the observer's own derivative of the position estimate."""
-        g = self.gains
-        return self.x2 - g.k1 * sat(x1_err / g.eps) - g.a1 * x1_err
+        return self.x2 - self._k1 * sat(x1_err * self._inv_eps) - self._a1 * x1_err
+
+    def advance_with(
+        self, e: np.ndarray, s: np.ndarray, x1_rate: np.ndarray, u: np.ndarray, psi_a: np.ndarray
+    ) -> None:
+        """One Euler step from a precomputed :meth:`innovation` (the controllers' hot path)."""
+        dt = self.dt
+        x2_rate = self.form.b * u + psi_a - self.form.a * self.x2 - self._k2 * s - self._a2 * e
+        self.x1 = self.x1 + dt * x1_rate
+        self.x2 = self.x2 + dt * x2_rate
 
     def advance(self, y: np.ndarray, u: np.ndarray, psi_a: np.ndarray) -> None:
         """One Euler step under the applied command ``u`` [V] and the estimate ``Psi_a^`` [m/s^2]."""
-        g = self.gains
-        e = self.x1 - y
-        s = sat(e / g.eps)
-        x1d = self.x2 - g.k1 * s - g.a1 * e
-        x2d = -self.form.a * self.x2 + self.form.b * u + psi_a - g.k2 * s - g.a2 * e
-        self.x1 = self.x1 + self.dt * x1d
-        self.x2 = self.x2 + self.dt * x2d
+        self.advance_with(*self.innovation(y), u, psi_a)
 
 
 class SlidingPerturbationObserver:

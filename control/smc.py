@@ -44,8 +44,20 @@ def _finite(t: float, **arrays: np.ndarray) -> None:
             raise ControllerStateError(t, name)
 
 
-def _reference(ref: LegReferenceLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return vector6(ref.l, "reference.l"), vector6(ref.ld, "reference.ld"), vector6(ref.ldd, "reference.ldd")
+def _reference(ref: LegReferenceLike, check: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return (
+        vector6(ref.l, "reference.l", check),
+        vector6(ref.ld, "reference.ld", check),
+        vector6(ref.ldd, "reference.ldd", check),
+    )
+
+
+def _diagnose(t: float, lengths: np.ndarray, ref: LegReferenceLike, **state: np.ndarray) -> None:
+    """Called when the command is not finite: name the bad input, else the bad state."""
+    vector6(lengths, "lengths")
+    _reference(ref)
+    _finite(t, **state)
+    raise ControllerStateError(t, "u")
 
 
 class SMCWithFAN:
@@ -82,6 +94,11 @@ class SMCWithFAN:
         self.law = law
         self.u_max = float(u_max)
         self.estimator = PerturbationEstimator(self.obs_gains, fan or FANConfig.paper(), self.form, self.dt)
+        g, sg = self.obs_gains, self.sliding
+        self._L1, self._c, self._K, self._inv_Phi = g.L1, sg.c, sg.K, 1.0 / sg.Phi
+        self._g17m = g.L2 + sg.c * g.L1
+        self._g17c = g.L2 + sg.c * g.L1 - g.L1 * g.L1
+        self._inv_b = 1.0 / self.form.b
         self._report: dict[str, np.ndarray] = {}
         self.x2_true: np.ndarray | None = None  # set from outside for oracle studies
 
@@ -94,35 +111,39 @@ class SMCWithFAN:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 17 (corrected): the command [V] and ``s^`` [m/s], before clipping."""
         obs = self.estimator.observer
-        g, sg, form = self.obs_gains, self.sliding, self.form
         l_d, ld_d, ldd_d = ref
-        L1, L2, c = g.L1, g.L2, sg.c
-        s_hat = (obs.position_rate(x1_err) - ld_d) + c * (obs.x1 - l_d)
-        f = -form.a * obs.x2
+        c = self._c
+        x1_rate = self.estimator.x1_rate if self.estimator._innovation is not None else obs.position_rate(x1_err)
+        s_hat = x1_rate - ld_d + c * (obs.x1 - l_d)
         if self.law == "17m":
-            comp = (L2 + c * L1) * x1_err
+            comp = self._g17m * x1_err
         else:
-            comp = L1 * x2_err + (L2 + c * L1 - L1 * L1) * x1_err
-        v = -f - psi_a - sg.K * sat(s_hat / sg.Phi) + comp + ldd_d - c * (obs.x2 - ld_d)
-        return v / form.b, s_hat
+            comp = self._L1 * x2_err + self._g17c * x1_err
+        # -f(x^) = +a x2^
+        v = self.form.a * obs.x2 - psi_a - self._K * sat(s_hat * self._inv_Phi) + comp + ldd_d - c * (obs.x2 - ld_d)
+        return v * self._inv_b, s_hat
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V] for the interval starting at ``t``."""
-        y = vector6(lengths, "lengths")
-        ref = _reference(reference)
+        # inputs are checked for shape here and for finiteness through the command:
+        # a NaN anywhere reaches u, and then the culprit is named
+        y = vector6(lengths, "lengths", check_finite=False)
+        ref = _reference(reference, check=False)
         est = self.estimator
+        obs = est.observer
         psi_a = est.estimate(y)
-        x2_err = est.observer.gains.L1 * est.x1_err if self.x2_true is None else est.observer.x2 - self.x2_true
+        x2_err = self._L1 * est.x1_err if self.x2_true is None else obs.x2 - self.x2_true
         u, s_hat = self.control_law(est.x1_err, x2_err, psi_a, ref)
-        u = np.clip(u, -self.u_max, self.u_max)
-        _finite(t, u=u, theta=est.network.theta, x1_hat=est.observer.x1, x2_hat=est.observer.x2)
+        if not np.isfinite(u.sum() + est.network.theta.sum()):  # before clipping, which would hide an inf
+            _diagnose(t, lengths, reference, theta=est.network.theta, x1_hat=obs.x1, x2_hat=obs.x2)
+        u = np.minimum(np.maximum(u, -self.u_max), self.u_max)
+        # the arrays below are replaced, never mutated, by the next step: no copies needed
         self._report = {
-            "psi_hat": est.psi.copy(),
-            "psi_a_hat": psi_a.copy(),
-            "x1_hat": est.observer.x1.copy(),
-            "x2_hat": est.observer.x2.copy(),
-            "x1_err": est.x1_err.copy(),
-            "x2_err": x2_err.copy(),
+            "psi_a_hat": psi_a,
+            "x1_hat": obs.x1,
+            "x2_hat": obs.x2,
+            "x1_err": est.x1_err,
+            "x2_err": x2_err,
             "s_hat": s_hat,
         }
         est.advance(y, u, self.x2_true)
@@ -130,7 +151,10 @@ class SMCWithFAN:
 
     def report(self) -> dict[str, np.ndarray]:
         """Estimates and errors of the last step (``psi_hat`` in force units [N])."""
-        return self._report
+        out = dict(self._report)
+        if "psi_a_hat" in out:
+            out["psi_hat"] = -self.form.M_TL * out["psi_a_hat"]
+        return out
 
 
 class ConventionalSMC:

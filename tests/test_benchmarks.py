@@ -11,8 +11,8 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
-@pytest.mark.parametrize("script", ["bench_kinematics.py", "bench_dynamics.py", "bench_simulation.py"])
+@pytest.mark.parametrize("script", ["bench_kinematics.py", "bench_dynamics.py", "bench_simulation.py", "bench_control.py"])
 def test_benchmark_runs_in_quick_mode(script):
     out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
-    assert "ratio" in out.stdout or "real time" in out.stdout
+    assert "ratio" in out.stdout or "real time" in out.stdout, out.stdout

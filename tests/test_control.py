@@ -1,0 +1,293 @@
+"""Controllers (numpy only): FAN, observers, control law derivation, baselines, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from stewart_pin.control import (
+    ConventionalSMC,
+    ControlInputError,
+    ControllerStateError,
+    FANConfig,
+    FuzzyAdaptiveNetwork,
+    GainError,
+    LegPID,
+    ObserverGains,
+    PerturbationEstimator,
+    SlidingGains,
+    SlidingStateObserver,
+    SMCWithFAN,
+    SMCWithSPO,
+    SPOGains,
+    UnknownControllerError,
+    bell,
+    default_registry,
+    observer_error_matrix,
+    state_form,
+)
+from stewart_pin.control.model import sat
+
+
+class Nominal:
+    M_TL = np.full(6, 280.0)
+    C_TL = np.full(6, 4500.0)
+    K_sv = np.full(6, 2000.0)
+
+
+class Ref:
+    def __init__(self, l, ld=None, ldd=None):
+        self.l = np.asarray(l, dtype=float)
+        self.ld = np.zeros(6) if ld is None else np.asarray(ld, dtype=float)
+        self.ldd = np.zeros(6) if ldd is None else np.asarray(ldd, dtype=float)
+
+
+# ------------------------------------------------------------------ FAN
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=12, max_size=12))
+def test_fan_basis_sums_to_one_on_the_input_square(z):
+    net = FuzzyAdaptiveNetwork()
+    phibar = net.basis(np.array(z).reshape(6, 2))
+    np.testing.assert_allclose(phibar.sum(axis=1), 1.0, rtol=1e-12)
+    assert np.all(phibar > 0) and phibar.shape == (6, 9)
+
+
+def test_fan_output_is_theta_dot_phibar(rng):
+    net = FuzzyAdaptiveNetwork()
+    net.theta[:] = rng.normal(size=net.theta.shape)
+    phibar = net.basis(rng.uniform(-1, 1, (6, 2)))
+    np.testing.assert_allclose(net.output(phibar), [net.theta[i] @ phibar[i] for i in range(6)], rtol=1e-14)
+
+
+def test_jang_bell_is_one_half_halfway_between_centres():
+    assert bell(np.array(0.5), 0.0, 0.5, 3.278) == pytest.approx(0.5, abs=1e-15)
+    assert bell(np.array(0.0), 0.0, 0.5, 3.278) == 1.0
+    mu = FuzzyAdaptiveNetwork().memberships(np.full((6, 2), -0.5))
+    np.testing.assert_allclose(mu[0, 0], [0.5, 0.5, bell(np.array(-0.5), 1.0, 0.5, 3.278)], rtol=1e-12)
+
+
+def test_fan_structure_is_configurable():
+    cfg = FANConfig(centres=(-1.0, -0.5, 0.0, 0.5, 1.0), width=0.25)
+    net = FuzzyAdaptiveNetwork(cfg)
+    assert cfg.rules == 25 and net.basis(np.zeros((6, 2))).shape == (6, 25)
+
+
+def _toy_run(psi_of_t, duration=3.0, dt=0.01):
+    """Double integrator xdd = b u + Psi_a under a PD on the true state; the estimator watches."""
+    form = state_form(type("N", (), {"M_TL": 1.0, "C_TL": 1e-9, "K_sv": 1.0})())
+    est = PerturbationEstimator(ObserverGains.paper(), FANConfig(position_centre=0.0, position_scale=1.0), form, dt)
+    x = np.zeros(6)
+    v = np.zeros(6)
+    est.reset(x)
+    errs, ts = [], []
+    sub = 20
+    for k in range(int(duration / dt)):
+        t = k * dt
+        psi_a_hat = est.estimate(x)
+        u = -25.0 * x - 10.0 * v + 0.5 * np.sin(2 * np.pi * 0.5 * t)
+        est.advance(x, u)
+        for j in range(sub):  # the toy plant, integrated finely
+            h = dt / sub
+            a = u + psi_of_t(t + j * h) - 1e-9 * v
+            x = x + h * v + 0.5 * h * h * a
+            v = v + h * a
+        errs.append(np.abs(psi_a_hat - psi_of_t(t)) / np.abs(psi_of_t(t)))
+        ts.append(t)
+    return np.array(ts), np.array(errs)
+
+
+@pytest.mark.parametrize(
+    "psi, bound",
+    [
+        (lambda t: np.full(6, 3.0), 0.05),
+        (lambda t: np.full(6, 3.0 + 1.0 * np.sin(2 * np.pi * 0.05 * t)), 0.05),
+        # faster variation: the adaptation's time constant (about 0.2 s with the paper's gains,
+        # theta' ~ -gamma (w1 + w2 L1) Psi~ / L2) makes the estimate lag; measured 9.5 %
+        (lambda t: np.full(6, 3.0 + 1.0 * np.sin(2 * np.pi * 0.2 * t)), 0.12),
+    ],
+    ids=["constant", "slowly-varying-0.05Hz", "varying-0.2Hz"],
+)
+def test_adaptive_law_learns_a_perturbation_within_one_second(psi, bound):
+    t, err = _toy_run(psi)
+    # paper gains, measurable velocity error: relative error bound from 1 s on
+    assert err[t >= 1.0].max() < bound
+
+
+# ------------------------------------------------------------------ observer
+def test_observer_errors_converge_on_a_double_integrator_with_known_perturbation():
+    form = state_form(Nominal)
+    obs = SlidingStateObserver(ObserverGains.paper(), form, 0.01)
+    x, v = np.full(6, 1.3), np.zeros(6)
+    obs.reset(x + 0.003)  # start 3 mm off
+    psi_a = np.full(6, 2.0)
+    u = np.full(6, 0.1)
+    for _ in range(200):
+        obs.advance(x, u, psi_a)
+        for _ in range(20):
+            h = 0.0005
+            a = -form.a * v + form.b * u + psi_a
+            x, v = x + h * v + 0.5 * h * h * a, v + h * a
+    # the discrete observer lags the continuous plant by O(dt); errors far below the 3 mm start
+    assert np.abs(obs.x1 - x).max() < 1e-4 and np.abs(obs.x2 - v).max() < 5e-3
+
+
+def test_discrete_observer_is_stable_at_10ms_with_the_paper_gains():
+    g = ObserverGains.paper()
+    A = observer_error_matrix(g, a=4500.0 / 280.0)
+    z = np.linalg.eigvals(np.eye(2) + 0.01 * A)
+    assert np.max(np.abs(z)) < 1.0
+    s = np.linalg.eigvals(observer_error_matrix(g))
+    np.testing.assert_allclose(sorted(s.imag), [-14.6, 14.6], atol=0.1)  # PHYSICS.md: -31.5 +- 14.6j
+    np.testing.assert_allclose(s.real, -31.5)
+
+
+def test_spo_error_poles_are_a_triple_pole_at_minus_lambda():
+    lam = 20.0
+    A = np.array([[-3 * lam, 1, 0], [-3 * lam**2, 0, 1], [-(lam**3), 0, 0]])
+    np.testing.assert_allclose(np.linalg.eigvals(A).real, -lam, rtol=1e-4)
+    assert SPOGains(lam=lam).k1 == pytest.approx(3 * lam * 0.002)
+
+
+# ------------------------------------------------------------------ control law
+def _s_hat(obs_x1, obs_x2, x1_err, g, c, l_d, ld_d):
+    return obs_x2 - g.L1 * x1_err - ld_d + c * (obs_x1 - l_d)
+
+
+@pytest.mark.parametrize("law", ["17m", "17c"])
+def test_control_law_makes_the_estimated_surface_obey_the_reaching_law(law, rng):
+    """Finite-difference check of Eq. 17: with u held, s^' = -K sat(s^/Phi) inside the boundary layers."""
+    ctrl = SMCWithFAN(Nominal, law=law)
+    g, sg, form = ctrl.obs_gains, ctrl.sliding, ctrl.form
+    for _ in range(20):
+        x1h = 1.3 + rng.uniform(-0.05, 0.05, 6)
+        x2h = rng.uniform(-0.2, 0.2, 6)
+        x1e = rng.uniform(-0.5, 0.5, 6) * g.eps  # inside the observer's boundary layer
+        x2e = g.L1 * x1e if law == "17m" else rng.uniform(-0.05, 0.05, 6)
+        psi = rng.uniform(-3, 3, 6)
+        l_d, ld_d, ldd_d = 1.3 + rng.uniform(-0.05, 0.05, 6), rng.uniform(-0.1, 0.1, 6), rng.uniform(-1, 1, 6)
+        ctrl.estimator.observer.x1, ctrl.estimator.observer.x2 = x1h, x2h
+        u, s = ctrl.control_law(x1e, x2e, psi, (l_d, ld_d, ldd_d))
+        np.testing.assert_allclose(s, _s_hat(x1h, x2h, x1e, g, sg.c, l_d, ld_d), rtol=1e-12)
+
+        def rates(state):
+            a1h, a2h, b1, b2, ld_, ldd_ = state
+            e = a1h - b1  # x~1
+            d_a1h = a2h - g.L1 * e
+            d_a2h = -form.a * a2h + form.b * u + psi - g.L2 * e
+            d_b2 = -form.a * b2 + form.b * u + psi  # true plant with the true perturbation = estimate
+            return np.array([d_a1h, d_a2h, b2, d_b2, ldd_, np.zeros(6)])
+
+        state = np.array([x1h, x2h, x1h - x1e, x2h - x2e, ld_d, ldd_d])
+        lref = l_d
+        h = 1e-6
+        sp_, sm_ = state + h * rates(state), state - h * rates(state)
+
+        def s_of(st_, l_ref):
+            return _s_hat(st_[0], st_[1], st_[0] - st_[2], g, sg.c, l_ref, st_[4])
+
+        ds = (s_of(sp_, lref + h * ld_d) - s_of(sm_, lref - h * ld_d)) / (2 * h)
+        # exact for 17c; 17m uses x~2 = L1 x~1, which the draw above satisfies
+        np.testing.assert_allclose(ds, -sg.K * sat(s / sg.Phi), atol=1e-6 * (1 + np.abs(ds).max()))
+
+
+def test_sampled_sliding_variable_reaches_the_boundary_layer_and_stays(platform):
+    """On the nominal model with exact perturbation knowledge (the estimate forced to the truth)."""
+    from stewart_pin.plants import DecoupledLegPlant
+    from stewart_pin.simulation import simulate
+    from stewart_pin.trajectory import Sine, SumOfSines
+
+    d = np.full(6, 600.0)  # [N] constant perturbation
+    plant = DecoupledLegPlant(platform, Nominal.M_TL, Nominal.C_TL, Nominal.K_sv, perturbation=lambda t, l, ld: d)
+
+    class Exact(SMCWithFAN):
+        def step(self, t, lengths, reference):
+            self.estimator.network.theta[:] = -d[0] / Nominal.M_TL[0]  # Psi_a = -Psi / M_TL, exactly
+            return super().step(t, lengths, reference)
+
+    ctrl = Exact(Nominal)
+    ref = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.05, 0.5),)}, 1.0)
+    res = simulate(plant, ctrl, ref, 4.0)
+    s = res.internals["s_hat"]
+    inside = np.abs(s) <= ctrl.sliding.Phi
+    first = np.argmax(inside.all(axis=1))
+    assert first < 50 and inside[first:].all()
+    assert np.abs(res.leg_error[100:]).max() < 1e-3
+
+
+# ------------------------------------------------------------------ baselines
+@pytest.mark.parametrize("name", ["smc", "smc-fan", "smc-spo", "pid"])
+def test_each_baseline_tracks_50mm_at_half_a_hertz_on_the_linear_plant(platform, name):
+    import stewart_pin as sp
+    from stewart_pin.plants import LinearPlant
+    from stewart_pin.simulation import simulate
+    from stewart_pin.trajectory import Sine, SumOfSines
+
+    act = sp.HydraulicActuator()
+    nominal = sp.NominalModel.analytic(act.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose,
+                                                                                            np.zeros(6))), act)
+    ref = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.05, 0.5),)}, 1.0)
+    res = simulate(LinearPlant(platform, act), default_registry.create(name, nominal, 0.01), ref, 4.0)
+    assert res.completed
+    # all stay in the stroke (the run would stop otherwise) and track within 10 mm RMS after the ramp
+    assert np.sqrt(np.mean(res.leg_error[150:] ** 2)) < 0.01
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize(
+    "make, field",
+    [
+        (lambda: ObserverGains(k1=0.0), "k1"),
+        (lambda: ObserverGains(eps=-1.0), "eps"),
+        (lambda: SlidingGains(Phi=0.0), "Phi"),
+        (lambda: SlidingGains(K=float("nan")), "K"),
+        (lambda: FANConfig(gamma=-1.0), "gamma"),
+        (lambda: FANConfig(velocity_error="guess"), "velocity_error"),
+        (lambda: SPOGains(lam=0.0), "lam"),
+    ],
+)
+def test_bad_gains_name_the_field(make, field):
+    with pytest.raises(GainError, match=field) as info:
+        make()
+    assert isinstance(info.value, ValueError)
+
+
+def test_nominal_model_with_non_positive_mass_is_refused():
+    bad = type("N", (), {"M_TL": np.array([280.0] * 5 + [0.0]), "C_TL": 1.0, "K_sv": 1.0})()
+    for cls in (SMCWithFAN, ConventionalSMC, SMCWithSPO, LegPID):
+        with pytest.raises(GainError, match="M_TL"):
+            cls(bad)
+    with pytest.raises(GainError, match="dt"):
+        SMCWithFAN(Nominal, dt=0.0)
+
+
+@pytest.mark.parametrize("cls", [SMCWithFAN, ConventionalSMC, SMCWithSPO, LegPID])
+def test_bad_measurements_and_references(cls):
+    c = cls(Nominal)
+    c.reset(0.0, np.full(6, 1.37))
+    with pytest.raises(ControlInputError, match="shape"):
+        c.step(0.0, np.ones(5), Ref(np.full(6, 1.37)))
+    with pytest.raises(ControlInputError, match="lengths"):
+        c.step(0.0, np.array([1.37] * 5 + [np.nan]), Ref(np.full(6, 1.37)))
+    with pytest.raises(ControlInputError, match="reference.ld"):
+        c.step(0.0, np.full(6, 1.37), Ref(np.full(6, 1.37), ld=[0, 0, np.inf, 0, 0, 0]))
+
+
+def test_non_finite_internal_state_raises_instead_of_commanding_nan():
+    c = SMCWithFAN(Nominal)
+    c.reset(0.0, np.full(6, 1.37))
+    c.estimator.network.theta[2, 4] = np.nan
+    with pytest.raises(ControllerStateError, match="theta"):
+        c.step(0.0, np.full(6, 1.37), Ref(np.full(6, 1.37)))
+
+
+def test_registry():
+    assert {"smc", "smc-fan", "smc-spo", "pid"} <= set(default_registry.names())
+    with pytest.raises(UnknownControllerError, match="known"):
+        default_registry.create("lqr", Nominal)
+    reg = default_registry.copy()
+    reg.register("mine", lambda nominal, dt, **kw: LegPID(nominal, dt))
+    assert isinstance(reg.create("mine", Nominal), LegPID) and "mine" not in default_registry
+    with pytest.raises(ValueError, match="already"):
+        reg.register("mine", LegPID)

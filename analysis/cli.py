@@ -1,6 +1,8 @@
 """The ``stewart-pin`` command line.
 
 Subcommands:
+    compare     Controller comparison on a scenario (default: the paper's study) -- the main job.
+    sweep       Parameter sweep (grid or Monte Carlo) on a process pool or a Dask cluster.
     info        Model summary: masses, home leg lengths, workspace figures.
     decompose   Check the dynamics identities and show what the perturbation is made of.
 """
@@ -126,11 +128,107 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     return 0 if all(c.passed for c in checks) else 1
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import DEFAULT_CONTROLLERS, compare, format_table
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
+    out = Path(args.out) if args.out else Path("stewart-pin-out") / scenario.name
+    comp = compare(scenario, names, out=out, progress=not args.no_progress, animation=not args.no_animation)
+    print(format_table(comp.metrics))
+    print(f"\nwrote {out}/: " + ", ".join(sorted(comp.files.values())))
+    if args.json:
+        Path(args.json).write_text(json.dumps(comp.to_json(), indent=2))
+    return 0
+
+
+def _parse_grid(items: list[str]) -> dict[str, list[object]]:
+    grid: dict[str, list[object]] = {}
+    for item in items:
+        if "=" not in item:
+            raise SystemExit(f"stewart-pin sweep: --param expects NAME=V1,V2,..., got {item!r}")
+        name, values = item.split("=", 1)
+        vals: list[object] = []
+        for v in values.split(","):
+            try:
+                vals.append(int(v) if name == "seed" else float(v))
+            except ValueError:
+                raise SystemExit(f"stewart-pin sweep: {name}: {v!r} is not a number") from None
+        grid[name] = vals
+    return grid
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .compare import DEFAULT_CONTROLLERS
+    from .scenario import load_scenario
+    from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs
+
+    base = load_scenario(args.scenario)
+    names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
+    if args.robustness:
+        grid = dict(ROBUSTNESS_GRID)
+    else:
+        grid = _parse_grid(args.param or [])
+    if args.monte_carlo:
+        ranges = {k: (min(v), max(v)) for k, v in grid.items()}  # type: ignore[type-var]
+        runs = monte_carlo_runs(base, ranges, names, args.monte_carlo, args.seed)  # type: ignore[arg-type]
+    else:
+        if not grid:
+            raise SystemExit("stewart-pin sweep: give --param NAME=V1,V2,... or --robustness")
+        runs = sweep_runs(base, grid, names)
+    out = Path(args.out) if args.out else Path("stewart-pin-out") / f"sweep-{base.name}"
+    executor = None
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SystemExit("stewart-pin sweep: --scheduler needs the 'dask' extra: pip install 'stewart-pin[dask]'")
+        client = Client(args.scheduler)
+        executor = client.get_executor()
+    try:
+        res = sweep(runs, out, executor=executor, workers=args.workers, progress=not args.no_progress)
+    finally:
+        if client is not None:
+            client.close()
+    print(f"{len(res.records)} runs ({res.computed} computed, {res.reused} reused) in {out}/")
+    header = f"{'controller':<10} " + " ".join(f"{k:>14}" for k in grid) + f" {'RMS e [mm]':>11} {'TV u [V/s]':>11}"
+    print(header)
+    for r in res.records:
+        m = r["metrics"]
+        vals = " ".join(f"{r['params'].get(k, float('nan')):>14.4g}" for k in grid)
+        tail = "   failed" if m is None else f" {m['rms_error_m'] * 1e3:>11.3f} {m['chattering_tv']:>11.2f}"
+        print(f"{r['controller']:<10} {vals}{tail}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
     ap.add_argument("--urdf", default=None, help="closed-chain URDF (default: the packaged reference platform)")
     sub = ap.add_subparsers(dest="command", required=True)
+    p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
+    p_cmp.add_argument("--scenario", default="paper", help="built-in name (paper, heave, roll-pitch, "
+                       "payload-step, washout) or a TOML file")
+    p_cmp.add_argument("--controllers", default=None, help="comma-separated names (default: smc,smc-fan,smc-spo,ctc,pid)")
+    p_cmp.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/<scenario>)")
+    p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
+    p_cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p_cmp.add_argument("--no-animation", action="store_true", help="do not write the HTML animation")
+    p_cmp.set_defaults(func=_cmd_compare)
+    p_sw = sub.add_parser("sweep", help="parameter sweep on a process pool or a Dask cluster")
+    p_sw.add_argument("--scenario", default="paper")
+    p_sw.add_argument("--controllers", default=None)
+    p_sw.add_argument("--param", action="append", help="NAME=V1,V2,... (repeatable); e.g. payload_mass=0,250,350")
+    p_sw.add_argument("--robustness", action="store_true", help="payload 0/250/350 kg x K_sv error -20/0/+20 %%")
+    p_sw.add_argument("--monte-carlo", type=int, default=0, help="N uniform draws between each --param's min and max")
+    p_sw.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo draws")
+    p_sw.add_argument("--workers", type=int, default=None, help="local process pool size (default: all cores)")
+    p_sw.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
+    p_sw.add_argument("--out", default=None, help="sweep folder; an interrupted sweep resumes from it")
+    p_sw.add_argument("--no-progress", action="store_true")
+    p_sw.set_defaults(func=_cmd_sweep)
     p_info = sub.add_parser("info", help="model summary")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)

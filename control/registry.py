@@ -50,6 +50,12 @@ class ControllerRegistry:
             raise UnknownControllerError(f"unknown controller {name!r}; known: {', '.join(self.names())}") from None
         return factory(nominal, dt, **options)
 
+    def factory(self, name: str) -> Factory:
+        """The factory registered as ``name``."""
+        if name not in self._factories:
+            raise UnknownControllerError(f"unknown controller {name!r}; known: {', '.join(self.names())}")
+        return self._factories[name]
+
     def names(self) -> list[str]:
         """Registered names, sorted."""
         return sorted(self._factories)

@@ -144,3 +144,36 @@ class LegReference:
     ld: np.ndarray
     ldd: np.ndarray
     q: np.ndarray
+
+
+class SampledReference:
+    """A pose reference through samples, interpolated by cubic splines (rates and accelerations too).
+
+    Args:
+        t: Sample times [s], increasing, shape (n,).
+        q: Poses [m, rad], shape (n, 6).
+    """
+
+    def __init__(self, t: np.ndarray, q: np.ndarray) -> None:
+        """Fit the splines."""
+        from scipy.interpolate import CubicSpline
+
+        t = as_finite_array(t, "t", (-1,))
+        q = as_finite_array(q, "q", (t.shape[0], 6))
+        if t.shape[0] < 4 or np.any(np.diff(t) <= 0):
+            raise ValueError("SampledReference: t must hold at least 4 increasing times")
+        self.t0, self.t1 = float(t[0]), float(t[-1])
+        self._s = CubicSpline(t, q, axis=0)
+        self._d1 = self._s.derivative(1)
+        self._d2 = self._s.derivative(2)
+
+    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, qd, qdd)`` at ``t`` (held constant outside the sampled span)."""
+        if t <= self.t0 or t >= self.t1:
+            tc = min(max(t, self.t0), self.t1)
+            return np.asarray(self._s(tc)), np.zeros(6), np.zeros(6)
+        return np.asarray(self._s(t)), np.asarray(self._d1(t)), np.asarray(self._d2(t))
+
+    def poses(self, t: np.ndarray) -> np.ndarray:
+        """Poses at many times, shape (len(t), 6)."""
+        return np.asarray(self._s(np.clip(np.asarray(t, dtype=float), self.t0, self.t1)))

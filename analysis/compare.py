@@ -1,0 +1,171 @@
+"""Scripted controller comparisons: run, measure, tabulate, plot and report.
+
+``compare(scenario, controllers=[...])`` runs each controller on the same
+scenario (same plant, reference, nominal model and sensor seed), computes the
+metrics of :mod:`stewart_pin.analysis.metrics`, and, given ``out``, writes the
+JSON, the PNG figures, a Markdown report and every run's ``.npz``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from stewart_pin.results import SimulationResult
+
+from .metrics import metrics
+from .runs import Setup, build, registry, run
+from .scenario import Scenario, scenario_to_dict, scenario_to_toml
+
+__all__ = ["Comparison", "compare", "format_table", "DEFAULT_CONTROLLERS"]
+
+DEFAULT_CONTROLLERS = ("smc", "smc-fan", "smc-spo", "ctc", "pid")
+
+
+@dataclass(eq=False)
+class Comparison:
+    """Results of a comparison.
+
+    Attributes:
+        scenario: The scenario.
+        results: Controller name -> run.
+        metrics: Controller name -> metrics.
+        files: Written files (key -> path), when an output folder was given.
+    """
+
+    scenario: Scenario
+    results: dict[str, SimulationResult]
+    metrics: dict[str, dict[str, Any]]
+    files: dict[str, str] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"scenario": ..., "controllers": {name: metrics}}``."""
+        return {"scenario": scenario_to_dict(self.scenario), "controllers": self.metrics}
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
+    """A fixed-width table, a row per controller."""
+    head = f"{'controller':<10} {'RMS e [mm]':>10} {'peak e [mm]':>11} {'TV u [V/s]':>11} {'u>10Hz':>7} " \
+           f"{'Psi NRMSE':>9} {'Psi conv [s]':>12} {'peak u [V]':>10}"
+    rows = [head, "-" * len(head)]
+    for name, m in metrics_by_name.items():
+        nr = "-" if m["psi_nrmse"] is None else f"{m['psi_nrmse']:.3f}"
+        cv = "-" if m["psi_convergence_s"] is None else f"{m['psi_convergence_s']:.2f}"
+        rows.append(
+            f"{name:<10} {m['rms_error_m'] * 1e3:>10.3f} {m['peak_error_m'] * 1e3:>11.3f} "
+            f"{m['chattering_tv']:>11.2f} {m['hf_fraction']:>7.3f} {nr:>9} {cv:>12} {m['peak_command_v']:>10.2f}"
+        )
+    return "\n".join(rows)
+
+
+def _report(c: Comparison, table: str, files: dict[str, str]) -> str:
+    s = c.scenario
+    lines = [
+        f"# Controller comparison: scenario `{s.name}`",
+        "",
+        f"{s.duration:g} s at a {s.dt * 1e3:g} ms control period on the `{s.plant}` plant; true payload "
+        f"{s.payload_mass:g} kg, nominal model for {s.nominal_payload:g} kg ({s.nominal}); K_sv error "
+        f"{s.ksv_error:+.0%}; metrics after the first {s.transient:g} s.",
+        "",
+        "```",
+        table,
+        "```",
+        "",
+        "RMS and peak of the leg error `e = l - l_d` (mean over legs; peak over legs), total variation of the "
+        "command per second and its energy fraction above 10 Hz (chattering), normalised RMS error of the "
+        "perturbation estimate against the true `Psi` of Eq. 22, and the time after which that error stays "
+        "below 20 % of RMS(Psi).",
+        "",
+    ]
+    captions = {
+        "reference": "Reference leg positions and velocities (the paper's Fig. 5-6).",
+        "tracking_errors": "Leg position and velocity errors per controller (Fig. 7-10).",
+        "estimation_errors": "Observer estimation errors (Fig. 11-12).",
+        "perturbation": "True and estimated perturbation per leg (Fig. 13-14).",
+        "commands": "Valve commands: chattering shows here.",
+        "animation": "Animation of the runs (offline HTML).",
+    }
+    for key, name in files.items():
+        if key in captions and name.endswith(".png"):
+            lines += [f"![{key}]({name})", "", captions[key], ""]
+        elif key == "animation":
+            lines += [f"[{captions[key]}]({name})", ""]
+    lines += ["## Scenario", "", "```toml", scenario_to_toml(s).rstrip(), "```", ""]
+    return "\n".join(lines)
+
+
+def compare(
+    scenario: Scenario,
+    controllers: list[str] | tuple[str, ...] = DEFAULT_CONTROLLERS,
+    *,
+    out: str | Path | None = None,
+    progress: bool = False,
+    options: dict[str, dict[str, Any]] | None = None,
+    animation: bool = False,
+    setup: Setup | None = None,
+) -> Comparison:
+    """Run several controllers on one scenario and compare them.
+
+    Args:
+        scenario: The scenario.
+        controllers: Registered controller names.
+        out: Folder for JSON, figures, report and runs (``None``: write nothing).
+        progress: Show a progress bar on the terminal.
+        options: Controller name -> factory options (gains, presets).
+        animation: Also write an offline HTML animation of the runs (needs ``out``).
+        setup: A prebuilt setup of the scenario.
+    """
+    reg = registry()
+    for name in controllers:
+        reg.factory(name)  # unknown names fail before any run
+    setup = setup if setup is not None else build(scenario)
+    results: dict[str, SimulationResult] = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        n = round(scenario.duration / scenario.dt)
+        bar = tqdm(total=n * len(controllers), unit="sample", desc="compare", leave=True)
+    for name in controllers:
+        if bar is not None:
+            bar.set_postfix_str(name)
+        cb = (lambda k, n, b=bar: b.update(1)) if bar is not None else None
+        results[name] = run(scenario, name, setup=setup, controllers=reg, options=(options or {}).get(name),
+                            progress=cb)
+    if bar is not None:
+        bar.close()
+    m = {name: metrics(r, scenario.transient) for name, r in results.items()}
+    comp = Comparison(scenario, results, m)
+    if out is not None:
+        outp = Path(out)
+        outp.mkdir(parents=True, exist_ok=True)
+        from .figures import write_figures
+
+        files = write_figures(results, outp)
+        for name, r in results.items():
+            r.save(outp / f"run-{name}.npz")
+        if animation:
+            from .animation import export_html
+
+            export_html(results, outp / "animation.html", platform=setup.platform)
+            files["animation"] = "animation.html"
+        table = format_table(m)
+        _atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
+        _atomic_write(outp / "report.md", _report(comp, table, files))
+        comp.files = {**files, "json": "comparison.json", "report": "report.md"}
+    return comp

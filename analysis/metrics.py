@@ -1,0 +1,104 @@
+"""Comparison metrics per controller and per leg (PHYSICS.md section 6).
+
+All metrics are taken after a transient window (the scenario's ``transient``):
+
+- ``rms_error_m``, ``peak_error_m``: leg tracking error ``e = l - l_d`` (mean over legs; per leg too);
+- ``rms_pose_error``: pose error, translation [m] and rotation [rad];
+- ``chattering_tv``: total variation of the command per second, ``sum |u_k+1 - u_k| / T`` [V/s];
+- ``hf_fraction``: fraction of the command's energy (mean removed) above 10 Hz;
+- ``psi_nrmse``: ``RMS(Psi^ - Psi) / RMS(Psi)`` for controllers that estimate the perturbation;
+- ``psi_convergence_s``: first time after which the RMS of ``Psi^ - Psi`` over a sliding 0.5 s window
+  (all legs) stays below 20 % of ``RMS(Psi)`` (counted from t = 0);
+- ``x1_err_rms_m``, ``x2_err_rms``: observer errors, where reported;
+- ``peak_command_v``, ``saturation_s``: largest ``|u|`` and time at the valve limit.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from stewart_pin.results import SimulationResult
+
+__all__ = ["rms", "total_variation_rate", "high_frequency_fraction", "convergence_time", "metrics"]
+
+
+def rms(x: np.ndarray, axis: int | None = 0) -> np.ndarray:
+    """Root mean square along ``axis``."""
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
+def total_variation_rate(u: np.ndarray, dt: float) -> np.ndarray:
+    """``sum_k |u_k+1 - u_k|`` divided by the span ``(n - 1) dt`` [units/s], per column."""
+    return np.abs(np.diff(u, axis=0)).sum(axis=0) / ((u.shape[0] - 1) * dt)
+
+
+def high_frequency_fraction(u: np.ndarray, dt: float, cutoff: float = 10.0) -> np.ndarray:
+    """Fraction of the (mean-removed) signal energy above ``cutoff`` [Hz], per column."""
+    x = u - u.mean(axis=0)
+    P = np.abs(np.fft.rfft(x, axis=0)) ** 2
+    f = np.fft.rfftfreq(u.shape[0], dt)
+    total = P.sum(axis=0)
+    return np.where(total > 0, P[f > cutoff].sum(axis=0) / np.where(total > 0, total, 1.0), 0.0)
+
+
+def convergence_time(t: np.ndarray, err: np.ndarray, threshold: float, window: float = 0.5) -> float | None:
+    """First time after which the windowed RMS of ``err`` (all legs) stays below ``threshold``.
+
+    The window ends at each sample and spans ``window`` seconds (shorter at the
+    start); ``None`` if it never settles.
+    """
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    w = max(1, int(round(window / dt)))
+    sq = np.mean(np.square(err), axis=1)
+    csum = np.concatenate([[0.0], np.cumsum(sq)])
+    idx = np.arange(1, len(t) + 1)
+    lo = np.maximum(idx - w, 0)
+    windowed = np.sqrt((csum[idx] - csum[lo]) / (idx - lo))
+    bad = windowed > threshold
+    if not bad.any():
+        return float(t[0])
+    last = int(np.nonzero(bad)[0][-1])
+    return None if last + 1 >= len(t) else float(t[last + 1])
+
+
+def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dict[str, Any]:
+    """The metrics of one run (JSON-ready; per-leg lists under ``per_leg``)."""
+    dt = float(res.meta["dt"])
+    keep = res.t >= transient
+    e = res.leg_error[keep]
+    u = res.u[keep]
+    pose_err = (res.q - res.q_ref)[keep]
+    out: dict[str, Any] = {
+        "rms_error_m": float(rms(e).mean()),
+        "peak_error_m": float(np.abs(e).max()),
+        "rms_pose_error": {
+            "translation_m": float(rms(np.linalg.norm(pose_err[:, :3], axis=1), None)),
+            "rotation_rad": float(rms(np.linalg.norm(pose_err[:, 3:], axis=1), None)),
+        },
+        "chattering_tv": float(total_variation_rate(u, dt).mean()),
+        "hf_fraction": float(high_frequency_fraction(u, dt).mean()),
+        "peak_command_v": float(np.abs(res.u).max()),
+        "saturation_s": float(np.sum(np.any(np.abs(res.u_applied) >= u_max * (1 - 1e-12), axis=1)) * dt),
+        "psi_nrmse": None,
+        "psi_convergence_s": None,
+        "x1_err_rms_m": None,
+        "x2_err_rms": None,
+        "per_leg": {
+            "rms_error_m": rms(e).tolist(),
+            "peak_error_m": np.abs(e).max(axis=0).tolist(),
+            "chattering_tv": total_variation_rate(u, dt).tolist(),
+        },
+    }
+    psi_hat = res.internals.get("psi_hat")
+    if psi_hat is not None and res.psi is not None:
+        ref = float(rms(res.psi[keep], None))
+        err = psi_hat - res.psi
+        out["psi_nrmse"] = float(rms(err[keep], None) / ref)
+        out["psi_convergence_s"] = convergence_time(res.t, err, 0.2 * ref)
+        out["per_leg"]["psi_nrmse"] = (rms(err[keep]) / rms(res.psi[keep])).tolist()
+    for key, name in (("x1_err", "x1_err_rms_m"), ("x2_err", "x2_err_rms")):
+        if key in res.internals:
+            out[name] = float(rms(res.internals[key][keep], None))
+    return out

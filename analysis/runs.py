@@ -1,0 +1,213 @@
+"""From a :class:`~stewart_pin.analysis.scenario.Scenario` to a simulation run.
+
+``build(scenario)`` makes the true platform (with the scenario's payload), the
+plant, the controllers' nominal model (for the nominal payload) and the pose
+reference; ``run(scenario, name)`` simulates one controller on it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform
+from stewart_pin.control import ControllerRegistry, default_registry
+from stewart_pin.plants import HydraulicPlant, LinearPlant, Plant
+from stewart_pin.results import SimulationResult
+from stewart_pin.simulation import Sensor, simulate
+from stewart_pin.trajectory import AXES, PoseReference, SampledReference, SumOfSines
+
+from .ctc import make_ctc
+from .scenario import Scenario, ScenarioError, recorded_surge_acceleration
+
+__all__ = ["Setup", "build", "run", "registry", "check_reachable", "pose_reference"]
+
+GRAVITY = 9.81
+
+
+def registry() -> ControllerRegistry:
+    """The control layer's built-ins plus ``ctc`` (which needs the exact model)."""
+    r = default_registry.copy()
+    r.register("ctc", make_ctc, "computed torque on the exact Pinocchio model (best case)")
+    return r
+
+
+@dataclass(frozen=True, eq=False)
+class Setup:
+    """Everything a run of a scenario needs."""
+
+    scenario: Scenario
+    platform: StewartPlatform
+    actuator: HydraulicActuator
+    plant: Plant
+    nominal: NominalModel
+    reference: PoseReference
+
+
+class _PayloadStepPlant:
+    """Switches between two plants (payloads) at a time; the state layout is shared."""
+
+    def __init__(self, before: Any, after: Any, time: float) -> None:
+        self.before, self.after, self.time = before, after, time
+        self.platform = before.platform
+        self.name = before.name
+        self.n_states = before.n_states
+        self.rk4_steps_per_sample = before.rk4_steps_per_sample
+
+    def _at(self, t: float) -> Any:
+        return self.before if t < self.time else self.after
+
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
+        return self.before.initial_state(q0)
+
+    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return self._at(t).derivative(t, x, u)
+
+    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._at(t).leg_motion(t, x, u)
+
+    def applied_command(self, u: np.ndarray) -> np.ndarray:
+        return self.before.applied_command(u)
+
+    def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.before.legs(x)
+
+    def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.before.pose(x)
+
+
+def pose_reference(s: Scenario, home: np.ndarray) -> PoseReference:
+    """The scenario's pose reference about ``home``."""
+    if s.washout is None:
+        return SumOfSines(tuple(home), dict(s.motion.axes), s.motion.ramp_time)
+    from scipy import signal
+
+    w = s.washout
+    t = np.arange(0.0, s.duration + 0.5, 0.005)
+    acc = w.scale * recorded_surge_acceleration(t)
+    wn = 2 * math.pi * w.frequency
+    # position = HP(acc) integrated twice = acc / (s^2 + 2 zeta wn s + wn^2)
+    _, x, _ = signal.lsim(([1.0], [1.0, 2 * w.damping * wn, wn * wn]), acc, t)
+    wt = 2 * math.pi * w.tilt_frequency
+    _, tilt, _ = signal.lsim(([wt], [1.0, wt]), acc / GRAVITY, t)
+    q = np.tile(home, (len(t), 1))
+    q[:, 0] += x
+    q[:, 4] += tilt  # nose-up pitch under forward acceleration
+    for axis, sines in s.motion.axes.items():
+        i = AXES.index(axis)
+        for sn in sines:
+            q[:, i] += sn.amplitude * np.sin(2 * math.pi * sn.frequency * t + sn.phase)
+    return SampledReference(t, q)
+
+
+def check_reachable(s: Scenario, platform: StewartPlatform, reference: PoseReference) -> None:
+    """Raise :class:`ScenarioError` if the reference leaves the workspace (checked every 10 ms)."""
+    t = np.arange(0.0, s.duration + 1e-9, 0.01)
+    q = np.array([reference.pose(float(ti))[0] for ti in t])
+    ok = platform.kinematics.workspace_mask(q)
+    if not np.all(ok):
+        k = int(np.argmin(ok))
+        try:
+            platform.check_pose(q[k])
+        except Exception as exc:  # the precise reason: stroke, joint limit or singularity
+            raise ScenarioError("motion", f"leaves the workspace at t = {t[k]:.2f} s: {exc}") from exc
+        raise ScenarioError("motion", f"leaves the workspace at t = {t[k]:.2f} s")
+
+
+def _platform(payload: float) -> StewartPlatform:
+    return StewartPlatform.from_geometry(StewartGeometry(payload_mass=payload))
+
+
+def _plant(s: Scenario, platform: StewartPlatform, actuator: HydraulicActuator) -> Any:
+    disturbance = None
+    if s.disturbance is not None:
+        d = s.disturbance
+        i = AXES.index(d.axis)
+
+        def disturbance(t: float, d: Any = d, i: int = i) -> np.ndarray:
+            w = np.zeros(6)
+            w[i] = d.offset + d.amplitude * math.sin(2 * math.pi * d.frequency * t)
+            return w
+
+    if s.plant == "linear":
+        return LinearPlant(platform, actuator, disturbance)
+    return HydraulicPlant(platform, actuator=HydraulicActuator(
+        C_A=0.0, M_A=actuator.M_A, viscous_friction=actuator.viscous_friction,
+        coulomb_friction=actuator.coulomb_friction), disturbance=disturbance)
+
+
+def build(s: Scenario) -> Setup:
+    """Platform, actuator, plant, nominal model and reference of a scenario.
+
+    Raises:
+        ScenarioError: The motion leaves the workspace.
+    """
+    base = HydraulicActuator()
+    actuator = HydraulicActuator(
+        M_A=base.M_A,
+        C_A=base.C_A,
+        K_sv=np.asarray(base.K_sv) * (1.0 + s.ksv_error),
+        viscous_friction=np.asarray(base.viscous_friction) * s.friction_scale,
+        coulomb_friction=np.asarray(base.coulomb_friction) * s.friction_scale,
+    )
+    platform = _platform(s.payload_mass)
+    reference = pose_reference(s, platform.home_pose)
+    check_reachable(s, platform, reference)
+    plant = _plant(s, platform, actuator)
+    if s.payload_step is not None:
+        plant = _PayloadStepPlant(plant, _plant(s, _platform(s.payload_step.mass), actuator), s.payload_step.time)
+    nominal_platform = platform if s.nominal_payload == s.payload_mass else _platform(s.nominal_payload)
+    if s.nominal == "analytic" and s.plant == "linear":
+        home = base.total_dynamics(nominal_platform.cylinder_space_dynamics(nominal_platform.home_pose, np.zeros(6)))
+        nominal = NominalModel.analytic(home, base)  # the designer's actuator: nominal K_sv, nominal friction
+    else:
+        from stewart_pin.identification import identify_nominal
+
+        ident_plant = _plant(s.replace(disturbance=None), nominal_platform, base)
+        nominal = identify_nominal(ident_plant, base.K_sv, N=512, legs=(0,)).nominal
+    return Setup(s, platform, actuator, plant, nominal, reference)
+
+
+def run(
+    s: Scenario,
+    controller: str,
+    *,
+    setup: Setup | None = None,
+    controllers: ControllerRegistry | None = None,
+    options: dict[str, Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimulationResult:
+    """Simulate one registered controller on a scenario.
+
+    Args:
+        s: The scenario.
+        controller: A registered name (``smc``, ``smc-fan``, ``smc-spo``, ``ctc``, ``pid`` or a user's).
+        setup: A prebuilt :func:`build` (saves rebuilding for several controllers).
+        controllers: Registry to look the name up in (default: :func:`registry`).
+        options: Keyword options for the controller's factory (gains, presets).
+        progress: ``progress(k, n)`` after each sample.
+    """
+    setup = setup if setup is not None else build(s)
+    reg = controllers if controllers is not None else registry()
+    opts = dict(options or {})
+    if getattr(reg.factory(controller), "needs_model", False):
+        opts.update(platform=setup.platform, actuator=setup.actuator)
+    ctrl = reg.create(controller, setup.nominal, s.dt, **opts)
+    res = simulate(
+        setup.plant,
+        ctrl,
+        setup.reference,
+        s.duration,
+        dt=s.dt,
+        sensor=Sensor(s.sensor_noise, s.sensor_resolution),
+        seed=s.seed,
+        nominal=setup.nominal,
+        progress=progress,
+    )
+    res.meta["controller"] = controller
+    res.meta["scenario"] = s.name
+    return res

@@ -1,0 +1,250 @@
+"""Parameter sweeps over scenarios and controllers, on any ``concurrent.futures.Executor``.
+
+A sweep is a list of runs (scenario variant x controller), each identified by a
+stable key. Each finished run is written at once to ``out/runs/<key>.json``
+(atomically), so an interrupted sweep resumes where it stopped and loses
+nothing: runs whose file exists are not recomputed. The executor is a local
+process pool by default, or a Dask cluster's (``distributed.Client(address)
+.get_executor()``): the same code path either way.
+
+Parameters a grid may vary: the scenario's fields (``payload_mass``,
+``ksv_error``, ``friction_scale``, ``sensor_noise``, ``seed``,
+``nominal_payload_mass``, ...) and the sliding gains ``sliding.c``,
+``sliding.K``, ``sliding.Phi`` of the SMC-type controllers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterable
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .metrics import metrics
+from .scenario import Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
+
+__all__ = ["RunSpec", "sweep_runs", "monte_carlo_runs", "run_spec", "sweep", "ROBUSTNESS_GRID", "SweepResult"]
+
+SLIDING_KEYS = ("sliding.c", "sliding.K", "sliding.Phi")
+SMC_TYPES = ("smc", "smc-fan", "smc-spo")
+ROBUSTNESS_GRID: dict[str, list[Any]] = {"payload_mass": [0.0, 250.0, 350.0], "ksv_error": [-0.2, 0.0, 0.2]}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep (plain data, so it pickles to any worker)."""
+
+    key: str
+    controller: str
+    scenario: dict[str, Any]
+    params: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data."""
+        return {"key": self.key, "controller": self.controller, "scenario": self.scenario, "params": self.params}
+
+
+def _key(controller: str, params: dict[str, Any], base: dict[str, Any]) -> str:
+    blob = json.dumps({"c": controller, "p": params, "b": base}, sort_keys=True)
+    return f"{controller}-" + hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
+    scen = {k: v for k, v in params.items() if not k.startswith("sliding.")}
+    unknown = set(scen) - set(scenario_to_dict(base)) - {"nominal_payload_mass"}
+    if unknown:
+        raise ScenarioError("sweep", f"unknown parameters {sorted(unknown)}")
+    variant = scenario_from_dict({**scenario_to_dict(base), **scen}, "sweep")
+    data = scenario_to_dict(variant)
+    return RunSpec(_key(controller, params, scenario_to_dict(base)), controller, data, dict(params))
+
+
+def sweep_runs(base: Scenario, grid: dict[str, list[Any]], controllers: Iterable[str]) -> list[RunSpec]:
+    """Every combination of the grid's values, for each controller."""
+    names = list(grid)
+    for n in names:
+        if not isinstance(grid[n], (list, tuple)) or not grid[n]:
+            raise ScenarioError(f"sweep.{n}", "needs a non-empty list of values")
+    out = []
+    for controller in controllers:
+        for values in itertools.product(*(grid[n] for n in names)):
+            params = dict(zip(names, values))
+            if controller not in SMC_TYPES and any(k in params for k in SLIDING_KEYS):
+                params = {k: v for k, v in params.items() if k not in SLIDING_KEYS}
+            spec = _spec(base, controller, params)
+            if spec.key not in {s.key for s in out}:
+                out.append(spec)
+    return out
+
+
+def monte_carlo_runs(
+    base: Scenario, ranges: dict[str, tuple[float, float]], controllers: Iterable[str], samples: int, seed: int = 0
+) -> list[RunSpec]:
+    """``samples`` uniform draws of the ranged parameters (seeded), each with its own sensor seed."""
+    rng = np.random.default_rng(seed)
+    draws = [
+        {**{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in ranges.items()}, "seed": int(i)} for i in range(samples)
+    ]
+    return [_spec(base, c, d) for c in controllers for d in draws]
+
+
+def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
+    """Execute one run (in a worker): returns the record that is written to its JSON file."""
+    from stewart_pin.control import SlidingGains
+
+    from .runs import run
+
+    s = scenario_from_dict(spec["scenario"], spec["key"])
+    options: dict[str, Any] = {}
+    sl = {k.split(".", 1)[1]: v for k, v in spec["params"].items() if k in SLIDING_KEYS}
+    if sl:
+        base = SlidingGains.tuned()
+        options["sliding"] = SlidingGains(**{"c": base.c, "K": base.K, "Phi": base.Phi, **sl})
+    record: dict[str, Any] = {**spec, "status": "completed", "error": None}
+    try:
+        res = run(s, spec["controller"], options=options)
+        record["metrics"] = metrics(res, s.transient)
+    except Exception as exc:  # a diverging run is a result of the sweep, not its end
+        record.update(status="failed", error=f"{type(exc).__name__}: {exc}", metrics=None)
+    return record
+
+
+def _write(path: Path, record: dict[str, Any]) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=".run-", suffix=".json", dir=path.parent)
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        json.dump(record, fh, indent=1)
+    os.replace(tmp, path)
+
+
+@dataclass(eq=False)
+class SweepResult:
+    """All records of a sweep (loaded from its folder) and where the summary went."""
+
+    records: list[dict[str, Any]]
+    computed: int
+    reused: int
+    files: dict[str, str]
+
+    def table(self, metric: str = "rms_error_m") -> list[dict[str, Any]]:
+        """One row per run: controller, parameters, metric (``None`` if the run failed)."""
+        return [
+            {"controller": r["controller"], **r["params"],
+             metric: None if r["metrics"] is None else r["metrics"][metric]}
+            for r in self.records
+        ]
+
+
+def sweep(
+    runs: list[RunSpec],
+    out: str | Path,
+    *,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
+    on_record: Callable[[dict[str, Any]], None] | None = None,
+    summary: bool = True,
+) -> SweepResult:
+    """Run every spec not yet on disk, writing each result as it finishes.
+
+    Args:
+        runs: From :func:`sweep_runs` or :func:`monte_carlo_runs`.
+        out: Sweep folder (``runs/`` inside holds one JSON per run).
+        executor: Any ``concurrent.futures.Executor`` (a Dask client's too);
+            default a process pool of ``workers`` processes.
+        workers: Size of the default pool.
+        progress: Progress bar on the terminal.
+        on_record: Called with each record as it is written.
+        summary: Write ``summary.json``, ``summary.csv`` and plots at the end.
+    """
+    outp = Path(out)
+    (outp / "runs").mkdir(parents=True, exist_ok=True)
+    todo = [s for s in runs if not (outp / "runs" / f"{s.key}.json").exists()]
+    own = executor is None and todo
+    ex = ProcessPoolExecutor(max_workers=workers) if own else executor
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc="sweep")
+    try:
+        if todo:
+            assert ex is not None
+            futures = {ex.submit(run_spec, s.to_dict()): s for s in todo}
+            for fut in as_completed(futures):
+                rec = fut.result()
+                _write(outp / "runs" / f"{rec['key']}.json", rec)
+                if on_record is not None:
+                    on_record(rec)
+                if bar is not None:
+                    bar.update(1)
+    finally:
+        if own and ex is not None:
+            ex.shutdown(cancel_futures=True)
+        if bar is not None:
+            bar.close()
+    records = [json.loads((outp / "runs" / f"{s.key}.json").read_text()) for s in runs]
+    result = SweepResult(records, len(todo), len(runs) - len(todo), {})
+    if summary:
+        result.files = write_summary(result, outp)
+    return result
+
+
+def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
+    """``summary.json``, ``summary.csv`` and one plot per varied parameter (metric vs value, mean +- std)."""
+    import csv
+
+    rows = []
+    for r in result.records:
+        m = r["metrics"] or {}
+        rows.append({
+            "controller": r["controller"], **r["params"], "status": r["status"],
+            "rms_error_m": m.get("rms_error_m"), "peak_error_m": m.get("peak_error_m"),
+            "chattering_tv": m.get("chattering_tv"), "psi_nrmse": m.get("psi_nrmse"),
+        })
+    (out / "summary.json").write_text(json.dumps(rows, indent=1))
+    cols: list[str] = []
+    for row in rows:
+        cols += [c for c in row if c not in cols]
+    with open(out / "summary.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    files = {"json": "summary.json", "csv": "summary.csv"}
+    params = sorted({k for r in result.records for k in r["params"] if k != "seed"})
+    if params:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        for p in params:
+            fig, ax = plt.subplots(figsize=(6, 4))
+            for c in sorted({r["controller"] for r in rows}):
+                pts: dict[float, list[float]] = {}
+                for row in rows:
+                    if row["controller"] == c and row.get(p) is not None and row["rms_error_m"] is not None:
+                        pts.setdefault(float(row[p]), []).append(row["rms_error_m"] * 1e3)
+                if pts:
+                    xs = sorted(pts)
+                    mean = [float(np.mean(pts[x])) for x in xs]
+                    std = [float(np.std(pts[x])) for x in xs]
+                    ax.errorbar(xs, mean, yerr=std, marker="o", capsize=3, label=c)
+            ax.set_xlabel(p)
+            ax.set_ylabel("RMS leg error [mm] (mean +- std)")
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            name = f"sweep_{p.replace('.', '_')}.png"
+            fig.savefig(out / name, dpi=110)
+            plt.close(fig)
+            files[p] = name
+    return files

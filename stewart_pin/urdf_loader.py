@@ -293,3 +293,56 @@ def load_urdf_file(path: str | Path) -> URDFDescription:
     except OSError as exc:
         raise URDFError(str(p), "", f"cannot read the file: {exc}") from exc
     return parse_urdf(data, str(p))
+
+
+def package_root(urdf_dir: Path) -> Path:
+    """The URDF's own package folder: the nearest ancestor holding a ``package.xml``, else the URDF's folder."""
+    d = Path(urdf_dir).resolve()
+    for cand in (d, *d.parents):
+        if (cand / "package.xml").is_file():
+            return cand
+    return d
+
+
+def _package_name(root: Path) -> str:
+    try:
+        el = ET.fromstring((root / "package.xml").read_bytes()).find("name")
+    except (OSError, ET.ParseError):
+        return root.name
+    return el.text.strip() if el is not None and el.text else root.name
+
+
+def resolve_mesh_path(filename: str, urdf_dir: str | Path, file: str = "<urdf>") -> Path:
+    """Resolve a ``<mesh filename=..>`` strictly inside the URDF's own package folder.
+
+    Accepted: ``package://<this package>/...``, ``file://`` or plain paths
+    (relative to the URDF's folder) that stay inside :func:`package_root`.
+    Anything else (another package, an absolute path elsewhere, ``..`` escaping
+    the package) is refused, so no file from outside lands in an exported page.
+
+    Raises:
+        UnsafeURDFError: The path leaves the package folder or names another package.
+        URDFError: The file does not exist.
+    """
+    root = package_root(Path(urdf_dir))
+    name = _package_name(root)
+    where = f"mesh {filename!r}"
+    if filename.startswith("package://"):
+        pkg, _, rest = filename[len("package://") :].partition("/")
+        if pkg not in (name, root.name):
+            raise UnsafeURDFError(file, where, f"names package {pkg!r}; only this URDF's package {name!r} is allowed")
+        candidate = root / rest
+    elif filename.startswith("file://"):
+        candidate = Path(filename[len("file://") :])
+    elif "://" in filename:
+        raise UnsafeURDFError(file, where, "only package://, file:// and plain paths are accepted")
+    else:
+        candidate = Path(filename)
+    if not candidate.is_absolute():
+        candidate = Path(urdf_dir) / candidate
+    resolved = candidate.resolve()
+    if resolved != root and root not in resolved.parents:
+        raise UnsafeURDFError(file, where, f"resolves to {resolved}, outside the package folder {root}")
+    if not resolved.is_file():
+        raise URDFError(file, where, f"no such mesh file {resolved}")
+    return resolved

@@ -94,7 +94,7 @@ def scene_items(urdf_text: str, urdf_dir: Path | None, file: str = "<urdf>") -> 
     import yourdfpy
 
     read_urdf_text(urdf_text, file)  # refuses DOCTYPE / entities before any other parser sees it
-    urdf = yourdfpy.URDF.load(io.StringIO(urdf_text), load_meshes=False, build_scene_graph=False)
+    urdf = yourdfpy.URDF.load(io.BytesIO(urdf_text.encode("utf-8")), load_meshes=False, build_scene_graph=False)
     colours = {m.name: m.color.rgba for m in urdf.robot.materials if m.color is not None}
     items: list[VisualItem] = []
     for link in urdf.robot.links:
@@ -245,9 +245,12 @@ body {{ margin: 0; font-family: sans-serif; }}
   window.stewartSeek = seek;
   window.stewartDuration = duration;
   window.stewartWorldPosition = function (path) {{
+    // position of a scene node in meshcat's z-up world (the "/meshcat" frame), read from three.js
     var node = viewer.scene_tree.find(path.split("/").filter(function (x) {{ return x.length > 0; }}));
-    node.object.updateMatrixWorld(true);
-    var e = node.object.matrixWorld.elements; return [e[12], e[13], e[14]];
+    var root = viewer.scene_tree.find(["meshcat"]).object;
+    root.updateMatrixWorld(true); node.object.updateMatrixWorld(true);
+    var m = new MeshCat.THREE.Matrix4().copy(root.matrixWorld).invert().multiply(node.object.matrixWorld);
+    var e = m.elements; return [e[12], e[13], e[14]];
   }};
   function tick(now) {{
     if (playing) {{ if (last !== null) seek((t + (now - last) / 1000) % duration); last = now; }} else {{ last = null; }}

@@ -2,6 +2,8 @@
 
 Subcommands:
     compare     Controller comparison on a scenario (default: the paper's study) -- the main job.
+    animate     Simulate and export an offline HTML animation.
+    view        Simulate and show the animation in meshcat's live viewer (loopback server).
     sweep       Parameter sweep (grid or Monte Carlo) on a process pool or a Dask cluster.
     info        Model summary: masses, home leg lengths, workspace figures.
     decompose   Check the dynamics identities and show what the perturbation is made of.
@@ -203,6 +205,37 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], object]:
+    from .runs import build, run
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    setup = build(scenario)
+    names = args.controller.split(",")
+    return {n: run(scenario, n, setup=setup) for n in names}, setup.platform
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from .animation import export_html
+
+    results, platform = _simulate_for_view(args)
+    info = export_html(results, args.html, fps=args.fps, platform=platform)  # type: ignore[arg-type]
+    print(f"wrote {info.path} ({info.size_bytes / 1e6:.2f} MB, {info.frames} frames, {info.duration:.2f} s)")
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .animation import LiveViewer
+
+    results, platform = _simulate_for_view(args)
+    with LiveViewer(results, fps=args.fps, platform=platform) as viewer:
+        print(f"meshcat viewer at {viewer.url} (loopback only); open it in a browser. "
+              f"Stopping after {args.seconds:g} s or Ctrl-C.")
+        viewer.wait(args.seconds)
+    print("viewer stopped")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
@@ -217,6 +250,17 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     p_cmp.add_argument("--no-animation", action="store_true", help="do not write the HTML animation")
     p_cmp.set_defaults(func=_cmd_compare)
+    for cmd, func, hlp in (("animate", _cmd_animate, "simulate and export an offline HTML animation"),
+                           ("view", _cmd_view, "simulate and open meshcat's live viewer on loopback")):
+        p = sub.add_parser(cmd, help=hlp)
+        p.add_argument("--scenario", default="paper")
+        p.add_argument("--controller", default="smc-fan", help="one name, or several comma-separated (side by side)")
+        p.add_argument("--fps", type=float, default=30.0)
+        if cmd == "animate":
+            p.add_argument("--html", required=True, help="output HTML file (replaced atomically)")
+        else:
+            p.add_argument("--seconds", type=float, default=600.0, help="how long to keep the server up")
+        p.set_defaults(func=func)
     p_sw = sub.add_parser("sweep", help="parameter sweep on a process pool or a Dask cluster")
     p_sw.add_argument("--scenario", default="paper")
     p_sw.add_argument("--controllers", default=None)

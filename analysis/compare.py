@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from stewart_pin.errors import SimulationError
 from stewart_pin.results import SimulationResult
 
 from .metrics import metrics
@@ -58,19 +59,38 @@ def _atomic_write(path: Path, text: str) -> None:
         raise
 
 
+def _metrics(r: SimulationResult, s: Scenario) -> dict[str, Any]:
+    """Metrics plus the run's status; a run that stopped early is measured up to where it stopped."""
+    status = {"status": r.meta.get("status", "completed"), "failure": r.meta.get("message") or None}
+    if status["status"] != "completed":
+        status["failed_at_s"] = float(r.t[-1]) + float(r.meta["dt"]) if len(r) else 0.0
+    if int((r.t >= s.transient).sum()) < 2:
+        keys = ("rms_error_m", "peak_error_m", "chattering_tv", "hf_fraction", "psi_nrmse", "psi_convergence_s",
+                "peak_command_v")
+        return {**{k: None for k in keys}, **status}
+    return {**metrics(r, s.transient), **status}
+
+
+def _fmt(v: float | None, scale: float = 1.0, spec: str = ".3f") -> str:
+    return "-" if v is None else format(v * scale, spec)
+
+
 def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
     """A fixed-width table, a row per controller."""
     head = f"{'controller':<10} {'RMS e [mm]':>10} {'peak e [mm]':>11} {'TV u [V/s]':>11} {'u>10Hz':>7} " \
            f"{'Psi NRMSE':>9} {'Psi conv [s]':>12} {'peak u [V]':>10}"
     rows = [head, "-" * len(head)]
+    notes = []
     for name, m in metrics_by_name.items():
-        nr = "-" if m["psi_nrmse"] is None else f"{m['psi_nrmse']:.3f}"
-        cv = "-" if m["psi_convergence_s"] is None else f"{m['psi_convergence_s']:.2f}"
         rows.append(
-            f"{name:<10} {m['rms_error_m'] * 1e3:>10.3f} {m['peak_error_m'] * 1e3:>11.3f} "
-            f"{m['chattering_tv']:>11.2f} {m['hf_fraction']:>7.3f} {nr:>9} {cv:>12} {m['peak_command_v']:>10.2f}"
+            f"{name:<10} {_fmt(m['rms_error_m'], 1e3):>10} {_fmt(m['peak_error_m'], 1e3):>11} "
+            f"{_fmt(m['chattering_tv'], 1, '.2f'):>11} {_fmt(m['hf_fraction']):>7} {_fmt(m['psi_nrmse']):>9} "
+            f"{_fmt(m['psi_convergence_s'], 1, '.2f'):>12} {_fmt(m['peak_command_v'], 1, '.2f'):>10}"
+            + ("" if m.get("status", "completed") == "completed" else "  *")
         )
-    return "\n".join(rows)
+        if m.get("status", "completed") != "completed":
+            notes.append(f"* {name} stopped at t = {m['failed_at_s']:.2f} s: {m['failure']} (metrics up to there)")
+    return "\n".join(rows + notes)
 
 
 def _report(c: Comparison, table: str, files: dict[str, str]) -> str:
@@ -145,11 +165,15 @@ def compare(
         if bar is not None:
             bar.set_postfix_str(name)
         cb = (lambda k, n, b=bar: b.update(1)) if bar is not None else None
-        results[name] = run(scenario, name, setup=setup, controllers=reg, options=(options or {}).get(name),
-                            progress=cb)
+        try:
+            results[name] = run(scenario, name, setup=setup, controllers=reg, options=(options or {}).get(name),
+                                progress=cb)
+        except SimulationError as exc:  # a controller that fails is a result: keep what it did
+            results[name] = exc.partial
+            results[name].meta["controller"] = name
     if bar is not None:
         bar.close()
-    m = {name: metrics(r, scenario.transient) for name, r in results.items()}
+    m = {name: _metrics(r, scenario) for name, r in results.items()}
     comp = Comparison(scenario, results, m)
     if out is not None:
         outp = Path(out)

@@ -217,3 +217,16 @@ def test_compare_cli_on_a_scenario_file(tmp_path):
     data = json.loads((tmp_path / "c.json").read_text())
     assert data["scenario"]["name"] == "short" and set(data["controllers"]) == {"smc", "smc-fan"}
     assert (out / "report.md").is_file()
+
+
+def test_a_controller_that_fails_is_recorded_and_the_comparison_goes_on(tmp_path):
+    from stewart_pin.control import SlidingGains
+
+    c = compare(BUILTIN["paper"], ["smc-fan", "pid"], options={"smc-fan": {"sliding": SlidingGains.paper()}},
+                out=tmp_path)
+    fan, pid = c.metrics["smc-fan"], c.metrics["pid"]
+    # with the paper's boundary layer at 10 ms the loop chatters until a leg leaves its stroke (measured 5.5 s)
+    assert fan["status"] == "failed" and 0 < fan["failed_at_s"] < 10 and "stroke" in fan["failure"]
+    assert pid["status"] == "completed"
+    assert len(c.results["smc-fan"]) > 100  # the partial run is kept
+    assert json.loads((tmp_path / "comparison.json").read_text())["controllers"]["smc-fan"]["status"] == "failed"

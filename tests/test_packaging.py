@@ -46,9 +46,12 @@ def test_wheel_in_a_fresh_venv(tmp_path):
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     py = venv / "bin" / "python"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True, env=env, timeout=600)
+    # the wheel alone, plus numpy (all stewart_pin.control needs): no Pinocchio in this venv
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel), "numpy"], check=True, env=env,
+                   timeout=600)
     probe = (
-        "import importlib.util, stewart_pin.control, stewart_pin;"
+        "import importlib.util, sys, stewart_pin.control, stewart_pin;"
+        "assert 'pinocchio' not in sys.modules;"
         "print(stewart_pin.control.__name__);"
         "s = importlib.util.find_spec('control');"
         "print('none' if s is None else s.origin)"

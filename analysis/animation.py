@@ -147,8 +147,15 @@ def _error_colour(err_m: float, full_scale: float = 0.005) -> tuple[float, float
 class _Instance:
     """One robot drawn in the page: its visuals, link poses per frame, an offset."""
 
-    def __init__(self, name: str, items: list[VisualItem], poses: dict[str, np.ndarray], offset: np.ndarray,
-                 opacity: float = 1.0, recolour: Mapping[str, tuple[float, ...]] | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        items: list[VisualItem],
+        poses: dict[str, np.ndarray],
+        offset: np.ndarray,
+        opacity: float = 1.0,
+        recolour: Mapping[str, tuple[float, ...]] | None = None,
+    ) -> None:
         self.name, self.items, self.poses, self.offset = name, items, poses, offset
         self.opacity = opacity
         self.recolour = dict(recolour or {})
@@ -291,8 +298,9 @@ def _page(cmds: list[dict[str, Any]], duration: float, title: str, legend: str) 
         raise RuntimeError("meshcat's viewer script contains </script>; it cannot be inlined")
     blobs = [base64.b64encode(umsgpack.packb(c, force_float_precision="single")).decode("ascii") for c in cmds]
     data = "[" + ",".join(f'"{b}"' for b in blobs) + "]"
-    return _PAGE.format(title=html.escape(title), legend=legend, viewer_js=viewer_js, data=data,
-                        duration=f"{duration:.6f}").encode("utf-8")
+    return _PAGE.format(
+        title=html.escape(title), legend=legend, viewer_js=viewer_js, data=data, duration=f"{duration:.6f}"
+    ).encode("utf-8")
 
 
 def _frame_times(t_end: float, fps: float) -> np.ndarray:
@@ -322,8 +330,9 @@ def _link_poses(model: Any, links: list[str], Qs: np.ndarray) -> dict[str, np.nd
     return out
 
 
-def _stewart_instances(results: dict[str, SimulationResult], platform: Any, fps: float, ghost: bool,
-                       leg_colour: bool) -> tuple[list[_Instance], np.ndarray]:
+def _stewart_instances(
+    results: dict[str, SimulationResult], platform: Any, fps: float, ghost: bool, leg_colour: bool
+) -> tuple[list[_Instance], np.ndarray]:
     desc = platform.description
     urdf_dir = platform.urdf_path.parent if platform.urdf_path is not None else None
     items = scene_items(desc.text, urdf_dir, desc.file)

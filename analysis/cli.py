@@ -229,8 +229,10 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     results, platform = _simulate_for_view(args)
     with LiveViewer(results, fps=args.fps, platform=platform) as viewer:
-        print(f"meshcat viewer at {viewer.url} (loopback only); open it in a browser. "
-              f"Stopping after {args.seconds:g} s or Ctrl-C.")
+        print(
+            f"meshcat viewer at {viewer.url} (loopback only); open it in a browser. "
+            f"Stopping after {args.seconds:g} s or Ctrl-C."
+        )
         viewer.wait(args.seconds)
     print("viewer stopped")
     return 0
@@ -242,16 +244,23 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--urdf", default=None, help="closed-chain URDF (default: the packaged reference platform)")
     sub = ap.add_subparsers(dest="command", required=True)
     p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
-    p_cmp.add_argument("--scenario", default="paper", help="built-in name (paper, heave, roll-pitch, "
-                       "payload-step, washout) or a TOML file")
-    p_cmp.add_argument("--controllers", default=None, help="comma-separated names (default: smc,smc-fan,smc-spo,ctc,pid)")
+    p_cmp.add_argument(
+        "--scenario",
+        default="paper",
+        help="built-in name (paper, heave, roll-pitch, payload-step, washout) or a TOML file",
+    )
+    p_cmp.add_argument(
+        "--controllers", default=None, help="comma-separated names (default: smc,smc-fan,smc-spo,ctc,pid)"
+    )
     p_cmp.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/<scenario>)")
     p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
     p_cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     p_cmp.add_argument("--no-animation", action="store_true", help="do not write the HTML animation")
     p_cmp.set_defaults(func=_cmd_compare)
-    for cmd, func, hlp in (("animate", _cmd_animate, "simulate and export an offline HTML animation"),
-                           ("view", _cmd_view, "simulate and open meshcat's live viewer on loopback")):
+    for cmd, func, hlp in (
+        ("animate", _cmd_animate, "simulate and export an offline HTML animation"),
+        ("view", _cmd_view, "simulate and open meshcat's live viewer on loopback"),
+    ):
         p = sub.add_parser(cmd, help=hlp)
         p.add_argument("--scenario", default="paper")
         p.add_argument("--controller", default="smc-fan", help="one name, or several comma-separated (side by side)")

@@ -65,8 +65,15 @@ def _metrics(r: SimulationResult, s: Scenario) -> dict[str, Any]:
     if status["status"] != "completed":
         status["failed_at_s"] = float(r.t[-1]) + float(r.meta["dt"]) if len(r) else 0.0
     if int((r.t >= s.transient).sum()) < 2:
-        keys = ("rms_error_m", "peak_error_m", "chattering_tv", "hf_fraction", "psi_nrmse", "psi_convergence_s",
-                "peak_command_v")
+        keys = (
+            "rms_error_m",
+            "peak_error_m",
+            "chattering_tv",
+            "hf_fraction",
+            "psi_nrmse",
+            "psi_convergence_s",
+            "peak_command_v",
+        )
         return {**{k: None for k in keys}, **status}
     return {**metrics(r, s.transient), **status}
 
@@ -77,8 +84,10 @@ def _fmt(v: float | None, scale: float = 1.0, spec: str = ".3f") -> str:
 
 def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
     """A fixed-width table, a row per controller."""
-    head = f"{'controller':<10} {'RMS e [mm]':>10} {'peak e [mm]':>11} {'TV u [V/s]':>11} {'u>10Hz':>7} " \
-           f"{'Psi NRMSE':>9} {'Psi conv [s]':>12} {'peak u [V]':>10}"
+    head = (
+        f"{'controller':<10} {'RMS e [mm]':>10} {'peak e [mm]':>11} {'TV u [V/s]':>11} {'u>10Hz':>7} "
+        f"{'Psi NRMSE':>9} {'Psi conv [s]':>12} {'peak u [V]':>10}"
+    )
     rows = [head, "-" * len(head)]
     notes = []
     for name, m in metrics_by_name.items():
@@ -166,8 +175,9 @@ def compare(
             bar.set_postfix_str(name)
         cb = (lambda k, n, b=bar: b.update(1)) if bar is not None else None
         try:
-            results[name] = run(scenario, name, setup=setup, controllers=reg, options=(options or {}).get(name),
-                                progress=cb)
+            results[name] = run(
+                scenario, name, setup=setup, controllers=reg, options=(options or {}).get(name), progress=cb
+            )
         except SimulationError as exc:  # a controller that fails is a result: keep what it did
             results[name] = exc.partial
             results[name].meta["controller"] = name

@@ -15,10 +15,10 @@ It lives in ``stewart_pin.analysis`` because ``stewart_pin.control`` never sees 
 from __future__ import annotations
 
 import numpy as np
-
-from stewart_pin import HydraulicActuator, StewartPlatform
 from stewart_pin.control.errors import ControllerStateError, GainError
 from stewart_pin.control.model import LegReferenceLike, NominalLegModel, vector6
+
+from stewart_pin import HydraulicActuator, StewartPlatform
 
 __all__ = ["ComputedTorqueController", "make_ctc"]
 
@@ -37,7 +37,11 @@ class ComputedTorqueController:
     needs_model = True
 
     def __init__(
-        self, platform: StewartPlatform, actuator: HydraulicActuator, dt: float = 0.01, omega: float = 20.0,
+        self,
+        platform: StewartPlatform,
+        actuator: HydraulicActuator,
+        dt: float = 0.01,
+        omega: float = 20.0,
         u_max: float = 10.0,
     ) -> None:
         """Store the model."""
@@ -62,8 +66,11 @@ class ComputedTorqueController:
         J = self.platform.leg_jacobian(q)
         qd = np.linalg.solve(J, ld)
         total = self.actuator.total_dynamics(self.platform.cylinder_space_dynamics(q, qd))
-        acc = vector6(reference.ldd, "reference.ldd") + self.kd * (vector6(reference.ld, "reference.ld") - ld) + \
-            self.kp * (vector6(reference.l, "reference.l") - y)
+        acc = (
+            vector6(reference.ldd, "reference.ldd")
+            + self.kd * (vector6(reference.ld, "reference.ld") - ld)
+            + self.kp * (vector6(reference.l, "reference.l") - y)
+        )
         force = total.M_T @ acc + total.C_T @ ld + total.G_T + self.actuator.friction(ld)
         u = force / self.actuator.K_sv
         if not np.all(np.isfinite(u)):
@@ -71,8 +78,9 @@ class ComputedTorqueController:
         return np.clip(u, -self.u_max, self.u_max)
 
 
-def make_ctc(nominal: NominalLegModel, dt: float, *, platform: StewartPlatform, actuator: HydraulicActuator,
-             omega: float = 20.0) -> ComputedTorqueController:
+def make_ctc(
+    nominal: NominalLegModel, dt: float, *, platform: StewartPlatform, actuator: HydraulicActuator, omega: float = 20.0
+) -> ComputedTorqueController:
     """Registry factory: the nominal model is ignored, the exact one is used."""
     return ComputedTorqueController(platform, actuator, dt, omega)
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from stewart_pin.results import SimulationResult
 
 __all__ = ["write_figures"]
@@ -61,9 +59,23 @@ def write_figures(results: dict[str, SimulationResult], out: Path) -> dict[str, 
         fig, axs = plt.subplots(m, 2, figsize=(11, 2.3 * m + 0.6), sharex=True, squeeze=False)
         for row, (name, r) in enumerate(est.items()):
             if "x1_err" in r.internals:
-                _legs(axs[row, 0], r.t, r.internals["x1_err"], 1e3, "x~1 [mm]", f"{name}: estimation position error (Fig. 11)")
+                _legs(
+                    axs[row, 0],
+                    r.t,
+                    r.internals["x1_err"],
+                    1e3,
+                    "x~1 [mm]",
+                    f"{name}: estimation position error (Fig. 11)",
+                )
             if "x2_err" in r.internals:
-                _legs(axs[row, 1], r.t, r.internals["x2_err"], 1e3, "x~2 [mm/s]", f"{name}: estimation velocity error (Fig. 12)")
+                _legs(
+                    axs[row, 1],
+                    r.t,
+                    r.internals["x2_err"],
+                    1e3,
+                    "x~2 [mm/s]",
+                    f"{name}: estimation velocity error (Fig. 12)",
+                )
         for ax in axs[-1]:
             ax.set_xlabel("t [s]")
         fig.tight_layout()
@@ -76,8 +88,14 @@ def write_figures(results: dict[str, SimulationResult], out: Path) -> dict[str, 
             r0 = next(iter(est.values()))
             ax.plot(r0.t, r0.psi[:, i], color="k", lw=1.4, label="true Psi (Fig. 13)")
             for j, (name, r) in enumerate(est.items()):
-                ax.plot(r.t, r.internals["psi_hat"][:, i], lw=0.9, ls="--", color=LEG_COLOURS[(j + 1) % 6],
-                        label=f"{name} estimate (Fig. 14)")
+                ax.plot(
+                    r.t,
+                    r.internals["psi_hat"][:, i],
+                    lw=0.9,
+                    ls="--",
+                    color=LEG_COLOURS[(j + 1) % 6],
+                    label=f"{name} estimate (Fig. 14)",
+                )
             ax.set_title(f"leg {i + 1}", fontsize=9)
             ax.set_ylabel("Psi [N]")
             ax.grid(alpha=0.3)
@@ -98,5 +116,3 @@ def write_figures(results: dict[str, SimulationResult], out: Path) -> dict[str, 
     plt.close(fig)
     files["commands"] = "commands.png"
     return files
-
-

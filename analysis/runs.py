@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from stewart_pin.control import ControllerRegistry, default_registry
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform
-from stewart_pin.control import ControllerRegistry, default_registry
 from stewart_pin.plants import HydraulicPlant, LinearPlant, Plant
 from stewart_pin.results import SimulationResult
 from stewart_pin.simulation import Sensor, simulate
@@ -135,9 +135,16 @@ def _plant(s: Scenario, platform: StewartPlatform, actuator: HydraulicActuator) 
 
     if s.plant == "linear":
         return LinearPlant(platform, actuator, disturbance)
-    return HydraulicPlant(platform, actuator=HydraulicActuator(
-        C_A=0.0, M_A=actuator.M_A, viscous_friction=actuator.viscous_friction,
-        coulomb_friction=actuator.coulomb_friction), disturbance=disturbance)
+    return HydraulicPlant(
+        platform,
+        actuator=HydraulicActuator(
+            C_A=0.0,
+            M_A=actuator.M_A,
+            viscous_friction=actuator.viscous_friction,
+            coulomb_friction=actuator.coulomb_friction,
+        ),
+        disturbance=disturbance,
+    )
 
 
 def build(s: Scenario) -> Setup:

@@ -360,5 +360,3 @@ def check_names(values: list[str], known: list[str], where: str) -> None:
     bad = [v for v in values if v not in known]
     if bad:
         raise ScenarioError(where, f"unknown {bad}; known: {known}")
-
-

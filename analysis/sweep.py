@@ -136,8 +136,11 @@ class SweepResult:
     def table(self, metric: str = "rms_error_m") -> list[dict[str, Any]]:
         """One row per run: controller, parameters, metric (``None`` if the run failed)."""
         return [
-            {"controller": r["controller"], **r["params"],
-             metric: None if r["metrics"] is None else r["metrics"][metric]}
+            {
+                "controller": r["controller"],
+                **r["params"],
+                metric: None if r["metrics"] is None else r["metrics"][metric],
+            }
             for r in self.records
         ]
 
@@ -204,11 +207,17 @@ def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
     rows = []
     for r in result.records:
         m = r["metrics"] or {}
-        rows.append({
-            "controller": r["controller"], **r["params"], "status": r["status"],
-            "rms_error_m": m.get("rms_error_m"), "peak_error_m": m.get("peak_error_m"),
-            "chattering_tv": m.get("chattering_tv"), "psi_nrmse": m.get("psi_nrmse"),
-        })
+        rows.append(
+            {
+                "controller": r["controller"],
+                **r["params"],
+                "status": r["status"],
+                "rms_error_m": m.get("rms_error_m"),
+                "peak_error_m": m.get("peak_error_m"),
+                "chattering_tv": m.get("chattering_tv"),
+                "psi_nrmse": m.get("psi_nrmse"),
+            }
+        )
     (out / "summary.json").write_text(json.dumps(rows, indent=1))
     cols: list[str] = []
     for row in rows:

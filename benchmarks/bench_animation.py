@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 import meshcat
-
 from stewart_pin.analysis.animation import export_html
 from stewart_pin.analysis.runs import run
 from stewart_pin.analysis.scenario import BUILTIN
@@ -40,8 +39,10 @@ def main(argv: list[str] | None = None) -> None:
                 info = export_html(res, Path(d) / f"a{fps}.html", fps=fps)
                 walls.append(time.perf_counter() - t0)
             wall = statistics.median(walls)
-            print(f"  {fps} fps: {info.frames} frames, {info.size_bytes / 1e6:.2f} MB, {wall:.3f} s "
-                  f"(ratio to reading the viewer script {wall / base:.0f})")
+            print(
+                f"  {fps} fps: {info.frames} frames, {info.size_bytes / 1e6:.2f} MB, {wall:.3f} s "
+                f"(ratio to reading the viewer script {wall / base:.0f})"
+            )
 
 
 if __name__ == "__main__":

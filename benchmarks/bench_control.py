@@ -15,7 +15,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _timing import median_time  # noqa: E402
-
 from stewart_pin.control import default_registry  # noqa: E402
 
 

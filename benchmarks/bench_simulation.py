@@ -60,8 +60,10 @@ def main(argv: list[str] | None = None) -> None:
             wall = statistics.median(walls)
             err = float(np.abs(res.q - reference.q).max())
             steps = res.meta["steps_per_sample"]
-            print(f"  {name:<9} {label:<18} steps/sample {steps!s:>4}  wall {wall:6.3f} s  "
-                  f"x{duration / wall:6.1f} real time  max |q - q_ref| {err:.2e} m")
+            print(
+                f"  {name:<9} {label:<18} steps/sample {steps!s:>4}  wall {wall:6.3f} s  "
+                f"x{duration / wall:6.1f} real time  max |q - q_ref| {err:.2e} m"
+            )
 
 
 if __name__ == "__main__":

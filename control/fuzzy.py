@@ -70,8 +70,17 @@ class FANConfig:
     def __post_init__(self) -> None:
         """Validate every field."""
         check_positive(
-            self, "width", "slope", "gamma", "w1", "w2", "position_scale", "velocity_scale",
-            "leakage", "theta_max", allow_zero=("w1", "w2", "leakage"),
+            self,
+            "width",
+            "slope",
+            "gamma",
+            "w1",
+            "w2",
+            "position_scale",
+            "velocity_scale",
+            "leakage",
+            "theta_max",
+            allow_zero=("w1", "w2", "leakage"),
         )
         if len(self.centres) < 2 or not all(np.isfinite(self.centres)) or list(self.centres) != sorted(self.centres):
             raise GainError("FANConfig.centres", self.centres, "two or more finite, increasing numbers")

@@ -90,7 +90,7 @@ class SlidingGains:
 
     @classmethod
     def tuned(cls) -> SlidingGains:
-        """c 20, K 40 as in the paper, with ``Phi = 0.4 m/s`` so ``K T / Phi = 1``.
+        """C 20, K 40 as in the paper, with ``Phi = 0.4 m/s`` so ``K T / Phi = 1``.
 
         A boundary layer makes the sampled reaching law a linear contraction
         ``s_{k+1} = (1 - K T / Phi) s_k`` inside it; ``K T / Phi = 1`` is deadbeat,

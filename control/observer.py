@@ -71,9 +71,7 @@ class SlidingStateObserver:
         """``x1^'`` [m/s], the observer's own derivative of the position estimate."""
         return self.x2 - self._k1 * sat(x1_err * self._inv_eps) - self._a1 * x1_err
 
-    def advance_with(
-        self, e: np.ndarray, s: np.ndarray, x1_rate: np.ndarray, u: np.ndarray, psi_a: np.ndarray
-    ) -> None:
+    def advance_with(self, e: np.ndarray, s: np.ndarray, x1_rate: np.ndarray, u: np.ndarray, psi_a: np.ndarray) -> None:
         """One Euler step from a precomputed :meth:`innovation` (the controllers' hot path)."""
         dt = self.dt
         x2_rate = self.form.b * u + psi_a - self.form.a * self.x2 - self._k2 * s - self._a2 * e

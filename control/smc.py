@@ -24,8 +24,6 @@ backward difference of the measurements.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from .errors import ControllerStateError
@@ -244,8 +242,14 @@ class SMCWithSPO:
         L1, L2, _ = obs.L
         x1_err = obs.x1 - y
         s_hat = (obs.position_rate(x1_err) - ld_d) + sg.c * (obs.x1 - l_d)
-        v = (form.a * obs.x2 - obs.x3 - sg.K * sat(s_hat / sg.Phi) + (L2 + sg.c * L1) * x1_err + ldd_d
-             - sg.c * (obs.x2 - ld_d))
+        v = (
+            form.a * obs.x2
+            - obs.x3
+            - sg.K * sat(s_hat / sg.Phi)
+            + (L2 + sg.c * L1) * x1_err
+            + ldd_d
+            - sg.c * (obs.x2 - ld_d)
+        )
         u = np.clip(v / form.b, -self.u_max, self.u_max)
         _finite(t, u=u, x3_hat=obs.x3)
         self._report = {
@@ -261,5 +265,3 @@ class SMCWithSPO:
     def report(self) -> dict[str, np.ndarray]:
         """Estimates of the last step (``psi_hat`` in force units [N])."""
         return self._report
-
-

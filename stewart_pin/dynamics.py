@@ -347,7 +347,9 @@ class ClosedChainDynamics:
         rows = self._prismatic_rows
         return self._Q1[self._q_leg[:, 2]], self._Qd1[rows], self._tree_acc[rows]
 
-    def accelerate(self, f: np.ndarray, leg_mass: np.ndarray | None = None, wrench: np.ndarray | None = None) -> np.ndarray:
+    def accelerate(
+        self, f: np.ndarray, leg_mass: np.ndarray | None = None, wrench: np.ndarray | None = None
+    ) -> np.ndarray:
         """Pose acceleration at the state of the last :meth:`leg_rates` call.
 
         Solves ``(M_P + J^T diag(m) J) qdd + C_P qd + G_P = J^T f + w`` (Eq. 18, with

@@ -140,8 +140,9 @@ class IdentificationResult:
     meta: dict[str, Any] = field(default_factory=dict)
 
 
-def _response(plant: Plant, q0: np.ndarray, leg: int, signal: np.ndarray, amplitude: float, gain: float, dt: float
-              ) -> tuple[np.ndarray, np.ndarray]:
+def _response(
+    plant: Plant, q0: np.ndarray, leg: int, signal: np.ndarray, amplitude: float, gain: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Two periods of the loop; returns the second period of ``u[leg]`` and ``l[leg]``."""
     N = len(signal)
     hold = plant.platform.leg_lengths(q0)

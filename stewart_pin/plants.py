@@ -271,8 +271,16 @@ class HydraulicParameters:
 
 @numba.njit(cache=True, nogil=True)
 def _hydraulic_rates(
-    xv: np.ndarray, xvd: np.ndarray, pA: np.ndarray, pB: np.ndarray, lengths: np.ndarray, ld: np.ndarray,
-    cmd: np.ndarray, stroke: np.ndarray, par: np.ndarray, out: np.ndarray,
+    xv: np.ndarray,
+    xvd: np.ndarray,
+    pA: np.ndarray,
+    pB: np.ndarray,
+    lengths: np.ndarray,
+    ld: np.ndarray,
+    cmd: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Valve, orifice and chamber equations of :class:`HydraulicPlant` for six legs, in place.
 
@@ -362,8 +370,19 @@ class HydraulicPlant(_PoseStatePlant):
         self._AA, self._AB = hp.area_cap, hp.area_rod
         self._K = hp.flow_gain
         self._par = np.array(
-            [hp.supply_pressure, hp.return_pressure, hp.bulk_modulus, self._AA, self._AB, hp.dead_volume,
-             self._K, self._wv, hp.valve_damping, hp.leakage, hp.smoothing_pressure]
+            [
+                hp.supply_pressure,
+                hp.return_pressure,
+                hp.bulk_modulus,
+                self._AA,
+                self._AB,
+                hp.dead_volume,
+                self._K,
+                self._wv,
+                hp.valve_damping,
+                hp.leakage,
+                hp.smoothing_pressure,
+            ]
         )
         self._u_held: np.ndarray | None = None
         self._cmd = np.zeros(6)

@@ -193,7 +193,10 @@ def _validate_with_yourdfpy(desc: URDFDescription) -> None:
 
     try:
         urdf = yourdfpy.URDF.load(
-            io.BytesIO(desc.text.encode("utf-8")), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
+            io.BytesIO(desc.text.encode("utf-8")),
+            build_scene_graph=False,
+            load_meshes=False,
+            build_collision_scene_graph=False,
         )
         ok = urdf.validate()
     except Exception as exc:

@@ -102,8 +102,10 @@ class _Recorder:
         self.n = 0
         self.meta = meta
         shape = (n, 6)
-        self.arrays = {k: np.full(shape, np.nan) for k in
-                       ("q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")}
+        self.arrays = {
+            k: np.full(shape, np.nan)
+            for k in ("q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")
+        }
         self.t = np.full(n, np.nan)
         self.psi = np.full(shape, np.nan) if with_psi else None
         self.internals: dict[str, list[np.ndarray]] = {}
@@ -263,8 +265,16 @@ def simulate(
 
 
 def _advance(
-    plant: Plant, x: np.ndarray, u: np.ndarray, t: float, dt: float, integrator: str, steps: int,
-    rtol: float, atol: float, method: str,
+    plant: Plant,
+    x: np.ndarray,
+    u: np.ndarray,
+    t: float,
+    dt: float,
+    integrator: str,
+    steps: int,
+    rtol: float,
+    atol: float,
+    method: str,
 ) -> np.ndarray:
     def f(tt: float, xx: np.ndarray) -> np.ndarray:
         return plant.derivative(tt, xx, u)

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.metrics import convergence_time, high_frequency_fraction, metrics, rms, total_variation_rate
 from stewart_pin.analysis.runs import build, run
@@ -21,6 +20,7 @@ from stewart_pin.analysis.scenario import (
     scenario_to_toml,
 )
 from stewart_pin.analysis.sweep import sweep, sweep_runs
+
 from stewart_pin.trajectory import Sine
 
 SHORT = BUILTIN["paper"].replace(duration=3.0)
@@ -63,8 +63,15 @@ def test_short_paper_comparison_end_to_end(tmp_path):
         m = data["controllers"][name]
         assert {"rms_error_m", "peak_error_m", "chattering_tv", "psi_nrmse"} <= set(m)
     assert data["controllers"]["smc"]["psi_nrmse"] is None and data["controllers"]["smc-fan"]["psi_nrmse"] > 0
-    for f in ("reference.png", "tracking_errors.png", "estimation_errors.png", "perturbation.png", "commands.png",
-              "report.md", "run-smc-fan.npz"):
+    for f in (
+        "reference.png",
+        "tracking_errors.png",
+        "estimation_errors.png",
+        "perturbation.png",
+        "commands.png",
+        "report.md",
+        "run-smc-fan.npz",
+    ):
         assert (tmp_path / f).stat().st_size > 1000
     report = (tmp_path / "report.md").read_text()
     assert "smc-fan" in report and "![perturbation](perturbation.png)" in report
@@ -104,7 +111,7 @@ def test_the_documented_example_file_loads(tmp_path):
     p = tmp_path / "my.toml"
     p.write_text(
         'name = "my-case"\nduration = 10.0\npayload_mass = 250.0\nplant = "linear"\n[motion]\nramp_time = 1.0\n'
-        'z = [{amplitude = 0.05, frequency = 0.5, phase = 0.0}]\npitch = [{amplitude = 0.087, frequency = 0.3}]\n'
+        "z = [{amplitude = 0.05, frequency = 0.5, phase = 0.0}]\npitch = [{amplitude = 0.087, frequency = 0.3}]\n"
     )
     s = load_scenario(p)
     assert s.motion.axes["pitch"][0] == Sine(0.087, 0.3, 0.0) and s.plant == "linear"
@@ -154,7 +161,9 @@ def test_builtin_scenarios_run(name):
 
 
 def test_payload_step_changes_the_plant_mid_run():
-    s = BUILTIN["payload-step"].replace(duration=3.0, payload_step=BUILTIN["payload-step"].payload_step.__class__(1.5, 350.0))
+    s = BUILTIN["payload-step"].replace(
+        duration=3.0, payload_step=BUILTIN["payload-step"].payload_step.__class__(1.5, 350.0)
+    )
     res = run(s, "smc-fan")
     # the true perturbation jumps with the extra 100 kg (about 100 * 9.81 / 6 / cos(29 deg) per leg)
     before = res.psi[(res.t > 1.2) & (res.t < 1.5)].mean()
@@ -211,8 +220,21 @@ def test_compare_cli_on_a_scenario_file(tmp_path):
     p = tmp_path / "short.toml"
     p.write_text(scenario_to_toml(BUILTIN["heave"].replace(name="short", duration=2.0)))
     out = tmp_path / "out"
-    code = main(["compare", "--scenario", str(p), "--controllers", "smc,smc-fan", "--out", str(out),
-                 "--json", str(tmp_path / "c.json"), "--no-progress", "--no-animation"])
+    code = main(
+        [
+            "compare",
+            "--scenario",
+            str(p),
+            "--controllers",
+            "smc,smc-fan",
+            "--out",
+            str(out),
+            "--json",
+            str(tmp_path / "c.json"),
+            "--no-progress",
+            "--no-animation",
+        ]
+    )
     assert code == 0
     data = json.loads((tmp_path / "c.json").read_text())
     assert data["scenario"]["name"] == "short" and set(data["controllers"]) == {"smc", "smc-fan"}
@@ -222,8 +244,9 @@ def test_compare_cli_on_a_scenario_file(tmp_path):
 def test_a_controller_that_fails_is_recorded_and_the_comparison_goes_on(tmp_path):
     from stewart_pin.control import SlidingGains
 
-    c = compare(BUILTIN["paper"], ["smc-fan", "pid"], options={"smc-fan": {"sliding": SlidingGains.paper()}},
-                out=tmp_path)
+    c = compare(
+        BUILTIN["paper"], ["smc-fan", "pid"], options={"smc-fan": {"sliding": SlidingGains.paper()}}, out=tmp_path
+    )
     fan, pid = c.metrics["smc-fan"], c.metrics["pid"]
     # with the paper's boundary layer at 10 ms the loop chatters until a leg leaves its stroke (measured 5.5 s)
     assert fan["status"] == "failed" and 0 < fan["failed_at_s"] < 10 and "stroke" in fan["failure"]

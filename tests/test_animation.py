@@ -11,15 +11,22 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-import stewart_pin as sp
 from stewart_pin.analysis.animation import RobotTrajectory, export_html
 from stewart_pin.analysis.runs import run
 from stewart_pin.analysis.scenario import BUILTIN
 
+import stewart_pin as sp
+
 CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-    "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
     "--disable-sync",
 ]
 
@@ -83,8 +90,9 @@ def _open(browser, url):
 
 
 def _pixels(png: bytes) -> np.ndarray:
-    from PIL import Image
     import io
+
+    from PIL import Image
 
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
 

@@ -11,7 +11,17 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
-@pytest.mark.parametrize("script", ["bench_kinematics.py", "bench_dynamics.py", "bench_simulation.py", "bench_control.py", "bench_animation.py", "bench_sweep.py"])
+@pytest.mark.parametrize(
+    "script",
+    [
+        "bench_kinematics.py",
+        "bench_dynamics.py",
+        "bench_simulation.py",
+        "bench_control.py",
+        "bench_animation.py",
+        "bench_sweep.py",
+    ],
+)
 def test_benchmark_runs_in_quick_mode(script):
     out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr

@@ -54,9 +54,23 @@ def test_readme_python_usage_runs(tmp_path, monkeypatch):
     from pathlib import Path
 
     text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    block = text.split("```python\n", 1)[1].split("```", 1)[0]
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    assert len(blocks) == 2
     monkeypatch.chdir(tmp_path)
     env: dict = {}
-    exec(compile(block, "README.md", "exec"), env)
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), env)
     assert (tmp_path / "my_platform.urdf").is_file()
     assert abs(env["q_back"] - env["q"]).max() < 1e-10
+    assert env["c"].metrics["smc-fan"]["rms_error_m"] < env["c"].metrics["smc"]["rms_error_m"]
+    assert (tmp_path / "out" / "paper" / "report.md").is_file()
+
+
+def test_main_job_the_paper_comparison_with_no_arguments(tmp_path):
+    out = subprocess.run([*_exe(), "compare"], capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert "smc-fan" in out.stdout and "RMS e [mm]" in out.stdout
+    folder = tmp_path / "stewart-pin-out" / "paper"
+    data = json.loads((folder / "comparison.json").read_text())
+    assert set(data["controllers"]) == {"smc", "smc-fan", "smc-spo", "ctc", "pid"}
+    assert (folder / "animation.html").is_file() and (folder / "report.md").is_file()

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from stewart_pin.control import (
-    ConventionalSMC,
     ControlInputError,
     ControllerStateError,
+    ConventionalSMC,
     FANConfig,
     FuzzyAdaptiveNetwork,
     GainError,
@@ -225,8 +224,9 @@ def test_each_baseline_tracks_50mm_at_half_a_hertz_on_the_linear_plant(platform,
     from stewart_pin.trajectory import Sine, SumOfSines
 
     act = sp.HydraulicActuator()
-    nominal = sp.NominalModel.analytic(act.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose,
-                                                                                            np.zeros(6))), act)
+    nominal = sp.NominalModel.analytic(
+        act.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6))), act
+    )
     ref = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.05, 0.5),)}, 1.0)
     res = simulate(LinearPlant(platform, act), default_registry.create(name, nominal, 0.01), ref, 4.0)
     assert res.completed

@@ -47,8 +47,9 @@ def test_wheel_in_a_fresh_venv(tmp_path):
     py = venv / "bin" / "python"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     # the wheel alone, plus numpy (all stewart_pin.control needs): no Pinocchio in this venv
-    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel), "numpy"], check=True, env=env,
-                   timeout=600)
+    subprocess.run(
+        [str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel), "numpy"], check=True, env=env, timeout=600
+    )
     probe = (
         "import importlib.util, sys, stewart_pin.control, stewart_pin;"
         "assert 'pinocchio' not in sys.modules;"

@@ -223,8 +223,9 @@ def test_bad_controller_output_stops_the_run(platform, actuator, bad):
 
 
 def test_non_finite_state_stops_the_run(platform):
-    plant = DecoupledLegPlant(platform, 300.0, 4500.0, 2000.0,
-                              perturbation=lambda t, l, ld: np.full(6, np.nan if t > 0.3 else 0.0))
+    plant = DecoupledLegPlant(
+        platform, 300.0, 4500.0, 2000.0, perturbation=lambda t, l, ld: np.full(6, np.nan if t > 0.3 else 0.0)
+    )
     hold = SumOfSines(tuple(platform.home_pose), {}, 0.0)
     with pytest.raises(sp.SimulationError, match="non-finite") as info:
         simulate(plant, PD(), hold, 1.0)

@@ -1,51 +1,42 @@
 """Scenarios, runs, metrics, figures, comparisons, sweeps, animation export and the ``stewart-pin`` CLI.
 
 Installed and imported as ``stewart_pin.analysis``; it composes the model
-(``stewart_pin``) and the controllers (``stewart_pin.control``). Attributes load
-lazily, so importing the package is cheap.
+(``stewart_pin``) and the controllers (``stewart_pin.control``).
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
 if __name__ != "stewart_pin.analysis":  # pragma: no cover - guard against a wrong install
     raise ImportError(f"this package must be imported as 'stewart_pin.analysis', not {__name__!r}")
 
-_LAZY = {
-    "compare": ".compare",
-    "Comparison": ".compare",
-    "format_table": ".compare",
-    "Scenario": ".scenario",
-    "load_scenario": ".scenario",
-    "scenario_to_toml": ".scenario",
-    "BUILTIN": ".scenario",
-    "ScenarioError": ".scenario",
-    "build": ".runs",
-    "run": ".runs",
-    "registry": ".runs",
-    "metrics": ".metrics",
-    "sweep": ".sweep",
-    "sweep_runs": ".sweep",
-    "monte_carlo_runs": ".sweep",
-    "export_html": ".animation",
-    "RobotTrajectory": ".animation",
-    "LiveViewer": ".animation",
-    "ComputedTorqueController": ".ctc",
-}
+# Functions named like their modules (compare, sweep, metrics) are bound here eagerly, so that
+# ``from stewart_pin.analysis import compare`` is always the function, never the module.
+from .animation import LiveViewer, RobotTrajectory, export_html  # noqa: E402
+from .compare import Comparison, compare, format_table  # noqa: E402
+from .ctc import ComputedTorqueController  # noqa: E402
+from .metrics import metrics  # noqa: E402
+from .runs import build, registry, run  # noqa: E402
+from .scenario import BUILTIN, Scenario, ScenarioError, load_scenario, scenario_to_toml  # noqa: E402
+from .sweep import monte_carlo_runs, sweep, sweep_runs  # noqa: E402
 
-__all__ = sorted(_LAZY)
-
-
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'stewart_pin.analysis' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return __all__
+__all__ = [
+    "BUILTIN",
+    "Comparison",
+    "ComputedTorqueController",
+    "LiveViewer",
+    "RobotTrajectory",
+    "Scenario",
+    "ScenarioError",
+    "build",
+    "compare",
+    "export_html",
+    "format_table",
+    "load_scenario",
+    "metrics",
+    "monte_carlo_runs",
+    "registry",
+    "run",
+    "scenario_to_toml",
+    "sweep",
+    "sweep_runs",
+]

@@ -18,7 +18,6 @@ import base64
 import io
 import math
 import os
-import tempfile
 import uuid
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, URDFError, WorkspaceError, as_finite_array
 from stewart_pin.results import SimulationResult
 from stewart_pin.urdf_loader import read_urdf_text, resolve_mesh_path
@@ -275,17 +275,6 @@ body {{ margin: 0; font-family: sans-serif; }}
 """
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=".export-", suffix=".html", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _page(cmds: list[dict[str, Any]], duration: float, title: str, legend: str) -> bytes:
     import html
 
@@ -435,7 +424,7 @@ def export_html(
     legend = " | ".join(f"{i + 1}: {n}" for i, n in enumerate(names)) if len(names) > 1 else names[0]
     cmds = _commands(instances, fps, len(tf), camera)
     page = _page(cmds, float(tf[-1]), title or f"stewart-pin: {', '.join(names)}", legend)
-    _atomic_write_bytes(dest, page)
+    atomic_write(dest, page)
     return ExportInfo(dest, len(page), len(tf), float(tf[-1]), names)
 
 

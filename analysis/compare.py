@@ -9,12 +9,11 @@ JSON, the PNG figures, a Markdown report and every run's ``.npz``.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import SimulationError
 from stewart_pin.results import SimulationResult
 
@@ -46,17 +45,6 @@ class Comparison:
     def to_json(self) -> dict[str, Any]:
         """``{"scenario": ..., "controllers": {name: metrics}}``."""
         return {"scenario": scenario_to_dict(self.scenario), "controllers": self.metrics}
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _metrics(r: SimulationResult, s: Scenario) -> dict[str, Any]:
@@ -199,7 +187,7 @@ def compare(
             export_html(results, outp / "animation.html", platform=setup.platform)
             files["animation"] = "animation.html"
         table = format_table(m)
-        _atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
-        _atomic_write(outp / "report.md", _report(comp, table, files))
+        atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
+        atomic_write(outp / "report.md", _report(comp, table, files))
         comp.files = {**files, "json": "comparison.json", "report": "report.md"}
     return comp

@@ -18,8 +18,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import os
-import tempfile
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -27,6 +25,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from stewart_pin.atomic import atomic_write
 
 from .metrics import metrics
 from .scenario import Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
@@ -118,10 +118,7 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def _write(path: Path, record: dict[str, Any]) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=".run-", suffix=".json", dir=path.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        json.dump(record, fh, indent=1)
-    os.replace(tmp, path)
+    atomic_write(path, json.dumps(record, indent=1))
 
 
 @dataclass(eq=False)

@@ -5,12 +5,13 @@ from __future__ import annotations
 import csv
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .atomic import atomic_path
 
 __all__ = ["SimulationResult"]
 
@@ -81,14 +82,8 @@ class SimulationResult:
         for name, arr in self.internals.items():
             arrays[f"internal__{name}"] = arr
         arrays["meta_json"] = np.array(json.dumps(self.meta, sort_keys=True))
-        fd, tmp = tempfile.mkstemp(prefix=".result-", suffix=".npz", dir=dest.parent if str(dest.parent) else ".")
-        os.close(fd)
-        try:
+        with atomic_path(dest, suffix=".npz") as tmp:
             np.savez(tmp, **arrays)
-            os.replace(tmp, dest)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
         return dest
 
     @classmethod

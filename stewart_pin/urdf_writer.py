@@ -19,11 +19,11 @@ Pinocchio's and yourdfpy's parsers ignore ``<loop_joint>``;
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write
 from .geometry import StewartGeometry
 from .rotations import matrix_to_rpy
 
@@ -195,14 +195,4 @@ def write_urdf(path: str | os.PathLike[str], geometry: StewartGeometry | None = 
         The path written.
 
     """
-    dest = Path(path)
-    text = generate_urdf(geometry)
-    fd, tmp = tempfile.mkstemp(prefix=".stewart-", suffix=".urdf", dir=dest.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, dest)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return dest
+    return atomic_write(path, generate_urdf(geometry))

@@ -1,0 +1,44 @@
+"""Atomic file replacement: write to a temporary file beside the target, then rename.
+
+A reader never sees a half-written file, and a failure leaves the previous file
+untouched and no temporary behind.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+__all__ = ["atomic_path", "atomic_write"]
+
+
+@contextmanager
+def atomic_path(dest: str | os.PathLike[str], suffix: str = "") -> Iterator[Path]:
+    """Yield a temporary path beside ``dest``; on success it replaces ``dest``, on error it is removed.
+
+    Args:
+        dest: Final file.
+        suffix: Suffix of the temporary (writers such as ``np.savez`` want their extension).
+    """
+    target = Path(dest)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{target.name}.", suffix=suffix, dir=target.parent if str(target.parent) else "."
+    )
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write(dest: str | os.PathLike[str], data: bytes | str) -> Path:
+    """Write ``data`` (text as UTF-8) to ``dest`` atomically; returns the path."""
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    with atomic_path(dest) as tmp:
+        tmp.write_bytes(raw)
+    return Path(dest)

@@ -15,6 +15,12 @@ used). Inside the boundary layer the error dynamics are linear with
 :class:`SlidingPerturbationObserver` adds a third state that estimates the
 perturbation directly (the sliding perturbation observer of Moura, Elmali and
 Olgac, here in extended-state form with all three error poles at ``-lambda``).
+
+Discretisation: over one sample the injection terms are held (as the command
+is) and the nominal linear part ``x1' = x2``, ``x2' = -a x2`` is integrated exactly
+(:func:`zoh_coefficients`). Forward Euler would do for a slow nominal pole, but a
+valve-controlled cylinder identified as ``M s^2 + C s`` can have ``a = C/M`` of
+several hundred per second, where Euler at 10 ms is unstable (``a T > 2``).
 """
 
 from __future__ import annotations
@@ -24,7 +30,33 @@ import numpy as np
 from .gains import ObserverGains, SPOGains
 from .model import StateForm, sat
 
-__all__ = ["SlidingStateObserver", "SlidingPerturbationObserver", "observer_error_matrix"]
+__all__ = [
+    "SlidingStateObserver",
+    "SlidingPerturbationObserver",
+    "observer_error_matrix",
+    "discrete_error_matrix",
+    "zoh_coefficients",
+]
+
+
+def zoh_coefficients(a: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Exact one-step coefficients of ``x1' = x2 + v1``, ``x2' = -a x2 + v2`` with ``v`` held.
+
+    Returns ``(e, p, dt, g12)`` (arrays like ``a``) such that::
+
+        x1+ = x1 + p x2 + dt v1 + g12 v2
+        x2+ = e x2 + p v2,        e = exp(-a dt),  p = (1 - e) / a,  g12 = (dt - p) / a
+
+    (``p -> dt`` and ``g12 -> dt^2 / 2`` as ``a -> 0``).
+    """
+    a = np.asarray(a, dtype=float)
+    x = a * dt
+    small = np.abs(x) < 1e-6
+    safe = np.where(small, 1.0, a)
+    p = np.where(small, dt * (1 - x / 2), -np.expm1(-x) / safe)
+    g12 = np.where(small, dt * dt * (0.5 - x / 6), (dt - p) / safe)
+    e = np.exp(-x)
+    return e, p, np.full_like(a, dt), g12
 
 
 def observer_error_matrix(gains: ObserverGains, a: float = 0.0) -> np.ndarray:
@@ -33,6 +65,16 @@ def observer_error_matrix(gains: ObserverGains, a: float = 0.0) -> np.ndarray:
     With the nominal damping ``a = C_TL/M_TL`` the second row gains ``-a`` on ``x~2``.
     """
     return np.array([[-gains.L1, 1.0], [-gains.L2, -a]])
+
+
+def discrete_error_matrix(gains: ObserverGains, a: float, dt: float) -> np.ndarray:
+    """The sampled observer's error map inside the boundary layer: ``[x~1, x~2]+ = A_d [x~1, x~2]``.
+
+    From :meth:`SlidingStateObserver.advance_with` against a plant with the same
+    nominal part and the perturbation known: ``v1 = -L1 x~1``, ``v2 = -L2 x~1``.
+    """
+    e, p, _, g12 = (float(np.asarray(c).ravel()[0]) for c in zoh_coefficients(np.array([a]), dt))
+    return np.array([[1.0 - dt * gains.L1 - g12 * gains.L2, p], [-p * gains.L2, e]])
 
 
 class SlidingStateObserver:
@@ -51,6 +93,7 @@ class SlidingStateObserver:
         self.x2 = np.zeros(6)
         self._k1, self._k2, self._a1, self._a2 = gains.k1, gains.k2, gains.a1, gains.a2
         self._inv_eps = 1.0 / gains.eps
+        self._e, self._p, _, self._g12 = zoh_coefficients(form.a, dt)
 
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths with zero velocity."""
@@ -72,14 +115,18 @@ class SlidingStateObserver:
         return self.x2 - self._k1 * sat(x1_err * self._inv_eps) - self._a1 * x1_err
 
     def advance_with(self, e: np.ndarray, s: np.ndarray, x1_rate: np.ndarray, u: np.ndarray, psi_a: np.ndarray) -> None:
-        """One Euler step from a precomputed :meth:`innovation` (the controllers' hot path)."""
-        dt = self.dt
-        x2_rate = self.form.b * u + psi_a - self.form.a * self.x2 - self._k2 * s - self._a2 * e
-        self.x1 = self.x1 + dt * x1_rate
-        self.x2 = self.x2 + dt * x2_rate
+        """One exact-ZOH step from a precomputed :meth:`innovation` (the controllers' hot path).
+
+        With the injections held over the sample, ``v1 = x1^' - x2^`` and
+        ``v2 = b u + Psi_a^ - k2 s - a2 x~1`` (see :func:`zoh_coefficients`).
+        """
+        v2 = self.form.b * u + psi_a - self._k2 * s - self._a2 * e
+        x2 = self.x2
+        self.x1 = self.x1 + self._p * x2 + self.dt * (x1_rate - x2) + self._g12 * v2
+        self.x2 = self._e * x2 + self._p * v2
 
     def advance(self, y: np.ndarray, u: np.ndarray, psi_a: np.ndarray) -> None:
-        """One Euler step under the applied command ``u`` [V] and the estimate ``Psi_a^`` [m/s^2]."""
+        """One step under the applied command ``u`` [V] and the estimate ``Psi_a^`` [m/s^2]."""
         self.advance_with(*self.innovation(y), u, psi_a)
 
 
@@ -102,6 +149,7 @@ class SlidingPerturbationObserver:
         self.x1 = np.zeros(6)
         self.x2 = np.zeros(6)
         self.x3 = np.zeros(6)
+        self._e, self._p, _, self._g12 = zoh_coefficients(form.a, dt)
 
     @property
     def L(self) -> tuple[float, float, float]:
@@ -121,13 +169,12 @@ class SlidingPerturbationObserver:
         return self.x2 - self.L[0] * eps * sat(x1_err / eps)
 
     def advance(self, y: np.ndarray, u: np.ndarray) -> None:
-        """One Euler step under the applied command ``u`` [V]."""
+        """One step under the applied command ``u`` [V] (exact ZOH for the nominal part, Euler for ``x3``)."""
         eps = self.gains.eps
         l1, l2, l3 = self.L
         s = eps * sat((self.x1 - y) / eps)
-        x1d = self.x2 - l1 * s
-        x2d = -self.form.a * self.x2 + self.form.b * u + self.x3 - l2 * s
-        x3d = -l3 * s
-        self.x1 = self.x1 + self.dt * x1d
-        self.x2 = self.x2 + self.dt * x2d
-        self.x3 = self.x3 + self.dt * x3d
+        v2 = self.form.b * u + self.x3 - l2 * s
+        x2 = self.x2
+        self.x1 = self.x1 + self._p * x2 - self.dt * l1 * s + self._g12 * v2
+        self.x2 = self._e * x2 + self._p * v2
+        self.x3 = self.x3 - self.dt * l3 * s

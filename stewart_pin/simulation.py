@@ -229,8 +229,8 @@ def simulate(
             reset(t, measured.copy())
         try:
             u = controller.step(t, measured.copy(), ref)
-        except StewartError as exc:
-            raise fail(f"controller failed: {exc}", exc) from exc
+        except Exception as exc:  # a controller's own error (any library) stops the run, keeping the partial result
+            raise fail(f"controller failed: {type(exc).__name__}: {exc}", exc) from exc
         u = np.asarray(u, dtype=float) if not isinstance(u, np.ndarray) else u
         if u.shape != (6,):
             raise fail(f"controller returned shape {u.shape}, expected (6,)")

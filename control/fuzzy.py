@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import GainError
-from .model import check_positive
+from .model import check_positive, clip
 
 __all__ = ["FANConfig", "FuzzyAdaptiveNetwork", "bell"]
 
@@ -131,7 +131,7 @@ class FuzzyAdaptiveNetwork:
         z[:, 0] = position
         z[:, 1] = velocity
         z = (z - self._offset) * self._inv_scale
-        return np.minimum(np.maximum(z, -1.0, out=z), 1.0, out=z)
+        return clip(z, -1.0, 1.0, out=z)
 
     def memberships(self, z: np.ndarray) -> np.ndarray:
         """Layer 1: ``mu[leg, input, set]``, shape (legs, 2, n)."""
@@ -163,4 +163,4 @@ class FuzzyAdaptiveNetwork:
         if cfg.leakage:
             th *= 1.0 - dt * cfg.leakage
         th += drive[:, None] * phibar
-        np.minimum(np.maximum(th, -cfg.theta_max, out=th), cfg.theta_max, out=th)
+        clip(th, -cfg.theta_max, cfg.theta_max, out=th)

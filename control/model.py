@@ -18,7 +18,12 @@ import numpy as np
 
 from .errors import ControlInputError, GainError
 
-__all__ = ["NominalLegModel", "LegReferenceLike", "StateForm", "state_form", "vector6", "check_positive", "sat"]
+__all__ = ["NominalLegModel", "LegReferenceLike", "StateForm", "state_form", "vector6", "check_positive", "sat", "clip"]
+
+try:  # numpy's clip ufunc: one call instead of maximum + minimum (the hot path is small arrays)
+    from numpy._core.umath import clip as _clip_ufunc
+except ImportError:  # pragma: no cover - numpy < 2
+    from numpy.core.umath import clip as _clip_ufunc
 
 
 class NominalLegModel(Protocol):
@@ -94,4 +99,9 @@ def check_positive(obj: object, *names: str, allow_zero: tuple[str, ...] = ()) -
 
 def sat(x: np.ndarray) -> np.ndarray:
     """Unit saturation: ``x`` inside [-1, 1], its sign outside (NaN stays NaN)."""
-    return np.minimum(np.maximum(x, -1.0), 1.0)
+    return _clip_ufunc(x, -1.0, 1.0)
+
+
+def clip(x: np.ndarray, lo: float, hi: float, out: np.ndarray | None = None) -> np.ndarray:
+    """``x`` clipped to ``[lo, hi]`` (NaN stays NaN), optionally in place."""
+    return _clip_ufunc(x, lo, hi, out=out) if out is not None else _clip_ufunc(x, lo, hi)

@@ -24,13 +24,15 @@ backward difference of the measurements.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import ControllerStateError
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig
 from .gains import ObserverGains, SlidingGains, SPOGains, check_dt
-from .model import LegReferenceLike, NominalLegModel, sat, state_form, vector6
+from .model import LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
 
 __all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO"]
@@ -97,6 +99,7 @@ class SMCWithFAN:
         self._g17m = g.L2 + sg.c * g.L1
         self._g17c = g.L2 + sg.c * g.L1 - g.L1 * g.L1
         self._inv_b = 1.0 / self.form.b
+        self._a_minus_c = self.form.a - sg.c
         self._report: dict[str, np.ndarray] = {}
         self.x2_true: np.ndarray | None = None  # set from outside for oracle studies
 
@@ -110,15 +113,15 @@ class SMCWithFAN:
         """Eq. 17 (corrected): the command [V] and ``s^`` [m/s], before clipping."""
         obs = self.estimator.observer
         l_d, ld_d, ldd_d = ref
-        c = self._c
         x1_rate = self.estimator.x1_rate if self.estimator._innovation is not None else obs.position_rate(x1_err)
-        s_hat = x1_rate - ld_d + c * (obs.x1 - l_d)
+        s_hat = x1_rate - ld_d + self._c * (obs.x1 - l_d)
         if self.law == "17m":
             comp = self._g17m * x1_err
         else:
             comp = self._L1 * x2_err + self._g17c * x1_err
         # -f(x^) = +a x2^
-        v = self.form.a * obs.x2 - psi_a - self._K * sat(s_hat * self._inv_Phi) + comp + ldd_d - c * (obs.x2 - ld_d)
+        # -f(x^) - c (x2^ - x1d') = (a - c) x2^ + c x1d'
+        v = self._a_minus_c * obs.x2 + self._c * ld_d - psi_a - self._K * sat(s_hat * self._inv_Phi) + comp + ldd_d
         return v * self._inv_b, s_hat
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
@@ -132,9 +135,10 @@ class SMCWithFAN:
         psi_a = est.estimate(y)
         x2_err = self._L1 * est.x1_err if self.x2_true is None else obs.x2 - self.x2_true
         u, s_hat = self.control_law(est.x1_err, x2_err, psi_a, ref)
-        if not np.isfinite(u.sum() + est.network.theta.sum()):  # before clipping, which would hide an inf
+        # before clipping, which would hide an inf; a NaN weight reaches u through Psi_a^
+        if not math.isfinite(u.sum()):
             _diagnose(t, lengths, reference, theta=est.network.theta, x1_hat=obs.x1, x2_hat=obs.x2)
-        u = np.minimum(np.maximum(u, -self.u_max), self.u_max)
+        u = clip(u, -self.u_max, self.u_max)
         # the arrays below are replaced, never mutated, by the next step: no copies needed
         self._report = {
             "psi_a_hat": psi_a,

@@ -253,3 +253,15 @@ def test_a_controller_that_fails_is_recorded_and_the_comparison_goes_on(tmp_path
     assert pid["status"] == "completed"
     assert len(c.results["smc-fan"]) > 100  # the partial run is kept
     assert json.loads((tmp_path / "comparison.json").read_text())["controllers"]["smc-fan"]["status"] == "failed"
+
+
+@pytest.mark.slow
+def test_hydraulic_plant_comparison_with_an_identified_nominal_model():
+    s = BUILTIN["heave"].replace(name="heave-hydraulic", plant="hydraulic", duration=4.0)
+    c = compare(s, ["smc-fan", "pid"])
+    nominal = c.results["smc-fan"].meta["nominal"]
+    assert nominal["source"] == "identified"
+    # a valve-controlled cylinder looks like a strongly damped mass: C/M of hundreds per second
+    assert nominal["C_TL"][0] / nominal["M_TL"][0] > 100
+    for name in ("smc-fan", "pid"):
+        assert c.metrics[name]["status"] == "completed" and c.metrics[name]["rms_error_m"] < 0.01

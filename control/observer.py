@@ -16,11 +16,15 @@ used). Inside the boundary layer the error dynamics are linear with
 perturbation directly (the sliding perturbation observer of Moura, Elmali and
 Olgac, here in extended-state form with all three error poles at ``-lambda``).
 
-Discretisation: over one sample the injection terms are held (as the command
-is) and the nominal linear part ``x1' = x2``, ``x2' = -a x2`` is integrated exactly
-(:func:`zoh_coefficients`). Forward Euler would do for a slow nominal pole, but a
-valve-controlled cylinder identified as ``M s^2 + C s`` can have ``a = C/M`` of
-several hundred per second, where Euler at 10 ms is unstable (``a T > 2``).
+Discretisation at the control period: the position line by forward Euler, the
+velocity line exactly for its nominal pole with the rest held over the sample
+(``x2+ = e^{-aT} x2 + (1 - e^{-aT})/a v2``, :func:`zoh_coefficients`). Plain Euler
+would do for a slow nominal pole, but a valve-controlled cylinder identified as
+``M s^2 + C s`` can have ``a = C/M`` of several hundred per second, where Euler at
+10 ms is unstable (``a T > 2``). Integrating the position line exactly as well
+was tried and rejected: it feeds the command into the position estimate within
+the sample and, measured on the reference platform, makes the loop chatter when
+the true spool gain is 20 % above the nominal one.
 """
 
 from __future__ import annotations
@@ -70,11 +74,12 @@ def observer_error_matrix(gains: ObserverGains, a: float = 0.0) -> np.ndarray:
 def discrete_error_matrix(gains: ObserverGains, a: float, dt: float) -> np.ndarray:
     """The sampled observer's error map inside the boundary layer: ``[x~1, x~2]+ = A_d [x~1, x~2]``.
 
-    From :meth:`SlidingStateObserver.advance_with` against a plant with the same
-    nominal part and the perturbation known: ``v1 = -L1 x~1``, ``v2 = -L2 x~1``.
+    The discretisation of :meth:`SlidingStateObserver.advance_with` applied to the
+    error with the perturbation known (``v1 = -L1 x~1``, ``v2 = -L2 x~1``):
+    ``A_d = [[1 - T L1, T], [-p L2, e]]``.
     """
-    e, p, _, g12 = (float(np.asarray(c).ravel()[0]) for c in zoh_coefficients(np.array([a]), dt))
-    return np.array([[1.0 - dt * gains.L1 - g12 * gains.L2, p], [-p * gains.L2, e]])
+    e, p, _, _ = (float(np.asarray(c).ravel()[0]) for c in zoh_coefficients(np.array([a]), dt))
+    return np.array([[1.0 - dt * gains.L1, dt], [-p * gains.L2, e]])
 
 
 class SlidingStateObserver:
@@ -93,7 +98,7 @@ class SlidingStateObserver:
         self.x2 = np.zeros(6)
         self._k1, self._k2, self._a1, self._a2 = gains.k1, gains.k2, gains.a1, gains.a2
         self._inv_eps = 1.0 / gains.eps
-        self._e, self._p, _, self._g12 = zoh_coefficients(form.a, dt)
+        self._e, self._p, _, _ = zoh_coefficients(form.a, dt)
 
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths with zero velocity."""
@@ -115,15 +120,14 @@ class SlidingStateObserver:
         return self.x2 - self._k1 * sat(x1_err * self._inv_eps) - self._a1 * x1_err
 
     def advance_with(self, e: np.ndarray, s: np.ndarray, x1_rate: np.ndarray, u: np.ndarray, psi_a: np.ndarray) -> None:
-        """One exact-ZOH step from a precomputed :meth:`innovation` (the controllers' hot path).
+        """One step from a precomputed :meth:`innovation` (the controllers' hot path).
 
-        With the injections held over the sample, ``v1 = x1^' - x2^`` and
-        ``v2 = b u + Psi_a^ - k2 s - a2 x~1`` (see :func:`zoh_coefficients`).
+        ``x1+ = x1 + T x1^'``; ``x2+ = e x2 + p v2`` with ``v2 = b u + Psi_a^ - k2 s - a2 x~1``
+        held over the sample (see the module doc and :func:`zoh_coefficients`).
         """
         v2 = self.form.b * u + psi_a - self._k2 * s - self._a2 * e
-        x2 = self.x2
-        self.x1 = self.x1 + self._p * x2 + self.dt * (x1_rate - x2) + self._g12 * v2
-        self.x2 = self._e * x2 + self._p * v2
+        self.x1 = self.x1 + self.dt * x1_rate
+        self.x2 = self._e * self.x2 + self._p * v2
 
     def advance(self, y: np.ndarray, u: np.ndarray, psi_a: np.ndarray) -> None:
         """One step under the applied command ``u`` [V] and the estimate ``Psi_a^`` [m/s^2]."""
@@ -149,7 +153,7 @@ class SlidingPerturbationObserver:
         self.x1 = np.zeros(6)
         self.x2 = np.zeros(6)
         self.x3 = np.zeros(6)
-        self._e, self._p, _, self._g12 = zoh_coefficients(form.a, dt)
+        self._e, self._p, _, _ = zoh_coefficients(form.a, dt)
 
     @property
     def L(self) -> tuple[float, float, float]:
@@ -169,12 +173,11 @@ class SlidingPerturbationObserver:
         return self.x2 - self.L[0] * eps * sat(x1_err / eps)
 
     def advance(self, y: np.ndarray, u: np.ndarray) -> None:
-        """One step under the applied command ``u`` [V] (exact ZOH for the nominal part, Euler for ``x3``)."""
+        """One step under the applied command ``u`` [V], discretised as :class:`SlidingStateObserver`."""
         eps = self.gains.eps
         l1, l2, l3 = self.L
         s = eps * sat((self.x1 - y) / eps)
         v2 = self.form.b * u + self.x3 - l2 * s
-        x2 = self.x2
-        self.x1 = self.x1 + self._p * x2 - self.dt * l1 * s + self._g12 * v2
-        self.x2 = self._e * x2 + self._p * v2
+        self.x1 = self.x1 + self.dt * (self.x2 - l1 * s)
+        self.x2 = self._e * self.x2 + self._p * v2
         self.x3 = self.x3 - self.dt * l3 * s

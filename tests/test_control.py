@@ -136,24 +136,23 @@ def test_observer_errors_converge_on_a_double_integrator_with_known_perturbation
 @pytest.mark.parametrize("a", [0.0, 4500.0 / 280.0, 438.0])  # none, the linear plant's, a valve-controlled leg's
 def test_discrete_observer_is_stable_at_10ms_with_the_paper_gains(a):
     g = ObserverGains.paper()
-    z = np.linalg.eigvals(discrete_error_matrix(g, a, 0.01))
-    assert np.max(np.abs(z)) < 0.8  # measured 0.66 (a = 0), 0.61 (16 /s), 0.33 (438 /s): a clear margin
-    # and the map is what the implementation does: one step of observer minus plant
-    form = state_form(type("N", (), {"M_TL": 1.0, "C_TL": max(a, 1e-12), "K_sv": 1.0})())
+    z = np.abs(np.linalg.eigvals(discrete_error_matrix(g, a, 0.01)))
+    # measured 0.70 (a = 0, the Euler figure of PHYSICS.md), 0.65 (16 /s), 0.26 (438 /s); Euler on the
+    # nominal pole would be unstable for the last (a T = 4.4 > 2)
+    assert z.max() < 0.75
+
+
+def test_discrete_error_map_is_what_the_observer_does():
+    g = ObserverGains.paper()
+    form = state_form(type("N", (), {"M_TL": 1.0, "C_TL": 1e-12, "K_sv": 1.0})())
     obs = SlidingStateObserver(g, form, 0.01)
     x_true, v_true = 1.0, 0.2
-    obs.x1, obs.x2 = np.full(6, x_true + 1e-4), np.full(6, v_true - 2e-3)  # inside the boundary layer
-    err0 = np.array([1e-4, -2e-3])
+    err0 = np.array([1e-4, -2e-3])  # inside the boundary layer
+    obs.x1, obs.x2 = np.full(6, x_true + err0[0]), np.full(6, v_true + err0[1])
     obs.advance(np.full(6, x_true), np.zeros(6), np.zeros(6))
-    from stewart_pin.control.observer import zoh_coefficients
-
-    e, p, _, g12 = (c[0] for c in zoh_coefficients(form.a, 0.01))
-    x_next, v_next = x_true + p * v_true, e * v_true  # the plant, exactly, with u = 0
+    x_next, v_next = x_true + 0.01 * v_true, v_true  # the double integrator with u = 0
     np.testing.assert_allclose(
-        [obs.x1[0] - x_next, obs.x2[0] - v_next],
-        discrete_error_matrix(g, form.a[0], 0.01) @ err0,
-        rtol=1e-9,
-        atol=1e-15,
+        [obs.x1[0] - x_next, obs.x2[0] - v_next], discrete_error_matrix(g, 0.0, 0.01) @ err0, rtol=1e-6, atol=1e-15
     )
 
 

@@ -340,7 +340,7 @@ def _stewart_instances(
             k = int(np.argmin(ok))
             raise WorkspaceError(f"{name}: pose at t = {tf[k]:.3f} s lies outside the workspace")
         Qs = np.array([platform.configuration(qk) for qk in q])
-        offset = np.array([0.0, 3.0 * i, 0.0])
+        offset = np.array([0.0, 3.0 * (i - (len(results) - 1) / 2), 0.0])  # centred on the origin
         recolour = {}
         if leg_colour:
             err = np.sqrt(np.mean((r.l - r.l_ref)[r.t >= min(1.0, t_end / 2)] ** 2, axis=0))
@@ -358,8 +358,8 @@ def _stewart_instances(
 
 
 def _stewart_camera(n: int) -> np.ndarray:
-    """Camera position in meshcat's y-up "rotated" frame, framing ``n`` platforms side by side."""
-    return np.array([4.5 + 1.2 * (n - 1), 2.5, -1.5 * (n - 1)])
+    """Camera position in meshcat's "rotated" camera frame, framing ``n`` platforms side by side."""
+    return np.array([4.5 + 1.3 * (n - 1), 2.2 + 0.4 * (n - 1), 0.0])
 
 
 def export_html(
@@ -376,7 +376,8 @@ def export_html(
 
     Args:
         source: One simulation result, several (drawn side by side, 3 m apart
-            along y, in the given order), or a generic :class:`RobotTrajectory`.
+            along y and centred on the origin, in the given order), or a generic
+            :class:`RobotTrajectory`.
         path: Output file; an existing file is replaced atomically.
         fps: Frames per second of the animation.
         platform: The :class:`~stewart_pin.StewartPlatform` the results were
@@ -421,7 +422,7 @@ def export_html(
         instances, tf = _stewart_instances(results, platform, fps, ghost, leg_colour)
         camera = _stewart_camera(len(results))
         names = tuple(results)
-    legend = " | ".join(f"{i + 1}: {n}" for i, n in enumerate(names)) if len(names) > 1 else names[0]
+    legend = " | ".join(f"{i + 1}: {n}" for i, n in enumerate(names)) if len(names) > 1 else ""
     cmds = _commands(instances, fps, len(tf), camera)
     page = _page(cmds, float(tf[-1]), title or f"stewart-pin: {', '.join(names)}", legend)
     atomic_write(dest, page)

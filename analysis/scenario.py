@@ -353,10 +353,3 @@ def recorded_surge_acceleration(t: np.ndarray) -> np.ndarray:
         return amp * 0.5 * (1 - np.cos(2 * np.pi * x)) * ((t >= t0) & (t <= t0 + width))
 
     return pulse(1.0, 3.0, 3.0) + pulse(6.0, 2.0, -4.0) + pulse(9.0, 1.0, 1.0)
-
-
-def check_names(values: list[str], known: list[str], where: str) -> None:
-    """Raise :class:`ScenarioError` if a name is not known."""
-    bad = [v for v in values if v not in known]
-    if bad:
-        raise ScenarioError(where, f"unknown {bad}; known: {known}")

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -287,8 +287,3 @@ def _advance(
     if not sol.success:
         raise SimulationError(f"solve_ivp failed: {sol.message}", t, state=x)
     return sol.y[:, -1]
-
-
-def summarize_internals(internals: Mapping[str, np.ndarray]) -> dict[str, tuple[int, ...]]:
-    """Shapes of the recorded internals (a small helper for reports)."""
-    return {k: tuple(v.shape) for k, v in internals.items()}

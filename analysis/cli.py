@@ -6,6 +6,7 @@ Subcommands:
     view        Simulate and show the animation in meshcat's live viewer (loopback server).
     sweep       Parameter sweep (grid or Monte Carlo) on a process pool or a Dask cluster.
     info        Model summary: masses, home leg lengths, workspace figures.
+    urdf        Write the closed-chain URDF of a geometry (the reference one, or changed fields).
     decompose   Check the dynamics identities and show what the perturbation is made of.
 """
 
@@ -238,6 +239,30 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    from stewart_pin import StewartGeometry, StewartPlatform, write_urdf
+
+    changes: dict[str, object] = {}
+    fields = StewartGeometry.__dataclass_fields__
+    for item in args.set or []:
+        name, _, value = item.partition("=")
+        if name not in fields:
+            raise SystemExit(f"stewart-pin urdf: unknown geometry field {name!r}; known: {', '.join(fields)}")
+        try:
+            parsed = tuple(float(v) for v in value.split(",")) if name == "payload_size" else float(value)
+        except ValueError:
+            raise SystemExit(f"stewart-pin urdf: {name}: {value!r} is not a number") from None
+        changes[name] = parsed
+    try:
+        geometry = StewartGeometry(**changes)  # type: ignore[arg-type]
+    except ValueError as exc:
+        raise SystemExit(f"stewart-pin urdf: {exc}") from None
+    path = write_urdf(args.out, geometry)
+    p = StewartPlatform.from_urdf(path)  # the file loads back and checks out
+    print(f"wrote {path}: home leg length {geometry.home_leg_length:.4f} m, moving mass {p.total_moving_mass:.1f} kg")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
@@ -285,6 +310,14 @@ def build_parser() -> argparse.ArgumentParser:
     p_info = sub.add_parser("info", help="model summary")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)
+    p_urdf = sub.add_parser("urdf", help="write the URDF of a geometry")
+    p_urdf.add_argument("--out", required=True, help="URDF file to write (replaced atomically)")
+    p_urdf.add_argument(
+        "--set",
+        action="append",
+        help="FIELD=VALUE of StewartGeometry (repeatable), e.g. base_radius=1.2 payload_mass=350",
+    )
+    p_urdf.set_defaults(func=_cmd_urdf)
     p_dec = sub.add_parser("decompose", help="check the dynamics identities and the perturbation split")
     p_dec.add_argument("--samples", type=int, default=50, help="random workspace states (default 50)")
     p_dec.add_argument("--seed", type=int, default=0)

@@ -74,3 +74,17 @@ def test_main_job_the_paper_comparison_with_no_arguments(tmp_path):
     data = json.loads((folder / "comparison.json").read_text())
     assert set(data["controllers"]) == {"smc", "smc-fan", "smc-spo", "ctc", "pid"}
     assert (folder / "animation.html").is_file() and (folder / "report.md").is_file()
+
+
+def test_urdf_command_writes_a_user_geometry(tmp_path, capsys):
+    out = tmp_path / "mine.urdf"
+    assert main(["urdf", "--out", str(out), "--set", "base_radius=1.2", "--set", "payload_mass=350"]) == 0
+    import stewart_pin as sp
+
+    p = sp.StewartPlatform.from_urdf(out)
+    assert p.total_moving_mass == pytest.approx(150 + 350 + 6 * 23.5)
+    assert abs(p.kinematics.base_joints[0, 0] ** 2 + p.kinematics.base_joints[0, 1] ** 2 - 1.44) < 1e-12
+    with pytest.raises(SystemExit, match="unknown geometry field"):
+        main(["urdf", "--out", str(out), "--set", "radius=1"])
+    with pytest.raises(SystemExit, match="base_radius"):
+        main(["urdf", "--out", str(out), "--set", "base_radius=-1"])

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import ControlInputError
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
 from .gains import ObserverGains
 from .model import StateForm
@@ -69,7 +70,7 @@ class PerturbationEstimator:
         cfg = self.network.config
         if cfg.velocity_error == "oracle":
             if x2_true is None:
-                raise ValueError("FANConfig.velocity_error = 'oracle' needs the true velocity x2_true")
+                raise ControlInputError("FANConfig.velocity_error = 'oracle' needs the true velocity x2_true")
             self.x2_err = self.observer.x2 - x2_true
         else:
             self.x2_err = self._L1 * self.x1_err

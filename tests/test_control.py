@@ -312,3 +312,14 @@ def test_registry():
     assert isinstance(reg.create("mine", Nominal), LegPID) and "mine" not in default_registry
     with pytest.raises(ValueError, match="already"):
         reg.register("mine", LegPID)
+
+
+def test_oracle_velocity_error_option():
+    form = state_form(Nominal)
+    est = PerturbationEstimator(ObserverGains.paper(), FANConfig(velocity_error="oracle"), form, 0.01)
+    est.reset(np.full(6, 1.37))
+    est.estimate(np.full(6, 1.37))
+    with pytest.raises(ControlInputError, match="oracle"):
+        est.advance(np.full(6, 1.37), np.zeros(6))
+    est.advance(np.full(6, 1.37), np.zeros(6), x2_true=np.full(6, 0.01))
+    np.testing.assert_allclose(est.x2_err, -0.01)  # x2^ = 0 at reset: x~2 = 0 - 0.01

@@ -113,7 +113,7 @@ def scene_items(urdf_text: str, urdf_dir: Path | None, file: str = "<urdf>") -> 
                     raise URDFError(file, f"link {link.name!r}", "a mesh needs the URDF's folder to resolve")
                 path = resolve_mesh_path(g.mesh.filename, urdf_dir, file)
                 try:
-                    mesh = trimesh.load(str(path), force="mesh")
+                    mesh: Any = trimesh.load(str(path), force="mesh")
                 except Exception as exc:
                     raise URDFError(file, f"mesh {g.mesh.filename!r}", f"cannot be read: {exc}") from exc
                 v = np.asarray(mesh.vertices, dtype=np.float64)
@@ -410,7 +410,7 @@ def export_html(
         links = sorted({it.link for it in items})
         instances = [_Instance(source.name, items, _link_poses(model, links, Qf), np.zeros(3))]
         camera = np.array([2.0, 1.5, 2.0])
-        names = (source.name,)
+        names: tuple[str, ...] = (source.name,)
     else:
         results = {"run": source} if isinstance(source, SimulationResult) else dict(source)
         if not results:

@@ -17,6 +17,7 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -29,7 +30,7 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
     return StewartPlatform.from_urdf(args.urdf)
 
 
-def model_summary(platform) -> dict[str, object]:  # noqa: ANN001
+def model_summary(platform) -> dict[str, Any]:  # noqa: ANN001
     """Masses, home geometry and workspace figures of a platform (JSON-ready)."""
     kin = platform.kinematics
     home = platform.home_pose

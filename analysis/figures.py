@@ -86,7 +86,9 @@ def write_figures(results: dict[str, SimulationResult], out: Path) -> dict[str, 
         fig, axs = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
         for i, ax in enumerate(axs.ravel()):
             r0 = next(iter(est.values()))
-            ax.plot(r0.t, r0.psi[:, i], color="k", lw=1.4, label="true Psi (Fig. 13)")
+            psi = r0.psi
+            assert psi is not None  # est holds only runs with the true perturbation recorded
+            ax.plot(r0.t, psi[:, i], color="k", lw=1.4, label="true Psi (Fig. 13)")
             for j, (name, r) in enumerate(est.items()):
                 ax.plot(
                     r.t,

@@ -73,7 +73,7 @@ def sweep_runs(base: Scenario, grid: dict[str, list[Any]], controllers: Iterable
     for n in names:
         if not isinstance(grid[n], (list, tuple)) or not grid[n]:
             raise ScenarioError(f"sweep.{n}", "needs a non-empty list of values")
-    out = []
+    out: list[RunSpec] = []
     for controller in controllers:
         for values in itertools.product(*(grid[n] for n in names)):
             params = dict(zip(names, values))

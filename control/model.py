@@ -21,9 +21,9 @@ from .errors import ControlInputError, GainError
 __all__ = ["NominalLegModel", "LegReferenceLike", "StateForm", "state_form", "vector6", "check_positive", "sat", "clip"]
 
 try:  # numpy's clip ufunc: one call instead of maximum + minimum (the hot path is small arrays)
-    from numpy._core.umath import clip as _clip_ufunc
+    from numpy._core.umath import clip as _clip_ufunc  # type: ignore[attr-defined]
 except ImportError:  # pragma: no cover - numpy < 2
-    from numpy.core.umath import clip as _clip_ufunc
+    from numpy.core.umath import clip as _clip_ufunc  # type: ignore[no-redef]
 
 
 class NominalLegModel(Protocol):

@@ -83,7 +83,7 @@ class SimulationResult:
             arrays[f"internal__{name}"] = arr
         arrays["meta_json"] = np.array(json.dumps(self.meta, sort_keys=True))
         with atomic_path(dest, suffix=".npz") as tmp:
-            np.savez(tmp, **arrays)
+            np.savez(tmp, **arrays)  # type: ignore[arg-type]
         return dest
 
     @classmethod

@@ -246,14 +246,14 @@ def parse_urdf(data: bytes | str, file: str = "<string>") -> URDFDescription:
             raise URDFError(file, where, f"<link2> must be the platform link {platform!r}, got {c.link2!r}")
         if not np.allclose(c.xyz1, 0, atol=1e-12):
             raise URDFError(file, where, "<link1 xyz> must be 0 0 0: the rod frame is the spherical-joint centre")
-        chain = []
+        chain: list[JointSpec] = []
         link = c.link1
         for _ in range(3):
-            j = by_child.get(link)
-            if j is None:
+            parent_joint = by_child.get(link)
+            if parent_joint is None:
                 raise URDFError(file, where, f"link {link!r} has no parent joint; a leg needs three joints")
-            chain.append(j)
-            link = j.parent
+            chain.append(parent_joint)
+            link = parent_joint.parent
         pz, ry, rx = chain
         _require_axis(pz, (0.0, 0.0, 1.0), "prismatic", file)
         _require_axis(ry, (0.0, 1.0, 0.0), "revolute", file)

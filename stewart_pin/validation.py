@@ -207,9 +207,9 @@ def perturbation_budget(
     """
     t = np.linspace(0.0, duration, samples)
     qs, qds, qdds = standard_motion(platform, t)
-    parts = {p: [] for p in PerturbationDecomposition.PARTS}
-    nominal_force = []
-    total_psi = []
+    parts: dict[str, list[np.ndarray]] = {p: [] for p in PerturbationDecomposition.PARTS}
+    nominal_force: list[np.ndarray] = []
+    total_psi: list[np.ndarray] = []
     for q, qd, qdd in zip(qs, qds, qdds):
         cyl = platform.cylinder_space_dynamics(q, qd)
         total = actuator.total_dynamics(cyl)

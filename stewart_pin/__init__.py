@@ -34,6 +34,37 @@ _LAZY = {
     "URDFError": "stewart_pin.errors",
     "UnsafeURDFError": "stewart_pin.errors",
     "SimulationError": "stewart_pin.errors",
+    "simulate": "stewart_pin.simulation",
+    "Sensor": "stewart_pin.simulation",
+    "SimulationResult": "stewart_pin.results",
+    "LinearPlant": "stewart_pin.plants",
+    "HydraulicPlant": "stewart_pin.plants",
+    "HydraulicParameters": "stewart_pin.plants",
+    "DecoupledLegPlant": "stewart_pin.plants",
+    "SumOfSines": "stewart_pin.trajectory",
+    "Sine": "stewart_pin.trajectory",
+    "identify_nominal": "stewart_pin.identification",
+}
+
+_SUBMODULES = {
+    "actuator",
+    "atomic",
+    "dynamics",
+    "errors",
+    "geometry",
+    "identification",
+    "kinematics",
+    "nominal",
+    "plants",
+    "platform",
+    "results",
+    "rotations",
+    "simulation",
+    "trajectory",
+    "urdf_loader",
+    "urdf_writer",
+    "validation",
+    "velocity_map",
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]
@@ -54,13 +85,20 @@ if TYPE_CHECKING:  # pragma: no cover
         WorkspaceError,
     )
     from .geometry import StewartGeometry
+    from .identification import identify_nominal
     from .kinematics import StewartKinematics
     from .nominal import NominalModel, PerturbationDecomposition
+    from .plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant
     from .platform import StewartPlatform, reference_urdf_path
+    from .results import SimulationResult
+    from .simulation import Sensor, simulate
+    from .trajectory import Sine, SumOfSines
     from .urdf_writer import generate_urdf, write_urdf
 
 
 def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(f"stewart_pin.{name}")
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'stewart_pin' has no attribute {name!r}")

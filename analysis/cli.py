@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from stewart_pin.atomic import atomic_write
+
 __all__ = ["main"]
 
 
@@ -76,7 +78,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     p = _platform(args)
     s = model_summary(p)
     if args.json:
-        Path(args.json).write_text(json.dumps(s, indent=2))
+        atomic_write(args.json, json.dumps(s, indent=2))
     print(f"stewart-pin model: {s['urdf'] or '<generated>'}")
     print(f"  moving mass            {s['total_moving_mass_kg']:.1f} kg")
     masses = s["body_masses_kg"]
@@ -128,7 +130,7 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
             ],
             "perturbation_budget": budget,
         }
-        Path(args.json).write_text(json.dumps(out, indent=2))
+        atomic_write(args.json, json.dumps(out, indent=2))
     return 0 if all(c.passed for c in checks) else 1
 
 
@@ -143,7 +145,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     print(format_table(comp.metrics))
     print(f"\nwrote {out}/: " + ", ".join(sorted(comp.files.values())))
     if args.json:
-        Path(args.json).write_text(json.dumps(comp.to_json(), indent=2))
+        atomic_write(args.json, json.dumps(comp.to_json(), indent=2))
     return 0
 
 

@@ -215,7 +215,7 @@ def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
                 "psi_nrmse": m.get("psi_nrmse"),
             }
         )
-    (out / "summary.json").write_text(json.dumps(rows, indent=1))
+    atomic_write(out / "summary.json", json.dumps(rows, indent=1))
     cols: list[str] = []
     for row in rows:
         cols += [c for c in row if c not in cols]

@@ -92,11 +92,13 @@ def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
 
 def _report(c: Comparison, table: str, files: dict[str, str]) -> str:
     s = c.scenario
+    first = next(iter(c.results.values()), None)
+    setup_nominal = (first.meta.get("nominal") or {}).get("source", s.nominal) if first is not None else s.nominal
     lines = [
         f"# Controller comparison: scenario `{s.name}`",
         "",
         f"{s.duration:g} s at a {s.dt * 1e3:g} ms control period on the `{s.plant}` plant; true payload "
-        f"{s.payload_mass:g} kg, nominal model for {s.nominal_payload:g} kg ({s.nominal}); K_sv error "
+        f"{s.payload_mass:g} kg, nominal model for {s.nominal_payload:g} kg ({setup_nominal}); K_sv error "
         f"{s.ksv_error:+.0%}; metrics after the first {s.transient:g} s.",
         "",
         "```",

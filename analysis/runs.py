@@ -168,7 +168,8 @@ def build(s: Scenario) -> Setup:
     if s.payload_step is not None:
         plant = _PayloadStepPlant(plant, _plant(s, _platform(s.payload_step.mass), actuator), s.payload_step.time)
     nominal_platform = platform if s.nominal_payload == s.payload_mass else _platform(s.nominal_payload)
-    if s.nominal == "analytic" and s.plant == "linear":
+    mode = s.nominal if s.nominal != "auto" else ("analytic" if s.plant == "linear" else "identified")
+    if mode == "analytic":
         home = base.total_dynamics(nominal_platform.cylinder_space_dynamics(nominal_platform.home_pose, np.zeros(6)))
         nominal = NominalModel.analytic(home, base)  # the designer's actuator: nominal K_sv, nominal friction
     else:

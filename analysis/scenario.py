@@ -12,7 +12,8 @@ A scenario file::
     pitch = [{amplitude = 0.087, frequency = 0.3}]
 
 Optional keys: ``dt``, ``transient`` (metrics ignore the first seconds),
-``nominal_payload_mass``, ``nominal`` (``"analytic"`` or ``"identified"``),
+``nominal_payload_mass``, ``nominal`` (``"auto"``: analytic on the linear plant, identified
+on the hydraulic one; or ``"analytic"``, ``"identified"``),
 ``ksv_error`` (true ``K_sv = (1 + ksv_error)`` nominal), ``friction_scale``,
 ``sensor_noise``, ``sensor_resolution``, ``seed``, ``[disturbance]`` (a sine wrench
 on one pose axis), ``[payload_step]`` (``time``, ``mass``), ``[washout]`` (motion
@@ -141,7 +142,7 @@ class Scenario:
     payload_mass: float = 250.0
     nominal_payload_mass: float | None = None
     plant: str = "linear"
-    nominal: str = "analytic"
+    nominal: str = "auto"
     ksv_error: float = 0.0
     friction_scale: float = 1.0
     sensor_noise: float = 0.0
@@ -166,8 +167,8 @@ class Scenario:
             _number(self.nominal_payload_mass, "nominal_payload_mass", 0.0)
         if self.plant not in ("linear", "hydraulic"):
             raise ScenarioError("plant", f"must be 'linear' or 'hydraulic', got {self.plant!r}")
-        if self.nominal not in ("analytic", "identified"):
-            raise ScenarioError("nominal", f"must be 'analytic' or 'identified', got {self.nominal!r}")
+        if self.nominal not in ("auto", "analytic", "identified"):
+            raise ScenarioError("nominal", f"must be 'auto', 'analytic' or 'identified', got {self.nominal!r}")
         if not -0.9 <= _number(self.ksv_error, "ksv_error") <= 10:
             raise ScenarioError("ksv_error", f"must lie in [-0.9, 10], got {self.ksv_error}")
         _number(self.friction_scale, "friction_scale", 0.0)

@@ -402,22 +402,27 @@ class StewartKinematics:
             q = self.home_guess(float(np.mean(target)))
         else:
             q = as_finite_array(guess, "guess", (6,)).copy()
-        s = self.leg_state(q[None])
-        res = s.lengths[0] - target
+        b, a = self.base_joints, self.platform_joints
+        lengths_k, J = np.empty(6), np.empty((6, 6))
+        if not _one_pose_kernel(q, b, a, True, lengths_k, J):
+            raise ForwardKinematicsError(float("inf"), 0, target, "the guess is not a finite pose")
+        res = lengths_k - target
         err = float(np.max(np.abs(res)))
         for it in range(1, max_iterations + 1):
             if err <= tol:
                 return q
-            J = self.jacobian_from_state(s)[0]
             try:
                 step = np.linalg.solve(J, res)
             except np.linalg.LinAlgError as exc:
                 raise ForwardKinematicsError(err, it, target, "singular Jacobian") from exc
             alpha = 1.0
+            J_new = np.empty((6, 6))
             while True:
                 q_new = q - alpha * step
-                s_new = self.leg_state(q_new[None])
-                res_new = s_new.lengths[0] - target
+                l_new = np.empty(6)
+                if not _one_pose_kernel(q_new, b, a, True, l_new, J_new):
+                    raise ForwardKinematicsError(err, it, target, "the iterate left the finite range")
+                res_new = l_new - target
                 err_new = float(np.max(np.abs(res_new)))
                 if err_new < err or alpha < 1e-6 or err_new <= tol:
                     break
@@ -427,7 +432,7 @@ class StewartKinematics:
                 if err < 1e-11:
                     return q
                 raise ForwardKinematicsError(err, it, target, "no descent direction")
-            q, s, res, err = q_new, s_new, res_new, err_new
+            q, J, res, err = q_new, J_new, res_new, err_new
         if err <= tol:
             return q
         raise ForwardKinematicsError(err, max_iterations, target)

@@ -213,8 +213,8 @@ def identify_nominal(
         U2, Y2 = np.fft.fft(u2), np.fft.fft(y2)
         Yp = np.zeros(N, dtype=complex)
         Yp[sel] = Gfit * U2[sel]
-        neg = np.roll(sel[::-1], 1)  # mirror bins of the band
-        Yp[neg] = np.conj(Yp[sel][::-1]) if np.any(neg) else Yp[neg]
+        neg = np.roll(sel[::-1], 1)  # bin N - k mirrors bin k of the band (real signals)
+        Yp[neg] = np.conj(Yp[sel][::-1])
         Ym = np.zeros(N, dtype=complex)
         Ym[sel], Ym[neg] = Y2[sel], Y2[neg]
         yp, ym = np.real(np.fft.ifft(Yp)), np.real(np.fft.ifft(Ym))

@@ -347,6 +347,11 @@ class ClosedChainDynamics:
         rows = self._prismatic_rows
         return self._Q1[self._q_leg[:, 2]], self._Qd1[rows], self._tree_acc[rows]
 
+    def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
+        """``ldd = J qdd + Jdot qd`` [m/s^2] at the state of the last :meth:`leg_rates` call, shape (6,)."""
+        rows = self._prismatic_rows
+        return self._S1[rows] @ qdd + self._tree_acc[rows]
+
     def accelerate(
         self, f: np.ndarray, leg_mass: np.ndarray | None = None, wrench: np.ndarray | None = None
     ) -> np.ndarray:

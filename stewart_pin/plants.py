@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numba
 import numpy as np
@@ -67,6 +67,18 @@ class _PoseStatePlant:
     """Shared by plants whose state starts with ``[q, qd]``."""
 
     platform: StewartPlatform
+    end_stops: EndStops | None
+    disturbance: Disturbance | None
+    _stroke: np.ndarray
+
+    def _external_forces(self, t: float, lengths: np.ndarray, ld: np.ndarray) -> tuple[Any, np.ndarray | None]:
+        """End-stop leg forces [N] (or the stroke check, without end stops) and the external wrench at ``t``."""
+        if self.end_stops is None:
+            _check_stroke(lengths, self._stroke, 0.0)
+            extra: Any = 0.0
+        else:
+            extra = self.end_stops.force(lengths, ld, self._stroke)
+        return extra, None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
 
     def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Leg lengths and velocities from the pose state."""
@@ -162,12 +174,8 @@ class LinearPlant(_PoseStatePlant):
         p = self.platform
         lengths, ld, bias = p.leg_rates(q, qd)
         act = self.actuator
-        f = self._valve_force(u) - act.C_A * ld - act.friction(ld) - self._M_A * bias  # type: ignore[operator]
-        if self.end_stops is not None:
-            f = f + self.end_stops.force(lengths, ld, self._stroke)
-        else:
-            _check_stroke(lengths, self._stroke, 0.0)
-        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+        extra, w = self._external_forces(t, lengths, ld)
+        f = self._valve_force(u) - act.C_A * ld - act.friction(ld) - self._M_A * bias + extra  # type: ignore[operator]
         qdd = p.accelerate(f, self._M_A, w)
         return qdd, lengths, ld, bias
 
@@ -181,9 +189,8 @@ class LinearPlant(_PoseStatePlant):
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd = J qdd + Jdot qd``."""
-        qdd, lengths, ld, bias = self._acc(t, x, u)
-        J = self.platform._S1[self.platform._prismatic_rows]
-        return lengths, ld, J @ qdd + bias
+        qdd, lengths, ld, _ = self._acc(t, x, u)
+        return lengths, ld, self.platform.leg_acceleration(qdd)
 
 
 @dataclass(frozen=True)
@@ -414,17 +421,13 @@ class HydraulicPlant(_PoseStatePlant):
         q, qd = x[:6], x[6:12]
         p = self.platform
         lengths, ld, bias = p.leg_rates(q, qd)
-        if self.end_stops is None:
-            _check_stroke(lengths, self._stroke, 0.0)
+        extra, w = self._external_forces(t, lengths, ld)
         if u is not self._u_held:
             self._cmd = self.applied_command(u) / self.hydraulics.u_max
             self._u_held = u
         rates = np.empty((5, 6))
         _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, self._cmd, self._stroke, self._par, rates)
-        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias
-        if self.end_stops is not None:
-            f = f + self.end_stops.force(lengths, ld, self._stroke)
-        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias + extra
         qdd = p.accelerate(f, self._M_A, w)
         return qdd, rates, lengths, ld, bias
 
@@ -439,9 +442,8 @@ class HydraulicPlant(_PoseStatePlant):
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd``."""
-        qdd, *_, lengths, ld, bias = self._parts(t, x, u)
-        J = self.platform._S1[self.platform._prismatic_rows]
-        return lengths, ld, J @ qdd + bias
+        qdd, _, lengths, ld, _ = self._parts(t, x, u)
+        return lengths, ld, self.platform.leg_acceleration(qdd)
 
     def cylinder_force(self, x: np.ndarray) -> np.ndarray:
         """Hydraulic force ``A_A p_A - A_B p_B`` [N] of state ``x``, shape (6,)."""

@@ -78,9 +78,8 @@ class Sensor:
 def leg_reference(platform: Any, reference: PoseReference, t: float) -> LegReference:
     """Leg-space reference of a pose reference at ``t``: IK, ``J qd``, ``J qdd + Jdot qd``."""
     q, qd, qdd = reference.pose(t)
-    lengths, ld, bias = platform.leg_rates(q, qd)
-    J = platform._S1[platform._prismatic_rows]
-    return LegReference(lengths, ld, J @ qdd + bias, np.array(q, dtype=float))
+    lengths, ld, _ = platform.leg_rates(q, qd)
+    return LegReference(lengths, ld, platform.leg_acceleration(qdd), np.array(q, dtype=float))
 
 
 def _rk4(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float, n: int) -> np.ndarray:

@@ -32,51 +32,11 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
     return StewartPlatform.from_urdf(args.urdf)
 
 
-def model_summary(platform) -> dict[str, Any]:  # noqa: ANN001
-    """Masses, home geometry and workspace figures of a platform (JSON-ready)."""
-    kin = platform.kinematics
-    home = platform.home_pose
-    lengths = platform.leg_lengths(home)
-    J = platform.leg_jacobian(home)
-    rng = np.random.default_rng(0)
-    span = np.array([0.3, 0.3, 0.3, np.radians(30), np.radians(30), np.radians(40)])
-    cand = home + rng.uniform(-1, 1, size=(20000, 6)) * span
-    mask = kin.workspace_mask(cand)
-    inside = cand[mask]
-    axes = ["x", "y", "z", "roll", "pitch", "yaw"]
-    reach = {}
-    for i, ax in enumerate(axes):
-        # pure single-axis excursion from home, found by bisection on the workspace mask
-        lim = []
-        for sign in (-1.0, 1.0):
-            lo, hi = 0.0, span[i] * 2
-            for _ in range(40):
-                mid = 0.5 * (lo + hi)
-                qq = home.copy()
-                qq[i] += sign * mid
-                if kin.workspace_mask(qq):
-                    lo = mid
-                else:
-                    hi = mid
-            lim.append(sign * lo)
-        reach[ax] = lim
-    return {
-        "urdf": str(platform.urdf_path) if platform.urdf_path else None,
-        "total_moving_mass_kg": platform.total_moving_mass,
-        "body_masses_kg": platform.body_masses(),
-        "home_pose": home.tolist(),
-        "home_leg_lengths_m": lengths.tolist(),
-        "stroke_limits_m": platform.stroke_limits.tolist(),
-        "home_jacobian_condition": float(kin.condition_number(J)),
-        "single_axis_reach": reach,
-        "workspace_fraction_of_box": float(mask.mean()),
-        "workspace_samples": int(inside.shape[0]),
-    }
-
-
 def _cmd_info(args: argparse.Namespace) -> int:
     p = _platform(args)
-    s = model_summary(p)
+    from stewart_pin.model.workspace import platform_summary
+
+    s = platform_summary(p)
     if args.json:
         atomic_write(args.json, json.dumps(s, indent=2))
     print(f"stewart-pin model: {s['urdf'] or '<generated>'}")
@@ -101,7 +61,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 def _cmd_decompose(args: argparse.Namespace) -> int:
     from stewart_pin import HydraulicActuator, NominalModel
-    from stewart_pin.validation import check_identities, perturbation_budget
+    from stewart_pin.model.validation import check_identities, perturbation_budget
 
     p = _platform(args)
     act = HydraulicActuator()

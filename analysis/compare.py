@@ -15,7 +15,7 @@ from typing import Any
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import SimulationError
-from stewart_pin.results import SimulationResult
+from stewart_pin.simulation.results import SimulationResult
 
 from .metrics import metrics
 from .runs import Setup, build, registry, run

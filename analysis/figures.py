@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from stewart_pin.results import SimulationResult
+from stewart_pin.simulation.results import SimulationResult
 
 __all__ = ["write_figures"]
 

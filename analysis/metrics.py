@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from stewart_pin.results import SimulationResult
+from stewart_pin.simulation.results import SimulationResult
 
 __all__ = ["rms", "total_variation_rate", "high_frequency_fraction", "convergence_time", "metrics"]
 

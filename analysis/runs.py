@@ -16,10 +16,10 @@ import numpy as np
 from stewart_pin.control import ControllerRegistry, default_registry
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform
-from stewart_pin.plants import HydraulicPlant, LinearPlant, Plant
-from stewart_pin.results import SimulationResult
+from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant, Plant
+from stewart_pin.simulation.results import SimulationResult
 from stewart_pin.simulation import Sensor, simulate
-from stewart_pin.trajectory import AXES, PoseReference, SampledReference, SumOfSines
+from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledReference, SumOfSines
 
 from .ctc import make_ctc
 from .scenario import Scenario, ScenarioError, recorded_surge_acceleration
@@ -173,7 +173,7 @@ def build(s: Scenario) -> Setup:
         home = base.total_dynamics(nominal_platform.cylinder_space_dynamics(nominal_platform.home_pose, np.zeros(6)))
         nominal = NominalModel.analytic(home, base)  # the designer's actuator: nominal K_sv, nominal friction
     else:
-        from stewart_pin.identification import identify_nominal
+        from stewart_pin.simulation.identification import identify_nominal
 
         ident_plant = _plant(s.replace(disturbance=None), nominal_platform, base)
         nominal = identify_nominal(ident_plant, base.K_sv, N=512, legs=(0,)).nominal

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from stewart_pin.errors import StewartError
-from stewart_pin.trajectory import AXES, Sine
+from stewart_pin.simulation.trajectory import AXES, Sine
 
 __all__ = [
     "ScenarioError",

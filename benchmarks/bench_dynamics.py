@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _timing import median_time  # noqa: E402
 
 import stewart_pin as sp  # noqa: E402
-from stewart_pin.validation import sample_states  # noqa: E402
+from stewart_pin.model.validation import sample_states  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:

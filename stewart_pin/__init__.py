@@ -12,18 +12,18 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 _LAZY = {
-    "StewartPlatform": "stewart_pin.platform",
-    "reference_urdf_path": "stewart_pin.platform",
-    "StewartGeometry": "stewart_pin.geometry",
-    "StewartKinematics": "stewart_pin.kinematics",
-    "generate_urdf": "stewart_pin.urdf_writer",
-    "write_urdf": "stewart_pin.urdf_writer",
-    "TaskSpaceDynamics": "stewart_pin.dynamics",
-    "CylinderSpaceDynamics": "stewart_pin.dynamics",
-    "HydraulicActuator": "stewart_pin.actuator",
-    "TotalDynamics": "stewart_pin.actuator",
-    "NominalModel": "stewart_pin.nominal",
-    "PerturbationDecomposition": "stewart_pin.nominal",
+    "StewartPlatform": "stewart_pin.model.platform",
+    "reference_urdf_path": "stewart_pin.model.platform",
+    "StewartGeometry": "stewart_pin.model.geometry",
+    "StewartKinematics": "stewart_pin.model.kinematics",
+    "generate_urdf": "stewart_pin.model.urdf_writer",
+    "write_urdf": "stewart_pin.model.urdf_writer",
+    "TaskSpaceDynamics": "stewart_pin.model.dynamics",
+    "CylinderSpaceDynamics": "stewart_pin.model.dynamics",
+    "HydraulicActuator": "stewart_pin.model.actuator",
+    "TotalDynamics": "stewart_pin.model.actuator",
+    "NominalModel": "stewart_pin.model.nominal",
+    "PerturbationDecomposition": "stewart_pin.model.nominal",
     "StewartError": "stewart_pin.errors",
     "InputError": "stewart_pin.errors",
     "WorkspaceError": "stewart_pin.errors",
@@ -34,44 +34,25 @@ _LAZY = {
     "URDFError": "stewart_pin.errors",
     "UnsafeURDFError": "stewart_pin.errors",
     "SimulationError": "stewart_pin.errors",
-    "simulate": "stewart_pin.simulation",
-    "Sensor": "stewart_pin.simulation",
-    "SimulationResult": "stewart_pin.results",
-    "LinearPlant": "stewart_pin.plants",
-    "HydraulicPlant": "stewart_pin.plants",
-    "HydraulicParameters": "stewart_pin.plants",
-    "DecoupledLegPlant": "stewart_pin.plants",
-    "SumOfSines": "stewart_pin.trajectory",
-    "Sine": "stewart_pin.trajectory",
-    "identify_nominal": "stewart_pin.identification",
+    "simulate": "stewart_pin.simulation.simulator",
+    "Sensor": "stewart_pin.simulation.simulator",
+    "SimulationResult": "stewart_pin.simulation.results",
+    "LinearPlant": "stewart_pin.simulation.plants",
+    "HydraulicPlant": "stewart_pin.simulation.plants",
+    "HydraulicParameters": "stewart_pin.simulation.plants",
+    "DecoupledLegPlant": "stewart_pin.simulation.plants",
+    "SumOfSines": "stewart_pin.simulation.trajectory",
+    "Sine": "stewart_pin.simulation.trajectory",
+    "identify_nominal": "stewart_pin.simulation.identification",
 }
 
-_SUBMODULES = {
-    "actuator",
-    "atomic",
-    "dynamics",
-    "errors",
-    "geometry",
-    "identification",
-    "kinematics",
-    "nominal",
-    "plants",
-    "platform",
-    "results",
-    "rotations",
-    "simulation",
-    "trajectory",
-    "urdf_loader",
-    "urdf_writer",
-    "validation",
-    "velocity_map",
-}
+_SUBMODULES = {"atomic", "errors", "model", "params", "simulation"}
 
 __all__ = sorted(_LAZY) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .actuator import HydraulicActuator, TotalDynamics
-    from .dynamics import CylinderSpaceDynamics, TaskSpaceDynamics
+    from .model.actuator import HydraulicActuator, TotalDynamics
+    from .model.dynamics import CylinderSpaceDynamics, TaskSpaceDynamics
     from .errors import (
         ForwardKinematicsError,
         InputError,
@@ -84,16 +65,16 @@ if TYPE_CHECKING:  # pragma: no cover
         URDFError,
         WorkspaceError,
     )
-    from .geometry import StewartGeometry
-    from .identification import identify_nominal
-    from .kinematics import StewartKinematics
-    from .nominal import NominalModel, PerturbationDecomposition
-    from .plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant
-    from .platform import StewartPlatform, reference_urdf_path
-    from .results import SimulationResult
-    from .simulation import Sensor, simulate
-    from .trajectory import Sine, SumOfSines
-    from .urdf_writer import generate_urdf, write_urdf
+    from .model.geometry import StewartGeometry
+    from .simulation.identification import identify_nominal
+    from .model.kinematics import StewartKinematics
+    from .model.nominal import NominalModel, PerturbationDecomposition
+    from .simulation.plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant
+    from .model.platform import StewartPlatform, reference_urdf_path
+    from .simulation.results import SimulationResult
+    from .simulation.simulator import Sensor, simulate
+    from .simulation.trajectory import Sine, SumOfSines
+    from .model.urdf_writer import generate_urdf, write_urdf
 
 
 def __getattr__(name: str) -> Any:

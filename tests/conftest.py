@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
-from stewart_pin.validation import sample_states
+from stewart_pin.model.validation import sample_states
 
 
 @pytest.fixture(scope="session")

@@ -21,7 +21,7 @@ from stewart_pin.analysis.scenario import (
 )
 from stewart_pin.analysis.sweep import sweep, sweep_runs
 
-from stewart_pin.trajectory import Sine
+from stewart_pin.simulation.trajectory import Sine
 
 SHORT = BUILTIN["paper"].replace(duration=3.0)
 

@@ -120,7 +120,7 @@ def test_existing_file_replaced_atomically_and_kept_on_failure(result, tmp_path)
     export_html(result, out)
     assert out.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
     before = out.read_bytes()
-    bad = sp.results.SimulationResult.load(result.save(tmp_path / "r.npz"))
+    bad = sp.SimulationResult.load(result.save(tmp_path / "r.npz"))
     bad.q[10, 2] = np.nan
     with pytest.raises(sp.InputError, match="NaN"):
         export_html(bad, out)
@@ -129,7 +129,7 @@ def test_existing_file_replaced_atomically_and_kept_on_failure(result, tmp_path)
 
 
 def test_bad_trajectories_are_refused(result, tmp_path):
-    far = sp.results.SimulationResult.load(result.save(tmp_path / "r.npz"))
+    far = sp.SimulationResult.load(result.save(tmp_path / "r.npz"))
     far.q[:, 2] += 0.5
     with pytest.raises(sp.WorkspaceError, match="outside the workspace"):
         export_html(far, tmp_path / "x.html")

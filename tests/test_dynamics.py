@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import stewart_pin as sp
-from stewart_pin.validation import constraint_dynamics
+from stewart_pin.model.validation import constraint_dynamics
 
 
 def test_reduced_forward_dynamics_equals_pinocchio_constraint_dynamics(platform, workspace_states, rng):

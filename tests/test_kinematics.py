@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import stewart_pin as sp
-from stewart_pin.validation import sample_states
+from stewart_pin.model.validation import sample_states
 
 
 def test_ik_configuration_closes_every_loop_to_machine_precision(platform):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
-from stewart_pin.nominal import decompose_perturbation, perturbation_from_input
+from stewart_pin.model.nominal import decompose_perturbation, perturbation_from_input
 
 
 @pytest.fixture(scope="module")

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
-from stewart_pin.identification import compress, identify_nominal, tsp
-from stewart_pin.plants import DecoupledLegPlant, EndStops, HydraulicParameters, HydraulicPlant, LinearPlant
+from stewart_pin.simulation.identification import compress, identify_nominal, tsp
+from stewart_pin.simulation.plants import DecoupledLegPlant, EndStops, HydraulicParameters, HydraulicPlant, LinearPlant
 from stewart_pin.simulation import Sensor, simulate
-from stewart_pin.trajectory import Sine, SumOfSines
+from stewart_pin.simulation.trajectory import Sine, SumOfSines
 
 
 class PD:
@@ -160,7 +160,7 @@ def test_same_seed_same_result_bit_for_bit_and_npz_round_trip(platform, actuator
     assert not np.array_equal(a.l_measured, c.l_measured)
     assert np.all(np.abs(np.round(a.l_measured / 1e-6) * 1e-6 - a.l_measured) < 1e-12)  # quantised
     path = a.save(tmp_path / "run.npz")
-    back = sp.results.SimulationResult.load(path)
+    back = sp.SimulationResult.load(path)
     for name in ("t", "q", "qd", "l", "u", "u_applied", "ldd_ref"):
         np.testing.assert_array_equal(getattr(back, name), getattr(a, name))
     assert back.meta == a.meta

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
-from stewart_pin.urdf_loader import parse_urdf
+from stewart_pin.model.urdf_loader import parse_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 

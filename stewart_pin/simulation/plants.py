@@ -22,9 +22,9 @@ from typing import Any, Protocol
 import numba
 import numpy as np
 
-from .actuator import HydraulicActuator
-from .errors import StrokeLimitError
-from .platform import StewartPlatform
+from ..model.actuator import HydraulicActuator
+from ..errors import StrokeLimitError
+from ..model.platform import StewartPlatform
 
 __all__ = ["Plant", "LinearPlant", "HydraulicParameters", "HydraulicPlant", "EndStops"]
 

@@ -3,7 +3,7 @@
 The XML is parsed by the standard library after refusing any ``<!DOCTYPE>`` or
 ``<!ENTITY>`` declaration, so no entity (internal or external) is ever expanded
 or fetched. The document is then checked to describe a 6-UPS platform in the
-project's convention (see :mod:`stewart_pin.urdf_writer`): six legs, each a chain
+project's convention (see :mod:`stewart_pin.model.urdf_writer`): six legs, each a chain
 ``revolute x -> revolute y -> prismatic z`` from the base, each rod joined to the
 platform by one spherical ``<loop_joint>``, the platform on a floating joint.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UnsafeURDFError, URDFError
+from ..errors import UnsafeURDFError, URDFError
 from .rotations import rpy_to_matrix
 from .urdf_writer import LOOP_JOINT_TAG
 

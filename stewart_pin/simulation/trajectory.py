@@ -13,7 +13,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .errors import as_finite_array
+from ..errors import as_finite_array
 
 __all__ = ["PoseReference", "Sine", "SumOfSines", "LegReference", "AXES"]
 

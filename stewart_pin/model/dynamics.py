@@ -1,7 +1,7 @@
 """Exact reduced dynamics of the closed chain in task space (Eq. 18) and cylinder space (Eq. 19).
 
 With ``S = dQ/dq`` the map from pose rates to tree velocities
-(:mod:`stewart_pin.velocity_map`) and Pinocchio's tree terms ``M``, ``C``
+(:mod:`stewart_pin.model.velocity_map`) and Pinocchio's tree terms ``M``, ``C``
 (``computeCoriolisMatrix``, for which ``Mdot - 2C`` is skew) and ``g``:
 
 .. math::
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import InputError, SingularityError, as_finite_array
+from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .urdf_loader import URDFDescription
 from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_kernel

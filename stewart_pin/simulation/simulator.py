@@ -23,8 +23,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .errors import InputError, SimulationError, StewartError
-from .nominal import NominalModel
+from ..errors import InputError, SimulationError, StewartError
+from ..model.nominal import NominalModel
 from .plants import Plant
 from .results import SimulationResult
 from .trajectory import LegReference, PoseReference
@@ -37,7 +37,7 @@ class Controller(Protocol):
     """What the simulator calls on a controller.
 
     ``step(t, lengths, reference)`` gets the sample time [s], the measured leg
-    lengths [m] (shape (6,)) and the :class:`~stewart_pin.trajectory.LegReference`,
+    lengths [m] (shape (6,)) and the :class:`~stewart_pin.simulation.trajectory.LegReference`,
     and returns six valve commands [V]. Optional: ``reset(t0, lengths)`` before
     the first sample, and ``report() -> Mapping[str, array]`` after each step
     for the internals it wants recorded (estimates, observer errors).
@@ -143,9 +143,9 @@ def simulate(
     """Run a closed loop: the plant integrated between samples, the controller every ``dt``.
 
     Args:
-        plant: A :class:`~stewart_pin.plants.Plant`.
+        plant: A :class:`~stewart_pin.simulation.plants.Plant`.
         controller: A :class:`Controller`.
-        reference: A :class:`~stewart_pin.trajectory.PoseReference`.
+        reference: A :class:`~stewart_pin.simulation.trajectory.PoseReference`.
         duration: Run length [s]; the controller is called ``round(duration / dt)`` times.
         dt: Control period ``T`` [s] (the paper: 10 ms).
         integrator: ``"rk4"`` (fixed step) or ``"scipy"`` (adaptive).
@@ -162,7 +162,7 @@ def simulate(
         progress: Called as ``progress(k, n)`` after each sample.
 
     Returns:
-        The :class:`~stewart_pin.results.SimulationResult`.
+        The :class:`~stewart_pin.simulation.results.SimulationResult`.
 
     Raises:
         SimulationError: The run stopped early (non-finite state, a leg out of

@@ -1,9 +1,9 @@
 """The :class:`StewartPlatform`: a closed-chain URDF loaded in Pinocchio.
 
-It joins the checked URDF description (:mod:`stewart_pin.urdf_loader`), the
+It joins the checked URDF description (:mod:`stewart_pin.model.urdf_loader`), the
 Pinocchio model of the open tree, the closed-form kinematics
-(:mod:`stewart_pin.kinematics`) and the exact reduced dynamics
-(:mod:`stewart_pin.dynamics`).
+(:mod:`stewart_pin.model.kinematics`) and the exact reduced dynamics
+(:mod:`stewart_pin.model.dynamics`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .dynamics import ClosedChainDynamics
-from .errors import URDFError, as_finite_array
+from ..errors import URDFError, as_finite_array
 from .geometry import StewartGeometry
 from .kinematics import StewartKinematics
 from .urdf_loader import URDFDescription, load_urdf_file, parse_urdf

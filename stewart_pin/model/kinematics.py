@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .errors import (
+from ..errors import (
     ForwardKinematicsError,
     InputError,
     JointLimitError,

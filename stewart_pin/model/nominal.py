@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .actuator import HydraulicActuator, TotalDynamics
-from .errors import as_finite_array
+from ..errors import as_finite_array
 
 __all__ = ["NominalModel", "PerturbationDecomposition", "decompose_perturbation", "perturbation_from_input"]
 

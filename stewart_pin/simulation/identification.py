@@ -28,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .nominal import NominalModel
+from ..errors import InputError
+from ..model.nominal import NominalModel
 from .plants import Plant
-from .simulation import simulate
+from .simulator import simulate
 from .trajectory import LegReference
 
 __all__ = ["tsp", "compress", "IdentificationResult", "identify_nominal"]
@@ -167,7 +167,7 @@ def identify_nominal(
     """Identify ``M_TL``, ``C_TL`` per leg from simulated input/output data.
 
     Args:
-        plant: Any :class:`~stewart_pin.plants.Plant`.
+        plant: Any :class:`~stewart_pin.simulation.plants.Plant`.
         K_sv: Known spool constants [N/V] (scalar or (6,)).
         N: TSP period [samples] (``N dt`` seconds, twice: one period to settle).
         dt: Sample period [s].

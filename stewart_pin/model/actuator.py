@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamics import CylinderSpaceDynamics
-from .errors import as_finite_array
+from ..errors import as_finite_array
 
 __all__ = ["HydraulicActuator", "TotalDynamics"]
 

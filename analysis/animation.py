@@ -28,8 +28,8 @@ import numpy as np
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, URDFError, WorkspaceError, as_finite_array
-from stewart_pin.simulation.results import SimulationResult
 from stewart_pin.model.urdf_loader import read_urdf_text, resolve_mesh_path
+from stewart_pin.simulation.results import SimulationResult
 
 __all__ = ["RobotTrajectory", "VisualItem", "scene_items", "export_html", "ExportInfo", "LiveViewer"]
 

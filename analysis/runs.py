@@ -16,9 +16,9 @@ import numpy as np
 from stewart_pin.control import ControllerRegistry, default_registry
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform
+from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant, Plant
 from stewart_pin.simulation.results import SimulationResult
-from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledReference, SumOfSines
 
 from .ctc import make_ctc

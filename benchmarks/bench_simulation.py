@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 import stewart_pin as sp
-from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant
 from stewart_pin.simulation import simulate
+from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant
 from stewart_pin.simulation.trajectory import Sine, SumOfSines
 
 

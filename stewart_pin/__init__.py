@@ -51,8 +51,6 @@ _SUBMODULES = {"atomic", "errors", "model", "params", "simulation"}
 __all__ = sorted(_LAZY) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .model.actuator import HydraulicActuator, TotalDynamics
-    from .model.dynamics import CylinderSpaceDynamics, TaskSpaceDynamics
     from .errors import (
         ForwardKinematicsError,
         InputError,
@@ -65,16 +63,18 @@ if TYPE_CHECKING:  # pragma: no cover
         URDFError,
         WorkspaceError,
     )
+    from .model.actuator import HydraulicActuator, TotalDynamics
+    from .model.dynamics import CylinderSpaceDynamics, TaskSpaceDynamics
     from .model.geometry import StewartGeometry
-    from .simulation.identification import identify_nominal
     from .model.kinematics import StewartKinematics
     from .model.nominal import NominalModel, PerturbationDecomposition
-    from .simulation.plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant
     from .model.platform import StewartPlatform, reference_urdf_path
+    from .model.urdf_writer import generate_urdf, write_urdf
+    from .simulation.identification import identify_nominal
+    from .simulation.plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant
     from .simulation.results import SimulationResult
     from .simulation.simulator import Sensor, simulate
     from .simulation.trajectory import Sine, SumOfSines
-    from .model.urdf_writer import generate_urdf, write_urdf
 
 
 def __getattr__(name: str) -> Any:

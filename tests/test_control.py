@@ -214,8 +214,8 @@ def test_control_law_makes_the_estimated_surface_obey_the_reaching_law(law, rng)
 
 def test_sampled_sliding_variable_reaches_the_boundary_layer_and_stays(platform):
     """On the nominal model with exact perturbation knowledge (the estimate forced to the truth)."""
-    from stewart_pin.simulation.plants import DecoupledLegPlant
     from stewart_pin.simulation import simulate
+    from stewart_pin.simulation.plants import DecoupledLegPlant
     from stewart_pin.simulation.trajectory import Sine, SumOfSines
 
     d = np.full(6, 600.0)  # [N] constant perturbation
@@ -240,8 +240,8 @@ def test_sampled_sliding_variable_reaches_the_boundary_layer_and_stays(platform)
 @pytest.mark.parametrize("name", ["smc", "smc-fan", "smc-spo", "pid"])
 def test_each_baseline_tracks_50mm_at_half_a_hertz_on_the_linear_plant(platform, name):
     import stewart_pin as sp
-    from stewart_pin.simulation.plants import LinearPlant
     from stewart_pin.simulation import simulate
+    from stewart_pin.simulation.plants import LinearPlant
     from stewart_pin.simulation.trajectory import Sine, SumOfSines
 
     act = sp.HydraulicActuator()

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
+from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.identification import compress, identify_nominal, tsp
 from stewart_pin.simulation.plants import DecoupledLegPlant, EndStops, HydraulicParameters, HydraulicPlant, LinearPlant
-from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.trajectory import Sine, SumOfSines
 
 

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import CylinderSpaceDynamics
 from ..errors import as_finite_array
+from .dynamics import CylinderSpaceDynamics
 
 __all__ = ["HydraulicActuator", "TotalDynamics"]
 

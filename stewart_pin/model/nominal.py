@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actuator import HydraulicActuator, TotalDynamics
 from ..errors import as_finite_array
+from .actuator import HydraulicActuator, TotalDynamics
 
 __all__ = ["NominalModel", "PerturbationDecomposition", "decompose_perturbation", "perturbation_from_input"]
 

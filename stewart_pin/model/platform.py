@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .dynamics import ClosedChainDynamics
 from ..errors import URDFError, as_finite_array
+from .dynamics import ClosedChainDynamics
 from .geometry import StewartGeometry
 from .kinematics import StewartKinematics
 from .urdf_loader import URDFDescription, load_urdf_file, parse_urdf

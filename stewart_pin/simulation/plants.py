@@ -22,8 +22,8 @@ from typing import Any, Protocol
 import numba
 import numpy as np
 
-from ..model.actuator import HydraulicActuator
 from ..errors import StrokeLimitError
+from ..model.actuator import HydraulicActuator
 from ..model.platform import StewartPlatform
 
 __all__ = ["Plant", "LinearPlant", "HydraulicParameters", "HydraulicPlant", "EndStops"]

@@ -47,7 +47,7 @@ class ComputedTorqueController:
         """Store the model."""
         if not (np.isfinite(omega) and omega > 0):
             raise GainError("ComputedTorqueController.omega", omega, "a finite number > 0 [rad/s]")
-        self.platform, self.actuator, self.dt = platform.copy(), actuator, dt
+        self.platform, self.actuator, self.dt = platform, actuator, dt
         self.kp, self.kd, self.u_max = omega**2, 2 * omega, u_max
         self._q: np.ndarray | None = None
         self._prev_l: np.ndarray | None = None

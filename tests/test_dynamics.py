@@ -191,7 +191,7 @@ def test_payload_changes_heave_inertia_by_the_rigid_body_formula(payload):
     import pinocchio as pin
 
     Mt = pin.crba(p.model, p.model.createData(), ts.Q[0])
-    leg_rows = p._rows_leg.ravel()
+    leg_rows = p.dynamics.leg_velocity_rows.ravel()
     legs = S[leg_rows][:, 2] @ Mt[np.ix_(leg_rows, leg_rows)] @ S[leg_rows][:, 2]
     assert M[2, 2] == pytest.approx(g.platform_mass + payload + legs, rel=1e-12)
     base = sp.StewartPlatform.from_geometry(g.replace(payload_mass=0.0)).task_space_dynamics(q, np.zeros(6)).M

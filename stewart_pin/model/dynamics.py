@@ -1,7 +1,7 @@
 """Exact reduced dynamics of the closed chain in task space (Eq. 18) and cylinder space (Eq. 19).
 
 With ``S = dQ/dq`` the map from pose rates to tree velocities
-(:mod:`stewart_pin.model.velocity_map`) and Pinocchio's tree terms ``M``, ``C``
+(:mod:`stewart_pin.model.velocity_map`; ``docs/physics.md``, "Exact reduced dynamics") and Pinocchio's tree terms ``M``, ``C``
 (``computeCoriolisMatrix``, for which ``Mdot - 2C`` is skew) and ``g``:
 
 .. math::
@@ -23,13 +23,16 @@ through Pinocchio; nothing is lumped or neglected.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
+from .state import ClosedChainState
 from .urdf_loader import URDFDescription
 from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_kernel
 
@@ -99,21 +102,34 @@ class CylinderSpaceDynamics:
 
 
 class ClosedChainDynamics:
-    """Reduced dynamics of the 6-UPS closed chain on a Pinocchio tree model.
+    """Reduced dynamics of the 6-UPS closed chain on a Pinocchio tree model (Eq. 18-19).
 
-    Base class of :class:`stewart_pin.StewartPlatform`, which builds it from a URDF.
+    :class:`stewart_pin.StewartPlatform` owns one, built from its URDF. Every
+    computation goes through a :class:`~stewart_pin.model.state.ClosedChainState`
+    (:meth:`state`), an immutable value; Pinocchio's ``Data`` workspace is one
+    per thread (created on a thread's first call), which the kernels overwrite
+    before they read, so no result depends on earlier calls and one object
+    serves several threads at once.
 
     Args:
-        model: Pinocchio model of the open tree.
+        model: Pinocchio model of the open tree (nq 25, nv 24).
         kinematics: Closed-form kinematics of the same mechanism.
         description: Checked URDF description (joint names of each leg).
+
+    Attributes:
+        model: The Pinocchio model (never modified).
+        kinematics: The closed-form kinematics.
+        platform_joint_id: Pinocchio joint id of the platform's free flyer.
+        rod_joint_ids: Joint id of each leg's prismatic joint, leg order, shape (6,).
+        prismatic_rows: Velocity index of each leg's prismatic joint (``J = S[prismatic_rows]``), shape (6,).
+        leg_velocity_rows: Velocity indices of each leg's three joints, shape (6, 3).
+        leg_config_rows: Configuration indices of each leg's three joints, shape (6, 3).
 
     """
 
     def __init__(self, model: pin.Model, kinematics: StewartKinematics, description: URDFDescription) -> None:
-        """Index the tree and preallocate work arrays."""
+        """Index the tree."""
         self.model = model
-        self.data = model.createData()
         self.kinematics = kinematics
         nv = model.nv
         if model.nq != nv + 1 or nv != 24:
@@ -122,39 +138,48 @@ class ClosedChainDynamics:
             )
         jid = model.getJointId
         fj = jid(description.platform_joint)
-        self._platform_jid = fj
-        self._ff_q = model.joints[fj].idx_q
-        self._ff_v = model.joints[fj].idx_v
+        self.platform_joint_id = fj
         rows, qrows, rods = [], [], []
         for leg in description.legs:
             ids = [jid(leg.ujoint_x.name), jid(leg.ujoint_y.name), jid(leg.prismatic.name)]
             rows.append([model.joints[i].idx_v for i in ids])
             qrows.append([model.joints[i].idx_q for i in ids])
             rods.append(ids[2])
-        self._rows_leg = np.array(rows)
-        self._q_leg = np.array(qrows)
-        self._rod_jids = rods
-        self._rows_ff = slice(self._ff_v, self._ff_v + 6)
-        self._prismatic_rows = self._rows_leg[:, 2].copy()
-        self._axis1 = np.ascontiguousarray(kinematics.ujoint_frames[:, :, 0])
+        self.rod_joint_ids = _frozen(np.array(rods, dtype=np.int64))
+        self.leg_velocity_rows = _frozen(np.array(rows, dtype=np.int64))
+        self.leg_config_rows = _frozen(np.array(qrows, dtype=np.int64))
+        self.prismatic_rows = _frozen(np.ascontiguousarray(self.leg_velocity_rows[:, 2]))
+        self._length_q = np.ascontiguousarray(self.leg_config_rows[:, 2])
         self._kernel_args = (
             np.ascontiguousarray(kinematics.base_joints),
             np.ascontiguousarray(kinematics.platform_joints),
-            self._axis1,
+            np.ascontiguousarray(kinematics.ujoint_frames[:, :, 0]),
             np.ascontiguousarray(kinematics._frames_T),
-            np.ascontiguousarray(self._q_leg, dtype=np.int64),
-            np.ascontiguousarray(self._rows_leg, dtype=np.int64),
-            int(self._ff_q),
-            int(self._ff_v),
+            np.ascontiguousarray(self.leg_config_rows),
+            np.ascontiguousarray(self.leg_velocity_rows),
+            int(model.joints[fj].idx_q),
+            int(model.joints[fj].idx_v),
         )
-        self._prismatic_rows = np.ascontiguousarray(self._prismatic_rows, dtype=np.int64)
-        # one-state work arrays for the hot path (this object is not thread-safe)
-        self._Q1 = np.empty(model.nq)
-        self._Qd1 = np.empty(nv)
-        self._S1 = np.empty((nv, 6))
-        self._Sd1 = np.empty((nv, 6))
-        self._tree_acc = np.zeros(nv)
-        self._home = self._find_home()
+        self._local = threading.local()
+        self.home = _frozen(self._find_home())
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Everything but the per-thread workspaces."""
+        out = dict(self.__dict__)
+        del out["_local"]
+        return out
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore, with fresh per-thread workspaces."""
+        self.__dict__.update(state)
+        self._local = threading.local()
+
+    def _data(self) -> pin.Data:
+        """This thread's Pinocchio workspace (created on first use)."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self.model.createData()
+        return data
 
     def _find_home(self) -> np.ndarray:
         """Home pose: the height at which every leg points along its joint frame's z axis."""
@@ -170,7 +195,37 @@ class ClosedChainDynamics:
             return np.array([0.0, 0.0, float(np.mean(hs)), 0.0, 0.0, 0.0])
         return kin.home_guess(float(np.mean(kin.stroke)))
 
-    # ---------------------------------------------------------- tree state
+    # ---------------------------------------------------------------- states
+    def state(self, q: np.ndarray, qd: np.ndarray) -> ClosedChainState:
+        """The :class:`~stewart_pin.model.state.ClosedChainState` of pose ``q`` and rate ``qd`` (each (6,)).
+
+        Raises:
+            InputError: A wrong shape or a non-finite value.
+
+        """
+        q = np.array(_vector6(q, "q"))
+        qd = np.array(_vector6(qd, "qd"))
+        nq, nv = self.model.nq, self.model.nv
+        Q, Qd, S, Sdot = np.empty(nq), np.empty(nv), np.empty((nv, 6)), np.empty((nv, 6))
+        if not tree_state_kernel(q, qd, True, *self._kernel_args, Q, Qd, S, Sdot):
+            as_finite_array(q, "q")
+            as_finite_array(qd, "qd")
+        bias = Sdot @ qd
+        rows = self.prismatic_rows
+        return ClosedChainState(
+            self,
+            q=q,
+            qd=qd,
+            Q=Q,
+            Qd=Qd,
+            S=S,
+            Sdot=Sdot,
+            tree_bias=bias,
+            lengths=Q[self._length_q],
+            ld=Qd[rows],
+            Jdot_qd=bias[rows],
+        )
+
     def _tree(self, q: np.ndarray, qd: np.ndarray | None) -> TreeState:
         """Tree configuration, ``S`` and ``Sdot`` of N poses (no input checks)."""
         N = q.shape[0]
@@ -215,34 +270,70 @@ class ClosedChainDynamics:
         """Full Pinocchio configuration (nq,) of pose ``q`` (shape (6,)), every loop closed."""
         return self.tree_state(as_finite_array(q, "q", (6,))).Q[0]
 
-    # ------------------------------------------------------------ task space
-    def _one_state(self, q: np.ndarray, qd: np.ndarray) -> None:
-        """Fill the one-state work arrays ``Q``, ``Qd``, ``S``, ``Sdot`` (inputs checked finite)."""
-        if not tree_state_kernel(q, qd, True, *self._kernel_args, self._Q1, self._Qd1, self._S1, self._Sd1):
-            as_finite_array(q, "q")
-            as_finite_array(qd, "qd")
-
-    def _reduce(self, cylinder: bool) -> tuple[np.ndarray, np.ndarray, float]:
-        """Pinocchio's tree terms at the one-state arrays, reduced by :func:`reduce_dynamics`."""
-        model, data, Q = self.model, self.data, self._Q1
+    # ------------------------------------------------- operations on a state
+    def _reduce(self, st: ClosedChainState, cylinder: bool) -> tuple[np.ndarray, np.ndarray, float]:
+        """Pinocchio's tree terms at ``st``, reduced by :func:`reduce_dynamics`."""
+        model, data, Q = self.model, self._data(), st.Q
         M = pin.crba(model, data, Q)
-        C = pin.computeCoriolisMatrix(model, data, Q, self._Qd1)
+        C = pin.computeCoriolisMatrix(model, data, Q, st.Qd)
         g = pin.computeGeneralizedGravity(model, data, Q)
         mats = np.empty((8, 6, 6))
         vecs = np.empty((2, 6))
-        cond = reduce_dynamics(M, C, g, self._S1, self._Sd1, self._prismatic_rows, cylinder, mats, vecs)
+        cond = reduce_dynamics(M, C, g, st.S, st.Sdot, self.prismatic_rows, cylinder, mats, vecs)
         return mats, vecs, cond
 
-    def _task_terms(self) -> TaskSpaceDynamics:
-        mats, vecs, _ = self._reduce(False)
+    def task_terms(self, st: ClosedChainState) -> TaskSpaceDynamics:
+        """Eq. 18 terms at a state (see :meth:`ClosedChainState.task_space`)."""
+        mats, vecs, _ = self._reduce(st, False)
         return TaskSpaceDynamics(mats[0], mats[1], vecs[0], mats[2], mats[3])
 
-    def _cylinder_terms(self) -> CylinderSpaceDynamics:
-        mats, vecs, cond = self._reduce(True)
+    def cylinder_terms(self, st: ClosedChainState) -> CylinderSpaceDynamics:
+        """Eq. 19 terms at a state (see :meth:`ClosedChainState.cylinder_space`)."""
+        mats, vecs, cond = self._reduce(st, True)
         if not cond <= self.kinematics.condition_limit:
             raise SingularityError(cond, self.kinematics.condition_limit)
         return CylinderSpaceDynamics(mats[4], mats[5], vecs[1], mats[2], mats[6], mats[7], cond)
 
+    def accelerate(
+        self,
+        st: ClosedChainState,
+        f: np.ndarray,
+        leg_mass: np.ndarray | None = None,
+        wrench: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Pose acceleration at a state (see :meth:`ClosedChainState.accelerate`)."""
+        model, data = self.model, self._data()
+        M = pin.crba(model, data, st.Q)
+        h = pin.rnea(model, data, st.Q, st.Qd, st.tree_bias)
+        qdd = np.empty(6)
+        solve_forward_dynamics(
+            M,
+            h,
+            st.S,
+            self.prismatic_rows,
+            f,
+            _ZERO6 if leg_mass is None else leg_mass,
+            _ZERO6 if wrench is None else wrench,
+            qdd,
+        )
+        return qdd
+
+    def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray:
+        """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""
+        qdd = as_finite_array(qdd, "qdd", (6,))
+        S = st.S
+        tau = pin.rnea(self.model, self._data(), st.Q, st.Qd, S @ qdd + st.Sdot @ st.qd)
+        J = S[self.prismatic_rows]
+        try:
+            return np.linalg.solve(J.T, S.T @ tau)
+        except np.linalg.LinAlgError as exc:
+            raise SingularityError(float("inf"), self.kinematics.condition_limit) from exc
+
+    def kinetic(self, st: ClosedChainState) -> float:
+        """Kinetic energy at a state [J]."""
+        return float(pin.computeKineticEnergy(self.model, self._data(), st.Q, st.Qd))
+
+    # ------------------------------------------------- the pose-argument API
     def task_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> TaskSpaceDynamics:
         """Task-space dynamics of Eq. 18 at one state or a batch.
 
@@ -255,19 +346,15 @@ class ClosedChainDynamics:
 
         """
         if np.ndim(q) == 1:
-            self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
-            return self._task_terms()
+            return self.task_terms(self.state(q, qd))
         qq, vv, _ = self._state_args(q, qd)
-        assert vv is not None
+        if vv is None:
+            raise InputError("qd", "is required")
         N = qq.shape[0]
-        M = np.empty((N, 6, 6))
-        C = np.empty((N, 6, 6))
-        G = np.empty((N, 6))
-        J = np.empty((N, 6, 6))
-        Jd = np.empty((N, 6, 6))
+        M, C, G = np.empty((N, 6, 6)), np.empty((N, 6, 6)), np.empty((N, 6))
+        J, Jd = np.empty((N, 6, 6)), np.empty((N, 6, 6))
         for i in range(N):
-            self._one_state(qq[i], vv[i])
-            t = self._task_terms()
+            t = self.task_terms(self.state(qq[i], vv[i]))
             M[i], C[i], G[i], J[i], Jd[i] = t.M, t.C, t.G, t.J, t.Jdot
         return TaskSpaceDynamics(M, C, G, J, Jd)
 
@@ -283,8 +370,7 @@ class ClosedChainDynamics:
                 ``kinematics.condition_limit``.
 
         """
-        self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
-        return self._cylinder_terms()
+        return self.cylinder_terms(self.state(q, qd))
 
     def cylinder_space_dynamics_batch(self, q: np.ndarray, qd: np.ndarray) -> CylinderSpaceDynamics:
         """Eq. 19 for N states (shapes (N, 6)); arrays carry a leading N axis.
@@ -294,19 +380,18 @@ class ClosedChainDynamics:
 
         """
         qq, vv, _ = self._state_args(q, qd)
-        assert vv is not None
+        if vv is None:
+            raise InputError("qd", "is required")
         N = qq.shape[0]
         out = [np.empty((N, 6, 6)) for _ in range(5)]
         G = np.empty((N, 6))
         cond = np.empty(N)
         for i in range(N):
-            self._one_state(qq[i], vv[i])
-            cs = self._cylinder_terms()
+            cs = self.cylinder_terms(self.state(qq[i], vv[i]))
             out[0][i], out[1][i], out[2][i], out[3][i], out[4][i] = cs.M, cs.C, cs.J, cs.Jinv, cs.Jinv_dot
             G[i], cond[i] = cs.G, cs.condition_number
         return CylinderSpaceDynamics(out[0], out[1], G, out[2], out[3], out[4], cond)  # type: ignore[arg-type]
 
-    # --------------------------------------------------- forward / inverse
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> np.ndarray:
         """Pose acceleration under leg forces: solve Eq. 18 for ``qdd``.
 
@@ -321,69 +406,13 @@ class ClosedChainDynamics:
             ``qdd`` [m/s^2, rad/s^2], shape (6,).
 
         """
-        q = _vector6(q, "q")
-        qd = _vector6(qd, "qd")
-        f = as_finite_array(f, "f", (6,))
-        self._one_state(q, qd)
-        model, data = self.model, self.data
-        M = pin.crba(model, data, self._Q1)
-        h = pin.rnea(model, data, self._Q1, self._Qd1, self._Sd1 @ qd)
-        qdd = np.empty(6)
-        solve_forward_dynamics(M, h, self._S1, self._prismatic_rows, f, _ZERO6, _ZERO6, qdd)
-        return qdd
+        st = self.state(q, qd)
+        return self.accelerate(st, as_finite_array(f, "f", (6,)))
 
-    # ------------------------------------------- plant path (used by the simulator)
     def leg_rates(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Leg lengths, velocities and ``Jdot qd`` at one state (sets the work arrays).
-
-        First half of :meth:`accelerate`: a plant computes its leg forces from
-        these, then calls :meth:`accelerate`. Arrays are fresh copies.
-
-        Returns:
-            ``l`` [m], ``ld = J qd`` [m/s] and ``Jdot qd`` [m/s^2], each (6,).
-        """
-        self._one_state(_vector6(q, "q"), _vector6(qd, "qd"))
-        self._tree_acc = self._Sd1 @ qd
-        rows = self._prismatic_rows
-        return self._Q1[self._q_leg[:, 2]], self._Qd1[rows], self._tree_acc[rows]
-
-    def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
-        """``ldd = J qdd + Jdot qd`` [m/s^2] at the state of the last :meth:`leg_rates` call, shape (6,)."""
-        rows = self._prismatic_rows
-        return self._S1[rows] @ qdd + self._tree_acc[rows]
-
-    def accelerate(
-        self, f: np.ndarray, leg_mass: np.ndarray | None = None, wrench: np.ndarray | None = None
-    ) -> np.ndarray:
-        """Pose acceleration at the state of the last :meth:`leg_rates` call.
-
-        Solves ``(M_P + J^T diag(m) J) qdd + C_P qd + G_P = J^T f + w`` (Eq. 18, with
-        the actuators' own inertia ``m = M_A`` reflected through the legs when given).
-
-        Args:
-            f: Leg forces [N], shape (6,); with ``leg_mass`` they must already
-                include ``-M_A Jdot qd``.
-            leg_mass: Actuator masses ``M_A`` [kg], shape (6,), or ``None``.
-            wrench: External generalised force on the platform [N, N m], shape (6,), or ``None``.
-
-        Returns:
-            ``qdd`` [m/s^2, rad/s^2], shape (6,).
-        """
-        model, data = self.model, self.data
-        M = pin.crba(model, data, self._Q1)
-        h = pin.rnea(model, data, self._Q1, self._Qd1, self._tree_acc)
-        qdd = np.empty(6)
-        solve_forward_dynamics(
-            M,
-            h,
-            self._S1,
-            self._prismatic_rows,
-            f,
-            _ZERO6 if leg_mass is None else leg_mass,
-            _ZERO6 if wrench is None else wrench,
-            qdd,
-        )
-        return qdd
+        """Leg lengths [m], rates ``J qd`` [m/s] and ``Jdot qd`` [m/s^2] at one state, each (6,) (fresh arrays)."""
+        st = self.state(q, qd)
+        return np.array(st.lengths), np.array(st.ld), np.array(st.Jdot_qd)
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Leg forces that produce ``qdd``: ``f = J^-T S^T rnea(Q, Qd, S qdd + Sdot qd)``.
@@ -400,34 +429,41 @@ class ClosedChainDynamics:
             SingularityError: ``J`` is singular.
 
         """
-        q = as_finite_array(q, "q", (6,))
-        qd = as_finite_array(qd, "qd", (6,))
-        qdd = as_finite_array(qdd, "qdd", (6,))
-        self._one_state(q, qd)
-        S = self._S1
-        tau = pin.rnea(self.model, self.data, self._Q1, self._Qd1, S @ qdd + self._Sd1 @ qd)
-        J = S[self._prismatic_rows]
-        try:
-            return np.linalg.solve(J.T, S.T @ tau)
-        except np.linalg.LinAlgError as exc:
-            raise SingularityError(float("inf"), self.kinematics.condition_limit) from exc
+        return self.inverse(self.state(q, qd), qdd)
 
-    # ---------------------------------------------------------------- energy
     def kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
         """Kinetic energy of every body [J] (Pinocchio on the closed-loop tree state)."""
-        q = as_finite_array(q, "q", (6,))
-        qd = as_finite_array(qd, "qd", (6,))
-        self._one_state(q, qd)
-        return float(pin.computeKineticEnergy(self.model, self.data, self._Q1, self._Qd1))
+        return self.kinetic(self.state(q, qd))
 
     def potential_energy(self, q: np.ndarray) -> float:
         """Gravitational potential energy of every body [J] (zero at z = 0 of the base)."""
         q = as_finite_array(q, "q", (6,))
-        return float(pin.computePotentialEnergy(self.model, self.data, self._tree(q[None], None).Q[0]))
+        return float(pin.computePotentialEnergy(self.model, self._data(), self._tree(q[None], None).Q[0]))
+
+    def loop_closure_error(self, Q: np.ndarray) -> np.ndarray:
+        """Distance between each rod tip and its platform anchor [m], shape (6,).
+
+        Computed by Pinocchio's forward kinematics of the full tree configuration ``Q``.
+        """
+        Q = as_finite_array(Q, "Q", (self.model.nq,))
+        data = self._data()
+        pin.forwardKinematics(self.model, data, Q)
+        oMp = data.oMi[self.platform_joint_id]
+        out = np.empty(6)
+        for k in range(6):
+            tip = data.oMi[int(self.rod_joint_ids[k])].translation
+            anchor = oMp.act(self.kinematics.platform_joints[k])
+            out[k] = np.linalg.norm(tip - anchor)
+        return out
 
 
 _ZERO6 = np.zeros(6)
 _ZERO6.setflags(write=False)
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr
 
 
 def _vector6(value: np.ndarray, name: str) -> np.ndarray:

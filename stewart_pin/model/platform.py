@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..errors import URDFError, as_finite_array
-from .dynamics import ClosedChainDynamics
+from ..errors import URDFError
+from .dynamics import ClosedChainDynamics, CylinderSpaceDynamics, TaskSpaceDynamics, TreeState
 from .geometry import StewartGeometry
 from .kinematics import StewartKinematics
+from .state import ClosedChainState
 from .urdf_loader import URDFDescription, load_urdf_file, parse_urdf
 from .urdf_writer import generate_urdf
 
@@ -33,18 +34,24 @@ def reference_urdf_path() -> Path:
     return Path(str(resources.files("stewart_pin.urdf").joinpath("stewart_platform.urdf")))
 
 
-class StewartPlatform(ClosedChainDynamics):
+class StewartPlatform:
     """A 6-UPS hydraulic Stewart platform with exact closed-chain kinematics and dynamics.
 
-    Build it with :meth:`from_urdf` or :meth:`from_geometry`. It owns one
-    Pinocchio ``Data`` as a workspace, so one instance must not be shared by
-    threads; :meth:`copy` gives an independent one.
+    Build it with :meth:`from_urdf` or :meth:`from_geometry`. It owns its parts
+    (composition): the checked URDF description, the Pinocchio model of the
+    open tree, the closed-form kinematics and the reduced dynamics. Every
+    dynamic quantity is computed from an immutable :class:`ClosedChainState`
+    (:meth:`state`); no result depends on earlier calls, and one platform may
+    serve several threads at once. It pickles by its description (process
+    pools, Dask).
 
     Attributes:
         urdf_path: File the platform was loaded from (``None`` if built from text).
         description: The checked URDF description.
         model: Pinocchio model of the open tree (nq 25, nv 24).
         kinematics: Closed-form kinematics.
+        dynamics: Reduced dynamics (Eq. 18-19) on ``model``.
+        gravity: Gravitational acceleration along -z [m/s^2].
 
     """
 
@@ -65,8 +72,9 @@ class StewartPlatform(ClosedChainDynamics):
         except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
             raise URDFError(description.file, "", f"Pinocchio cannot build the model: {exc}") from exc
         model.gravity = pin.Motion(np.array([0.0, 0.0, -self.gravity, 0.0, 0.0, 0.0]))
-        kin = _kinematics_from(description)
-        super().__init__(model, kin, description)
+        self.model = model
+        self.kinematics = _kinematics_from(description)
+        self.dynamics = ClosedChainDynamics(model, self.kinematics, description)
 
     # ------------------------------------------------------------ construction
     @classmethod
@@ -95,10 +103,6 @@ class StewartPlatform(ClosedChainDynamics):
         text = generate_urdf(geometry)
         return cls(parse_urdf(text, "<generated>"), urdf_path=None, gravity=gravity)
 
-    def copy(self) -> StewartPlatform:
-        """An independent platform (own Pinocchio data) for another thread or process."""
-        return type(self)(self.description, self.urdf_path, self.gravity)
-
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickle by description, so platforms travel to worker processes."""
         return (type(self), (self.description, self.urdf_path, self.gravity))
@@ -107,7 +111,7 @@ class StewartPlatform(ClosedChainDynamics):
     @property
     def home_pose(self) -> np.ndarray:
         """Home pose ``[0, 0, h0, 0, 0, 0]`` [m, rad], shape (6,)."""
-        return self._home.copy()
+        return np.array(self.dynamics.home)
 
     @property
     def stroke_limits(self) -> np.ndarray:
@@ -151,20 +155,54 @@ class StewartPlatform(ClosedChainDynamics):
         """Raise the package's workspace error if pose ``q`` violates a limit."""
         self.kinematics.check_pose(q)
 
-    def loop_closure_error(self, Q: np.ndarray) -> np.ndarray:
-        """Distance between each rod tip and its platform anchor [m], shape (6,).
+    # -------------------------------------------------------------- dynamics
+    def state(self, q: np.ndarray, qd: np.ndarray) -> ClosedChainState:
+        """The immutable :class:`ClosedChainState` of pose ``q`` and rate ``qd`` (each (6,) [m, rad], [m/s, rad/s])."""
+        return self.dynamics.state(q, qd)
 
-        Computed by Pinocchio's forward kinematics of the full tree configuration ``Q``.
-        """
-        Q = as_finite_array(Q, "Q", (self.model.nq,))
-        pin.forwardKinematics(self.model, self.data, Q)
-        oMp = self.data.oMi[self._platform_jid]
-        out = np.empty(6)
-        for k in range(6):
-            tip = self.data.oMi[self._rod_jids[k]].translation
-            anchor = oMp.act(self.kinematics.platform_joints[k])
-            out[k] = np.linalg.norm(tip - anchor)
-        return out
+    def tree_state(self, q: np.ndarray, qd: np.ndarray | None = None) -> TreeState:
+        """Closed-loop tree ``Q``, ``S``, ``Sdot``, ``Qd`` of pose(s) ``q``; see :meth:`ClosedChainDynamics.tree_state`."""
+        return self.dynamics.tree_state(q, qd)
+
+    def configuration(self, q: np.ndarray) -> np.ndarray:
+        """Full Pinocchio configuration (nq,) of pose ``q``, every loop closed."""
+        return self.dynamics.configuration(q)
+
+    def task_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> TaskSpaceDynamics:
+        """Eq. 18 ``M``, ``C``, ``G``, ``J``, ``Jdot`` at one state (6,) or a batch (N, 6)."""
+        return self.dynamics.task_space_dynamics(q, qd)
+
+    def cylinder_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> CylinderSpaceDynamics:
+        """Eq. 19 ``M~``, ``C~``, ``G~`` at one state; raises ``SingularityError`` near a singularity."""
+        return self.dynamics.cylinder_space_dynamics(q, qd)
+
+    def cylinder_space_dynamics_batch(self, q: np.ndarray, qd: np.ndarray) -> CylinderSpaceDynamics:
+        """Eq. 19 for N states (shapes (N, 6)); arrays carry a leading N axis."""
+        return self.dynamics.cylinder_space_dynamics_batch(q, qd)
+
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """Pose acceleration [m/s^2, rad/s^2] under leg forces ``f`` [N] (Eq. 18 solved for ``qdd``)."""
+        return self.dynamics.forward_dynamics(q, qd, f)
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Leg forces [N] that produce ``qdd`` at ``(q, qd)``."""
+        return self.dynamics.inverse_dynamics(q, qd, qdd)
+
+    def leg_rates(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Leg lengths [m], rates ``J qd`` [m/s] and ``Jdot qd`` [m/s^2] at one state (fresh arrays)."""
+        return self.dynamics.leg_rates(q, qd)
+
+    def kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """Kinetic energy of every body [J]."""
+        return self.dynamics.kinetic_energy(q, qd)
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """Gravitational potential energy of every body [J] (zero at z = 0 of the base)."""
+        return self.dynamics.potential_energy(q)
+
+    def loop_closure_error(self, Q: np.ndarray) -> np.ndarray:
+        """Distance between each rod tip and its platform anchor [m], shape (6,), by Pinocchio's forward kinematics of ``Q``."""
+        return self.dynamics.loop_closure_error(Q)
 
 
 def _kinematics_from(desc: URDFDescription) -> StewartKinematics:

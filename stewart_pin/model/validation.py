@@ -94,9 +94,9 @@ def constraint_dynamics(platform: StewartPlatform, q: np.ndarray, qd: np.ndarray
             pin.RigidConstraintModel(
                 pin.ContactType.CONTACT_3D,
                 model,
-                platform._rod_jids[k],
+                int(platform.dynamics.rod_joint_ids[k]),
                 pin.SE3.Identity(),
-                platform._platform_jid,
+                platform.dynamics.platform_joint_id,
                 pin.SE3(np.eye(3), platform.kinematics.platform_joints[k].copy()),
                 pin.ReferenceFrame.LOCAL,
             )
@@ -107,7 +107,7 @@ def constraint_dynamics(platform: StewartPlatform, q: np.ndarray, qd: np.ndarray
     pin.initConstraintDynamics(model, data, cms, cds)
     ts = platform.tree_state(q, qd)
     tau = np.zeros(model.nv)
-    tau[platform._prismatic_rows] = f
+    tau[platform.dynamics.prismatic_rows] = f
     prox = pin.ProximalSettings(1e-14, 1e-12, 100)
     assert ts.Qd is not None
     return np.array(pin.constraintDynamics(model, data, ts.Q[0], ts.Qd[0], tau, cms, cds, prox))

@@ -25,6 +25,7 @@ import numpy as np
 from ..errors import StrokeLimitError
 from ..model.actuator import HydraulicActuator
 from ..model.platform import StewartPlatform
+from ..model.state import ClosedChainState
 
 __all__ = ["Plant", "LinearPlant", "HydraulicParameters", "HydraulicPlant", "EndStops"]
 
@@ -82,8 +83,8 @@ class _PoseStatePlant:
 
     def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Leg lengths and velocities from the pose state."""
-        lengths, ld, _ = self.platform.leg_rates(x[:6], x[6:12])
-        return lengths, ld
+        st = self.platform.state(x[:6], x[6:12])
+        return np.array(st.lengths), np.array(st.ld)
 
     def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(q, qd)``: the first twelve states."""
@@ -151,15 +152,6 @@ class LinearPlant(_PoseStatePlant):
         self.end_stops = end_stops
         self._stroke = platform.stroke_limits
         self._M_A = np.asarray(self.actuator.M_A, dtype=float)
-        self._u_held: np.ndarray | None = None
-        self._force_held = np.zeros(6)
-
-    def _valve_force(self, u: np.ndarray) -> np.ndarray:
-        """``K_sv sat(u)``, computed once per held command (the same array object)."""
-        if u is not self._u_held:
-            self._force_held = self.actuator.force(u)
-            self._u_held = u
-        return self._force_held
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0``: ``[q0, 0]``."""
@@ -169,19 +161,17 @@ class LinearPlant(_PoseStatePlant):
         """``sat(u)`` at ``+-u_max``."""
         return self.actuator.saturate(u)
 
-    def _acc(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        q, qd = x[:6], x[6:12]
-        p = self.platform
-        lengths, ld, bias = p.leg_rates(q, qd)
+    def _acc(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
+        st = self.platform.state(x[:6], x[6:12])
         act = self.actuator
-        extra, w = self._external_forces(t, lengths, ld)
-        f = self._valve_force(u) - act.C_A * ld - act.friction(ld) - self._M_A * bias + extra  # type: ignore[operator]
-        qdd = p.accelerate(f, self._M_A, w)
-        return qdd, lengths, ld, bias
+        ld = st.ld
+        extra, w = self._external_forces(t, st.lengths, ld)
+        f = act.force(u) - act.C_A * ld - act.friction(ld) - self._M_A * st.Jdot_qd + extra  # type: ignore[operator]
+        return st.accelerate(f, self._M_A, w), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``[qd, qdd]``."""
-        qdd = self._acc(t, x, u)[0]
+        qdd, _ = self._acc(t, x, u)
         out = np.empty(12)
         out[:6] = x[6:12]
         out[6:] = qdd
@@ -189,8 +179,8 @@ class LinearPlant(_PoseStatePlant):
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd = J qdd + Jdot qd``."""
-        qdd, lengths, ld, _ = self._acc(t, x, u)
-        return lengths, ld, self.platform.leg_acceleration(qdd)
+        qdd, st = self._acc(t, x, u)
+        return np.array(st.lengths), np.array(st.ld), st.leg_acceleration(qdd)
 
 
 @dataclass(frozen=True)
@@ -391,8 +381,6 @@ class HydraulicPlant(_PoseStatePlant):
                 hp.smoothing_pressure,
             ]
         )
-        self._u_held: np.ndarray | None = None
-        self._cmd = np.zeros(6)
 
     def applied_command(self, u: np.ndarray) -> np.ndarray:
         """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
@@ -417,23 +405,19 @@ class HydraulicPlant(_PoseStatePlant):
         pB = hp.supply_pressure + hp.return_pressure - pA
         return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
 
-    def _parts(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, ...]:
-        q, qd = x[:6], x[6:12]
-        p = self.platform
-        lengths, ld, bias = p.leg_rates(q, qd)
+    def _parts(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
+        st = self.platform.state(x[:6], x[6:12])
+        lengths, ld = st.lengths, st.ld
         extra, w = self._external_forces(t, lengths, ld)
-        if u is not self._u_held:
-            self._cmd = self.applied_command(u) / self.hydraulics.u_max
-            self._u_held = u
+        cmd = self.applied_command(u) / self.hydraulics.u_max
         rates = np.empty((5, 6))
-        _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, self._cmd, self._stroke, self._par, rates)
-        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias + extra
-        qdd = p.accelerate(f, self._M_A, w)
-        return qdd, rates, lengths, ld, bias
+        _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, cmd, self._stroke, self._par, rates)
+        f = rates[4] - self.actuator.friction(ld) - self._M_A * st.Jdot_qd + extra
+        return st.accelerate(f, self._M_A, w), rates, st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``[qd, qdd, x_v', x_v'', p_A', p_B']``."""
-        qdd, rates, *_ = self._parts(t, x, u)
+        qdd, rates, _ = self._parts(t, x, u)
         out = np.empty(36)
         out[:6] = x[6:12]
         out[6:12] = qdd
@@ -442,8 +426,8 @@ class HydraulicPlant(_PoseStatePlant):
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd``."""
-        qdd, _, lengths, ld, _ = self._parts(t, x, u)
-        return lengths, ld, self.platform.leg_acceleration(qdd)
+        qdd, _, st = self._parts(t, x, u)
+        return np.array(st.lengths), np.array(st.ld), st.leg_acceleration(qdd)
 
     def cylinder_force(self, x: np.ndarray) -> np.ndarray:
         """Hydraulic force ``A_A p_A - A_B p_B`` [N] of state ``x``, shape (6,)."""

@@ -78,8 +78,8 @@ class Sensor:
 def leg_reference(platform: Any, reference: PoseReference, t: float) -> LegReference:
     """Leg-space reference of a pose reference at ``t``: IK, ``J qd``, ``J qdd + Jdot qd``."""
     q, qd, qdd = reference.pose(t)
-    lengths, ld, _ = platform.leg_rates(q, qd)
-    return LegReference(lengths, ld, platform.leg_acceleration(qdd), np.array(q, dtype=float))
+    st = platform.state(q, qd)
+    return LegReference(np.array(st.lengths), np.array(st.ld), st.leg_acceleration(qdd), np.array(st.q))
 
 
 def _rk4(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float, n: int) -> np.ndarray:

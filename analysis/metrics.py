@@ -1,4 +1,4 @@
-"""Comparison metrics per controller and per leg (PHYSICS.md section 6).
+"""Comparison metrics per controller and per leg (``docs/physics.md``, "Metrics").
 
 All metrics are taken after a transient window (the scenario's ``transient``):
 

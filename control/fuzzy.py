@@ -30,8 +30,12 @@ from .model import check_positive, clip
 __all__ = ["FANConfig", "FuzzyAdaptiveNetwork", "bell"]
 
 
-def bell(z: np.ndarray, centre: float, a: float, b: float) -> np.ndarray:
-    """Jang's generalised bell ``1 / (1 + |(z - c)/a|^(2b))``."""
+def bell(z: np.ndarray, centre: float | np.ndarray, a: float, b: float) -> np.ndarray:
+    """Jang's generalised bell ``1 / (1 + |(z - c)/a|^(2b))`` (Eq. 6 as corrected), broadcasting ``z`` and ``centre``.
+
+    The print's form gives 0.10 halfway between centres; this one gives 0.5
+    (``docs/physics.md``, "Controller equations as corrected", erratum 7).
+    """
     return 1.0 / (1.0 + np.abs((z - centre) / a) ** (2.0 * b))
 
 
@@ -117,8 +121,6 @@ class FuzzyAdaptiveNetwork:
         cfg = self.config
         self._offset = np.array([cfg.position_centre, 0.0])
         self._inv_scale = np.array([1.0 / cfg.position_scale, 1.0 / cfg.velocity_scale])
-        self._ca = self._c / cfg.width
-        self._two_b = 2.0 * cfg.slope
         self._z = np.empty((legs, 2))
 
     def reset(self) -> None:
@@ -135,8 +137,8 @@ class FuzzyAdaptiveNetwork:
 
     def memberships(self, z: np.ndarray) -> np.ndarray:
         """Layer 1: ``mu[leg, input, set]``, shape (legs, 2, n)."""
-        r = np.abs(z[:, :, None] * (1.0 / self.config.width) - self._ca)
-        return 1.0 / (1.0 + r**self._two_b)
+        cfg = self.config
+        return bell(z[:, :, None], self._c, cfg.width, cfg.slope)
 
     def basis(self, z: np.ndarray) -> np.ndarray:
         """Layers 2-3: normalised firing strengths ``phibar``, shape (legs, n^2) (Eq. 7-8)."""

@@ -18,7 +18,7 @@ __all__ = ["ObserverGains", "SlidingGains", "SPOGains"]
 
 @dataclass(frozen=True)
 class ObserverGains:
-    """Sliding state observer of Eq. 4 (corrected, PHYSICS.md section 5).
+    """Sliding state observer of Eq. 4 (corrected; ``docs/physics.md``, "Controller equations as corrected").
 
     Attributes:
         k1: Switching gain of the position equation [m/s].

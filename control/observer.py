@@ -1,7 +1,7 @@
 """Sliding state observers, discrete-time at the control period (forward Euler).
 
 :class:`SlidingStateObserver` is Eq. 4 / Eq. 12 of the paper with the print's
-errors corrected (PHYSICS.md section 5): per leg, with ``x~1 = x1^ - x1``,
+errors corrected (``docs/physics.md``, "Controller equations as corrected"): per leg, with ``x~1 = x1^ - x1``,
 
 .. math::
     \\dot{\\hat x}_1 = \\hat x_2 - k_1 \\mathrm{sat}(\\tilde x_1/\\varepsilon) - a_1 \\tilde x_1

@@ -4,7 +4,7 @@ All act per leg on the nominal model ``xdd = -a xd + b u + Psi_a`` (Eq. 22 in
 state form) and satisfy the simulator's controller interface structurally:
 ``reset(t, lengths)``, ``step(t, lengths, reference) -> u`` [V], ``report()``.
 
-SMC with perturbation estimator (Eq. 14-17, corrected; PHYSICS.md section 5):
+SMC with perturbation estimator (Eq. 14-17, corrected; ``docs/physics.md``, "Controller equations as corrected"):
 with ``e^ = x1^ - x1d`` and ``s^ = e^' + c e^`` (``e^'`` the observer's own
 derivative), asking ``s^' = -K sat(s^/Phi)`` gives
 
@@ -35,7 +35,48 @@ from .gains import ObserverGains, SlidingGains, SPOGains, check_dt
 from .model import LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
 
-__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO"]
+__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "sliding_command"]
+
+
+def sliding_command(
+    form_a: np.ndarray,
+    inv_b: np.ndarray,
+    sliding: SlidingGains,
+    x1_hat: np.ndarray,
+    x2_hat: np.ndarray,
+    x1_rate: np.ndarray,
+    compensation: np.ndarray,
+    psi_a: np.ndarray,
+    ref: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The corrected Eq. 17 on estimates: the command [V] before clipping, and ``s^`` [m/s].
+
+    .. math::
+        \\hat s = \\dot{\\hat x}_1 - \\dot x_{1d} + c(\\hat x_1 - x_{1d}), \\quad
+        u = \frac{1}{b}\big[a \\hat x_2 - \\hat\\Psi_a - K\\,\\mathrm{sat}(\\hat s/\\Phi)
+            + \\kappa + \\ddot x_{1d} - c(\\hat x_2 - \\dot x_{1d})\big]
+
+    with ``-f(x^) = a x2^`` and ``kappa`` the observer-error compensation:
+    ``(L2 + c L1) x~1`` for 17m, ``L1 x~2 + (L2 + c L1 - L1^2) x~1`` for 17c
+    (``docs/physics.md``, "Controller equations as corrected").
+
+    Args:
+        form_a: Nominal ``a = C_TL / M_TL`` [1/s], shape (6,).
+        inv_b: ``1 / b = M_TL / K_sv`` [V s^2/m], shape (6,).
+        sliding: Surface slope ``c``, reaching gain ``K`` and boundary layer ``Phi``.
+        x1_hat: Position estimate [m].
+        x2_hat: Velocity estimate [m/s].
+        x1_rate: The observer's own ``d x1^/dt`` [m/s].
+        compensation: ``kappa`` [m/s^2].
+        psi_a: Perturbation estimate in acceleration form [m/s^2].
+        ref: ``(x1d, x1d', x1d'')`` [m, m/s, m/s^2].
+
+    """
+    l_d, ld_d, ldd_d = ref
+    c = sliding.c
+    s_hat = x1_rate - ld_d + c * (x1_hat - l_d)
+    v = (form_a - c) * x2_hat + c * ld_d - psi_a - sliding.K * sat(s_hat * (1.0 / sliding.Phi)) + compensation + ldd_d
+    return v * inv_b, s_hat
 
 
 def _finite(t: float, **arrays: np.ndarray) -> None:
@@ -95,11 +136,10 @@ class SMCWithFAN:
         self.u_max = float(u_max)
         self.estimator = PerturbationEstimator(self.obs_gains, fan or FANConfig.paper(), self.form, self.dt)
         g, sg = self.obs_gains, self.sliding
-        self._L1, self._c, self._K, self._inv_Phi = g.L1, sg.c, sg.K, 1.0 / sg.Phi
+        self._L1 = g.L1
         self._g17m = g.L2 + sg.c * g.L1
         self._g17c = g.L2 + sg.c * g.L1 - g.L1 * g.L1
         self._inv_b = 1.0 / self.form.b
-        self._a_minus_c = self.form.a - sg.c
         self._report: dict[str, np.ndarray] = {}
         self.x2_true: np.ndarray | None = None  # set from outside for oracle studies
 
@@ -112,17 +152,12 @@ class SMCWithFAN:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 17 (corrected): the command [V] and ``s^`` [m/s], before clipping."""
         obs = self.estimator.observer
-        l_d, ld_d, ldd_d = ref
         x1_rate = self.estimator.x1_rate if self.estimator._innovation is not None else obs.position_rate(x1_err)
-        s_hat = x1_rate - ld_d + self._c * (obs.x1 - l_d)
         if self.law == "17m":
             comp = self._g17m * x1_err
         else:
             comp = self._L1 * x2_err + self._g17c * x1_err
-        # -f(x^) = +a x2^
-        # -f(x^) - c (x2^ - x1d') = (a - c) x2^ + c x1d'
-        v = self._a_minus_c * obs.x2 + self._c * ld_d - psi_a - self._K * sat(s_hat * self._inv_Phi) + comp + ldd_d
-        return v * self._inv_b, s_hat
+        return sliding_command(self.form.a, self._inv_b, self.sliding, obs.x1, obs.x2, x1_rate, comp, psi_a, ref)
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V] for the interval starting at ``t``."""
@@ -241,20 +276,15 @@ class SMCWithSPO:
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
         y = vector6(lengths, "lengths")
-        l_d, ld_d, ldd_d = _reference(reference)
+        ref = _reference(reference)
         obs, sg, form = self.observer, self.sliding, self.form
         L1, L2, _ = obs.L
         x1_err = obs.x1 - y
-        s_hat = (obs.position_rate(x1_err) - ld_d) + sg.c * (obs.x1 - l_d)
-        v = (
-            form.a * obs.x2
-            - obs.x3
-            - sg.K * sat(s_hat / sg.Phi)
-            + (L2 + sg.c * L1) * x1_err
-            + ldd_d
-            - sg.c * (obs.x2 - ld_d)
+        comp = (L2 + sg.c * L1) * x1_err  # 17m
+        u, s_hat = sliding_command(
+            form.a, 1.0 / form.b, sg, obs.x1, obs.x2, obs.position_rate(x1_err), comp, obs.x3, ref
         )
-        u = np.clip(v / form.b, -self.u_max, self.u_max)
+        u = np.clip(u, -self.u_max, self.u_max)
         _finite(t, u=u, x3_hat=obs.x3)
         self._report = {
             "psi_hat": -form.M_TL * obs.x3,

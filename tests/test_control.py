@@ -137,7 +137,7 @@ def test_observer_errors_converge_on_a_double_integrator_with_known_perturbation
 def test_discrete_observer_is_stable_at_10ms_with_the_paper_gains(a):
     g = ObserverGains.paper()
     z = np.abs(np.linalg.eigvals(discrete_error_matrix(g, a, 0.01)))
-    # measured 0.70 (a = 0, the Euler figure of PHYSICS.md), 0.65 (16 /s), 0.26 (438 /s); Euler on the
+    # measured 0.70 (a = 0, the Euler figure of docs/physics.md), 0.65 (16 /s), 0.26 (438 /s); Euler on the
     # nominal pole would be unstable for the last (a T = 4.4 > 2)
     assert z.max() < 0.75
 
@@ -159,7 +159,7 @@ def test_discrete_error_map_is_what_the_observer_does():
 def test_continuous_observer_poles_match_physics_md():
     g = ObserverGains.paper()
     s = np.linalg.eigvals(observer_error_matrix(g))
-    np.testing.assert_allclose(sorted(s.imag), [-14.6, 14.6], atol=0.1)  # PHYSICS.md: -31.5 +- 14.6j
+    np.testing.assert_allclose(sorted(s.imag), [-14.6, 14.6], atol=0.1)  # docs/physics.md: -31.5 +- 14.6j
     np.testing.assert_allclose(s.real, -31.5)
 
 

@@ -34,7 +34,7 @@ from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .state import ClosedChainState
 from .urdf_loader import URDFDescription
-from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_kernel
+from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_into, tree_state_kernel
 
 __all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState"]
 
@@ -149,19 +149,24 @@ class ClosedChainDynamics:
         self.leg_velocity_rows = _frozen(np.array(rows, dtype=np.int64))
         self.leg_config_rows = _frozen(np.array(qrows, dtype=np.int64))
         self.prismatic_rows = _frozen(np.ascontiguousarray(self.leg_velocity_rows[:, 2]))
-        self._length_q = np.ascontiguousarray(self.leg_config_rows[:, 2])
+        self._length_q = np.array(self.leg_config_rows[:, 2])
+        # writable private copies for the compiled kernels: numba's dispatch of
+        # read-only arrays costs about twice that of writable ones
+        self._rows = np.array(self.prismatic_rows)
         self._kernel_args = (
-            np.ascontiguousarray(kinematics.base_joints),
-            np.ascontiguousarray(kinematics.platform_joints),
-            np.ascontiguousarray(kinematics.ujoint_frames[:, :, 0]),
-            np.ascontiguousarray(kinematics._frames_T),
-            np.ascontiguousarray(self.leg_config_rows),
-            np.ascontiguousarray(self.leg_velocity_rows),
+            np.array(kinematics.base_joints),
+            np.array(kinematics.platform_joints),
+            np.array(kinematics.ujoint_frames[:, :, 0]),
+            np.array(kinematics._frames_T),
+            np.array(self.leg_config_rows),
+            np.array(self.leg_velocity_rows),
             int(model.joints[fj].idx_q),
             int(model.joints[fj].idx_v),
         )
+        self._nq, self._nv = int(model.nq), int(nv)
         self._local = threading.local()
         self.home = _frozen(self._find_home())
+        self._blocks, self._block_sizes = self._branch_blocks()
 
     def __getstate__(self) -> dict[str, Any]:
         """Everything but the per-thread workspaces."""
@@ -180,6 +185,37 @@ class ClosedChainDynamics:
         if data is None:
             data = self._local.data = self.model.createData()
         return data
+
+    def _branch_blocks(self) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity indices of each branch of the tree (the blocks of ``M`` and ``C``), padded with -1.
+
+        A branch is a joint whose parent is the root, with every joint it
+        supports. Checked on ``M`` and ``C`` at a generic state: any coupling
+        outside the blocks (a tree of another shape) falls back to one dense block.
+        """
+        model = self.model
+        root_of = {}
+        for j in range(1, model.njoints):
+            r = j
+            while model.parents[r] != 0:
+                r = model.parents[r]
+            root_of.setdefault(r, []).extend(range(model.joints[j].idx_v, model.joints[j].idx_v + model.joints[j].nv))
+        groups = [sorted(v) for v in root_of.values()]
+        rng = np.random.default_rng(1)
+        st = self.state(self.home + rng.uniform(-0.01, 0.01, 6), rng.normal(size=6))
+        data = self._data()
+        M = pin.crba(model, data, st._Q).copy()
+        C = pin.computeCoriolisMatrix(model, data, st._Q, st._Qd).copy()
+        mask = np.zeros((self._nv, self._nv), dtype=bool)
+        for g in groups:
+            mask[np.ix_(g, g)] = True
+        if np.any(M[~mask] != 0.0) or np.any(C[~mask] != 0.0):
+            groups = [list(range(self._nv))]
+        width = max(len(g) for g in groups)
+        blocks = np.full((len(groups), width), -1, dtype=np.int64)
+        for b, g in enumerate(groups):
+            blocks[b, : len(g)] = g
+        return blocks, np.array([len(g) for g in groups], dtype=np.int64)
 
     def _find_home(self) -> np.ndarray:
         """Home pose: the height at which every leg points along its joint frame's z axis."""
@@ -203,27 +239,29 @@ class ClosedChainDynamics:
             InputError: A wrong shape or a non-finite value.
 
         """
-        q = np.array(_vector6(q, "q"))
-        qd = np.array(_vector6(qd, "qd"))
-        nq, nv = self.model.nq, self.model.nv
-        Q, Qd, S, Sdot = np.empty(nq), np.empty(nv), np.empty((nv, 6)), np.empty((nv, 6))
-        if not tree_state_kernel(q, qd, True, *self._kernel_args, Q, Qd, S, Sdot):
+        q = np.array(q, dtype=np.float64)
+        qd = np.array(qd, dtype=np.float64)
+        if q.shape != (6,):
+            raise InputError("q", f"expected shape (6,), got {q.shape}")
+        if qd.shape != (6,):
+            raise InputError("qd", f"expected shape (6,), got {qd.shape}")
+        nq, nv = self._nq, self._nv
+        buf = np.empty(nq + 14 * nv + 18)  # [Q, Qd, S, Sdot, Sdot qd, legs]: one allocation per state
+        if not tree_state_into(q, qd, *self._kernel_args, nq, buf):
             as_finite_array(q, "q")
             as_finite_array(qd, "qd")
-        bias = Sdot @ qd
-        rows = self.prismatic_rows
+        o1, o2 = nq + nv, nq + 7 * nv
+        o3, o4 = o2 + 6 * nv, o2 + 7 * nv
         return ClosedChainState(
             self,
-            q=q,
-            qd=qd,
-            Q=Q,
-            Qd=Qd,
-            S=S,
-            Sdot=Sdot,
-            tree_bias=bias,
-            lengths=Q[self._length_q],
-            ld=Qd[rows],
-            Jdot_qd=bias[rows],
+            q,
+            qd,
+            buf[:nq],
+            buf[nq:o1],
+            buf[o1:o2].reshape(nv, 6),
+            buf[o2:o3].reshape(nv, 6),
+            buf[o3:o4],
+            buf[o4:].reshape(3, 6),
         )
 
     def _tree(self, q: np.ndarray, qd: np.ndarray | None) -> TreeState:
@@ -237,8 +275,9 @@ class ClosedChainDynamics:
         Qd = np.empty((N, model.nv)) if with_v else np.empty((N, 0))
         vv = qd if qd is not None else np.zeros_like(q)
         args = self._kernel_args
+        bias, legs = np.empty(model.nv), np.empty((3, 6))
         for i in range(N):
-            if not tree_state_kernel(q[i], vv[i], with_v, *args, Q[i], Qd[i], S[i], Sdot[i]):
+            if not tree_state_kernel(q[i], vv[i], with_v, *args, Q[i], Qd[i], S[i], Sdot[i], bias, legs):
                 as_finite_array(q[i], f"q[{i}]")
                 as_finite_array(vv[i], f"qd[{i}]")
         return TreeState(Q, S, Sdot if with_v else None, Qd if with_v else None)
@@ -273,13 +312,15 @@ class ClosedChainDynamics:
     # ------------------------------------------------- operations on a state
     def _reduce(self, st: ClosedChainState, cylinder: bool) -> tuple[np.ndarray, np.ndarray, float]:
         """Pinocchio's tree terms at ``st``, reduced by :func:`reduce_dynamics`."""
-        model, data, Q = self.model, self._data(), st.Q
+        model, data, Q = self.model, self._data(), st._Q
         M = pin.crba(model, data, Q)
-        C = pin.computeCoriolisMatrix(model, data, Q, st.Qd)
+        C = pin.computeCoriolisMatrix(model, data, Q, st._Qd)
         g = pin.computeGeneralizedGravity(model, data, Q)
         mats = np.empty((8, 6, 6))
         vecs = np.empty((2, 6))
-        cond = reduce_dynamics(M, C, g, st.S, st.Sdot, self.prismatic_rows, cylinder, mats, vecs)
+        cond = reduce_dynamics(
+            M, C, g, st._S, st._Sdot, self._rows, self._blocks, self._block_sizes, cylinder, mats, vecs
+        )
         return mats, vecs, cond
 
     def task_terms(self, st: ClosedChainState) -> TaskSpaceDynamics:
@@ -303,14 +344,16 @@ class ClosedChainDynamics:
     ) -> np.ndarray:
         """Pose acceleration at a state (see :meth:`ClosedChainState.accelerate`)."""
         model, data = self.model, self._data()
-        M = pin.crba(model, data, st.Q)
-        h = pin.rnea(model, data, st.Q, st.Qd, st.tree_bias)
+        M = pin.crba(model, data, st._Q)
+        h = pin.rnea(model, data, st._Q, st._Qd, st._tree_bias)
         qdd = np.empty(6)
         solve_forward_dynamics(
             M,
             h,
-            st.S,
-            self.prismatic_rows,
+            st._S,
+            self._rows,
+            self._blocks,
+            self._block_sizes,
             f,
             _ZERO6 if leg_mass is None else leg_mass,
             _ZERO6 if wrench is None else wrench,
@@ -321,8 +364,8 @@ class ClosedChainDynamics:
     def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray:
         """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""
         qdd = as_finite_array(qdd, "qdd", (6,))
-        S = st.S
-        tau = pin.rnea(self.model, self._data(), st.Q, st.Qd, S @ qdd + st.Sdot @ st.qd)
+        S = st._S
+        tau = pin.rnea(self.model, self._data(), st._Q, st._Qd, S @ qdd + st._Sdot @ st._qd)
         J = S[self.prismatic_rows]
         try:
             return np.linalg.solve(J.T, S.T @ tau)
@@ -331,7 +374,7 @@ class ClosedChainDynamics:
 
     def kinetic(self, st: ClosedChainState) -> float:
         """Kinetic energy at a state [J]."""
-        return float(pin.computeKineticEnergy(self.model, self._data(), st.Q, st.Qd))
+        return float(pin.computeKineticEnergy(self.model, self._data(), st._Q, st._Qd))
 
     # ------------------------------------------------- the pose-argument API
     def task_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> TaskSpaceDynamics:
@@ -411,8 +454,7 @@ class ClosedChainDynamics:
 
     def leg_rates(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Leg lengths [m], rates ``J qd`` [m/s] and ``Jdot qd`` [m/s^2] at one state, each (6,) (fresh arrays)."""
-        st = self.state(q, qd)
-        return np.array(st.lengths), np.array(st.ld), np.array(st.Jdot_qd)
+        return self.state(q, qd).leg_kinematics()
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Leg forces that produce ``qdd``: ``f = J^-T S^T rnea(Q, Qd, S qdd + Sdot qd)``.

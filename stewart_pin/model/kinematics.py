@@ -34,50 +34,142 @@ from ..errors import (
     StrokeLimitError,
     as_finite_array,
 )
-from .rotations import cross, rpy_rate_map, rpy_rate_map_dot, rpy_to_matrix
+from .rotations import cross, rotation_and_rate_map, rpy_rate_map, rpy_rate_map_dot, rpy_to_matrix
 
-__all__ = ["StewartKinematics", "LegState"]
+__all__ = ["StewartKinematics", "LegState", "check_stroke", "inverse_and_condition", "leg_vector", "jacobian_row"]
 
 
-@numba.njit(cache=True, nogil=True)
-def _one_pose_kernel(
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def leg_vector(
+    q: np.ndarray, R: np.ndarray, a: np.ndarray, b: np.ndarray, ra: np.ndarray, u: np.ndarray
+) -> float:  # pragma: no cover - compiled
+    """One leg: ``ra = R a_i``, ``d = p + R a_i - b_i``, ``u = d / l``; returns ``l = |d|`` [m].
+
+    The leg-length equation of ``docs/physics.md`` ("Conventions"), for the
+    compiled kernels (:func:`pose_kernel` here and the velocity map's).
+    """
+    for i in range(3):
+        ra[i] = R[i, 0] * a[0] + R[i, 1] * a[1] + R[i, 2] * a[2]
+    d0 = q[0] + ra[0] - b[0]
+    d1 = q[1] + ra[1] - b[1]
+    d2 = q[2] + ra[2] - b[2]
+    ln = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    u[0], u[1], u[2] = d0 / ln, d1 / ln, d2 / ln
+    return ln
+
+
+@_jit
+def jacobian_row(ra: np.ndarray, u: np.ndarray, E: np.ndarray, row: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``J_i = [u^T, ((R a_i) x u)^T E]``, the leg Jacobian's row of one leg, into ``row`` (6,)."""
+    m0 = ra[1] * u[2] - ra[2] * u[1]
+    m1 = ra[2] * u[0] - ra[0] * u[2]
+    m2 = ra[0] * u[1] - ra[1] * u[0]
+    for j in range(3):
+        row[j] = u[j]
+        row[3 + j] = m0 * E[0, j] + m1 * E[1, j] + m2 * E[2, j]
+
+
+@_jit
+def inverse_and_condition(J: np.ndarray, Jinv: np.ndarray) -> float:  # pragma: no cover - compiled
+    """Write ``J^-1`` into ``Jinv``; return the 1-norm condition number ``||J||_1 ||J^-1||_1``.
+
+    Returns ``inf`` (``Jinv`` then holds no inverse) if ``J`` is singular. The one
+    definition of the conditioning used by the workspace checks and by the
+    cylinder-space reduction.
+    """
+    n = J.shape[0]
+    # Gauss-Jordan elimination with partial pivoting on [J | I] (no LAPACK call:
+    # at 6 x 6 its dispatch costs more than the arithmetic)
+    A = J.copy()
+    for i in range(n):
+        for j in range(n):
+            Jinv[i, j] = 1.0 if i == j else 0.0
+    for col in range(n):
+        piv = col
+        best = abs(A[col, col])
+        for r in range(col + 1, n):
+            if abs(A[r, col]) > best:
+                best, piv = abs(A[r, col]), r
+        if not (best > 0.0 and math.isfinite(best)):
+            return np.inf
+        if piv != col:
+            for j in range(n):
+                A[col, j], A[piv, j] = A[piv, j], A[col, j]
+                Jinv[col, j], Jinv[piv, j] = Jinv[piv, j], Jinv[col, j]
+        inv_p = 1.0 / A[col, col]
+        for j in range(n):
+            A[col, j] *= inv_p
+            Jinv[col, j] *= inv_p
+        for r in range(n):
+            if r != col:
+                fct = A[r, col]
+                if fct != 0.0:
+                    for j in range(n):
+                        A[r, j] -= fct * A[col, j]
+                        Jinv[r, j] -= fct * Jinv[col, j]
+    n1 = 0.0
+    n2 = 0.0
+    for j in range(n):
+        s_a = 0.0
+        s_b = 0.0
+        for i in range(n):
+            s_a += abs(J[i, j])
+            s_b += abs(Jinv[i, j])
+        n1 = max(n1, s_a)
+        n2 = max(n2, s_b)
+    return n1 * n2
+
+
+@_jit
+def _batch_condition(J: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    Jinv = np.empty((J.shape[1], J.shape[1]))
+    for n in range(J.shape[0]):
+        out[n] = inverse_and_condition(np.ascontiguousarray(J[n]), Jinv)
+
+
+@_jit
+def pose_kernel(
     q: np.ndarray, b: np.ndarray, a: np.ndarray, want_J: bool, lengths: np.ndarray, J: np.ndarray
 ) -> bool:  # pragma: no cover - compiled
     """Leg lengths and (if ``want_J``) the leg Jacobian of one pose; ``False`` if ``q`` is not finite or beyond 1e6.
 
-    The same closed form as :meth:`StewartKinematics.leg_state` and
-    :meth:`StewartKinematics.jacobian_from_state`, without numpy's per-call
-    overhead on 3-vectors (a single pose is the hot path of simulations).
+    The closed form of :meth:`StewartKinematics.leg_state` and
+    :meth:`StewartKinematics.jacobian_from_state` for one pose, without numpy's
+    per-call overhead on 3-vectors (a single pose is the hot path of simulations).
     """
     for i in range(6):
         if not (math.isfinite(q[i]) and abs(q[i]) <= 1e6):
             return False
-    cr, sr = math.cos(q[3]), math.sin(q[3])
-    cp, sp = math.cos(q[4]), math.sin(q[4])
-    cy, sy = math.cos(q[5]), math.sin(q[5])
-    R00, R01, R02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-    R10, R11, R12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-    R20, R21, R22 = -sp, cp * sr, cp * cr
+    R = np.empty((3, 3))
+    E = np.empty((3, 3))
+    rotation_and_rate_map(q[3], q[4], q[5], R, E)
+    ra = np.empty(3)
+    u = np.empty(3)
     for k in range(6):
-        r0 = R00 * a[k, 0] + R01 * a[k, 1] + R02 * a[k, 2]
-        r1 = R10 * a[k, 0] + R11 * a[k, 1] + R12 * a[k, 2]
-        r2 = R20 * a[k, 0] + R21 * a[k, 1] + R22 * a[k, 2]
-        d0 = q[0] + r0 - b[k, 0]
-        d1 = q[1] + r1 - b[k, 1]
-        d2 = q[2] + r2 - b[k, 2]
-        ln = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        lengths[k] = ln
+        lengths[k] = leg_vector(q, R, a[k], b[k], ra, u)
         if want_J:
-            u0, u1, u2 = d0 / ln, d1 / ln, d2 / ln
-            m0 = r1 * u2 - r2 * u1
-            m1 = r2 * u0 - r0 * u2
-            m2 = r0 * u1 - r1 * u0
-            J[k, 0], J[k, 1], J[k, 2] = u0, u1, u2
-            # (R a x u)^T E with E = [[cy cp, -sy, 0], [sy cp, cy, 0], [-sp, 0, 1]]
-            J[k, 3] = m0 * cy * cp + m1 * sy * cp - m2 * sp
-            J[k, 4] = -m0 * sy + m1 * cy
-            J[k, 5] = m2
+            jacobian_row(ra, u, E, J[k])
     return True
+
+
+def check_stroke(lengths: np.ndarray, stroke: np.ndarray, margin: float = 0.0) -> None:
+    """Raise :class:`StrokeLimitError` for the first leg outside ``[min - margin, max + margin]``.
+
+    Args:
+        lengths: Leg lengths [m], shape (6,).
+        stroke: ``[[min, max], ...]`` per leg [m], shape (6, 2).
+        margin: Tolerance added on both sides [m].
+
+    """
+    if lengths.min() >= stroke[:, 0].max() - margin and lengths.max() <= stroke[:, 1].min() + margin:
+        return  # the common case, two reductions
+    for i in range(6):
+        lo, hi = stroke[i]
+        if not (lo - margin <= lengths[i] <= hi + margin):
+            raise StrokeLimitError(i + 1, float(lengths[i]), float(lo), float(hi))
 
 
 @dataclass(frozen=True)
@@ -128,6 +220,8 @@ class StewartKinematics:
     spherical_limits: np.ndarray
     condition_limit: float = 1e6
     _frames_T: np.ndarray = field(init=False, repr=False)
+    _kernel_b: np.ndarray = field(init=False, repr=False)
+    _kernel_a: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         """Freeze copies of the arrays and check shapes."""
@@ -150,6 +244,9 @@ class StewartKinematics:
         ft = np.ascontiguousarray(np.swapaxes(self.ujoint_frames, 1, 2))
         ft.setflags(write=False)
         object.__setattr__(self, "_frames_T", ft)
+        # writable private copies for the compiled kernel (numba dispatches read-only arrays twice as slowly)
+        object.__setattr__(self, "_kernel_b", np.array(self.base_joints))
+        object.__setattr__(self, "_kernel_a", np.array(self.platform_joints))
 
     # ------------------------------------------------------------ core, batched
     def leg_state(self, q: np.ndarray) -> LegState:
@@ -256,7 +353,7 @@ class StewartKinematics:
         """Compiled single-pose path; falls back to the checked path for a clear error."""
         lengths = np.empty(6)
         J = np.empty((6, 6))
-        if not _one_pose_kernel(q, self.base_joints, self.platform_joints, want_J, lengths, J):
+        if not pose_kernel(q, self._kernel_b, self._kernel_a, want_J, lengths, J):
             self._poses(q)  # raises the package's InputError
         return lengths, J
 
@@ -294,14 +391,10 @@ class StewartKinematics:
 
     @staticmethod
     def condition_number(J: np.ndarray) -> np.ndarray:
-        """1-norm condition number of ``J``, shape () or (N,); ``inf`` if singular."""
-        Jb = J[None] if J.ndim == 2 else J
-        out = np.full(Jb.shape[0], np.inf)
-        det = np.linalg.det(Jb)
-        ok = np.abs(det) > 0
-        if np.any(ok):
-            inv = np.linalg.inv(Jb[ok])
-            out[ok] = np.abs(Jb[ok]).sum(axis=1).max(axis=1) * np.abs(inv).sum(axis=1).max(axis=1)
+        """1-norm condition number of ``J`` (:func:`inverse_and_condition`), shape () or (N,); ``inf`` if singular."""
+        Jb = np.ascontiguousarray(J[None] if J.ndim == 2 else J, dtype=float)
+        out = np.empty(Jb.shape[0])
+        _batch_condition(Jb, out)
         return out[0] if J.ndim == 2 else out
 
     def workspace_mask(self, q: np.ndarray) -> np.ndarray:
@@ -333,10 +426,7 @@ class StewartKinematics:
 
         """
         arr = as_finite_array(lengths, "lengths", (6,))
-        for i in range(6):
-            lo, hi = self.stroke[i]
-            if not lo <= arr[i] <= hi:
-                raise StrokeLimitError(i + 1, float(arr[i]), float(lo), float(hi))
+        check_stroke(arr, self.stroke)
         return arr
 
     def check_pose(self, q: np.ndarray) -> None:
@@ -402,9 +492,9 @@ class StewartKinematics:
             q = self.home_guess(float(np.mean(target)))
         else:
             q = as_finite_array(guess, "guess", (6,)).copy()
-        b, a = self.base_joints, self.platform_joints
+        b, a = self._kernel_b, self._kernel_a
         lengths_k, J = np.empty(6), np.empty((6, 6))
-        if not _one_pose_kernel(q, b, a, True, lengths_k, J):
+        if not pose_kernel(q, b, a, True, lengths_k, J):
             raise ForwardKinematicsError(float("inf"), 0, target, "the guess is not a finite pose")
         res = lengths_k - target
         err = float(np.max(np.abs(res)))
@@ -420,7 +510,7 @@ class StewartKinematics:
             while True:
                 q_new = q - alpha * step
                 l_new = np.empty(6)
-                if not _one_pose_kernel(q_new, b, a, True, l_new, J_new):
+                if not pose_kernel(q_new, b, a, True, l_new, J_new):
                     raise ForwardKinematicsError(err, it, target, "the iterate left the finite range")
                 res_new = l_new - target
                 err_new = float(np.max(np.abs(res_new)))

@@ -31,7 +31,7 @@ class ClosedChainState:
     Build it with :meth:`stewart_pin.StewartPlatform.state` (or
     :meth:`~stewart_pin.model.dynamics.ClosedChainDynamics.state`).
 
-    Attributes:
+    Attributes (read-only views of arrays the state owns):
         q: Pose ``[x, y, z, roll, pitch, yaw]`` [m, rad], shape (6,).
         qd: Pose rate (plain time derivative of ``q``) [m/s, rad/s], shape (6,).
         Q: Pinocchio configuration of the tree with every loop closed, shape (nq,).
@@ -45,48 +45,64 @@ class ClosedChainState:
 
     """
 
-    __slots__ = ("_dynamics", "q", "qd", "Q", "Qd", "S", "Sdot", "tree_bias", "lengths", "ld", "Jdot_qd")
+    __slots__ = ("_dynamics", "_q", "_qd", "_Q", "_Qd", "_S", "_Sdot", "_tree_bias", "_legs")
 
-    _dynamics: ClosedChainDynamics
-    q: np.ndarray
-    qd: np.ndarray
-    Q: np.ndarray
-    Qd: np.ndarray
-    S: np.ndarray
-    Sdot: np.ndarray
-    tree_bias: np.ndarray
-    lengths: np.ndarray
-    ld: np.ndarray
-    Jdot_qd: np.ndarray
+    def __init__(
+        self,
+        dynamics: ClosedChainDynamics,
+        q: np.ndarray,
+        qd: np.ndarray,
+        Q: np.ndarray,
+        Qd: np.ndarray,
+        S: np.ndarray,
+        Sdot: np.ndarray,
+        tree_bias: np.ndarray,
+        legs: np.ndarray,
+    ) -> None:
+        """Take ownership of the arrays (use :meth:`ClosedChainDynamics.state`, which computes them)."""
+        self._dynamics = dynamics
+        self._q, self._qd, self._Q, self._Qd, self._S, self._Sdot = q, qd, Q, Qd, S, Sdot
+        self._tree_bias, self._legs = tree_bias, legs  # legs: rows l, J qd, Jdot qd
 
-    def __init__(self, dynamics: ClosedChainDynamics, **arrays: np.ndarray) -> None:
-        """Store read-only arrays (use :meth:`ClosedChainDynamics.state`, which computes them)."""
-        object.__setattr__(self, "_dynamics", dynamics)
-        for name, value in arrays.items():
-            value.flags.writeable = False
-            object.__setattr__(self, name, value)
+    # The arrays are the state's own; the attributes below are read-only views
+    # of them (a caller cannot change a state), and the compiled kernels read
+    # the private arrays directly (numba's dispatch of read-only arrays is
+    # twice as slow).
+    q = property(lambda self: _view(self._q), doc="Pose [m, rad], (6,).")
+    qd = property(lambda self: _view(self._qd), doc="Pose rate [m/s, rad/s], (6,).")
+    Q = property(lambda self: _view(self._Q), doc="Tree configuration, every loop closed, (nq,).")
+    Qd = property(lambda self: _view(self._Qd), doc="Tree velocity ``S qd``, (nv,).")
+    S = property(lambda self: _view(self._S), doc="``dQd/dqd``, (nv, 6).")
+    Sdot = property(lambda self: _view(self._Sdot), doc="``dS/dt`` along ``qd``, (nv, 6).")
+    tree_bias = property(lambda self: _view(self._tree_bias), doc="``Sdot qd``, (nv,).")
+    lengths = property(lambda self: _view(self._legs[0]), doc="Leg lengths [m], (6,).")
+    ld = property(lambda self: _view(self._legs[1]), doc="Leg rates ``J qd`` [m/s], (6,).")
+    Jdot_qd = property(lambda self: _view(self._legs[2]), doc="``Jdot qd`` [m/s^2], (6,).")
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        """Refuse: a state is a value."""
-        raise AttributeError(f"ClosedChainState is immutable (cannot set {name!r})")
+    def leg_kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fresh, writable copies of ``(lengths, ld, Jdot_qd)`` [m, m/s, m/s^2], each (6,): what a plant needs."""
+        legs = self._legs.copy()
+        return legs[0], legs[1], legs[2]
 
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickle as the call that rebuilds it on the (pickled) dynamics."""
-        return (_rebuild, (self._dynamics, np.array(self.q), np.array(self.qd)))
+        return (_rebuild, (self._dynamics, self._q.copy(), self._qd.copy()))
 
     def __repr__(self) -> str:
-        return f"ClosedChainState(q={np.array2string(self.q, precision=4)}, qd={np.array2string(self.qd, precision=4)})"
+        return (
+            f"ClosedChainState(q={np.array2string(self._q, precision=4)}, qd={np.array2string(self._qd, precision=4)})"
+        )
 
     # ----------------------------------------------------------------- terms
     @property
     def J(self) -> np.ndarray:
         """Leg Jacobian ``J = dl/dq`` (the prismatic rows of ``S``), shape (6, 6), a fresh array."""
-        return self.S[self._dynamics.prismatic_rows]
+        return self._S[self._dynamics._rows]
 
     @property
     def Jdot(self) -> np.ndarray:
         """``dJ/dt`` along ``qd`` (the prismatic rows of ``Sdot``), shape (6, 6), a fresh array."""
-        return self.Sdot[self._dynamics.prismatic_rows]
+        return self._Sdot[self._dynamics._rows]
 
     def task_space(self) -> TaskSpaceDynamics:
         """Eq. 18 terms ``M_P``, ``C_P``, ``G_P``, ``J``, ``Jdot`` at this state."""
@@ -122,7 +138,7 @@ class ClosedChainState:
 
     def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2], shape (6,)."""
-        return self.S[self._dynamics.prismatic_rows] @ qdd + self.Jdot_qd
+        return self._S[self._dynamics._rows] @ qdd + self._legs[2]
 
     def inverse_dynamics(self, qdd: np.ndarray) -> np.ndarray:
         """Leg forces [N] that produce ``qdd``: ``f = J^-T S^T rnea(Q, Qd, S qdd + Sdot qd)``, shape (6,)."""
@@ -131,6 +147,12 @@ class ClosedChainState:
     def kinetic_energy(self) -> float:
         """Kinetic energy of every body [J]."""
         return self._dynamics.kinetic(self)
+
+
+def _view(arr: np.ndarray) -> np.ndarray:
+    v = arr.view()
+    v.setflags(write=False)
+    return v
 
 
 def _rebuild(dynamics: ClosedChainDynamics, q: np.ndarray, qd: np.ndarray) -> ClosedChainState:

@@ -35,7 +35,10 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["tree_state_kernel", "reduce_dynamics", "solve_forward_dynamics"]
+from .kinematics import inverse_and_condition, leg_vector
+from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
+
+__all__ = ["add_congruence", "tree_state_kernel", "tree_state_into", "reduce_dynamics", "solve_forward_dynamics"]
 
 _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
@@ -57,8 +60,11 @@ def tree_state_kernel(
     Qd: np.ndarray,
     S: np.ndarray,
     Sdot: np.ndarray,
+    bias: np.ndarray,
+    legs: np.ndarray,
 ) -> bool:  # pragma: no cover - compiled
-    """Fill ``Q`` (nq,), ``S`` (nv, 6) and, if ``with_velocity``, ``Qd`` (nv,) and ``Sdot`` (nv, 6).
+    """Fill ``Q`` (nq,), ``S`` (nv, 6) and, if ``with_velocity``, ``Qd`` (nv,), ``Sdot`` (nv, 6),
+    ``bias = Sdot qd`` (nv,) and ``legs`` (3, 6) = leg lengths, ``J qd`` and ``Jdot qd``.
 
     Returns:
         ``False`` (and fills nothing) if ``q`` or ``qd`` holds a NaN or inf.
@@ -67,38 +73,14 @@ def tree_state_kernel(
     for i in range(6):
         if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
             return False
-    cr, sr = math.cos(q[3]), math.sin(q[3])
-    cp, sp = math.cos(q[4]), math.sin(q[4])
-    cy, sy = math.cos(q[5]), math.sin(q[5])
     R = np.empty((3, 3))
-    R[0, 0] = cy * cp
-    R[0, 1] = cy * sp * sr - sy * cr
-    R[0, 2] = cy * sp * cr + sy * sr
-    R[1, 0] = sy * cp
-    R[1, 1] = sy * sp * sr + cy * cr
-    R[1, 2] = sy * sp * cr - cy * sr
-    R[2, 0] = -sp
-    R[2, 1] = cp * sr
-    R[2, 2] = cp * cr
-    E = np.zeros((3, 3))
-    E[0, 0] = cy * cp
-    E[0, 1] = -sy
-    E[1, 0] = sy * cp
-    E[1, 1] = cy
-    E[2, 0] = -sp
-    E[2, 2] = 1.0
+    E = np.empty((3, 3))
+    rotation_and_rate_map(q[3], q[4], q[5], R, E)
     # platform configuration: position and quaternion [x, y, z, w]
-    hr, hp, hy = 0.5 * q[3], 0.5 * q[4], 0.5 * q[5]
-    chr_, shr = math.cos(hr), math.sin(hr)
-    chp, shp = math.cos(hp), math.sin(hp)
-    chy, shy = math.cos(hy), math.sin(hy)
     Q[ff_q] = q[0]
     Q[ff_q + 1] = q[1]
     Q[ff_q + 2] = q[2]
-    Q[ff_q + 3] = shr * chp * chy - chr_ * shp * shy
-    Q[ff_q + 4] = chr_ * shp * chy + shr * chp * shy
-    Q[ff_q + 5] = chr_ * chp * shy - shr * shp * chy
-    Q[ff_q + 6] = chr_ * chp * chy + shr * shp * shy
+    rpy_quaternion_into(q[3], q[4], q[5], Q, ff_q + 3)
     # platform rows of S: [R^T, 0; 0, R^T E]
     for i in range(6):
         for j in range(6):
@@ -113,12 +95,7 @@ def tree_state_kernel(
     Ed = np.zeros((3, 3))
     omega = np.zeros(3)
     if with_velocity:
-        pd_, yd = qd[4], qd[5]
-        Ed[0, 0] = -sy * cp * yd - cy * sp * pd_
-        Ed[0, 1] = -cy * yd
-        Ed[1, 0] = cy * cp * yd - sy * sp * pd_
-        Ed[1, 1] = -sy * yd
-        Ed[2, 0] = -cp * pd_
+        rate_map_dot_into(q[4], q[5], qd[4], qd[5], Ed)
         for i in range(3):
             omega[i] = E[i, 0] * qd[3] + E[i, 1] * qd[4] + E[i, 2] * qd[5]
         wb = np.empty(3)
@@ -155,13 +132,7 @@ def tree_state_kernel(
     m1 = np.empty(3)
     m2 = np.empty(3)
     for k in range(6):
-        for i in range(3):
-            ra[i] = R[i, 0] * a[k, 0] + R[i, 1] * a[k, 1] + R[i, 2] * a[k, 2]
-        d0 = q[0] + ra[0] - b[k, 0]
-        d1 = q[1] + ra[1] - b[k, 1]
-        d2 = q[2] + ra[2] - b[k, 2]
-        ln = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        u[0], u[1], u[2] = d0 / ln, d1 / ln, d2 / ln
+        ln = leg_vector(q, R, a[k], b[k], ra, u)
         ul0 = frames_T[k, 0, 0] * u[0] + frames_T[k, 0, 1] * u[1] + frames_T[k, 0, 2] * u[2]
         ul1 = frames_T[k, 1, 0] * u[0] + frames_T[k, 1, 1] * u[1] + frames_T[k, 1, 2] * u[2]
         ul2 = frames_T[k, 2, 0] * u[0] + frames_T[k, 2, 1] * u[1] + frames_T[k, 2, 2] * u[2]
@@ -227,7 +198,109 @@ def tree_state_kernel(
                     + m1[1] * Ed[1, j]
                     + m1[2] * Ed[2, j]
                 )
+    if with_velocity:
+        nv = Sdot.shape[0]
+        for i in range(nv):
+            acc = 0.0
+            for j in range(6):
+                acc += Sdot[i, j] * qd[j]
+            bias[i] = acc
+        for k in range(6):
+            legs[0, k] = Q[q_leg[k, 2]]
+            legs[1, k] = Qd[rows_leg[k, 2]]
+            legs[2, k] = bias[rows_leg[k, 2]]
     return True
+
+
+@_jit
+def tree_state_into(
+    q: np.ndarray,
+    qd: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    axis1: np.ndarray,
+    frames_T: np.ndarray,
+    q_leg: np.ndarray,
+    rows_leg: np.ndarray,
+    ff_q: int,
+    ff_v: int,
+    nq: int,
+    out: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
+    """:func:`tree_state_kernel` with velocity, into one buffer laid out as ``[Q, Qd, S, Sdot, bias, legs]``.
+
+    ``out`` has ``nq + 14 nv + 18`` entries (one allocation per state).
+    """
+    nv = (out.shape[0] - nq - 18) // 14
+    o1 = nq + nv
+    o2 = o1 + 6 * nv
+    o3 = o2 + 6 * nv
+    o4 = o3 + nv
+    return tree_state_kernel(
+        q,
+        qd,
+        True,
+        b,
+        a,
+        axis1,
+        frames_T,
+        q_leg,
+        rows_leg,
+        ff_q,
+        ff_v,
+        out[:nq],
+        out[nq:o1],
+        out[o1:o2].reshape((nv, 6)),
+        out[o2:o3].reshape((nv, 6)),
+        out[o3:o4],
+        out[o4:].reshape((3, 6)),
+    )
+
+
+@_jit
+def _mm6(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out = A B`` for 6 x 6 matrices (loops: cheaper than a BLAS call at this size)."""
+    for i in range(6):
+        for j in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += A[i, k] * B[k, j]
+            out[i, j] = acc
+
+
+@_jit
+def _mtm6(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out = A^T B`` for 6 x 6 matrices."""
+    for i in range(6):
+        for j in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += A[k, i] * B[k, j]
+            out[i, j] = acc
+
+
+@_jit
+def add_congruence(
+    A: np.ndarray, S: np.ndarray, T: np.ndarray, blocks: np.ndarray, sizes: np.ndarray, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """``out += S^T A T`` for a block-diagonal ``A`` (nv, nv); ``S``, ``T`` (nv, 6), ``out`` (6, 6).
+
+    Pinocchio's ``M`` and Coriolis ``C`` of a tree couple two joints only if one
+    supports the other, so for the platform (its free flyer and six legs, each a
+    branch of the base) they are block-diagonal by branch. ``blocks[b, :sizes[b]]``
+    lists the velocity indices of branch ``b``; one block of every index is the
+    dense product.
+    """
+    for b in range(blocks.shape[0]):
+        n = sizes[b]
+        for ir in range(n):
+            r = blocks[b, ir]
+            for j in range(6):
+                w = 0.0
+                for i_s in range(n):
+                    w += A[r, blocks[b, i_s]] * T[blocks[b, i_s], j]
+                for i in range(6):
+                    out[i, j] += S[r, i] * w
 
 
 @_jit
@@ -238,6 +311,8 @@ def reduce_dynamics(
     S: np.ndarray,
     Sdot: np.ndarray,
     rows_p: np.ndarray,
+    blocks: np.ndarray,
+    sizes: np.ndarray,
     cylinder: bool,
     mats: np.ndarray,
     vecs: np.ndarray,
@@ -247,15 +322,18 @@ def reduce_dynamics(
     Writes ``mats[0..3] = M_P, C_P, J, Jdot`` and ``vecs[0] = G_P`` with
     ``M_P = S^T M S``, ``C_P = S^T C S + S^T M Sdot``, ``G_P = S^T g``; with
     ``cylinder`` also ``mats[4..7] = M~, C~, J^-1, d(J^-1)/dt`` and ``vecs[1] = G~``.
+    ``blocks``, ``sizes``: the branch blocks of ``M`` and ``C`` (:func:`add_congruence`).
 
     Returns:
         The 1-norm condition number of ``J`` (``inf`` if singular), or 0 when
         ``cylinder`` is false.
 
     """
-    StM = S.T @ M
-    MP = StM @ S
-    CP = S.T @ (C @ S) + StM @ Sdot
+    MP = np.zeros((6, 6))
+    CP = np.zeros((6, 6))
+    add_congruence(M, S, S, blocks, sizes, MP)
+    add_congruence(C, S, S, blocks, sizes, CP)
+    add_congruence(M, S, Sdot, blocks, sizes, CP)
     GP = S.T @ g
     mats[0] = MP
     mats[1] = CP
@@ -267,29 +345,35 @@ def reduce_dynamics(
             mats[3, k, j] = Sdot[r, j]
     if not cylinder:
         return 0.0
-    J = mats[2].copy()
-    det = np.linalg.det(J)
-    if det == 0.0 or not np.isfinite(det):
+    Jinv = np.empty((6, 6))
+    cond = inverse_and_condition(mats[2], Jinv)
+    if not np.isfinite(cond):
         return np.inf
-    Jinv = np.linalg.inv(J)
-    n1 = 0.0
-    n2 = 0.0
-    for j in range(6):
-        s_a = 0.0
-        s_b = 0.0
-        for i in range(6):
-            s_a += abs(J[i, j])
-            s_b += abs(Jinv[i, j])
-        n1 = max(n1, s_a)
-        n2 = max(n2, s_b)
-    Jinv_dot = -(Jinv @ mats[3].copy() @ Jinv)
-    JinvT = Jinv.T.copy()
-    mats[4] = JinvT @ (MP @ Jinv)
-    mats[5] = JinvT @ (MP @ Jinv_dot + CP @ Jinv)
+    # d(J^-1)/dt = -J^-1 Jdot J^-1; M~ = J^-T M_P J^-1; C~ = J^-T (M_P d(J^-1)/dt + C_P J^-1); G~ = J^-T G_P
+    T1 = np.empty((6, 6))
+    T2 = np.empty((6, 6))
+    Jinv_dot = np.empty((6, 6))
+    _mm6(mats[3], Jinv, T1)
+    _mm6(Jinv, T1, Jinv_dot)
+    for i in range(6):
+        for j in range(6):
+            Jinv_dot[i, j] = -Jinv_dot[i, j]
+    _mm6(MP, Jinv, T1)
+    _mtm6(Jinv, T1, mats[4])
+    _mm6(MP, Jinv_dot, T1)
+    _mm6(CP, Jinv, T2)
+    for i in range(6):
+        for j in range(6):
+            T1[i, j] += T2[i, j]
+    _mtm6(Jinv, T1, mats[5])
     mats[6] = Jinv
     mats[7] = Jinv_dot
-    vecs[1] = JinvT @ GP
-    return n1 * n2
+    for i in range(6):
+        acc = 0.0
+        for r in range(6):
+            acc += Jinv[r, i] * GP[r]
+        vecs[1, i] = acc
+    return cond
 
 
 @_jit
@@ -298,6 +382,8 @@ def solve_forward_dynamics(
     h: np.ndarray,
     S: np.ndarray,
     rows_p: np.ndarray,
+    blocks: np.ndarray,
+    sizes: np.ndarray,
     f: np.ndarray,
     leg_mass: np.ndarray,
     wrench: np.ndarray,
@@ -309,7 +395,8 @@ def solve_forward_dynamics(
     (``m = 0``), or Eq. 18 with the actuators' own inertia ``M_A`` reflected
     through the legs (``m = M_A``; ``f`` must then already hold ``-M_A Jdot qd``).
     """
-    MP = S.T @ (M @ S)
+    MP = np.zeros((6, 6))
+    add_congruence(M, S, S, blocks, sizes, MP)
     rhs = -(S.T @ h)
     for j in range(6):
         rhs[j] += wrench[j]

@@ -22,8 +22,8 @@ from typing import Any, Protocol
 import numba
 import numpy as np
 
-from ..errors import StrokeLimitError
 from ..model.actuator import HydraulicActuator
+from ..model.kinematics import check_stroke
 from ..model.platform import StewartPlatform
 from ..model.state import ClosedChainState
 
@@ -75,7 +75,7 @@ class _PoseStatePlant:
     def _external_forces(self, t: float, lengths: np.ndarray, ld: np.ndarray) -> tuple[Any, np.ndarray | None]:
         """End-stop leg forces [N] (or the stroke check, without end stops) and the external wrench at ``t``."""
         if self.end_stops is None:
-            _check_stroke(lengths, self._stroke, 0.0)
+            check_stroke(lengths, self._stroke)
             extra: Any = 0.0
         else:
             extra = self.end_stops.force(lengths, ld, self._stroke)
@@ -83,8 +83,8 @@ class _PoseStatePlant:
 
     def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Leg lengths and velocities from the pose state."""
-        st = self.platform.state(x[:6], x[6:12])
-        return np.array(st.lengths), np.array(st.ld)
+        lengths, ld, _ = self.platform.state(x[:6], x[6:12]).leg_kinematics()
+        return lengths, ld
 
     def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(q, qd)``: the first twelve states."""
@@ -109,15 +109,6 @@ class EndStops:
         above = np.maximum(lengths - stroke[:, 1], 0.0)
         pen = below + above
         return np.where(pen != 0.0, -self.stiffness * pen - self.damping * ld, 0.0)
-
-
-def _check_stroke(lengths: np.ndarray, stroke: np.ndarray, margin: float) -> None:
-    if lengths.min() >= stroke[:, 0].max() - margin and lengths.max() <= stroke[:, 1].min() + margin:
-        return  # the common case, two reductions
-    for i in range(6):
-        lo, hi = stroke[i]
-        if not (lo - margin <= lengths[i] <= hi + margin):
-            raise StrokeLimitError(i + 1, float(lengths[i]), float(lo), float(hi))
 
 
 class LinearPlant(_PoseStatePlant):
@@ -164,9 +155,9 @@ class LinearPlant(_PoseStatePlant):
     def _acc(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
         act = self.actuator
-        ld = st.ld
-        extra, w = self._external_forces(t, st.lengths, ld)
-        f = act.force(u) - act.C_A * ld - act.friction(ld) - self._M_A * st.Jdot_qd + extra  # type: ignore[operator]
+        lengths, ld, bias = st.leg_kinematics()
+        extra, w = self._external_forces(t, lengths, ld)
+        f = act.force(u) - act.C_A * ld - act.friction(ld) - self._M_A * bias + extra  # type: ignore[operator]
         return st.accelerate(f, self._M_A, w), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -180,7 +171,8 @@ class LinearPlant(_PoseStatePlant):
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd = J qdd + Jdot qd``."""
         qdd, st = self._acc(t, x, u)
-        return np.array(st.lengths), np.array(st.ld), st.leg_acceleration(qdd)
+        lengths, ld, _ = st.leg_kinematics()
+        return lengths, ld, st.leg_acceleration(qdd)
 
 
 @dataclass(frozen=True)
@@ -407,12 +399,12 @@ class HydraulicPlant(_PoseStatePlant):
 
     def _parts(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
-        lengths, ld = st.lengths, st.ld
+        lengths, ld, bias = st.leg_kinematics()
         extra, w = self._external_forces(t, lengths, ld)
         cmd = self.applied_command(u) / self.hydraulics.u_max
         rates = np.empty((5, 6))
         _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, cmd, self._stroke, self._par, rates)
-        f = rates[4] - self.actuator.friction(ld) - self._M_A * st.Jdot_qd + extra
+        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias + extra
         return st.accelerate(f, self._M_A, w), rates, st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -427,7 +419,8 @@ class HydraulicPlant(_PoseStatePlant):
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd``."""
         qdd, _, st = self._parts(t, x, u)
-        return np.array(st.lengths), np.array(st.ld), st.leg_acceleration(qdd)
+        lengths, ld, _ = st.leg_kinematics()
+        return lengths, ld, st.leg_acceleration(qdd)
 
     def cylinder_force(self, x: np.ndarray) -> np.ndarray:
         """Hydraulic force ``A_A p_A - A_B p_B`` [N] of state ``x``, shape (6,)."""

@@ -24,7 +24,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from ..errors import InputError, SimulationError, StewartError
-from ..model.nominal import NominalModel
+from ..model.nominal import NominalModel, perturbation_from_input
 from .plants import Plant
 from .results import SimulationResult
 from .trajectory import LegReference, PoseReference
@@ -79,7 +79,8 @@ def leg_reference(platform: Any, reference: PoseReference, t: float) -> LegRefer
     """Leg-space reference of a pose reference at ``t``: IK, ``J qd``, ``J qdd + Jdot qd``."""
     q, qd, qdd = reference.pose(t)
     st = platform.state(q, qd)
-    return LegReference(np.array(st.lengths), np.array(st.ld), st.leg_acceleration(qdd), np.array(st.q))
+    lengths, ld, _ = st.leg_kinematics()
+    return LegReference(lengths, ld, st.leg_acceleration(qdd), np.array(q, dtype=float))
 
 
 def _rk4(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float, n: int) -> np.ndarray:
@@ -244,7 +245,7 @@ def simulate(
         a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
         if nominal is not None and rec.psi is not None:
             _, ld_k, ldd_k = plant.leg_motion(t, x, u)
-            rec.psi[i] = nominal.K_sv * a["u_applied"][i] - nominal.M_TL * ldd_k - nominal.C_TL * ld_k  # type: ignore[operator]
+            rec.psi[i] = perturbation_from_input(nominal, a["u_applied"][i], ld_k, ldd_k)
         if callable(report):
             for name, value in dict(report()).items():  # type: ignore[arg-type]
                 rec.internals.setdefault(name, []).append(np.array(value, dtype=float))

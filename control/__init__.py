@@ -10,7 +10,15 @@ if __name__ != "stewart_pin.control":  # pragma: no cover - guard against a wron
         "the top-level name 'control' belongs to python-control"
     )
 
-from .errors import ControlError, ControlInputError, ControllerStateError, GainError, UnknownControllerError
+from .errors import (
+    CallOrderError,
+    ControlError,
+    ControlInputError,
+    ControllerStateError,
+    GainError,
+    RegistryError,
+    UnknownControllerError,
+)
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork, bell
 from .gains import ObserverGains, SlidingGains, SPOGains
@@ -26,6 +34,8 @@ __all__ = [
     "ControllerStateError",
     "GainError",
     "UnknownControllerError",
+    "RegistryError",
+    "CallOrderError",
     "PerturbationEstimator",
     "FANConfig",
     "FuzzyAdaptiveNetwork",

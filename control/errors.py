@@ -7,11 +7,36 @@ run's partial result, in its own ``SimulationError``.
 
 from __future__ import annotations
 
-__all__ = ["ControlError", "GainError", "ControlInputError", "ControllerStateError", "UnknownControllerError"]
+from typing import Any
+
+__all__ = [
+    "ControlError",
+    "GainError",
+    "ControlInputError",
+    "ControllerStateError",
+    "UnknownControllerError",
+    "RegistryError",
+    "CallOrderError",
+]
 
 
 class ControlError(Exception):
-    """Root of every error raised by ``stewart_pin.control``."""
+    """Root of every error raised by ``stewart_pin.control``.
+
+    Every subclass pickles with its message and data attributes (process pools
+    and Dask send errors between processes), whatever its constructor takes.
+    """
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Rebuild from the message arguments and the attribute dict, not the constructor."""
+        return (_rebuild, (type(self), self.args, self.__dict__))
+
+
+def _rebuild(cls: type[BaseException], args: tuple[Any, ...], state: dict[str, Any]) -> BaseException:
+    err = cls.__new__(cls)
+    BaseException.__init__(err, *args)
+    err.__dict__.update(state)
+    return err
 
 
 class GainError(ControlError, ValueError):
@@ -50,3 +75,11 @@ class ControllerStateError(ControlError, FloatingPointError):
 
 class UnknownControllerError(ControlError, KeyError):
     """No controller is registered under that name."""
+
+
+class RegistryError(ControlError, ValueError):
+    """A controller cannot be registered under that name (empty, or taken without ``replace=True``)."""
+
+
+class CallOrderError(ControlError, RuntimeError):
+    """A method was called outside the part of a control step where its value is defined."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ControlInputError
+from .errors import CallOrderError, ControlInputError
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
 from .gains import ObserverGains
 from .model import StateForm
@@ -85,7 +85,7 @@ class PerturbationEstimator:
     def x1_rate(self) -> np.ndarray:
         """The observer's ``x1^'`` at the last :meth:`estimate` [m/s]."""
         if self._innovation is None:
-            raise RuntimeError("x1_rate is defined between estimate() and advance()")
+            raise CallOrderError("x1_rate is defined between estimate() and advance()")
         return self._innovation[2]
 
     @property

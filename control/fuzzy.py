@@ -36,7 +36,7 @@ def bell(z: np.ndarray, centre: float | np.ndarray, a: float, b: float) -> np.nd
     The print's form gives 0.10 halfway between centres; this one gives 0.5
     (``docs/physics.md``, "Controller equations as corrected", erratum 7).
     """
-    return 1.0 / (1.0 + np.abs((z - centre) / a) ** (2.0 * b))
+    return 1.0 / (1.0 + np.abs(z * (1.0 / a) - centre * (1.0 / a)) ** (2.0 * b))
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from .errors import UnknownControllerError
+from .errors import RegistryError, UnknownControllerError
 from .pid import LegPID
 from .smc import ConventionalSMC, SMCWithFAN, SMCWithSPO
 
@@ -32,9 +32,9 @@ class ControllerRegistry:
     def register(self, name: str, factory: Factory, description: str = "", *, replace: bool = False) -> None:
         """Add a factory under ``name`` (``replace=True`` to overwrite an existing one)."""
         if not name or not isinstance(name, str):
-            raise ValueError(f"controller name must be a non-empty string, got {name!r}")
+            raise RegistryError(f"controller name must be a non-empty string, got {name!r}")
         if name in self._factories and not replace:
-            raise ValueError(f"a controller named {name!r} is already registered (pass replace=True)")
+            raise RegistryError(f"a controller named {name!r} is already registered (pass replace=True)")
         self._factories[name] = factory
         self._docs[name] = description
 

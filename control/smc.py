@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from .errors import ControllerStateError
+from .errors import ControllerStateError, GainError
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig
 from .gains import ObserverGains, SlidingGains, SPOGains, check_dt
@@ -131,7 +131,7 @@ class SMCWithFAN:
         self.obs_gains = observer if observer is not None else ObserverGains.paper()
         self.sliding = sliding if sliding is not None else SlidingGains.tuned()
         if law not in ("17m", "17c"):
-            raise ValueError(f"SMCWithFAN.law = {law!r}: must be '17m' or '17c'")
+            raise GainError("SMCWithFAN.law", law, "'17m' or '17c'")
         self.law = law
         self.u_max = float(u_max)
         self.estimator = PerturbationEstimator(self.obs_gains, fan or FANConfig.paper(), self.form, self.dt)

@@ -13,6 +13,7 @@ __version__ = "0.1.0"
 
 _LAZY = {
     "StewartPlatform": "stewart_pin.model.platform",
+    "ClosedChainState": "stewart_pin.model.state",
     "reference_urdf_path": "stewart_pin.model.platform",
     "StewartGeometry": "stewart_pin.model.geometry",
     "StewartKinematics": "stewart_pin.model.kinematics",
@@ -26,6 +27,7 @@ _LAZY = {
     "PerturbationDecomposition": "stewart_pin.model.nominal",
     "StewartError": "stewart_pin.errors",
     "InputError": "stewart_pin.errors",
+    "ParameterError": "stewart_pin.errors",
     "WorkspaceError": "stewart_pin.errors",
     "StrokeLimitError": "stewart_pin.errors",
     "JointLimitError": "stewart_pin.errors",
@@ -55,6 +57,7 @@ if TYPE_CHECKING:  # pragma: no cover
         ForwardKinematicsError,
         InputError,
         JointLimitError,
+        ParameterError,
         SimulationError,
         SingularityError,
         StewartError,
@@ -69,6 +72,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .model.kinematics import StewartKinematics
     from .model.nominal import NominalModel, PerturbationDecomposition
     from .model.platform import StewartPlatform, reference_urdf_path
+    from .model.state import ClosedChainState
     from .model.urdf_writer import generate_urdf, write_urdf
     from .simulation.identification import identify_nominal
     from .simulation.plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant

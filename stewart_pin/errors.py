@@ -15,7 +15,41 @@ import numpy as np
 
 
 class StewartError(Exception):
-    """Root of every error raised by stewart-pin."""
+    """Root of every error raised by stewart-pin.
+
+    Every subclass pickles with its message and its data attributes (process
+    pools and Dask send errors between processes), whatever its constructor takes.
+    """
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Rebuild from the message arguments and the attribute dict, not the constructor."""
+        return (_rebuild_error, (type(self), self.args, self.__dict__))
+
+
+def _rebuild_error(cls: type[BaseException], args: tuple[Any, ...], state: dict[str, Any]) -> BaseException:
+    err = cls.__new__(cls)
+    BaseException.__init__(err, *args)
+    err.__dict__.update(state)
+    return err
+
+
+class ParameterError(StewartError, ValueError):
+    """A parameter of a frozen dataclass (geometry, actuator, hydraulics, sensor, motion) is out of range.
+
+    Attributes:
+        owner: The class whose field it is.
+        field: The field's name.
+        value: The value given.
+        allowed: The allowed values, in words (with the unit).
+
+    """
+
+    def __init__(self, owner: str, field: str, value: Any, allowed: str) -> None:
+        self.owner = owner
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{owner}.{field} = {value!r}: {allowed}")
 
 
 class InputError(StewartError, ValueError):

@@ -21,28 +21,15 @@ cross are URDF bodies and are already inside ``M~`` through Pinocchio, so
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import as_finite_array
+from ..params import check_number, check_per_leg
 from .dynamics import CylinderSpaceDynamics
 
 __all__ = ["HydraulicActuator", "TotalDynamics"]
-
-
-def _per_leg(value: float | np.ndarray | tuple[float, ...], name: str, minimum: float, strict: bool) -> np.ndarray:
-    try:
-        arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"HydraulicActuator.{name} = {value!r}: must be a number or six numbers") from exc
-    bad = ~np.isfinite(arr) | ((arr <= minimum) if strict else (arr < minimum))
-    if np.any(bad):
-        rel = ">" if strict else ">="
-        raise ValueError(f"HydraulicActuator.{name} = {value!r}: every leg's value must be finite and {rel} {minimum}")
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,7 +61,7 @@ class HydraulicActuator:
     u_max: float = 10.0
 
     def __post_init__(self) -> None:
-        """Broadcast to six legs and validate (``ValueError`` naming the field)."""
+        """Broadcast to six legs and validate (:class:`~stewart_pin.errors.ParameterError` naming the field)."""
         for name, minimum, strict in (
             ("M_A", 0.0, False),
             ("C_A", 0.0, False),
@@ -82,11 +69,9 @@ class HydraulicActuator:
             ("viscous_friction", 0.0, False),
             ("coulomb_friction", 0.0, False),
         ):
-            object.__setattr__(self, name, _per_leg(getattr(self, name), name, minimum, strict))
+            object.__setattr__(self, name, check_per_leg(self, name, getattr(self, name), minimum, strict=strict))
         for name in ("coulomb_velocity", "u_max"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"HydraulicActuator.{name} = {value!r}: must be a finite number > 0")
+            check_number(self, name, getattr(self, name), 0.0, low_open=True)
 
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """Valve command after saturation at ``+-u_max`` [V], shape (6,)."""

@@ -166,7 +166,6 @@ class ClosedChainDynamics:
         self._nq, self._nv = int(model.nq), int(nv)
         self._local = threading.local()
         self.home = _frozen(self._find_home())
-        self._blocks, self._block_sizes = self._branch_blocks()
 
     def __getstate__(self) -> dict[str, Any]:
         """Everything but the per-thread workspaces."""
@@ -185,37 +184,6 @@ class ClosedChainDynamics:
         if data is None:
             data = self._local.data = self.model.createData()
         return data
-
-    def _branch_blocks(self) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity indices of each branch of the tree (the blocks of ``M`` and ``C``), padded with -1.
-
-        A branch is a joint whose parent is the root, with every joint it
-        supports. Checked on ``M`` and ``C`` at a generic state: any coupling
-        outside the blocks (a tree of another shape) falls back to one dense block.
-        """
-        model = self.model
-        root_of = {}
-        for j in range(1, model.njoints):
-            r = j
-            while model.parents[r] != 0:
-                r = model.parents[r]
-            root_of.setdefault(r, []).extend(range(model.joints[j].idx_v, model.joints[j].idx_v + model.joints[j].nv))
-        groups = [sorted(v) for v in root_of.values()]
-        rng = np.random.default_rng(1)
-        st = self.state(self.home + rng.uniform(-0.01, 0.01, 6), rng.normal(size=6))
-        data = self._data()
-        M = pin.crba(model, data, st._Q).copy()
-        C = pin.computeCoriolisMatrix(model, data, st._Q, st._Qd).copy()
-        mask = np.zeros((self._nv, self._nv), dtype=bool)
-        for g in groups:
-            mask[np.ix_(g, g)] = True
-        if np.any(M[~mask] != 0.0) or np.any(C[~mask] != 0.0):
-            groups = [list(range(self._nv))]
-        width = max(len(g) for g in groups)
-        blocks = np.full((len(groups), width), -1, dtype=np.int64)
-        for b, g in enumerate(groups):
-            blocks[b, : len(g)] = g
-        return blocks, np.array([len(g) for g in groups], dtype=np.int64)
 
     def _find_home(self) -> np.ndarray:
         """Home pose: the height at which every leg points along its joint frame's z axis."""
@@ -318,9 +286,7 @@ class ClosedChainDynamics:
         g = pin.computeGeneralizedGravity(model, data, Q)
         mats = np.empty((8, 6, 6))
         vecs = np.empty((2, 6))
-        cond = reduce_dynamics(
-            M, C, g, st._S, st._Sdot, self._rows, self._blocks, self._block_sizes, cylinder, mats, vecs
-        )
+        cond = reduce_dynamics(M, C, g, st._S, st._Sdot, self._rows, cylinder, mats, vecs)
         return mats, vecs, cond
 
     def task_terms(self, st: ClosedChainState) -> TaskSpaceDynamics:
@@ -352,8 +318,6 @@ class ClosedChainDynamics:
             h,
             st._S,
             self._rows,
-            self._blocks,
-            self._block_sizes,
             f,
             _ZERO6 if leg_mass is None else leg_mass,
             _ZERO6 if wrench is None else wrench,

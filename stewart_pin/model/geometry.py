@@ -15,14 +15,10 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..errors import ParameterError
+from ..params import check_number
+
 __all__ = ["StewartGeometry"]
-
-
-def _check_positive(obj: object, *names: str) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{type(obj).__name__}.{name} = {value!r}: must be a finite number > 0")
 
 
 @dataclass(frozen=True)
@@ -92,37 +88,40 @@ class StewartGeometry:
     base_plate_radius: float = 1.15
 
     def __post_init__(self) -> None:
-        """Validate every field; raise ``ValueError`` naming field, value and range."""
-        positive = [f.name for f in fields(self) if f.name not in ("payload_mass", "payload_size", "payload_height")]
-        _check_positive(self, *positive)
-        if not (math.isfinite(self.payload_mass) and self.payload_mass >= 0):
-            raise ValueError(f"StewartGeometry.payload_mass = {self.payload_mass!r}: must be finite and >= 0")
-        if not math.isfinite(self.payload_height):
-            raise ValueError(f"StewartGeometry.payload_height = {self.payload_height!r}: must be finite")
-        if len(self.payload_size) != 3 or not all(math.isfinite(s) and s > 0 for s in self.payload_size):
-            raise ValueError(f"StewartGeometry.payload_size = {self.payload_size!r}: must be three numbers > 0")
+        """Validate every field; raise :class:`~stewart_pin.errors.ParameterError` naming field, value and range."""
+        for f in fields(self):
+            if f.name not in ("payload_mass", "payload_size", "payload_height"):
+                check_number(self, f.name, getattr(self, f.name), 0.0, low_open=True)
+        check_number(self, "payload_mass", self.payload_mass, 0.0, unit="kg")
+        check_number(self, "payload_height", self.payload_height, unit="m")
+        size = self.payload_size
+        if not (isinstance(size, (tuple, list)) and len(size) == 3):
+            raise ParameterError(self, "payload_size", size, "must be three numbers > 0 [m]")
+        for s in size:
+            check_number(self, "payload_size", s, 0.0, low_open=True, unit="m")
         for name in ("base_pair_angle", "platform_pair_angle"):
-            value = getattr(self, name)
-            if not value < math.radians(120.0):
-                raise ValueError(f"StewartGeometry.{name} = {value!r}: must lie in (0, 2 pi / 3) rad")
-        for name in ("ujoint_limit", "spherical_limit"):
-            value = getattr(self, name)
-            if not value < math.pi / 2:
-                raise ValueError(f"StewartGeometry.{name} = {value!r}: must lie in (0, pi / 2) rad")
-        if not self.stroke_min < self.stroke_max:
-            raise ValueError(
-                f"StewartGeometry.stroke_min = {self.stroke_min!r} must be < stroke_max = {self.stroke_max!r}"
+            check_number(
+                self, name, getattr(self, name), 0.0, math.radians(120.0), low_open=True, high_open=True, unit="rad"
             )
+        for name in ("ujoint_limit", "spherical_limit"):
+            check_number(self, name, getattr(self, name), 0.0, math.pi / 2, low_open=True, high_open=True, unit="rad")
+        if not self.stroke_min < self.stroke_max:
+            raise ParameterError(self, "stroke_min", self.stroke_min, f"must be < stroke_max = {self.stroke_max!r} [m]")
         home = float(self.home_leg_length)
         if not self.stroke_min < home < self.stroke_max:
-            raise ValueError(
-                f"StewartGeometry: home leg length {home:.4f} m lies outside the stroke "
-                f"[{self.stroke_min}, {self.stroke_max}] m; change home_height or the stroke"
+            raise ParameterError(
+                self,
+                "home_height",
+                self.home_height,
+                f"gives a home leg length of {home:.4f} m, outside the stroke [{self.stroke_min}, {self.stroke_max}] m;"
+                " change home_height or the stroke",
             )
         if self.rod_length >= self.stroke_min:
-            raise ValueError(
-                f"StewartGeometry.rod_length = {self.rod_length!r}: must be shorter than stroke_min "
-                f"= {self.stroke_min!r} (the rod would pass through the universal joint)"
+            raise ParameterError(
+                self,
+                "rod_length",
+                self.rod_length,
+                f"must be shorter than stroke_min = {self.stroke_min!r} m (the rod would pass through the universal joint)",
             )
 
     # ----------------------------------------------------------------- joints

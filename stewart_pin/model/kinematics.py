@@ -30,6 +30,7 @@ from ..errors import (
     ForwardKinematicsError,
     InputError,
     JointLimitError,
+    ParameterError,
     SingularityError,
     StrokeLimitError,
     as_finite_array,
@@ -238,9 +239,9 @@ class StewartKinematics:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         if not np.all(self.stroke[:, 0] < self.stroke[:, 1]):
-            raise ValueError(f"StewartKinematics.stroke = {self.stroke}: each min must be < max")
+            raise ParameterError(self, "stroke", self.stroke.tolist(), "each leg's min must be < its max [m]")
         if not self.condition_limit > 1:
-            raise ValueError(f"StewartKinematics.condition_limit = {self.condition_limit}: must be > 1")
+            raise ParameterError(self, "condition_limit", self.condition_limit, "must be > 1")
         ft = np.ascontiguousarray(np.swapaxes(self.ujoint_frames, 1, 2))
         ft.setflags(write=False)
         object.__setattr__(self, "_frames_T", ft)

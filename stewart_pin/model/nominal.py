@@ -25,20 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import as_finite_array
+from ..params import check_per_leg
 from .actuator import HydraulicActuator, TotalDynamics
 
 __all__ = ["NominalModel", "PerturbationDecomposition", "decompose_perturbation", "perturbation_from_input"]
-
-
-def _positive6(value: np.ndarray | float, name: str) -> np.ndarray:
-    try:
-        arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"NominalModel.{name} = {value!r}: must be a number or six numbers") from exc
-    if not np.all(np.isfinite(arr) & (arr > 0)):
-        raise ValueError(f"NominalModel.{name} = {value!r}: every leg's value must be finite and > 0")
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,7 +51,7 @@ class NominalModel:
     def __post_init__(self) -> None:
         """Broadcast to six legs and require positive values."""
         for name in ("M_TL", "C_TL", "K_sv"):
-            object.__setattr__(self, name, _positive6(getattr(self, name), name))
+            object.__setattr__(self, name, check_per_leg(self, name, getattr(self, name), 0.0, strict=True))
 
     @classmethod
     def analytic(cls, total_at_home: TotalDynamics, actuator: HydraulicActuator) -> NominalModel:

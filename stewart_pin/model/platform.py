@@ -8,7 +8,6 @@ Pinocchio model of the open tree, the closed-form kinematics
 
 from __future__ import annotations
 
-import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -17,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import URDFError
+from ..params import check_number
 from .dynamics import ClosedChainDynamics, CylinderSpaceDynamics, TaskSpaceDynamics, TreeState
 from .geometry import StewartGeometry
 from .kinematics import StewartKinematics
@@ -62,8 +62,7 @@ class StewartPlatform:
         gravity: float = STANDARD_GRAVITY,
     ) -> None:
         """Build from a checked description (use :meth:`from_urdf` instead)."""
-        if not (math.isfinite(gravity) and gravity >= 0):
-            raise ValueError(f"gravity = {gravity!r}: must be finite and >= 0 [m/s^2]")
+        gravity = check_number("StewartPlatform", "gravity", gravity, 0.0, unit="m/s^2")
         self.urdf_path = urdf_path
         self.description = description
         self.gravity = float(gravity)

@@ -38,7 +38,7 @@ import numpy as np
 from .kinematics import inverse_and_condition, leg_vector
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
-__all__ = ["add_congruence", "tree_state_kernel", "tree_state_into", "reduce_dynamics", "solve_forward_dynamics"]
+__all__ = ["tree_state_kernel", "tree_state_into", "reduce_dynamics", "solve_forward_dynamics"]
 
 _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
@@ -63,8 +63,9 @@ def tree_state_kernel(
     bias: np.ndarray,
     legs: np.ndarray,
 ) -> bool:  # pragma: no cover - compiled
-    """Fill ``Q`` (nq,), ``S`` (nv, 6) and, if ``with_velocity``, ``Qd`` (nv,), ``Sdot`` (nv, 6),
-    ``bias = Sdot qd`` (nv,) and ``legs`` (3, 6) = leg lengths, ``J qd`` and ``Jdot qd``.
+    """Fill ``Q`` (nq,) and ``S`` (nv, 6); with velocity also ``Qd``, ``Sdot``, ``Sdot qd`` and ``legs``.
+
+    ``legs`` (3, 6) holds the leg lengths, ``J qd`` and ``Jdot qd``.
 
     Returns:
         ``False`` (and fills nothing) if ``q`` or ``qd`` holds a NaN or inf.
@@ -280,30 +281,6 @@ def _mtm6(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:  # pragma: no 
 
 
 @_jit
-def add_congruence(
-    A: np.ndarray, S: np.ndarray, T: np.ndarray, blocks: np.ndarray, sizes: np.ndarray, out: np.ndarray
-) -> None:  # pragma: no cover - compiled
-    """``out += S^T A T`` for a block-diagonal ``A`` (nv, nv); ``S``, ``T`` (nv, 6), ``out`` (6, 6).
-
-    Pinocchio's ``M`` and Coriolis ``C`` of a tree couple two joints only if one
-    supports the other, so for the platform (its free flyer and six legs, each a
-    branch of the base) they are block-diagonal by branch. ``blocks[b, :sizes[b]]``
-    lists the velocity indices of branch ``b``; one block of every index is the
-    dense product.
-    """
-    for b in range(blocks.shape[0]):
-        n = sizes[b]
-        for ir in range(n):
-            r = blocks[b, ir]
-            for j in range(6):
-                w = 0.0
-                for i_s in range(n):
-                    w += A[r, blocks[b, i_s]] * T[blocks[b, i_s], j]
-                for i in range(6):
-                    out[i, j] += S[r, i] * w
-
-
-@_jit
 def reduce_dynamics(
     M: np.ndarray,
     C: np.ndarray,
@@ -311,8 +288,6 @@ def reduce_dynamics(
     S: np.ndarray,
     Sdot: np.ndarray,
     rows_p: np.ndarray,
-    blocks: np.ndarray,
-    sizes: np.ndarray,
     cylinder: bool,
     mats: np.ndarray,
     vecs: np.ndarray,
@@ -322,18 +297,15 @@ def reduce_dynamics(
     Writes ``mats[0..3] = M_P, C_P, J, Jdot`` and ``vecs[0] = G_P`` with
     ``M_P = S^T M S``, ``C_P = S^T C S + S^T M Sdot``, ``G_P = S^T g``; with
     ``cylinder`` also ``mats[4..7] = M~, C~, J^-1, d(J^-1)/dt`` and ``vecs[1] = G~``.
-    ``blocks``, ``sizes``: the branch blocks of ``M`` and ``C`` (:func:`add_congruence`).
 
     Returns:
         The 1-norm condition number of ``J`` (``inf`` if singular), or 0 when
         ``cylinder`` is false.
 
     """
-    MP = np.zeros((6, 6))
-    CP = np.zeros((6, 6))
-    add_congruence(M, S, S, blocks, sizes, MP)
-    add_congruence(C, S, S, blocks, sizes, CP)
-    add_congruence(M, S, Sdot, blocks, sizes, CP)
+    StM = S.T @ M
+    MP = StM @ S
+    CP = S.T @ (C @ S) + StM @ Sdot
     GP = S.T @ g
     mats[0] = MP
     mats[1] = CP
@@ -382,8 +354,6 @@ def solve_forward_dynamics(
     h: np.ndarray,
     S: np.ndarray,
     rows_p: np.ndarray,
-    blocks: np.ndarray,
-    sizes: np.ndarray,
     f: np.ndarray,
     leg_mass: np.ndarray,
     wrench: np.ndarray,
@@ -395,8 +365,7 @@ def solve_forward_dynamics(
     (``m = 0``), or Eq. 18 with the actuators' own inertia ``M_A`` reflected
     through the legs (``m = M_A``; ``f`` must then already hold ``-M_A Jdot qd``).
     """
-    MP = np.zeros((6, 6))
-    add_congruence(M, S, S, blocks, sizes, MP)
+    MP = S.T @ (M @ S)
     rhs = -(S.T @ h)
     for j in range(6):
         rhs[j] += wrench[j]

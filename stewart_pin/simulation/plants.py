@@ -22,10 +22,12 @@ from typing import Any, Protocol
 import numba
 import numpy as np
 
+from ..errors import ParameterError
 from ..model.actuator import HydraulicActuator
 from ..model.kinematics import check_stroke
 from ..model.platform import StewartPlatform
 from ..model.state import ClosedChainState
+from ..params import check_number, check_per_leg
 
 __all__ = ["Plant", "LinearPlant", "HydraulicParameters", "HydraulicPlant", "EndStops"]
 
@@ -217,7 +219,7 @@ class HydraulicParameters:
     u_max: float = 10.0
 
     def __post_init__(self) -> None:
-        """Validate every field (``ValueError`` with field, value and range)."""
+        """Validate every field (:class:`~stewart_pin.errors.ParameterError` with field, value and range)."""
         ranges = {
             "supply_pressure": (50e5, 350e5),
             "return_pressure": (0.0, 10e5),
@@ -234,13 +236,18 @@ class HydraulicParameters:
             "u_max": (1e-3, 1e3),
         }
         for name, (lo, hi) in ranges.items():
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"HydraulicParameters.{name} = {v!r}: must lie in [{lo:g}, {hi:g}]")
+            check_number(self, name, getattr(self, name), lo, hi)
         if self.rod_diameter >= self.bore_diameter:
-            raise ValueError(f"HydraulicParameters.rod_diameter = {self.rod_diameter!r}: must be < bore_diameter")
+            raise ParameterError(
+                self, "rod_diameter", self.rod_diameter, f"must be < bore_diameter = {self.bore_diameter!r} [m]"
+            )
         if self.return_pressure >= self.supply_pressure:
-            raise ValueError("HydraulicParameters.return_pressure must be < supply_pressure")
+            raise ParameterError(
+                self,
+                "return_pressure",
+                self.return_pressure,
+                f"must be < supply_pressure = {self.supply_pressure!r} [Pa]",
+            )
 
     @property
     def area_cap(self) -> float:
@@ -459,11 +466,9 @@ class DecoupledLegPlant:
     ) -> None:
         """Store the parameters (broadcast to six legs)."""
         self.platform = platform
-        self.M = np.broadcast_to(np.asarray(M, dtype=float), (6,)).copy()
-        self.C = np.broadcast_to(np.asarray(C, dtype=float), (6,)).copy()
-        self.K_sv = np.broadcast_to(np.asarray(K_sv, dtype=float), (6,)).copy()
-        if not (np.all(self.M > 0) and np.all(self.C >= 0) and np.all(self.K_sv > 0)):
-            raise ValueError("DecoupledLegPlant: M and K_sv must be > 0 and C >= 0")
+        self.M = check_per_leg(self, "M", M, 0.0, strict=True, unit="kg")
+        self.C = check_per_leg(self, "C", C, 0.0, strict=False, unit="N s/m")
+        self.K_sv = check_per_leg(self, "K_sv", K_sv, 0.0, strict=True, unit="N/V")
         self.u_max = float(u_max)
         self.perturbation = perturbation
         self._q_guess: np.ndarray | None = None

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..errors import InputError, SimulationError, StewartError
 from ..model.nominal import NominalModel, perturbation_from_input
+from ..params import check_number
 from .plants import Plant
 from .results import SimulationResult
 from .trajectory import LegReference, PoseReference
@@ -63,9 +64,7 @@ class Sensor:
     def __post_init__(self) -> None:
         """Validate."""
         for name in ("noise", "resolution"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"Sensor.{name} = {v!r}: must be finite and >= 0 [m]")
+            check_number(self, name, getattr(self, name), 0.0, unit="m")
 
     def measure(self, lengths: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Measured lengths [m], shape (6,)."""

@@ -13,7 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import as_finite_array
+from ..errors import InputError, ParameterError, as_finite_array
+from ..params import check_number
 
 __all__ = ["PoseReference", "Sine", "SumOfSines", "LegReference", "AXES"]
 
@@ -45,12 +46,9 @@ class Sine:
 
     def __post_init__(self) -> None:
         """Validate the fields."""
-        for name in ("amplitude", "frequency", "phase"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-                raise ValueError(f"Sine.{name} = {v!r}: must be a finite number")
-        if self.frequency <= 0:
-            raise ValueError(f"Sine.frequency = {self.frequency!r}: must be > 0 [Hz]")
+        check_number(self, "amplitude", self.amplitude)
+        check_number(self, "phase", self.phase, unit="rad")
+        check_number(self, "frequency", self.frequency, 0.0, low_open=True, unit="Hz")
 
 
 def _ramp(t: float, T: float) -> tuple[float, float, float]:
@@ -90,12 +88,11 @@ class SumOfSines:
         object.__setattr__(self, "centre", tuple(float(x) for x in c))
         for axis, comps in self.components.items():
             if axis not in AXES:
-                raise ValueError(f"SumOfSines.components: unknown axis {axis!r}; expected one of {AXES}")
+                raise ParameterError(self, "components", axis, f"unknown axis; expected one of {AXES}")
             for s in comps:
                 if not isinstance(s, Sine):
-                    raise ValueError(f"SumOfSines.components[{axis!r}]: expected Sine, got {type(s).__name__}")
-        if not (math.isfinite(self.ramp_time) and self.ramp_time >= 0):
-            raise ValueError(f"SumOfSines.ramp_time = {self.ramp_time!r}: must be finite and >= 0 [s]")
+                    raise ParameterError(self, f"components[{axis!r}]", s, "must be a Sine")
+        check_number(self, "ramp_time", self.ramp_time, 0.0, unit="s")
         amp = np.zeros(0)
         rows = [(AXES.index(a), s) for a, comps in self.components.items() for s in comps]
         amp = np.array([s.amplitude for _, s in rows])
@@ -161,7 +158,7 @@ class SampledReference:
         t = as_finite_array(t, "t", (-1,))
         q = as_finite_array(q, "q", (t.shape[0], 6))
         if t.shape[0] < 4 or np.any(np.diff(t) <= 0):
-            raise ValueError("SampledReference: t must hold at least 4 increasing times")
+            raise InputError("t", "must hold at least 4 increasing times [s]")
         self.t0, self.t1 = float(t[0]), float(t[-1])
         self._s = CubicSpline(t, q, axis=0)
         self._d1 = self._s.derivative(1)

@@ -1,0 +1,120 @@
+"""The closed-chain state object: immutability, order independence, thread safety, pickling."""
+
+from __future__ import annotations
+
+import pickle
+import threading
+
+import numpy as np
+import pytest
+
+import stewart_pin as sp
+
+
+def _everything(platform: sp.StewartPlatform, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> dict[str, np.ndarray]:
+    """Every public dynamic quantity at one state, as arrays (the calls under test)."""
+    cyl = platform.cylinder_space_dynamics(q, qd)
+    task = platform.task_space_dynamics(q, qd)
+    st = platform.state(q, qd)
+    qdd = st.accelerate(f)
+    return {
+        "M~": cyl.M,
+        "C~": cyl.C,
+        "G~": cyl.G,
+        "M_P": task.M,
+        "C_P": task.C,
+        "qdd": qdd,
+        "fd": platform.forward_dynamics(q, qd, f),
+        "id": platform.inverse_dynamics(q, qd, qdd),
+        "ldd": st.leg_acceleration(qdd),
+        "legs": np.concatenate(platform.leg_rates(q, qd)),
+        "T": np.array([platform.kinetic_energy(q, qd)]),
+    }
+
+
+def test_state_is_an_immutable_value(platform):
+    q = platform.home_pose + [0.01, 0, 0.02, 0, 0.03, 0]
+    qd = np.full(6, 0.1)
+    st = platform.state(q, qd)
+    q[:] = 0.0  # the caller's array is not the state's
+    qd[:] = 0.0
+    assert st.q[2] > 1.0 and st.qd[0] == 0.1
+    with pytest.raises(AttributeError):
+        st.q = np.zeros(6)
+    for name in ("q", "qd", "Q", "Qd", "S", "Sdot", "tree_bias", "lengths", "ld", "Jdot_qd"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(st, name)[0] = 1.0
+    lengths, ld, bias = st.leg_kinematics()  # fresh copies a plant may modify
+    lengths[:] = -1.0
+    assert np.all(st.lengths > 1.0)
+
+
+def test_state_agrees_with_the_closed_form_kinematics(platform, workspace_states):
+    # two independent routes: the velocity-map kernel vs the batched numpy closed form
+    for q, qd in list(zip(*workspace_states))[:20]:
+        st = platform.state(q, qd)
+        np.testing.assert_allclose(st.lengths, platform.leg_lengths(q), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(st.J, platform.leg_jacobian(q), rtol=0, atol=1e-13)
+        np.testing.assert_allclose(st.ld, platform.leg_jacobian(q) @ qd, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(st.Jdot_qd, platform.leg_jacobian_dot(q, qd) @ qd, rtol=0, atol=1e-12)
+
+
+def test_no_result_depends_on_the_order_of_calls(platform, workspace_states):
+    rng = np.random.default_rng(7)
+    states = list(zip(*workspace_states))[:6]
+    forces = [rng.normal(scale=2000.0, size=6) for _ in states]
+    reference = [_everything(platform, q, qd, f) for (q, qd), f in zip(states, forces)]
+    for _ in range(3):
+        order = rng.permutation(len(states))
+        for i in order:
+            (q, qd), f = states[i], forces[i]
+            # interleave an unrelated state's calls between the calls under test
+            other = states[(i + 1) % len(states)]
+            st_other = platform.state(*other)
+            st_other.cylinder_space()
+            got = _everything(platform, q, qd, f)
+            st_other.accelerate(forces[i])
+            for key, value in reference[i].items():
+                np.testing.assert_array_equal(got[key], value, err_msg=key)  # bit for bit
+
+
+def test_one_platform_serves_several_threads_with_the_single_threaded_results(platform, workspace_states):
+    states = list(zip(*workspace_states))[:40]
+    f = np.full(6, 1500.0)
+    serial = [_everything(platform, q, qd, f) for q, qd in states]
+    results: dict[tuple[int, int], dict[str, np.ndarray]] = {}
+    barrier = threading.Barrier(4)
+
+    def work(tid: int) -> None:
+        barrier.wait()  # all threads start together, each on its own sequence of states
+        for rep in range(5):
+            for k in range(tid, len(states), 2) if tid % 2 else range(len(states) - 1, -1, -1):
+                results[(tid, rep * 100 + k)] = (k, _everything(platform, *states[k], f))
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(results) > 300
+    for _, (k, got) in results.items():
+        for key, value in serial[k].items():
+            np.testing.assert_array_equal(got[key], value, err_msg=key)
+
+
+def test_platform_and_state_pickle(platform):
+    q, qd = platform.home_pose + 0.01, np.full(6, 0.05)
+    st = platform.state(q, qd)
+    p2 = pickle.loads(pickle.dumps(platform))
+    np.testing.assert_array_equal(p2.cylinder_space_dynamics(q, qd).M, st.cylinder_space().M)
+    st2 = pickle.loads(pickle.dumps(st))
+    np.testing.assert_array_equal(st2.S, st.S)
+
+
+def test_model_api_matches_the_pinocchio_terms_it_reduces(platform):
+    # M_P = S^T M S from the state's own S, against Pinocchio's crba at the state's Q
+    import pinocchio as pin
+
+    st = platform.state(platform.home_pose + [0.02, -0.01, 0.03, 0.02, -0.03, 0.05], np.full(6, 0.2))
+    M = pin.crba(platform.model, platform.model.createData(), np.array(st.Q))
+    np.testing.assert_allclose(st.task_space().M, st.S.T @ M @ st.S, rtol=1e-14, atol=1e-12)

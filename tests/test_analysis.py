@@ -248,7 +248,8 @@ def test_a_controller_that_fails_is_recorded_and_the_comparison_goes_on(tmp_path
         BUILTIN["paper"], ["smc-fan", "pid"], options={"smc-fan": {"sliding": SlidingGains.paper()}}, out=tmp_path
     )
     fan, pid = c.metrics["smc-fan"], c.metrics["pid"]
-    # with the paper's boundary layer at 10 ms the loop chatters until a leg leaves its stroke (measured 6.2 s)
+    # with the paper's boundary layer at 10 ms the loop chatters until a leg leaves its stroke (measured 6.07 s;
+    # the moment moves with round-off in a chattering loop, hence the wide window)
     assert fan["status"] == "failed" and 0 < fan["failed_at_s"] < 10 and "stroke" in fan["failure"]
     assert pid["status"] == "completed"
     assert len(c.results["smc-fan"]) > 100  # the partial run is kept

@@ -67,6 +67,12 @@ class _PayloadStepPlant:
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return self._at(t).derivative(t, x, u)
 
+    def hold(self, u: np.ndarray) -> tuple[Any, Any]:
+        return self.before.hold(u), self.after.hold(u)
+
+    def held_derivative(self, t: float, x: np.ndarray, held: tuple[Any, Any]) -> np.ndarray:
+        return self._at(t).held_derivative(t, x, held[0] if t < self.time else held[1])
+
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._at(t).leg_motion(t, x, u)
 

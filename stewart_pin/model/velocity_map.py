@@ -259,24 +259,13 @@ def tree_state_into(
 
 
 @_jit
-def _mm6(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """``out = A B`` for 6 x 6 matrices (loops: cheaper than a BLAS call at this size)."""
+def _mm6(A: np.ndarray, B: np.ndarray, out: np.ndarray, transpose_a: bool) -> None:  # pragma: no cover - compiled
+    """``out = A B`` (or ``A^T B``) for 6 x 6 matrices (loops: cheaper than a BLAS call at this size)."""
     for i in range(6):
         for j in range(6):
             acc = 0.0
             for k in range(6):
-                acc += A[i, k] * B[k, j]
-            out[i, j] = acc
-
-
-@_jit
-def _mtm6(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """``out = A^T B`` for 6 x 6 matrices."""
-    for i in range(6):
-        for j in range(6):
-            acc = 0.0
-            for k in range(6):
-                acc += A[k, i] * B[k, j]
+                acc += (A[k, i] if transpose_a else A[i, k]) * B[k, j]
             out[i, j] = acc
 
 
@@ -303,10 +292,34 @@ def reduce_dynamics(
         ``cylinder`` is false.
 
     """
-    StM = S.T @ M
-    MP = StM @ S
-    CP = S.T @ (C @ S) + StM @ Sdot
-    GP = S.T @ g
+    nv = S.shape[0]
+    MS = np.empty((nv, 6))
+    W = np.empty((nv, 6))  # C S + M Sdot
+    for r in range(nv):
+        for j in range(6):
+            a_ms = 0.0
+            a_w = 0.0
+            for c in range(nv):
+                a_ms += M[r, c] * S[c, j]
+                a_w += C[r, c] * S[c, j] + M[r, c] * Sdot[c, j]
+            MS[r, j] = a_ms
+            W[r, j] = a_w
+    MP = np.empty((6, 6))
+    CP = np.empty((6, 6))
+    GP = np.empty(6)
+    for i in range(6):
+        for j in range(6):
+            a_mp = 0.0
+            a_cp = 0.0
+            for r in range(nv):
+                a_mp += S[r, i] * MS[r, j]
+                a_cp += S[r, i] * W[r, j]
+            MP[i, j] = a_mp
+            CP[i, j] = a_cp
+        a_g = 0.0
+        for r in range(nv):
+            a_g += S[r, i] * g[r]
+        GP[i] = a_g
     mats[0] = MP
     mats[1] = CP
     vecs[0] = GP
@@ -325,19 +338,19 @@ def reduce_dynamics(
     T1 = np.empty((6, 6))
     T2 = np.empty((6, 6))
     Jinv_dot = np.empty((6, 6))
-    _mm6(mats[3], Jinv, T1)
-    _mm6(Jinv, T1, Jinv_dot)
+    _mm6(mats[3], Jinv, T1, False)
+    _mm6(Jinv, T1, Jinv_dot, False)
     for i in range(6):
         for j in range(6):
             Jinv_dot[i, j] = -Jinv_dot[i, j]
-    _mm6(MP, Jinv, T1)
-    _mtm6(Jinv, T1, mats[4])
-    _mm6(MP, Jinv_dot, T1)
-    _mm6(CP, Jinv, T2)
+    _mm6(MP, Jinv, T1, False)
+    _mm6(Jinv, T1, mats[4], True)
+    _mm6(MP, Jinv_dot, T1, False)
+    _mm6(CP, Jinv, T2, False)
     for i in range(6):
         for j in range(6):
             T1[i, j] += T2[i, j]
-    _mtm6(Jinv, T1, mats[5])
+    _mm6(Jinv, T1, mats[5], True)
     mats[6] = Jinv
     mats[7] = Jinv_dot
     for i in range(6):
@@ -365,10 +378,26 @@ def solve_forward_dynamics(
     (``m = 0``), or Eq. 18 with the actuators' own inertia ``M_A`` reflected
     through the legs (``m = M_A``; ``f`` must then already hold ``-M_A Jdot qd``).
     """
-    MP = S.T @ (M @ S)
-    rhs = -(S.T @ h)
-    for j in range(6):
-        rhs[j] += wrench[j]
+    nv = S.shape[0]
+    MS = np.empty((nv, 6))
+    for r in range(nv):
+        for j in range(6):
+            acc = 0.0
+            for c in range(nv):
+                acc += M[r, c] * S[c, j]
+            MS[r, j] = acc
+    MP = np.empty((6, 6))
+    rhs = np.empty(6)
+    for i in range(6):
+        for j in range(6):
+            acc = 0.0
+            for r in range(nv):
+                acc += S[r, i] * MS[r, j]
+            MP[i, j] = acc
+        acc = 0.0
+        for r in range(nv):
+            acc += S[r, i] * h[r]
+        rhs[i] = wrench[i] - acc
     for k in range(6):
         r = rows_p[k]
         for j in range(6):
@@ -376,4 +405,38 @@ def solve_forward_dynamics(
             if leg_mass[k] != 0.0:
                 for i in range(6):
                     MP[j, i] += S[r, j] * leg_mass[k] * S[r, i]
-    qdd[:] = np.linalg.solve(MP, rhs)
+    _cholesky_solve6(MP, rhs, qdd)
+
+
+@_jit
+def _cholesky_solve6(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Solve ``A x = b`` for a symmetric positive-definite 6 x 6 ``A`` (the reduced inertia), by Cholesky.
+
+    A non-positive pivot (a singular configuration) leaves NaN in ``x``, which the
+    simulator reports as a non-finite state.
+    """
+    L = np.zeros((6, 6))
+    for j in range(6):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            x[:] = np.nan
+            return
+        L[j, j] = math.sqrt(d)
+        for i in range(j + 1, 6):
+            v = A[i, j]
+            for k in range(j):
+                v -= L[i, k] * L[j, k]
+            L[i, j] = v / L[j, j]
+    y = np.empty(6)
+    for i in range(6):
+        v = b[i]
+        for k in range(i):
+            v -= L[i, k] * y[k]
+        y[i] = v / L[i, i]
+    for i in range(5, -1, -1):
+        v = y[i]
+        for k in range(i + 1, 6):
+            v -= L[k, i] * x[k]
+        x[i] = v / L[i, i]

@@ -49,6 +49,14 @@ class Plant(Protocol):
         """``dx/dt`` under the valve command ``u`` [V] (held), shape (n_states,)."""
         ...
 
+    def hold(self, u: np.ndarray) -> Any:
+        """Optional: what the plant computes from a held command alone, once per sample (see :meth:`held_derivative`)."""
+        ...
+
+    def held_derivative(self, t: float, x: np.ndarray, held: Any) -> np.ndarray:
+        """Optional, with ``hold``: ``dx/dt`` given ``hold(u)``, equal to ``derivative(t, x, u)``."""
+        ...
+
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Leg lengths, velocities and accelerations at ``(t, x)`` under ``u``."""
         ...
@@ -154,17 +162,25 @@ class LinearPlant(_PoseStatePlant):
         """``sat(u)`` at ``+-u_max``."""
         return self.actuator.saturate(u)
 
-    def _acc(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
+    def hold(self, u: np.ndarray) -> np.ndarray:
+        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,)."""
+        return self.actuator.force(u)
+
+    def _acc(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
         act = self.actuator
         lengths, ld, bias = st.leg_kinematics()
         extra, w = self._external_forces(t, lengths, ld)
-        f = act.force(u) - act.C_A * ld - act.friction(ld) - self._M_A * bias + extra  # type: ignore[operator]
+        f = valve_force - act.C_A * ld - act.friction(ld) - self._M_A * bias + extra  # type: ignore[operator]
         return st.accelerate(f, self._M_A, w), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``[qd, qdd]``."""
-        qdd, _ = self._acc(t, x, u)
+        """``[qd, qdd]`` under the command ``u`` [V]."""
+        return self.held_derivative(t, x, self.hold(u))
+
+    def held_derivative(self, t: float, x: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """``[qd, qdd]`` under the valve force ``held = hold(u)``."""
+        qdd, _ = self._acc(t, x, held)
         out = np.empty(12)
         out[:6] = x[6:12]
         out[6:] = qdd
@@ -172,7 +188,7 @@ class LinearPlant(_PoseStatePlant):
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd = J qdd + Jdot qd``."""
-        qdd, st = self._acc(t, x, u)
+        qdd, st = self._acc(t, x, self.hold(u))
         lengths, ld, _ = st.leg_kinematics()
         return lengths, ld, st.leg_acceleration(qdd)
 
@@ -404,19 +420,26 @@ class HydraulicPlant(_PoseStatePlant):
         pB = hp.supply_pressure + hp.return_pressure - pA
         return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
 
-    def _parts(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
+    def hold(self, u: np.ndarray) -> np.ndarray:
+        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,)."""
+        return self.applied_command(u) / self.hydraulics.u_max
+
+    def _parts(self, t: float, x: np.ndarray, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
         lengths, ld, bias = st.leg_kinematics()
         extra, w = self._external_forces(t, lengths, ld)
-        cmd = self.applied_command(u) / self.hydraulics.u_max
         rates = np.empty((5, 6))
         _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, cmd, self._stroke, self._par, rates)
         f = rates[4] - self.actuator.friction(ld) - self._M_A * bias + extra
         return st.accelerate(f, self._M_A, w), rates, st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``[qd, qdd, x_v', x_v'', p_A', p_B']``."""
-        qdd, rates, _ = self._parts(t, x, u)
+        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the command ``u`` [V]."""
+        return self.held_derivative(t, x, self.hold(u))
+
+    def held_derivative(self, t: float, x: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the spool command ``held = hold(u)``."""
+        qdd, rates, _ = self._parts(t, x, held)
         out = np.empty(36)
         out[:6] = x[6:12]
         out[6:12] = qdd
@@ -425,7 +448,7 @@ class HydraulicPlant(_PoseStatePlant):
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd``."""
-        qdd, _, st = self._parts(t, x, u)
+        qdd, _, st = self._parts(t, x, self.hold(u))
         lengths, ld, _ = st.leg_kinematics()
         return lengths, ld, st.leg_acceleration(qdd)
 
@@ -481,18 +504,26 @@ class DecoupledLegPlant:
         """``u`` clipped at ``+-u_max``."""
         return np.clip(u, -self.u_max, self.u_max)
 
-    def _ldd(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def hold(self, u: np.ndarray) -> np.ndarray:
+        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,)."""
+        return self.K_sv * self.applied_command(u)
+
+    def _ldd(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> np.ndarray:
         lengths, ld = x[:6], x[6:]
         d = 0.0 if self.perturbation is None else self.perturbation(t, lengths, ld)
-        return (self.K_sv * self.applied_command(u) - self.C * ld - d) / self.M
+        return (valve_force - self.C * ld - d) / self.M
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``[ld, ldd]``."""
-        return np.concatenate([x[6:], self._ldd(t, x, u)])
+        """``[ld, ldd]`` under the command ``u`` [V]."""
+        return self.held_derivative(t, x, self.hold(u))
+
+    def held_derivative(self, t: float, x: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """``[ld, ldd]`` under the valve force ``held = hold(u)``."""
+        return np.concatenate([x[6:], self._ldd(t, x, held)])
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd``."""
-        return x[:6].copy(), x[6:].copy(), self._ldd(t, x, u)
+        return x[:6].copy(), x[6:].copy(), self._ldd(t, x, self.hold(u))
 
     def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The state itself."""

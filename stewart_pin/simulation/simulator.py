@@ -275,8 +275,17 @@ def _advance(
     atol: float,
     method: str,
 ) -> np.ndarray:
-    def f(tt: float, xx: np.ndarray) -> np.ndarray:
-        return plant.derivative(tt, xx, u)
+    hold = getattr(plant, "hold", None)
+    if callable(hold):  # what depends on the held command alone, once per sample
+        held = hold(u)
+
+        def f(tt: float, xx: np.ndarray) -> np.ndarray:
+            return plant.held_derivative(tt, xx, held)
+
+    else:
+
+        def f(tt: float, xx: np.ndarray) -> np.ndarray:
+            return plant.derivative(tt, xx, u)
 
     if integrator == "rk4":
         return _rk4(f, t, x, dt, steps)

@@ -163,7 +163,7 @@ class _Instance:
 
 def _commands(instances: list[_Instance], fps: float, n_frames: int, camera: np.ndarray) -> list[dict[str, Any]]:
     import meshcat.geometry as mg
-    from meshcat.animation import Animation, AnimationClip
+    from meshcat.animation import Animation, AnimationClip, AnimationTrack
     from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
     from meshcat.path import Path as MPath
 
@@ -187,13 +187,14 @@ def _commands(instances: list[_Instance], fps: float, n_frames: int, camera: np.
             first = T[0].copy()
             first[:3, 3] += inst.offset
             cmds.append(SetTransform(first, path).lower())
-            clip = AnimationClip(fps=fps)
             pos = T[:, :3, 3] + inst.offset
             quat = _quaternions(T[:, :3, :3])  # x, y, z, w (three.js order)
-            for k in range(n_frames):
-                clip.set_property(k, "position", "vector3", pos[k].tolist())
-                clip.set_property(k, "quaternion", "quaternion", quat[k].tolist())
-            anim.clips[path] = clip
+            # tracks given whole (meshcat's set_property inserts frame by frame, with a bisection each)
+            tracks = {
+                "position": AnimationTrack("position", "vector3", list(range(n_frames)), pos.tolist()),
+                "quaternion": AnimationTrack("quaternion", "quaternion", list(range(n_frames)), quat.tolist()),
+            }
+            anim.clips[path] = AnimationClip(tracks=tracks, fps=fps)
     cmds.append(SetProperty("position", camera.tolist(), MPath(("Cameras", "default", "rotated", "<object>"))).lower())
     cmds.append(SetAnimation(anim, play=False, repetitions=1).lower())
     return cmds
@@ -279,13 +280,21 @@ def _page(cmds: list[dict[str, Any]], duration: float, title: str, legend: str) 
     import html
 
     import meshcat
+    import msgpack
     import umsgpack
 
     js_path = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
     viewer_js = js_path.read_text(encoding="utf-8")
     if "</script" in viewer_js.lower():
         raise RuntimeError("meshcat's viewer script contains </script>; it cannot be inlined")
-    blobs = [base64.b64encode(umsgpack.packb(c, force_float_precision="single")).decode("ascii") for c in cmds]
+
+    def ext(obj: Any) -> Any:  # meshcat packs binary buffers (mesh vertices) as umsgpack extension types
+        if isinstance(obj, umsgpack.Ext):
+            return msgpack.ExtType(obj.type, obj.data)
+        raise TypeError(f"cannot pack {type(obj).__name__}")
+
+    # msgpack's compiled packer (the keyframes are ~10^5 small objects); floats in single precision
+    blobs = [base64.b64encode(msgpack.packb(c, use_single_float=True, default=ext)).decode("ascii") for c in cmds]
     data = "[" + ",".join(f'"{b}"' for b in blobs) + "]"
     return _PAGE.format(
         title=html.escape(title), legend=legend, viewer_js=viewer_js, data=data, duration=f"{duration:.6f}"

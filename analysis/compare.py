@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from stewart_pin.atomic import atomic_write
-from stewart_pin.errors import SimulationError
+from stewart_pin.errors import InputError, SimulationError
 from stewart_pin.simulation.results import SimulationResult
 
 from .metrics import metrics
@@ -128,6 +128,64 @@ def _report(c: Comparison, table: str, files: dict[str, str]) -> str:
     return "\n".join(lines)
 
 
+def _run_one(
+    scenario: Scenario,
+    name: str,
+    setup: Setup,
+    reg: Any,
+    options: dict[str, Any] | None,
+    report: bool,
+    cb: Any = None,
+) -> SimulationResult:
+    """One controller's run; a run that fails is a result too (its partial run, with the failure in ``meta``).
+
+    Progress goes to ``cb(k, n)`` if given, else (``report``) to the pool's queue, every 2 % of the run.
+    """
+    if cb is None and report:
+        from .parallel import report_progress
+
+        step = max(1, round(scenario.duration / scenario.dt) // 50)
+
+        def cb(k: int, n: int) -> None:
+            if k % step == 0 or k == n:
+                report_progress(name, k)
+
+    try:
+        return run(scenario, name, setup=setup, controllers=reg, options=options, progress=cb)
+    except SimulationError as exc:  # a controller that fails is a result: keep what it did
+        res = exc.partial
+        res.meta["controller"] = name
+        return res
+
+
+def _save_figures(
+    results: dict[str, SimulationResult], out: Path, keys: tuple[str, ...] | None = None
+) -> dict[str, str]:
+    from .figures import write_figures
+
+    return write_figures(results, out, keys=keys)
+
+
+def _compile_kernels(progress: bool) -> None:
+    """On a cold kernel cache, compile the kernels now, saying so and showing each step (with ``progress``)."""
+    from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
+
+    if not (progress and needs_compiling()):
+        return
+    import sys
+
+    from tqdm import tqdm
+
+    from stewart_pin import StewartPlatform
+
+    print(
+        f"stewart-pin: compiling numerical kernels, once (about {COMPILE_SECONDS} s; later runs load them from the cache)",
+        file=sys.stderr,
+    )
+    with tqdm(total=7, desc="compile", unit="step", leave=False) as bar:
+        warm_up(StewartPlatform.from_urdf(), lambda k, n, what: (bar.set_postfix_str(what), bar.update(1)))
+
+
 def compare(
     scenario: Scenario,
     controllers: list[str] | tuple[str, ...] = DEFAULT_CONTROLLERS,
@@ -137,59 +195,110 @@ def compare(
     options: dict[str, dict[str, Any]] | None = None,
     animation: bool = False,
     setup: Setup | None = None,
+    workers: int | None = None,
 ) -> Comparison:
     """Run several controllers on one scenario and compare them.
+
+    The controllers run in parallel on a process pool (their results equal the
+    serial ones bit for bit); with ``out``, the figures are drawn in a worker
+    while the parent writes the runs and the animation.
 
     Args:
         scenario: The scenario.
         controllers: Registered controller names.
         out: Folder for JSON, figures, report and runs (``None``: write nothing).
-        progress: Show a progress bar on the terminal.
+        progress: Show a progress bar on the terminal (simulations, figures, animation).
         options: Controller name -> factory options (gains, presets).
         animation: Also write an offline HTML animation of the runs (needs ``out``).
         setup: A prebuilt setup of the scenario.
+        workers: Processes to use (``None``: one per controller, at most the cores available;
+            1: everything in this process).
     """
+    from .parallel import ProgressPool, available_workers
+
     reg = registry()
     for name in controllers:
         reg.factory(name)  # unknown names fail before any run
+    from stewart_pin.kernels import warm_up
+
+    _compile_kernels(progress)  # first, so a cold start is announced before anything compiles
     setup = setup if setup is not None else build(scenario)
-    results: dict[str, SimulationResult] = {}
+    n_workers = min(len(controllers), available_workers()) if workers is None else int(workers)
+    if n_workers < 1:
+        raise InputError("workers", f"must be >= 1, got {workers!r}")
+    warm_up(setup.platform)  # loads every kernel before forking: the workers inherit them
+    n = round(scenario.duration / scenario.dt)
+    phases = (2 if out is not None else 0) + (1 if out is not None and animation else 0)
     bar = None
     if progress:
         from tqdm import tqdm
 
-        n = round(scenario.duration / scenario.dt)
-        bar = tqdm(total=n * len(controllers), unit="sample", desc="compare", leave=True)
-    for name in controllers:
+        bar = tqdm(total=n * len(controllers) + phases, unit="sample", desc="compare", leave=True)
+    done: dict[str, int] = {}
+
+    def advance(job: str, k: int) -> None:
         if bar is not None:
-            bar.set_postfix_str(name)
-        cb = (lambda k, n, b=bar: b.update(1)) if bar is not None else None
-        try:
-            results[name] = run(
-                scenario, name, setup=setup, controllers=reg, options=(options or {}).get(name), progress=cb
-            )
-        except SimulationError as exc:  # a controller that fails is a result: keep what it did
-            results[name] = exc.partial
-            results[name].meta["controller"] = name
-    if bar is not None:
-        bar.close()
-    m = {name: _metrics(r, scenario) for name, r in results.items()}
-    comp = Comparison(scenario, results, m)
-    if out is not None:
-        outp = Path(out)
-        outp.mkdir(parents=True, exist_ok=True)
-        from .figures import write_figures
+            bar.update(k - done.get(job, 0))
+            bar.set_postfix_str(job)
+        done[job] = k
 
-        files = write_figures(results, outp)
-        for name, r in results.items():
-            r.save(outp / f"run-{name}.npz")
-        if animation:
-            from .animation import export_html
+    results: dict[str, SimulationResult] = {}
+    figures: Any = None
+    pool = ProgressPool(n_workers) if n_workers > 1 else None
+    try:
+        if pool is not None:
+            futures = {
+                name: pool.submit(_run_one, scenario, name, setup, reg, (options or {}).get(name), progress)
+                for name in controllers
+            }
+            pool.wait(futures.values(), advance)
+            results = {name: f.result() for name, f in futures.items()}
+        else:
+            for name in controllers:
 
-            export_html(results, outp / "animation.html", platform=setup.platform)
-            files["animation"] = "animation.html"
-        table = format_table(m)
-        atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
-        atomic_write(outp / "report.md", _report(comp, table, files))
-        comp.files = {**files, "json": "comparison.json", "report": "report.md"}
+                def cb(k: int, n_: int, name: str = name) -> None:
+                    advance(name, k)
+
+                results[name] = _run_one(scenario, name, setup, reg, (options or {}).get(name), False, cb)
+        m = {name: _metrics(r, scenario) for name, r in results.items()}
+        comp = Comparison(scenario, results, m)
+        if out is not None:
+            outp = Path(out)
+            outp.mkdir(parents=True, exist_ok=True)
+            if pool is not None:  # the figures in two halves on the workers, while this process writes the rest
+                figures = [
+                    pool.submit(_save_figures, results, outp, ("tracking_errors", "reference")),
+                    pool.submit(_save_figures, results, outp, ("perturbation", "estimation_errors", "commands")),
+                ]
+            else:
+                files = _save_figures(results, outp)
+                advance("figures", 1)
+            for name, r in results.items():
+                r.save(outp / f"run-{name}.npz")
+            anim_files: dict[str, str] = {}
+            if animation:
+                from .animation import export_html
+
+                export_html(results, outp / "animation.html", platform=setup.platform)
+                anim_files["animation"] = "animation.html"
+                advance("animation", 1)
+            if figures is not None:
+                files = {}
+                for fut in figures:
+                    files.update(fut.result())
+                from .figures import FIGURES
+
+                files = {k: files[k] for k in FIGURES if k in files}  # report order
+                advance("figures", 1)
+            files.update(anim_files)
+            table = format_table(m)
+            atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
+            atomic_write(outp / "report.md", _report(comp, table, files))
+            advance("report", 1)
+            comp.files = {**files, "json": "comparison.json", "report": "report.md"}
+    finally:
+        if pool is not None:
+            pool.__exit__(None, None, None)
+        if bar is not None:
+            bar.close()
     return comp

@@ -1,12 +1,21 @@
-"""Figures of a comparison, in the paper's layout (Fig. 5-14), as PNG files (matplotlib, Agg)."""
+"""Figures of a comparison, in the paper's layout (Fig. 5-14).
+
+:func:`comparison_figures` returns matplotlib ``Figure`` objects (the object API:
+no pyplot, the user's backend is never touched), to restyle, show in a notebook
+or save; :func:`write_figures` saves them as PNG files.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from stewart_pin.simulation.results import SimulationResult
 
-__all__ = ["write_figures"]
+__all__ = ["FIGURES", "comparison_figures", "write_figures"]
+
+#: Resolution of the PNG files [dots per inch].
+DPI = 90
 
 LEG_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
 
@@ -19,102 +28,148 @@ def _legs(ax, t, y, scale, ylabel, title):  # noqa: ANN001, ANN202
     ax.grid(alpha=0.3)
 
 
-def write_figures(results: dict[str, SimulationResult], out: Path) -> dict[str, str]:
-    """Write the figures; returns figure key -> file name (relative to ``out``)."""
-    import matplotlib
+def _figure(rows: int, cols: int, size: tuple[float, float]) -> tuple[Any, Any]:
+    """A figure and its axes grid, laid out by fixed margins (``tight_layout`` costs most of a figure's time)."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=size)
+    axs = fig.subplots(rows, cols, sharex=True, squeeze=False)
+    h = size[1]
+    fig.subplots_adjust(
+        left=0.08, right=0.98, top=1 - 0.35 / h, bottom=0.5 / h, hspace=0.45 / max(h / rows, 0.5), wspace=0.25
+    )
+    return fig, axs
 
-    out.mkdir(parents=True, exist_ok=True)
-    files: dict[str, str] = {}
-    any_res = next(iter(results.values()))
-    t = any_res.t
 
-    fig, axs = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    _legs(axs[0], t, any_res.l_ref - any_res.l_ref[0], 1e3, "l_d - l_d(0) [mm]", "Reference leg positions (Fig. 5)")
-    _legs(axs[1], t, any_res.ld_ref, 1e3, "ld_d [mm/s]", "Reference leg velocities (Fig. 6)")
+def reference_figure(results: dict[str, SimulationResult]) -> Any:
+    """Reference leg positions and velocities (the paper's Fig. 5-6)."""
+    r0 = next(iter(results.values()))
+    fig, axs = _figure(2, 1, (8, 6))
+    axs = axs[:, 0]
+    _legs(axs[0], r0.t, r0.l_ref - r0.l_ref[0], 1e3, "l_d - l_d(0) [mm]", "Reference leg positions (Fig. 5)")
+    _legs(axs[1], r0.t, r0.ld_ref, 1e3, "ld_d [mm/s]", "Reference leg velocities (Fig. 6)")
     axs[0].legend(ncol=6, fontsize=7, loc="upper right")
     axs[1].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(out / "reference.png", dpi=110)
-    plt.close(fig)
-    files["reference"] = "reference.png"
+    return fig
 
+
+def tracking_figure(results: dict[str, SimulationResult]) -> Any:
+    """Leg position and velocity errors per controller (Fig. 7-10)."""
     n = len(results)
-    fig, axs = plt.subplots(n, 2, figsize=(11, 2.3 * n + 0.6), sharex=True, squeeze=False)
+    fig, axs = _figure(n, 2, (11, 2.3 * n + 0.6))
     for row, (name, r) in enumerate(results.items()):
         _legs(axs[row, 0], r.t, r.leg_error, 1e3, "e [mm]", f"{name}: leg position error (Fig. 7/9)")
         _legs(axs[row, 1], r.t, r.ld - r.ld_ref, 1e3, "de/dt [mm/s]", f"{name}: leg velocity error (Fig. 8/10)")
     for ax in axs[-1]:
         ax.set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(out / "tracking_errors.png", dpi=110)
-    plt.close(fig)
-    files["tracking_errors"] = "tracking_errors.png"
+    return fig
 
-    est = {k: r for k, r in results.items() if "psi_hat" in r.internals and r.psi is not None}
-    if est:
-        m = len(est)
-        fig, axs = plt.subplots(m, 2, figsize=(11, 2.3 * m + 0.6), sharex=True, squeeze=False)
-        for row, (name, r) in enumerate(est.items()):
-            if "x1_err" in r.internals:
-                _legs(
-                    axs[row, 0],
-                    r.t,
-                    r.internals["x1_err"],
-                    1e3,
-                    "x~1 [mm]",
-                    f"{name}: estimation position error (Fig. 11)",
-                )
-            if "x2_err" in r.internals:
-                _legs(
-                    axs[row, 1],
-                    r.t,
-                    r.internals["x2_err"],
-                    1e3,
-                    "x~2 [mm/s]",
-                    f"{name}: estimation velocity error (Fig. 12)",
-                )
-        for ax in axs[-1]:
-            ax.set_xlabel("t [s]")
-        fig.tight_layout()
-        fig.savefig(out / "estimation_errors.png", dpi=110)
-        plt.close(fig)
-        files["estimation_errors"] = "estimation_errors.png"
 
-        fig, axs = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
-        for i, ax in enumerate(axs.ravel()):
-            r0 = next(iter(est.values()))
-            psi = r0.psi
-            assert psi is not None  # est holds only runs with the true perturbation recorded
-            ax.plot(r0.t, psi[:, i], color="k", lw=1.4, label="true Psi (Fig. 13)")
-            for j, (name, r) in enumerate(est.items()):
-                ax.plot(
-                    r.t,
-                    r.internals["psi_hat"][:, i],
-                    lw=0.9,
-                    ls="--",
-                    color=LEG_COLOURS[(j + 1) % 6],
-                    label=f"{name} estimate (Fig. 14)",
-                )
-            ax.set_title(f"leg {i + 1}", fontsize=9)
-            ax.set_ylabel("Psi [N]")
-            ax.grid(alpha=0.3)
-        axs[0, 0].legend(fontsize=7)
-        for ax in axs[-1]:
-            ax.set_xlabel("t [s]")
-        fig.tight_layout()
-        fig.savefig(out / "perturbation.png", dpi=110)
-        plt.close(fig)
-        files["perturbation"] = "perturbation.png"
+def _estimators(results: dict[str, SimulationResult]) -> dict[str, SimulationResult]:
+    return {k: r for k, r in results.items() if "psi_hat" in r.internals and r.psi is not None}
 
-    fig, axs = plt.subplots(n, 1, figsize=(9, 1.9 * n + 0.6), sharex=True, squeeze=False)
+
+def estimation_figure(results: dict[str, SimulationResult]) -> Any:
+    """Observer estimation errors of the controllers with an estimator (Fig. 11-12), or ``None``."""
+    est = _estimators(results)
+    if not est:
+        return None
+    m = len(est)
+    fig, axs = _figure(m, 2, (11, 2.3 * m + 0.6))
+    for row, (name, r) in enumerate(est.items()):
+        if "x1_err" in r.internals:
+            _legs(
+                axs[row, 0], r.t, r.internals["x1_err"], 1e3, "x~1 [mm]", f"{name}: estimation position error (Fig. 11)"
+            )
+        if "x2_err" in r.internals:
+            _legs(
+                axs[row, 1],
+                r.t,
+                r.internals["x2_err"],
+                1e3,
+                "x~2 [mm/s]",
+                f"{name}: estimation velocity error (Fig. 12)",
+            )
+    for ax in axs[-1]:
+        ax.set_xlabel("t [s]")
+    return fig
+
+
+def perturbation_figure(results: dict[str, SimulationResult]) -> Any:
+    """True perturbation of Eq. 22 and each estimate, per leg (Fig. 13-14), or ``None``."""
+    est = _estimators(results)
+    if not est:
+        return None
+    fig, axs = _figure(3, 2, (11, 7.5))
+    r0 = next(iter(est.values()))
+    psi = r0.psi
+    for i, ax in enumerate(axs.ravel()):
+        ax.plot(r0.t, psi[:, i], color="k", lw=1.4, label="true Psi (Fig. 13)")
+        for j, (name, r) in enumerate(est.items()):
+            ax.plot(
+                r.t,
+                r.internals["psi_hat"][:, i],
+                lw=0.9,
+                ls="--",
+                color=LEG_COLOURS[(j + 1) % 6],
+                label=f"{name} estimate (Fig. 14)",
+            )
+        ax.set_title(f"leg {i + 1}", fontsize=9)
+        ax.set_ylabel("Psi [N]")
+        ax.grid(alpha=0.3)
+    axs[0, 0].legend(fontsize=7)
+    for ax in axs[-1]:
+        ax.set_xlabel("t [s]")
+    return fig
+
+
+def commands_figure(results: dict[str, SimulationResult]) -> Any:
+    """Valve commands per controller: chattering shows here."""
+    n = len(results)
+    fig, axs = _figure(n, 1, (9, 1.9 * n + 0.6))
     for row, (name, r) in enumerate(results.items()):
         _legs(axs[row, 0], r.t, r.u, 1.0, "u [V]", f"{name}: valve commands")
     axs[-1, 0].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(out / "commands.png", dpi=110)
-    plt.close(fig)
-    files["commands"] = "commands.png"
+    return fig
+
+
+#: The comparison's figures, by key, in report order.
+FIGURES = {
+    "reference": reference_figure,
+    "tracking_errors": tracking_figure,
+    "estimation_errors": estimation_figure,
+    "perturbation": perturbation_figure,
+    "commands": commands_figure,
+}
+
+
+def comparison_figures(results: dict[str, SimulationResult], keys: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """The comparison's figures as matplotlib ``Figure`` objects, by key (all of :data:`FIGURES`, or ``keys``).
+
+    Figures that do not apply (no estimator among the runs) are left out.
+    """
+    figs = {}
+    for key in keys if keys is not None else tuple(FIGURES):
+        fig = FIGURES[key](results)
+        if fig is not None:
+            figs[key] = fig
+    return figs
+
+
+def write_figures(
+    results: dict[str, SimulationResult], out: Path, dpi: int = DPI, keys: tuple[str, ...] | None = None
+) -> dict[str, str]:
+    """Save :func:`comparison_figures` (all, or ``keys``) as PNG files in ``out``; returns key -> file name.
+
+    Each file is written atomically (a temporary file renamed into place).
+    """
+    from stewart_pin.atomic import atomic_path
+
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, str] = {}
+    for key, fig in comparison_figures(results, keys).items():
+        name = f"{key}.png"
+        with atomic_path(out / name) as tmp:
+            fig.savefig(tmp, dpi=dpi, format="png")
+        files[key] = name
     return files

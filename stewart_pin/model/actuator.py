@@ -21,15 +21,32 @@ cross are URDF bodies and are already inside ``M~`` through Pinocchio, so
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..errors import as_finite_array
 from ..params import check_number, check_per_leg
 from .dynamics import CylinderSpaceDynamics
 
-__all__ = ["HydraulicActuator", "TotalDynamics"]
+__all__ = ["HydraulicActuator", "TotalDynamics", "seal_friction"]
+
+
+@numba.njit(cache=True, nogil=True)
+def seal_friction(ld: float, b: float, fc: float, v_s: float) -> float:  # pragma: no cover - compiled
+    """Seal friction of one leg [N]: viscous ``b ld`` plus Coulomb ``F_c tanh(ld / v_s)`` smoothed over ``v_s`` [m/s]."""
+    return b * ld + fc * math.tanh(ld / v_s)
+
+
+@numba.njit(cache=True, nogil=True)
+def _friction_batch(
+    ld: np.ndarray, b: np.ndarray, fc: np.ndarray, v_s: float, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    for n in range(ld.shape[0]):
+        for i in range(6):
+            out[n, i] = seal_friction(ld[n, i], b[i], fc[i], v_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,14 +89,20 @@ class HydraulicActuator:
             object.__setattr__(self, name, check_per_leg(self, name, getattr(self, name), minimum, strict=strict))
         for name in ("coulomb_velocity", "u_max"):
             check_number(self, name, getattr(self, name), 0.0, low_open=True)
+        # writable copies for the compiled friction (numba dispatches read-only arrays slowly)
+        object.__setattr__(self, "_b", np.array(self.viscous_friction))
+        object.__setattr__(self, "_fc", np.array(self.coulomb_friction))
 
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """Valve command after saturation at ``+-u_max`` [V], shape (6,)."""
         return np.clip(u, -self.u_max, self.u_max)
 
     def friction(self, ld: np.ndarray) -> np.ndarray:
-        """Seal friction force opposing the cylinder [N]: ``b ld + F_c tanh(ld / v_s)``, shape (6,)."""
-        return self.viscous_friction * ld + self.coulomb_friction * np.tanh(ld / self.coulomb_velocity)
+        """Seal friction force opposing the cylinder [N]: ``b ld + F_c tanh(ld / v_s)`` (:func:`seal_friction`), shape (6,)."""
+        ld = np.ascontiguousarray(ld, dtype=float)
+        out = np.empty(ld.shape)
+        _friction_batch(ld.reshape(-1, 6), self._b, self._fc, self.coulomb_velocity, out.reshape(-1, 6))
+        return out
 
     def force(self, u: np.ndarray) -> np.ndarray:
         """Hydraulic force ``K_sv sat(u)`` [N], shape (6,)."""

@@ -34,7 +34,7 @@ from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .state import ClosedChainState
 from .urdf_loader import URDFDescription
-from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_into, tree_state_kernel
+from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_kernel
 
 __all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState"]
 
@@ -213,24 +213,13 @@ class ClosedChainDynamics:
             raise InputError("q", f"expected shape (6,), got {q.shape}")
         if qd.shape != (6,):
             raise InputError("qd", f"expected shape (6,), got {qd.shape}")
-        nq, nv = self._nq, self._nv
-        buf = np.empty(nq + 14 * nv + 18)  # [Q, Qd, S, Sdot, Sdot qd, legs]: one allocation per state
-        if not tree_state_into(q, qd, *self._kernel_args, nq, buf):
+        nv = self._nv
+        Q, Qd, S, Sdot = np.empty(self._nq), np.empty(nv), np.empty((nv, 6)), np.empty((nv, 6))
+        bias, legs = np.empty(nv), np.empty((3, 6))
+        if not tree_state_kernel(q, qd, True, *self._kernel_args, Q, Qd, S, Sdot, bias, legs):
             as_finite_array(q, "q")
             as_finite_array(qd, "qd")
-        o1, o2 = nq + nv, nq + 7 * nv
-        o3, o4 = o2 + 6 * nv, o2 + 7 * nv
-        return ClosedChainState(
-            self,
-            q,
-            qd,
-            buf[:nq],
-            buf[nq:o1],
-            buf[o1:o2].reshape(nv, 6),
-            buf[o2:o3].reshape(nv, 6),
-            buf[o3:o4],
-            buf[o4:].reshape(3, 6),
-        )
+        return ClosedChainState(self, q, qd, Q, Qd, S, Sdot, bias, legs)
 
     def _tree(self, q: np.ndarray, qd: np.ndarray | None) -> TreeState:
         """Tree configuration, ``S`` and ``Sdot`` of N poses (no input checks)."""

@@ -37,7 +37,15 @@ from ..errors import (
 )
 from .rotations import cross, rotation_and_rate_map, rpy_rate_map, rpy_rate_map_dot, rpy_to_matrix
 
-__all__ = ["StewartKinematics", "LegState", "check_stroke", "inverse_and_condition", "leg_vector", "jacobian_row"]
+__all__ = [
+    "StewartKinematics",
+    "LegState",
+    "check_stroke",
+    "first_leg_outside",
+    "inverse_and_condition",
+    "leg_vector",
+    "jacobian_row",
+]
 
 
 _jit = numba.njit(cache=True, nogil=True)
@@ -156,21 +164,31 @@ def pose_kernel(
     return True
 
 
+@_jit
+def first_leg_outside(lengths: np.ndarray, stroke: np.ndarray, margin: float) -> int:  # pragma: no cover - compiled
+    """Index of the first leg outside ``[min - margin, max + margin]``, or -1 (NaN counts as outside)."""
+    for i in range(lengths.shape[0]):
+        if not (stroke[i, 0] - margin <= lengths[i] <= stroke[i, 1] + margin):
+            return i
+    return -1
+
+
 def check_stroke(lengths: np.ndarray, stroke: np.ndarray, margin: float = 0.0) -> None:
     """Raise :class:`StrokeLimitError` for the first leg outside ``[min - margin, max + margin]``.
 
+    The one stroke check of the package (kinematics, plants, scenario checks).
+
     Args:
         lengths: Leg lengths [m], shape (6,).
-        stroke: ``[[min, max], ...]`` per leg [m], shape (6, 2).
+        stroke: ``[[min, max], ...]`` per leg [m], shape (6, 2), a writable array
+            (numba's dispatch of read-only arrays is slower).
         margin: Tolerance added on both sides [m].
 
     """
-    if lengths.min() >= stroke[:, 0].max() - margin and lengths.max() <= stroke[:, 1].min() + margin:
-        return  # the common case, two reductions
-    for i in range(6):
+    i = first_leg_outside(lengths, stroke, margin)
+    if i >= 0:
         lo, hi = stroke[i]
-        if not (lo - margin <= lengths[i] <= hi + margin):
-            raise StrokeLimitError(i + 1, float(lengths[i]), float(lo), float(hi))
+        raise StrokeLimitError(i + 1, float(lengths[i]), float(lo), float(hi))
 
 
 @dataclass(frozen=True)
@@ -223,6 +241,7 @@ class StewartKinematics:
     _frames_T: np.ndarray = field(init=False, repr=False)
     _kernel_b: np.ndarray = field(init=False, repr=False)
     _kernel_a: np.ndarray = field(init=False, repr=False)
+    _kernel_stroke: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         """Freeze copies of the arrays and check shapes."""
@@ -248,6 +267,7 @@ class StewartKinematics:
         # writable private copies for the compiled kernel (numba dispatches read-only arrays twice as slowly)
         object.__setattr__(self, "_kernel_b", np.array(self.base_joints))
         object.__setattr__(self, "_kernel_a", np.array(self.platform_joints))
+        object.__setattr__(self, "_kernel_stroke", np.array(self.stroke))
 
     # ------------------------------------------------------------ core, batched
     def leg_state(self, q: np.ndarray) -> LegState:
@@ -427,7 +447,7 @@ class StewartKinematics:
 
         """
         arr = as_finite_array(lengths, "lengths", (6,))
-        check_stroke(arr, self.stroke)
+        check_stroke(arr, self._kernel_stroke)
         return arr
 
     def check_pose(self, q: np.ndarray) -> None:

@@ -38,7 +38,7 @@ import numpy as np
 from .kinematics import inverse_and_condition, leg_vector
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
-__all__ = ["tree_state_kernel", "tree_state_into", "reduce_dynamics", "solve_forward_dynamics"]
+__all__ = ["tree_state_kernel", "reduce_dynamics", "solve_forward_dynamics"]
 
 _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
@@ -214,51 +214,6 @@ def tree_state_kernel(
 
 
 @_jit
-def tree_state_into(
-    q: np.ndarray,
-    qd: np.ndarray,
-    b: np.ndarray,
-    a: np.ndarray,
-    axis1: np.ndarray,
-    frames_T: np.ndarray,
-    q_leg: np.ndarray,
-    rows_leg: np.ndarray,
-    ff_q: int,
-    ff_v: int,
-    nq: int,
-    out: np.ndarray,
-) -> bool:  # pragma: no cover - compiled
-    """:func:`tree_state_kernel` with velocity, into one buffer laid out as ``[Q, Qd, S, Sdot, bias, legs]``.
-
-    ``out`` has ``nq + 14 nv + 18`` entries (one allocation per state).
-    """
-    nv = (out.shape[0] - nq - 18) // 14
-    o1 = nq + nv
-    o2 = o1 + 6 * nv
-    o3 = o2 + 6 * nv
-    o4 = o3 + nv
-    return tree_state_kernel(
-        q,
-        qd,
-        True,
-        b,
-        a,
-        axis1,
-        frames_T,
-        q_leg,
-        rows_leg,
-        ff_q,
-        ff_v,
-        out[:nq],
-        out[nq:o1],
-        out[o1:o2].reshape((nv, 6)),
-        out[o2:o3].reshape((nv, 6)),
-        out[o3:o4],
-        out[o4:].reshape((3, 6)),
-    )
-
-
-@_jit
 def _mm6(A: np.ndarray, B: np.ndarray, out: np.ndarray, transpose_a: bool) -> None:  # pragma: no cover - compiled
     """``out = A B`` (or ``A^T B``) for 6 x 6 matrices (loops: cheaper than a BLAS call at this size)."""
     for i in range(6):
@@ -304,9 +259,11 @@ def reduce_dynamics(
                 a_w += C[r, c] * S[c, j] + M[r, c] * Sdot[c, j]
             MS[r, j] = a_ms
             W[r, j] = a_w
-    MP = np.empty((6, 6))
-    CP = np.empty((6, 6))
-    GP = np.empty(6)
+    # written element by element: numba compiles an array-to-array assignment
+    # (``mats[0] = MP``) into seconds of broadcasting machinery
+    MP = mats[0]
+    CP = mats[1]
+    GP = vecs[0]
     for i in range(6):
         for j in range(6):
             a_mp = 0.0
@@ -320,9 +277,6 @@ def reduce_dynamics(
         for r in range(nv):
             a_g += S[r, i] * g[r]
         GP[i] = a_g
-    mats[0] = MP
-    mats[1] = CP
-    vecs[0] = GP
     for k in range(6):
         r = rows_p[k]
         for j in range(6):
@@ -330,14 +284,14 @@ def reduce_dynamics(
             mats[3, k, j] = Sdot[r, j]
     if not cylinder:
         return 0.0
-    Jinv = np.empty((6, 6))
+    Jinv = mats[6]
     cond = inverse_and_condition(mats[2], Jinv)
     if not np.isfinite(cond):
         return np.inf
     # d(J^-1)/dt = -J^-1 Jdot J^-1; M~ = J^-T M_P J^-1; C~ = J^-T (M_P d(J^-1)/dt + C_P J^-1); G~ = J^-T G_P
     T1 = np.empty((6, 6))
     T2 = np.empty((6, 6))
-    Jinv_dot = np.empty((6, 6))
+    Jinv_dot = mats[7]
     _mm6(mats[3], Jinv, T1, False)
     _mm6(Jinv, T1, Jinv_dot, False)
     for i in range(6):
@@ -351,8 +305,6 @@ def reduce_dynamics(
         for j in range(6):
             T1[i, j] += T2[i, j]
     _mm6(Jinv, T1, mats[5], True)
-    mats[6] = Jinv
-    mats[7] = Jinv_dot
     for i in range(6):
         acc = 0.0
         for r in range(6):
@@ -421,7 +373,8 @@ def _cholesky_solve6(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:  # pr
         for k in range(j):
             d -= L[j, k] * L[j, k]
         if not d > 0.0:
-            x[:] = np.nan
+            for i in range(6):
+                x[i] = np.nan
             return
         L[j, j] = math.sqrt(d)
         for i in range(j + 1, 6):

@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from ..errors import ParameterError
-from ..model.actuator import HydraulicActuator
+from ..model.actuator import HydraulicActuator, seal_friction
 from ..model.kinematics import check_stroke
 from ..model.platform import StewartPlatform
 from ..model.state import ClosedChainState
@@ -152,7 +152,11 @@ class LinearPlant(_PoseStatePlant):
         self.disturbance = disturbance
         self.end_stops = end_stops
         self._stroke = platform.stroke_limits
-        self._M_A = np.asarray(self.actuator.M_A, dtype=float)
+        act = self.actuator
+        self._M_A = np.array(act.M_A, dtype=float)
+        self._C_A = np.array(act.C_A, dtype=float)
+        self._b = np.array(act.viscous_friction, dtype=float)
+        self._fc = np.array(act.coulomb_friction, dtype=float)
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0``: ``[q0, 0]``."""
@@ -168,11 +172,13 @@ class LinearPlant(_PoseStatePlant):
 
     def _acc(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
-        act = self.actuator
         lengths, ld, bias = st.leg_kinematics()
         extra, w = self._external_forces(t, lengths, ld)
-        f = valve_force - act.C_A * ld - act.friction(ld) - self._M_A * bias + extra  # type: ignore[operator]
-        return st.accelerate(f, self._M_A, w), st
+        # K_sv sat(u) - C_A ld - F_fr(ld) - M_A Jdot qd (Eq. 20, friction of HydraulicActuator.friction)
+        f = np.empty(6)
+        act = self.actuator
+        _leg_force(valve_force, ld, bias, self._C_A, self._b, self._fc, act.coulomb_velocity, self._M_A, f)
+        return st.accelerate(f + extra, self._M_A, w), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``[qd, qdd]`` under the command ``u`` [V]."""
@@ -279,6 +285,23 @@ class HydraulicParameters:
     def flow_gain(self) -> float:
         """Orifice coefficient per edge ``K = Q_n / sqrt(dp_n / 2)`` [m^3/(s sqrt(Pa))]."""
         return self.rated_flow / math.sqrt(self.rated_drop / 2)
+
+
+@numba.njit(cache=True, nogil=True)
+def _leg_force(
+    valve: np.ndarray,
+    ld: np.ndarray,
+    bias: np.ndarray,
+    C_A: np.ndarray,
+    b: np.ndarray,
+    fc: np.ndarray,
+    v_s: float,
+    M_A: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """``out = valve - C_A ld - F_fr(ld) - M_A Jdot qd`` per leg [N] (Eq. 20 with :func:`seal_friction`)."""
+    for i in range(6):
+        out[i] = valve[i] - C_A[i] * ld[i] - seal_friction(ld[i], b[i], fc[i], v_s) - M_A[i] * bias[i]
 
 
 @numba.njit(cache=True, nogil=True)

@@ -100,7 +100,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / scenario.name
-    comp = compare(scenario, names, out=out, progress=not args.no_progress, animation=not args.no_animation)
+    comp = compare(
+        scenario,
+        names,
+        out=out,
+        progress=not args.no_progress,
+        animation=not args.no_animation,
+        workers=args.workers,
+    )
     print(format_table(comp.metrics))
     print(f"\nwrote {out}/: " + ", ".join(sorted(comp.files.values())))
     if args.json:
@@ -243,6 +250,12 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
     p_cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     p_cmp.add_argument("--no-animation", action="store_true", help="do not write the HTML animation")
+    p_cmp.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="processes for the controllers and figures (default: one per controller, at most the cores; 1: serial)",
+    )
     p_cmp.set_defaults(func=_cmd_compare)
     for cmd, func, hlp in (
         ("animate", _cmd_animate, "simulate and export an offline HTML animation"),

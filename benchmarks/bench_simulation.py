@@ -32,6 +32,25 @@ class PD:
         return self.kp * (ref.l - lengths) + self.kd * (ref.ld - ld) + self.bias
 
 
+def _kernel_floor(p) -> float:  # noqa: ANN001
+    """crba + computeCoriolisMatrix + gravity + joint Jacobians and their rate at one state [s]."""
+    import timeit
+
+    import pinocchio as pin
+
+    st = p.state(p.home_pose + 0.01, np.full(6, 0.1))
+    m, d, Q, Qd = p.model, p.model.createData(), np.array(st.Q), np.array(st.Qd)
+
+    def kernels() -> None:
+        pin.crba(m, d, Q)
+        pin.computeCoriolisMatrix(m, d, Q, Qd)
+        pin.computeGeneralizedGravity(m, d, Q)
+        pin.computeJointJacobians(m, d, Q)
+        pin.computeJointJacobiansTimeVariation(m, d, Q, Qd)
+
+    return min(timeit.repeat(kernels, number=500, repeat=5)) / 500
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -43,7 +62,10 @@ def main(argv: list[str] | None = None) -> None:
         ("linear", LinearPlant(p, sp.HydraulicActuator()), (100.0, 5.0, 0.5)),
         ("hydraulic", HydraulicPlant(p), (300.0, 0.0, 0.0)),
     ]
+    floor = _kernel_floor(p)
     print(f"{duration:.0f} s of the paper motion, PD at 100 Hz (median of {repeats}; one core)")
+    print(f"  kernel floor: the five Pinocchio kernels at one state, measured now: {floor * 1e6:.1f} us")
+    linear_wall = None
     for name, plant, gains in cases:
         reference = simulate(plant, PD(*gains), ref, duration, steps_per_sample=100)
         options = [
@@ -64,6 +86,17 @@ def main(argv: list[str] | None = None) -> None:
                 f"  {name:<9} {label:<18} steps/sample {steps!s:>4}  wall {wall:6.3f} s  "
                 f"x{duration / wall:6.1f} real time  max |q - q_ref| {err:.2e} m"
             )
+            if label == "rk4 default":
+                evals = len(res) * steps * 4
+                ratio = wall / (evals * floor)
+                target = 2.5 if name == "linear" else None
+                line = f"    ratio to (evaluations x floor) {ratio:.2f} ({evals} evaluations)"
+                if target is not None:
+                    line += f", target <= {target}"
+                    linear_wall = wall
+                elif linear_wall is not None:
+                    line += f"; ratio to the linear plant {wall / linear_wall:.2f}, target <= 2"
+                print(line)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,66 @@
+"""The main job, `stewart-pin compare`, timed as a user runs it: cold (first run) and warm.
+
+Usage: python benchmarks/bench_main_job.py [--quick]
+
+Cold: a fresh, empty numba cache directory (``NUMBA_CACHE_DIR``), as on the first
+run after ``pip install .``; the kernels compile. Warm: the same cache, already
+filled. Each run is a separate ``stewart-pin compare`` process writing to a
+temporary folder. The baseline, measured in the same run, is the warm job with
+``--workers 1`` (everything in one process): the ratio shows what the process
+pool buys on this machine. Targets: cold <= 20 s, warm <= 5 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _run(cache: Path, out: Path, *extra: str) -> float:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    exe = shutil.which("stewart-pin") or sys.executable
+    cmd = [exe] if exe.endswith("stewart-pin") else [exe, "-m", "stewart_pin"]
+    t0 = time.perf_counter()
+    subprocess.run(
+        [*cmd, "compare", "--out", str(out), "--no-progress", *extra], env=env, check=True, capture_output=True
+    )
+    return time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="one warm run each, to prove the script runs")
+    args = ap.parse_args(argv)
+    repeats = 1 if args.quick else 3
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        cache = root / "numba-cache"
+        cold = _run(cache, root / "cold")
+        warm = statistics.median(_run(cache, root / f"warm{i}") for i in range(repeats))
+        serial = statistics.median(_run(cache, root / f"serial{i}", "--workers", "1") for i in range(repeats))
+    cpu = platform.processor() or platform.machine()
+    try:
+        cpu = next(
+            line.split(":", 1)[1].strip()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("model name")
+        )
+    except (OSError, StopIteration):
+        pass
+    print(f"stewart-pin compare (the main job), {os.cpu_count()} cores, {cpu}; median of {repeats}")
+    print(f"  cold (empty kernel cache)      {cold:6.2f} s   target <= 20 s   {'ok' if cold <= 20 else 'NOT MET'}")
+    print(f"  warm                           {warm:6.2f} s   target <=  5 s   {'ok' if warm <= 5 else 'NOT MET'}")
+    print(f"  warm, --workers 1 (baseline)   {serial:6.2f} s   ratio serial / pool {serial / warm:.2f}")
+    return {"cold_s": cold, "warm_s": warm, "serial_s": serial}
+
+
+if __name__ == "__main__":
+    main()

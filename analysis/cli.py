@@ -93,13 +93,26 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     return 0 if all(c.passed for c in checks) else 1
 
 
+def _check_output_paths(folder: Path | None, *files: str | None) -> None:
+    """Refuse, before any work, outputs that cannot be written: a folder that is a file, a file in a missing folder."""
+    from stewart_pin.errors import InputError
+
+    if folder is not None and folder.exists() and not folder.is_dir():
+        raise InputError("--out", f"{folder} exists and is not a folder")
+    for f in files:
+        if f is not None and not Path(f).resolve().parent.is_dir():
+            raise InputError("--json", f"the folder of {f} does not exist")
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .compare import DEFAULT_CONTROLLERS, compare, format_table
+    from .names import safe_name
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
-    out = Path(args.out) if args.out else Path("stewart-pin-out") / scenario.name
+    out = Path(args.out) if args.out else Path("stewart-pin-out") / safe_name(scenario.name, "scenario name")
+    _check_output_paths(out, args.json)  # before any simulation
     comp = compare(
         scenario,
         names,
@@ -232,10 +245,18 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _version() -> str:
+    from stewart_pin import __version__
+
+    return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
     ap.add_argument("--urdf", default=None, help="closed-chain URDF (default: the packaged reference platform)")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error instead of one line")
+    ap.add_argument("--version", action="version", version=f"stewart-pin {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
     p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
     p_cmp.add_argument(
@@ -304,11 +325,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``stewart-pin``; returns the exit status."""
     args = build_parser().parse_args(argv)
+    from stewart_pin.control import ControlError
+
     from stewart_pin.errors import StewartError
 
     try:
         return int(args.func(args))
-    except StewartError as exc:
+    except (StewartError, ControlError) as exc:  # the package's own errors: one line, exit status 2
+        if getattr(args, "debug", False):
+            raise
         print(f"stewart-pin: error: {exc}", file=sys.stderr)
         return 2
 

@@ -18,6 +18,7 @@ from stewart_pin.errors import InputError, SimulationError
 from stewart_pin.simulation.results import SimulationResult
 
 from .metrics import metrics
+from .names import safe_name
 from .runs import Setup, build, registry, run
 from .scenario import Scenario, scenario_to_dict, scenario_to_toml
 
@@ -218,6 +219,7 @@ def compare(
 
     reg = registry()
     for name in controllers:
+        safe_name(name, "controller")  # names become file names (run-<name>.npz)
         reg.factory(name)  # unknown names fail before any run
     from stewart_pin.kernels import warm_up
 

@@ -29,6 +29,7 @@ import numpy as np
 from stewart_pin.atomic import atomic_write
 
 from .metrics import metrics
+from .names import safe_name
 from .scenario import Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
 
 __all__ = ["RunSpec", "sweep_runs", "monte_carlo_runs", "run_spec", "sweep", "ROBUSTNESS_GRID", "SweepResult"]
@@ -54,7 +55,7 @@ class RunSpec:
 
 def _key(controller: str, params: dict[str, Any], base: dict[str, Any]) -> str:
     blob = json.dumps({"c": controller, "p": params, "b": base}, sort_keys=True)
-    return f"{controller}-" + hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return f"{safe_name(controller, 'controller')}-" + hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:

@@ -76,6 +76,10 @@ class ControllerStateError(ControlError, FloatingPointError):
 class UnknownControllerError(ControlError, KeyError):
     """No controller is registered under that name."""
 
+    def __str__(self) -> str:
+        """The message itself (``KeyError`` would show its repr, quotes included)."""
+        return str(self.args[0]) if self.args else ""
+
 
 class RegistryError(ControlError, ValueError):
     """A controller cannot be registered under that name (empty, or taken without ``replace=True``)."""

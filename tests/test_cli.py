@@ -88,3 +88,30 @@ def test_urdf_command_writes_a_user_geometry(tmp_path, capsys):
         main(["urdf", "--out", str(out), "--set", "radius=1"])
     with pytest.raises(SystemExit, match="base_radius"):
         main(["urdf", "--out", str(out), "--set", "base_radius=-1"])
+
+
+def test_every_package_error_is_one_line_with_status_2(tmp_path, capsys):
+    from stewart_pin.analysis.cli import main
+
+    cases = [
+        ["compare", "--controllers", "nope", "--out", str(tmp_path / "a")],  # control layer's error
+        ["compare", "--controllers", "../../x", "--out", str(tmp_path / "b")],  # a name that would escape
+        ["compare", "--controllers", "pid", "--json", str(tmp_path / "missing" / "x.json")],  # checked before running
+    ]
+    for argv in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("stewart-pin: error: "), err
+        assert "Traceback" not in err[0] and not err[0].startswith('stewart-pin: error: "')
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    assert not list(tmp_path.parent.glob("x"))
+
+
+def test_version_and_module_entry_point():
+    import subprocess
+    import sys
+
+    import stewart_pin
+
+    out = subprocess.run([sys.executable, "-m", "stewart_pin", "--version"], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == f"stewart-pin {stewart_pin.__version__}"

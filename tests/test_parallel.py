@@ -7,7 +7,6 @@ import os
 import matplotlib
 import numpy as np
 import pytest
-
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.scenario import BUILTIN
 
@@ -46,7 +45,6 @@ def test_workers_must_be_positive():
 
 def test_figures_are_objects_and_the_backend_is_unchanged(tmp_path):
     from matplotlib.figure import Figure
-
     from stewart_pin.analysis.figures import comparison_figures, write_figures
 
     c = compare(BUILTIN["paper"].replace(duration=1.5), ["smc-fan", "pid"], workers=1)

@@ -60,6 +60,8 @@ def _metrics(r: SimulationResult, s: Scenario) -> dict[str, Any]:
             "chattering_tv",
             "hf_fraction",
             "psi_nrmse",
+            "psi_skill",
+            "psi_nrmse_raw",
             "psi_convergence_s",
             "peak_command_v",
         )
@@ -71,19 +73,30 @@ def _fmt(v: float | None, scale: float = 1.0, spec: str = ".3f") -> str:
     return "-" if v is None else format(v * scale, spec)
 
 
+def _convergence(m: dict[str, Any]) -> str:
+    """``-`` without an estimator, ``never`` for an estimate that never settled, else the time [s]."""
+    if m.get("psi_nrmse") is None:
+        return "-"
+    return "never" if m.get("psi_convergence_s") is None else format(m["psi_convergence_s"], ".2f")
+
+
 def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
     """A fixed-width table, a row per controller."""
     head = (
         f"{'controller':<10} {'RMS e [mm]':>10} {'peak e [mm]':>11} {'TV u [V/s]':>11} {'u>10Hz':>7} "
-        f"{'Psi NRMSE':>9} {'Psi conv [s]':>12} {'peak u [V]':>10}"
+        f"{'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9} {'Psi conv [s]':>12} {'peak u [V]':>10}"
     )
     rows = [head, "-" * len(head)]
-    notes = []
+    notes = [
+        "Psi NRMSE / skill: the estimate at t_k against the mean of Psi over [t_k-1, t_k] (skill: per-leg std as unit,"
+        " a constant scores about 1); raw: against the sample of Psi at t_k; '-': no estimator"
+    ]
     for name, m in metrics_by_name.items():
         rows.append(
             f"{name:<10} {_fmt(m['rms_error_m'], 1e3):>10} {_fmt(m['peak_error_m'], 1e3):>11} "
             f"{_fmt(m['chattering_tv'], 1, '.2f'):>11} {_fmt(m['hf_fraction']):>7} {_fmt(m['psi_nrmse']):>9} "
-            f"{_fmt(m['psi_convergence_s'], 1, '.2f'):>12} {_fmt(m['peak_command_v'], 1, '.2f'):>10}"
+            f"{_fmt(m.get('psi_skill')):>9} {_fmt(m.get('psi_nrmse_raw')):>9} {_convergence(m):>12} "
+            f"{_fmt(m['peak_command_v'], 1, '.2f'):>10}"
             + ("" if m.get("status", "completed") == "completed" else "  *")
         )
         if m.get("status", "completed") != "completed":
@@ -108,8 +121,10 @@ def _report(c: Comparison, table: str, files: dict[str, str]) -> str:
         "",
         "RMS and peak of the leg error `e = l - l_d` (mean over legs; peak over legs), total variation of the "
         "command per second and its energy fraction above 10 Hz (chattering), normalised RMS error of the "
-        "perturbation estimate against the true `Psi` of Eq. 22, and the time after which that error stays "
-        "below 20 % of RMS(Psi).",
+        "perturbation estimate against the exact interval mean `Psi_bar` of Eq. 22 (`Psi NRMSE`; `Psi skill` "
+        "with each leg's standard deviation of `Psi_bar` as unit, a constant estimate scoring about 1; `raw NRMSE` "
+        "against the raw sample of `Psi`), and the time after which the first error stays below 20 % of "
+        "RMS(Psi_bar) (`never`: it does not settle; `-`: no estimator).",
         "",
     ]
     captions = {

@@ -6,9 +6,18 @@ All metrics are taken after a transient window (the scenario's ``transient``):
 - ``rms_pose_error``: pose error, translation [m] and rotation [rad];
 - ``chattering_tv``: total variation of the command per second, ``sum |u_k+1 - u_k| / T`` [V/s];
 - ``hf_fraction``: fraction of the command's energy (mean removed) above 10 Hz;
-- ``psi_nrmse``: ``RMS(Psi^ - Psi) / RMS(Psi)`` for controllers that estimate the perturbation;
-- ``psi_convergence_s``: first time after which the RMS of ``Psi^ - Psi`` over a sliding 0.5 s window
-  (all legs) stays below 20 % of ``RMS(Psi)`` (counted from t = 0);
+- perturbation estimation, for controllers that estimate it, against ``Psi_bar_k``, the exact
+  mean of ``Psi`` over the control interval ``[t_k, t_k+1]`` (what a sampled estimator can know;
+  :func:`~stewart_pin.model.nominal.interval_mean_perturbation`), the estimate at ``t_k`` being
+  compared with the last finished interval's mean ``Psi_bar_{k-1}``:
+
+  - ``psi_nrmse``: ``RMS(Psi^_k - Psi_bar_{k-1}) / RMS(Psi_bar)``;
+  - ``psi_skill``: the same error per leg divided by that leg's standard deviation of ``Psi_bar``,
+    mean over legs (a perfect constant estimate scores about 1; lower is better);
+  - ``psi_nrmse_raw``: ``RMS(Psi^ - Psi) / RMS(Psi)`` against the raw sample of ``Psi`` at ``t_k``;
+  - ``psi_convergence_s``: first time after which the RMS of ``Psi^_k - Psi_bar_{k-1}`` over a
+    sliding 0.5 s window (all legs) stays below 20 % of ``RMS(Psi_bar)`` (counted from t = 0);
+    ``None`` when it never settles (``psi_nrmse`` is ``None`` only without an estimator);
 - ``x1_err_rms_m``, ``x2_err_rms``: observer errors, where reported;
 - ``peak_command_v``, ``saturation_s``: largest ``|u|`` and time at the valve limit.
 """
@@ -21,7 +30,14 @@ import numpy as np
 
 from stewart_pin.simulation.results import SimulationResult
 
-__all__ = ["rms", "total_variation_rate", "high_frequency_fraction", "convergence_time", "metrics"]
+__all__ = [
+    "rms",
+    "total_variation_rate",
+    "high_frequency_fraction",
+    "convergence_time",
+    "estimation_metrics",
+    "metrics",
+]
 
 
 def rms(x: np.ndarray, axis: int | None = 0) -> np.ndarray:
@@ -63,6 +79,36 @@ def convergence_time(t: np.ndarray, err: np.ndarray, threshold: float, window: f
     return None if last + 1 >= len(t) else float(t[last + 1])
 
 
+def estimation_metrics(res: SimulationResult, transient: float) -> dict[str, Any] | None:
+    """``psi_nrmse``, ``psi_skill``, ``psi_nrmse_raw``, ``psi_convergence_s`` and per-leg figures, or ``None``.
+
+    ``None`` when the run has no estimate (``psi_hat``), no recorded ``Psi``, or no nominal model in its metadata.
+    """
+    from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
+
+    psi_hat = res.internals.get("psi_hat")
+    nom = res.meta.get("nominal")
+    if psi_hat is None or res.psi is None or not nom or len(res) < 3:
+        return None
+    nominal = NominalModel(nom["M_TL"], nom["C_TL"], nom["K_sv"], nom.get("source", "given"))
+    dt = float(res.meta["dt"])
+    bar = interval_mean_perturbation(nominal, res.u_applied, res.l, res.ld, dt)  # (n - 1, 6): [t_k, t_k+1]
+    err = psi_hat[1:] - bar  # the estimate at t_k against the interval that ended at t_k
+    keep = res.t[1:] >= transient
+    if keep.sum() < 2:
+        return None
+    ref = float(rms(bar[keep], None))
+    skill = rms(err[keep]) / np.maximum(np.std(bar[keep], axis=0), 1e-12)
+    raw_keep = res.t >= transient
+    return {
+        "psi_nrmse": float(rms(err[keep], None) / ref),
+        "psi_skill": float(skill.mean()),
+        "psi_nrmse_raw": float(rms((psi_hat - res.psi)[raw_keep], None) / rms(res.psi[raw_keep], None)),
+        "psi_convergence_s": convergence_time(res.t[1:], err, 0.2 * ref),
+        "per_leg": {"psi_nrmse": (rms(err[keep]) / rms(bar[keep])).tolist(), "psi_skill": skill.tolist()},
+    }
+
+
 def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dict[str, Any]:
     """The metrics of one run (JSON-ready; per-leg lists under ``per_leg``)."""
     dt = float(res.meta["dt"])
@@ -82,6 +128,8 @@ def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dic
         "peak_command_v": float(np.abs(res.u).max()),
         "saturation_s": float(np.sum(np.any(np.abs(res.u_applied) >= u_max * (1 - 1e-12), axis=1)) * dt),
         "psi_nrmse": None,
+        "psi_skill": None,
+        "psi_nrmse_raw": None,
         "psi_convergence_s": None,
         "x1_err_rms_m": None,
         "x2_err_rms": None,
@@ -91,13 +139,11 @@ def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dic
             "chattering_tv": total_variation_rate(u, dt).tolist(),
         },
     }
-    psi_hat = res.internals.get("psi_hat")
-    if psi_hat is not None and res.psi is not None:
-        ref = float(rms(res.psi[keep], None))
-        err = psi_hat - res.psi
-        out["psi_nrmse"] = float(rms(err[keep], None) / ref)
-        out["psi_convergence_s"] = convergence_time(res.t, err, 0.2 * ref)
-        out["per_leg"]["psi_nrmse"] = (rms(err[keep]) / rms(res.psi[keep])).tolist()
+    est = estimation_metrics(res, transient)
+    if est is not None:
+        per_leg = est.pop("per_leg")
+        out.update(est)
+        out["per_leg"].update(per_leg)
     for key, name in (("x1_err", "x1_err_rms_m"), ("x2_err", "x2_err_rms")):
         if key in res.internals:
             out[name] = float(rms(res.internals[key][keep], None))

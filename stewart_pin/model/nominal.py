@@ -28,7 +28,13 @@ from ..errors import as_finite_array
 from ..params import check_per_leg
 from .actuator import HydraulicActuator, TotalDynamics
 
-__all__ = ["NominalModel", "PerturbationDecomposition", "decompose_perturbation", "perturbation_from_input"]
+__all__ = [
+    "NominalModel",
+    "PerturbationDecomposition",
+    "decompose_perturbation",
+    "perturbation_from_input",
+    "interval_mean_perturbation",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,6 +103,33 @@ def perturbation_from_input(
 
     """
     return nominal.K_sv * u_applied - nominal.M_TL * ldd - nominal.C_TL * ld  # type: ignore[operator]
+
+
+def interval_mean_perturbation(
+    nominal: NominalModel, u_applied: np.ndarray, lengths: np.ndarray, ld: np.ndarray, dt: float
+) -> np.ndarray:
+    """``Psi_bar_k``: the exact mean of ``Psi`` over each control interval ``[t_k, t_k+1]`` [N], shape (n - 1, 6).
+
+    With the command held over the interval (zero-order hold), Eq. 22 averaged over it gives
+
+    .. math::
+        \bar\\Psi_k = K_{sv} u_k - M_{TL} \frac{\\dot l_{k+1} - \\dot l_k}{T} - C_{TL} \frac{l_{k+1} - l_k}{T}
+
+    computable from recorded samples alone: what an estimator that sees one
+    sample per period can know of ``Psi`` (``docs/physics.md``, "Metrics").
+
+    Args:
+        nominal: The nominal model.
+        u_applied: Commands as applied (after saturation) [V], shape (n, 6).
+        lengths: True leg lengths at the samples [m], shape (n, 6).
+        ld: True leg rates at the samples [m/s], shape (n, 6).
+        dt: Control period ``T`` [s].
+
+    """
+    inv_t = 1.0 / dt
+    return perturbation_from_input(
+        nominal, u_applied[:-1], np.diff(lengths, axis=0) * inv_t, np.diff(ld, axis=0) * inv_t
+    )
 
 
 @dataclass(frozen=True, eq=False)

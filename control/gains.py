@@ -143,6 +143,38 @@ class SPOGains:
         return math.sqrt(self.lam / 3)
 
 
+@dataclass(frozen=True)
+class ESOGains:
+    """Discrete extended-state observer on the ZOH-exact nominal leg (``smc-eso``).
+
+    The three error poles of the sampled observer (position, velocity and the
+    perturbation as a third state) are all placed at ``z = exp(-bandwidth T)``
+    exactly, for the leg's own nominal ``a = C_TL / M_TL``
+    (:func:`~stewart_pin.control.design.place_poles`). The estimate fed to the
+    control law passes a first-order low-pass at ``filter_hz`` (0: none), which
+    keeps sensor noise out of the command.
+
+    The default 80 rad/s was measured on the reference platform at 10 ms
+    (``benchmarks/study_estimation.py``): on the linear plant the loop chatters
+    from about 100 rad/s; on the hydraulic plant (identified nominal, ``a T``
+    about 4.4) estimation keeps improving up to 160 rad/s (130: ``psi_nrmse``
+    0.08 on the paper motion).
+
+    Attributes:
+        bandwidth: Continuous-time image of the error poles [rad/s].
+        filter_hz: Cut-off of the estimate's low-pass [Hz], 0 for none.
+    """
+
+    bandwidth: float = 80.0
+    filter_hz: float = 0.0
+
+    def __post_init__(self) -> None:
+        """``bandwidth`` > 0, ``filter_hz`` >= 0, both finite."""
+        check_positive(self, "bandwidth")
+        if not (isinstance(self.filter_hz, (int, float)) and math.isfinite(self.filter_hz) and self.filter_hz >= 0):
+            raise GainError("ESOGains.filter_hz", self.filter_hz, "a finite number >= 0 [Hz]")
+
+
 def check_dt(dt: float) -> float:
     """Control period [s]: finite and > 0."""
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):

@@ -14,7 +14,7 @@ from typing import Any
 
 from .errors import RegistryError, UnknownControllerError
 from .pid import LegPID
-from .smc import ConventionalSMC, SMCWithFAN, SMCWithSPO
+from .smc import ConventionalSMC, SMCWithESO, SMCWithFAN, SMCWithSPO
 
 __all__ = ["ControllerRegistry", "default_registry"]
 
@@ -80,6 +80,7 @@ def _builtins() -> ControllerRegistry:
     r.register("smc-fan", SMCWithFAN, "SMC with the observer-based fuzzy adaptive network estimator (the paper's)")
     r.register("smc", ConventionalSMC, "conventional SMC of Eq. 25 with the same nominal model")
     r.register("smc-spo", SMCWithSPO, "SMC with a third-order sliding perturbation observer")
+    r.register("smc-eso", SMCWithESO, "SMC with a discrete extended-state observer on the ZOH-exact nominal leg")
     r.register("pid", LegPID, "PID per leg with feed-forward, scaled by the nominal model")
     return r
 

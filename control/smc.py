@@ -29,13 +29,14 @@ import math
 import numpy as np
 
 from .errors import ControllerStateError, GainError
+from .eso import ExtendedStateObserver
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig
-from .gains import ObserverGains, SlidingGains, SPOGains, check_dt
+from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains, check_dt
 from .model import LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
 
-__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "sliding_command"]
+__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "SMCWithESO", "sliding_command"]
 
 
 def sliding_command(
@@ -293,6 +294,79 @@ class SMCWithSPO:
             "x2_err": L1 * x1_err,
             "s_hat": s_hat,
         }
+        obs.advance(y, u)
+        return u
+
+    def report(self) -> dict[str, np.ndarray]:
+        """Estimates of the last step (``psi_hat`` in force units [N])."""
+        return self._report
+
+
+class SMCWithESO:
+    r"""Sliding mode control on a discrete extended-state observer (``smc-eso``), beyond the paper.
+
+    The surface ``s = e' + c e`` and the reaching law ``-K sat(s/Phi)`` of Eq. 14-17,
+    realised exactly on the sampled observer: with the ESO's one-step prediction
+    (:class:`~stewart_pin.control.eso.ExtendedStateObserver`, the measurement at
+    ``t_k`` included), the command is the one that brings the predicted surface to
+
+    .. math::
+        \hat s_{k+1} = \hat s_k - T K\,\mathrm{sat}(\hat s_k / \Phi)
+
+    with the reference advanced by its Taylor expansion over the sample. The
+    continuous-time form of Eq. 17 assumes the estimate moves continuously; on a
+    predictor sampled at 10 ms it does not, and used unchanged it made this loop
+    chatter (measured on the reference platform).
+
+    Args:
+        nominal: Nominal model.
+        dt: Control period [s].
+        observer: ESO bandwidth and estimate filter (default :class:`ESOGains`).
+        sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
+        u_max: Valve command limit [V].
+    """
+
+    def __init__(
+        self,
+        nominal: NominalLegModel,
+        dt: float = 0.01,
+        observer: ESOGains | None = None,
+        sliding: SlidingGains | None = None,
+        u_max: float = 10.0,
+    ) -> None:
+        """Validate and place the observer."""
+        self.form = state_form(nominal)
+        self.dt = check_dt(dt)
+        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
+        self.observer = ExtendedStateObserver(observer or ESOGains(), self.form, self.dt)
+        self.u_max = float(u_max)
+        obs = self.observer
+        self._gain_u = (obs._p + self.sliding.c * obs._g12) * self.form.b  # d s_{k+1} / d u
+        self._report: dict[str, np.ndarray] = {}
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Observer at the first measurement."""
+        self.observer.reset(vector6(lengths, "lengths"))
+
+    def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
+        """Six valve commands [V]."""
+        y = vector6(lengths, "lengths")
+        l_d, ld_d, ldd_d = _reference(reference)
+        obs, sg, T = self.observer, self.sliding, self.dt
+        c = sg.c
+        nu = y - obs.x1
+        s_hat = obs.x2 - ld_d + c * (obs.x1 - l_d)
+        target = s_hat - T * sg.K * sat(s_hat * (1.0 / sg.Phi))
+        l_next = l_d + T * ld_d + 0.5 * T * T * ldd_d
+        ld_next = ld_d + T * ldd_d
+        l1, l2, _ = obs.L
+        psi_a = obs.psi_a
+        x1_free = obs.x1 + obs._p * obs.x2 + obs._g12 * psi_a + l1 * nu  # the prediction at u = 0
+        x2_free = obs._e * obs.x2 + obs._p * psi_a + l2 * nu
+        u = (target - (x2_free - ld_next + c * (x1_free - l_next))) / self._gain_u
+        u = np.clip(u, -self.u_max, self.u_max)
+        _finite(t, u=u, psi_a_hat=psi_a)
+        self._report = {"psi_hat": -self.form.M_TL * psi_a, "psi_a_hat": psi_a, "x1_err": -nu, "s_hat": s_hat}
         obs.advance(y, u)
         return u
 

@@ -1,0 +1,114 @@
+"""Perturbation estimation on both plants, judged by the interval-mean target: the table of the README.
+
+Usage: python benchmarks/study_estimation.py [--quick]
+
+For each scenario it runs smc-fan (the paper's gains), smc-spo (lambda 20),
+smc-eso at its default bandwidth (80 rad/s) and at 130 rad/s, and prints
+tracking, chattering and the three estimation metrics (``psi_nrmse`` and
+``psi_skill`` against ``Psi_bar``, ``psi_nrmse_raw`` against the raw sample),
+with the best per-leg constant as a reference line. Then the sensor-noise study:
+1 um and 10 um RMS noise and a 1 um quantisation, on both plants. ``--quick``
+runs 2 s of one scenario, to prove the script runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from stewart_pin.analysis.compare import compare
+from stewart_pin.analysis.scenario import BUILTIN, Motion, Scenario
+from stewart_pin.control.gains import ESOGains
+
+from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
+from stewart_pin.simulation.trajectory import Sine
+
+RUNS = {
+    "smc-fan": ("smc-fan", {}),
+    "smc-spo": ("smc-spo", {}),
+    "smc-eso": ("smc-eso", {}),
+    "smc-eso 130": ("smc-eso", {"observer": ESOGains(bandwidth=130.0)}),
+}
+
+
+def _scaled(s: Scenario, factor: float, name: str) -> Scenario:
+    axes = {
+        ax: tuple(Sine(c.amplitude * factor, c.frequency, c.phase) for c in comps)
+        for ax, comps in s.motion.axes.items()
+    }
+    return s.replace(name=name, motion=Motion(s.motion.ramp_time, axes))
+
+
+def scenarios(quick: bool) -> list[Scenario]:
+    paper = BUILTIN["paper"]
+    if quick:
+        return [paper.replace(duration=2.0)]
+    return [
+        paper,
+        paper.replace(name="paper-hydraulic", plant="hydraulic"),
+        _scaled(paper, 0.5, "paper/2-hydraulic-350kg").replace(plant="hydraulic", payload_mass=350.0),
+        BUILTIN["roll-pitch"].replace(name="roll-pitch-hydraulic-350kg", plant="hydraulic", payload_mass=350.0),
+    ]
+
+
+def _constant_reference(res) -> tuple[float, float]:  # noqa: ANN001
+    nom = res.meta["nominal"]
+    bar = interval_mean_perturbation(
+        NominalModel(nom["M_TL"], nom["C_TL"], nom["K_sv"]), res.u_applied, res.l, res.ld, 0.01
+    )
+    keep = res.t[1:] >= 1.0
+    b = bar[keep]
+    raw = res.psi[res.t >= 1.0]
+    nrmse = float(np.sqrt(np.mean((b - b.mean(axis=0)) ** 2)) / np.sqrt(np.mean(b**2)))
+    raw_nrmse = float(np.sqrt(np.mean((raw - b.mean(axis=0)) ** 2)) / np.sqrt(np.mean(raw**2)))
+    return nrmse, raw_nrmse
+
+
+def _row(label: str, m: dict) -> str:
+    f = lambda v, s=1.0, spec=".3f": "-" if v is None else format(v * s, spec)  # noqa: E731
+    return (
+        f"  {label:<13} {f(m['rms_error_m'], 1e3, '.3f'):>8} {f(m['chattering_tv'], 1, '.2f'):>9} {f(m['hf_fraction']):>7}"
+        f" {f(m['psi_nrmse']):>9} {f(m['psi_skill']):>9} {f(m['psi_nrmse_raw']):>9}"
+    )
+
+
+def _compare(s: Scenario, labels: list[str]) -> dict:
+    # registry names may repeat with other options: run each label on its own
+    out = {}
+    for label in labels:
+        name, opts = RUNS[label]
+        c = compare(s, [name], options={name: opts})
+        out[label] = (c.metrics[name], c.results[name])
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    head = f"  {'controller':<13} {'RMS e mm':>8} {'TV V/s':>9} {'u>10Hz':>7} {'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9}"
+    for s in scenarios(args.quick):
+        print(f"{s.name} ({s.plant} plant, payload {s.payload_mass:g} kg, nominal for {s.nominal_payload:g} kg)")
+        print(head)
+        runs = _compare(s, list(RUNS))
+        for label, (m, _) in runs.items():
+            print(_row(label, m))
+        nrmse, raw = _constant_reference(runs["smc-eso"][1])
+        print(f"  {'constant':<13} {'':>8} {'':>9} {'':>7} {nrmse:9.3f} {1.0:9.3f} {raw:9.3f}")
+    print("sensor noise (smc-eso default and smc-fan): RMS noise, quantisation")
+    print(head)
+    plants = ("linear",) if args.quick else ("linear", "hydraulic")
+    for plant in plants:
+        for noise, res_q in ((1e-6, 0.0), (1e-5, 0.0), (0.0, 1e-6)):
+            s = BUILTIN["paper"].replace(
+                name=f"noise-{plant}", plant=plant, sensor_noise=noise, sensor_resolution=res_q
+            )
+            if args.quick:
+                s = s.replace(duration=2.0)
+            for label in ("smc-eso", "smc-fan"):
+                m = _compare(s, [label])[label][0]
+                print(_row(f"{label[:7]} {plant[:3]} {noise * 1e6:g}/{res_q * 1e6:g}um", m))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,111 @@
+"""Observer design on the real nominal model and the discrete ESO: known answers, from the objects themselves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from stewart_pin.control import GainError
+from stewart_pin.control.design import error_map, place_poles, poles_at_bandwidth, spectral_radius
+from stewart_pin.control.eso import ExtendedStateObserver
+from stewart_pin.control.gains import ESOGains
+from stewart_pin.control.model import state_form
+from stewart_pin.control.smc import SMCWithESO
+
+from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
+from stewart_pin.simulation import simulate
+from stewart_pin.simulation.plants import DecoupledLegPlant
+from stewart_pin.simulation.trajectory import Sine, SumOfSines
+
+T = 0.01
+
+
+@pytest.mark.parametrize("kind", ["sso", "spo", "eso"])
+@pytest.mark.parametrize("aT", [0.0, 0.1, 1.0, 2.5, 4.4, 5.0])
+def test_placed_eigenvalues_are_where_asked(kind, aT):
+    n = 2 if kind == "sso" else 3
+    z = np.array([0.3, 0.55, 0.8][:n]) if n == 3 else np.array([0.4 + 0.2j, 0.4 - 0.2j])
+    g = place_poles(kind, aT / T, T, z)
+    got = np.sort_complex(np.linalg.eigvals(error_map(kind, g, aT / T, T)))
+    # distinct poles: eigenvalues are well conditioned, only round-off of the 3x3 solve remains
+    np.testing.assert_allclose(got, np.sort_complex(z), rtol=0, atol=1e-9)
+    # repeated poles (the defaults): checked on the characteristic polynomial, which stays well conditioned
+    zz = poles_at_bandwidth(kind, 80.0, T)
+    gg = place_poles(kind, aT / T, T, zz)
+    np.testing.assert_allclose(np.poly(error_map(kind, gg, aT / T, T)), np.poly(zz), rtol=0, atol=1e-9)
+    assert spectral_radius(error_map(kind, gg, aT / T, T)) < 1
+
+
+def test_unreachable_or_unstable_poles_are_refused():
+    with pytest.raises(GainError, match="unit circle"):
+        place_poles("eso", 10.0, T, [0.5, 0.5, 1.2])
+    with pytest.raises(GainError, match="3 discrete poles"):
+        place_poles("spo", 10.0, T, [0.5, 0.5])
+
+
+def _nominal(a: float) -> NominalModel:
+    M = 300.0
+    return NominalModel(M, a * M, 3000.0)
+
+
+@pytest.mark.parametrize("a", [0.5, 16.0, 438.0])
+def test_the_eso_objects_error_map_has_the_placed_poles(a):
+    """Identify A - LC by running the observer itself on an exact nominal trajectory, one unit error at a time."""
+    form = state_form(_nominal(a))
+    obs = ExtendedStateObserver(ESOGains(bandwidth=60.0), form, T)
+    true = np.array([1.4, 0.05, -2.0])  # x1 [m], x2 [m/s], Psi_a [m/s^2], the same on every leg
+    u = np.full(6, 0.3)
+    e, p, g12 = obs._e[0], obs._p[0], obs._g12[0]
+    b = form.b[0]
+    nxt = np.array([true[0] + p * true[1] + g12 * (b * 0.3 + true[2]), e * true[1] + p * (b * 0.3 + true[2]), true[2]])
+    columns = []
+    for j in range(3):
+        obs.reset(np.full(6, true[0]))
+        obs.x2 = np.full(6, true[1])
+        obs.x3 = np.full(6, true[2])
+        for arr, k in ((obs.x1, 0), (obs.x2, 1), (obs.x3, 2)):
+            if k == j:
+                arr += 1e-3
+        obs.advance(np.full(6, true[0]), u)
+        columns.append((np.array([obs.x1[0], obs.x2[0], obs.x3[0]]) - nxt) / 1e-3)
+    F = np.column_stack(columns)
+    np.testing.assert_allclose(np.poly(F), np.poly(poles_at_bandwidth("eso", 60.0, T)), rtol=0, atol=1e-6)
+
+
+def _decoupled_run(platform, d, bandwidth=80.0, duration=4.0):
+    nominal = _nominal(16.0)
+    plant = DecoupledLegPlant(platform, nominal.M_TL, nominal.C_TL, nominal.K_sv, perturbation=lambda t, l, ld: d(t))
+    ref = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.02, 0.3),)}, 0.5)
+    ctrl = SMCWithESO(nominal, T, ESOGains(bandwidth=bandwidth))
+    res = simulate(plant, ctrl, ref, duration, nominal=nominal, steps_per_sample=20)
+    bar = interval_mean_perturbation(nominal, res.u_applied, res.l, res.ld, T)
+    return res, bar
+
+
+def test_the_eso_recovers_a_constant_perturbation(platform):
+    res, bar = _decoupled_run(platform, lambda t: np.full(6, 1500.0))
+    est = res.internals["psi_hat"][1:]
+    keep = res.t[1:] >= 1.5
+    # a constant is in the observer's model: the error decays with the placed poles (|z| = 0.45 per sample)
+    assert np.abs(est[keep] - 1500.0).max() < 0.01 * 1500.0
+    np.testing.assert_allclose(bar[keep], 1500.0, rtol=1e-6)  # the plant obeys the nominal model exactly
+
+
+def test_the_eso_follows_a_1_hz_sinusoid_with_the_lag_its_poles_predict(platform):
+    A, w = 300.0, 2 * np.pi * 1.0
+    res, bar = _decoupled_run(platform, lambda t: 1500.0 + A * np.sin(w * t), bandwidth=80.0)
+    est = res.internals["psi_hat"][1:]
+    t = res.t[1:]
+    keep = t >= 2.0
+    err = (est - bar)[keep, 0]
+    # prediction: with the perturbation piecewise constant (d_k over [t_k, t_k+1]) the estimate at t_k
+    # misses d_k by E(z) = -(z - 1) [(zI - F)^-1 e3]_3 D(z), F the placed error map; the metric
+    # compares it with the interval that ended at t_k, d_k-1, which adds (1 - 1/z) D(z)
+    F = ExtendedStateObserver(ESOGains(bandwidth=80.0), state_form(_nominal(16.0)), T)
+    Fm = error_map("eso", F.L[:, 0], 16.0, T)
+    z = np.exp(1j * w * T)
+    H_err = -(z - 1) * np.linalg.solve(z * np.eye(3) - Fm, np.array([0.0, 0.0, 1.0]))[2] + (1 - 1 / z)
+    predicted = abs(H_err) * A  # amplitude of the error sinusoid [N], in force units (M_TL scale cancels)
+    measured = np.sqrt(2) * np.sqrt(np.mean(err**2))
+    # the plant's perturbation is continuous, not piecewise constant: second order in w T (about 0.4 %)
+    assert abs(measured - predicted) < 0.05 * predicted, (measured, predicted)
+    assert measured < 0.3 * A  # and the estimate does follow it

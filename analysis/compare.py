@@ -131,7 +131,8 @@ def _report(c: Comparison, table: str, files: dict[str, str]) -> str:
         "reference": "Reference leg positions and velocities (the paper's Fig. 5-6).",
         "tracking_errors": "Leg position and velocity errors per controller (Fig. 7-10).",
         "estimation_errors": "Observer estimation errors (Fig. 11-12).",
-        "perturbation": "True and estimated perturbation per leg (Fig. 13-14).",
+        "perturbation": "Perturbation per leg: interval mean Psi_bar (black), raw samples (grey), estimates (Fig. 13-14).",
+        "estimation_spectra": "Spectrum of each estimator's error against Psi_bar: where in frequency it fails.",
         "commands": "Valve commands: chattering shows here.",
         "animation": "Animation of the runs (offline HTML).",
     }
@@ -285,7 +286,12 @@ def compare(
             if pool is not None:  # the figures in two halves on the workers, while this process writes the rest
                 figures = [
                     pool.submit(_save_figures, results, outp, ("tracking_errors", "reference")),
-                    pool.submit(_save_figures, results, outp, ("perturbation", "estimation_errors", "commands")),
+                    pool.submit(
+                        _save_figures,
+                        results,
+                        outp,
+                        ("perturbation", "estimation_errors", "estimation_spectra", "commands"),
+                    ),
                 ]
             else:
                 files = _save_figures(results, outp)

@@ -95,16 +95,34 @@ def estimation_figure(results: dict[str, SimulationResult]) -> Any:
     return fig
 
 
+def _interval_means(r: SimulationResult) -> Any:
+    """``Psi_bar`` of a run (its nominal model from the metadata), or ``None``."""
+    from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
+
+    nom = r.meta.get("nominal")
+    if not nom or len(r) < 3:
+        return None
+    nominal = NominalModel(nom["M_TL"], nom["C_TL"], nom["K_sv"])
+    return interval_mean_perturbation(nominal, r.u_applied, r.l, r.ld, float(r.meta["dt"]))
+
+
 def perturbation_figure(results: dict[str, SimulationResult]) -> Any:
-    """True perturbation of Eq. 22 and each estimate, per leg (Fig. 13-14), or ``None``."""
+    """The perturbation of Eq. 22 and each estimate, per leg (Fig. 13-14), or ``None``.
+
+    Black: ``Psi_bar``, the mean over each control interval (what a sampled
+    estimator can know), drawn at the interval's end; grey behind it: the raw
+    samples of ``Psi``; dashed: each estimate.
+    """
     est = _estimators(results)
     if not est:
         return None
     fig, axs = _figure(3, 2, (11, 7.5))
     r0 = next(iter(est.values()))
-    psi = r0.psi
+    bar = _interval_means(r0)
     for i, ax in enumerate(axs.ravel()):
-        ax.plot(r0.t, psi[:, i], color="k", lw=1.4, label="true Psi (Fig. 13)")
+        ax.plot(r0.t, r0.psi[:, i], color="0.6", lw=0.6, alpha=0.6, label="raw Psi at t_k")
+        if bar is not None:
+            ax.plot(r0.t[1:], bar[:, i], color="k", lw=1.3, label="Psi_bar, interval mean (Fig. 13)")
         for j, (name, r) in enumerate(est.items()):
             ax.plot(
                 r.t,
@@ -120,6 +138,33 @@ def perturbation_figure(results: dict[str, SimulationResult]) -> Any:
     axs[0, 0].legend(fontsize=7)
     for ax in axs[-1]:
         ax.set_xlabel("t [s]")
+    return fig
+
+
+def estimation_spectra_figure(results: dict[str, SimulationResult]) -> Any:
+    """Power spectrum of each estimator's error against ``Psi_bar`` (mean over legs): where in frequency it fails."""
+    import numpy as np
+
+    est = {k: r for k, r in _estimators(results).items() if _interval_means(r) is not None}
+    if not est:
+        return None
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 4.2))
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.11, right=0.98, top=0.9, bottom=0.13)
+    for j, (name, r) in enumerate(est.items()):
+        err = r.internals["psi_hat"][1:] - _interval_means(r)
+        err = err - err.mean(axis=0)
+        dt = float(r.meta["dt"])
+        f = np.fft.rfftfreq(err.shape[0], dt)
+        P = (np.abs(np.fft.rfft(err, axis=0)) ** 2).mean(axis=1) * 2 * dt / err.shape[0]
+        ax.loglog(f[1:], P[1:], lw=0.9, color=LEG_COLOURS[(j + 1) % 6], label=name)
+    ax.set_xlabel("f [Hz]")
+    ax.set_ylabel("error PSD [N^2/Hz]")
+    ax.set_title("Spectrum of Psi^_k - Psi_bar_k-1, mean over legs", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
     return fig
 
 
@@ -139,6 +184,7 @@ FIGURES = {
     "tracking_errors": tracking_figure,
     "estimation_errors": estimation_figure,
     "perturbation": perturbation_figure,
+    "estimation_spectra": estimation_spectra_figure,
     "commands": commands_figure,
 }
 

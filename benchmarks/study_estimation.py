@@ -2,7 +2,8 @@
 
 Usage: python benchmarks/study_estimation.py [--quick]
 
-For each scenario it runs smc-fan (the paper's gains), smc-spo (lambda 20),
+For each scenario it runs smc-fan (the paper's gains), smc-spo (lambda 20, the
+continuous design, and ``SPOGains.designed(20)``, its sampled error poles placed on the real nominal model),
 smc-eso at its default bandwidth (80 rad/s) and at 130 rad/s, and prints
 tracking, chattering and the three estimation metrics (``psi_nrmse`` and
 ``psi_skill`` against ``Psi_bar``, ``psi_nrmse_raw`` against the raw sample),
@@ -18,7 +19,7 @@ import argparse
 import numpy as np
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.scenario import BUILTIN, Motion, Scenario
-from stewart_pin.control.gains import ESOGains
+from stewart_pin.control.gains import ESOGains, SPOGains
 
 from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
 from stewart_pin.simulation.trajectory import Sine
@@ -26,6 +27,7 @@ from stewart_pin.simulation.trajectory import Sine
 RUNS = {
     "smc-fan": ("smc-fan", {}),
     "smc-spo": ("smc-spo", {}),
+    "smc-spo dsgn": ("smc-spo", {"observer": SPOGains.designed(20.0)}),
     "smc-eso": ("smc-eso", {}),
     "smc-eso 130": ("smc-eso", {"observer": ESOGains(bandwidth=130.0)}),
 }

@@ -29,6 +29,8 @@ the true spool gain is 20 % above the nominal one.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .gains import ObserverGains, SPOGains
@@ -154,12 +156,20 @@ class SlidingPerturbationObserver:
         self.x2 = np.zeros(6)
         self.x3 = np.zeros(6)
         self._e, self._p, _, _ = zoh_coefficients(form.a, dt)
+        lam = gains.lam
+        if gains.sampled:
+            from .design import place_poles, poles_at_bandwidth  # the design module builds on this one
+
+            z = poles_at_bandwidth("spo", lam, dt)
+            per_leg = np.column_stack([place_poles("spo", float(a), dt, z) for a in form.a])
+            self._L: tuple[Any, Any, Any] = (per_leg[0], per_leg[1], per_leg[2])
+        else:
+            self._L = (3 * lam, 3 * lam**2, lam**3)
 
     @property
-    def L(self) -> tuple[float, float, float]:
-        """``(k1, k2, k3) / eps`` = ``(3 lam, 3 lam^2, lam^3)``."""
-        lam = self.gains.lam
-        return 3 * lam, 3 * lam**2, lam**3
+    def L(self) -> tuple[Any, Any, Any]:
+        """``(k1, k2, k3) / eps``: ``(3 lam, 3 lam^2, lam^3)``, or per-leg arrays (6,) placed on the sampled map."""
+        return self._L
 
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths, at rest, with no perturbation estimate."""

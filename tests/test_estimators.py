@@ -109,3 +109,32 @@ def test_the_eso_follows_a_1_hz_sinusoid_with_the_lag_its_poles_predict(platform
     # the plant's perturbation is continuous, not piecewise constant: second order in w T (about 0.4 %)
     assert abs(measured - predicted) < 0.05 * predicted, (measured, predicted)
     assert measured < 0.3 * A  # and the estimate does follow it
+
+
+def _identified_map(obs, y: float, u: float, base: tuple[float, float, float], delta: float) -> np.ndarray:
+    """Columns of the error map from the observer object itself: its update is affine in its own state."""
+
+    def step(x):  # noqa: ANN001, ANN202
+        obs.reset(np.full(6, x[0]))
+        obs.x2, obs.x3 = np.full(6, x[1]), np.full(6, x[2])
+        obs.advance(np.full(6, y), np.full(6, u))
+        return np.array([obs.x1[0], obs.x2[0], obs.x3[0]])
+
+    ref = step(np.array(base))
+    return np.column_stack([(step(np.array(base) + delta * np.eye(3)[j]) - ref) / delta for j in range(3)])
+
+
+@pytest.mark.parametrize("a", [0.5, 16.0, 438.0])
+def test_the_designed_spo_objects_error_map_has_the_placed_poles(a):
+    from stewart_pin.control.gains import SPOGains
+    from stewart_pin.control.observer import SlidingPerturbationObserver
+
+    obs = SlidingPerturbationObserver(SPOGains.designed(20.0), state_form(_nominal(a)), T)
+    # inside the boundary layer (|x~1| < eps = 2 mm) the observer is linear
+    F = _identified_map(obs, y=1.4, u=0.2, base=(1.4, 0.05, -1.0), delta=1e-5)
+    np.testing.assert_allclose(np.poly(F), np.poly(poles_at_bandwidth("spo", 20.0, T)), rtol=0, atol=1e-6)
+    # and the continuous design does not place them there once a T is not small
+    cont = SlidingPerturbationObserver(SPOGains.paper(), state_form(_nominal(a)), T)
+    Fc = _identified_map(cont, y=1.4, u=0.2, base=(1.4, 0.05, -1.0), delta=1e-5)
+    if a * T > 1:
+        assert spectral_radius(Fc) > spectral_radius(F) + 0.05

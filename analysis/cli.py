@@ -104,11 +104,24 @@ def _check_output_paths(folder: Path | None, *files: str | None) -> None:
             raise InputError("--json", f"the folder of {f} does not exist")
 
 
+def _refuse_urdf(args: argparse.Namespace, command: str) -> None:
+    """The scenario commands build their platform from the scenario, not from ``--urdf``: say so, never ignore it."""
+    if getattr(args, "urdf", None):
+        from stewart_pin.errors import InputError
+
+        raise InputError(
+            "--urdf",
+            f"'{command}' builds its platform from the scenario (the reference geometry with the scenario's payload) "
+            "and cannot use a URDF yet; --urdf works with info and decompose",
+        )
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .compare import DEFAULT_CONTROLLERS, compare, format_table
     from .names import safe_name
     from .scenario import load_scenario
 
+    _refuse_urdf(args, "compare")
     scenario = load_scenario(args.scenario)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / safe_name(scenario.name, "scenario name")
@@ -145,6 +158,7 @@ def _parse_grid(items: list[str]) -> dict[str, list[object]]:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    _refuse_urdf(args, "sweep")
     from .compare import DEFAULT_CONTROLLERS
     from .scenario import load_scenario
     from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs
@@ -201,6 +215,7 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
 def _cmd_animate(args: argparse.Namespace) -> int:
     from .animation import export_html
 
+    _refuse_urdf(args, "animate")
     results, platform = _simulate_for_view(args)
     info = export_html(results, args.html, fps=args.fps, platform=platform)  # type: ignore[arg-type]
     print(f"wrote {info.path} ({info.size_bytes / 1e6:.2f} MB, {info.frames} frames, {info.duration:.2f} s)")
@@ -210,6 +225,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 def _cmd_view(args: argparse.Namespace) -> int:
     from .animation import LiveViewer
 
+    _refuse_urdf(args, "view")
     results, platform = _simulate_for_view(args)
     with LiveViewer(results, fps=args.fps, platform=platform) as viewer:
         print(
@@ -257,7 +273,17 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--urdf", default=None, help="closed-chain URDF (default: the packaged reference platform)")
     ap.add_argument("--debug", action="store_true", help="show the traceback of an error instead of one line")
     ap.add_argument("--version", action="version", version=f"stewart-pin {_version()}")
+    # the global options are accepted after the subcommand too (SUPPRESS: no default there to mask the top level's)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--urdf", default=argparse.SUPPRESS, help="closed-chain URDF (as before the subcommand)")
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
     sub = ap.add_subparsers(dest="command", required=True)
+    _add = sub.add_parser
+
+    def add_parser(name: str, **kw: object) -> argparse.ArgumentParser:
+        return _add(name, parents=[common], **kw)  # type: ignore[arg-type]
+
+    sub.add_parser = add_parser  # type: ignore[method-assign]
     p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
     p_cmp.add_argument(
         "--scenario",
@@ -336,6 +362,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"stewart-pin: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into a reader that stopped (head): not an error of ours
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

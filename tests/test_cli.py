@@ -115,3 +115,21 @@ def test_version_and_module_entry_point():
 
     out = subprocess.run([sys.executable, "-m", "stewart_pin", "--version"], capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.strip() == f"stewart-pin {stewart_pin.__version__}"
+
+
+def test_global_options_after_the_subcommand_and_urdf_never_ignored(tmp_path, capsys):
+    from stewart_pin.analysis.cli import main
+
+    urdf = tmp_path / "mine.urdf"
+    assert main(["urdf", "--out", str(urdf), "--set", "base_radius=1.2"]) == 0
+    capsys.readouterr()
+    assert main(["info", "--urdf", str(urdf)]) == 0  # after the subcommand
+    assert str(urdf) in capsys.readouterr().out  # the user's platform, not the packaged one
+    for argv in (
+        ["--urdf", str(urdf), "compare"],
+        ["compare", "--urdf", str(urdf)],
+        ["info", "--urdf", "/nonexistent.urdf"],
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("stewart-pin: error: ")

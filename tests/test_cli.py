@@ -107,13 +107,17 @@ def test_every_package_error_is_one_line_with_status_2(tmp_path, capsys):
     assert not list(tmp_path.parent.glob("x"))
 
 
-def test_version_and_module_entry_point():
+def test_version_and_module_entry_point(tmp_path):
     import subprocess
     import sys
 
     import stewart_pin
 
-    out = subprocess.run([sys.executable, "-m", "stewart_pin", "--version"], capture_output=True, text=True)
+    # from outside the checkout: inside it, the source folder stewart_pin/ (without the mapped
+    # control/ and analysis/) would shadow the installed package on python -m's path
+    out = subprocess.run(
+        [sys.executable, "-m", "stewart_pin", "--version"], capture_output=True, text=True, cwd=tmp_path
+    )
     assert out.returncode == 0 and out.stdout.strip() == f"stewart-pin {stewart_pin.__version__}"
 
 

@@ -267,28 +267,55 @@ class ClosedChainDynamics:
         return self.tree_state(as_finite_array(q, "q", (6,))).Q[0]
 
     # ------------------------------------------------- operations on a state
-    def _reduce(self, st: ClosedChainState, cylinder: bool) -> tuple[np.ndarray, np.ndarray, float]:
-        """Pinocchio's tree terms at ``st``, reduced by :func:`reduce_dynamics`."""
-        model, data, Q = self.model, self._data(), st._Q
+    def _tree_arrays(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``Q``, ``Qd``, ``S``, ``Sdot`` of one state in fresh arrays: the pose-argument calls' path.
+
+        The same kernel as :meth:`state`, without building a state object (its
+        other outputs go to this thread's scratch arrays, written before any read).
+        """
+        q = _vector6(q, "q")
+        qd = _vector6(qd, "qd")
+        nv = self._nv
+        Q, Qd, S, Sdot = np.empty(self._nq), np.empty(nv), np.empty((nv, 6)), np.empty((nv, 6))
+        scratch = getattr(self._local, "scratch", None)
+        if scratch is None:
+            scratch = self._local.scratch = (np.empty(nv), np.empty((3, 6)))
+        if not tree_state_kernel(q, qd, True, *self._kernel_args, Q, Qd, S, Sdot, *scratch):
+            as_finite_array(q, "q")
+            as_finite_array(qd, "qd")
+        return Q, Qd, S, Sdot
+
+    def _reduce(
+        self, Q: np.ndarray, Qd: np.ndarray, S: np.ndarray, Sdot: np.ndarray, cylinder: bool
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """Pinocchio's tree terms at ``(Q, Qd)``, reduced by :func:`reduce_dynamics`."""
+        model, data = self.model, self._data()
         M = pin.crba(model, data, Q)
-        C = pin.computeCoriolisMatrix(model, data, Q, st._Qd)
+        C = pin.computeCoriolisMatrix(model, data, Q, Qd)
         g = pin.computeGeneralizedGravity(model, data, Q)
         mats = np.empty((8, 6, 6))
         vecs = np.empty((2, 6))
-        cond = reduce_dynamics(M, C, g, st._S, st._Sdot, self._rows, cylinder, mats, vecs)
+        cond = reduce_dynamics(M, C, g, S, Sdot, self._rows, cylinder, mats, vecs)
         return mats, vecs, cond
 
-    def task_terms(self, st: ClosedChainState) -> TaskSpaceDynamics:
-        """Eq. 18 terms at a state (see :meth:`ClosedChainState.task_space`)."""
-        mats, vecs, _ = self._reduce(st, False)
+    @staticmethod
+    def _task(reduced: tuple[np.ndarray, np.ndarray, float]) -> TaskSpaceDynamics:
+        mats, vecs, _ = reduced
         return TaskSpaceDynamics(mats[0], mats[1], vecs[0], mats[2], mats[3])
 
-    def cylinder_terms(self, st: ClosedChainState) -> CylinderSpaceDynamics:
-        """Eq. 19 terms at a state (see :meth:`ClosedChainState.cylinder_space`)."""
-        mats, vecs, cond = self._reduce(st, True)
+    def _cylinder(self, reduced: tuple[np.ndarray, np.ndarray, float]) -> CylinderSpaceDynamics:
+        mats, vecs, cond = reduced
         if not cond <= self.kinematics.condition_limit:
             raise SingularityError(cond, self.kinematics.condition_limit)
         return CylinderSpaceDynamics(mats[4], mats[5], vecs[1], mats[2], mats[6], mats[7], cond)
+
+    def task_terms(self, st: ClosedChainState) -> TaskSpaceDynamics:
+        """Eq. 18 terms at a state (see :meth:`ClosedChainState.task_space`)."""
+        return self._task(self._reduce(st._Q, st._Qd, st._S, st._Sdot, False))
+
+    def cylinder_terms(self, st: ClosedChainState) -> CylinderSpaceDynamics:
+        """Eq. 19 terms at a state (see :meth:`ClosedChainState.cylinder_space`)."""
+        return self._cylinder(self._reduce(st._Q, st._Qd, st._S, st._Sdot, True))
 
     def accelerate(
         self,
@@ -342,7 +369,7 @@ class ClosedChainDynamics:
 
         """
         if np.ndim(q) == 1:
-            return self.task_terms(self.state(q, qd))
+            return self._task(self._reduce(*self._tree_arrays(q, qd), False))
         qq, vv, _ = self._state_args(q, qd)
         if vv is None:
             raise InputError("qd", "is required")
@@ -350,7 +377,7 @@ class ClosedChainDynamics:
         M, C, G = np.empty((N, 6, 6)), np.empty((N, 6, 6)), np.empty((N, 6))
         J, Jd = np.empty((N, 6, 6)), np.empty((N, 6, 6))
         for i in range(N):
-            t = self.task_terms(self.state(qq[i], vv[i]))
+            t = self._task(self._reduce(*self._tree_arrays(qq[i], vv[i]), False))
             M[i], C[i], G[i], J[i], Jd[i] = t.M, t.C, t.G, t.J, t.Jdot
         return TaskSpaceDynamics(M, C, G, J, Jd)
 
@@ -366,7 +393,7 @@ class ClosedChainDynamics:
                 ``kinematics.condition_limit``.
 
         """
-        return self.cylinder_terms(self.state(q, qd))
+        return self._cylinder(self._reduce(*self._tree_arrays(q, qd), True))
 
     def cylinder_space_dynamics_batch(self, q: np.ndarray, qd: np.ndarray) -> CylinderSpaceDynamics:
         """Eq. 19 for N states (shapes (N, 6)); arrays carry a leading N axis.
@@ -383,7 +410,7 @@ class ClosedChainDynamics:
         G = np.empty((N, 6))
         cond = np.empty(N)
         for i in range(N):
-            cs = self.cylinder_terms(self.state(qq[i], vv[i]))
+            cs = self._cylinder(self._reduce(*self._tree_arrays(qq[i], vv[i]), True))
             out[0][i], out[1][i], out[2][i], out[3][i], out[4][i] = cs.M, cs.C, cs.J, cs.Jinv, cs.Jinv_dot
             G[i], cond[i] = cs.G, cs.condition_number
         return CylinderSpaceDynamics(out[0], out[1], G, out[2], out[3], out[4], cond)  # type: ignore[arg-type]

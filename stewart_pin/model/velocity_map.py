@@ -248,17 +248,17 @@ def reduce_dynamics(
 
     """
     nv = S.shape[0]
-    MS = np.empty((nv, 6))
-    W = np.empty((nv, 6))  # C S + M Sdot
-    for r in range(nv):
-        for j in range(6):
-            a_ms = 0.0
-            a_w = 0.0
-            for c in range(nv):
-                a_ms += M[r, c] * S[c, j]
-                a_w += C[r, c] * S[c, j] + M[r, c] * Sdot[c, j]
-            MS[r, j] = a_ms
-            W[r, j] = a_w
+    MS = np.zeros((nv, 6))
+    W = np.zeros((nv, 6))  # C S + M Sdot
+    for r in range(nv):  # row by row, the inner loop over the six contiguous columns
+        for c in range(nv):
+            m = M[r, c]
+            cc = C[r, c]
+            if m == 0.0 and cc == 0.0:
+                continue  # the tree's M and C are block-diagonal by branch: most entries are zero
+            for j in range(6):
+                MS[r, j] += m * S[c, j]
+                W[r, j] += cc * S[c, j] + m * Sdot[c, j]
     # written element by element: numba compiles an array-to-array assignment
     # (``mats[0] = MP``) into seconds of broadcasting machinery
     MP = mats[0]

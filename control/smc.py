@@ -25,6 +25,8 @@ backward difference of the measurements.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 
@@ -240,7 +242,47 @@ class ConventionalSMC:
         return self._report
 
 
-class SMCWithSPO:
+class _ObserverSMC(ABC):
+    """What the observer-based sliding controllers share: nominal form, period, sliding gains, limit, report.
+
+    Args:
+        nominal: Nominal model.
+        dt: Control period [s].
+        observer: The observer's gains (the subclass's kind; ``None``: its defaults).
+        sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
+        u_max: Valve command limit [V].
+    """
+
+    def __init__(
+        self,
+        nominal: NominalLegModel,
+        dt: float = 0.01,
+        observer: Any = None,
+        sliding: SlidingGains | None = None,
+        u_max: float = 10.0,
+    ) -> None:
+        """Validate and build the observer."""
+        self.form = state_form(nominal)
+        self.dt = check_dt(dt)
+        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
+        self.u_max = float(u_max)
+        self.observer = self._observer(observer)
+        self._report: dict[str, np.ndarray] = {}
+
+    @abstractmethod
+    def _observer(self, gains: Any) -> Any:
+        """Build the subclass's observer from its gains."""
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Observer at the first measurement."""
+        self.observer.reset(vector6(lengths, "lengths"))
+
+    def report(self) -> dict[str, np.ndarray]:
+        """Estimates of the last step (``psi_hat`` in force units [N])."""
+        return self._report
+
+
+class SMCWithSPO(_ObserverSMC):
     """SMC with a third-order sliding perturbation observer (``smc-spo``), the classical baseline.
 
     The control law is that of :class:`SMCWithFAN` (17m) with ``Psi_a^ = x3^``
@@ -254,25 +296,8 @@ class SMCWithSPO:
         u_max: Valve command limit [V].
     """
 
-    def __init__(
-        self,
-        nominal: NominalLegModel,
-        dt: float = 0.01,
-        observer: SPOGains | None = None,
-        sliding: SlidingGains | None = None,
-        u_max: float = 10.0,
-    ) -> None:
-        """Validate and build the observer."""
-        self.form = state_form(nominal)
-        self.dt = check_dt(dt)
-        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
-        self.observer = SlidingPerturbationObserver(observer or SPOGains(), self.form, self.dt)
-        self.u_max = float(u_max)
-        self._report: dict[str, np.ndarray] = {}
-
-    def reset(self, t: float, lengths: np.ndarray) -> None:
-        """Observer at the first measurement."""
-        self.observer.reset(vector6(lengths, "lengths"))
+    def _observer(self, gains: SPOGains | None) -> SlidingPerturbationObserver:
+        return SlidingPerturbationObserver(gains or SPOGains(), self.form, self.dt)
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
@@ -297,12 +322,8 @@ class SMCWithSPO:
         obs.advance(y, u)
         return u
 
-    def report(self) -> dict[str, np.ndarray]:
-        """Estimates of the last step (``psi_hat`` in force units [N])."""
-        return self._report
 
-
-class SMCWithESO:
+class SMCWithESO(_ObserverSMC):
     r"""Sliding mode control on a discrete extended-state observer (``smc-eso``), beyond the paper.
 
     The surface ``s = e' + c e`` and the reaching law ``-K sat(s/Phi)`` of Eq. 14-17,
@@ -326,27 +347,10 @@ class SMCWithESO:
         u_max: Valve command limit [V].
     """
 
-    def __init__(
-        self,
-        nominal: NominalLegModel,
-        dt: float = 0.01,
-        observer: ESOGains | None = None,
-        sliding: SlidingGains | None = None,
-        u_max: float = 10.0,
-    ) -> None:
-        """Validate and place the observer."""
-        self.form = state_form(nominal)
-        self.dt = check_dt(dt)
-        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
-        self.observer = ExtendedStateObserver(observer or ESOGains(), self.form, self.dt)
-        self.u_max = float(u_max)
-        obs = self.observer
+    def _observer(self, gains: ESOGains | None) -> ExtendedStateObserver:
+        obs = ExtendedStateObserver(gains or ESOGains(), self.form, self.dt)
         self._gain_u = (obs._p + self.sliding.c * obs._g12) * self.form.b  # d s_{k+1} / d u
-        self._report: dict[str, np.ndarray] = {}
-
-    def reset(self, t: float, lengths: np.ndarray) -> None:
-        """Observer at the first measurement."""
-        self.observer.reset(vector6(lengths, "lengths"))
+        return obs
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
@@ -369,7 +373,3 @@ class SMCWithESO:
         self._report = {"psi_hat": -self.form.M_TL * psi_a, "psi_a_hat": psi_a, "x1_err": -nu, "s_hat": s_hat}
         obs.advance(y, u)
         return u
-
-    def report(self) -> dict[str, np.ndarray]:
-        """Estimates of the last step (``psi_hat`` in force units [N])."""
-        return self._report

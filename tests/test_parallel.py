@@ -10,6 +10,7 @@ import pytest
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.scenario import BUILTIN
 
+FIGURE_KEYS = ["reference", "tracking_errors", "estimation_errors", "perturbation", "estimation_spectra", "commands"]
 FIELDS = ("t", "q", "qd", "l", "ld", "l_measured", "u", "u_applied", "psi")
 
 

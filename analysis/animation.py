@@ -27,11 +27,16 @@ from typing import Any
 import numpy as np
 
 from stewart_pin.atomic import atomic_write
-from stewart_pin.errors import InputError, URDFError, WorkspaceError, as_finite_array
+from stewart_pin.errors import InputError, StewartError, URDFError, WorkspaceError, as_finite_array
 from stewart_pin.model.urdf_loader import read_urdf_text, resolve_mesh_path
 from stewart_pin.simulation.results import SimulationResult
 
-__all__ = ["RobotTrajectory", "VisualItem", "scene_items", "export_html", "ExportInfo", "LiveViewer"]
+__all__ = ["RobotTrajectory", "VisualItem", "scene_items", "export_html", "ExportInfo", "LiveViewer", "ExportError"]
+
+
+class ExportError(StewartError, RuntimeError):
+    """The page cannot be built from what the installed meshcat ships (its viewer script, its messages)."""
+
 
 _NS = uuid.UUID("6f1c7a52-0d1b-4b59-9a55-1c2d3e4f5a6b")
 _DEFAULT_RGBA = (0.7, 0.7, 0.72, 1.0)
@@ -286,12 +291,12 @@ def _page(cmds: list[dict[str, Any]], duration: float, title: str, legend: str) 
     js_path = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
     viewer_js = js_path.read_text(encoding="utf-8")
     if "</script" in viewer_js.lower():
-        raise RuntimeError("meshcat's viewer script contains </script>; it cannot be inlined")
+        raise ExportError("meshcat's viewer script contains </script>; it cannot be inlined")
 
     def ext(obj: Any) -> Any:  # meshcat packs binary buffers (mesh vertices) as umsgpack extension types
         if isinstance(obj, umsgpack.Ext):
             return msgpack.ExtType(obj.type, obj.data)
-        raise TypeError(f"cannot pack {type(obj).__name__}")
+        raise ExportError(f"a meshcat message holds a {type(obj).__name__}, which cannot be packed")
 
     # msgpack's compiled packer (the keyframes are ~10^5 small objects); floats in single precision
     blobs = [base64.b64encode(msgpack.packb(c, use_single_float=True, default=ext)).decode("ascii") for c in cmds]

@@ -80,10 +80,10 @@ def test_errors_derive_from_their_root_and_a_builtin(err):
     assert builtin_bases or type(err) in (model_errors.WorkspaceError,), type(err)
 
 
-def test_no_bare_builtin_errors_are_raised_in_the_model_or_the_controllers():
+def test_no_bare_builtin_errors_are_raised_in_the_package():
     pattern = re.compile(r"raise (ValueError|TypeError|RuntimeError|KeyError|IndexError|ArithmeticError)\(")
     offenders = []
-    for folder in ("stewart_pin", "control"):
+    for folder in ("stewart_pin", "control", "analysis"):
         for path in (ROOT / folder).rglob("*.py"):
             for n, line in enumerate(path.read_text().splitlines(), 1):
                 if pattern.search(line):

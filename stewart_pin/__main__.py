@@ -1,4 +1,8 @@
-"""``python -m stewart_pin``: the same as the ``stewart-pin`` command."""
+"""``python -m stewart_pin``: the same as the ``stewart-pin`` command.
+
+The entry point, like the console script: it is never imported by the package,
+so the model layer still imports nothing of ``analysis/`` (it is only run).
+"""
 
 import sys
 

@@ -28,16 +28,7 @@ def test_a_parallel_comparison_equals_the_serial_one_bit_for_bit(tmp_path):
             np.testing.assert_array_equal(value, b.internals[key], err_msg=f"{name}.{key}")
         assert serial.metrics[name] == parallel.metrics[name]
     # the figures drawn by the workers are all there, in report order
-    assert [
-        k for k in parallel.files if k.endswith(("errors", "spectra")) or k in ("reference", "perturbation", "commands")
-    ] == [
-        "reference",
-        "tracking_errors",
-        "estimation_errors",
-        "perturbation",
-        "estimation_spectra",
-        "commands",
-    ]
+    assert [k for k in parallel.files if k in FIGURE_KEYS] == FIGURE_KEYS
 
 
 def test_workers_must_be_positive():
@@ -54,14 +45,7 @@ def test_figures_are_objects_and_the_backend_is_unchanged(tmp_path):
     c = compare(BUILTIN["paper"].replace(duration=1.5), ["smc-fan", "pid"], workers=1)
     matplotlib.use("svg")
     figs = comparison_figures(c.results)
-    assert set(figs) == {
-        "reference",
-        "tracking_errors",
-        "estimation_errors",
-        "perturbation",
-        "estimation_spectra",
-        "commands",
-    }
+    assert set(figs) == set(FIGURE_KEYS)
     assert all(isinstance(f, Figure) for f in figs.values())
     old = os.umask(0o022)
     try:

@@ -149,7 +149,6 @@ class ClosedChainDynamics:
         self.leg_velocity_rows = _frozen(np.array(rows, dtype=np.int64))
         self.leg_config_rows = _frozen(np.array(qrows, dtype=np.int64))
         self.prismatic_rows = _frozen(np.ascontiguousarray(self.leg_velocity_rows[:, 2]))
-        self._length_q = np.array(self.leg_config_rows[:, 2])
         # writable private copies for the compiled kernels: numba's dispatch of
         # read-only arrays costs about twice that of writable ones
         self._rows = np.array(self.prismatic_rows)
@@ -345,7 +344,7 @@ class ClosedChainDynamics:
         """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""
         qdd = as_finite_array(qdd, "qdd", (6,))
         S = st._S
-        tau = pin.rnea(self.model, self._data(), st._Q, st._Qd, S @ qdd + st._Sdot @ st._qd)
+        tau = pin.rnea(self.model, self._data(), st._Q, st._Qd, S @ qdd + st._tree_bias)  # the state's Sdot qd
         J = S[self.prismatic_rows]
         try:
             return np.linalg.solve(J.T, S.T @ tau)

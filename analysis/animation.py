@@ -1,20 +1,18 @@
 """Meshcat animations: offline, self-contained HTML export and a live viewer.
 
-The exported page holds meshcat's viewer script and every scene command inline
-(msgpack, base64), makes no network request and needs no server. It is
-generic: any URDF with a Pinocchio-loadable tree and a configuration trajectory
-exports (:class:`RobotTrajectory`); simulation results of the Stewart platform
-export with the full closed chain drawn from the project's own kinematics.
-
-The page accepts a time in its address (``page.html?t=5``), exposes
-``window.stewartSeek(t)``, ``window.stewartWorldPosition(path)`` and sets
-``window.stewartReady`` once every command is loaded, so browser tests can
-compare frames deterministically.
+The exported page (built by :mod:`stewart_pin.analysis.page`) holds meshcat's
+viewer script and every scene command inline, makes no network request and
+needs no server. It is generic: any URDF with a Pinocchio-loadable tree and a
+configuration trajectory exports (:class:`RobotTrajectory`); simulation results
+of the Stewart platform export with the full closed chain drawn from the
+project's own kinematics, a label per run, rods coloured by the instantaneous
+leg error, the reference pose as a ghost, deviations magnified on request
+(:func:`magnified_poses`) and a plot of error and command synchronised with
+the animation.
 """
 
 from __future__ import annotations
 
-import base64
 import io
 import math
 import os
@@ -31,7 +29,20 @@ from stewart_pin.errors import InputError, StewartError, URDFError, WorkspaceErr
 from stewart_pin.model.urdf_loader import read_urdf_text, resolve_mesh_path
 from stewart_pin.simulation.results import SimulationResult
 
-__all__ = ["RobotTrajectory", "VisualItem", "scene_items", "export_html", "ExportInfo", "LiveViewer", "ExportError"]
+from .names import safe_name
+
+__all__ = [
+    "RobotTrajectory",
+    "VisualItem",
+    "scene_items",
+    "export_html",
+    "stewart_stage",
+    "magnified_poses",
+    "auto_magnification",
+    "ExportInfo",
+    "LiveViewer",
+    "ExportError",
+]
 
 
 class ExportError(StewartError, RuntimeError):
@@ -143,12 +154,6 @@ def _hex(rgba: tuple[float, ...]) -> int:
     return (r << 16) | (g << 8) | b
 
 
-def _error_colour(err_m: float, full_scale: float = 0.005) -> tuple[float, float, float, float]:
-    """Green (0) through yellow to red (>= ``full_scale``)."""
-    x = min(max(err_m / full_scale, 0.0), 1.0)
-    return (min(1.0, 2 * x), min(1.0, 2 * (1 - x)), 0.1, 1.0)
-
-
 class _Instance:
     """One robot drawn in the page: its visuals, link poses per frame, an offset."""
 
@@ -166,7 +171,10 @@ class _Instance:
         self.recolour = dict(recolour or {})
 
 
-def _commands(instances: list[_Instance], fps: float, n_frames: int, camera: np.ndarray) -> list[dict[str, Any]]:
+def _commands(
+    instances: list[_Instance], fps: float, n_frames: int, camera: np.ndarray | None = None
+) -> list[dict[str, Any]]:
+    """The scene as lowered meshcat commands: objects, first poses, one animation; ``camera`` (if given) placed."""
     import meshcat.geometry as mg
     from meshcat.animation import Animation, AnimationClip, AnimationTrack
     from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
@@ -200,7 +208,10 @@ def _commands(instances: list[_Instance], fps: float, n_frames: int, camera: np.
                 "quaternion": AnimationTrack("quaternion", "quaternion", list(range(n_frames)), quat.tolist()),
             }
             anim.clips[path] = AnimationClip(tracks=tracks, fps=fps)
-    cmds.append(SetProperty("position", camera.tolist(), MPath(("Cameras", "default", "rotated", "<object>"))).lower())
+    if camera is not None:  # the page frames its camera itself; the live viewer is told where to stand
+        cmds.append(
+            SetProperty("position", camera.tolist(), MPath(("Cameras", "default", "rotated", "<object>"))).lower()
+        )
     cmds.append(SetAnimation(anim, play=False, repetitions=1).lower())
     return cmds
 
@@ -214,96 +225,6 @@ def _quaternions(R: np.ndarray) -> np.ndarray:
         if np.dot(q[k], q[k - 1]) < 0:
             q[k] = -q[k]
     return q
-
-
-_PAGE = """<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>{title}</title>
-<style>
-body {{ margin: 0; font-family: sans-serif; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-#sp-bar {{ position: absolute; left: 8px; bottom: 8px; background: rgba(255,255,255,0.85); padding: 6px 10px;
-  border-radius: 4px; font-size: 13px; }}
-#sp-bar input[type=range] {{ width: 40vw; vertical-align: middle; }}
-</style></head>
-<body>
-<div id="meshcat-pane"></div>
-<div id="sp-bar"><b>{title}</b> &nbsp; {legend}<br>
-<button id="sp-play">pause</button> <input id="sp-slider" type="range" min="0" max="{duration}" step="0.001" value="0">
-<span id="sp-time">t = 0.00 s</span></div>
-<script>
-{viewer_js}
-</script>
-<script>
-(function () {{
-  var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-  window.viewer = viewer;
-  var DATA = {data};
-  function decode(s) {{
-    var bin = atob(s); var a = new Uint8Array(bin.length);
-    for (var i = 0; i < bin.length; i++) a[i] = bin.charCodeAt(i);
-    return a;
-  }}
-  for (var i = 0; i < DATA.length; i++) viewer.handle_command_bytearray(decode(DATA[i]));
-  var anim = viewer.animator; anim.play(); anim.pause();
-  var duration = {duration};
-  var readout = document.getElementById("sp-time"), slider = document.getElementById("sp-slider");
-  var button = document.getElementById("sp-play");
-  var t = 0, playing = false, last = null;
-  function seek(x) {{
-    t = Math.max(0, Math.min(duration, x));
-    anim.seek(t); anim.display_progress(t);
-    readout.textContent = "t = " + t.toFixed(2) + " s"; slider.value = t;
-  }}
-  window.stewartSeek = seek;
-  window.stewartDuration = duration;
-  window.stewartWorldPosition = function (path) {{
-    // position of a scene node in meshcat's z-up world (the "/meshcat" frame), read from three.js
-    var node = viewer.scene_tree.find(path.split("/").filter(function (x) {{ return x.length > 0; }}));
-    var root = viewer.scene_tree.find(["meshcat"]).object;
-    root.updateMatrixWorld(true); node.object.updateMatrixWorld(true);
-    var m = new MeshCat.THREE.Matrix4().copy(root.matrixWorld).invert().multiply(node.object.matrixWorld);
-    var e = m.elements; return [e[12], e[13], e[14]];
-  }};
-  function tick(now) {{
-    if (playing) {{ if (last !== null) seek((t + (now - last) / 1000) % duration); last = now; }} else {{ last = null; }}
-    requestAnimationFrame(tick);
-  }}
-  button.onclick = function () {{ playing = !playing; button.textContent = playing ? "pause" : "play"; }};
-  slider.oninput = function () {{ playing = false; button.textContent = "play"; seek(parseFloat(slider.value)); }};
-  var t0 = parseFloat(new URLSearchParams(window.location.search).get("t"));
-  if (isNaN(t0)) {{ playing = true; }} else {{ seek(t0); button.textContent = "play"; }}
-  requestAnimationFrame(tick);
-  window.stewartReady = true;
-}})();
-</script>
-</body></html>
-"""
-
-
-def _page(cmds: list[dict[str, Any]], duration: float, title: str, legend: str) -> bytes:
-    import html
-
-    import meshcat
-    import msgpack
-    import umsgpack
-
-    js_path = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
-    viewer_js = js_path.read_text(encoding="utf-8")
-    if "</script" in viewer_js.lower():
-        raise ExportError("meshcat's viewer script contains </script>; it cannot be inlined")
-
-    def ext(obj: Any) -> Any:  # meshcat packs binary buffers (mesh vertices) as umsgpack extension types
-        if isinstance(obj, umsgpack.Ext):
-            return msgpack.ExtType(obj.type, obj.data)
-        raise ExportError(f"a meshcat message holds a {type(obj).__name__}, which cannot be packed")
-
-    # msgpack's compiled packer (the keyframes are ~10^5 small objects); floats in single precision
-    blobs = [base64.b64encode(msgpack.packb(c, use_single_float=True, default=ext)).decode("ascii") for c in cmds]
-    data = "[" + ",".join(f'"{b}"' for b in blobs) + "]"
-    return _PAGE.format(
-        title=html.escape(title), legend=legend, viewer_js=viewer_js, data=data, duration=f"{duration:.6f}"
-    ).encode("utf-8")
 
 
 def _frame_times(t_end: float, fps: float) -> np.ndarray:
@@ -333,9 +254,83 @@ def _link_poses(model: Any, links: list[str], Qs: np.ndarray) -> dict[str, np.nd
     return out
 
 
-def _stewart_instances(
-    results: dict[str, SimulationResult], platform: Any, fps: float, ghost: bool, leg_colour: bool
-) -> tuple[list[_Instance], np.ndarray]:
+def magnified_poses(q: np.ndarray, q_ref: np.ndarray, magnify: float) -> np.ndarray:
+    """Poses drawn with their deviation from the reference exaggerated ``magnify`` times.
+
+    The deviation is a pose difference: translation ``p - p_d`` and the rotation
+    ``R_d^T R`` as a rotation vector. Drawn: ``p_d + K (p - p_d)`` and
+    ``R_d exp(K log(R_d^T R))``. ``K = 0`` gives the reference, ``K = 1`` the
+    true pose.
+
+    Args:
+        q: True poses ``[x, y, z, roll, pitch, yaw]`` [m, rad], shape (n, 6).
+        q_ref: Reference poses, shape (n, 6).
+        magnify: ``K`` >= 0.
+
+    Returns:
+        Drawn poses, shape (n, 6).
+    """
+    from scipy.spatial.transform import Rotation
+
+    from stewart_pin.model.rotations import matrix_to_rpy, rpy_to_matrix
+
+    q, q_ref = np.asarray(q, dtype=float), np.asarray(q_ref, dtype=float)
+    if magnify == 1.0:
+        return q.copy()
+    out = np.empty_like(q)
+    out[:, :3] = q_ref[:, :3] + magnify * (q[:, :3] - q_ref[:, :3])
+    Rd = rpy_to_matrix(q_ref[:, 3:])
+    dev = Rotation.from_matrix(np.einsum("nji,njk->nik", Rd, rpy_to_matrix(q[:, 3:]))).as_rotvec()
+    out[:, 3:] = matrix_to_rpy(Rd @ Rotation.from_rotvec(magnify * dev).as_matrix())
+    return out
+
+
+#: Largest deviation a comparison's page shows, by default [m]: the magnification makes the worst run's
+#: leg error about this big on screen.
+VISIBLE_ERROR_M = 0.05
+
+
+def auto_magnification(results: Mapping[str, SimulationResult], visible: float = VISIBLE_ERROR_M) -> float:
+    """The magnification of a page: the largest of 1, 2, 5 x 10^n with ``K e <= visible`` (at least 1).
+
+    ``e`` is the largest, over the runs, 99th percentile of the worst leg's
+    ``|l - l_d|`` (a single spike does not set the scale).
+    """
+    worst = 0.0
+    for r in results.values():
+        if len(r):
+            worst = max(worst, float(np.percentile(np.abs(r.l - r.l_ref).max(axis=1), 99)))
+    if worst <= 0.0 or not math.isfinite(worst) or worst >= visible:
+        return 1.0
+    target = visible / worst
+    exp = math.floor(math.log10(target))
+    best = 1.0
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10.0**exp <= target:
+            best = m * 10.0**exp
+    return max(1.0, min(best, 1e4))
+
+
+def check_magnify(magnify: float | None) -> None:
+    """Refuse a magnification that is not ``None`` or a number in [0, 1e4] (``InputError``)."""
+    if magnify is None:
+        return
+    if isinstance(magnify, bool) or not isinstance(magnify, (int, float)) or not (0.0 <= magnify <= 1e4):
+        raise InputError("magnify", f"must be a number in [0, 1e4] (or None: automatic), got {magnify!r}")
+
+
+def _stewart_scene(
+    results: dict[str, SimulationResult],
+    platform: Any,
+    fps: float,
+    ghost: bool,
+    magnify: float,
+    labels: Mapping[str, str],
+    colours: Mapping[str, str],
+) -> tuple[list[_Instance], np.ndarray, list[dict[str, Any]]]:
+    """Instances to draw, frame times, and per run the page's overlay (label, rod colours, plot series)."""
+    from .palette import error_rgb
+
     desc = platform.description
     urdf_dir = platform.urdf_path.parent if platform.urdf_path is not None else None
     items = scene_items(desc.text, urdf_dir, desc.file)
@@ -343,37 +338,115 @@ def _stewart_instances(
     tf = _frame_times(t_end, fps)
     links = sorted({it.link for it in items})
     platform_links = {desc.platform_link} | {it.link for it in items if it.link == "payload"}
+    rod_links = [leg.prismatic.child for leg in desc.legs]
     kin = platform.kinematics
     instances: list[_Instance] = []
+    runs: list[dict[str, Any]] = []
     for i, (name, r) in enumerate(results.items()):
         for label, arr in (("q", r.q), ("q_ref", r.q_ref)):
-            arr = as_finite_array(arr, f"{name}.{label}", (len(r.t), 6))
+            as_finite_array(arr, f"{name}.{label}", (len(r.t), 6))
         q = _interp(r.t, r.q, tf)
         ok = kin.workspace_mask(q)
         if not np.all(ok):
             k = int(np.argmin(ok))
             raise WorkspaceError(f"{name}: pose at t = {tf[k]:.3f} s lies outside the workspace")
-        Qs = np.array([platform.configuration(qk) for qk in q])
+        qr = _interp(r.t, r.q_ref, tf)
+        shown = magnified_poses(q, qr, magnify)
+        try:
+            Qs = np.array([platform.configuration(qk) for qk in shown])
+        except StewartError as exc:
+            raise InputError("magnify", f"{magnify:g} draws {name} where its legs cannot reach ({exc})") from exc
         offset = np.array([0.0, 3.0 * (i - (len(results) - 1) / 2), 0.0])  # centred on the origin
-        recolour = {}
-        if leg_colour:
-            err = np.sqrt(np.mean((r.l - r.l_ref)[r.t >= min(1.0, t_end / 2)] ** 2, axis=0))
-            for leg in desc.legs:
-                k = desc.legs.index(leg)
-                recolour[leg.prismatic.child] = _error_colour(float(err[k]))
+        e = _interp(r.t, r.l - r.l_ref, tf)  # the true leg error, never magnified
+        rgb = error_rgb(e)
+        rod_hex = [[_hex(tuple(c)) for c in rgb[:, j]] for j in range(6)]
+        recolour = {rod_links[j]: (*rgb[0, j], 1.0) for j in range(6)}
         instances.append(_Instance(name, items, _link_poses(platform.model, links, Qs), offset, recolour=recolour))
         if ghost:
-            qr = _interp(r.t, r.q_ref, tf)
             Qr = np.array([platform.configuration(qk) for qk in qr])
             ghost_items = [it for it in items if it.link in platform_links]
             poses = _link_poses(platform.model, sorted(platform_links), Qr)
             instances.append(_Instance(f"{name}-reference", ghost_items, poses, offset, opacity=0.25))
-    return instances, tf
+        u = _interp(r.t, r.u, tf)
+        runs.append(
+            {
+                "name": name,
+                "colour": colours[name],
+                "label": labels[name],
+                "node": f"meshcat/{name}/{desc.platform_link}",
+                "rods": [f"meshcat/{name}/{link}" for link in rod_links],
+                "rod_colours": rod_hex,
+                "e_mm": _rounded(np.abs(e).T * 1e3),
+                "u": _rounded(u.T),
+            }
+        )
+    return instances, tf, runs
+
+
+def _rounded(x: np.ndarray, digits: int = 4) -> list[list[float]]:
+    """Rows of ``x`` with ``digits`` significant digits (the page's plot data; keeps the page small)."""
+    return [[float(f"{v:.{digits}g}") for v in row] for row in x]
 
 
 def _stewart_camera(n: int) -> np.ndarray:
-    """Camera position in meshcat's "rotated" camera frame, framing ``n`` platforms side by side."""
+    """Camera position in meshcat's "rotated" camera frame, framing ``n`` platforms side by side (live viewer)."""
     return np.array([4.5 + 1.3 * (n - 1), 2.2 + 0.4 * (n - 1), 0.0])
+
+
+def stewart_stage(
+    results: Mapping[str, SimulationResult],
+    platform: Any = None,
+    fps: float = 30.0,
+    *,
+    magnify: float | None = None,
+    ghost: bool = True,
+    labels: Mapping[str, str] | None = None,
+    transient: float = 1.0,
+) -> tuple[Any, float]:
+    """The animated stage of a page for simulation results (see :func:`export_html`); returns it and ``K``."""
+    from .metrics import tracking_rms
+    from .page import Stage
+    from .palette import ERROR_SCALE_M, controller_colours, error_scale_stops
+
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 240):
+        raise InputError("fps", f"must lie in [1, 240], got {fps!r}")
+    check_magnify(magnify)
+    results = dict(results)
+    if not results:
+        raise InputError("source", "no results to export")
+    for name in results:
+        safe_name(name, "run")
+    if platform is None:
+        from stewart_pin import StewartPlatform
+
+        platform = StewartPlatform.from_urdf()
+    K = auto_magnification(results) if magnify is None else float(magnify)
+    if labels is None:
+        labels = {
+            n: f"RMS e {tracking_rms(r, min(transient, float(r.t[-1]) / 2)) * 1e3:.3f} mm" for n, r in results.items()
+        }
+    instances, tf, runs = _stewart_scene(
+        results, platform, fps, ghost, K, dict(labels), controller_colours(results)
+    )
+    overlay = {
+        "duration": float(tf[-1]),
+        "fps": float(fps),
+        "frames": len(tf),
+        "magnify": K,
+        "label_height": 0.55,
+        "scale": {"low_m": ERROR_SCALE_M[0], "high_m": ERROR_SCALE_M[1], "stops": error_scale_stops()},
+        "runs": runs,
+    }
+    return Stage(_commands(instances, fps, len(tf)), float(tf[-1]), overlay), K
+
+
+def magnification_note(K: float) -> str:
+    """How the page states its magnification."""
+    if K == 1.0:
+        return "true poses (deviations not magnified); faint: the reference pose"
+    if K == 0.0:
+        return "reference poses (K = 0)"
+    return f"deviations from the reference magnified x{K:g} (faint: the reference pose)"
 
 
 def export_html(
@@ -383,34 +456,48 @@ def export_html(
     *,
     platform: Any = None,
     ghost: bool = True,
-    leg_colour: bool = True,
+    magnify: float | None = None,
+    labels: Mapping[str, str] | None = None,
+    transient: float = 1.0,
     title: str | None = None,
 ) -> ExportInfo:
-    """Write a self-contained HTML animation.
+    """Write a self-contained HTML animation with its synchronised plot.
+
+    Simulation results are drawn side by side (3 m apart along y, centred on
+    the origin, in the given order), each with a label (its name and RMS leg
+    error), its reference pose as a faint ghost, rods coloured by their
+    instantaneous leg error (fixed log scale, :data:`~stewart_pin.analysis.palette.ERROR_SCALE_M`),
+    and a plot of leg error and valve command against time whose cursor follows
+    the animation (a click seeks it).
 
     Args:
-        source: One simulation result, several (drawn side by side, 3 m apart
-            along y and centred on the origin, in the given order), or a generic
-            :class:`RobotTrajectory`.
+        source: One simulation result, several (a mapping name -> result), or a
+            generic :class:`RobotTrajectory` (drawn as is, no overlay).
         path: Output file; an existing file is replaced atomically.
         fps: Frames per second of the animation.
         platform: The :class:`~stewart_pin.StewartPlatform` the results were
             simulated on (default: the packaged reference platform).
         ghost: Draw the reference pose as a transparent platform.
-        leg_colour: Colour each rod by its RMS tracking error (green 0 to red 5 mm).
+        magnify: ``K``: 0 draws the reference pose, 1 the true pose, ``K > 1`` the
+            deviation from the reference exaggerated K times
+            (:func:`magnified_poses`); ``None``: :func:`auto_magnification`.
+        labels: Run name -> text under its name (default: its RMS leg error after ``transient``).
+        transient: Seconds left out of the default labels' RMS [s].
         title: Page title.
 
     Raises:
-        InputError: Bad shapes, NaN or inf in the trajectory, bad fps.
+        InputError: Bad shapes, NaN or inf in the trajectory, bad fps or magnify.
         WorkspaceError: A pose outside the workspace.
         UnsafeURDFError: A mesh outside the URDF's package folder.
     """
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 240):
-        raise InputError("fps", f"must lie in [1, 240], got {fps!r}")
+    from .page import Stage, render_page
+
     dest = Path(path)
     if isinstance(source, RobotTrajectory):
         import pinocchio as pin
 
+        if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 240):
+            raise InputError("fps", f"must lie in [1, 240], got {fps!r}")
         t = as_finite_array(source.t, "t", (-1,))
         urdf_path = Path(source.urdf_path)
         text = urdf_path.read_text(encoding="utf-8")
@@ -423,24 +510,21 @@ def export_html(
         Qf = _interp(t - t[0], Q, tf)
         links = sorted({it.link for it in items})
         instances = [_Instance(source.name, items, _link_poses(model, links, Qf), np.zeros(3))]
-        camera = np.array([2.0, 1.5, 2.0])
+        overlay = {"duration": float(tf[-1]), "fps": float(fps), "frames": len(tf), "magnify": 1.0}
+        overlay |= {"label_height": 0.3, "scale": {"stops": []}, "runs": []}
+        stage = Stage(_commands(instances, fps, len(tf)), float(tf[-1]), overlay)
         names: tuple[str, ...] = (source.name,)
+        subtitle = ""
     else:
         results = {"run": source} if isinstance(source, SimulationResult) else dict(source)
-        if not results:
-            raise InputError("source", "no results to export")
-        if platform is None:
-            from stewart_pin import StewartPlatform
-
-            platform = StewartPlatform.from_urdf()
-        instances, tf = _stewart_instances(results, platform, fps, ghost, leg_colour)
-        camera = _stewart_camera(len(results))
+        stage, K = stewart_stage(
+            results, platform, fps, magnify=magnify, ghost=ghost, labels=labels, transient=transient
+        )
         names = tuple(results)
-    legend = " | ".join(f"{i + 1}: {n}" for i, n in enumerate(names)) if len(names) > 1 else ""
-    cmds = _commands(instances, fps, len(tf), camera)
-    page = _page(cmds, float(tf[-1]), title or f"stewart-pin: {', '.join(names)}", legend)
+        subtitle = magnification_note(K)
+    page = render_page(title or f"stewart-pin: {', '.join(names)}", subtitle, stage)
     atomic_write(dest, page)
-    return ExportInfo(dest, len(page), len(tf), float(tf[-1]), names)
+    return ExportInfo(dest, len(page), stage.overlay["frames"], stage.duration, names)
 
 
 class LiveViewer:
@@ -476,7 +560,10 @@ class LiveViewer:
             from stewart_pin import StewartPlatform
 
             platform = StewartPlatform.from_urdf()
-        instances, tf = _stewart_instances(results, platform, self.fps, True, True)
+        from .palette import controller_colours
+
+        labels = {n: n for n in results}
+        instances, tf, _ = _stewart_scene(results, platform, self.fps, True, 1.0, labels, controller_colours(results))
         with contextlib.redirect_stdout(io.StringIO()):
             self.visualizer = meshcat.Visualizer()
         self.url = self.visualizer.url()

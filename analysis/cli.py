@@ -133,6 +133,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         animation=not args.no_animation,
         workers=args.workers,
+        magnify=args.magnify,
     )
     print(format_table(comp.metrics))
     print(f"\nwrote {out}/: " + ", ".join(sorted(comp.files.values())))
@@ -202,22 +203,29 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], object]:
+def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], object, object]:
     from .runs import build, run
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     setup = build(scenario)
     names = args.controller.split(",")
-    return {n: run(scenario, n, setup=setup) for n in names}, setup.platform
+    return {n: run(scenario, n, setup=setup) for n in names}, setup.platform, scenario
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
     from .animation import export_html
 
     _refuse_urdf(args, "animate")
-    results, platform = _simulate_for_view(args)
-    info = export_html(results, args.html, fps=args.fps, platform=platform)  # type: ignore[arg-type]
+    results, platform, scenario = _simulate_for_view(args)
+    info = export_html(
+        results,  # type: ignore[arg-type]
+        args.html,
+        fps=args.fps,
+        platform=platform,
+        magnify=args.magnify,
+        transient=scenario.transient,  # type: ignore[attr-defined]
+    )
     print(f"wrote {info.path} ({info.size_bytes / 1e6:.2f} MB, {info.frames} frames, {info.duration:.2f} s)")
     return 0
 
@@ -226,7 +234,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from .animation import LiveViewer
 
     _refuse_urdf(args, "view")
-    results, platform = _simulate_for_view(args)
+    results, platform, _ = _simulate_for_view(args)
     with LiveViewer(results, fps=args.fps, platform=platform) as viewer:
         print(
             f"meshcat viewer at {viewer.url} (loopback only); open it in a browser. "
@@ -267,6 +275,25 @@ def _version() -> str:
     return __version__
 
 
+MAGNIFY_HELP = (
+    "draw each platform's deviation from its reference K times (0: the reference, 1: the true pose; "
+    "default 'auto': the worst run's error shows at about 5 cm)"
+)
+
+
+def _magnify(text: str) -> float | None:
+    """``auto`` or a number in [0, 1e4] (argparse type)."""
+    if text.strip().lower() == "auto":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'auto' or a number, got {text!r}") from None
+    if not (0.0 <= value <= 1e4):
+        raise argparse.ArgumentTypeError(f"must lie in [0, 1e4], got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
@@ -296,7 +323,10 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/<scenario>)")
     p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
     p_cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p_cmp.add_argument("--no-animation", action="store_true", help="do not write the HTML animation")
+    p_cmp.add_argument(
+        "--no-animation", action="store_true", help="leave the animated platforms out of report.html"
+    )
+    p_cmp.add_argument("--magnify", type=_magnify, default=None, help=MAGNIFY_HELP)
     p_cmp.add_argument(
         "--workers",
         type=int,
@@ -314,6 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--fps", type=float, default=30.0)
         if cmd == "animate":
             p.add_argument("--html", required=True, help="output HTML file (replaced atomically)")
+            p.add_argument("--magnify", type=_magnify, default=None, help=MAGNIFY_HELP)
         else:
             p.add_argument("--seconds", type=float, default=600.0, help="how long to keep the server up")
         p.set_defaults(func=func)

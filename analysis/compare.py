@@ -20,9 +20,9 @@ from stewart_pin.simulation.results import SimulationResult
 from .metrics import metrics
 from .names import safe_name
 from .runs import Setup, build, registry, run
-from .scenario import Scenario, scenario_to_dict, scenario_to_toml
+from .scenario import Scenario, scenario_to_dict
 
-__all__ = ["Comparison", "compare", "format_table", "DEFAULT_CONTROLLERS"]
+__all__ = ["Comparison", "compare", "format_table", "table_cells", "DEFAULT_CONTROLLERS"]
 
 DEFAULT_CONTROLLERS = ("smc", "smc-fan", "smc-spo", "ctc", "pid")
 
@@ -80,69 +80,62 @@ def _convergence(m: dict[str, Any]) -> str:
     return "never" if m.get("psi_convergence_s") is None else format(m["psi_convergence_s"], ".2f")
 
 
+#: Columns of the comparison table: heading, width.
+TABLE_COLUMNS = (
+    ("controller", 10),
+    ("RMS e [mm]", 10),
+    ("peak e [mm]", 11),
+    ("TV u [V/s]", 11),
+    ("u>10Hz", 7),
+    ("Psi NRMSE", 9),
+    ("Psi skill", 9),
+    ("raw NRMSE", 9),
+    ("Psi conv [s]", 12),
+    ("peak u [V]", 10),
+)
+
+TABLE_NOTE = (
+    "Psi NRMSE / skill: the estimate at t_k against the mean of Psi over [t_k-1, t_k] (skill: per-leg std as unit,"
+    " a constant scores about 1); raw: against the sample of Psi at t_k; '-': no estimator"
+)
+
+
+def table_cells(metrics_by_name: dict[str, dict[str, Any]]) -> tuple[list[list[str]], list[str]]:
+    """The table's rows as text cells (one row per controller, :data:`TABLE_COLUMNS`) and its footnotes."""
+    rows, notes = [], [TABLE_NOTE]
+    for name, m in metrics_by_name.items():
+        stopped = m.get("status", "completed") != "completed"
+        rows.append(
+            [
+                name + (" *" if stopped else ""),
+                _fmt(m["rms_error_m"], 1e3),
+                _fmt(m["peak_error_m"], 1e3),
+                _fmt(m["chattering_tv"], 1, ".2f"),
+                _fmt(m["hf_fraction"]),
+                _fmt(m["psi_nrmse"]),
+                _fmt(m.get("psi_skill")),
+                _fmt(m.get("psi_nrmse_raw")),
+                _convergence(m),
+                _fmt(m["peak_command_v"], 1, ".2f"),
+            ]
+        )
+        if stopped:
+            notes.append(f"* {name} stopped at t = {m['failed_at_s']:.2f} s: {m['failure']} (metrics up to there)")
+    return rows, notes
+
+
 def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
     """A fixed-width table, a row per controller."""
-    head = (
-        f"{'controller':<10} {'RMS e [mm]':>10} {'peak e [mm]':>11} {'TV u [V/s]':>11} {'u>10Hz':>7} "
-        f"{'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9} {'Psi conv [s]':>12} {'peak u [V]':>10}"
-    )
-    rows = [head, "-" * len(head)]
-    notes = [
-        "Psi NRMSE / skill: the estimate at t_k against the mean of Psi over [t_k-1, t_k] (skill: per-leg std as unit,"
-        " a constant scores about 1); raw: against the sample of Psi at t_k; '-': no estimator"
-    ]
-    for name, m in metrics_by_name.items():
-        rows.append(
-            f"{name:<10} {_fmt(m['rms_error_m'], 1e3):>10} {_fmt(m['peak_error_m'], 1e3):>11} "
-            f"{_fmt(m['chattering_tv'], 1, '.2f'):>11} {_fmt(m['hf_fraction']):>7} {_fmt(m['psi_nrmse']):>9} "
-            f"{_fmt(m.get('psi_skill')):>9} {_fmt(m.get('psi_nrmse_raw')):>9} {_convergence(m):>12} "
-            f"{_fmt(m['peak_command_v'], 1, '.2f'):>10}"
-            + ("" if m.get("status", "completed") == "completed" else "  *")
+    rows, notes = table_cells(metrics_by_name)
+    head = " ".join(f"{h:<{w}}" if i == 0 else f"{h:>{w}}" for i, (h, w) in enumerate(TABLE_COLUMNS))
+    lines = [head, "-" * len(head)]
+    for cells in rows:
+        name = cells[0].removesuffix(" *")
+        text = " ".join(
+            f"{name:<{w}}" if i == 0 else f"{c:>{w}}" for i, (c, (_, w)) in enumerate(zip(cells, TABLE_COLUMNS))
         )
-        if m.get("status", "completed") != "completed":
-            notes.append(f"* {name} stopped at t = {m['failed_at_s']:.2f} s: {m['failure']} (metrics up to there)")
-    return "\n".join(rows + notes)
-
-
-def _report(c: Comparison, table: str, files: dict[str, str]) -> str:
-    s = c.scenario
-    first = next(iter(c.results.values()), None)
-    setup_nominal = (first.meta.get("nominal") or {}).get("source", s.nominal) if first is not None else s.nominal
-    lines = [
-        f"# Controller comparison: scenario `{s.name}`",
-        "",
-        f"{s.duration:g} s at a {s.dt * 1e3:g} ms control period on the `{s.plant}` plant; true payload "
-        f"{s.payload_mass:g} kg, nominal model for {s.nominal_payload:g} kg ({setup_nominal}); K_sv error "
-        f"{s.ksv_error:+.0%}; metrics after the first {s.transient:g} s.",
-        "",
-        "```",
-        table,
-        "```",
-        "",
-        "RMS and peak of the leg error `e = l - l_d` (mean over legs; peak over legs), total variation of the "
-        "command per second and its energy fraction above 10 Hz (chattering), normalised RMS error of the "
-        "perturbation estimate against the exact interval mean `Psi_bar` of Eq. 22 (`Psi NRMSE`; `Psi skill` "
-        "with each leg's standard deviation of `Psi_bar` as unit, a constant estimate scoring about 1; `raw NRMSE` "
-        "against the raw sample of `Psi`), and the time after which the first error stays below 20 % of "
-        "RMS(Psi_bar) (`never`: it does not settle; `-`: no estimator).",
-        "",
-    ]
-    captions = {
-        "reference": "Reference leg positions and velocities (the paper's Fig. 5-6).",
-        "tracking_errors": "Leg position and velocity errors per controller (Fig. 7-10).",
-        "estimation_errors": "Observer estimation errors (Fig. 11-12).",
-        "perturbation": "Perturbation per leg: interval mean Psi_bar (black), raw samples (grey), estimates (Fig. 13-14).",
-        "estimation_spectra": "Spectrum of each estimator's error against Psi_bar: where in frequency it fails.",
-        "commands": "Valve commands: chattering shows here.",
-        "animation": "Animation of the runs (offline HTML).",
-    }
-    for key, name in files.items():
-        if key in captions and name.endswith(".png"):
-            lines += [f"![{key}]({name})", "", captions[key], ""]
-        elif key == "animation":
-            lines += [f"[{captions[key]}]({name})", ""]
-    lines += ["## Scenario", "", "```toml", scenario_to_toml(s).rstrip(), "```", ""]
-    return "\n".join(lines)
+        lines.append(text + ("  *" if cells[0].endswith(" *") else ""))
+    return "\n".join(lines + notes)
 
 
 def _run_one(
@@ -213,6 +206,7 @@ def compare(
     animation: bool = False,
     setup: Setup | None = None,
     workers: int | None = None,
+    magnify: float | None = None,
 ) -> Comparison:
     """Run several controllers on one scenario and compare them.
 
@@ -226,13 +220,19 @@ def compare(
         out: Folder for JSON, figures, report and runs (``None``: write nothing).
         progress: Show a progress bar on the terminal (simulations, figures, animation).
         options: Controller name -> factory options (gains, presets).
-        animation: Also write an offline HTML animation of the runs (needs ``out``).
+        animation: Put the animated platforms and their synchronised plot in ``report.html``
+            (needs ``out``; without it the HTML report holds the table and figures only).
         setup: A prebuilt setup of the scenario.
         workers: Processes to use (``None``: one per controller, at most the cores available;
             1: everything in this process).
+        magnify: The animation's deviation magnification ``K`` (``None``: chosen so the worst
+            run's error shows at about 5 cm; see :func:`~stewart_pin.analysis.animation.auto_magnification`).
     """
     from .parallel import ProgressPool, available_workers
 
+    from .animation import check_magnify
+
+    check_magnify(magnify)
     reg = registry()
     for name in controllers:
         safe_name(name, "controller")  # names become file names (run-<name>.npz)
@@ -285,7 +285,7 @@ def compare(
             outp.mkdir(parents=True, exist_ok=True)
             if pool is not None:  # the figures in two halves on the workers, while this process writes the rest
                 figures = [
-                    pool.submit(_save_figures, results, outp, ("tracking_errors", "reference")),
+                    pool.submit(_save_figures, results, outp, ("tracking_errors", "reference", "error_envelopes")),
                     pool.submit(
                         _save_figures,
                         results,
@@ -298,12 +298,14 @@ def compare(
                 advance("figures", 1)
             for name, r in results.items():
                 r.save(outp / f"run-{name}.npz")
-            anim_files: dict[str, str] = {}
+            stage, K = None, 1.0
             if animation:
-                from .animation import export_html
+                from .animation import stewart_stage
 
-                export_html(results, outp / "animation.html", platform=setup.platform)
-                anim_files["animation"] = "animation.html"
+                labels = {n: f"RMS e {_fmt(mm['rms_error_m'], 1e3)} mm" for n, mm in m.items()}
+                stage, K = stewart_stage(
+                    results, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient
+                )
                 advance("animation", 1)
             if figures is not None:
                 files = {}
@@ -313,10 +315,17 @@ def compare(
 
                 files = {k: files[k] for k in FIGURES if k in files}  # report order
                 advance("figures", 1)
-            files.update(anim_files)
+            from .animation import magnification_note
+            from .report import html_report, markdown_report
+
+            first = next(iter(results.values()))
+            source = (first.meta.get("nominal") or {}).get("source", scenario.nominal)
+            page = html_report(scenario, source, m, files, outp, stage, magnification_note(K))
+            atomic_write(outp / "report.html", page)
+            files["report_html"] = "report.html"
             table = format_table(m)
             atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
-            atomic_write(outp / "report.md", _report(comp, table, files))
+            atomic_write(outp / "report.md", markdown_report(scenario, source, table, files))
             advance("report", 1)
             comp.files = {**files, "json": "comparison.json", "report": "report.md"}
     finally:

@@ -1,4 +1,4 @@
-"""Figures of a comparison, in the paper's layout (Fig. 5-14).
+"""Figures of a comparison, in the paper's layout (Fig. 5-14), controllers in their colours everywhere.
 
 :func:`comparison_figures` returns matplotlib ``Figure`` objects (the object API:
 no pyplot, the user's backend is never touched), to restyle, show in a notebook
@@ -12,12 +12,20 @@ from typing import Any
 
 from stewart_pin.simulation.results import SimulationResult
 
+from .palette import controller_colours
+
 __all__ = ["FIGURES", "comparison_figures", "write_figures"]
 
 #: Resolution of the PNG files [dots per inch].
 DPI = 90
 
+#: Colours of legs 1-6 inside one controller's panel (controllers keep theirs from :mod:`.palette`).
 LEG_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
+
+
+def _title(ax, text, colour):  # noqa: ANN001, ANN202
+    """A panel title in the controller's colour (the same as in the animation and the other figures)."""
+    ax.set_title(text, fontsize=10, color=colour)
 
 
 def _legs(ax, t, y, scale, ylabel, title):  # noqa: ANN001, ANN202
@@ -56,12 +64,35 @@ def reference_figure(results: dict[str, SimulationResult]) -> Any:
 def tracking_figure(results: dict[str, SimulationResult]) -> Any:
     """Leg position and velocity errors per controller (Fig. 7-10)."""
     n = len(results)
+    colours = controller_colours(results)
     fig, axs = _figure(n, 2, (11, 2.3 * n + 0.6))
     for row, (name, r) in enumerate(results.items()):
         _legs(axs[row, 0], r.t, r.leg_error, 1e3, "e [mm]", f"{name}: leg position error (Fig. 7/9)")
         _legs(axs[row, 1], r.t, r.ld - r.ld_ref, 1e3, "de/dt [mm/s]", f"{name}: leg velocity error (Fig. 8/10)")
+        for ax in axs[row]:
+            _title(ax, ax.get_title(), colours[name])
+    axs[0, 0].legend(ncol=6, fontsize=7, loc="upper right")
     for ax in axs[-1]:
         ax.set_xlabel("t [s]")
+    return fig
+
+
+def error_envelope_figure(results: dict[str, SimulationResult]) -> Any:
+    """The worst leg's ``|e|`` against time, one line per controller in its colour (log scale)."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    colours = controller_colours(results)
+    fig = Figure(figsize=(9, 3.6))
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.9, bottom=0.15)
+    for name, r in results.items():
+        ax.semilogy(r.t, np.maximum(np.abs(r.leg_error).max(axis=1) * 1e3, 1e-6), lw=0.9, color=colours[name], label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("max_i |e_i| [mm]")
+    ax.set_title("Worst leg error per controller", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, ncol=min(len(results), 6))
     return fig
 
 
@@ -75,6 +106,7 @@ def estimation_figure(results: dict[str, SimulationResult]) -> Any:
     if not est:
         return None
     m = len(est)
+    colours = controller_colours(results)
     fig, axs = _figure(m, 2, (11, 2.3 * m + 0.6))
     for row, (name, r) in enumerate(est.items()):
         if "x1_err" in r.internals:
@@ -90,6 +122,8 @@ def estimation_figure(results: dict[str, SimulationResult]) -> Any:
                 "x~2 [mm/s]",
                 f"{name}: estimation velocity error (Fig. 12)",
             )
+        for ax in axs[row]:
+            _title(ax, ax.get_title(), colours[name])
     for ax in axs[-1]:
         ax.set_xlabel("t [s]")
     return fig
@@ -116,6 +150,7 @@ def perturbation_figure(results: dict[str, SimulationResult]) -> Any:
     est = _estimators(results)
     if not est:
         return None
+    colours = controller_colours(results)
     fig, axs = _figure(3, 2, (11, 7.5))
     r0 = next(iter(est.values()))
     bar = _interval_means(r0)
@@ -123,13 +158,13 @@ def perturbation_figure(results: dict[str, SimulationResult]) -> Any:
         ax.plot(r0.t, r0.psi[:, i], color="0.6", lw=0.6, alpha=0.6, label="raw Psi at t_k")
         if bar is not None:
             ax.plot(r0.t[1:], bar[:, i], color="k", lw=1.3, label="Psi_bar, interval mean (Fig. 13)")
-        for j, (name, r) in enumerate(est.items()):
+        for name, r in est.items():
             ax.plot(
                 r.t,
                 r.internals["psi_hat"][:, i],
                 lw=0.9,
                 ls="--",
-                color=LEG_COLOURS[(j + 1) % 6],
+                color=colours[name],
                 label=f"{name} estimate (Fig. 14)",
             )
         ax.set_title(f"leg {i + 1}", fontsize=9)
@@ -150,16 +185,17 @@ def estimation_spectra_figure(results: dict[str, SimulationResult]) -> Any:
         return None
     from matplotlib.figure import Figure
 
+    colours = controller_colours(results)
     fig = Figure(figsize=(8, 4.2))
     ax = fig.subplots()
     fig.subplots_adjust(left=0.11, right=0.98, top=0.9, bottom=0.13)
-    for j, (name, r) in enumerate(est.items()):
+    for name, r in est.items():
         err = r.internals["psi_hat"][1:] - _interval_means(r)
         err = err - err.mean(axis=0)
         dt = float(r.meta["dt"])
         f = np.fft.rfftfreq(err.shape[0], dt)
         P = (np.abs(np.fft.rfft(err, axis=0)) ** 2).mean(axis=1) * 2 * dt / err.shape[0]
-        ax.loglog(f[1:], P[1:], lw=0.9, color=LEG_COLOURS[(j + 1) % 6], label=name)
+        ax.loglog(f[1:], P[1:], lw=0.9, color=colours[name], label=name)
     ax.set_xlabel("f [Hz]")
     ax.set_ylabel("error PSD [N^2/Hz]")
     ax.set_title("Spectrum of Psi^_k - Psi_bar_k-1, mean over legs", fontsize=10)
@@ -171,9 +207,12 @@ def estimation_spectra_figure(results: dict[str, SimulationResult]) -> Any:
 def commands_figure(results: dict[str, SimulationResult]) -> Any:
     """Valve commands per controller: chattering shows here."""
     n = len(results)
+    colours = controller_colours(results)
     fig, axs = _figure(n, 1, (9, 1.9 * n + 0.6))
     for row, (name, r) in enumerate(results.items()):
         _legs(axs[row, 0], r.t, r.u, 1.0, "u [V]", f"{name}: valve commands")
+        _title(axs[row, 0], axs[row, 0].get_title(), colours[name])
+    axs[0, 0].legend(ncol=6, fontsize=7, loc="upper right")
     axs[-1, 0].set_xlabel("t [s]")
     return fig
 
@@ -182,6 +221,7 @@ def commands_figure(results: dict[str, SimulationResult]) -> Any:
 FIGURES = {
     "reference": reference_figure,
     "tracking_errors": tracking_figure,
+    "error_envelopes": error_envelope_figure,
     "estimation_errors": estimation_figure,
     "perturbation": perturbation_figure,
     "estimation_spectra": estimation_spectra_figure,

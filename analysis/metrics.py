@@ -37,6 +37,7 @@ __all__ = [
     "convergence_time",
     "estimation_metrics",
     "metrics",
+    "tracking_rms",
 ]
 
 
@@ -109,6 +110,11 @@ def estimation_metrics(res: SimulationResult, transient: float) -> dict[str, Any
     }
 
 
+def tracking_rms(res: SimulationResult, transient: float) -> float:
+    """``rms_error_m``: RMS of the leg error ``e = l - l_d`` after ``transient`` [s], mean over legs [m]."""
+    return float(rms(res.leg_error[res.t >= transient]).mean())
+
+
 def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dict[str, Any]:
     """The metrics of one run (JSON-ready; per-leg lists under ``per_leg``)."""
     dt = float(res.meta["dt"])
@@ -117,7 +123,7 @@ def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dic
     u = res.u[keep]
     pose_err = (res.q - res.q_ref)[keep]
     out: dict[str, Any] = {
-        "rms_error_m": float(rms(e).mean()),
+        "rms_error_m": tracking_rms(res, transient),
         "peak_error_m": float(np.abs(e).max()),
         "rms_pose_error": {
             "translation_m": float(rms(np.linalg.norm(pose_err[:, :3], axis=1), None)),

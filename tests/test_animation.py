@@ -39,7 +39,7 @@ def result():
 @pytest.fixture(scope="module")
 def page(result, tmp_path_factory):
     path = tmp_path_factory.mktemp("anim") / "paper.html"
-    export_html(result, path, fps=30)
+    export_html(result, path, fps=30, magnify=1.0)  # the true pose: positions compare with the run's
     return path
 
 
@@ -99,9 +99,11 @@ def _pixels(png: bytes) -> np.ndarray:
 def test_the_page_is_self_contained(page):
     text = page.read_text(encoding="utf-8")
     urls = set(re.findall(r"(?:https?|wss?)://[^\s\"'`)<>]*", text))
-    # the viewer script names the XHTML namespace (an identifier, never fetched) and has a websocket
-    # connect() the offline page never calls; nothing else
-    assert urls <= {"http://www.w3.org/1999/xhtml", "ws://${location.host}"}, urls
+    # the viewer script names the XHTML namespace and the plot the SVG one (identifiers, never fetched);
+    # the viewer has a websocket connect() the offline page never calls; nothing else
+    assert urls <= {"http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg", "ws://${location.host}"}, urls
+    # and the page forbids the browser any fetch at all
+    assert "default-src 'none'" in text
     assert not re.search(r"<(script|link|img|iframe)[^>]+(src|href)=", text)
     assert "window.stewartSeek" in text and "stewartReady" in text
 
@@ -230,12 +232,16 @@ def test_live_viewer_runs_on_loopback_only_while_asked(result):
     assert proc.poll() is not None  # the server is gone when the call ends
 
 
-def test_comparison_writes_its_animation_next_to_its_figures(tmp_path):
+def test_comparison_writes_one_html_report_with_its_animation(tmp_path):
     from stewart_pin.analysis.compare import compare
 
     c = compare(BUILTIN["heave"].replace(duration=2.0), ["smc", "smc-fan"], out=tmp_path, animation=True)
-    assert c.files["animation"] == "animation.html" and (tmp_path / "animation.html").stat().st_size > 800_000
-    assert "(animation.html)" in (tmp_path / "report.md").read_text()
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    assert c.files["report_html"] == "report.html" and len(page) > 800_000  # the viewer script is inline
+    assert "(report.html)" in (tmp_path / "report.md").read_text()
+    for key, name in c.files.items():  # every figure is inside the page, none is linked
+        if name.endswith(".png"):
+            assert f'id="fig-{key}"' in page and f'src="{name}"' not in page
 
 
 def test_animate_cli(tmp_path):

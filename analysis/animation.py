@@ -171,17 +171,23 @@ class _Instance:
         self.recolour = dict(recolour or {})
 
 
+#: One animated node: its meshcat path, positions (n, 3) [m] and quaternions ``[x, y, z, w]`` (n, 4) per frame.
+Track = tuple[str, np.ndarray, np.ndarray]
+
+
 def _commands(
-    instances: list[_Instance], fps: float, n_frames: int, camera: np.ndarray | None = None
-) -> list[dict[str, Any]]:
-    """The scene as lowered meshcat commands: objects, first poses, one animation; ``camera`` (if given) placed."""
+    instances: list[_Instance], camera: np.ndarray | None = None
+) -> tuple[list[dict[str, Any]], list[Track]]:
+    """The scene as lowered meshcat commands (objects, first poses, the camera if given) and its moving nodes.
+
+    A node whose pose never changes (the base) gets its first pose only, no track.
+    """
     import meshcat.geometry as mg
-    from meshcat.animation import Animation, AnimationClip, AnimationTrack
-    from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
+    from meshcat.commands import SetObject, SetProperty, SetTransform
     from meshcat.path import Path as MPath
 
     cmds: list[dict[str, Any]] = []
-    anim = Animation(default_framerate=fps)
+    tracks: list[Track] = []
     for inst in instances:
         for it in inst.items:
             path = MPath(("meshcat", inst.name, it.link, f"visual{it.index}"))
@@ -200,20 +206,37 @@ def _commands(
             first = T[0].copy()
             first[:3, 3] += inst.offset
             cmds.append(SetTransform(first, path).lower())
-            pos = T[:, :3, 3] + inst.offset
-            quat = _quaternions(T[:, :3, :3])  # x, y, z, w (three.js order)
-            # tracks given whole (meshcat's set_property inserts frame by frame, with a bisection each)
-            tracks = {
-                "position": AnimationTrack("position", "vector3", list(range(n_frames)), pos.tolist()),
-                "quaternion": AnimationTrack("quaternion", "quaternion", list(range(n_frames)), quat.tolist()),
-            }
-            anim.clips[path] = AnimationClip(tracks=tracks, fps=fps)
+            if np.ptp(T, axis=0).max() == 0.0:
+                continue
+            tracks.append((path.lower(), T[:, :3, 3] + inst.offset, _quaternions(T[:, :3, :3])))
     if camera is not None:  # the page frames its camera itself; the live viewer is told where to stand
         cmds.append(
             SetProperty("position", camera.tolist(), MPath(("Cameras", "default", "rotated", "<object>"))).lower()
         )
-    cmds.append(SetAnimation(anim, play=False, repetitions=1).lower())
-    return cmds
+    return cmds, tracks
+
+
+def _set_animation(tracks: list[Track], fps: float) -> dict[str, Any]:
+    """meshcat's ``set_animation`` command of the tracks (for the live viewer; the page builds it itself)."""
+    from meshcat.animation import Animation, AnimationClip, AnimationTrack
+    from meshcat.commands import SetAnimation
+
+    anim = Animation(default_framerate=fps)
+    for path, pos, quat in tracks:
+        frames = list(range(len(pos)))
+        clip = {
+            "position": AnimationTrack("position", "vector3", frames, pos.tolist()),
+            "quaternion": AnimationTrack("quaternion", "quaternion", frames, quat.tolist()),
+        }
+        anim.clips[_PathText(path)] = AnimationClip(tracks=clip, fps=fps)
+    return SetAnimation(anim, play=False, repetitions=1).lower()
+
+
+class _PathText(str):
+    """A path already lowered, as meshcat's ``Animation`` wants an object with ``lower()``."""
+
+    def lower(self) -> str:
+        return str(self)
 
 
 def _quaternions(R: np.ndarray) -> np.ndarray:
@@ -437,7 +460,8 @@ def stewart_stage(
         "scale": {"low_m": ERROR_SCALE_M[0], "high_m": ERROR_SCALE_M[1], "stops": error_scale_stops()},
         "runs": runs,
     }
-    return Stage(_commands(instances, fps, len(tf)), float(tf[-1]), overlay), K
+    cmds, tracks = _commands(instances)
+    return Stage(cmds, tracks, float(tf[-1]), overlay), K
 
 
 def magnification_note(K: float) -> str:
@@ -512,7 +536,8 @@ def export_html(
         instances = [_Instance(source.name, items, _link_poses(model, links, Qf), np.zeros(3))]
         overlay = {"duration": float(tf[-1]), "fps": float(fps), "frames": len(tf), "magnify": 1.0}
         overlay |= {"label_height": 0.3, "scale": {"stops": []}, "runs": []}
-        stage = Stage(_commands(instances, fps, len(tf)), float(tf[-1]), overlay)
+        cmds, tracks = _commands(instances)
+        stage = Stage(cmds, tracks, float(tf[-1]), overlay)
         names: tuple[str, ...] = (source.name,)
         subtitle = ""
     else:
@@ -567,7 +592,8 @@ class LiveViewer:
         with contextlib.redirect_stdout(io.StringIO()):
             self.visualizer = meshcat.Visualizer()
         self.url = self.visualizer.url()
-        for cmd in _commands(instances, self.fps, len(tf), _stewart_camera(len(results))):
+        cmds, tracks = _commands(instances, _stewart_camera(len(results)))
+        for cmd in [*cmds, _set_animation(tracks, self.fps)]:
             self.visualizer.window.send(_Lowered(cmd))
         return self
 

@@ -33,17 +33,21 @@ def escape(text: object) -> str:
 
 
 class Stage:
-    """The animated part of a page: scene commands, duration and the overlay data (labels, colours, plot).
+    """The animated part of a page: scene commands, moving nodes, duration and the overlay (labels, colours, plot).
 
     Args:
-        cmds: Lowered meshcat commands.
+        cmds: Lowered meshcat commands (objects, first poses).
+        tracks: ``(path, positions (n, 3), quaternions (n, 4))`` per moving node, one row per frame.
         duration: Animation length [s].
-        overlay: JSON-ready data for the page script (see :func:`stewart_pin.analysis.animation.export_html`).
+        overlay: JSON-ready data for the page script (``fps`` and ``frames`` among it; see
+            :func:`stewart_pin.analysis.animation.stewart_stage`).
     """
 
-    def __init__(self, cmds: list[dict[str, Any]], duration: float, overlay: dict[str, Any]) -> None:
+    def __init__(
+        self, cmds: list[dict[str, Any]], tracks: list[Any], duration: float, overlay: dict[str, Any]
+    ) -> None:
         """Hold the parts; nothing is packed until :func:`render_page`."""
-        self.cmds, self.duration, self.overlay = cmds, duration, overlay
+        self.cmds, self.tracks, self.duration, self.overlay = cmds, tracks, duration, overlay
 
 
 def _viewer_script() -> str:
@@ -72,6 +76,20 @@ def _packed(cmds: list[dict[str, Any]]) -> str:
     # msgpack's compiled packer (the keyframes are ~10^5 small objects); floats in single precision
     blobs = [base64.b64encode(msgpack.packb(c, use_single_float=True, default=ext)).decode("ascii") for c in cmds]
     return "[" + ",".join(f'"{b}"' for b in blobs) + "]"
+
+
+def _packed_tracks(tracks: list[Any]) -> str:
+    """The tracks as JSON ``[[path, base64 float32 positions, base64 float32 quaternions], ...]``.
+
+    Single precision as the rest of the scene; about a third of meshcat's own keyframe messages,
+    which spell out ``{"time": k, "value": [...]}`` per frame.
+    """
+    import numpy as np
+
+    def b64(a: Any) -> str:
+        return base64.b64encode(np.ascontiguousarray(a, dtype="<f4").tobytes()).decode("ascii")
+
+    return _json([[path, b64(pos), b64(quat)] for path, pos, quat in tracks])
 
 
 def _json(obj: Any) -> str:
@@ -142,6 +160,18 @@ _STAGE_JS = r"""
     return a;
   }
   for (var i = 0; i < DATA.length; i++) viewer.handle_command_bytearray(decode(DATA[i]));
+  // the animation: meshcat's set_animation command, built here from packed float32 tracks
+  function floats(s) { var b = decode(s); return new Float32Array(b.buffer, b.byteOffset, b.byteLength / 4); }
+  var animations = __TRACKS__.map(function (tr) {
+    var p = floats(tr[1]), q = floats(tr[2]), n = p.length / 3, pk = new Array(n), qk = new Array(n);
+    for (var k = 0; k < n; k++) {
+      pk[k] = { time: k, value: [p[3 * k], p[3 * k + 1], p[3 * k + 2]] };
+      qk[k] = { time: k, value: [q[4 * k], q[4 * k + 1], q[4 * k + 2], q[4 * k + 3]] };
+    }
+    return { path: tr[0], clip: { fps: OV.fps, name: "default", tracks: [
+      { name: ".position", type: "vector3", keys: pk }, { name: ".quaternion", type: "quaternion", keys: qk }] } };
+  });
+  viewer.handle_command({ type: "set_animation", animations: animations, options: { play: false, repetitions: 1 }, path: "" });
   var anim = viewer.animator; anim.play(); anim.pause();
   var duration = OV.duration, fps = OV.fps, nFrames = OV.frames;
   function node(path) {
@@ -251,7 +281,7 @@ _STAGE_JS = r"""
         if (P.log) { if (v > 0) { lo = Math.min(lo, v); hi = Math.max(hi, v); } }
         else { lo = Math.min(lo, v); hi = Math.max(hi, v); } }); });
       if (!isFinite(lo)) { lo = P.log ? 1e-3 : -1; hi = P.log ? 1 : 1; }
-      if (P.log) { lo = Math.pow(10, Math.floor(Math.log10(Math.max(lo, hi * 1e-4)))); hi = Math.pow(10, Math.ceil(Math.log10(hi))); }
+      if (P.log) { lo = Math.pow(10, Math.floor(Math.log10(Math.max(lo, hi * 1e-3)))); hi = Math.pow(10, Math.ceil(Math.log10(hi))); }
       else { var m = Math.max(Math.abs(lo), Math.abs(hi), 1e-9); lo = -m; hi = m; }
       var f = P.log ? function (v) { return Math.log10(Math.max(v, lo)); } : function (v) { return v; };
       var flo = f(lo), fhi = f(hi);
@@ -346,7 +376,11 @@ def _stage_parts(stage: Stage) -> tuple[str, str]:
     body = _STAGE_HTML.format(
         duration=f"{stage.duration:.6f}", gradient=gradient, ticks=ticks, leg_options=legs, hidden=hidden
     )
-    js = _STAGE_JS.replace("__DATA__", _packed(stage.cmds)).replace("__OVERLAY__", _json(ov))
+    js = (
+        _STAGE_JS.replace("__DATA__", _packed(stage.cmds))
+        .replace("__OVERLAY__", _json(ov))
+        .replace("__TRACKS__", _packed_tracks(stage.tracks))
+    )
     return body, f"<script>\n{_viewer_script()}\n</script>\n<script>\n{js}\n</script>"
 
 

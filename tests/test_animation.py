@@ -250,3 +250,199 @@ def test_animate_cli(tmp_path):
     out = tmp_path / "a.html"
     assert main(["animate", "--scenario", "heave", "--controller", "smc-fan", "--html", str(out)]) == 0
     assert out.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+
+
+# ------------------------------------------------------------------ what the page shows (magnify, labels, colours, plot)
+def test_magnified_poses_scale_the_pose_difference():
+    from scipy.spatial.transform import Rotation
+    from stewart_pin.analysis.animation import magnified_poses
+    from stewart_pin.model.rotations import rpy_to_matrix
+
+    rng = np.random.default_rng(3)
+    q_ref = np.column_stack([rng.normal(0, 0.05, (20, 3)), rng.normal(0, 0.1, (20, 3))])
+    q = q_ref + np.column_stack([rng.normal(0, 1e-3, (20, 3)), rng.normal(0, 2e-3, (20, 3))])
+    np.testing.assert_allclose(magnified_poses(q, q_ref, 0.0), q_ref, atol=1e-14)
+    np.testing.assert_allclose(magnified_poses(q, q_ref, 1.0), q, atol=1e-14)
+    K = 25.0
+    shown = magnified_poses(q, q_ref, K)
+    np.testing.assert_allclose(shown[:, :3] - q_ref[:, :3], K * (q[:, :3] - q_ref[:, :3]), atol=1e-14)
+    # the rotation: the drawn deviation R_d^T R_K is the true one's rotation vector times K (same axis,
+    # K times the angle), checked on the matrices, not on the Euler angles the formula works with
+    Rd, R, RK = rpy_to_matrix(q_ref[:, 3:]), rpy_to_matrix(q[:, 3:]), rpy_to_matrix(shown[:, 3:])
+    true = Rotation.from_matrix(np.einsum("nji,njk->nik", Rd, R)).as_rotvec()
+    drawn = Rotation.from_matrix(np.einsum("nji,njk->nik", Rd, RK)).as_rotvec()
+    np.testing.assert_allclose(drawn, K * true, atol=1e-12)
+
+
+def test_auto_magnification_shows_the_worst_error_at_about_5_cm(result):
+    from stewart_pin.analysis.animation import VISIBLE_ERROR_M, auto_magnification
+
+    K = auto_magnification({"a": result})
+    worst = np.percentile(np.abs(result.l - result.l_ref).max(axis=1), 99)
+    assert K * worst <= VISIBLE_ERROR_M < 2.5 * K * worst  # the largest 1-2-5 step that fits
+    assert auto_magnification({"a": result}, visible=1e-9) == 1.0  # never below the true pose
+
+
+def test_bad_magnifications_are_refused(result, tmp_path):
+    for bad in (-1.0, float("nan"), 1e9, "5", True):
+        with pytest.raises(sp.InputError, match="magnify"):
+            export_html(result, tmp_path / "x.html", magnify=bad)
+    assert not (tmp_path / "x.html").exists()
+
+
+@pytest.fixture(scope="module")
+def trio(tmp_path_factory):
+    from stewart_pin.analysis.runs import build
+
+    scenario = BUILTIN["paper"].replace(duration=4.0)
+    setup = build(scenario)
+    results = {n: run(scenario, n, setup=setup) for n in ("smc", "smc-fan", "smc-spo")}
+    folder = tmp_path_factory.mktemp("trio")
+    pages = {K: folder / f"k{K:g}.html" for K in (0.0, 1.0, 100.0)}
+    for K, path in pages.items():
+        export_html(results, path, magnify=K, platform=setup.platform)
+    auto = folder / "auto.html"
+    export_html(results, auto, platform=setup.platform)
+    return results, pages, auto
+
+
+@pytest.mark.browser
+def test_magnify_draws_k_times_the_deviation(browser, trio):
+    _, pages, _ = trio
+    times = (0.7, 2.05, 3.5)  # between frames too: the keyframes interpolate linearly, still linear in K
+    pos = {}
+    for K, path in pages.items():
+        ctx, pg, errors, requests = _open(browser, path.as_uri() + "?t=0")
+        assert errors == [] and requests == []
+        pos[K] = [
+            pg.evaluate(f"window.stewartSeek({t}); window.stewartWorldPosition('/meshcat/{n}/platform')")
+            for t in times
+            for n in ("smc", "smc-fan")
+        ]
+        ctx.close()
+    p0, p1, p100 = (np.array(pos[k]) for k in (0.0, 1.0, 100.0))
+    assert np.abs(p1 - p0).max() > 1e-4  # there is a deviation to magnify
+    # float32 keyframes: ~1e-7 m per stored coordinate of about 1.5 m, times K = 100 -> ~1e-5 m
+    np.testing.assert_allclose(p100 - p0, 100.0 * (p1 - p0), atol=3e-5)
+
+
+@pytest.mark.browser
+def test_labels_colours_and_the_synchronised_plot(browser, trio):
+    from stewart_pin.analysis.metrics import tracking_rms
+    from stewart_pin.analysis.palette import error_rgb, to_hex
+
+    results, _, auto = trio
+    ctx, pg, errors, requests = _open(browser, auto.as_uri() + "?t=1")
+    # a label per run, with its name and RMS error
+    labels = pg.evaluate("Array.from(document.querySelectorAll('.sp-label')).map(d => d.textContent)")
+    for name, r in results.items():
+        assert any(lab.startswith(name) and f"{tracking_rms(r, 1.0) * 1e3:.3f} mm" in lab for lab in labels), labels
+    # framed: every label inside the 3D pane, the row spanning most of its width
+    box = pg.evaluate(
+        "(() => { const p = document.getElementById('meshcat-pane').getBoundingClientRect();"
+        " return [p.width, p.height].concat(Array.from(document.querySelectorAll('.sp-label'))"
+        ".map(d => [parseFloat(d.style.left), parseFloat(d.style.top)])); })()"
+    )
+    (w, h), xy = box[:2], np.array(box[2:])
+    assert np.all((xy[:, 0] > 0) & (xy[:, 0] < w) & (xy[:, 1] > 0) & (xy[:, 1] < h)), xy
+    assert np.ptp(xy[:, 0]) > 0.5 * w
+    # the cursor follows a seek
+    for t in (0.5, 2.75):
+        pg.evaluate(f"window.stewartSeek({t})")
+        cur = pg.evaluate(
+            "(() => { const c = document.getElementById('sp-cursor'), s = document.getElementById('sp-plot-svg');"
+            " return [c.getAttribute('data-t'), c.getAttribute('x1'), s.getAttribute('data-x0'),"
+            " s.getAttribute('data-x1'), window.stewartDuration]; })()"
+        )
+        t_c, x, x0, x1, dur = map(float, cur)
+        assert t_c == pytest.approx(t) and x == pytest.approx(x0 + (x1 - x0) * t / dur, abs=1e-6)
+    # a click on the plot seeks the animation to the time under the pointer (1 px of the axis)
+    x0, x1, dur = (float(v) for v in pg.evaluate(
+        "(() => { const s = document.getElementById('sp-plot-svg');"
+        " return [s.getAttribute('data-x0'), s.getAttribute('data-x1'), window.stewartDuration]; })()"
+    ))
+    rect = pg.evaluate("(() => { const r = document.getElementById('sp-plot-svg').getBoundingClientRect(); return [r.left, r.top, r.height]; })()")
+    pg.mouse.click(rect[0] + x0 + (x1 - x0) * 3.0 / dur, rect[1] + rect[2] / 2)
+    assert pg.evaluate("window.stewartTime()") == pytest.approx(3.0, abs=dur / (x1 - x0))
+    # rod colours follow the instantaneous error of that leg, frame by frame
+    r = results["smc"]
+    fps = 30.0
+    e = np.abs(np.interp(np.arange(int(r.t[-1] * fps) + 1) / fps, r.t, r.l[:, 0] - r.l_ref[:, 0]))
+    k_lo, k_hi = int(np.argmin(e[10:])) + 10, int(np.argmax(e[10:])) + 10
+    seen = []
+    for k in (k_lo, k_hi):
+        hexes = pg.evaluate(
+            f"window.stewartSeek({k / fps});"
+            " (() => { const out = []; window.viewer.scene_tree.find(['meshcat', 'smc', 'leg1_rod']).object"
+            ".traverse(o => { if (o.material) out.push(o.material.color.getHexString()); }); return out; })()"
+        )
+        assert hexes and set(hexes) == {to_hex(error_rgb(e[k]))[1:]}
+        seen.append(hexes[0])
+    ctx.close()
+    assert errors == [] and requests == []
+    assert e[k_hi] > 3 * e[k_lo] and seen[0] != seen[1]
+
+
+# ------------------------------------------------------------------ the comparison's report.html and the README's picture
+README_SHOT = Path(__file__).resolve().parents[1] / "docs" / "figures" / "comparison.png"
+
+
+@pytest.fixture(scope="module")
+def main_job_report(tmp_path_factory):
+    """The main job's comparison (paper scenario, default controllers), written as ``stewart-pin compare`` does."""
+    from stewart_pin.analysis.compare import compare
+
+    out = tmp_path_factory.mktemp("main-job")
+    compare(BUILTIN["paper"], out=out, animation=True)
+    return out
+
+
+@pytest.mark.browser
+def test_report_html_opens_offline_with_every_figure(browser, main_job_report):
+    import json
+
+    ctx, pg, errors, requests = _open(browser, (main_job_report / "report.html").as_uri() + "?t=4")
+    images = pg.evaluate(
+        "Array.from(document.images).map(i => [i.alt, i.complete, i.naturalWidth, i.getBoundingClientRect().width])"
+    )
+    rows = pg.evaluate("Array.from(document.querySelectorAll('#sp-table tbody tr')).map(r => r.cells[0].textContent)")
+    labels = pg.evaluate("document.querySelectorAll('.sp-label').length")
+    ctx.close()
+    assert errors == [] and requests == []
+    written = sorted(p.stem for p in main_job_report.glob("*.png"))
+    assert sorted(alt for alt, *_ in images) == written and len(written) >= 6
+    assert all(done and nat > 100 and shown > 100 for _, done, nat, shown in images), images  # decoded and visible
+    names = list(json.loads((main_job_report / "comparison.json").read_text())["controllers"])
+    assert [r.removesuffix(" *") for r in rows] == names and labels == len(names)
+
+
+@pytest.mark.browser
+def test_readme_picture_is_this_page(browser, main_job_report):
+    """The README shows ``docs/figures/comparison.png``: the main job's report.html at t = 4 s, taken here.
+
+    Rendering is deterministic (seeded runs, a seek instead of playing, SwiftShader), so a fresh
+    screenshot must match the committed one; fonts may differ slightly between machines, hence the
+    tolerance (mean absolute difference under 3 of 255 per channel, under 2 % of pixels off by more
+    than 60). ``STEWART_PIN_UPDATE_SCREENSHOT=1 pytest -k readme_picture`` rewrites the picture.
+    """
+    from PIL import Image
+
+    ctx = browser.new_context(viewport={"width": 1200, "height": 800})
+    pg = ctx.new_page()
+    pg.goto((main_job_report / "report.html").as_uri() + "?t=4")
+    pg.wait_for_function("window.stewartReady === true", timeout=60000)
+    pg.wait_for_timeout(500)
+    shot = pg.screenshot()
+    ctx.close()
+    if os.environ.get("STEWART_PIN_UPDATE_SCREENSHOT") == "1":
+        README_SHOT.write_bytes(shot)
+    assert README_SHOT.exists(), "run STEWART_PIN_UPDATE_SCREENSHOT=1 pytest -k readme_picture"
+    new, old = _pixels(shot), np.asarray(Image.open(README_SHOT).convert("RGB")).astype(int)
+    assert new.shape == old.shape
+    diff = np.abs(new - old)
+    assert diff.mean() < 3 and np.mean(diff.max(axis=2) > 60) < 0.02, (
+        f"the README picture no longer shows this page (mean diff {diff.mean():.2f}); "
+        "rerun with STEWART_PIN_UPDATE_SCREENSHOT=1 and commit docs/figures/comparison.png"
+    )
+    readme = (README_SHOT.parents[2] / "README.md").read_text(encoding="utf-8")
+    assert "](docs/figures/comparison.png)" in readme

@@ -1,0 +1,345 @@
+"""The figures of record: every result table of the README, kept in ``tests/anchors.json``.
+
+``python tests/anchors.py --write`` reruns every case, writes ``tests/anchors.json`` and
+regenerates the README's tables from it (between ``<!-- anchors:NAME -->`` and
+``<!-- /anchors:NAME -->``). ``tests/test_anchors.py`` checks that the README's tables are
+what this file renders from the JSON, and reruns the cases against it within
+:data:`TOLERANCE`. A change that moves a figure therefore fails the suite until the JSON
+is rewritten on purpose, and the diff of the JSON and the README shows what moved.
+
+Cases: the main job (paper scenario, linear plant, the five default controllers); the
+estimation study (the paper motion on both plants, the half-amplitude and roll-pitch
+motions on the hydraulic plant with 350 kg, each estimator with its gain variants); every
+other built-in scenario on both plants for smc, smc-fan and smc-eso.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import os
+import re
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+ANCHORS = Path(__file__).resolve().parent / "anchors.json"
+README = ROOT / "README.md"
+
+#: The metrics of record and, per metric, the tolerance of a rerun: relative, with an absolute floor.
+#: Runs are seeded and deterministic, so on this machine a rerun is bit-identical; the tolerance is
+#: for other machines, whose numpy/BLAS may order sums differently (1e-12 differences that a
+#: well-damped closed loop does not amplify). 2 % is far below what any of the planted controller
+#: bugs moves (20-140 %); the floors keep figures near zero (0.003 of energy above 10 Hz) from
+#: failing on noise. A chattering loop (more than half its command energy above 10 Hz) amplifies
+#: the last bit: reordering one sum moved the chattering SMC's RMS by 2.5 %, so those rows get 10 %.
+TOLERANCE = {
+    "rms_error_m": (0.02, 1e-6),
+    "peak_error_m": (0.02, 2e-6),
+    "chattering_tv": (0.02, 0.05),
+    "hf_fraction": (0.02, 0.002),
+    "psi_nrmse": (0.02, 0.003),
+    "psi_skill": (0.02, 0.005),
+    "psi_nrmse_raw": (0.02, 0.003),
+}
+CHATTERING_RELATIVE = 0.10
+
+#: Label -> (registered controller, factory options): gain variants run under their own label.
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "smc": ("smc", {}),
+    "smc-fan": ("smc-fan", {}),
+    "smc-spo": ("smc-spo", {}),
+    "smc-spo designed": ("smc-spo", {"observer": "designed"}),
+    "smc-eso": ("smc-eso", {}),
+    "smc-eso 130 rad/s": ("smc-eso", {"observer": "bandwidth-130"}),
+    "ctc": ("ctc", {}),
+    "pid": ("pid", {}),
+}
+
+ESTIMATORS = ["smc-fan", "smc-spo", "smc-spo designed", "smc-eso", "smc-eso 130 rad/s"]
+
+
+def _options(spec: dict[str, Any]) -> dict[str, Any]:
+    from stewart_pin.control.gains import ESOGains, SPOGains
+
+    named = {"designed": SPOGains.designed(20.0), "bandwidth-130": ESOGains(bandwidth=130.0)}
+    return {k: named[v] for k, v in spec.items()}
+
+
+def cases() -> list[dict[str, Any]]:
+    """Every case: an id, the scenario's construction, the labels to run, which table shows it."""
+    out = [
+        {"id": "paper/linear", "base": "paper", "set": {}, "labels": ["smc", "smc-fan", "smc-spo", "ctc", "pid"]},
+        {"id": "paper/linear/estimators", "base": "paper", "set": {}, "labels": ["smc-spo designed", "smc-eso"]},
+        {"id": "paper/hydraulic", "base": "paper", "set": {"plant": "hydraulic"}, "labels": ESTIMATORS},
+        {
+            "id": "paper-half/hydraulic/350kg",
+            "base": "paper",
+            "scale": 0.5,
+            "set": {"plant": "hydraulic", "payload_mass": 350.0},
+            "labels": ESTIMATORS,
+        },
+        {
+            "id": "roll-pitch/hydraulic/350kg",
+            "base": "roll-pitch",
+            "set": {"plant": "hydraulic", "payload_mass": 350.0},
+            "labels": ESTIMATORS,
+        },
+    ]
+    for name in ("heave", "roll-pitch", "payload-step", "washout"):
+        for plant in ("linear", "hydraulic"):
+            out.append(
+                {"id": f"{name}/{plant}", "base": name, "set": {"plant": plant}, "labels": ["smc", "smc-fan", "smc-eso"]}
+            )
+    return out
+
+
+def scenario_of(case: dict[str, Any]) -> Any:
+    from stewart_pin.analysis.scenario import BUILTIN, Motion
+    from stewart_pin.simulation.trajectory import Sine
+
+    s = BUILTIN[case["base"]]
+    if "scale" in case:
+        k = case["scale"]
+        axes = {ax: tuple(Sine(c.amplitude * k, c.frequency, c.phase) for c in comps) for ax, comps in s.motion.axes.items()}
+        s = s.replace(motion=Motion(s.motion.ramp_time, axes))
+    return s.replace(name=case["id"].replace("/", "-"), **case["set"])
+
+
+@functools.lru_cache(maxsize=4)
+def _setup(case_id: str) -> Any:
+    """A case's setup (platform, plant, nominal model: identified on the hydraulic plant), once per process."""
+    from stewart_pin.analysis.runs import build
+
+    return build(scenario_of(next(c for c in cases() if c["id"] == case_id)))
+
+
+def _significant(v: Any) -> float | None:
+    return None if v is None else float(f"{float(v):.6g}")
+
+
+def _run(job: tuple[dict[str, Any], str]) -> tuple[str, str, dict[str, Any], Any]:
+    from stewart_pin.analysis.compare import compare
+
+    case, label = job
+    name, spec = VARIANTS[label]
+    s = scenario_of(case)
+    c = compare(s, [name], options={name: _options(spec)}, workers=1, setup=_setup(case["id"]))
+    m = c.metrics[name]
+    record: dict[str, Any] = {k: _significant(m.get(k)) for k in TOLERANCE}
+    record["status"] = m.get("status", "completed")
+    const = _constant_reference(c.results[name], s.transient) if label == constant_from(case) else None
+    return case["id"], label, record, const
+
+
+def constant_from(case: dict[str, Any]) -> str:
+    """Whose run the best-constant reference line is computed on (its recorded perturbation)."""
+    return "smc-eso" if "smc-eso" in case["labels"] else "smc-fan" if "smc-fan" in case["labels"] else ""
+
+
+def _constant_reference(res: Any, transient: float) -> dict[str, float] | None:
+    """The best per-leg constant estimate's scores (the reference line of the estimation tables)."""
+    from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
+
+    nom = res.meta.get("nominal")
+    if not nom or res.psi is None:
+        return None
+    bar = interval_mean_perturbation(
+        NominalModel(nom["M_TL"], nom["C_TL"], nom["K_sv"]), res.u_applied, res.l, res.ld, float(res.meta["dt"])
+    )
+    b = bar[res.t[1:] >= transient]
+    raw = res.psi[res.t >= transient]
+    return {
+        "psi_nrmse": _significant(np.sqrt(np.mean((b - b.mean(axis=0)) ** 2)) / np.sqrt(np.mean(b**2))),
+        "psi_skill": 1.0,
+        "psi_nrmse_raw": _significant(np.sqrt(np.mean((raw - b.mean(axis=0)) ** 2)) / np.sqrt(np.mean(raw**2))),
+    }
+
+
+def run_all(workers: int | None = None, only: str = "") -> dict[str, Any]:
+    """Rerun every case (or those whose id starts with ``only``) on a process pool; the JSON-ready figures."""
+    chosen = [case for case in cases() if case["id"].startswith(only)]
+    jobs = [(case, label) for case in chosen for label in case["labels"]]
+    import multiprocessing as mp
+
+    n = workers or len(os.sched_getaffinity(0))
+    with ProcessPoolExecutor(n, mp_context=mp.get_context("fork")) as pool:
+        done = list(pool.map(_run, jobs))
+    out: dict[str, Any] = {"cases": {}}
+    for case in chosen:
+        out["cases"][case["id"]] = {"controllers": {}, "constant": None}
+    for cid, label, record, const in done:
+        out["cases"][cid]["controllers"][label] = record
+        if const is not None:
+            out["cases"][cid]["constant"] = const
+    return out
+
+
+def moved(want: dict[str, Any], got: dict[str, Any]) -> list[str]:
+    """Every figure of ``got`` outside the tolerance of its anchor in ``want``, as lines of text."""
+    off = []
+    for cid, case in got["cases"].items():
+        for label, m in case["controllers"].items():
+            a = want["cases"][cid]["controllers"][label]
+            if m["status"] != a["status"]:
+                off.append(f"{cid} {label} status: {m['status']} (anchor {a['status']})")
+            chattering = (a["hf_fraction"] or 0.0) > 0.5
+            for metric in TOLERANCE:
+                if not within(metric, m[metric], a[metric], chattering):
+                    off.append(f"{cid} {label} {metric}: {m[metric]} (anchor {a[metric]})")
+        for metric, v in (case["constant"] or {}).items():
+            ref = (want["cases"][cid]["constant"] or {}).get(metric)
+            if ref is None or not within(metric, v, ref, False):
+                off.append(f"{cid} constant {metric}: {v} (anchor {ref})")
+    return off
+
+
+def within(metric: str, got: float | None, want: float | None, chattering: bool) -> bool:
+    """Whether a rerun's figure agrees with the anchor (:data:`TOLERANCE`)."""
+    if got is None or want is None:
+        return got is None and want is None
+    rel, floor = TOLERANCE[metric]
+    if chattering:
+        rel = max(rel, CHATTERING_RELATIVE)
+    return abs(got - want) <= max(rel * abs(want), floor)
+
+
+# ------------------------------------------------------------------ README tables, from the JSON alone
+def _f(v: float | None, scale: float = 1.0, spec: str = ".3f") -> str:
+    return "-" if v is None else format(v * scale, spec)
+
+
+def _main_table(a: dict[str, Any]) -> str:
+    case = a["cases"]["paper/linear"]
+    lines = [
+        "| controller | RMS e [mm] | peak e [mm] | TV u [V/s] | u energy > 10 Hz | Psi NRMSE | Psi skill | raw NRMSE |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label, m in case["controllers"].items():
+        tv = m["chattering_tv"]
+        cells = [
+            _f(m["rms_error_m"], 1e3, ".2f"),
+            _f(m["peak_error_m"], 1e3, ".2f"),
+            _f(tv, 1, ".0f" if tv is not None and tv >= 100 else ".2f"),
+            _f(m["hf_fraction"]),
+            _f(m["psi_nrmse"], 1, ".2f"),
+            _f(m["psi_skill"], 1, ".2f"),
+            _f(m["psi_nrmse_raw"], 1, ".2f"),
+        ]
+        if label == "smc-fan":
+            lines.append(f"| **{label}** | " + " | ".join(f"**{c}**" if i < 3 else c for i, c in enumerate(cells)) + " |")
+        else:
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    const = case["constant"]
+    lines.append(
+        f"| *best constant per leg (reference)* | | | | | {const['psi_nrmse']:.2f} | {const['psi_skill']:.2f} "
+        f"| {const['psi_nrmse_raw']:.2f} |"
+    )
+    return "\n".join(lines)
+
+
+_ESTIMATION_ROWS = [
+    ("paper, linear", [("paper/linear", "smc-fan"), ("paper/linear", "smc-spo"),
+                       ("paper/linear/estimators", "smc-spo designed"), ("paper/linear/estimators", "smc-eso")],
+     "paper/linear"),
+    ("paper, hydraulic", [("paper/hydraulic", lab) for lab in ESTIMATORS], "paper/hydraulic"),
+    ("paper at half amplitude, hydraulic, 350 kg (nominal 250 kg)",
+     [("paper-half/hydraulic/350kg", lab) for lab in ESTIMATORS], "paper-half/hydraulic/350kg"),
+    ("roll-pitch, hydraulic, 350 kg", [("roll-pitch/hydraulic/350kg", lab) for lab in ESTIMATORS],
+     "roll-pitch/hydraulic/350kg"),
+]
+
+
+def _estimation_table(a: dict[str, Any]) -> str:
+    lines = [
+        "| scenario | controller | RMS e [mm] | u > 10 Hz | Psi NRMSE | Psi skill | raw NRMSE |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for title, rows, const_case in _ESTIMATION_ROWS:
+        for i, (cid, label) in enumerate(rows):
+            m = a["cases"][cid]["controllers"][label]
+            cells = [_f(m["rms_error_m"], 1e3), _f(m["hf_fraction"]), _f(m["psi_nrmse"]), _f(m["psi_skill"]),
+                     _f(m["psi_nrmse_raw"])]
+            lines.append(f"| {title if i == 0 else ''} | {label} | ".replace("|  |", "| |") + " | ".join(cells) + " |")
+        c = a["cases"][const_case]["constant"]
+        lines.append(f"| | constant | | | {c['psi_nrmse']:.3f} | {c['psi_skill']:.3f} | {c['psi_nrmse_raw']:.3f} |")
+    return "\n".join(lines)
+
+
+def _builtin_table(a: dict[str, Any]) -> str:
+    lines = [
+        "| scenario | plant | controller | RMS e [mm] | peak e [mm] | TV u [V/s] | u > 10 Hz | Psi NRMSE | Psi skill |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for cid, case in a["cases"].items():
+        name, plant = cid.split("/")[:2]
+        if name.startswith("paper") or len(cid.split("/")) != 2:
+            continue
+        for i, (label, m) in enumerate(case["controllers"].items()):
+            cells = [_f(m["rms_error_m"], 1e3), _f(m["peak_error_m"], 1e3), _f(m["chattering_tv"], 1, ".2f"),
+                     _f(m["hf_fraction"]), _f(m["psi_nrmse"]), _f(m["psi_skill"])]
+            stopped = "" if m["status"] == "completed" else " (stopped)"
+            head = f"{name} | {plant}" if i == 0 else "|"
+            lines.append(f"| {head} | {label}{stopped} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+TABLES = {"main": _main_table, "estimation": _estimation_table, "builtin": _builtin_table}
+
+
+def render(a: dict[str, Any]) -> dict[str, str]:
+    """Table name -> its Markdown, from the anchors alone."""
+    return {name: f(a) for name, f in TABLES.items()}
+
+
+def readme_blocks(text: str) -> dict[str, str]:
+    """Table name -> what the README holds between its markers."""
+    return {
+        m.group(1): m.group(2).strip("\n")
+        for m in re.finditer(r"<!-- anchors:(\w+) -->\n(.*?)<!-- /anchors:\1 -->", text, flags=re.S)
+    }
+
+
+def write_readme(a: dict[str, Any]) -> None:
+    text = README.read_text(encoding="utf-8")
+    for name, table in render(a).items():
+        pattern = re.compile(rf"(<!-- anchors:{name} -->\n).*?(<!-- /anchors:{name} -->)", flags=re.S)
+        if not pattern.search(text):
+            raise SystemExit(f"README.md has no <!-- anchors:{name} --> block")
+        text = pattern.sub(lambda m: m.group(1) + table + "\n" + m.group(2), text)
+    README.write_text(text, encoding="utf-8")
+
+
+def load() -> dict[str, Any]:
+    return json.loads(ANCHORS.read_text(encoding="utf-8"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="rerun every case, rewrite anchors.json and the README")
+    ap.add_argument("--readme", action="store_true", help="only regenerate the README's tables from anchors.json")
+    ap.add_argument("--check", metavar="PREFIX", default=None, help="rerun the cases whose id starts with PREFIX "
+                    "('' for all) and list the figures that moved")
+    args = ap.parse_args(argv)
+    if args.check is not None:
+        off = moved(load(), run_all(only=args.check))
+        print("\n".join(off) if off else "every figure within its tolerance")
+        return 1 if off else 0
+    if args.write:
+        a = {"note": "figures of record; rewrite with: python tests/anchors.py --write", **run_all()}
+        ANCHORS.write_text(json.dumps(a, indent=1) + "\n", encoding="utf-8")
+    if args.write or args.readme:
+        write_readme(load())
+        return 0
+    for name, table in render(load()).items():
+        print(f"## {name}\n{table}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

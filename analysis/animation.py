@@ -175,9 +175,7 @@ class _Instance:
 Track = tuple[str, np.ndarray, np.ndarray]
 
 
-def _commands(
-    instances: list[_Instance], camera: np.ndarray | None = None
-) -> tuple[list[dict[str, Any]], list[Track]]:
+def _commands(instances: list[_Instance], camera: np.ndarray | None = None) -> tuple[list[dict[str, Any]], list[Track]]:
     """The scene as lowered meshcat commands (objects, first poses, the camera if given) and its moving nodes.
 
     A node whose pose never changes (the base) gets its first pose only, no track.
@@ -217,7 +215,7 @@ def _commands(
 
 
 def _set_animation(tracks: list[Track], fps: float) -> dict[str, Any]:
-    """meshcat's ``set_animation`` command of the tracks (for the live viewer; the page builds it itself)."""
+    """Meshcat's ``set_animation`` command of the tracks (for the live viewer; the page builds it itself)."""
     from meshcat.animation import Animation, AnimationClip, AnimationTrack
     from meshcat.commands import SetAnimation
 
@@ -448,9 +446,7 @@ def stewart_stage(
         labels = {
             n: f"RMS e {tracking_rms(r, min(transient, float(r.t[-1]) / 2)) * 1e3:.3f} mm" for n, r in results.items()
         }
-    instances, tf, runs = _stewart_scene(
-        results, platform, fps, ghost, K, dict(labels), controller_colours(results)
-    )
+    instances, tf, runs = _stewart_scene(results, platform, fps, ghost, K, dict(labels), controller_colours(results))
     overlay = {
         "duration": float(tf[-1]),
         "fps": float(fps),
@@ -534,8 +530,8 @@ def export_html(
         Qf = _interp(t - t[0], Q, tf)
         links = sorted({it.link for it in items})
         instances = [_Instance(source.name, items, _link_poses(model, links, Qf), np.zeros(3))]
-        overlay = {"duration": float(tf[-1]), "fps": float(fps), "frames": len(tf), "magnify": 1.0}
-        overlay |= {"label_height": 0.3, "scale": {"stops": []}, "runs": []}
+        overlay: dict[str, Any] = {"duration": float(tf[-1]), "fps": float(fps), "frames": len(tf)}
+        overlay |= {"magnify": 1.0, "label_height": 0.3, "scale": {"stops": []}, "runs": []}
         cmds, tracks = _commands(instances)
         stage = Stage(cmds, tracks, float(tf[-1]), overlay)
         names: tuple[str, ...] = (source.name,)

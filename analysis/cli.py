@@ -323,9 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/<scenario>)")
     p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
     p_cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p_cmp.add_argument(
-        "--no-animation", action="store_true", help="leave the animated platforms out of report.html"
-    )
+    p_cmp.add_argument("--no-animation", action="store_true", help="leave the animated platforms out of report.html")
     p_cmp.add_argument("--magnify", type=_magnify, default=None, help=MAGNIFY_HELP)
     p_cmp.add_argument(
         "--workers",

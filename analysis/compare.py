@@ -228,9 +228,8 @@ def compare(
         magnify: The animation's deviation magnification ``K`` (``None``: chosen so the worst
             run's error shows at about 5 cm; see :func:`~stewart_pin.analysis.animation.auto_magnification`).
     """
-    from .parallel import ProgressPool, available_workers
-
     from .animation import check_magnify
+    from .parallel import ProgressPool, available_workers
 
     check_magnify(magnify)
     reg = registry()

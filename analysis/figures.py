@@ -87,7 +87,9 @@ def error_envelope_figure(results: dict[str, SimulationResult]) -> Any:
     ax = fig.subplots()
     fig.subplots_adjust(left=0.1, right=0.98, top=0.9, bottom=0.15)
     for name, r in results.items():
-        ax.semilogy(r.t, np.maximum(np.abs(r.leg_error).max(axis=1) * 1e3, 1e-6), lw=0.9, color=colours[name], label=name)
+        ax.semilogy(
+            r.t, np.maximum(np.abs(r.leg_error).max(axis=1) * 1e3, 1e-6), lw=0.9, color=colours[name], label=name
+        )
     ax.set_xlabel("t [s]")
     ax.set_ylabel("max_i |e_i| [mm]")
     ax.set_title("Worst leg error per controller", fontsize=10)

@@ -43,9 +43,7 @@ class Stage:
             :func:`stewart_pin.analysis.animation.stewart_stage`).
     """
 
-    def __init__(
-        self, cmds: list[dict[str, Any]], tracks: list[Any], duration: float, overlay: dict[str, Any]
-    ) -> None:
+    def __init__(self, cmds: list[dict[str, Any]], tracks: list[Any], duration: float, overlay: dict[str, Any]) -> None:
         """Hold the parts; nothing is packed until :func:`render_page`."""
         self.cmds, self.tracks, self.duration, self.overlay = cmds, tracks, duration, overlay
 

@@ -94,19 +94,27 @@ def cases() -> list[dict[str, Any]]:
     for name in ("heave", "roll-pitch", "payload-step", "washout"):
         for plant in ("linear", "hydraulic"):
             out.append(
-                {"id": f"{name}/{plant}", "base": name, "set": {"plant": plant}, "labels": ["smc", "smc-fan", "smc-eso"]}
+                {
+                    "id": f"{name}/{plant}",
+                    "base": name,
+                    "set": {"plant": plant},
+                    "labels": ["smc", "smc-fan", "smc-eso"],
+                }
             )
     return out
 
 
 def scenario_of(case: dict[str, Any]) -> Any:
     from stewart_pin.analysis.scenario import BUILTIN, Motion
+
     from stewart_pin.simulation.trajectory import Sine
 
     s = BUILTIN[case["base"]]
     if "scale" in case:
         k = case["scale"]
-        axes = {ax: tuple(Sine(c.amplitude * k, c.frequency, c.phase) for c in comps) for ax, comps in s.motion.axes.items()}
+        axes = {
+            ax: tuple(Sine(c.amplitude * k, c.frequency, c.phase) for c in comps) for ax, comps in s.motion.axes.items()
+        }
         s = s.replace(motion=Motion(s.motion.ramp_time, axes))
     return s.replace(name=case["id"].replace("/", "-"), **case["set"])
 
@@ -232,7 +240,9 @@ def _main_table(a: dict[str, Any]) -> str:
             _f(m["psi_nrmse_raw"], 1, ".2f"),
         ]
         if label == "smc-fan":
-            lines.append(f"| **{label}** | " + " | ".join(f"**{c}**" if i < 3 else c for i, c in enumerate(cells)) + " |")
+            lines.append(
+                f"| **{label}** | " + " | ".join(f"**{c}**" if i < 3 else c for i, c in enumerate(cells)) + " |"
+            )
         else:
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
     const = case["constant"]
@@ -244,14 +254,27 @@ def _main_table(a: dict[str, Any]) -> str:
 
 
 _ESTIMATION_ROWS = [
-    ("paper, linear", [("paper/linear", "smc-fan"), ("paper/linear", "smc-spo"),
-                       ("paper/linear/estimators", "smc-spo designed"), ("paper/linear/estimators", "smc-eso")],
-     "paper/linear"),
+    (
+        "paper, linear",
+        [
+            ("paper/linear", "smc-fan"),
+            ("paper/linear", "smc-spo"),
+            ("paper/linear/estimators", "smc-spo designed"),
+            ("paper/linear/estimators", "smc-eso"),
+        ],
+        "paper/linear",
+    ),
     ("paper, hydraulic", [("paper/hydraulic", lab) for lab in ESTIMATORS], "paper/hydraulic"),
-    ("paper at half amplitude, hydraulic, 350 kg (nominal 250 kg)",
-     [("paper-half/hydraulic/350kg", lab) for lab in ESTIMATORS], "paper-half/hydraulic/350kg"),
-    ("roll-pitch, hydraulic, 350 kg", [("roll-pitch/hydraulic/350kg", lab) for lab in ESTIMATORS],
-     "roll-pitch/hydraulic/350kg"),
+    (
+        "paper at half amplitude, hydraulic, 350 kg (nominal 250 kg)",
+        [("paper-half/hydraulic/350kg", lab) for lab in ESTIMATORS],
+        "paper-half/hydraulic/350kg",
+    ),
+    (
+        "roll-pitch, hydraulic, 350 kg",
+        [("roll-pitch/hydraulic/350kg", lab) for lab in ESTIMATORS],
+        "roll-pitch/hydraulic/350kg",
+    ),
 ]
 
 
@@ -263,8 +286,13 @@ def _estimation_table(a: dict[str, Any]) -> str:
     for title, rows, const_case in _ESTIMATION_ROWS:
         for i, (cid, label) in enumerate(rows):
             m = a["cases"][cid]["controllers"][label]
-            cells = [_f(m["rms_error_m"], 1e3), _f(m["hf_fraction"]), _f(m["psi_nrmse"]), _f(m["psi_skill"]),
-                     _f(m["psi_nrmse_raw"])]
+            cells = [
+                _f(m["rms_error_m"], 1e3),
+                _f(m["hf_fraction"]),
+                _f(m["psi_nrmse"]),
+                _f(m["psi_skill"]),
+                _f(m["psi_nrmse_raw"]),
+            ]
             lines.append(f"| {title if i == 0 else ''} | {label} | ".replace("|  |", "| |") + " | ".join(cells) + " |")
         c = a["cases"][const_case]["constant"]
         lines.append(f"| | constant | | | {c['psi_nrmse']:.3f} | {c['psi_skill']:.3f} | {c['psi_nrmse_raw']:.3f} |")
@@ -281,8 +309,14 @@ def _builtin_table(a: dict[str, Any]) -> str:
         if name.startswith("paper") or len(cid.split("/")) != 2:
             continue
         for i, (label, m) in enumerate(case["controllers"].items()):
-            cells = [_f(m["rms_error_m"], 1e3), _f(m["peak_error_m"], 1e3), _f(m["chattering_tv"], 1, ".2f"),
-                     _f(m["hf_fraction"]), _f(m["psi_nrmse"]), _f(m["psi_skill"])]
+            cells = [
+                _f(m["rms_error_m"], 1e3),
+                _f(m["peak_error_m"], 1e3),
+                _f(m["chattering_tv"], 1, ".2f"),
+                _f(m["hf_fraction"]),
+                _f(m["psi_nrmse"]),
+                _f(m["psi_skill"]),
+            ]
             stopped = "" if m["status"] == "completed" else " (stopped)"
             head = f"{name} | {plant}" if i == 0 else "|"
             lines.append(f"| {head} | {label}{stopped} | " + " | ".join(cells) + " |")
@@ -323,8 +357,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="rerun every case, rewrite anchors.json and the README")
     ap.add_argument("--readme", action="store_true", help="only regenerate the README's tables from anchors.json")
-    ap.add_argument("--check", metavar="PREFIX", default=None, help="rerun the cases whose id starts with PREFIX "
-                    "('' for all) and list the figures that moved")
+    ap.add_argument(
+        "--check",
+        metavar="PREFIX",
+        default=None,
+        help="rerun the cases whose id starts with PREFIX ('' for all) and list the figures that moved",
+    )
     args = ap.parse_args(argv)
     if args.check is not None:
         off = moved(load(), run_all(only=args.check))

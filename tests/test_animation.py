@@ -250,12 +250,20 @@ def test_animate_cli(tmp_path):
     out = tmp_path / "a.html"
     assert main(["animate", "--scenario", "heave", "--controller", "smc-fan", "--html", str(out)]) == 0
     assert out.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    assert "magnified x" in out.read_text(encoding="utf-8")  # auto: the page states its factor
+    args = ["animate", "--scenario", "heave", "--controller", "smc-fan", "--html", str(out), "--magnify"]
+    assert main([*args, "3"]) == 0 and "magnified x3 " in out.read_text(encoding="utf-8")
+    for bad in ("-1", "lots", "1e9"):
+        with pytest.raises(SystemExit) as exc:
+            main([*args, bad])
+        assert exc.value.code == 2
 
 
 # ------------------------------------------------------------------ what the page shows (magnify, labels, colours, plot)
 def test_magnified_poses_scale_the_pose_difference():
     from scipy.spatial.transform import Rotation
     from stewart_pin.analysis.animation import magnified_poses
+
     from stewart_pin.model.rotations import rpy_to_matrix
 
     rng = np.random.default_rng(3)
@@ -357,11 +365,16 @@ def test_labels_colours_and_the_synchronised_plot(browser, trio):
         t_c, x, x0, x1, dur = map(float, cur)
         assert t_c == pytest.approx(t) and x == pytest.approx(x0 + (x1 - x0) * t / dur, abs=1e-6)
     # a click on the plot seeks the animation to the time under the pointer (1 px of the axis)
-    x0, x1, dur = (float(v) for v in pg.evaluate(
-        "(() => { const s = document.getElementById('sp-plot-svg');"
-        " return [s.getAttribute('data-x0'), s.getAttribute('data-x1'), window.stewartDuration]; })()"
-    ))
-    rect = pg.evaluate("(() => { const r = document.getElementById('sp-plot-svg').getBoundingClientRect(); return [r.left, r.top, r.height]; })()")
+    x0, x1, dur = (
+        float(v)
+        for v in pg.evaluate(
+            "(() => { const s = document.getElementById('sp-plot-svg');"
+            " return [s.getAttribute('data-x0'), s.getAttribute('data-x1'), window.stewartDuration]; })()"
+        )
+    )
+    rect = pg.evaluate(
+        "(() => { const r = document.getElementById('sp-plot-svg').getBoundingClientRect(); return [r.left, r.top, r.height]; })()"
+    )
     pg.mouse.click(rect[0] + x0 + (x1 - x0) * 3.0 / dur, rect[1] + rect[2] / 2)
     assert pg.evaluate("window.stewartTime()") == pytest.approx(3.0, abs=dur / (x1 - x0))
     # rod colours follow the instantaneous error of that leg, frame by frame

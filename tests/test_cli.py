@@ -73,7 +73,7 @@ def test_main_job_the_paper_comparison_with_no_arguments(tmp_path):
     folder = tmp_path / "stewart-pin-out" / "paper"
     data = json.loads((folder / "comparison.json").read_text())
     assert set(data["controllers"]) == {"smc", "smc-fan", "smc-spo", "ctc", "pid"}
-    assert (folder / "animation.html").is_file() and (folder / "report.md").is_file()
+    assert (folder / "report.html").is_file() and (folder / "report.md").is_file()
 
 
 def test_urdf_command_writes_a_user_geometry(tmp_path, capsys):

@@ -24,8 +24,12 @@ def figures():
 def test_every_figure_applies_and_has_a_caption(figures):
     assert set(figures) == set(FIGURES) == set(CAPTIONS)
     # the paper's figure numbers where a figure corresponds to one of its figures
-    for key, fig_numbers in {"reference": "5-6", "tracking_errors": "7-10", "estimation_errors": "11-12",
-                             "perturbation": "13-14"}.items():
+    for key, fig_numbers in {
+        "reference": "5-6",
+        "tracking_errors": "7-10",
+        "estimation_errors": "11-12",
+        "perturbation": "13-14",
+    }.items():
         assert f"Fig. {fig_numbers}" in CAPTIONS[key]
 
 

@@ -10,7 +10,15 @@ import pytest
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.scenario import BUILTIN
 
-FIGURE_KEYS = ["reference", "tracking_errors", "estimation_errors", "perturbation", "estimation_spectra", "commands"]
+FIGURE_KEYS = [
+    "reference",
+    "tracking_errors",
+    "error_envelopes",
+    "estimation_errors",
+    "perturbation",
+    "estimation_spectra",
+    "commands",
+]
 FIELDS = ("t", "q", "qd", "l", "ld", "l_measured", "u", "u_applied", "psi")
 
 

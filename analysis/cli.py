@@ -27,7 +27,10 @@ __all__ = ["main"]
 
 def _platform(args: argparse.Namespace):  # noqa: ANN202
     from stewart_pin import StewartPlatform
+    from stewart_pin.errors import InputError
 
+    if args.urdf is not None and not Path(args.urdf).is_file():
+        raise InputError("--urdf", f"{args.urdf}: no such file")
     return StewartPlatform.from_urdf(args.urdf)
 
 
@@ -104,25 +107,39 @@ def _check_output_paths(folder: Path | None, *files: str | None) -> None:
             raise InputError("--json", f"the folder of {f} does not exist")
 
 
-def _refuse_urdf(args: argparse.Namespace, command: str) -> None:
-    """The scenario commands build their platform from the scenario, not from ``--urdf``: say so, never ignore it."""
-    if getattr(args, "urdf", None):
-        from stewart_pin.errors import InputError
+def _scenario(args: argparse.Namespace):  # noqa: ANN202
+    """The scenario of ``--scenario``, on the rig of ``--urdf`` when given (its actuator and hydraulics kept)."""
+    from .scenario import ScenarioError, load_scenario
 
-        raise InputError(
-            "--urdf",
-            f"'{command}' builds its platform from the scenario (the reference geometry with the scenario's payload) "
-            "and cannot use a URDF yet; --urdf works with info and decompose",
-        )
+    scenario = load_scenario(args.scenario)
+    if getattr(args, "urdf", None):
+        from stewart_pin.errors import ParameterError
+        from stewart_pin.rig import Rig
+
+        base = scenario.rig
+        try:
+            rig = Rig(
+                name=Path(args.urdf).stem, urdf=Path(args.urdf), actuator=base.actuator, hydraulics=base.hydraulics
+            )
+            rig.platform()  # the file is read and checked before anything runs
+            scenario = scenario.replace(rig=rig)
+        except ParameterError as exc:
+            raise ScenarioError("--urdf", f"{exc.value}: {exc.allowed}") from exc
+    return scenario
+
+
+def _say_warnings(setup) -> None:  # noqa: ANN001
+    import sys
+
+    for w in setup.warnings:
+        print(f"stewart-pin: warning: {w}", file=sys.stderr)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .compare import DEFAULT_CONTROLLERS, compare, format_table
     from .names import safe_name
-    from .scenario import load_scenario
 
-    _refuse_urdf(args, "compare")
-    scenario = load_scenario(args.scenario)
+    scenario = _scenario(args)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / safe_name(scenario.name, "scenario name")
     _check_output_paths(out, args.json)  # before any simulation
@@ -159,12 +176,10 @@ def _parse_grid(items: list[str]) -> dict[str, list[object]]:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    _refuse_urdf(args, "sweep")
     from .compare import DEFAULT_CONTROLLERS
-    from .scenario import load_scenario
     from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs
 
-    base = load_scenario(args.scenario)
+    base = _scenario(args)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
     if args.robustness:
         grid = dict(ROBUSTNESS_GRID)
@@ -205,10 +220,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], object, object]:
     from .runs import build, run
-    from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = _scenario(args)
     setup = build(scenario)
+    _say_warnings(setup)
     names = args.controller.split(",")
     return {n: run(scenario, n, setup=setup) for n in names}, setup.platform, scenario
 
@@ -216,7 +231,6 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
 def _cmd_animate(args: argparse.Namespace) -> int:
     from .animation import export_html
 
-    _refuse_urdf(args, "animate")
     results, platform, scenario = _simulate_for_view(args)
     info = export_html(
         results,  # type: ignore[arg-type]
@@ -233,7 +247,6 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 def _cmd_view(args: argparse.Namespace) -> int:
     from .animation import LiveViewer
 
-    _refuse_urdf(args, "view")
     results, platform, _ = _simulate_for_view(args)
     with LiveViewer(results, fps=args.fps, platform=platform) as viewer:
         print(

@@ -36,16 +36,23 @@ class Comparison:
         results: Controller name -> run.
         metrics: Controller name -> metrics.
         files: Written files (key -> path), when an output folder was given.
+        warnings: What the rig cannot do on this scenario (said before the runs).
     """
 
     scenario: Scenario
     results: dict[str, SimulationResult]
     metrics: dict[str, dict[str, Any]]
     files: dict[str, str] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        """``{"scenario": ..., "controllers": {name: metrics}}``."""
-        return {"scenario": scenario_to_dict(self.scenario), "controllers": self.metrics}
+        """``{"scenario", "rig" (name, file and sha256, parameters), "warnings", "controllers": {name: metrics}}``."""
+        return {
+            "scenario": scenario_to_dict(self.scenario),
+            "rig": self.scenario.rig.describe(),
+            "warnings": list(self.warnings),
+            "controllers": self.metrics,
+        }
 
 
 def _metrics(r: SimulationResult, s: Scenario) -> dict[str, Any]:
@@ -240,6 +247,11 @@ def compare(
 
     _compile_kernels(progress)  # first, so a cold start is announced before anything compiles
     setup = setup if setup is not None else build(scenario)
+    if progress:
+        import sys
+
+        for w in setup.warnings:
+            print(f"stewart-pin: warning: {w}", file=sys.stderr)
     n_workers = min(len(controllers), available_workers()) if workers is None else int(workers)
     if n_workers < 1:
         raise InputError("workers", f"must be >= 1, got {workers!r}")
@@ -278,7 +290,7 @@ def compare(
 
                 results[name] = _run_one(scenario, name, setup, reg, (options or {}).get(name), False, cb)
         m = {name: _metrics(r, scenario) for name, r in results.items()}
-        comp = Comparison(scenario, results, m)
+        comp = Comparison(scenario, results, m, warnings=setup.warnings)
         if out is not None:
             outp = Path(out)
             outp.mkdir(parents=True, exist_ok=True)

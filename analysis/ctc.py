@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 from stewart_pin.control.errors import ControllerStateError, GainError
-from stewart_pin.control.model import LegReferenceLike, NominalLegModel, vector6
+from stewart_pin.control.model import LegLimits, LegReferenceLike, NominalLegModel, vector6
 
 from stewart_pin import HydraulicActuator, StewartPlatform
 
@@ -31,7 +31,7 @@ class ComputedTorqueController:
         actuator: The true actuator.
         dt: Control period [s].
         omega: Error-dynamics bandwidth [rad/s].
-        u_max: Valve command limit [V].
+        u_max: Valve command limit [V] (the rig's).
     """
 
     needs_model = True
@@ -42,7 +42,8 @@ class ComputedTorqueController:
         actuator: HydraulicActuator,
         dt: float = 0.01,
         omega: float = 20.0,
-        u_max: float = 10.0,
+        *,
+        u_max: float,
     ) -> None:
         """Store the model."""
         if not (np.isfinite(omega) and omega > 0):
@@ -79,10 +80,16 @@ class ComputedTorqueController:
 
 
 def make_ctc(
-    nominal: NominalLegModel, dt: float, *, platform: StewartPlatform, actuator: HydraulicActuator, omega: float = 20.0
+    nominal: NominalLegModel,
+    dt: float,
+    *,
+    limits: LegLimits,
+    platform: StewartPlatform,
+    actuator: HydraulicActuator,
+    omega: float = 20.0,
 ) -> ComputedTorqueController:
-    """Registry factory: the nominal model is ignored, the exact one is used."""
-    return ComputedTorqueController(platform, actuator, dt, omega)
+    """Registry factory: the nominal model is ignored, the exact one is used; the limit is the rig's."""
+    return ComputedTorqueController(platform, actuator, dt, omega, u_max=limits.u_max)
 
 
 make_ctc.needs_model = True  # type: ignore[attr-defined]

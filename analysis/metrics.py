@@ -115,9 +115,15 @@ def tracking_rms(res: SimulationResult, transient: float) -> float:
     return float(rms(res.leg_error[res.t >= transient]).mean())
 
 
-def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dict[str, Any]:
-    """The metrics of one run (JSON-ready; per-leg lists under ``per_leg``)."""
+def metrics(res: SimulationResult, transient: float, u_max: float | None = None) -> dict[str, Any]:
+    """The metrics of one run (JSON-ready; per-leg lists under ``per_leg``).
+
+    ``u_max`` [V]: the valve limit for ``saturation_s`` (default: the rig's, recorded in the run's
+    metadata; ``saturation_s`` is ``None`` when neither is known).
+    """
     dt = float(res.meta["dt"])
+    if u_max is None:
+        u_max = res.meta.get("u_max")
     keep = res.t >= transient
     e = res.leg_error[keep]
     u = res.u[keep]
@@ -132,7 +138,9 @@ def metrics(res: SimulationResult, transient: float, u_max: float = 10.0) -> dic
         "chattering_tv": float(total_variation_rate(u, dt).mean()),
         "hf_fraction": float(high_frequency_fraction(u, dt).mean()),
         "peak_command_v": float(np.abs(res.u).max()),
-        "saturation_s": float(np.sum(np.any(np.abs(res.u_applied) >= u_max * (1 - 1e-12), axis=1)) * dt),
+        "saturation_s": None
+        if u_max is None
+        else float(np.sum(np.any(np.abs(res.u_applied) >= u_max * (1 - 1e-12), axis=1)) * dt),
         "psi_nrmse": None,
         "psi_skill": None,
         "psi_nrmse_raw": None,

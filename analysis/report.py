@@ -41,11 +41,18 @@ METRICS_TEXT = (
 )
 
 
+def _kg(m: float | None) -> str:
+    return "the URDF's own" if m is None else f"{m:g} kg"
+
+
 def scenario_line(s: Scenario, nominal_source: str) -> str:
-    """One sentence: duration, period, plant, payloads, nominal model, K_sv error, transient."""
+    """One sentence: rig, duration, period, plant, payloads, nominal model, K_sv error, transient."""
+    src = s.rig.source()
+    where = f"`{src['file']}` (sha256 {src['sha256'][:12]})" if src["file"] else "a geometry"
     return (
+        f"Rig `{s.rig.name}` ({where}; fingerprint {s.rig.fingerprint()[:12]}). "
         f"{s.duration:g} s at a {s.dt * 1e3:g} ms control period on the `{s.plant}` plant; true payload "
-        f"{s.payload_mass:g} kg, nominal model for {s.nominal_payload:g} kg ({nominal_source}); K_sv error "
+        f"{_kg(s.true_payload)}, nominal model for {_kg(s.nominal_payload)} ({nominal_source}); K_sv error "
         f"{s.ksv_error:+.0%}; metrics after the first {s.transient:g} s."
     )
 

@@ -14,8 +14,10 @@ from typing import Any
 
 import numpy as np
 from stewart_pin.control import ControllerRegistry, default_registry
+from stewart_pin.control.model import LegLimits
 
-from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform
+from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
+from stewart_pin.rig import Rig
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant, Plant
 from stewart_pin.simulation.results import SimulationResult
@@ -24,9 +26,7 @@ from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledRefere
 from .ctc import make_ctc
 from .scenario import Scenario, ScenarioError, recorded_surge_acceleration
 
-__all__ = ["Setup", "build", "run", "registry", "check_reachable", "pose_reference"]
-
-GRAVITY = 9.81
+__all__ = ["Setup", "build", "run", "registry", "check_reachable", "pose_reference", "leg_limits"]
 
 
 def registry() -> ControllerRegistry:
@@ -38,7 +38,19 @@ def registry() -> ControllerRegistry:
 
 @dataclass(frozen=True, eq=False)
 class Setup:
-    """Everything a run of a scenario needs."""
+    """Everything a run of a scenario needs.
+
+    Attributes:
+        scenario: The scenario.
+        platform: The true platform (the scenario's payload).
+        actuator: The true actuator of Eq. 20 (``K_sv`` off by the scenario's error).
+        plant: The true plant.
+        nominal: The controllers' nominal model.
+        reference: The pose reference.
+        rig: The machine (every limit comes from it).
+        limits: The rig's limits as the controllers get them.
+        warnings: Sizing warnings for this scenario (legs faster than the valve allows, ...).
+    """
 
     scenario: Scenario
     platform: StewartPlatform
@@ -46,6 +58,9 @@ class Setup:
     plant: Plant
     nominal: NominalModel
     reference: PoseReference
+    rig: Rig
+    limits: LegLimits
+    warnings: tuple[str, ...] = ()
 
 
 class _PayloadStepPlant:
@@ -86,7 +101,17 @@ class _PayloadStepPlant:
         return self.before.pose(x)
 
 
-def pose_reference(s: Scenario, home: np.ndarray) -> PoseReference:
+def leg_limits(rig: Rig, platform: StewartPlatform) -> LegLimits:
+    """What the controllers get of the rig: its valve limit, the mean mid-stroke and half stroke [m]."""
+    stroke = platform.stroke_limits
+    return LegLimits(
+        u_max=rig.u_max,
+        stroke_centre=float(stroke.mean()),
+        stroke_half=float((stroke[:, 1] - stroke[:, 0]).mean() / 2),
+    )
+
+
+def pose_reference(s: Scenario, home: np.ndarray, gravity: float) -> PoseReference:
     """The scenario's pose reference about ``home``."""
     if s.washout is None:
         return SumOfSines(tuple(home), dict(s.motion.axes), s.motion.ramp_time)
@@ -99,7 +124,7 @@ def pose_reference(s: Scenario, home: np.ndarray) -> PoseReference:
     # position = HP(acc) integrated twice = acc / (s^2 + 2 zeta wn s + wn^2)
     _, x, _ = signal.lsim(([1.0], [1.0, 2 * w.damping * wn, wn * wn]), acc, t)
     wt = 2 * math.pi * w.tilt_frequency
-    _, tilt, _ = signal.lsim(([wt], [1.0, wt]), acc / GRAVITY, t)
+    _, tilt, _ = signal.lsim(([wt], [1.0, wt]), acc / gravity, t)
     q = np.tile(home, (len(t), 1))
     q[:, 0] += x
     q[:, 4] += tilt  # nose-up pitch under forward acceleration
@@ -124,11 +149,8 @@ def check_reachable(s: Scenario, platform: StewartPlatform, reference: PoseRefer
         raise ScenarioError("motion", f"leaves the workspace at t = {t[k]:.2f} s")
 
 
-def _platform(payload: float) -> StewartPlatform:
-    return StewartPlatform.from_geometry(StewartGeometry(payload_mass=payload))
-
-
-def _plant(s: Scenario, platform: StewartPlatform, actuator: HydraulicActuator) -> Any:
+def _plant(s: Scenario, platform: StewartPlatform, actuator: HydraulicActuator, true_valve: bool = True) -> Any:
+    """The plant of a scenario; ``true_valve``: the hydraulic valve's gain off by ``ksv_error`` (the true plant)."""
     disturbance = None
     if s.disturbance is not None:
         d = s.disturbance
@@ -141,13 +163,22 @@ def _plant(s: Scenario, platform: StewartPlatform, actuator: HydraulicActuator) 
 
     if s.plant == "linear":
         return LinearPlant(platform, actuator, disturbance)
+    hydraulics = s.rig.hydraulics
+    if true_valve and s.ksv_error != 0.0:
+        # K_sv error on the flow-controlled valve: the true valve passes (1 + error) times the flow
+        # the controllers' nominal model (identified on the nominal valve) assumes
+        from dataclasses import replace
+
+        hydraulics = replace(hydraulics, rated_flow=hydraulics.rated_flow * (1.0 + s.ksv_error))
     return HydraulicPlant(
         platform,
+        hydraulics=hydraulics,
         actuator=HydraulicActuator(
             C_A=0.0,
             M_A=actuator.M_A,
             viscous_friction=actuator.viscous_friction,
             coulomb_friction=actuator.coulomb_friction,
+            u_max=actuator.u_max,
         ),
         disturbance=disturbance,
     )
@@ -159,21 +190,25 @@ def build(s: Scenario) -> Setup:
     Raises:
         ScenarioError: The motion leaves the workspace.
     """
-    base = HydraulicActuator()
+    rig = s.rig
+    base = rig.actuator
     actuator = HydraulicActuator(
         M_A=base.M_A,
         C_A=base.C_A,
         K_sv=np.asarray(base.K_sv) * (1.0 + s.ksv_error),
         viscous_friction=np.asarray(base.viscous_friction) * s.friction_scale,
         coulomb_friction=np.asarray(base.coulomb_friction) * s.friction_scale,
+        coulomb_velocity=base.coulomb_velocity,
+        u_max=base.u_max,
     )
-    platform = _platform(s.payload_mass)
-    reference = pose_reference(s, platform.home_pose)
+    platform = rig.platform(s.payload_mass)
+    reference = pose_reference(s, platform.home_pose, platform.gravity)
     check_reachable(s, platform, reference)
     plant = _plant(s, platform, actuator)
     if s.payload_step is not None:
-        plant = _PayloadStepPlant(plant, _plant(s, _platform(s.payload_step.mass), actuator), s.payload_step.time)
-    nominal_platform = platform if s.nominal_payload == s.payload_mass else _platform(s.nominal_payload)
+        after = rig.platform(s.payload_step.mass)
+        plant = _PayloadStepPlant(plant, _plant(s, after, actuator), s.payload_step.time)
+    nominal_platform = platform if s.nominal_payload == s.true_payload else rig.platform(s.nominal_payload)
     mode = s.nominal if s.nominal != "auto" else ("analytic" if s.plant == "linear" else "identified")
     if mode == "analytic":
         home = base.total_dynamics(nominal_platform.cylinder_space_dynamics(nominal_platform.home_pose, np.zeros(6)))
@@ -181,9 +216,23 @@ def build(s: Scenario) -> Setup:
     else:
         from stewart_pin.simulation.identification import identify_nominal
 
-        ident_plant = _plant(s.replace(disturbance=None), nominal_platform, base)
+        ident_plant = _plant(s.replace(disturbance=None), nominal_platform, base, true_valve=False)
         nominal = identify_nominal(ident_plant, base.K_sv, N=512, legs=(0,)).nominal
-    return Setup(s, platform, actuator, plant, nominal, reference)
+    warnings = _warnings(s, rig, platform, reference)
+    return Setup(s, platform, actuator, plant, nominal, reference, rig, leg_limits(rig, platform), warnings)
+
+
+def _warnings(s: Scenario, rig: Rig, platform: StewartPlatform, reference: PoseReference) -> tuple[str, ...]:
+    """What the rig cannot do on this scenario, said before the run: static load; leg speed (hydraulic plant)."""
+    summary = rig.summary(platform=platform)
+    out = list(summary.warnings)
+    if s.plant == "hydraulic":
+        t = np.arange(0.0, s.duration + 1e-9, s.dt)
+        states = [reference.pose(float(ti)) for ti in t]
+        poses, rates = np.array([x[0] for x in states]), np.array([x[1] for x in states])
+        speeds = np.einsum("nij,nj->ni", platform.leg_jacobian(poses), rates)
+        out += summary.speed_warnings(speeds)
+    return tuple(out)
 
 
 def run(
@@ -210,7 +259,7 @@ def run(
     opts = dict(options or {})
     if getattr(reg.factory(controller), "needs_model", False):
         opts.update(platform=setup.platform, actuator=setup.actuator)
-    ctrl = reg.create(controller, setup.nominal, s.dt, **opts)
+    ctrl = reg.create(controller, setup.nominal, s.dt, limits=setup.limits, **opts)
     res = simulate(
         setup.plant,
         ctrl,
@@ -224,4 +273,6 @@ def run(
     )
     res.meta["controller"] = controller
     res.meta["scenario"] = s.name
+    res.meta["u_max"] = setup.rig.u_max
+    res.meta["rig"] = setup.rig.describe()
     return res

@@ -4,12 +4,23 @@ A scenario file::
 
     name = "my-case"
     duration = 10.0          # [s]
-    payload_mass = 250.0     # [kg] true payload; the nominal keeps its own unless nominal_payload_mass is given
+    payload_mass = 350.0     # [kg] true payload (default: the rig's); the nominal keeps the rig's
     plant = "linear"         # or "hydraulic"
+    urdf = "my_platform.urdf"  # the rig's platform (relative to this file); or a [geometry] table
+    [actuator]               # fields of HydraulicActuator (Eq. 20 and the valve limit u_max)
+    K_sv = 2500.0
+    [hydraulics]             # fields of HydraulicParameters (the full plant)
+    supply_pressure = 150e5
     [motion]                 # sum of sines per pose axis about the home pose [m, rad, Hz]
     ramp_time = 1.0
     z     = [{amplitude = 0.05, frequency = 0.5, phase = 0.0}]
     pitch = [{amplitude = 0.087, frequency = 0.3}]
+
+The rig (the machine; :class:`~stewart_pin.Rig`): ``rig = "reference"`` (a built-in, the
+default), ``urdf = "path"`` or a ``[geometry]`` table (fields of ``StewartGeometry``) for
+the platform, ``[actuator]`` and ``[hydraulics]`` tables for the cylinders, valve and supply,
+``rig_name`` for reports. A URDF rig carries its payload in the file: ``payload_mass``,
+``nominal_payload_mass`` and ``[payload_step]`` are refused with it.
 
 Optional keys: ``dt``, ``transient`` (metrics ignore the first seconds),
 ``nominal_payload_mass``, ``nominal`` (``"auto"``: analytic on the linear plant, identified
@@ -34,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from stewart_pin.errors import StewartError
+from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
 from stewart_pin.simulation.trajectory import AXES, Sine
 
 __all__ = [
@@ -139,7 +151,7 @@ class Scenario:
     duration: float = 10.0
     dt: float = 0.01
     transient: float = 1.0
-    payload_mass: float = 250.0
+    payload_mass: float | None = None
     nominal_payload_mass: float | None = None
     plant: str = "linear"
     nominal: str = "auto"
@@ -152,6 +164,7 @@ class Scenario:
     disturbance: Disturbance | None = None
     payload_step: PayloadStep | None = None
     washout: Washout | None = None
+    rig: Rig = field(default_factory=lambda: BUILTIN_RIGS["reference"])
 
     def __post_init__(self) -> None:
         """Validate ranges (types are checked when read from a dict or file)."""
@@ -162,9 +175,19 @@ class Scenario:
         _number(self.transient, "transient", 0.0)
         if self.transient >= self.duration:
             raise ScenarioError("transient", f"must be shorter than the duration {self.duration}")
-        _number(self.payload_mass, "payload_mass", 0.0)
+        if not isinstance(self.rig, Rig):
+            raise ScenarioError("rig", f"expected a Rig, got {self.rig!r}")
+        if self.payload_mass is not None:
+            _number(self.payload_mass, "payload_mass", 0.0)
         if self.nominal_payload_mass is not None:
             _number(self.nominal_payload_mass, "nominal_payload_mass", 0.0)
+        if self.rig.has_own_payload:
+            for key in ("payload_mass", "nominal_payload_mass", "payload_step"):
+                if getattr(self, key) is not None:
+                    raise ScenarioError(
+                        key,
+                        f"a URDF rig carries its payload in {self.rig.urdf.name}; change it there",  # type: ignore[union-attr]
+                    )
         if self.plant not in ("linear", "hydraulic"):
             raise ScenarioError("plant", f"must be 'linear' or 'hydraulic', got {self.plant!r}")
         if self.nominal not in ("auto", "analytic", "identified"):
@@ -179,9 +202,14 @@ class Scenario:
             raise ScenarioError("duration", f"must be a whole number of periods dt = {self.dt}")
 
     @property
-    def nominal_payload(self) -> float:
-        """Payload the nominal model is built for [kg] (the reference 250 kg unless given)."""
-        return 250.0 if self.nominal_payload_mass is None else self.nominal_payload_mass
+    def true_payload(self) -> float | None:
+        """The payload the plant carries [kg]: ``payload_mass``, else the rig's (``None``: a URDF rig's own)."""
+        return self.rig.payload_mass if self.payload_mass is None else self.payload_mass
+
+    @property
+    def nominal_payload(self) -> float | None:
+        """Payload the nominal model is built for [kg]: ``nominal_payload_mass``, else the rig's own."""
+        return self.rig.payload_mass if self.nominal_payload_mass is None else self.nominal_payload_mass
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (validated)."""
@@ -189,7 +217,10 @@ class Scenario:
 
 
 # ------------------------------------------------------------------ dict / TOML
-_SIMPLE = {f.name: f for f in fields(Scenario) if f.name not in ("motion", "disturbance", "payload_step", "washout")}
+_TABLES = ("motion", "disturbance", "payload_step", "washout", "rig")
+_SIMPLE = {f.name: f for f in fields(Scenario) if f.name not in _TABLES}
+#: Keys of a scenario file that describe its rig.
+RIG_KEYS = ("rig", "rig_name", "urdf", "geometry", "actuator", "hydraulics")
 
 
 def _sines(value: Any, where: str) -> tuple[Sine, ...]:
@@ -233,18 +264,67 @@ def _sub(cls: type, value: Any, where: str) -> Any:
     return cls(**kw)
 
 
-def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenario:
+def rig_of(data: dict[str, Any], base_dir: Path | None = None, where: str = "scenario") -> Rig | None:
+    """The rig a scenario's data selects (``None``: none of :data:`RIG_KEYS` given, the default rig).
+
+    Raises:
+        ScenarioError: An unknown built-in rig, a bad table or field (naming it).
+    """
+    from stewart_pin.errors import ParameterError
+
+    given = {k: data[k] for k in RIG_KEYS if k in data}
+    if not given:
+        return None
+    base: dict[str, Any] = {}
+    choice = given.pop("rig", None)
+    if isinstance(choice, str):
+        if choice not in BUILTIN_RIGS:
+            raise ScenarioError("rig", f"no built-in rig {choice!r}; built-in: {sorted(BUILTIN_RIGS)}")
+        base = BUILTIN_RIGS[choice].to_dict()
+    elif isinstance(choice, dict):
+        base = dict(choice)
+    elif choice is not None:
+        raise ScenarioError("rig", f"expected a built-in rig's name or a table, got {choice!r}")
+    if "rig_name" in given:
+        base["name"] = given.pop("rig_name")
+    if "urdf" in given or "geometry" in given:
+        base.pop("urdf", None)
+        base.pop("geometry", None)
+    for key, table in given.items():
+        if key in base and isinstance(base[key], dict) and isinstance(table, dict):
+            base[key] = {**base[key], **table}  # a built-in's table, some fields changed
+        else:
+            base[key] = table
+    try:
+        return rig_from_dict(base, base_dir, "rig")
+    except ParameterError as exc:
+        raise ScenarioError(f"{exc.owner}.{exc.field}" if exc.field else exc.owner, exc.allowed) from exc
+    except StewartError as exc:
+        raise ScenarioError("rig", str(exc)) from exc
+
+
+def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: Path | None = None) -> Scenario:
     """Build a :class:`Scenario` from plain data (a parsed TOML document).
+
+    Args:
+        data: The document.
+        where: Where it comes from (error messages).
+        base_dir: Folder a relative ``urdf`` path is relative to (the TOML file's).
 
     Raises:
         ScenarioError: Unknown keys, wrong types, out-of-range values.
     """
-    allowed = set(_SIMPLE) | {"motion", "disturbance", "payload_step", "washout"}
+    allowed = set(_SIMPLE) | set(_TABLES) | set(RIG_KEYS)
     unknown = set(data) - allowed
     if unknown:
         raise ScenarioError(where, f"unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
     kw: dict[str, Any] = {}
+    rig = rig_of(data, base_dir, where)
+    if rig is not None:
+        kw["rig"] = rig
     for k, v in data.items():
+        if k in RIG_KEYS:
+            continue
         if k in ("name", "plant", "nominal"):
             if not isinstance(v, str):
                 raise ScenarioError(k, f"expected a string, got {v!r}")
@@ -287,6 +367,8 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
         v = getattr(s, name)
         if v is not None:
             out[name] = dataclasses.asdict(v)
+    if s.rig is not BUILTIN_RIGS["reference"]:
+        out["rig"] = s.rig.to_dict()
     return out
 
 
@@ -313,7 +395,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(key, f"cannot read TOML: {exc}") from exc
-    return scenario_from_dict(data, key)
+    return scenario_from_dict(data, key, base_dir=p.resolve().parent)
 
 
 def _paper_motion() -> Motion:

@@ -9,7 +9,9 @@ process pool by default, or a Dask cluster's (``distributed.Client(address)
 
 Parameters a grid may vary: the scenario's fields (``payload_mass``,
 ``ksv_error``, ``friction_scale``, ``sensor_noise``, ``seed``,
-``nominal_payload_mass``, ...) and the sliding gains ``sliding.c``,
+``nominal_payload_mass``, ...), the rig's (``geometry.base_radius``,
+``actuator.K_sv``, ``hydraulics.supply_pressure``, ...: any field of its
+geometry, actuator or hydraulics) and the sliding gains ``sliding.c``,
 ``sliding.K``, ``sliding.Phi`` of the SMC-type controllers.
 """
 
@@ -58,12 +60,25 @@ def _key(controller: str, params: dict[str, Any], base: dict[str, Any]) -> str:
     return f"{safe_name(controller, 'controller')}-" + hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+RIG_PARTS = ("geometry", "actuator", "hydraulics")
+
+
 def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
-    scen = {k: v for k, v in params.items() if not k.startswith("sliding.")}
-    unknown = set(scen) - set(scenario_to_dict(base)) - {"nominal_payload_mass"}
+    from stewart_pin.errors import ParameterError
+
+    from .scenario import _SIMPLE
+
+    rig = {k: v for k, v in params.items() if k.split(".", 1)[0] in RIG_PARTS}
+    scen = {k: v for k, v in params.items() if not k.startswith("sliding.") and k not in rig}
+    unknown = set(scen) - set(_SIMPLE)
     if unknown:
         raise ScenarioError("sweep", f"unknown parameters {sorted(unknown)}")
     variant = scenario_from_dict({**scenario_to_dict(base), **scen}, "sweep")
+    if rig:
+        try:
+            variant = variant.replace(rig=variant.rig.replace(**rig))
+        except ParameterError as exc:
+            raise ScenarioError(f"sweep.{exc.field}", exc.allowed) from exc
     data = scenario_to_dict(variant)
     return RunSpec(_key(controller, params, scenario_to_dict(base)), controller, data, dict(params))
 

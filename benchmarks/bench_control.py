@@ -15,7 +15,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _timing import median_time  # noqa: E402
+from stewart_pin.analysis.runs import leg_limits  # noqa: E402
 from stewart_pin.control import default_registry  # noqa: E402
+
+from stewart_pin.rig import BUILTIN_RIGS  # noqa: E402
 
 
 class Nominal:
@@ -38,10 +41,12 @@ def main(argv: list[str] | None = None) -> None:
     y = np.full(6, 1.3705)
     a, b = np.ones(6), np.ones(6)
     unit = median_time(lambda: a - b, number, repeats)
+    rig = BUILTIN_RIGS["reference"]
+    limits = leg_limits(rig, rig.platform())
     print(f"control step, all six legs (median of {repeats} runs of {number}; one core)")
     print(f"  numpy 6-vector subtraction (unit)      {unit * 1e6:7.2f} us")
     for name in ("smc", "pid", "smc-spo", "smc-fan"):
-        c = default_registry.create(name, Nominal(), 0.01)
+        c = default_registry.create(name, Nominal(), 0.01, limits=limits)
         c.reset(0.0, y)
         t = median_time(lambda c=c: c.step(0.0, y, Ref), number, repeats)
         print(f"  {name:<8} step                          {t * 1e6:7.2f} us   ratio to unit {t / unit:6.1f}")

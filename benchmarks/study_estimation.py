@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     head = f"  {'controller':<13} {'RMS e mm':>8} {'TV V/s':>9} {'u>10Hz':>7} {'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9}"
     for s in scenarios(args.quick):
-        print(f"{s.name} ({s.plant} plant, payload {s.payload_mass:g} kg, nominal for {s.nominal_payload:g} kg)")
+        print(f"{s.name} ({s.plant} plant, payload {s.true_payload:g} kg, nominal for {s.nominal_payload:g} kg)")
         print(head)
         runs = _compare(s, list(RUNS))
         for label, (m, _) in runs.items():

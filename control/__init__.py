@@ -22,7 +22,7 @@ from .errors import (
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork, bell
 from .gains import ObserverGains, SlidingGains, SPOGains
-from .model import NominalLegModel, StateForm, state_form
+from .model import LegLimits, NominalLegModel, StateForm, state_form
 from .observer import SlidingPerturbationObserver, SlidingStateObserver, observer_error_matrix
 from .pid import LegPID, PIDGains
 from .registry import ControllerRegistry, default_registry
@@ -44,6 +44,7 @@ __all__ = [
     "SlidingGains",
     "SPOGains",
     "NominalLegModel",
+    "LegLimits",
     "StateForm",
     "state_form",
     "SlidingPerturbationObserver",

@@ -13,7 +13,7 @@ import numpy as np
 from .errors import CallOrderError, ControlInputError
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
 from .gains import ObserverGains
-from .model import StateForm
+from .model import LegLimits, StateForm
 from .observer import SlidingStateObserver
 
 __all__ = ["PerturbationEstimator"]
@@ -27,12 +27,15 @@ class PerturbationEstimator:
         fan: Network configuration.
         form: Nominal state-form coefficients.
         dt: Sample period [s].
+        limits: The rig's limits (the network's input scaling, where ``fan`` leaves it to the rig).
     """
 
-    def __init__(self, observer: ObserverGains, fan: FANConfig, form: StateForm, dt: float) -> None:
+    def __init__(
+        self, observer: ObserverGains, fan: FANConfig, form: StateForm, dt: float, limits: LegLimits | None = None
+    ) -> None:
         """Build the observer and the network."""
         self.observer = SlidingStateObserver(observer, form, dt)
-        self.network = FuzzyAdaptiveNetwork(fan)
+        self.network = FuzzyAdaptiveNetwork(fan, limits=limits)
         self.form = form
         self.dt = dt
         self._phibar = np.full((6, fan.rules), 1.0 / fan.rules)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import GainError
-from .model import check_positive, clip
+from .model import LegLimits, check_positive, clip
 
 __all__ = ["FANConfig", "FuzzyAdaptiveNetwork", "bell"]
 
@@ -50,8 +50,8 @@ class FANConfig:
         gamma: Learning constant (paper: 0.95).
         w1: Weight of the position error (paper: 20) [1/m].
         w2: Weight of the velocity error (paper: 100) [s/m].
-        position_centre: Leg length mapped to 0 [m] (mid-stroke of the reference platform).
-        position_scale: Leg-length half-range mapped to +-1 [m] (half the stroke).
+        position_centre: Leg length mapped to 0 [m]; ``None``: the rig's mid-stroke (:class:`LegLimits`).
+        position_scale: Leg-length half-range mapped to +-1 [m]; ``None``: the rig's half stroke.
         velocity_scale: Leg velocity mapped to +-1 [m/s].
         leakage: ``sigma`` [1/s], >= 0.
         theta_max: Projection bound on each weight [m/s^2] (in the acceleration form).
@@ -64,8 +64,8 @@ class FANConfig:
     gamma: float = 0.95
     w1: float = 20.0
     w2: float = 100.0
-    position_centre: float = 1.37
-    position_scale: float = 0.25
+    position_centre: float | None = None
+    position_scale: float | None = None
     velocity_scale: float = 0.3
     leakage: float = 0.0
     theta_max: float = 50.0
@@ -80,7 +80,6 @@ class FANConfig:
             "gamma",
             "w1",
             "w2",
-            "position_scale",
             "velocity_scale",
             "leakage",
             "theta_max",
@@ -88,8 +87,16 @@ class FANConfig:
         )
         if len(self.centres) < 2 or not all(np.isfinite(self.centres)) or list(self.centres) != sorted(self.centres):
             raise GainError("FANConfig.centres", self.centres, "two or more finite, increasing numbers")
-        if not (isinstance(self.position_centre, (int, float)) and np.isfinite(self.position_centre)):
-            raise GainError("FANConfig.position_centre", self.position_centre, "a finite number [m]")
+        if self.position_centre is not None and not (
+            isinstance(self.position_centre, (int, float)) and np.isfinite(self.position_centre)
+        ):
+            raise GainError("FANConfig.position_centre", self.position_centre, "a finite number [m] or None")
+        if self.position_scale is not None and not (
+            isinstance(self.position_scale, (int, float))
+            and np.isfinite(self.position_scale)
+            and self.position_scale > 0
+        ):
+            raise GainError("FANConfig.position_scale", self.position_scale, "a finite number > 0 [m] or None")
         if self.velocity_error not in ("measurable", "oracle"):
             raise GainError("FANConfig.velocity_error", self.velocity_error, "'measurable' or 'oracle'")
 
@@ -110,17 +117,25 @@ class FuzzyAdaptiveNetwork:
     Args:
         config: Structure and adaptation.
         legs: Number of legs (6).
+        limits: The rig's stroke, for the input scaling the config leaves to it (``None`` fields).
+
+    Raises:
+        GainError: The config leaves the scaling to the rig and no ``limits`` are given.
     """
 
-    def __init__(self, config: FANConfig | None = None, legs: int = 6) -> None:
+    def __init__(self, config: FANConfig | None = None, legs: int = 6, limits: LegLimits | None = None) -> None:
         """Weights start at zero."""
         self.config = config if config is not None else FANConfig()
         self.legs = legs
         self.theta = np.zeros((legs, self.config.rules))
         self._c = np.asarray(self.config.centres, dtype=float)
         cfg = self.config
-        self._offset = np.array([cfg.position_centre, 0.0])
-        self._inv_scale = np.array([1.0 / cfg.position_scale, 1.0 / cfg.velocity_scale])
+        centre = cfg.position_centre if cfg.position_centre is not None else getattr(limits, "stroke_centre", None)
+        scale = cfg.position_scale if cfg.position_scale is not None else getattr(limits, "stroke_half", None)
+        if centre is None or scale is None:
+            raise GainError("FANConfig.position_centre", cfg.position_centre, "give it, or the rig's LegLimits")
+        self._offset = np.array([float(centre), 0.0])
+        self._inv_scale = np.array([1.0 / float(scale), 1.0 / cfg.velocity_scale])
         self._z = np.empty((legs, 2))
 
     def reset(self) -> None:

@@ -18,7 +18,17 @@ import numpy as np
 
 from .errors import ControlInputError, GainError
 
-__all__ = ["NominalLegModel", "LegReferenceLike", "StateForm", "state_form", "vector6", "check_positive", "sat", "clip"]
+__all__ = [
+    "NominalLegModel",
+    "LegLimits",
+    "LegReferenceLike",
+    "StateForm",
+    "state_form",
+    "vector6",
+    "check_positive",
+    "sat",
+    "clip",
+]
 
 try:  # numpy's clip ufunc: one call instead of maximum + minimum (the hot path is small arrays)
     from numpy._core.umath import clip as _clip_ufunc  # type: ignore[attr-defined]
@@ -32,6 +42,30 @@ class NominalLegModel(Protocol):
     M_TL: Any
     C_TL: Any
     K_sv: Any
+
+
+@dataclass(frozen=True)
+class LegLimits:
+    """What a controller must know of the machine beyond the nominal model: the rig's limits.
+
+    The caller takes them from its rig (``stewart_pin.Rig``: the actuator's ``u_max``, the
+    platform's stroke), so a controller never assumes a machine's sizes.
+
+    Attributes:
+        u_max: Valve command limit [V], > 0.
+        stroke_centre: Mid-stroke leg length [m] (the FAN's input scaling maps it to 0).
+        stroke_half: Half the stroke [m], > 0 (mapped to +-1 by the FAN).
+    """
+
+    u_max: float
+    stroke_centre: float
+    stroke_half: float
+
+    def __post_init__(self) -> None:
+        """All finite; ``u_max`` and ``stroke_half`` > 0."""
+        check_positive(self, "u_max", "stroke_half")
+        if not (isinstance(self.stroke_centre, (int, float)) and math.isfinite(self.stroke_centre)):
+            raise GainError("LegLimits.stroke_centre", self.stroke_centre, "a finite number [m]")
 
 
 class LegReferenceLike(Protocol):

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ControllerStateError
+from .errors import ControllerStateError, GainError
 from .gains import check_dt
-from .model import LegReferenceLike, NominalLegModel, check_positive, state_form, vector6
+from .model import LegLimits, LegReferenceLike, NominalLegModel, check_positive, state_form, vector6
 
 __all__ = ["PIDGains", "LegPID"]
 
@@ -45,17 +45,20 @@ class LegPID:
         nominal: Nominal model (scales the gains to volts).
         dt: Control period [s].
         gains: PID tuning.
-        u_max: Valve command limit [V].
+        limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
     def __init__(
-        self, nominal: NominalLegModel, dt: float = 0.01, gains: PIDGains | None = None, u_max: float = 10.0
+        self, nominal: NominalLegModel, dt: float = 0.01, gains: PIDGains | None = None, *, limits: LegLimits
     ) -> None:
         """Validate."""
         self.form = state_form(nominal)
         self.dt = check_dt(dt)
         self.gains = gains if gains is not None else PIDGains()
-        self.u_max = float(u_max)
+        if not isinstance(limits, LegLimits):
+            raise GainError("LegPID.limits", limits, "the rig's LegLimits(u_max, stroke_centre, stroke_half)")
+        self.limits = limits
+        self.u_max = limits.u_max
         self._integral = np.zeros(6)
         self._prev: np.ndarray | None = None
         self._ed = np.zeros(6)

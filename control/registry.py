@@ -1,7 +1,8 @@
 """Controllers found by name, so the comparison CLI and a user's script use the same names.
 
-A factory is called as ``factory(nominal, dt, **options)`` and returns a
-controller. The registry is an explicit object: :data:`default_registry` holds
+A factory is called as ``factory(nominal, dt, limits=limits, **options)`` and
+returns a controller; ``limits`` (:class:`~stewart_pin.control.model.LegLimits`)
+are the rig's valve limit and stroke, so no controller assumes a machine's sizes. The registry is an explicit object: :data:`default_registry` holds
 the built-ins (``smc``, ``smc-fan``, ``smc-spo``, ``pid``); the analysis layer adds
 ``ctc``, which needs the exact model; a user adds their own with
 :meth:`ControllerRegistry.register`.
@@ -13,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from .errors import RegistryError, UnknownControllerError
+from .model import LegLimits
 from .pid import LegPID
 from .smc import ConventionalSMC, SMCWithESO, SMCWithFAN, SMCWithSPO
 
@@ -38,8 +40,8 @@ class ControllerRegistry:
         self._factories[name] = factory
         self._docs[name] = description
 
-    def create(self, name: str, nominal: Any, dt: float = 0.01, **options: Any) -> Any:
-        """Build the controller registered as ``name``.
+    def create(self, name: str, nominal: Any, dt: float = 0.01, *, limits: LegLimits, **options: Any) -> Any:
+        """Build the controller registered as ``name`` for a rig's ``limits``.
 
         Raises:
             UnknownControllerError: No such name (the message lists the known ones).
@@ -48,7 +50,7 @@ class ControllerRegistry:
             factory = self._factories[name]
         except KeyError:
             raise UnknownControllerError(f"unknown controller {name!r}; known: {', '.join(self.names())}") from None
-        return factory(nominal, dt, **options)
+        return factory(nominal, dt, limits=limits, **options)
 
     def factory(self, name: str) -> Factory:
         """The factory registered as ``name``."""

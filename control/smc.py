@@ -35,7 +35,7 @@ from .eso import ExtendedStateObserver
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig
 from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains, check_dt
-from .model import LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
+from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
 
 __all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "SMCWithESO", "sliding_command"]
@@ -82,6 +82,13 @@ def sliding_command(
     return v * inv_b, s_hat
 
 
+def _limits(limits: Any, owner: str) -> LegLimits:
+    """The rig's limits, checked: a controller never assumes a machine's valve or stroke."""
+    if not isinstance(limits, LegLimits):
+        raise GainError(f"{owner}.limits", limits, "the rig's LegLimits(u_max, stroke_centre, stroke_half)")
+    return limits
+
+
 def _finite(t: float, **arrays: np.ndarray) -> None:
     for name, arr in arrays.items():
         if not np.all(np.isfinite(arr)):
@@ -115,7 +122,8 @@ class SMCWithFAN:
         fan: Network (default: the paper's).
         law: ``"17m"`` (measurable ``x~2 = L1 x~1``) or ``"17c"`` (uses the
             estimator's ``x~2``, the same unless the FAN runs in oracle mode).
-        u_max: Valve command limit [V]; the observer is driven by the clipped command.
+        limits: The rig's valve limit ``u_max`` [V] (the observer is driven by the clipped
+            command) and stroke (the FAN's input scaling).
     """
 
     def __init__(
@@ -126,7 +134,8 @@ class SMCWithFAN:
         sliding: SlidingGains | None = None,
         fan: FANConfig | None = None,
         law: str = "17m",
-        u_max: float = 10.0,
+        *,
+        limits: LegLimits,
     ) -> None:
         """Validate and build the estimator."""
         self.form = state_form(nominal)
@@ -136,8 +145,10 @@ class SMCWithFAN:
         if law not in ("17m", "17c"):
             raise GainError("SMCWithFAN.law", law, "'17m' or '17c'")
         self.law = law
-        self.u_max = float(u_max)
-        self.estimator = PerturbationEstimator(self.obs_gains, fan or FANConfig.paper(), self.form, self.dt)
+        self.limits = _limits(limits, "SMCWithFAN")
+        self.u_max = self.limits.u_max
+        fan_config = fan or FANConfig.paper()
+        self.estimator = PerturbationEstimator(self.obs_gains, fan_config, self.form, self.dt, self.limits)
         g, sg = self.obs_gains, self.sliding
         self._L1 = g.L1
         self._g17m = g.L2 + sg.c * g.L1
@@ -204,17 +215,18 @@ class ConventionalSMC:
         nominal: Nominal model.
         dt: Control period [s].
         sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
-        u_max: Valve command limit [V].
+        limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
     def __init__(
-        self, nominal: NominalLegModel, dt: float = 0.01, sliding: SlidingGains | None = None, u_max: float = 10.0
+        self, nominal: NominalLegModel, dt: float = 0.01, sliding: SlidingGains | None = None, *, limits: LegLimits
     ) -> None:
         """Validate."""
         self.form = state_form(nominal)
         self.dt = check_dt(dt)
         self.sliding = sliding if sliding is not None else SlidingGains.tuned()
-        self.u_max = float(u_max)
+        self.limits = _limits(limits, "ConventionalSMC")
+        self.u_max = self.limits.u_max
         self._prev: np.ndarray | None = None
         self._report: dict[str, np.ndarray] = {}
 
@@ -250,7 +262,7 @@ class _ObserverSMC(ABC):
         dt: Control period [s].
         observer: The observer's gains (the subclass's kind; ``None``: its defaults).
         sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
-        u_max: Valve command limit [V].
+        limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
     def __init__(
@@ -259,13 +271,15 @@ class _ObserverSMC(ABC):
         dt: float = 0.01,
         observer: Any = None,
         sliding: SlidingGains | None = None,
-        u_max: float = 10.0,
+        *,
+        limits: LegLimits,
     ) -> None:
         """Validate and build the observer."""
         self.form = state_form(nominal)
         self.dt = check_dt(dt)
         self.sliding = sliding if sliding is not None else SlidingGains.tuned()
-        self.u_max = float(u_max)
+        self.limits = _limits(limits, type(self).__name__)
+        self.u_max = self.limits.u_max
         self.observer = self._observer(observer)
         self._report: dict[str, np.ndarray] = {}
 
@@ -293,7 +307,7 @@ class SMCWithSPO(_ObserverSMC):
         dt: Control period [s].
         observer: SPO gains.
         sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
-        u_max: Valve command limit [V].
+        limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
     def _observer(self, gains: SPOGains | None) -> SlidingPerturbationObserver:
@@ -344,7 +358,7 @@ class SMCWithESO(_ObserverSMC):
         dt: Control period [s].
         observer: ESO bandwidth and estimate filter (default :class:`ESOGains`).
         sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
-        u_max: Valve command limit [V].
+        limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
     def _observer(self, gains: ESOGains | None) -> ExtendedStateObserver:

@@ -58,7 +58,9 @@ def test_metrics_of_a_run_match_hand_computation(platform):
 def test_short_paper_comparison_end_to_end(tmp_path):
     c = compare(SHORT, ["smc", "smc-fan", "smc-spo", "ctc", "pid"], out=tmp_path)
     data = json.loads((tmp_path / "comparison.json").read_text())
-    assert set(data) == {"scenario", "controllers"}
+    assert set(data) == {"scenario", "rig", "warnings", "controllers"}
+    assert data["rig"]["name"] == "reference" and data["rig"]["source"]["kind"] == "geometry"
+    assert len(data["rig"]["fingerprint"]) == 64 and data["warnings"] == []
     for name in ("smc", "smc-fan", "smc-spo", "ctc", "pid"):
         m = data["controllers"][name]
         assert {"rms_error_m", "peak_error_m", "chattering_tv", "psi_nrmse"} <= set(m)

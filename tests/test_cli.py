@@ -121,19 +121,42 @@ def test_version_and_module_entry_point(tmp_path):
     assert out.returncode == 0 and out.stdout.strip() == f"stewart-pin {stewart_pin.__version__}"
 
 
-def test_global_options_after_the_subcommand_and_urdf_never_ignored(tmp_path, capsys):
+def test_every_command_takes_the_users_urdf(tmp_path, capsys):
+    import hashlib
+
     from stewart_pin.analysis.cli import main
 
     urdf = tmp_path / "mine.urdf"
-    assert main(["urdf", "--out", str(urdf), "--set", "base_radius=1.2"]) == 0
+    assert main(["urdf", "--out", str(urdf), "--set", "base_radius=1.2", "--set", "rod_mass=12"]) == 0
     capsys.readouterr()
     assert main(["info", "--urdf", str(urdf)]) == 0  # after the subcommand
     assert str(urdf) in capsys.readouterr().out  # the user's platform, not the packaged one
+    scenario = tmp_path / "short.toml"
+    scenario.write_text('name = "short"\nduration = 2.0\n[motion]\nz = [{amplitude = 0.03, frequency = 0.5}]\n')
+    tables = {}
+    for label, extra in (("mine", ["--urdf", str(urdf)]), ("reference", [])):
+        out = tmp_path / label
+        argv = ["compare", "--scenario", str(scenario), "--controllers", "smc-fan", "--out", str(out)]
+        assert main([*argv, "--no-animation", "--no-progress", *extra]) == 0
+        tables[label] = json.loads((out / "comparison.json").read_text())
+    capsys.readouterr()
+    mine, ref = tables["mine"], tables["reference"]
+    assert mine["rig"]["source"] == {
+        "kind": "urdf",
+        "file": "mine.urdf",
+        "sha256": hashlib.sha256(urdf.read_bytes()).hexdigest(),
+    }
+    assert ref["rig"]["source"]["kind"] == "geometry" and mine["rig"]["fingerprint"] != ref["rig"]["fingerprint"]
+    a, b = mine["controllers"]["smc-fan"]["rms_error_m"], ref["controllers"]["smc-fan"]["rms_error_m"]
+    assert abs(a - b) > 1e-3 * b  # another platform, other results
     for argv in (
-        ["--urdf", str(urdf), "compare"],
-        ["compare", "--urdf", str(urdf)],
+        ["compare", "--urdf", "/nonexistent.urdf"],
+        ["--urdf", "/nonexistent.urdf", "sweep", "--param", "ksv_error=0,0.1"],
+        ["animate", "--urdf", "/nonexistent.urdf", "--html", str(tmp_path / "x.html")],
+        ["view", "--urdf", "/nonexistent.urdf"],
         ["info", "--urdf", "/nonexistent.urdf"],
+        ["decompose", "--urdf", "/nonexistent.urdf"],
     ):
-        assert main(argv) == 2
+        assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and err[0].startswith("stewart-pin: error: ")
+        assert len(err) == 1 and err[0].startswith("stewart-pin: error: ") and "nonexistent" in err[0], err

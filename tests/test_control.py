@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from stewart_pin.analysis.runs import leg_limits
 from stewart_pin.control import (
     ControlInputError,
     ControllerStateError,
@@ -30,6 +31,12 @@ from stewart_pin.control import (
 from stewart_pin.control.model import sat
 from stewart_pin.control.observer import discrete_error_matrix
 
+from stewart_pin.rig import BUILTIN_RIGS
+
+REFERENCE = BUILTIN_RIGS["reference"]
+#: The reference rig's valve limit and stroke, as the analysis layer hands them to a controller.
+LIMITS = leg_limits(REFERENCE, REFERENCE.platform())
+
 
 class Nominal:
     M_TL = np.full(6, 280.0)
@@ -48,14 +55,14 @@ class Ref:
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.floats(-1.0, 1.0), min_size=12, max_size=12))
 def test_fan_basis_sums_to_one_on_the_input_square(z):
-    net = FuzzyAdaptiveNetwork()
+    net = FuzzyAdaptiveNetwork(limits=LIMITS)
     phibar = net.basis(np.array(z).reshape(6, 2))
     np.testing.assert_allclose(phibar.sum(axis=1), 1.0, rtol=1e-12)
     assert np.all(phibar > 0) and phibar.shape == (6, 9)
 
 
 def test_fan_output_is_theta_dot_phibar(rng):
-    net = FuzzyAdaptiveNetwork()
+    net = FuzzyAdaptiveNetwork(limits=LIMITS)
     net.theta[:] = rng.normal(size=net.theta.shape)
     phibar = net.basis(rng.uniform(-1, 1, (6, 2)))
     np.testing.assert_allclose(net.output(phibar), [net.theta[i] @ phibar[i] for i in range(6)], rtol=1e-14)
@@ -64,13 +71,13 @@ def test_fan_output_is_theta_dot_phibar(rng):
 def test_jang_bell_is_one_half_halfway_between_centres():
     assert bell(np.array(0.5), 0.0, 0.5, 3.278) == pytest.approx(0.5, abs=1e-15)
     assert bell(np.array(0.0), 0.0, 0.5, 3.278) == 1.0
-    mu = FuzzyAdaptiveNetwork().memberships(np.full((6, 2), -0.5))
+    mu = FuzzyAdaptiveNetwork(limits=LIMITS).memberships(np.full((6, 2), -0.5))
     np.testing.assert_allclose(mu[0, 0], [0.5, 0.5, bell(np.array(-0.5), 1.0, 0.5, 3.278)], rtol=1e-12)
 
 
 def test_fan_structure_is_configurable():
     cfg = FANConfig(centres=(-1.0, -0.5, 0.0, 0.5, 1.0), width=0.25)
-    net = FuzzyAdaptiveNetwork(cfg)
+    net = FuzzyAdaptiveNetwork(cfg, limits=LIMITS)
     assert cfg.rules == 25 and net.basis(np.zeros((6, 2))).shape == (6, 25)
 
 
@@ -178,7 +185,7 @@ def _s_hat(obs_x1, obs_x2, x1_err, g, c, l_d, ld_d):
 @pytest.mark.parametrize("law", ["17m", "17c"])
 def test_control_law_makes_the_estimated_surface_obey_the_reaching_law(law, rng):
     """Finite-difference check of Eq. 17: with u held, s^' = -K sat(s^/Phi) inside the boundary layers."""
-    ctrl = SMCWithFAN(Nominal, law=law)
+    ctrl = SMCWithFAN(Nominal, law=law, limits=LIMITS)
     g, sg, form = ctrl.obs_gains, ctrl.sliding, ctrl.form
     for _ in range(20):
         x1h = 1.3 + rng.uniform(-0.05, 0.05, 6)
@@ -226,7 +233,7 @@ def test_sampled_sliding_variable_reaches_the_boundary_layer_and_stays(platform)
             self.estimator.network.theta[:] = -d[0] / Nominal.M_TL[0]  # Psi_a = -Psi / M_TL, exactly
             return super().step(t, lengths, reference)
 
-    ctrl = Exact(Nominal)
+    ctrl = Exact(Nominal, limits=LIMITS)
     ref = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.05, 0.5),)}, 1.0)
     res = simulate(plant, ctrl, ref, 4.0)
     s = res.internals["s_hat"]
@@ -249,7 +256,7 @@ def test_each_baseline_tracks_50mm_at_half_a_hertz_on_the_linear_plant(platform,
         act.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6))), act
     )
     ref = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.05, 0.5),)}, 1.0)
-    res = simulate(LinearPlant(platform, act), default_registry.create(name, nominal, 0.01), ref, 4.0)
+    res = simulate(LinearPlant(platform, act), default_registry.create(name, nominal, 0.01, limits=LIMITS), ref, 4.0)
     assert res.completed
     # all stay in the stroke (the run would stop otherwise) and track within 10 mm RMS after the ramp
     assert np.sqrt(np.mean(res.leg_error[150:] ** 2)) < 0.01
@@ -278,14 +285,16 @@ def test_nominal_model_with_non_positive_mass_is_refused():
     bad = type("N", (), {"M_TL": np.array([280.0] * 5 + [0.0]), "C_TL": 1.0, "K_sv": 1.0})()
     for cls in (SMCWithFAN, ConventionalSMC, SMCWithSPO, LegPID):
         with pytest.raises(GainError, match="M_TL"):
-            cls(bad)
+            cls(bad, limits=LIMITS)
+        with pytest.raises(GainError, match="limits"):  # no controller assumes a machine's valve or stroke
+            cls(Nominal, limits=(10.0, 1.37))
     with pytest.raises(GainError, match="dt"):
-        SMCWithFAN(Nominal, dt=0.0)
+        SMCWithFAN(Nominal, dt=0.0, limits=LIMITS)
 
 
 @pytest.mark.parametrize("cls", [SMCWithFAN, ConventionalSMC, SMCWithSPO, LegPID])
 def test_bad_measurements_and_references(cls):
-    c = cls(Nominal)
+    c = cls(Nominal, limits=LIMITS)
     c.reset(0.0, np.full(6, 1.37))
     with pytest.raises(ControlInputError, match="shape"):
         c.step(0.0, np.ones(5), Ref(np.full(6, 1.37)))
@@ -296,7 +305,7 @@ def test_bad_measurements_and_references(cls):
 
 
 def test_non_finite_internal_state_raises_instead_of_commanding_nan():
-    c = SMCWithFAN(Nominal)
+    c = SMCWithFAN(Nominal, limits=LIMITS)
     c.reset(0.0, np.full(6, 1.37))
     c.estimator.network.theta[2, 4] = np.nan
     with pytest.raises(ControllerStateError, match="theta"):
@@ -306,17 +315,17 @@ def test_non_finite_internal_state_raises_instead_of_commanding_nan():
 def test_registry():
     assert {"smc", "smc-fan", "smc-spo", "pid"} <= set(default_registry.names())
     with pytest.raises(UnknownControllerError, match="known"):
-        default_registry.create("lqr", Nominal)
+        default_registry.create("lqr", Nominal, limits=LIMITS)
     reg = default_registry.copy()
-    reg.register("mine", lambda nominal, dt, **kw: LegPID(nominal, dt))
-    assert isinstance(reg.create("mine", Nominal), LegPID) and "mine" not in default_registry
+    reg.register("mine", lambda nominal, dt, **kw: LegPID(nominal, dt, limits=kw["limits"]))
+    assert isinstance(reg.create("mine", Nominal, limits=LIMITS), LegPID) and "mine" not in default_registry
     with pytest.raises(ValueError, match="already"):
         reg.register("mine", LegPID)
 
 
 def test_oracle_velocity_error_option():
     form = state_form(Nominal)
-    est = PerturbationEstimator(ObserverGains.paper(), FANConfig(velocity_error="oracle"), form, 0.01)
+    est = PerturbationEstimator(ObserverGains.paper(), FANConfig(velocity_error="oracle"), form, 0.01, LIMITS)
     est.reset(np.full(6, 1.37))
     est.estimate(np.full(6, 1.37))
     with pytest.raises(ControlInputError, match="oracle"):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stewart_pin.analysis.runs import leg_limits
 from stewart_pin.control import GainError
 from stewart_pin.control.design import error_map, place_poles, poles_at_bandwidth, spectral_radius
 from stewart_pin.control.eso import ExtendedStateObserver
@@ -12,9 +13,12 @@ from stewart_pin.control.model import state_form
 from stewart_pin.control.smc import SMCWithESO
 
 from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
+from stewart_pin.rig import BUILTIN_RIGS
 from stewart_pin.simulation import simulate
 from stewart_pin.simulation.plants import DecoupledLegPlant
 from stewart_pin.simulation.trajectory import Sine, SumOfSines
+
+LIMITS = leg_limits(BUILTIN_RIGS["reference"], BUILTIN_RIGS["reference"].platform())
 
 T = 0.01
 
@@ -75,7 +79,7 @@ def _decoupled_run(platform, d, bandwidth=80.0, duration=4.0):
     nominal = _nominal(16.0)
     plant = DecoupledLegPlant(platform, nominal.M_TL, nominal.C_TL, nominal.K_sv, perturbation=lambda t, l, ld: d(t))
     ref = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.02, 0.3),)}, 0.5)
-    ctrl = SMCWithESO(nominal, T, ESOGains(bandwidth=bandwidth))
+    ctrl = SMCWithESO(nominal, T, ESOGains(bandwidth=bandwidth), limits=LIMITS)
     res = simulate(plant, ctrl, ref, duration, nominal=nominal, steps_per_sample=20)
     bar = interval_mean_perturbation(nominal, res.u_applied, res.l, res.ld, T)
     return res, bar

@@ -223,7 +223,9 @@ class HydraulicParameters:
         leakage: Internal (cross-piston) leakage coefficient [m^3/(s Pa)].
         smoothing_pressure: Pressure below which the square-root law is rounded [Pa],
             so the flow is smooth at zero drop (integrators need it).
-        u_max: Command that opens the spool fully [V].
+
+    The command that opens the spool fully is the actuator's ``u_max`` (one definition,
+    :class:`~stewart_pin.model.actuator.HydraulicActuator`).
     """
 
     supply_pressure: float = 210e5
@@ -238,7 +240,6 @@ class HydraulicParameters:
     valve_damping: float = 0.7
     leakage: float = 2.0e-13
     smoothing_pressure: float = 1e5
-    u_max: float = 10.0
 
     def __post_init__(self) -> None:
         """Validate every field (:class:`~stewart_pin.errors.ParameterError` with field, value and range)."""
@@ -255,7 +256,6 @@ class HydraulicParameters:
             "valve_damping": (0.3, 1.5),
             "leakage": (0.0, 1e-9),
             "smoothing_pressure": (1e2, 1e6),
-            "u_max": (1e-3, 1e3),
         }
         for name, (lo, hi) in ranges.items():
             check_number(self, name, getattr(self, name), lo, hi)
@@ -373,7 +373,7 @@ class HydraulicPlant(_PoseStatePlant):
     Args:
         platform: The mechanism.
         hydraulics: Valve and cylinder parameters.
-        actuator: Supplies the seal friction and ``M_A`` (its ``K_sv``, ``C_A`` are unused).
+        actuator: Supplies the seal friction, ``M_A`` and the valve limit ``u_max`` (its ``K_sv``, ``C_A`` are unused).
         disturbance: External generalised force on the platform (time -> (6,)), or ``None``.
         end_stops: As in :class:`LinearPlant`.
     """
@@ -422,7 +422,7 @@ class HydraulicPlant(_PoseStatePlant):
 
     def applied_command(self, u: np.ndarray) -> np.ndarray:
         """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
-        return np.clip(u, -self.hydraulics.u_max, self.hydraulics.u_max)
+        return np.clip(u, -self.actuator.u_max, self.actuator.u_max)
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0`` with spools centred and the pressures that hold the static load.
@@ -445,7 +445,7 @@ class HydraulicPlant(_PoseStatePlant):
 
     def hold(self, u: np.ndarray) -> np.ndarray:
         """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,)."""
-        return self.applied_command(u) / self.hydraulics.u_max
+        return self.applied_command(u) / self.actuator.u_max
 
     def _parts(self, t: float, x: np.ndarray, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
@@ -493,7 +493,7 @@ class DecoupledLegPlant:
         M: Leg masses [kg], (6,) or scalar.
         C: Leg damping [N s/m].
         K_sv: Spool constants [N/V].
-        u_max: Command saturation [V].
+        u_max: Command saturation [V] (default: the actuator's, :class:`~stewart_pin.model.actuator.HydraulicActuator`).
         perturbation: ``d(t, l, ld)`` [N] (shape (6,)), or ``None``.
     """
 
@@ -507,7 +507,7 @@ class DecoupledLegPlant:
         M: float | np.ndarray,
         C: float | np.ndarray,
         K_sv: float | np.ndarray,
-        u_max: float = 10.0,
+        u_max: float = HydraulicActuator.u_max,
         perturbation: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
     ) -> None:
         """Store the parameters (broadcast to six legs)."""

@@ -38,7 +38,13 @@ def _cmd_info(args: argparse.Namespace) -> int:
     p = _platform(args)
     from stewart_pin.model.workspace import platform_summary
 
+    from stewart_pin.rig import BUILTIN_RIGS, Rig
+
     s = platform_summary(p)
+    base = BUILTIN_RIGS["reference"]
+    rig = base if args.urdf is None else Rig(name=Path(args.urdf).stem, urdf=Path(args.urdf))
+    sizing = rig.summary(platform=p)  # with the reference actuator and hydraulics
+    s["sizing"] = sizing.to_dict()
     if args.json:
         atomic_write(args.json, json.dumps(s, indent=2))
     print(f"stewart-pin model: {s['urdf'] or '<generated>'}")
@@ -58,6 +64,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
             print(f"    {ax:<6} {np.degrees(a):+8.2f} .. {np.degrees(b):+8.2f} deg")
         else:
             print(f"    {ax:<6} {a * 1000:+8.1f} .. {b * 1000:+8.1f} mm")
+    print("sizing with the reference actuator and hydraulics (a scenario's [actuator], [hydraulics] change them):")
+    print(sizing.text())
     return 0
 
 

@@ -202,6 +202,7 @@ def build(s: Scenario) -> Setup:
         u_max=base.u_max,
     )
     platform = rig.platform(s.payload_mass)
+    _check_static_load(s, rig, platform)
     reference = pose_reference(s, platform.home_pose, platform.gravity)
     check_reachable(s, platform, reference)
     plant = _plant(s, platform, actuator)
@@ -220,6 +221,27 @@ def build(s: Scenario) -> Setup:
         nominal = identify_nominal(ident_plant, base.K_sv, N=512, legs=(0,)).nominal
     warnings = _warnings(s, rig, platform, reference)
     return Setup(s, platform, actuator, plant, nominal, reference, rig, leg_limits(rig, platform), warnings)
+
+
+def _check_static_load(s: Scenario, rig: Rig, platform: StewartPlatform) -> None:
+    """Refuse a rig whose actuators cannot hold the platform at rest on the scenario's plant (naming the quantity)."""
+    summary = rig.summary(platform=platform)
+    G = summary.static_leg_force
+    if s.plant == "linear":
+        need = float(np.max(np.abs(G) / summary.linear_force_limit))
+        if need >= 1.0:
+            raise ScenarioError(
+                "actuator.K_sv",
+                f"K_sv u_max = {summary.linear_force_limit.min():.0f} N cannot hold the static leg load "
+                f"{np.abs(G).max():.0f} N at home (raise K_sv or u_max)",
+            )
+    elif G.max() >= summary.stall_push or -G.min() >= summary.stall_pull:
+        h = rig.hydraulics
+        raise ScenarioError(
+            "hydraulics.supply_pressure",
+            f"{h.supply_pressure / 1e5:g} bar on a {h.bore_diameter * 1e3:g} mm bore gives {summary.stall_push:.0f} N; "
+            f"the static leg load at home is {G.max():.0f} N (raise the pressure or the bore)",
+        )
 
 
 def _warnings(s: Scenario, rig: Rig, platform: StewartPlatform, reference: PoseReference) -> tuple[str, ...]:

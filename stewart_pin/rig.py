@@ -196,7 +196,7 @@ class Rig:
         v_ext = np.sqrt(np.maximum(push - G, 0.0) / denom)
         v_ret = np.sqrt(np.maximum(pull + G, 0.0) / denom)
         linear_force = np.asarray(self.actuator.K_sv, dtype=float) * self.u_max
-        warnings = []
+        warnings: list[str] = []
         for i in range(6):
             if G[i] >= push or -G[i] >= pull:
                 warnings.append(

@@ -182,8 +182,13 @@ def _eight():
 @pytest.mark.slow
 def test_sweep_is_identical_on_a_process_pool_and_a_dask_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
-    runs = _eight()
+    base = BUILTIN["paper"].replace(duration=1.0, transient=0.5)
+    # rig fields vary like scenario fields: the platform's geometry and the actuator of Eq. 20
+    grid = {"payload_mass": [0.0, 350.0], "geometry.base_radius": [1.0, 1.1], "actuator.K_sv": [1800.0]}
+    runs = sweep_runs(base, grid, ["smc", "smc-fan"])
     assert len(runs) == 8
+    assert {r.scenario["rig"]["geometry"]["base_radius"] for r in runs} == {1.0, 1.1}
+    assert {r.scenario["rig"]["actuator"]["K_sv"] for r in runs} == {1800.0}
     a = sweep(runs, tmp_path / "pool", workers=2)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cl:
         with distributed.Client(cl) as client:
@@ -193,6 +198,11 @@ def test_sweep_is_identical_on_a_process_pool_and_a_dask_cluster(tmp_path):
     mb = {r["key"]: r["metrics"] for r in b.records}
     assert ma == mb  # bit for bit: same seeds, same arithmetic, JSON round trip of floats is exact
     assert (tmp_path / "pool" / "summary.csv").is_file() and (tmp_path / "pool" / "sweep_payload_mass.png").is_file()
+    by_radius = {}
+    for r in a.records:
+        key = (r["controller"], r["params"]["payload_mass"])
+        by_radius.setdefault(key, set()).add(r["metrics"]["rms_error_m"])
+    assert all(len(v) == 2 for v in by_radius.values())  # another base radius, another result
 
 
 @pytest.mark.slow

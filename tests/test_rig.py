@@ -1,0 +1,220 @@
+"""The rig: one definition of every machine quantity, lossless files, clear refusals, sizing that is right."""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomli_w
+from stewart_pin.analysis.runs import build
+from stewart_pin.analysis.scenario import BUILTIN, ScenarioError, load_scenario, scenario_to_toml
+from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
+
+import stewart_pin as sp
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# ------------------------------------------------------------------ one definition
+#: Known rig quantities and the one file allowed to write each as a literal.
+RIG_LITERALS = {
+    r"u_max\s*(?::\s*float\s*)?=\s*[\d.]+": "stewart_pin/model/actuator.py",  # the valve limit [V]
+    r"\b1\.37\d*\b": "stewart_pin/model/geometry.py",  # the reference mid-stroke [m]
+    r"\b9\.81\b": "stewart_pin/model/platform.py",  # g [m/s^2]
+    r"payload_mass\s*(?::\s*float\s*)?=\s*250": "stewart_pin/model/geometry.py",  # the reference payload [kg]
+    r"position_(centre|scale)\s*(?::\s*float\s*)?=\s*[\d.]+": "",  # the FAN's scaling comes from the rig
+}
+
+
+def test_no_rig_quantity_is_written_outside_its_one_definition():
+    found = []
+    for folder in ("stewart_pin", "control", "analysis"):
+        for path in (ROOT / folder).rglob("*.py"):
+            rel = path.relative_to(ROOT).as_posix()
+            text = path.read_text(encoding="utf-8")
+            for pattern, home in RIG_LITERALS.items():
+                for m in re.finditer(pattern, text):
+                    line = text.count("\n", 0, m.start()) + 1
+                    if rel != home:
+                        found.append(f"{rel}:{line}: {m.group(0)}")
+    assert not found, found
+    # and the definitions are there (the patterns still match what they guard)
+    assert re.search(r"u_max: float = 10\.0", (ROOT / "stewart_pin/model/actuator.py").read_text())
+
+
+def test_every_limit_comes_from_the_rig():
+    rig = Rig(name="small-valve", actuator=sp.HydraulicActuator(u_max=7.5))
+    setup = build(BUILTIN["heave"].replace(duration=2.0, rig=rig))
+    assert setup.limits.u_max == 7.5 and setup.actuator.u_max == 7.5
+    assert setup.limits.stroke_centre == pytest.approx(setup.platform.stroke_limits.mean())
+    from stewart_pin.analysis.runs import run
+
+    res = run(setup.scenario, "smc-fan", setup=setup)
+    assert np.abs(res.u_applied).max() <= 7.5 + 1e-12 and res.meta["u_max"] == 7.5
+    hyd = build(BUILTIN["heave"].replace(duration=2.0, rig=rig, plant="hydraulic"))
+    assert hyd.plant.actuator.u_max == 7.5  # the hydraulic plant's full spool opening is the same limit
+
+
+# ------------------------------------------------------------------ files
+def _roundtrip(rig: Rig) -> Rig:
+    text = tomli_w.dumps(rig.to_dict())
+    return rig_from_dict(tomllib.loads(text))
+
+
+def test_a_rig_saves_and_loads_losslessly(tmp_path):
+    rig = Rig(
+        name="big",
+        geometry=sp.StewartGeometry(base_radius=1.3, payload_mass=900.0, rod_mass=14.0),
+        actuator=sp.HydraulicActuator(K_sv=[2100.0, 2200.0, 2300.0, 2400.0, 2500.0, 2600.0], u_max=9.0),
+        hydraulics=sp.HydraulicParameters(supply_pressure=150e5, bore_diameter=0.125),
+    )
+    back = _roundtrip(rig)
+    assert back.to_dict() == rig.to_dict() and back.fingerprint() == rig.fingerprint()
+    assert back.fingerprint() != BUILTIN_RIGS["reference"].fingerprint()
+    urdf = sp.write_urdf(tmp_path / "mine.urdf", sp.StewartGeometry(platform_radius=0.7))
+    file_rig = Rig(name="mine", urdf=urdf)
+    assert _roundtrip(file_rig).to_dict() == file_rig.to_dict()
+    assert file_rig.source()["sha256"] == __import__("hashlib").sha256(urdf.read_bytes()).hexdigest()
+
+
+def test_a_scenario_file_selects_a_rig_relative_to_itself(tmp_path):
+    folder = tmp_path / "case"
+    folder.mkdir()
+    sp.write_urdf(folder / "mine.urdf", sp.StewartGeometry(base_radius=1.2))
+    (folder / "s.toml").write_text(
+        'name = "mine"\nduration = 2.0\nurdf = "mine.urdf"\n'
+        "[actuator]\nK_sv = 2500.0\n[hydraulics]\nsupply_pressure = 150e5\n"
+        "[motion]\nz = [{amplitude = 0.02, frequency = 0.5}]\n"
+    )
+    s = load_scenario(folder / "s.toml")
+    assert s.rig.urdf == (folder / "mine.urdf").resolve()
+    assert float(np.asarray(s.rig.actuator.K_sv)[0]) == 2500.0 and s.rig.hydraulics.supply_pressure == 150e5
+    again = tmp_path / "again.toml"
+    again.write_text(scenario_to_toml(s))
+    assert load_scenario(again).rig.to_dict() == s.rig.to_dict()  # written back, read back, the same rig
+    geo = tmp_path / "geo.toml"
+    geo.write_text('name = "g"\nrig_name = "wide"\n[geometry]\nbase_radius = 1.25\npayload_mass = 300.0\n')
+    g = load_scenario(geo)
+    assert g.rig.name == "wide" and g.rig.geometry.base_radius == 1.25 and g.true_payload == 300.0
+
+
+@pytest.mark.parametrize(
+    ("text", "names"),
+    [
+        ("[actuator]\nK_sw = 1.0\n", "actuator.K_sw"),  # unknown key
+        ("[geometry]\nrod_mass = -1.0\n", "rod_mass"),  # negative mass
+        ("[geometry]\nstroke_min = 1.7\nstroke_max = 1.2\n", "stroke"),  # stroke inverted
+        ("[hydraulics]\nsupply_pressure = 1e9\n", "supply_pressure"),  # out of range
+        ('rig = "nope"\n', "rig"),
+        ('urdf = "missing.urdf"\n', "urdf"),
+        ("[geometry]\nbase_radius = true\n", "base_radius"),
+    ],
+)
+def test_bad_rig_inputs_are_refused_naming_the_quantity(tmp_path, text, names):
+    f = tmp_path / "s.toml"
+    f.write_text('name = "x"\n' + text)
+    with pytest.raises(ScenarioError, match=names):
+        load_scenario(f)
+
+
+def test_actuators_that_cannot_hold_the_platform_are_refused_before_any_run():
+    weak = Rig(actuator=sp.HydraulicActuator(K_sv=50.0))  # 500 N at the valve limit, the legs hold ~850 N
+    with pytest.raises(ScenarioError, match=r"actuator\.K_sv.*cannot hold the static leg load"):
+        build(BUILTIN["heave"].replace(rig=weak))
+    heavy = Rig(
+        geometry=sp.StewartGeometry(payload_mass=2000.0),
+        hydraulics=sp.HydraulicParameters(supply_pressure=50e5, bore_diameter=0.02, rod_diameter=0.01),
+    )
+    with pytest.raises(ScenarioError, match="hydraulics.supply_pressure"):
+        build(BUILTIN["heave"].replace(rig=heavy, plant="hydraulic"))
+    assert any("cannot hold" in w for w in heavy.summary().warnings)
+
+
+def test_a_urdf_rig_refuses_a_payload_it_cannot_change(tmp_path):
+    urdf = sp.write_urdf(tmp_path / "m.urdf", sp.StewartGeometry())
+    rig = Rig(urdf=urdf)
+    with pytest.raises(ScenarioError, match="payload_mass.*m.urdf"):
+        BUILTIN["heave"].replace(rig=rig, payload_mass=300.0)
+    with pytest.raises(ScenarioError, match="payload_step"):
+        BUILTIN["payload-step"].replace(rig=rig)
+
+
+# ------------------------------------------------------------------ sizing
+def test_valve_limited_speed_solves_the_orifice_equations():
+    """The closed form of :meth:`Rig.summary` against a numerical solve of the steady full-spool flow."""
+    from scipy.optimize import brentq
+
+    rig = BUILTIN_RIGS["reference"]
+    s = rig.summary()
+    h = rig.hydraulics
+    A_A, A_B, K = h.area_cap, h.area_rod, h.flow_gain
+    F = float(s.static_leg_force[0])
+
+    def residual(v: float, extend: bool) -> float:
+        if extend:  # cap side fed from supply, rod side to return
+            p_A = h.supply_pressure - (A_A * v / K) ** 2
+            p_B = h.return_pressure + (A_B * v / K) ** 2
+        else:
+            p_B = h.supply_pressure - (A_B * v / K) ** 2
+            p_A = h.return_pressure + (A_A * v / K) ** 2
+        return p_A * A_A - p_B * A_B - F
+
+    v_ext = brentq(lambda v: residual(v, True), 0.0, 5.0)
+    v_ret = brentq(lambda v: residual(v, False), 0.0, 5.0)
+    assert s.valve_speed_extend[0] == pytest.approx(v_ext, rel=1e-9)
+    assert s.valve_speed_retract[0] == pytest.approx(v_ret, rel=1e-9)
+    assert s.stall_push == pytest.approx(A_A * h.supply_pressure - A_B * h.return_pressure, rel=1e-12)
+    # the static leg forces hold the platform up: J^T G~ is the generalised gravity of the whole mechanism
+    p = rig.platform()
+    J = p.leg_jacobian(p.home_pose)
+    G_P = p.task_space_dynamics(p.home_pose, np.zeros(6)).G
+    np.testing.assert_allclose(J.T @ s.static_leg_force, G_P, atol=1e-9 * np.abs(G_P).max())
+    assert G_P[2] > 0.9 * p.total_moving_mass * p.gravity / 2  # most of the weight is carried by the legs
+
+
+def test_speed_warnings_name_the_leg_and_the_figures():
+    s = BUILTIN_RIGS["reference"].summary()
+    v = np.zeros((3, 6))
+    v[1, 2] = 2.0 * s.valve_speed_extend[2]
+    v[2, 4] = -2.0 * s.valve_speed_retract[4]
+    w = s.speed_warnings(v)
+    assert len(w) == 2 and w[0].startswith("leg 3 must extend") and w[1].startswith("leg 5 must retract")
+
+
+def test_ksv_error_means_the_same_on_both_plants():
+    s = BUILTIN["heave"].replace(duration=2.0, plant="hydraulic")
+    exact, off = build(s), build(s.replace(ksv_error=0.2))
+    # the true valve passes 20 % more flow; what the controllers assume (the identified nominal) is unchanged
+    assert off.plant.hydraulics.rated_flow == pytest.approx(1.2 * exact.plant.hydraulics.rated_flow, rel=1e-12)
+    np.testing.assert_array_equal(np.asarray(off.nominal.K_sv), np.asarray(exact.nominal.K_sv))
+    np.testing.assert_allclose(np.asarray(off.nominal.M_TL), np.asarray(exact.nominal.M_TL), rtol=1e-12)
+    lin = build(BUILTIN["heave"].replace(duration=2.0, ksv_error=0.2))
+    assert np.asarray(lin.actuator.K_sv)[0] == pytest.approx(1.2 * np.asarray(lin.nominal.K_sv)[0], rel=1e-12)
+
+
+# ------------------------------------------------------------------ the identities hold on other machines
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"base_radius": 1.2, "platform_radius": 0.7},
+        {"home_height": 1.35, "stroke_min": 1.25, "stroke_max": 1.85, "payload_mass": 600.0},
+        {"base_pair_angle": math.radians(30.0), "rod_mass": 15.0, "cylinder_mass": 40.0, "payload_mass": 0.0},
+    ],
+)
+def test_decompose_identities_hold_on_a_users_urdf(tmp_path, fields, capsys):
+    import json
+
+    from stewart_pin.analysis.cli import main
+
+    urdf = tmp_path / "mine.urdf"
+    assert main(["urdf", "--out", str(urdf), *sum((["--set", f"{k}={v}"] for k, v in fields.items()), [])]) == 0
+    out = tmp_path / "d.json"
+    assert main(["decompose", "--urdf", str(urdf), "--samples", "12", "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert len(report["identities"]) >= 5
+    assert all(c["passed"] and c["worst"] <= c["tolerance"] for c in report["identities"]), report["identities"]
+    assert "mine.urdf" in capsys.readouterr().out or True

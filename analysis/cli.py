@@ -37,7 +37,6 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
 def _cmd_info(args: argparse.Namespace) -> int:
     p = _platform(args)
     from stewart_pin.model.workspace import platform_summary
-
     from stewart_pin.rig import BUILTIN_RIGS, Rig
 
     s = platform_summary(p)

@@ -12,9 +12,9 @@ import pytest
 import tomli_w
 from stewart_pin.analysis.runs import build
 from stewart_pin.analysis.scenario import BUILTIN, ScenarioError, load_scenario, scenario_to_toml
-from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
 
 import stewart_pin as sp
+from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -46,9 +46,11 @@ _LAZY = {
     "SumOfSines": "stewart_pin.simulation.trajectory",
     "Sine": "stewart_pin.simulation.trajectory",
     "identify_nominal": "stewart_pin.simulation.identification",
+    "Rig": "stewart_pin.rig",
+    "RigSummary": "stewart_pin.rig",
 }
 
-_SUBMODULES = {"atomic", "errors", "model", "params", "simulation"}
+_SUBMODULES = {"atomic", "errors", "model", "params", "rig", "simulation"}
 
 __all__ = sorted(_LAZY) + ["__version__"]
 
@@ -74,6 +76,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .model.platform import StewartPlatform, reference_urdf_path
     from .model.state import ClosedChainState
     from .model.urdf_writer import generate_urdf, write_urdf
+    from .rig import Rig, RigSummary
     from .simulation.identification import identify_nominal
     from .simulation.plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant
     from .simulation.results import SimulationResult

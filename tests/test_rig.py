@@ -218,3 +218,34 @@ def test_decompose_identities_hold_on_a_users_urdf(tmp_path, fields, capsys):
     assert len(report["identities"]) >= 5
     assert all(c["passed"] and c["worst"] <= c["tolerance"] for c in report["identities"]), report["identities"]
     assert "mine.urdf" in capsys.readouterr().out or True
+
+
+# ------------------------------------------------------------------ the README's "Your own platform" works as written
+def _readme_section(title: str) -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    start = text.index(f"## {title}\n")
+    return text[start : text.index("\n## ", start + 1)]
+
+
+@pytest.mark.slow
+def test_the_readme_own_platform_commands_run_as_written(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    section = _readme_section("Your own platform")
+    script = section.split("```bash\n", 1)[1].split("\n```", 1)[0]
+    exe = shutil.which("stewart-pin") or str(Path(sys.executable).parent / "stewart-pin")
+    env = {**__import__("os").environ, "PATH": f"{Path(exe).parent}:{__import__('os').environ.get('PATH', '')}"}
+    out = subprocess.run(
+        ["bash", "-e", "-c", script], cwd=tmp_path, capture_output=True, text=True, env=env, timeout=900
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    import json
+
+    mine = json.loads((tmp_path / "out" / "mine" / "comparison.json").read_text())
+    hyd = json.loads((tmp_path / "out" / "mine-hydraulic" / "comparison.json").read_text())
+    assert mine["rig"]["source"]["file"] == "mine.urdf" and hyd["rig"]["hydraulics"]["bore_diameter"] == 0.125
+    assert "static leg force" in out.stdout and "4 runs" not in out.stderr
+    python = section.split("```python\n", 1)[1].split("\n```", 1)[0]
+    exec(compile(python, "README: Your own platform", "exec"), {})  # the snippet runs as written

@@ -25,13 +25,25 @@ from stewart_pin.atomic import atomic_write
 __all__ = ["main"]
 
 
-def _platform(args: argparse.Namespace):  # noqa: ANN202
-    from stewart_pin import StewartPlatform
+def _platform_file(args: argparse.Namespace) -> tuple[str, Path] | None:
+    """``("urdf" | "mjcf", path)`` of the platform option given, checked to exist; ``None`` for neither."""
     from stewart_pin.errors import InputError
 
-    if args.urdf is not None and not Path(args.urdf).is_file():
-        raise InputError("--urdf", f"{args.urdf}: no such file")
-    return StewartPlatform.from_urdf(args.urdf)
+    given = [(k, Path(v)) for k in ("urdf", "mjcf") if (v := getattr(args, k, None))]
+    if len(given) > 1:
+        raise InputError("--urdf", "give --urdf or --mjcf, not both")
+    if given and not given[0][1].is_file():
+        raise InputError(f"--{given[0][0]}", f"{given[0][1]}: no such file")
+    return given[0] if given else None
+
+
+def _platform(args: argparse.Namespace):  # noqa: ANN202
+    from stewart_pin import StewartPlatform
+
+    chosen = _platform_file(args)
+    if chosen is not None and chosen[0] == "mjcf":
+        return StewartPlatform.from_mjcf(chosen[1])
+    return StewartPlatform.from_urdf(None if chosen is None else chosen[1])
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -41,12 +53,13 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
     s = platform_summary(p)
     base = BUILTIN_RIGS["reference"]
-    rig = base if args.urdf is None else Rig(name=Path(args.urdf).stem, urdf=Path(args.urdf))
+    chosen = _platform_file(args)
+    rig = base if chosen is None else Rig(name=chosen[1].stem, **{chosen[0]: chosen[1]})
     sizing = rig.summary(platform=p)  # with the reference actuator and hydraulics
     s["sizing"] = sizing.to_dict()
     if args.json:
         atomic_write(args.json, json.dumps(s, indent=2))
-    print(f"stewart-pin model: {s['urdf'] or '<generated>'}")
+    print(f"stewart-pin model: {s['urdf'] or p.description.file}")
     print(f"  moving mass            {s['total_moving_mass_kg']:.1f} kg")
     masses = s["body_masses_kg"]
     leg1 = {k: v for k, v in masses.items() if k.startswith("leg1_")}  # type: ignore[union-attr]
@@ -115,23 +128,23 @@ def _check_output_paths(folder: Path | None, *files: str | None) -> None:
 
 
 def _scenario(args: argparse.Namespace):  # noqa: ANN202
-    """The scenario of ``--scenario``, on the rig of ``--urdf`` when given (its actuator and hydraulics kept)."""
+    """The scenario of ``--scenario``, on the rig of ``--urdf``/``--mjcf`` when given (its actuator and hydraulics kept)."""
     from .scenario import ScenarioError, load_scenario
 
     scenario = load_scenario(args.scenario)
-    if getattr(args, "urdf", None):
+    chosen = _platform_file(args)
+    if chosen is not None:
         from stewart_pin.errors import ParameterError
         from stewart_pin.rig import Rig
 
+        kind, path = chosen
         base = scenario.rig
         try:
-            rig = Rig(
-                name=Path(args.urdf).stem, urdf=Path(args.urdf), actuator=base.actuator, hydraulics=base.hydraulics
-            )
+            rig = Rig(name=path.stem, actuator=base.actuator, hydraulics=base.hydraulics, **{kind: path})
             rig.platform()  # the file is read and checked before anything runs
             scenario = scenario.replace(rig=rig)
         except ParameterError as exc:
-            raise ScenarioError("--urdf", f"{exc.value}: {exc.allowed}") from exc
+            raise ScenarioError(f"--{kind}", f"{exc.value}: {exc.allowed}") from exc
     return scenario
 
 
@@ -318,11 +331,15 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
     ap.add_argument("--urdf", default=None, help="closed-chain URDF (default: the packaged reference platform)")
+    ap.add_argument("--mjcf", default=None, help="MJCF file of the platform, read by Pinocchio (instead of --urdf)")
     ap.add_argument("--debug", action="store_true", help="show the traceback of an error instead of one line")
     ap.add_argument("--version", action="version", version=f"stewart-pin {_version()}")
     # the global options are accepted after the subcommand too (SUPPRESS: no default there to mask the top level's)
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--urdf", default=argparse.SUPPRESS, help="closed-chain URDF (as before the subcommand)")
+    common.add_argument(
+        "--mjcf", default=argparse.SUPPRESS, help="MJCF file of the platform (as before the subcommand)"
+    )
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
     sub = ap.add_subparsers(dest="command", required=True)
     _add = sub.add_parser

@@ -17,9 +17,9 @@ A scenario file::
     pitch = [{amplitude = 0.087, frequency = 0.3}]
 
 The rig (the machine; :class:`~stewart_pin.Rig`): ``rig = "reference"`` (a built-in, the
-default), ``urdf = "path"`` or a ``[geometry]`` table (fields of ``StewartGeometry``) for
+default), ``urdf = "path"``, ``mjcf = "path"`` or a ``[geometry]`` table (fields of ``StewartGeometry``) for
 the platform, ``[actuator]`` and ``[hydraulics]`` tables for the cylinders, valve and supply,
-``rig_name`` for reports. A URDF rig carries its payload in the file: ``payload_mass``,
+``rig_name`` for reports. A URDF or MJCF rig carries its payload in the file: ``payload_mass``,
 ``nominal_payload_mass`` and ``[payload_step]`` are refused with it.
 
 Optional keys: ``dt``, ``transient`` (metrics ignore the first seconds),
@@ -186,7 +186,7 @@ class Scenario:
                 if getattr(self, key) is not None:
                     raise ScenarioError(
                         key,
-                        f"a URDF rig carries its payload in {self.rig.urdf.name}; change it there",  # type: ignore[union-attr]
+                        f"this rig carries its payload in {self.rig.file.name}; change it there",  # type: ignore[union-attr]
                     )
         if self.plant not in ("linear", "hydraulic"):
             raise ScenarioError("plant", f"must be 'linear' or 'hydraulic', got {self.plant!r}")
@@ -220,7 +220,7 @@ class Scenario:
 _TABLES = ("motion", "disturbance", "payload_step", "washout", "rig")
 _SIMPLE = {f.name: f for f in fields(Scenario) if f.name not in _TABLES}
 #: Keys of a scenario file that describe its rig.
-RIG_KEYS = ("rig", "rig_name", "urdf", "geometry", "actuator", "hydraulics")
+RIG_KEYS = ("rig", "rig_name", "urdf", "mjcf", "geometry", "actuator", "hydraulics")
 
 
 def _sines(value: Any, where: str) -> tuple[Sine, ...]:
@@ -287,9 +287,9 @@ def rig_of(data: dict[str, Any], base_dir: Path | None = None, where: str = "sce
         raise ScenarioError("rig", f"expected a built-in rig's name or a table, got {choice!r}")
     if "rig_name" in given:
         base["name"] = given.pop("rig_name")
-    if "urdf" in given or "geometry" in given:
-        base.pop("urdf", None)
-        base.pop("geometry", None)
+    if "urdf" in given or "mjcf" in given or "geometry" in given:
+        for key in ("urdf", "mjcf", "geometry"):
+            base.pop(key, None)
     for key, table in given.items():
         if key in base and isinstance(base[key], dict) and isinstance(table, dict):
             base[key] = {**base[key], **table}  # a built-in's table, some fields changed

@@ -1,7 +1,7 @@
 """The rig: everything a run needs to know about the machine, in one validated object.
 
-A :class:`Rig` holds the platform (a :class:`~stewart_pin.StewartGeometry`, or a
-closed-chain URDF file), the actuator of Eq. 20 (``M_A``, ``C_A``, ``K_sv``, seal
+A :class:`Rig` holds the platform (a :class:`~stewart_pin.StewartGeometry`, a
+closed-chain URDF file, or an MJCF file read by Pinocchio), the actuator of Eq. 20 (``M_A``, ``C_A``, ``K_sv``, seal
 friction and the valve command limit ``u_max``, the one definition of that limit),
 and the hydraulic parameters of the full plant (cylinder, valve, supply, oil). Plants,
 controllers (through the analysis layer), computed torque, metrics and the animation
@@ -45,6 +45,7 @@ class Rig:
         geometry: The platform as a geometry (built through the URDF generator), or ``None``
             when ``urdf`` is given.
         urdf: A closed-chain URDF file of the platform (its masses and payload are the file's).
+        mjcf: An MJCF file of the platform (``<connect>`` closures; see :mod:`stewart_pin.model.mjcf`).
         actuator: The linear cylinder model of Eq. 20 and the valve limit ``u_max`` [V].
         hydraulics: Cylinder, valve, supply and oil of the full hydraulic plant.
         gravity: Gravitational acceleration along -z [m/s^2].
@@ -53,6 +54,7 @@ class Rig:
     name: str = "reference"
     geometry: StewartGeometry | None = None
     urdf: Path | None = None
+    mjcf: Path | None = None
     actuator: HydraulicActuator = field(default_factory=HydraulicActuator)
     hydraulics: HydraulicParameters = field(default_factory=HydraulicParameters)
     gravity: float = STANDARD_GRAVITY
@@ -61,15 +63,17 @@ class Rig:
         """Exactly one platform source; the file exists; the actuators can hold the static load."""
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError("Rig", "name", self.name, "a non-empty string")
-        if self.geometry is not None and self.urdf is not None:
-            raise ParameterError("Rig", "urdf", str(self.urdf), "give a geometry or a URDF file, not both")
-        if self.geometry is None and self.urdf is None:
+        sources = [k for k in ("geometry", "urdf", "mjcf") if getattr(self, k) is not None]
+        if len(sources) > 1:
+            raise ParameterError("Rig", sources[1], str(getattr(self, sources[1])), f"give one platform, not {sources}")
+        if not sources:
             object.__setattr__(self, "geometry", StewartGeometry())
-        if self.urdf is not None:
-            p = Path(self.urdf)
-            if not p.is_file():
-                raise ParameterError("Rig", "urdf", str(p), "no such file")
-            object.__setattr__(self, "urdf", p.resolve())
+        for key in ("urdf", "mjcf"):
+            if getattr(self, key) is not None:
+                p = Path(getattr(self, key))
+                if not p.is_file():
+                    raise ParameterError("Rig", key, str(p), "no such file")
+                object.__setattr__(self, key, p.resolve())
         if not isinstance(self.actuator, HydraulicActuator):
             raise ParameterError("Rig", "actuator", self.actuator, "a HydraulicActuator")
         if not isinstance(self.hydraulics, HydraulicParameters):
@@ -77,9 +81,14 @@ class Rig:
 
     # ------------------------------------------------------------ the platform
     @property
+    def file(self) -> Path | None:
+        """The platform's file (URDF or MJCF), or ``None`` for a geometry."""
+        return self.urdf if self.urdf is not None else self.mjcf
+
+    @property
     def has_own_payload(self) -> bool:
-        """Whether the payload is fixed by a file (a URDF rig) rather than a geometry field."""
-        return self.urdf is not None
+        """Whether the payload is fixed by a file (a URDF or MJCF rig) rather than a geometry field."""
+        return self.file is not None
 
     @property
     def payload_mass(self) -> float | None:
@@ -93,15 +102,17 @@ class Rig:
             ParameterError: A payload asked of a URDF rig.
             URDFError: The URDF is not a loadable 6-UPS platform.
         """
-        if self.urdf is not None:
+        if self.file is not None:
             if payload_mass is not None:
                 raise ParameterError(
                     "Rig",
                     "payload_mass",
                     payload_mass,
-                    f"a URDF rig carries its payload in {self.urdf.name}; change it there "
+                    f"this rig carries its payload in {self.file.name}; change it there "
                     "(stewart-pin urdf --set payload_mass=...)",
                 )
+            if self.mjcf is not None:
+                return StewartPlatform.from_mjcf(self.mjcf, gravity=self.gravity)
             return StewartPlatform.from_urdf(self.urdf, gravity=self.gravity)
         geometry = self.geometry if self.geometry is not None else StewartGeometry()
         if payload_mass is not None and payload_mass != geometry.payload_mass:
@@ -145,6 +156,8 @@ class Rig:
         out: dict[str, Any] = {"name": self.name}
         if self.urdf is not None:
             out["urdf"] = str(self.urdf)
+        elif self.mjcf is not None:
+            out["mjcf"] = str(self.mjcf)
         else:
             out["geometry"] = _fields(self.geometry)
         out["actuator"] = {
@@ -158,9 +171,10 @@ class Rig:
 
     def source(self) -> dict[str, Any]:
         """Where the platform comes from: ``{"kind", "file", "sha256"}`` (the file's hash for a URDF rig)."""
-        if self.urdf is not None:
-            digest = hashlib.sha256(self.urdf.read_bytes()).hexdigest()
-            return {"kind": "urdf", "file": self.urdf.name, "sha256": digest}
+        f = self.file
+        if f is not None:
+            digest = hashlib.sha256(f.read_bytes()).hexdigest()
+            return {"kind": "urdf" if self.urdf is not None else "mjcf", "file": f.name, "sha256": digest}
         return {"kind": "geometry", "file": None, "sha256": None}
 
     def fingerprint(self) -> str:
@@ -168,6 +182,7 @@ class Rig:
         data = self.to_dict()
         data.pop("name")
         data.pop("urdf", None)
+        data.pop("mjcf", None)
         data["source"] = self.source()
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode("utf-8")).hexdigest()
 
@@ -316,7 +331,7 @@ def rig_from_dict(data: dict[str, Any], base_dir: Path | None = None, where: str
     Raises:
         ParameterError: Unknown keys or tables, wrong types, out-of-range values (naming the field).
     """
-    allowed = {"name", "urdf", "geometry", "actuator", "hydraulics", "gravity"}
+    allowed = {"name", "urdf", "mjcf", "geometry", "actuator", "hydraulics", "gravity"}
     if not isinstance(data, dict):
         raise ParameterError(where, "", data, "a table")
     unknown = set(data) - allowed
@@ -327,11 +342,12 @@ def rig_from_dict(data: dict[str, Any], base_dir: Path | None = None, where: str
     kw: dict[str, Any] = {}
     if "name" in data:
         kw["name"] = data["name"]
-    if "urdf" in data:
-        if not isinstance(data["urdf"], str):
-            raise ParameterError(where, "urdf", data["urdf"], "a file path (text)")
-        p = Path(data["urdf"])
-        kw["urdf"] = p if p.is_absolute() or base_dir is None else base_dir / p
+    for key in ("urdf", "mjcf"):
+        if key in data:
+            if not isinstance(data[key], str):
+                raise ParameterError(where, key, data[key], "a file path (text)")
+            p = Path(data[key])
+            kw[key] = p if p.is_absolute() or base_dir is None else base_dir / p
     for key, cls in (
         ("geometry", StewartGeometry),
         ("actuator", HydraulicActuator),

@@ -95,6 +95,27 @@ class StewartPlatform:
         return cls(desc, urdf_path=p.resolve(), gravity=gravity)
 
     @classmethod
+    def from_mjcf(
+        cls, path: str | Path, *, gravity: float = STANDARD_GRAVITY, spherical_limit: float | None = None
+    ) -> StewartPlatform:
+        """Load a 6-UPS platform from MJCF through Pinocchio's own parser (``<connect>`` loop closures).
+
+        The model and its six closures are read by Pinocchio, written in the package's
+        closed-chain URDF dialect and checked like any URDF (:mod:`stewart_pin.model.mjcf`
+        says what of MJCF is supported).
+
+        Raises:
+            URDFError: Pinocchio cannot read it, or it is not a supported 6-UPS platform.
+        """
+        from .mjcf import mjcf_to_urdf
+
+        p = Path(path)
+        text = mjcf_to_urdf(p, spherical_limit)
+        desc = parse_urdf(text, str(p))
+        _validate_with_yourdfpy(desc)
+        return cls(desc, urdf_path=None, gravity=gravity)
+
+    @classmethod
     def from_geometry(
         cls, geometry: StewartGeometry | None = None, *, gravity: float = STANDARD_GRAVITY
     ) -> StewartPlatform:

@@ -124,7 +124,7 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
     if sl:
         base = SlidingGains.tuned()
         options["sliding"] = SlidingGains(**{"c": base.c, "K": base.K, "Phi": base.Phi, **sl})
-    record: dict[str, Any] = {**spec, "status": "completed", "error": None}
+    record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
     try:
         res = run(s, spec["controller"], options=options)
         record["metrics"] = metrics(res, s.transient)

@@ -203,6 +203,9 @@ def test_sweep_is_identical_on_a_process_pool_and_a_dask_cluster(tmp_path):
         key = (r["controller"], r["params"]["payload_mass"])
         by_radius.setdefault(key, set()).add(r["metrics"]["rms_error_m"])
     assert all(len(v) == 2 for v in by_radius.values())  # another base radius, another result
+    # each record names its rig: parameters and a fingerprint that tells the two radii apart
+    assert len({r["rig"]["fingerprint"] for r in a.records}) == 2
+    assert {r["rig"]["geometry"]["base_radius"] for r in a.records} == {1.0, 1.1}
 
 
 @pytest.mark.slow

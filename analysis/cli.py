@@ -239,13 +239,36 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], object, object]:
-    from .runs import build, run
+    from .names import safe_name
+    from .runs import build, registry, run
 
     scenario = _scenario(args)
     setup = build(scenario)
     _say_warnings(setup)
-    names = args.controller.split(",")
-    return {n: run(scenario, n, setup=setup) for n in names}, setup.platform, scenario
+    names = args.controllers.split(",")
+    for n in names:
+        safe_name(n, "controller")
+        registry().factory(n)  # unknown names fail before any run
+    n_samples = round(scenario.duration / scenario.dt)
+    bar = None
+    if not getattr(args, "no_progress", False):
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_samples * len(names), unit="sample", desc=args.command, leave=False)
+    results = {}
+    try:
+        for i, n in enumerate(names):
+
+            def cb(k: int, total: int, i: int = i) -> None:
+                if bar is not None and (k % 20 == 0 or k == total):
+                    bar.n = i * n_samples + k
+                    bar.refresh()
+
+            results[n] = run(scenario, n, setup=setup, progress=cb)
+    finally:
+        if bar is not None:
+            bar.close()
+    return results, setup.platform, scenario
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -275,6 +298,47 @@ def _cmd_view(args: argparse.Namespace) -> int:
         )
         viewer.wait(args.seconds)
     print("viewer stopped")
+    return 0
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from stewart_pin.errors import InputError
+
+    from .identify import identify, write_identification
+    from .names import safe_name
+
+    scenario = _scenario(args)
+    if args.plant is not None:
+        scenario = scenario.replace(plant=args.plant)
+    try:
+        legs = tuple(int(x) - 1 for x in args.legs.split(","))
+    except ValueError:
+        raise InputError("--legs", f"expected numbers 1-6 separated by commas, got {args.legs!r}") from None
+    if not legs or any(not 0 <= i < 6 for i in legs) or len(set(legs)) != len(legs):
+        raise InputError("--legs", f"expected distinct legs 1-6, got {args.legs!r}")
+    if not 64 <= args.samples <= 65536:
+        raise InputError("--samples", f"must lie in [64, 65536], got {args.samples}")
+    out = (
+        Path(args.out)
+        if args.out
+        else Path("stewart-pin-out") / f"identify-{safe_name(scenario.name, 'scenario name')}"
+    )
+    _check_output_paths(out)
+    print(
+        f"identifying {len(legs)} leg(s) on the {scenario.plant} plant of rig {scenario.rig.name!r} ...",
+        file=sys.stderr,
+    )
+    res = identify(scenario, legs, N=args.samples)
+    files = write_identification(res, out)
+    n = res.nominal
+    print(f"{'leg':>3} {'M_TL [kg]':>10} {'C_TL [N s/m]':>13} {'K_sv [N/V]':>10} {'fit error':>9} {'validation':>10}")
+    for i in range(6):
+        mark = "" if i in legs else "  (copied from leg %d)" % (legs[0] + 1)
+        print(
+            f"{i + 1:>3} {np.asarray(n.M_TL)[i]:>10.2f} {np.asarray(n.C_TL)[i]:>13.4g} {np.asarray(n.K_sv)[i]:>10.1f} "
+            f"{res.fit_error[i]:>9.3%} {res.validation_nrmse[i]:>10.3%}{mark}"
+        )
+    print(f"wrote {out}/: " + ", ".join(files.values()))
     return 0
 
 
@@ -327,75 +391,117 @@ def _magnify(text: str) -> float | None:
     return value
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Every option's default shown (unless its help says it); descriptions printed as written (plain text)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if "default" in text or "None:" in text or action.default in (None, False, argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
+
+_SCENARIO_HELP = "built-in name (paper, heave, roll-pitch, payload-step, washout) or a TOML file"
+_EPILOG = """The platform: --urdf FILE or --mjcf FILE, before or after the command (default: the reference rig).
+Errors are one line on stderr with exit status 2 (--debug shows the traceback).
+Run 'stewart-pin COMMAND --help' for a command's options."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    ap = argparse.ArgumentParser(prog="stewart-pin", description=__doc__.splitlines()[0])
-    ap.add_argument("--urdf", default=None, help="closed-chain URDF (default: the packaged reference platform)")
+    ap = argparse.ArgumentParser(
+        prog="stewart-pin",
+        description="Exact closed-chain dynamics and sliding mode control of hydraulic Stewart platforms.",
+        epilog=_EPILOG,
+        formatter_class=_HelpFormatter,
+        allow_abbrev=False,
+    )
+    ap.add_argument("--urdf", default=None, help="closed-chain URDF of the platform (default: the reference rig's)")
     ap.add_argument("--mjcf", default=None, help="MJCF file of the platform, read by Pinocchio (instead of --urdf)")
     ap.add_argument("--debug", action="store_true", help="show the traceback of an error instead of one line")
     ap.add_argument("--version", action="version", version=f"stewart-pin {_version()}")
     # the global options are accepted after the subcommand too (SUPPRESS: no default there to mask the top level's)
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--urdf", default=argparse.SUPPRESS, help="closed-chain URDF (as before the subcommand)")
-    common.add_argument(
-        "--mjcf", default=argparse.SUPPRESS, help="MJCF file of the platform (as before the subcommand)"
-    )
+    common = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    common.add_argument("--urdf", default=argparse.SUPPRESS, help="closed-chain URDF (as before the command)")
+    common.add_argument("--mjcf", default=argparse.SUPPRESS, help="MJCF file of the platform (as before the command)")
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
-    sub = ap.add_subparsers(dest="command", required=True)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add = sub.add_parser
 
     def add_parser(name: str, **kw: object) -> argparse.ArgumentParser:
-        return _add(name, parents=[common], **kw)  # type: ignore[arg-type]
+        return _add(name, parents=[common], formatter_class=_HelpFormatter, allow_abbrev=False, **kw)  # type: ignore[arg-type]
 
     sub.add_parser = add_parser  # type: ignore[method-assign]
+
+    def controllers(p: argparse.ArgumentParser, default: str | None, what: str) -> None:
+        p.add_argument("--controllers", "--controller", dest="controllers", default=default, metavar="NAMES", help=what)
+
+    def no_progress(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
     p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
-    p_cmp.add_argument(
-        "--scenario",
-        default="paper",
-        help="built-in name (paper, heave, roll-pitch, payload-step, washout) or a TOML file",
-    )
-    p_cmp.add_argument(
-        "--controllers", default=None, help="comma-separated names (default: smc,smc-fan,smc-spo,ctc,pid)"
-    )
+    p_cmp.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
+    controllers(p_cmp, None, "comma-separated registered names (default: smc,smc-fan,smc-spo,ctc,pid)")
     p_cmp.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/<scenario>)")
     p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
-    p_cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    no_progress(p_cmp)
     p_cmp.add_argument("--no-animation", action="store_true", help="leave the animated platforms out of report.html")
-    p_cmp.add_argument("--magnify", type=_magnify, default=None, help=MAGNIFY_HELP)
+    p_cmp.add_argument("--magnify", type=_magnify, default=None, metavar="K", help=MAGNIFY_HELP)
     p_cmp.add_argument(
         "--workers",
         type=int,
         default=None,
-        help="processes for the controllers and figures (default: one per controller, at most the cores; 1: serial)",
+        help="processes for the controllers and figures (None: one per controller, at most the cores; 1: serial)",
     )
     p_cmp.set_defaults(func=_cmd_compare)
     for cmd, func, hlp in (
-        ("animate", _cmd_animate, "simulate and export an offline HTML animation"),
+        ("animate", _cmd_animate, "simulate and export an offline HTML page (animation and synchronised plot)"),
         ("view", _cmd_view, "simulate and open meshcat's live viewer on loopback"),
     ):
         p = sub.add_parser(cmd, help=hlp)
-        p.add_argument("--scenario", default="paper")
-        p.add_argument("--controller", default="smc-fan", help="one name, or several comma-separated (side by side)")
-        p.add_argument("--fps", type=float, default=30.0)
+        p.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
+        controllers(p, "smc-fan", "one name, or several comma-separated (side by side)")
+        p.add_argument("--fps", type=float, default=30.0, help="frames per second of the animation")
+        no_progress(p)
         if cmd == "animate":
             p.add_argument("--html", required=True, help="output HTML file (replaced atomically)")
-            p.add_argument("--magnify", type=_magnify, default=None, help=MAGNIFY_HELP)
+            p.add_argument("--magnify", type=_magnify, default=None, metavar="K", help=MAGNIFY_HELP)
         else:
-            p.add_argument("--seconds", type=float, default=600.0, help="how long to keep the server up")
+            p.add_argument("--seconds", type=float, default=600.0, help="how long to keep the server up [s]")
         p.set_defaults(func=func)
     p_sw = sub.add_parser("sweep", help="parameter sweep on a process pool or a Dask cluster")
-    p_sw.add_argument("--scenario", default="paper")
-    p_sw.add_argument("--controllers", default=None)
-    p_sw.add_argument("--param", action="append", help="NAME=V1,V2,... (repeatable); e.g. payload_mass=0,250,350")
+    p_sw.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
+    controllers(p_sw, None, "comma-separated registered names (default: smc,smc-fan,smc-spo,ctc,pid)")
+    p_sw.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=V1,V2,...",
+        help="a scenario field (payload_mass, ksv_error, ...), a rig field (geometry.base_radius, actuator.K_sv, "
+        "hydraulics.supply_pressure, ...) or sliding.c/K/Phi; repeat --param for each",
+    )
     p_sw.add_argument("--robustness", action="store_true", help="payload 0/250/350 kg x K_sv error -20/0/+20 %%")
     p_sw.add_argument("--monte-carlo", type=int, default=0, help="N uniform draws between each --param's min and max")
     p_sw.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo draws")
-    p_sw.add_argument("--workers", type=int, default=None, help="local process pool size (default: all cores)")
+    p_sw.add_argument("--workers", type=int, default=None, help="local process pool size (None: all cores)")
     p_sw.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
-    p_sw.add_argument("--out", default=None, help="sweep folder; an interrupted sweep resumes from it")
-    p_sw.add_argument("--no-progress", action="store_true")
+    p_sw.add_argument(
+        "--out",
+        default=None,
+        help="sweep folder; an interrupted sweep resumes from it (None: stewart-pin-out/sweep-<scenario>)",
+    )
+    no_progress(p_sw)
     p_sw.set_defaults(func=_cmd_sweep)
-    p_info = sub.add_parser("info", help="model summary")
+    p_id = sub.add_parser("identify", help="identify the nominal leg model by signal compression")
+    p_id.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant and period)")
+    p_id.add_argument("--plant", choices=("linear", "hydraulic"), default=None, help="override the scenario's plant")
+    p_id.add_argument(
+        "--legs", default="1,2,3,4,5,6", help="legs to excite, 1-6 comma-separated (the others copy the first)"
+    )
+    p_id.add_argument("--samples", type=int, default=512, help="period of the time-stretched pulse [samples]")
+    p_id.add_argument("--out", default=None, help="output folder (None: stewart-pin-out/identify-<scenario>)")
+    no_progress(p_id)
+    p_id.set_defaults(func=_cmd_identify)
+    p_info = sub.add_parser("info", help="model summary and sizing")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)
     p_urdf = sub.add_parser("urdf", help="write the URDF of a geometry")
@@ -403,12 +509,13 @@ def build_parser() -> argparse.ArgumentParser:
     p_urdf.add_argument(
         "--set",
         action="append",
-        help="FIELD=VALUE of StewartGeometry (repeatable), e.g. base_radius=1.2 payload_mass=350",
+        metavar="FIELD=VALUE",
+        help="a field of StewartGeometry, e.g. base_radius=1.2; repeat --set for each field",
     )
     p_urdf.set_defaults(func=_cmd_urdf)
     p_dec = sub.add_parser("decompose", help="check the dynamics identities and the perturbation split")
-    p_dec.add_argument("--samples", type=int, default=50, help="random workspace states (default 50)")
-    p_dec.add_argument("--seed", type=int, default=0)
+    p_dec.add_argument("--samples", type=int, default=50, help="random workspace states")
+    p_dec.add_argument("--seed", type=int, default=0, help="seed of the random states")
     p_dec.add_argument("--json", default=None, help="also write the results to this JSON file")
     p_dec.set_defaults(func=_cmd_decompose)
     return ap

@@ -52,6 +52,20 @@ class ParameterError(StewartError, ValueError):
         super().__init__(f"{owner}.{field} = {value!r}: {allowed}")
 
 
+class MissingExtraError(StewartError, ImportError):
+    """A feature needs an optional dependency that is not installed.
+
+    Attributes:
+        module: The module that could not be imported.
+        extra: The extra that installs it (``pip install "stewart-pin[<extra>]"``).
+    """
+
+    def __init__(self, module: str, extra: str) -> None:
+        self.module = module
+        self.extra = extra
+        super().__init__(f"this needs {module!r}: pip install 'stewart-pin[{extra}]'")
+
+
 class InputError(StewartError, ValueError):
     """An argument has the wrong shape, type or a non-finite value.
 

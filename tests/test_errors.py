@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # one instance of every error class, built with representative data
 SAMPLES = [
     model_errors.InputError("q", "contains NaN or inf"),
+    model_errors.MissingExtraError("pandas", "pandas"),
     model_errors.ParameterError("StewartGeometry", "base_radius", -1.0, "must be a finite number > 0"),
     model_errors.StrokeLimitError(3, 1.7, 1.12, 1.62),
     model_errors.JointLimitError(2, "universal joint x", 0.9, 0.7),

@@ -20,11 +20,13 @@ the observer's state form the perturbation is an acceleration,
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..errors import as_finite_array
+from ..errors import InputError, MissingExtraError, as_finite_array
 from ..params import check_per_leg
 from .actuator import HydraulicActuator, TotalDynamics
 
@@ -80,6 +82,57 @@ class NominalModel:
         """``(a, b)`` of the observer's model ``xdd = -a xd + b u + Psi_a``: ``a = C_TL/M_TL``, ``b = K_sv/M_TL``."""
         return np.asarray(self.C_TL) / self.M_TL, np.asarray(self.K_sv) / self.M_TL
 
+    def _leg(self, leg: int) -> tuple[float, float, float]:
+        if isinstance(leg, bool) or not isinstance(leg, (int, np.integer)) or not 0 <= leg < 6:
+            raise InputError("leg", f"must be 0..5, got {leg!r}")
+        return float(np.asarray(self.M_TL)[leg]), float(np.asarray(self.C_TL)[leg]), float(np.asarray(self.K_sv)[leg])
+
+    def to_lti(self, leg: int | None = None, dt: float | None = None) -> Any:
+        """The nominal leg ``l(s)/u(s) = K_sv / (M_TL s^2 + C_TL s)`` as a ``scipy.signal`` system.
+
+        Args:
+            leg: 0-5 for one leg; ``None`` for a list of the six.
+            dt: Sample period [s]: the zero-order-hold equivalent (a discrete ``TransferFunction``
+                with ``dt``, the model the identification fits); ``None``: continuous.
+
+        Returns:
+            ``scipy.signal.TransferFunction`` [m/V] (or a list of six).
+        """
+        from scipy import signal
+
+        if leg is None:
+            return [self.to_lti(i, dt) for i in range(6)]
+        M, C, K = self._leg(leg)
+        num, den = [K], [M, C, 0.0]
+        if dt is None:
+            return signal.TransferFunction(num, den)
+        if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise InputError("dt", f"must be a finite number > 0 [s], got {dt!r}")
+        numd, dend, _ = signal.cont2discrete((num, den), float(dt), method="zoh")
+        numd = np.atleast_1d(np.squeeze(numd))
+        first = int(np.argmax(np.abs(numd) > 1e-12 * np.abs(numd).max()))  # the ZOH leaves a zero leading term
+        return signal.TransferFunction(numd[first:], dend, dt=float(dt))
+
+    def to_control(self, leg: int | None = None, dt: float | None = None) -> Any:
+        """The same system as :meth:`to_lti`, as a python-control ``TransferFunction`` (the ``control`` extra).
+
+        Python-control is imported only here, by its own name: ``import control`` keeps
+        meaning python-control beside ``stewart_pin.control``.
+
+        Raises:
+            MissingExtraError: python-control is not installed (``pip install 'stewart-pin[control]'``).
+        """
+        ct = python_control()
+        if leg is None:
+            return [self.to_control(i, dt) for i in range(6)]
+        M, C, K = self._leg(leg)
+        sys = ct.tf([K], [M, C, 0.0])
+        if dt is None:
+            return sys
+        if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise InputError("dt", f"must be a finite number > 0 [s], got {dt!r}")
+        return ct.sample_system(sys, float(dt), method="zoh")
+
     def to_dict(self) -> dict[str, object]:
         """Plain-data form (JSON-ready)."""
         return {
@@ -88,6 +141,46 @@ class NominalModel:
             "K_sv": np.asarray(self.K_sv).tolist(),
             "source": self.source,
         }
+
+
+def python_control() -> Any:
+    """The python-control module (``import control``), even from inside a checkout of this package.
+
+    In a checkout, the source folder ``control/`` (this package's controllers, installed as
+    ``stewart_pin.control``) can sit on ``sys.path`` before python-control and refuses to be
+    imported as ``control``; the search then skips that folder.
+
+    Raises:
+        MissingExtraError: python-control is not installed.
+    """
+    import importlib
+    import sys
+    from pathlib import Path
+
+    try:
+        module = importlib.import_module("control")
+        if hasattr(module, "tf"):
+            return module
+    except ImportError as exc:
+        if "stewart_pin.control" not in str(exc):
+            raise MissingExtraError("control", "control") from exc
+    sys.modules.pop("control", None)
+
+    def ours(entry: str) -> bool:
+        init = Path(entry or ".").resolve() / "control" / "__init__.py"
+        return init.is_file() and "stewart_pin.control" in init.read_text(encoding="utf-8", errors="replace")
+
+    saved = list(sys.path)
+    try:
+        sys.path[:] = [p for p in saved if not ours(p)]
+        module = importlib.import_module("control")
+    except ImportError as exc:
+        raise MissingExtraError("control", "control") from exc
+    finally:
+        sys.path[:] = saved
+    if not hasattr(module, "tf"):
+        raise MissingExtraError("control", "control")
+    return module
 
 
 def perturbation_from_input(

@@ -1,4 +1,9 @@
-"""The result of a simulation run: time series, saved to ``.npz`` and exported to CSV."""
+"""The result of a simulation run: time series, saved to ``.npz``, exported to CSV, pandas and xarray.
+
+``to_dataframe()`` and ``to_xarray()`` need the optional extras ``stewart-pin[pandas]`` /
+``stewart-pin[xarray]``; both keep every array and the metadata, and
+:meth:`SimulationResult.from_dataframe` / :meth:`SimulationResult.from_xarray` read them back.
+"""
 
 from __future__ import annotations
 
@@ -12,10 +17,40 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_path
+from ..errors import MissingExtraError
 
 __all__ = ["SimulationResult"]
 
 _SERIES = ("t", "q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")
+#: Series over the pose axes (the others are over the six legs).
+_POSE_SERIES = ("q", "qd", "q_ref")
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+LEGS = tuple(range(1, 7))
+#: Units of each series, for tables and datasets.
+UNITS = {
+    "t": "s",
+    "q": "m, rad",
+    "qd": "m/s, rad/s",
+    "q_ref": "m, rad",
+    "l": "m",
+    "ld": "m/s",
+    "l_measured": "m",
+    "l_ref": "m",
+    "ld_ref": "m/s",
+    "ldd_ref": "m/s^2",
+    "u": "V",
+    "u_applied": "V",
+    "psi": "N",
+}
+
+
+def _extra(module: str, extra: str) -> Any:
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingExtraError(module, extra) from exc
 
 
 @dataclass(eq=False)
@@ -97,8 +132,101 @@ class SimulationResult:
             kw["meta"] = json.loads(str(z["meta_json"]))
         return cls(**kw)
 
+    # ------------------------------------------------------------ pandas / xarray
+    def _named_series(self) -> list[tuple[str, np.ndarray]]:
+        out = [(n, getattr(self, n)) for n in _SERIES if n != "t"]
+        if self.psi is not None:
+            out.append(("psi", self.psi))
+        return out
+
+    def to_dataframe(self) -> Any:
+        """A pandas ``DataFrame``: index ``t`` [s], columns ``(series, axis or leg)``; metadata in ``attrs``.
+
+        Internals appear as ``("internal:<name>", k)`` columns (flattened per row; their shapes
+        in ``attrs["internal_shapes"]``). Needs the ``pandas`` extra.
+        """
+        pd = _extra("pandas", "pandas")
+        blocks, keys = [], []
+        for name, arr in self._named_series():
+            comps = AXES if name in _POSE_SERIES else LEGS
+            blocks.append(np.asarray(arr, dtype=float))
+            keys += [(name, str(c)) for c in comps]
+        shapes = {}
+        for name, arr in self.internals.items():
+            flat = np.asarray(arr, dtype=float).reshape(arr.shape[0], -1)
+            shapes[name] = list(arr.shape[1:])
+            blocks.append(flat)
+            keys += [(f"internal:{name}", str(k)) for k in range(flat.shape[1])]
+        data = np.hstack(blocks) if blocks else np.empty((len(self), 0))
+        cols = pd.MultiIndex.from_tuples(keys, names=["series", "component"])
+        df = pd.DataFrame(data, index=pd.Index(self.t, name="t"), columns=cols)
+        df.attrs["meta"] = json.loads(json.dumps(self.meta))
+        df.attrs["units"] = dict(UNITS)
+        df.attrs["internal_shapes"] = shapes
+        if self.final_state is not None:
+            df.attrs["final_state"] = np.asarray(self.final_state).tolist()
+        return df
+
+    @classmethod
+    def from_dataframe(cls, df: Any) -> SimulationResult:
+        """The result :meth:`to_dataframe` wrote (every array and the metadata)."""
+        kw: dict[str, Any] = {"t": np.asarray(df.index, dtype=float)}
+        for name in _SERIES[1:] + ("psi",):
+            if name in df.columns.get_level_values(0):
+                kw[name] = df[name].to_numpy(dtype=float)
+        internals = {}
+        for name, shape in df.attrs.get("internal_shapes", {}).items():
+            internals[name] = df[f"internal:{name}"].to_numpy(dtype=float).reshape((len(df), *shape))
+        fs = df.attrs.get("final_state")
+        return cls(
+            **kw,
+            internals=internals,
+            meta=dict(df.attrs.get("meta", {})),
+            final_state=None if fs is None else np.asarray(fs, dtype=float),
+        )
+
+    def to_xarray(self) -> Any:
+        """An xarray ``Dataset``: dimensions ``time``, ``axis`` and ``leg``; units per variable; metadata in ``attrs``.
+
+        ``attrs["meta_json"]`` holds the whole metadata (nested values included), and its
+        scalar entries are attributes too. Needs the ``xarray`` extra.
+        """
+        xr = _extra("xarray", "xarray")
+        variables: dict[str, Any] = {}
+        for name, arr in self._named_series():
+            dim = "axis" if name in _POSE_SERIES else "leg"
+            variables[name] = (("time", dim), np.asarray(arr, dtype=float), {"units": UNITS[name]})
+        for name, arr in self.internals.items():
+            dims = ("time",) + tuple(f"{name}_dim{i}" for i in range(1, arr.ndim))
+            variables[f"internal_{name}"] = (dims, np.asarray(arr, dtype=float))
+        if self.final_state is not None:
+            variables["final_state"] = (("state",), np.asarray(self.final_state, dtype=float))
+        coords = {"time": ("time", self.t, {"units": "s"}), "axis": list(AXES), "leg": list(LEGS)}
+        attrs: dict[str, Any] = {"meta_json": json.dumps(self.meta, sort_keys=True)}
+        attrs.update(
+            {k: v for k, v in self.meta.items() if isinstance(v, (str, int, float)) and not isinstance(v, bool)}
+        )
+        return xr.Dataset(variables, coords=coords, attrs=attrs)
+
+    @classmethod
+    def from_xarray(cls, ds: Any) -> SimulationResult:
+        """The result :meth:`to_xarray` wrote (every array and the metadata)."""
+        kw: dict[str, Any] = {"t": np.asarray(ds["time"].values, dtype=float)}
+        for name in _SERIES[1:] + ("psi",):
+            if name in ds:
+                kw[name] = np.asarray(ds[name].values, dtype=float)
+        internals = {
+            k[len("internal_") :]: np.asarray(v.values) for k, v in ds.data_vars.items() if k.startswith("internal_")
+        }
+        fs = np.asarray(ds["final_state"].values) if "final_state" in ds else None
+        return cls(**kw, internals=internals, meta=json.loads(ds.attrs["meta_json"]), final_state=fs)
+
     def to_csv(self, path: str | os.PathLike[str]) -> Path:
-        """One row per sample; columns ``t``, then ``<series>_<leg or axis>`` for every series."""
+        """One row per sample; columns ``t``, then ``<series>_<leg or axis>`` for every series.
+
+        The first lines are comments (``# ``) carrying the metadata as JSON and the units, so the
+        file says what run it is (``pandas.read_csv(path, comment="#")`` reads the table).
+        """
         dest = Path(path)
         cols: list[tuple[str, np.ndarray]] = [("t", self.t[:, None])]
         names = [n for n in _SERIES if n != "t"] + (["psi"] if self.psi is not None else [])
@@ -111,6 +239,9 @@ class SimulationResult:
             header += [n] if arr.shape[1] == 1 and n == "t" else [f"{n}_{i + 1}" for i in range(arr.shape[1])]
         data = np.hstack([a for _, a in cols])
         with open(dest, "w", newline="") as fh:
+            fh.write("# stewart-pin simulation result\n")
+            fh.write(f"# meta: {json.dumps(self.meta, sort_keys=True)}\n")
+            fh.write(f"# units: {json.dumps(UNITS)}\n")
             w = csv.writer(fh)
             w.writerow(header)
             w.writerows(data.tolist())

@@ -157,6 +157,25 @@ class SweepResult:
             for r in self.records
         ]
 
+    def to_dataframe(self) -> Any:
+        """A pandas ``DataFrame``, one row per run: key, controller, parameters, status, rig, scalar metrics.
+
+        Needs the ``pandas`` extra.
+        """
+        from stewart_pin.simulation.results import _extra
+
+        pd = _extra("pandas", "pandas")
+        rows = []
+        for r in self.records:
+            row: dict[str, Any] = {"key": r["key"], "controller": r["controller"], **r["params"]}
+            row["status"] = r.get("status")
+            row["rig_fingerprint"] = (r.get("rig") or {}).get("fingerprint")
+            for k, v in (r.get("metrics") or {}).items():
+                if isinstance(v, (int, float)) or v is None:
+                    row[k] = v
+            rows.append(row)
+        return pd.DataFrame(rows).set_index("key")
+
 
 def sweep(
     runs: list[RunSpec],

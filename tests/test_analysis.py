@@ -203,6 +203,8 @@ def test_sweep_is_identical_on_a_process_pool_and_a_dask_cluster(tmp_path):
         key = (r["controller"], r["params"]["payload_mass"])
         by_radius.setdefault(key, set()).add(r["metrics"]["rms_error_m"])
     assert all(len(v) == 2 for v in by_radius.values())  # another base radius, another result
+    df = a.to_dataframe()  # the summary for the analysis stack
+    assert len(df) == 8 and set(df["geometry.base_radius"]) == {1.0, 1.1} and df["rms_error_m"].notna().all()
     # each record names its rig: parameters and a fingerprint that tells the two radii apart
     assert len({r["rig"]["fingerprint"] for r in a.records}) == 2
     assert {r["rig"]["geometry"]["base_radius"] for r in a.records} == {1.0, 1.1}

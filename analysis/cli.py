@@ -17,10 +17,12 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
 from stewart_pin.atomic import atomic_write
+from stewart_pin.errors import InputError, MissingExtraError
 
 __all__ = ["main"]
 
@@ -183,14 +185,14 @@ def _parse_grid(items: list[str]) -> dict[str, list[object]]:
     grid: dict[str, list[object]] = {}
     for item in items:
         if "=" not in item:
-            raise SystemExit(f"stewart-pin sweep: --param expects NAME=V1,V2,..., got {item!r}")
+            raise InputError("--param", f"expects NAME=V1,V2,..., got {item!r}")
         name, values = item.split("=", 1)
         vals: list[object] = []
         for v in values.split(","):
             try:
                 vals.append(int(v) if name == "seed" else float(v))
             except ValueError:
-                raise SystemExit(f"stewart-pin sweep: {name}: {v!r} is not a number") from None
+                raise InputError("--param", f"{name}: {v!r} is not a number") from None
         grid[name] = vals
     return grid
 
@@ -210,7 +212,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         runs = monte_carlo_runs(base, ranges, names, args.monte_carlo, args.seed)  # type: ignore[arg-type]
     else:
         if not grid:
-            raise SystemExit("stewart-pin sweep: give --param NAME=V1,V2,... or --robustness")
+            raise InputError("--param", "give --param NAME=V1,V2,... or --robustness")
         runs = sweep_runs(base, grid, names)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / f"sweep-{base.name}"
     executor = None
@@ -219,7 +221,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         try:
             from distributed import Client
         except ImportError:
-            raise SystemExit("stewart-pin sweep: --scheduler needs the 'dask' extra: pip install 'stewart-pin[dask]'")
+            raise MissingExtraError("distributed", "dask") from None
         client = Client(args.scheduler)
         executor = client.get_executor()
     try:
@@ -328,7 +330,16 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         f"identifying {len(legs)} leg(s) on the {scenario.plant} plant of rig {scenario.rig.name!r} ...",
         file=sys.stderr,
     )
-    res = identify(scenario, legs, N=args.samples)
+    bar = None
+    if not args.no_progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=2 * len(legs), unit="experiment", desc="identify", leave=False)
+    try:
+        res = identify(scenario, legs, N=args.samples, progress=None if bar is None else lambda k, n: bar.update(1))
+    finally:
+        if bar is not None:
+            bar.close()
     files = write_identification(res, out)
     n = res.nominal
     print(f"{'leg':>3} {'M_TL [kg]':>10} {'C_TL [N s/m]':>13} {'K_sv [N/V]':>10} {'fit error':>9} {'validation':>10}")
@@ -350,16 +361,16 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     for item in args.set or []:
         name, _, value = item.partition("=")
         if name not in fields:
-            raise SystemExit(f"stewart-pin urdf: unknown geometry field {name!r}; known: {', '.join(fields)}")
+            raise InputError("--set", f"unknown geometry field {name!r}; known: {', '.join(fields)}")
         try:
             parsed = tuple(float(v) for v in value.split(",")) if name == "payload_size" else float(value)
         except ValueError:
-            raise SystemExit(f"stewart-pin urdf: {name}: {value!r} is not a number") from None
+            raise InputError("--set", f"{name}: {value!r} is not a number") from None
         changes[name] = parsed
     try:
         geometry = StewartGeometry(**changes)  # type: ignore[arg-type]
     except ValueError as exc:
-        raise SystemExit(f"stewart-pin urdf: {exc}") from None
+        raise InputError("--set", str(exc)) from None
     path = write_urdf(args.out, geometry)
     p = StewartPlatform.from_urdf(path)  # the file loads back and checks out
     print(f"wrote {path}: home leg length {geometry.home_leg_length:.4f} m, moving mass {p.total_moving_mass:.1f} kg")
@@ -391,6 +402,18 @@ def _magnify(text: str) -> float | None:
     return value
 
 
+class _UsageError(Exception):
+    """A command line argparse refuses (raised instead of argparse's exit, printed as one line)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors raised, so they print in the same one-line format as the package's."""
+
+    def error(self, message: str) -> NoReturn:  # type: ignore[override]
+        """Raise instead of printing the usage and exiting."""
+        raise _UsageError(f"{self.prog}: {message}")
+
+
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """Every option's default shown (unless its help says it); descriptions printed as written (plain text)."""
 
@@ -409,7 +432,7 @@ Run 'stewart-pin COMMAND --help' for a command's options."""
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="stewart-pin",
         description="Exact closed-chain dynamics and sliding mode control of hydraulic Stewart platforms.",
         epilog=_EPILOG,
@@ -421,11 +444,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--debug", action="store_true", help="show the traceback of an error instead of one line")
     ap.add_argument("--version", action="version", version=f"stewart-pin {_version()}")
     # the global options are accepted after the subcommand too (SUPPRESS: no default there to mask the top level's)
-    common = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    common = _Parser(add_help=False, allow_abbrev=False)
     common.add_argument("--urdf", default=argparse.SUPPRESS, help="closed-chain URDF (as before the command)")
     common.add_argument("--mjcf", default=argparse.SUPPRESS, help="MJCF file of the platform (as before the command)")
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
-    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     _add = sub.add_parser
 
     def add_parser(name: str, **kw: object) -> argparse.ArgumentParser:
@@ -522,8 +545,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``stewart-pin``; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    """Entry point of ``stewart-pin``; returns the exit status (0 done, 1 a check failed, 2 a usage or input error)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except _UsageError as exc:  # argparse's own errors in the package's one-line format
+        print(f"stewart-pin: error: {exc} (see stewart-pin --help)", file=sys.stderr)
+        return 2
     from stewart_pin.control import ControlError
 
     from stewart_pin.errors import StewartError

@@ -22,14 +22,19 @@ from .scenario import Scenario
 __all__ = ["identify", "bode_figure", "write_identification", "identification_to_dict"]
 
 
-def identify(scenario: Scenario, legs: tuple[int, ...] = (0, 1, 2, 3, 4, 5), N: int = 512) -> IdentificationResult:
-    """Identify ``M_TL``, ``C_TL`` per leg on the scenario's rig and plant (no disturbance, nominal valve)."""
+def identify(
+    scenario: Scenario, legs: tuple[int, ...] = (0, 1, 2, 3, 4, 5), N: int = 512, progress: Any = None
+) -> IdentificationResult:
+    """Identify ``M_TL``, ``C_TL`` per leg on the scenario's rig and plant (no disturbance, nominal valve).
+
+    ``progress(k, n)`` is called after each experiment (two per leg).
+    """
     from .runs import _plant
 
     rig = scenario.rig
     platform = rig.platform(scenario.nominal_payload_mass)
     plant = _plant(scenario.replace(disturbance=None), platform, rig.actuator, true_valve=False)
-    return identify_nominal(plant, rig.actuator.K_sv, N=N, legs=tuple(legs), dt=scenario.dt)
+    return identify_nominal(plant, rig.actuator.K_sv, N=N, legs=tuple(legs), dt=scenario.dt, progress=progress)
 
 
 def identification_to_dict(res: IdentificationResult) -> dict[str, Any]:

@@ -254,9 +254,7 @@ def test_animate_cli(tmp_path):
     args = ["animate", "--scenario", "heave", "--controller", "smc-fan", "--html", str(out), "--magnify"]
     assert main([*args, "3"]) == 0 and "magnified x3 " in out.read_text(encoding="utf-8")
     for bad in ("-1", "lots", "1e9"):
-        with pytest.raises(SystemExit) as exc:
-            main([*args, bad])
-        assert exc.value.code == 2
+        assert main([*args, bad]) == 2
 
 
 # ------------------------------------------------------------------ what the page shows (magnify, labels, colours, plot)

@@ -54,7 +54,8 @@ def test_readme_python_usage_runs(tmp_path, monkeypatch):
     from pathlib import Path
 
     text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    usage = text[text.index("## Usage\n") : text.index("\n## ", text.index("## Usage\n") + 1)]
+    blocks = [b.split("```", 1)[0] for b in usage.split("```python\n")[1:]]  # the other sections' have their tests
     assert len(blocks) == 2
     monkeypatch.chdir(tmp_path)
     env: dict = {}
@@ -79,15 +80,29 @@ def test_main_job_the_paper_comparison_with_no_arguments(tmp_path):
 def test_urdf_command_writes_a_user_geometry(tmp_path, capsys):
     out = tmp_path / "mine.urdf"
     assert main(["urdf", "--out", str(out), "--set", "base_radius=1.2", "--set", "payload_mass=350"]) == 0
+    capsys.readouterr()
     import stewart_pin as sp
 
     p = sp.StewartPlatform.from_urdf(out)
     assert p.total_moving_mass == pytest.approx(150 + 350 + 6 * 23.5)
     assert abs(p.kinematics.base_joints[0, 0] ** 2 + p.kinematics.base_joints[0, 1] ** 2 - 1.44) < 1e-12
-    with pytest.raises(SystemExit, match="unknown geometry field"):
-        main(["urdf", "--out", str(out), "--set", "radius=1"])
-    with pytest.raises(SystemExit, match="base_radius"):
-        main(["urdf", "--out", str(out), "--set", "base_radius=-1"])
+    for argv, message in (
+        (["--set", "radius=1"], "unknown geometry field"),
+        (["--set", "base_radius=-1"], "base_radius"),
+        (["--set", "base_radius=wide"], "not a number"),
+    ):
+        assert main(["urdf", "--out", str(out), *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("stewart-pin: error: ") and message in err[0]
+
+
+def test_usage_errors_are_one_line_with_status_2_too(capsys):
+    from stewart_pin.analysis.cli import main
+
+    for argv in (["nope"], ["compare", "--workers", "two"], ["compare", "--contr", "smc"], ["sweep", "--param", "x"]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("stewart-pin: error: "), (argv, err)
 
 
 def test_every_package_error_is_one_line_with_status_2(tmp_path, capsys):

@@ -23,6 +23,7 @@ are identifiable from command to motion. A held-out multisine validates the fit.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -163,6 +164,7 @@ def identify_nominal(
     q0: np.ndarray | None = None,
     legs: tuple[int, ...] = (0, 1, 2, 3, 4, 5),
     seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
 ) -> IdentificationResult:
     """Identify ``M_TL``, ``C_TL`` per leg from simulated input/output data.
 
@@ -177,6 +179,7 @@ def identify_nominal(
         q0: Pose to hold (default: the platform's home pose).
         legs: Legs to excite (0-based); the others keep the first excited leg's values.
         seed: Seed of the validation multisine's phases.
+        progress: ``progress(k, n)`` after each of the ``n = 2 len(legs)`` experiments.
 
     Returns:
         The :class:`IdentificationResult`.
@@ -219,6 +222,8 @@ def identify_nominal(
         Ym[sel], Ym[neg] = Y2[sel], Y2[neg]
         yp, ym = np.real(np.fft.ifft(Yp)), np.real(np.fft.ifft(Ym))
         val[i] = float(np.sqrt(np.mean((yp - ym) ** 2) / np.mean(ym**2)))
+        if progress is not None:
+            progress(2 * (legs.index(i) + 1), 2 * len(legs))
     first = legs[0]
     for i in range(6):
         if i not in legs:

@@ -570,9 +570,7 @@ class LiveViewer:
         self.url: str | None = None
 
     def __enter__(self) -> LiveViewer:
-        """Start ``meshcat-server`` (a subprocess bound to 127.0.0.1) and send the scene."""
-        import contextlib
-
+        """Start meshcat's server (a subprocess on 127.0.0.1 only, ending with this process) and send the scene."""
         import meshcat
 
         results = {"run": self.source} if isinstance(self.source, SimulationResult) else dict(self.source)
@@ -585,9 +583,12 @@ class LiveViewer:
 
         labels = {n: n for n in results}
         instances, tf, _ = _stewart_scene(results, platform, self.fps, True, 1.0, labels, controller_colours(results))
-        with contextlib.redirect_stdout(io.StringIO()):
-            self.visualizer = meshcat.Visualizer()
-        self.url = self.visualizer.url()
+        self.server_proc, zmq_url, self.url = _start_loopback_server()
+        try:
+            self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+        except Exception:
+            self.__exit__()
+            raise
         cmds, tracks = _commands(instances, _stewart_camera(len(results)))
         for cmd in [*cmds, _set_animation(tracks, self.fps)]:
             self.visualizer.window.send(_Lowered(cmd))
@@ -604,11 +605,43 @@ class LiveViewer:
 
     def __exit__(self, *exc: object) -> None:
         """Stop the server subprocess."""
-        proc = getattr(self.visualizer.window, "server_proc", None) if self.visualizer is not None else None
-        if proc is not None:
+        proc = getattr(self, "server_proc", None)
+        if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait(timeout=10)
         self.visualizer = None
+
+
+def _start_loopback_server(timeout: float = 60.0) -> tuple[Any, str, str]:
+    """Run :mod:`stewart_pin.analysis.viewer_server`; returns the process, its ZeroMQ and its web address.
+
+    Raises:
+        ExportError: The server did not start (its output is in the message).
+    """
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-u", "-m", "stewart_pin.analysis.viewer_server"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,  # its connection log; a full pipe would block it
+        text=True,
+    )
+    found: dict[str, str] = {}
+    start = time.monotonic()
+    while len(found) < 2:
+        line = proc.stdout.readline() if proc.stdout is not None else ""
+        if not line:
+            proc.kill()
+            raise ExportError("meshcat's viewer server did not start")
+        key, _, value = line.strip().partition("=")
+        if key in ("zmq_url", "web_url"):
+            found[key] = value
+        if time.monotonic() - start > timeout:  # pragma: no cover - a hung start
+            proc.kill()
+            raise ExportError(f"meshcat's viewer server did not start within {timeout:g} s")
+    return proc, found["zmq_url"], found["web_url"]
 
 
 class _Lowered:

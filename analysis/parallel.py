@@ -36,16 +36,25 @@ def worker_context() -> mp.context.BaseContext:
     return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
 
 
-def _init(progress_queue: Any) -> None:
-    global _PROGRESS
-    _PROGRESS = progress_queue
-    try:  # a worker dies with its parent (Linux): no orphan left computing after a kill
+def die_with_parent() -> None:
+    """Ask the kernel to end this process when its parent dies (Linux; elsewhere nothing).
+
+    Called in pool workers and in the viewer's server: no orphan is left computing or
+    listening after the command that started it is killed, even with SIGKILL.
+    """
+    try:
         import ctypes
         import signal
 
         ctypes.CDLL("libc.so.6").prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):  # pragma: no cover - not Linux
         pass
+
+
+def _init(progress_queue: Any) -> None:
+    global _PROGRESS
+    _PROGRESS = progress_queue
+    die_with_parent()
 
 
 def report_progress(job: str, done: int) -> None:

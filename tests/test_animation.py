@@ -222,14 +222,66 @@ def test_generic_export_of_an_example_robot_data_robot_with_real_meshes(browser,
     assert len({tuple(p) for p in shot.reshape(-1, 3)[::7]}) > 100
 
 
-def test_live_viewer_runs_on_loopback_only_while_asked(result):
+def _listening(pid: int) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket process ``pid`` listens on, read from /proc (IPv4 and IPv6)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    out = set()
+    for table, width in (("/proc/net/tcp", 8), ("/proc/net/tcp6", 32)):
+        for line in Path(table).read_text().splitlines()[1:]:
+            parts = line.split()
+            if parts[3] == "0A" and parts[9] in inodes:  # 0A: LISTEN
+                addr, port = parts[1].split(":")
+                out.add((addr, int(port, 16)))
+    return out
+
+
+def test_live_viewer_listens_on_loopback_only_while_asked(result):
     from stewart_pin.analysis.animation import LiveViewer
 
     with LiveViewer(result) as viewer:
-        proc = viewer.visualizer.window.server_proc
-        assert viewer.url.startswith("http://127.0.0.1:")
-        assert proc.poll() is None
+        proc = viewer.server_proc
+        assert viewer.url.startswith("http://127.0.0.1:") and proc.poll() is None
+        sockets = _listening(proc.pid)
+        web_port = int(viewer.url.split(":")[2].split("/")[0])
+        assert web_port in {p for _, p in sockets}
+        # every listening socket is on 127.0.0.1 (0100007F in /proc's byte order); none on 0.0.0.0 or [::]
+        assert sockets and all(addr == "0100007F" for addr, _ in sockets), sockets
     assert proc.poll() is not None  # the server is gone when the call ends
+
+
+def test_the_viewer_server_dies_with_a_killed_command(tmp_path):
+    """SIGKILL of the command (no cleanup can run) still ends its server: the kernel is asked to."""
+    import signal
+    import sys
+    import time
+
+    script = tmp_path / "view.py"
+    script.write_text(
+        "import sys\n"
+        "from stewart_pin.analysis.animation import _start_loopback_server\n"
+        "proc, zmq, web = _start_loopback_server()\n"
+        "print(proc.pid, flush=True)\n"
+        "import time; time.sleep(600)\n"
+    )
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    server = int(parent.stdout.readline())
+    assert Path(f"/proc/{server}").exists()
+    parent.send_signal(signal.SIGKILL)
+    parent.wait(timeout=10)
+    for _ in range(100):
+        if not Path(f"/proc/{server}").exists() or "Z" in Path(f"/proc/{server}/stat").read_text().split()[2]:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(server, signal.SIGKILL)
+        raise AssertionError("the viewer server outlived its killed parent")
 
 
 def test_comparison_writes_one_html_report_with_its_animation(tmp_path):

@@ -148,3 +148,44 @@ def test_a_real_serial_robot_urdf_is_refused_with_a_clear_reason():
     with pytest.raises(sp.URDFError, match="six spherical loop closures, found 0") as info:
         sp.StewartPlatform.from_urdf(path)
     assert info.value.file == str(path)
+
+
+# ------------------------------------------------------------------ physically impossible bodies, other encodings
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('<mass value="8.0"/>', '<mass value="-8.0"/>', "mass must be a finite number >= 0"),
+        ('<mass value="8.0"/>', '<mass value="nan"/>', "mass must be a finite number >= 0"),
+        ('<mass value="8.0"/>', '<mass value="heavy"/>', "mass must be a finite number >= 0"),
+        ('izz="0.0025000000000000005"', 'izz="5.0"', "triangle inequality"),
+        ('ixy="0" ixz="0" iyy="0.54125"', 'ixy="3" ixz="0" iyy="0.54125"', "not positive semi-definite"),
+        ('izz="0.0025000000000000005"', 'izz="inf"', "inertia must be finite"),
+    ],
+)
+def test_physically_impossible_bodies_are_refused(old, new, message):
+    from stewart_pin.model.urdf_loader import parse_urdf
+    from stewart_pin.model.urdf_writer import generate_urdf
+
+    text = generate_urdf()
+    assert old in text
+    with pytest.raises(sp.URDFError, match=message) as exc:
+        parse_urdf(text.replace(old, new, 1), "bad.urdf")
+    assert "leg1_rod" in str(exc.value)  # the message names the body
+
+
+def test_other_encodings_are_refused_before_any_parser_expands_anything():
+    from stewart_pin.model.urdf_loader import parse_urdf
+    from stewart_pin.model.urdf_writer import generate_urdf
+
+    text = generate_urdf()
+    evil = text.replace(
+        '<?xml version="1.0"?>', '<?xml version="1.0" encoding="UTF-16"?>\n<!DOCTYPE r [<!ENTITY e "x">]>'
+    )
+    for data in (evil.encode("utf-16"), text.encode("utf-16"), text.encode("latin-1") + "é".encode("latin-1")):
+        with pytest.raises(sp.URDFError, match="UTF-8|DOCTYPE"):
+            parse_urdf(data, "enc.urdf")
+    # an internal entity in UTF-8 is refused by the parser itself too, not only by the byte check
+    from stewart_pin.model import urdf_loader
+
+    with pytest.raises(sp.UnsafeURDFError):
+        urdf_loader.read_urdf_text(text.replace("<robot", '<!DOCTYPE robot [<!ENTITY a "b">]>\n<robot', 1))

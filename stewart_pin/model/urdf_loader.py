@@ -119,20 +119,73 @@ def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
         The root ``<robot>`` element.
 
     Raises:
-        UnsafeURDFError: The document declares a DOCTYPE or entities.
-        URDFError: It is not well-formed XML or its root is not ``<robot>``.
+        UnsafeURDFError: The document declares a DOCTYPE or entities (found by the
+            parser itself, defusedxml, whatever the encoding).
+        URDFError: It is not UTF-8, not well-formed XML, or its root is not ``<robot>``.
 
     """
+    import defusedxml
+    import defusedxml.ElementTree as DET
+
     raw = data.encode("utf-8") if isinstance(data, str) else data
     if _FORBIDDEN.search(raw):
         raise UnsafeURDFError(file, "DOCTYPE", "declares a DOCTYPE or entities; refused (entities are never resolved)")
     try:
-        root = ET.fromstring(raw)
-    except ET.ParseError as exc:
+        raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise URDFError(file, "", f"not UTF-8 text (byte {exc.start}); save the URDF as UTF-8") from exc
+    try:
+        root = DET.fromstring(raw, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    except defusedxml.DefusedXmlException as exc:
+        raise UnsafeURDFError(file, "DOCTYPE", f"declares a DOCTYPE or entities; refused ({exc})") from exc
+    except (ET.ParseError, ValueError) as exc:  # ValueError: an encoding the parser does not take
         raise URDFError(file, "", f"not well-formed XML: {exc}") from exc
     if root.tag != "robot":
         raise URDFError(file, root.tag, "the root element must be <robot>")
     return root
+
+
+def _check_inertials(root: ET.Element, file: str) -> None:
+    """Refuse physically impossible bodies: a mass that is not finite and >= 0, an inertia that is not
+    finite, symmetric positive semi-definite and within the triangle inequality of its principal moments.
+    """
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"link {link.get('name')!r}"
+        mass_el = inertial.find("mass")
+        try:
+            mass = float(mass_el.get("value", "nan")) if mass_el is not None else float("nan")
+        except ValueError:
+            mass = float("nan")
+        if not (math.isfinite(mass) and mass >= 0.0):
+            value = None if mass_el is None else mass_el.get("value")
+            raise URDFError(file, where, f"mass must be a finite number >= 0 [kg], got {value!r}")
+        el = inertial.find("inertia")
+        if el is None:
+            continue
+        try:
+            c = {k: float(el.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        except ValueError as exc:
+            raise URDFError(file, where, f"inertia: cannot read numbers ({exc})") from exc
+        if not all(math.isfinite(v) for v in c.values()):
+            raise URDFError(file, where, f"inertia must be finite, got {c}")
+        inertia = np.array(
+            [[c["ixx"], c["ixy"], c["ixz"]], [c["ixy"], c["iyy"], c["iyz"]], [c["ixz"], c["iyz"], c["izz"]]]
+        )
+        moments = np.linalg.eigvalsh(inertia)
+        tol = 1e-9 * max(float(np.abs(moments).max()), 1e-12)
+        if moments[0] < -tol:
+            raise URDFError(
+                file, where, f"inertia is not positive semi-definite (principal moments {moments.tolist()})"
+            )
+        if moments[0] + moments[1] < moments[2] - tol:
+            raise URDFError(
+                file,
+                where,
+                f"inertia breaks the triangle inequality I1 + I2 >= I3 (principal moments {moments.tolist()})",
+            )
 
 
 def _floats(text: str | None, n: int, file: str, where: str, default: tuple[float, ...]) -> tuple[float, ...]:
@@ -219,7 +272,8 @@ def parse_urdf(data: bytes | str, file: str = "<string>") -> URDFDescription:
 
     """
     root = read_urdf_text(data, file)
-    text = data.decode("utf-8") if isinstance(data, bytes) else data
+    text = data.decode("utf-8") if isinstance(data, bytes) else data  # checked to be UTF-8 above
+    _check_inertials(root, file)
     links = {el.get("name", "") for el in root.findall("link")}
     joints = [_joint(el, file) for el in root.findall("joint")]
     by_child = {j.child: j for j in joints}

@@ -146,8 +146,10 @@ def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
 
 
 def _check_inertials(root: ET.Element, file: str) -> None:
-    """Refuse physically impossible bodies: a mass that is not finite and >= 0, an inertia that is not
-    finite, symmetric positive semi-definite and within the triangle inequality of its principal moments.
+    """Refuse physically impossible bodies (naming the link).
+
+    A mass must be finite and >= 0; an inertia finite, positive semi-definite and within the
+    triangle inequality of its principal moments (``I1 + I2 >= I3``).
     """
     for link in root.findall("link"):
         inertial = link.find("inertial")

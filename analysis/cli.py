@@ -225,10 +225,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         client = Client(args.scheduler)
         executor = client.get_executor()
     try:
-        res = sweep(runs, out, executor=executor, workers=args.workers, progress=not args.no_progress)
+        res = sweep(
+            runs,
+            out,
+            executor=executor,
+            workers=args.workers,
+            progress=not args.no_progress,
+            retry_failed=args.retry_failed,
+        )
     finally:
         if client is not None:
             client.close()
+    for bad in res.quarantined:
+        print(
+            f"stewart-pin: warning: unreadable record moved aside to {bad}; its run was computed again", file=sys.stderr
+        )
     print(f"{len(res.records)} runs ({res.computed} computed, {res.reused} reused) in {out}/")
     header = f"{'controller':<10} " + " ".join(f"{k:>14}" for k in grid) + f" {'RMS e [mm]':>11} {'TV u [V/s]':>11}"
     print(header)
@@ -512,6 +523,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="sweep folder; an interrupted sweep resumes from it (None: stewart-pin-out/sweep-<scenario>)",
     )
+    p_sw.add_argument("--retry-failed", action="store_true", help="run again the runs whose record says they failed")
     no_progress(p_sw)
     p_sw.set_defaults(func=_cmd_sweep)
     p_id = sub.add_parser("identify", help="identify the nominal leg model by signal compression")

@@ -73,6 +73,9 @@ def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
     unknown = set(scen) - set(_SIMPLE)
     if unknown:
         raise ScenarioError("sweep", f"unknown parameters {sorted(unknown)}")
+    sliding = {k.split(".", 1)[1]: v for k, v in params.items() if k in SLIDING_KEYS}
+    if sliding:  # a gain the controller would refuse fails here, before any run
+        _sliding_gains(sliding)
     variant = scenario_from_dict({**scenario_to_dict(base), **scen}, "sweep")
     if rig:
         try:
@@ -83,8 +86,21 @@ def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
     return RunSpec(_key(controller, params, scenario_to_dict(base)), controller, data, dict(params))
 
 
+def _check_controllers(controllers: Iterable[str]) -> list[str]:
+    """Registered, file-safe names, checked before any run (an unknown name is the registry's error)."""
+    from .runs import registry
+
+    names = list(controllers)
+    reg = registry()
+    for name in names:
+        safe_name(name, "controller")
+        reg.factory(name)
+    return names
+
+
 def sweep_runs(base: Scenario, grid: dict[str, list[Any]], controllers: Iterable[str]) -> list[RunSpec]:
     """Every combination of the grid's values, for each controller."""
+    controllers = _check_controllers(controllers)
     names = list(grid)
     for n in names:
         if not isinstance(grid[n], (list, tuple)) or not grid[n]:
@@ -105,6 +121,7 @@ def monte_carlo_runs(
     base: Scenario, ranges: dict[str, tuple[float, float]], controllers: Iterable[str], samples: int, seed: int = 0
 ) -> list[RunSpec]:
     """``samples`` uniform draws of the ranged parameters (seeded), each with its own sensor seed."""
+    controllers = _check_controllers(controllers)
     rng = np.random.default_rng(seed)
     draws = [
         {**{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in ranges.items()}, "seed": int(i)} for i in range(samples)
@@ -112,25 +129,41 @@ def monte_carlo_runs(
     return [_spec(base, c, d) for c in controllers for d in draws]
 
 
-def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
-    """Execute one run (in a worker): returns the record that is written to its JSON file."""
+def _sliding_gains(changes: dict[str, Any]) -> Any:
+    """The tuned sliding gains with some fields changed (the control layer validates them)."""
     from stewart_pin.control import SlidingGains
 
+    base = SlidingGains.tuned()
+    return SlidingGains(**{"c": base.c, "K": base.K, "Phi": base.Phi, **changes})
+
+
+def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
+    """Execute one run (in a worker): returns the record that is written to its JSON file."""
     from .runs import run
 
     s = scenario_from_dict(spec["scenario"], spec["key"])
-    options: dict[str, Any] = {}
-    sl = {k.split(".", 1)[1]: v for k, v in spec["params"].items() if k in SLIDING_KEYS}
-    if sl:
-        base = SlidingGains.tuned()
-        options["sliding"] = SlidingGains(**{"c": base.c, "K": base.K, "Phi": base.Phi, **sl})
     record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
     try:
+        options: dict[str, Any] = {}
+        sl = {k.split(".", 1)[1]: v for k, v in spec["params"].items() if k in SLIDING_KEYS}
+        if sl:
+            options["sliding"] = _sliding_gains(sl)
         res = run(s, spec["controller"], options=options)
         record["metrics"] = metrics(res, s.transient)
     except Exception as exc:  # a diverging run is a result of the sweep, not its end
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}", metrics=None)
     return record
+
+
+def _read_record(path: Path, key: str) -> dict[str, Any] | None:
+    """A record file read back, or ``None`` if it is not one this sweep wrote for ``key``."""
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    if not isinstance(rec, dict) or rec.get("key") != key or not {"controller", "params", "status"} <= set(rec):
+        return None
+    return rec
 
 
 def _write(path: Path, record: dict[str, Any]) -> None:
@@ -145,6 +178,7 @@ class SweepResult:
     computed: int
     reused: int
     files: dict[str, str]
+    quarantined: tuple[str, ...] = ()
 
     def table(self, metric: str = "rms_error_m") -> list[dict[str, Any]]:
         """One row per run: controller, parameters, metric (``None`` if the run failed)."""
@@ -186,6 +220,7 @@ def sweep(
     progress: bool = False,
     on_record: Callable[[dict[str, Any]], None] | None = None,
     summary: bool = True,
+    retry_failed: bool = False,
 ) -> SweepResult:
     """Run every spec not yet on disk, writing each result as it finishes.
 
@@ -198,10 +233,29 @@ def sweep(
         progress: Progress bar on the terminal.
         on_record: Called with each record as it is written.
         summary: Write ``summary.json``, ``summary.csv`` and plots at the end.
+        retry_failed: Run again the runs whose record says they failed.
+
+    A record file that cannot be read back (truncated, hand-edited, another run's) is moved
+    aside to ``<key>.json.corrupt`` (kept, never deleted) and its run computed again; the
+    result's ``quarantined`` lists them.
     """
     outp = Path(out)
     (outp / "runs").mkdir(parents=True, exist_ok=True)
-    todo = [s for s in runs if not (outp / "runs" / f"{s.key}.json").exists()]
+    quarantined: list[str] = []
+    todo = []
+    for s in runs:
+        path = outp / "runs" / f"{s.key}.json"
+        if not path.exists():
+            todo.append(s)
+            continue
+        rec = _read_record(path, s.key)
+        if rec is None:
+            bad = path.with_name(path.name + ".corrupt")
+            path.replace(bad)
+            quarantined.append(str(bad))
+            todo.append(s)
+        elif retry_failed and rec.get("status") != "completed":
+            todo.append(s)
     own = executor is None and todo
     ex = ProcessPoolExecutor(max_workers=workers) if own else executor
     bar = None
@@ -226,7 +280,7 @@ def sweep(
         if bar is not None:
             bar.close()
     records = [json.loads((outp / "runs" / f"{s.key}.json").read_text()) for s in runs]
-    result = SweepResult(records, len(todo), len(runs) - len(todo), {})
+    result = SweepResult(records, len(todo), len(runs) - len(todo), {}, tuple(quarantined))
     if summary:
         result.files = write_summary(result, outp)
     return result

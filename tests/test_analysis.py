@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -228,6 +229,39 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
     res = sweep(runs, tmp_path, workers=2)
     assert res.reused == 3 and res.computed == 5 and len(res.records) == 8
     assert all((tmp_path / "runs" / p).stat().st_mtime_ns == stamps[p] for p in done)
+    # a truncated record and another run's record are moved aside (kept) and computed again
+    first, second = (tmp_path / "runs" / done[0]), (tmp_path / "runs" / done[1])
+    first.write_text(first.read_text()[:40])
+    second.write_text((tmp_path / "runs" / done[2]).read_text())
+    again = sweep(runs, tmp_path, workers=2, summary=False)
+    assert again.computed == 2 and sorted(Path(q).name for q in again.quarantined) == sorted(
+        [done[0] + ".corrupt", done[1] + ".corrupt"]
+    )
+    assert all(Path(q).exists() for q in again.quarantined) and len(again.records) == 8
+
+
+def test_a_sweep_refuses_unknown_controllers_before_any_run_and_retries_failed_ones(tmp_path):
+    from stewart_pin.control import UnknownControllerError
+
+    base = BUILTIN["paper"].replace(duration=1.0, transient=0.5)
+    with pytest.raises(UnknownControllerError, match="nope"):
+        sweep_runs(base, {"ksv_error": [0.0]}, ["smc", "nope"])
+    # a gain the controller refuses is refused before any run, not by a worker
+    from stewart_pin.control import GainError
+
+    with pytest.raises(GainError, match="Phi"):
+        sweep_runs(base, {"sliding.Phi": [-1.0, 0.4]}, ["smc"])
+    runs = sweep_runs(base, {"ksv_error": [0.0, 0.1]}, ["smc"])
+    res = sweep(runs, tmp_path, workers=2, summary=False)
+    assert res.computed == 2
+    rec_path = tmp_path / "runs" / f"{runs[0].key}.json"
+    rec = json.loads(rec_path.read_text())
+    rec.update(status="failed", metrics=None, error="SimulationError: (as a failed run records it)")
+    rec_path.write_text(json.dumps(rec))
+    assert sweep(runs, tmp_path, workers=2, summary=False).computed == 0  # failed records are kept by default
+    again = sweep(runs, tmp_path, workers=2, summary=False, retry_failed=True)
+    assert again.computed == 1 and again.reused == 1
+    assert json.loads(rec_path.read_text())["status"] == "completed"
 
 
 # ------------------------------------------------------------------ CLI

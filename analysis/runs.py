@@ -136,8 +136,14 @@ def pose_reference(s: Scenario, home: np.ndarray, gravity: float) -> PoseReferen
 
 
 def check_reachable(s: Scenario, platform: StewartPlatform, reference: PoseReference) -> None:
-    """Raise :class:`ScenarioError` if the reference leaves the workspace (checked every 10 ms)."""
-    t = np.arange(0.0, s.duration + 1e-9, 0.01)
+    """Raise :class:`ScenarioError` if the reference leaves the workspace.
+
+    Checked at 40 samples per period of the fastest sine (a peak is then missed by at most
+    0.3 %), at least every control period and every 10 ms.
+    """
+    f_max = max((sn.frequency for sines in s.motion.axes.values() for sn in sines), default=0.0)
+    step = min(0.01, s.dt, 1.0 / (40.0 * f_max) if f_max > 0 else 0.01)
+    t = np.arange(0.0, s.duration + 1e-9, step)
     q = np.array([reference.pose(float(ti))[0] for ti in t])
     ok = platform.kinematics.workspace_mask(q)
     if not np.all(ok):

@@ -75,6 +75,13 @@ class ScenarioError(StewartError, ValueError):
         super().__init__(f"{where}: {problem}")
 
 
+#: Largest run a scenario may ask for [samples]: its series take about 0.8 kB per sample, so 10^6
+#: samples (10^4 s at the 10 ms period) is about 0.8 GB; beyond that a typo, not a study.
+MAX_SAMPLES = 1_000_000
+#: Control periods a scenario may use [s].
+DT_RANGE = (1e-4, 0.5)
+
+
 def _number(value: Any, where: str, minimum: float | None = None, strict: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ScenarioError(where, f"expected a finite number, got {value!r}")
@@ -197,9 +204,26 @@ class Scenario:
         _number(self.friction_scale, "friction_scale", 0.0)
         _number(self.sensor_noise, "sensor_noise", 0.0)
         _number(self.sensor_resolution, "sensor_resolution", 0.0)
+        if not DT_RANGE[0] <= self.dt <= DT_RANGE[1]:
+            raise ScenarioError("dt", f"must lie in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s, got {self.dt!r}")
         n = round(self.duration / self.dt)
+        if n > MAX_SAMPLES:
+            raise ScenarioError(
+                "duration",
+                f"{self.duration:g} s at dt = {self.dt:g} s is {n} samples; at most {MAX_SAMPLES} "
+                f"(about {MAX_SAMPLES * 0.8e-6:.1f} GB of series)",
+            )
         if abs(n * self.dt - self.duration) > 1e-9 * self.duration:
             raise ScenarioError("duration", f"must be a whole number of periods dt = {self.dt}")
+        nyquist = 0.5 / self.dt
+        for axis, sines in self.motion.axes.items():
+            for i, sine in enumerate(sines):
+                if sine.frequency >= 0.5 * nyquist:
+                    raise ScenarioError(
+                        f"motion.{axis}[{i}].frequency",
+                        f"{sine.frequency:g} Hz is too fast for the control period: the loop samples at "
+                        f"{1 / self.dt:g} Hz (Nyquist {nyquist:g} Hz); keep motions below {0.5 * nyquist:g} Hz",
+                    )
 
     @property
     def true_payload(self) -> float | None:
@@ -395,6 +419,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(key, f"cannot read TOML: {exc}") from exc
+    if "name" not in data:  # an empty or truncated file must not quietly become the paper's scenario
+        raise ScenarioError(key, 'a scenario file needs a name (name = "...")')
     return scenario_from_dict(data, key, base_dir=p.resolve().parent)
 
 

@@ -317,3 +317,25 @@ def test_hydraulic_plant_comparison_with_an_identified_nominal_model():
     assert nominal["C_TL"][0] / nominal["M_TL"][0] > 100
     for name in ("smc-fan", "pid"):
         assert c.metrics[name]["status"] == "completed" and c.metrics[name]["rms_error_m"] < 0.01
+
+
+def test_scenarios_that_cannot_be_run_as_asked_are_refused(tmp_path):
+    from stewart_pin.analysis.runs import build
+
+    from stewart_pin.simulation.trajectory import Sine
+
+    paper = BUILTIN["paper"]
+    with pytest.raises(ScenarioError, match="samples; at most"):
+        paper.replace(duration=1e5)  # 10^7 samples
+    with pytest.raises(ScenarioError, match="dt"):
+        paper.replace(dt=1e-7, duration=1e-3, transient=0.0)
+    with pytest.raises(ScenarioError, match=r"motion\.z\[0\]\.frequency.*Nyquist"):
+        paper.replace(motion=Motion(1.0, {"z": (Sine(0.001, 30.0),)}))  # above a quarter of the 100 Hz rate
+    # just below that bound the workspace check samples finely enough to see the peaks it reaches
+    fast = paper.replace(motion=Motion(0.1, {"z": (Sine(0.35, 24.0),)}), duration=1.0, transient=0.5)
+    with pytest.raises(ScenarioError, match="leaves the workspace"):
+        build(fast)
+    empty = tmp_path / "empty.toml"
+    empty.write_text("")
+    with pytest.raises(ScenarioError, match="needs a name"):
+        load_scenario(empty)

@@ -145,6 +145,25 @@ def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines + notes)
 
 
+def _write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> None:
+    """``manifest.json``: every file the comparison wrote, with its size and sha256, the rig and the version."""
+    import hashlib
+
+    from stewart_pin import __version__
+
+    entries = {}
+    for key, name in files.items():
+        data = (folder / name).read_bytes()
+        entries[name] = {"key": key, "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+    manifest = {
+        "stewart_pin_version": __version__,
+        "scenario": scenario.name,
+        "rig": {"name": scenario.rig.name, "fingerprint": scenario.rig.fingerprint()},
+        "files": entries,
+    }
+    atomic_write(folder / "manifest.json", json.dumps(manifest, indent=1))
+
+
 def _run_one(
     scenario: Scenario,
     name: str,
@@ -339,6 +358,9 @@ def compare(
             atomic_write(outp / "report.md", markdown_report(scenario, source, table, files))
             advance("report", 1)
             comp.files = {**files, "json": "comparison.json", "report": "report.md"}
+            runs = {f"run-{name}": f"run-{name}.npz" for name in results}
+            _write_manifest(outp, {**comp.files, **runs}, scenario)
+            comp.files["manifest"] = "manifest.json"
     finally:
         if pool is not None:
             pool.__exit__(None, None, None)

@@ -257,7 +257,10 @@ def sweep(
         elif retry_failed and rec.get("status") != "completed":
             todo.append(s)
     own = executor is None and todo
-    ex = ProcessPoolExecutor(max_workers=workers) if own else executor
+    from .parallel import die_with_parent
+
+    # the pool's workers end with this process, even after a SIGKILL (no orphan left computing)
+    ex = ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent) if own else executor
     bar = None
     if progress:
         from tqdm import tqdm

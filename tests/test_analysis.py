@@ -79,6 +79,18 @@ def test_short_paper_comparison_end_to_end(tmp_path):
     report = (tmp_path / "report.md").read_text()
     assert "smc-fan" in report and "![perturbation](perturbation.png)" in report
     assert c.results["ctc"].completed
+    # the manifest lists every file written, each with its size and hash, and the rig
+    import hashlib
+
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    written = {p.name for p in tmp_path.iterdir()} - {"manifest.json"}
+    assert set(manifest["files"]) == written
+    for name, entry in manifest["files"].items():
+        data = (tmp_path / name).read_bytes()
+        assert entry["bytes"] == len(data) and entry["sha256"] == hashlib.sha256(data).hexdigest()
+    assert (
+        manifest["rig"]["fingerprint"] == json.loads((tmp_path / "comparison.json").read_text())["rig"]["fingerprint"]
+    )
 
 
 @pytest.mark.slow

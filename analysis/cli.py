@@ -39,6 +39,19 @@ def _platform_file(args: argparse.Namespace) -> tuple[str, Path] | None:
     return given[0] if given else None
 
 
+def _file_rig(chosen: tuple[str, Path], **parts: object):  # noqa: ANN202
+    """A rig whose platform is the file of ``--urdf`` / ``--mjcf`` (with the given actuator, hydraulics)."""
+    from stewart_pin.rig import Rig
+
+    kind, path = chosen
+    return Rig(
+        name=path.stem,
+        urdf=path if kind == "urdf" else None,
+        mjcf=path if kind == "mjcf" else None,
+        **parts,  # type: ignore[arg-type]
+    )
+
+
 def _platform(args: argparse.Namespace):  # noqa: ANN202
     from stewart_pin import StewartPlatform
 
@@ -51,12 +64,12 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
 def _cmd_info(args: argparse.Namespace) -> int:
     p = _platform(args)
     from stewart_pin.model.workspace import platform_summary
-    from stewart_pin.rig import BUILTIN_RIGS, Rig
+    from stewart_pin.rig import BUILTIN_RIGS
 
     s = platform_summary(p)
     base = BUILTIN_RIGS["reference"]
     chosen = _platform_file(args)
-    rig = base if chosen is None else Rig(name=chosen[1].stem, **{chosen[0]: chosen[1]})
+    rig = base if chosen is None else _file_rig(chosen)
     sizing = rig.summary(platform=p)  # with the reference actuator and hydraulics
     s["sizing"] = sizing.to_dict()
     if args.json:
@@ -137,12 +150,11 @@ def _scenario(args: argparse.Namespace):  # noqa: ANN202
     chosen = _platform_file(args)
     if chosen is not None:
         from stewart_pin.errors import ParameterError
-        from stewart_pin.rig import Rig
 
         kind, path = chosen
         base = scenario.rig
         try:
-            rig = Rig(name=path.stem, actuator=base.actuator, hydraulics=base.hydraulics, **{kind: path})
+            rig = _file_rig(chosen, actuator=base.actuator, hydraulics=base.hydraulics)
             rig.platform()  # the file is read and checked before anything runs
             scenario = scenario.replace(rig=rig)
         except ParameterError as exc:

@@ -620,13 +620,16 @@ def _start_loopback_server(timeout: float = 60.0) -> tuple[Any, str, str]:
     """
     import subprocess
     import sys
+    import tempfile
     import time
 
+    log = tempfile.TemporaryFile(mode="w+")  # its connection log (a pipe left unread would block it)
     proc = subprocess.Popen(
         [sys.executable, "-u", "-m", "stewart_pin.analysis.viewer_server"],
         stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,  # its connection log; a full pipe would block it
+        stderr=log,
         text=True,
+        cwd=tempfile.gettempdir(),  # not a checkout's folder, whose stewart_pin/ would shadow the installed one
     )
     found: dict[str, str] = {}
     start = time.monotonic()
@@ -634,7 +637,10 @@ def _start_loopback_server(timeout: float = 60.0) -> tuple[Any, str, str]:
         line = proc.stdout.readline() if proc.stdout is not None else ""
         if not line:
             proc.kill()
-            raise ExportError("meshcat's viewer server did not start")
+            proc.wait(timeout=10)
+            log.seek(0)
+            tail = " | ".join(log.read().strip().splitlines()[-3:])
+            raise ExportError(f"meshcat's viewer server did not start: {tail or 'no output'}")
         key, _, value = line.strip().partition("=")
         if key in ("zmq_url", "web_url"):
             found[key] = value

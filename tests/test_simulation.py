@@ -165,7 +165,7 @@ def test_same_seed_same_result_bit_for_bit_and_npz_round_trip(platform, actuator
         np.testing.assert_array_equal(getattr(back, name), getattr(a, name))
     assert back.meta == a.meta
     csv = a.to_csv(tmp_path / "run.csv")
-    lines = csv.read_text().splitlines()
+    lines = [line for line in csv.read_text().splitlines() if not line.startswith("#")]  # metadata comments
     assert len(lines) == len(a) + 1 and lines[0].startswith("t,q_1,")
 
 

@@ -196,9 +196,26 @@ def test_property_pose_calls_return_finite_values_or_raise_the_package_error(pla
         return
 
 
+small_pose = st.tuples(*[st.floats(-0.08, 0.08) for _ in range(3)], *[st.floats(-0.12, 0.12) for _ in range(3)]).map(
+    np.array
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(small_pose)
+def test_property_forward_kinematics_inverts_the_leg_lengths(platform, dq):
+    """Valid by construction: every draw is a workspace pose, so every draw reaches the assertions."""
+    q = platform.home_pose + dq
+    lengths = platform.leg_lengths(q)  # no try: a pose this close to home is always reachable
+    q_back = platform.forward_kinematics(lengths)
+    np.testing.assert_allclose(q_back, q, atol=1e-10)  # Newton converges to 1e-12; the bound leaves 100x
+    np.testing.assert_allclose(platform.leg_lengths(q_back), lengths, atol=1e-12)
+
+
 @settings(max_examples=200, deadline=None)
 @given(arrays(np.float64, 6, elements=st.one_of(st.floats(0.9, 1.9), anything)))
-def test_property_forward_kinematics_returns_a_consistent_pose_or_raises(platform, lengths):
+def test_property_forward_kinematics_of_hostile_lengths_is_a_pose_or_the_package_error(platform, lengths):
+    """Mostly invalid lengths (outside the stroke, NaN, inf): the point is what is raised, not the pose."""
     try:
         q = platform.forward_kinematics(lengths)
     except sp.StewartError:

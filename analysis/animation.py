@@ -435,8 +435,10 @@ def stewart_stage(
     results = dict(results)
     if not results:
         raise InputError("source", "no results to export")
-    for name in results:
+    for name, r in results.items():
         safe_name(name, "run")
+        if not isinstance(r, SimulationResult) or len(r) < 2:
+            raise InputError("source", f"{name}: a run needs at least two samples to be animated")
     if platform is None:
         from stewart_pin import StewartPlatform
 

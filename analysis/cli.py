@@ -234,7 +234,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             from distributed import Client
         except ImportError:
             raise MissingExtraError("distributed", "dask") from None
-        client = Client(args.scheduler)
+        try:
+            client = Client(args.scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError("--scheduler", f"cannot reach the Dask scheduler at {args.scheduler}: {exc}") from exc
         executor = client.get_executor()
     try:
         res = sweep(
@@ -260,6 +263,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         vals = " ".join(f"{r['params'].get(k, float('nan')):>14.4g}" for k in grid)
         tail = "   failed" if m is None else f" {m['rms_error_m'] * 1e3:>11.3f} {m['chattering_tv']:>11.2f}"
         print(f"{r['controller']:<10} {vals}{tail}")
+    failed = [r for r in res.records if r.get("status") != "completed"]
+    for r in failed:
+        print(
+            f"stewart-pin: failed run {r['key']} ({r['controller']}, {r['params']}): {r.get('error')}", file=sys.stderr
+        )
+    if failed or res.quarantined:  # every valid run is done and written; say the bad ones by exit status too
+        print(
+            f"stewart-pin: {len(failed)} failed run(s), {len(res.quarantined)} unreadable record(s); "
+            "rerun with --retry-failed to try the failed ones again",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 
@@ -453,6 +468,34 @@ Errors are one line on stderr with exit status 2 (--debug shows the traceback).
 Run 'stewart-pin COMMAND --help' for a command's options."""
 
 
+def _count(minimum: int) -> object:
+    """Argparse type: an integer >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+
+    return parse
+
+
+def _positive(text: str) -> float:
+    """Argparse type: a finite number > 0."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = _Parser(
@@ -495,7 +538,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--magnify", type=_magnify, default=None, metavar="K", help=MAGNIFY_HELP)
     p_cmp.add_argument(
         "--workers",
-        type=int,
+        type=_count(1),
         default=None,
         help="processes for the controllers and figures (None: one per controller, at most the cores; 1: serial)",
     )
@@ -507,13 +550,13 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(cmd, help=hlp)
         p.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
         controllers(p, "smc-fan", "one name, or several comma-separated (side by side)")
-        p.add_argument("--fps", type=float, default=30.0, help="frames per second of the animation")
+        p.add_argument("--fps", type=_positive, default=30.0, help="frames per second of the animation")
         no_progress(p)
         if cmd == "animate":
             p.add_argument("--html", required=True, help="output HTML file (replaced atomically)")
             p.add_argument("--magnify", type=_magnify, default=None, metavar="K", help=MAGNIFY_HELP)
         else:
-            p.add_argument("--seconds", type=float, default=600.0, help="how long to keep the server up [s]")
+            p.add_argument("--seconds", type=_positive, default=600.0, help="how long to keep the server up [s]")
         p.set_defaults(func=func)
     p_sw = sub.add_parser("sweep", help="parameter sweep on a process pool or a Dask cluster")
     p_sw.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
@@ -526,9 +569,11 @@ def build_parser() -> argparse.ArgumentParser:
         "hydraulics.supply_pressure, ...) or sliding.c/K/Phi; repeat --param for each",
     )
     p_sw.add_argument("--robustness", action="store_true", help="payload 0/250/350 kg x K_sv error -20/0/+20 %%")
-    p_sw.add_argument("--monte-carlo", type=int, default=0, help="N uniform draws between each --param's min and max")
-    p_sw.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo draws")
-    p_sw.add_argument("--workers", type=int, default=None, help="local process pool size (None: all cores)")
+    p_sw.add_argument(
+        "--monte-carlo", type=_count(0), default=0, help="N uniform draws between each --param's min and max"
+    )
+    p_sw.add_argument("--seed", type=_count(0), default=0, help="seed of the Monte Carlo draws")
+    p_sw.add_argument("--workers", type=_count(1), default=None, help="local process pool size (None: all cores)")
     p_sw.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
     p_sw.add_argument(
         "--out",
@@ -544,7 +589,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_id.add_argument(
         "--legs", default="1,2,3,4,5,6", help="legs to excite, 1-6 comma-separated (the others copy the first)"
     )
-    p_id.add_argument("--samples", type=int, default=512, help="period of the time-stretched pulse [samples]")
+    p_id.add_argument("--samples", type=_count(64), default=512, help="period of the time-stretched pulse [samples]")
     p_id.add_argument("--out", default=None, help="output folder (None: stewart-pin-out/identify-<scenario>)")
     no_progress(p_id)
     p_id.set_defaults(func=_cmd_identify)
@@ -561,8 +606,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_urdf.set_defaults(func=_cmd_urdf)
     p_dec = sub.add_parser("decompose", help="check the dynamics identities and the perturbation split")
-    p_dec.add_argument("--samples", type=int, default=50, help="random workspace states")
-    p_dec.add_argument("--seed", type=int, default=0, help="seed of the random states")
+    p_dec.add_argument("--samples", type=_count(1), default=50, help="random workspace states")
+    p_dec.add_argument("--seed", type=_count(0), default=0, help="seed of the random states")
     p_dec.add_argument("--json", default=None, help="also write the results to this JSON file")
     p_dec.set_defaults(func=_cmd_decompose)
     return ap

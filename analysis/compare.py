@@ -145,8 +145,23 @@ def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines + notes)
 
 
+def _previous_files(folder: Path) -> set[str]:
+    """The files the last comparison in ``folder`` wrote (its manifest), to replace exactly those."""
+    try:
+        data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+        return {str(n) for n in data.get("files", {}) if "/" not in str(n) and not str(n).startswith(".")}
+    except (OSError, ValueError, AttributeError):
+        return set()
+
+
 def _write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> None:
-    """``manifest.json``: every file the comparison wrote, with its size and sha256, the rig and the version."""
+    """``manifest.json``: every file the comparison wrote, with its size and sha256, the rig and the version.
+
+    Files the previous comparison in the folder wrote and this one did not (another set of
+    controllers) are removed, so the folder holds one comparison; nothing else is touched.
+    """
+    for stale in _previous_files(folder) - set(files.values()):
+        (folder / stale).unlink(missing_ok=True)
     import hashlib
 
     from stewart_pin import __version__
@@ -313,6 +328,10 @@ def compare(
         if out is not None:
             outp = Path(out)
             outp.mkdir(parents=True, exist_ok=True)
+            from stewart_pin.atomic import clean_temporaries
+
+            # temporaries a killed earlier comparison left behind (its files' own hidden names)
+            clean_temporaries(outp, _previous_files(outp) | {"manifest.json", "comparison.json", "report.md"})
             if pool is not None:  # the figures in two halves on the workers, while this process writes the rest
                 figures = [
                     pool.submit(_save_figures, results, outp, ("tracking_errors", "reference", "error_envelopes")),

@@ -91,8 +91,8 @@ def _packed_tracks(tracks: list[Any]) -> str:
 
 
 def _json(obj: Any) -> str:
-    """JSON safe inside a ``<script>`` (no ``</`` can close it)."""
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+    """JSON safe inside a ``<script>``: every ``<`` escaped (``\\u003c``), so no text in it can close or open a tag."""
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
 
 
 _CSS = """

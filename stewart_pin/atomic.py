@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -45,6 +45,18 @@ def _mode_for(target: Path) -> int:
         mask = os.umask(0)
         os.umask(mask)
         return 0o666 & ~mask
+
+
+def clean_temporaries(folder: str | os.PathLike[str], names: Iterable[str]) -> list[Path]:
+    """Remove the temporaries an interrupted writer left for ``names`` in ``folder`` (``.<name>.*``); returns them."""
+    d = Path(folder)
+    removed = []
+    for name in names:
+        for tmp in d.glob(f".{name}.*"):
+            if tmp.is_file():
+                tmp.unlink()
+                removed.append(tmp)
+    return removed
 
 
 def atomic_write(dest: str | os.PathLike[str], data: bytes | str) -> Path:

@@ -238,7 +238,7 @@ class SimulationResult:
         for n, arr in cols:
             header += [n] if arr.shape[1] == 1 and n == "t" else [f"{n}_{i + 1}" for i in range(arr.shape[1])]
         data = np.hstack([a for _, a in cols])
-        with open(dest, "w", newline="") as fh:
+        with atomic_path(dest, suffix=".csv") as tmp, open(tmp, "w", newline="") as fh:
             fh.write("# stewart-pin simulation result\n")
             fh.write(f"# meta: {json.dumps(self.meta, sort_keys=True)}\n")
             fh.write(f"# units: {json.dumps(UNITS)}\n")

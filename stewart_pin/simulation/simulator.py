@@ -224,13 +224,21 @@ def simulate(
         except StewartError as exc:
             raise fail(f"plant or reference failed: {exc}", exc) from exc
         measured = sensor.measure(lengths, rng)
+        # what is recorded of the reference is taken before the controller sees it (it may write into it)
+        ref_rec = (np.array(ref.q), np.array(ref.l), np.array(ref.ld), np.array(ref.ldd))
         if k == 0 and callable(reset):
-            reset(t, measured.copy())
+            try:
+                reset(t, measured.copy())
+            except Exception as exc:  # a controller's own error stops the run, keeping the partial result
+                raise fail(f"controller reset failed: {type(exc).__name__}: {exc}", exc) from exc
         try:
             u = controller.step(t, measured.copy(), ref)
         except Exception as exc:  # a controller's own error (any library) stops the run, keeping the partial result
             raise fail(f"controller failed: {type(exc).__name__}: {exc}", exc) from exc
-        u = np.asarray(u, dtype=float) if not isinstance(u, np.ndarray) else u
+        try:
+            u = np.asarray(u, dtype=float) if not isinstance(u, np.ndarray) else u
+        except (TypeError, ValueError) as exc:
+            raise fail(f"controller returned {type(u).__name__} {u!r:.60}, not six numbers", exc) from exc
         if u.shape != (6,):
             raise fail(f"controller returned shape {u.shape}, expected (6,)")
         if not np.all(np.isfinite(u)):
@@ -240,14 +248,18 @@ def simulate(
         rec.t[i] = t
         a = rec.arrays
         a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
-        a["q_ref"][i], a["l_ref"][i], a["ld_ref"][i], a["ldd_ref"][i] = ref.q, ref.l, ref.ld, ref.ldd
+        a["q_ref"][i], a["l_ref"][i], a["ld_ref"][i], a["ldd_ref"][i] = ref_rec
         a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
         if nominal is not None and rec.psi is not None:
             _, ld_k, ldd_k = plant.leg_motion(t, x, u)
             rec.psi[i] = perturbation_from_input(nominal, a["u_applied"][i], ld_k, ldd_k)
         if callable(report):
-            for name, value in dict(report()).items():  # type: ignore[arg-type]
-                rec.internals.setdefault(name, []).append(np.array(value, dtype=float))
+            try:
+                reported = {name: np.array(value, dtype=float) for name, value in dict(report()).items()}  # type: ignore[arg-type]
+            except Exception as exc:  # a report that fails or is not numbers: the run so far is kept
+                raise fail(f"controller report failed: {type(exc).__name__}: {exc}", exc) from exc
+            for name, value in reported.items():
+                rec.internals.setdefault(name, []).append(value)
         rec.n += 1
         try:
             x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method)

@@ -587,7 +587,10 @@ class LiveViewer:
         instances, tf, _ = _stewart_scene(results, platform, self.fps, True, 1.0, labels, controller_colours(results))
         self.server_proc, zmq_url, self.url = _start_loopback_server()
         try:
-            self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+            import contextlib
+
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; the CLI says it once
+                self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
         except Exception:
             self.__exit__()
             raise

@@ -139,7 +139,7 @@ def _check_output_paths(folder: Path | None, *files: str | None) -> None:
         raise InputError("--out", f"{folder} exists and is not a folder")
     for f in files:
         if f is not None and not Path(f).resolve().parent.is_dir():
-            raise InputError("--json", f"the folder of {f} does not exist")
+            raise InputError("output file", f"the folder of {f} does not exist")
 
 
 def _scenario(args: argparse.Namespace):  # noqa: ANN202
@@ -314,6 +314,7 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
 def _cmd_animate(args: argparse.Namespace) -> int:
     from .animation import export_html
 
+    _check_output_paths(None, args.html)  # before any simulation
     results, platform, scenario = _simulate_for_view(args)
     info = export_html(
         results,  # type: ignore[arg-type]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -174,3 +175,39 @@ def test_an_unreachable_dask_scheduler_is_a_one_line_error(capsys):
     assert main([*argv, "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot reach the Dask scheduler" in err[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signal_name", ["SIGTERM", "SIGKILL"])
+def test_nothing_of_stewart_pin_view_is_left_5_s_after_the_command_is_killed(tmp_path, signal_name):
+    import os
+    import shutil
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    exe = shutil.which("stewart-pin") or str(Path(sys.executable).parent / "stewart-pin")
+    cli = subprocess.Popen(
+        [exe, "view", "--scenario", "heave", "--seconds", "600", "--no-progress"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        cwd=tmp_path,
+    )
+    line = cli.stdout.readline()
+    assert "meshcat viewer at http://127.0.0.1:" in line, line
+    children = Path(f"/proc/{cli.pid}/task/{cli.pid}/children").read_text().split()
+    assert children, "the viewer's server is a child of the command"
+    cli.send_signal(getattr(signal, signal_name))
+    cli.wait(timeout=10)
+    deadline = time.monotonic() + 5.0
+    alive = set(children)
+    while alive and time.monotonic() < deadline:
+        alive = {
+            p for p in alive if Path(f"/proc/{p}").exists() and Path(f"/proc/{p}/stat").read_text().split()[2] != "Z"
+        }
+        time.sleep(0.1)
+    for p in alive:
+        os.kill(int(p), signal.SIGKILL)
+    assert not alive, f"left running 5 s after {signal_name}: {alive}"

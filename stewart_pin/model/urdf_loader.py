@@ -164,6 +164,10 @@ def _check_inertials(root: ET.Element, file: str) -> None:
         if not (math.isfinite(mass) and mass >= 0.0):
             value = None if mass_el is None else mass_el.get("value")
             raise URDFError(file, where, f"mass must be a finite number >= 0 [kg], got {value!r}")
+        origin = inertial.find("origin")
+        if origin is not None:
+            for key in ("xyz", "rpy"):
+                _floats(origin.get(key), 3, file, f"{where} inertial origin {key}", (0.0, 0.0, 0.0))
         el = inertial.find("inertia")
         if el is None:
             continue

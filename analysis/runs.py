@@ -17,7 +17,7 @@ from stewart_pin.control import ControllerRegistry, default_registry
 from stewart_pin.control.model import LegLimits
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
-from stewart_pin.rig import Rig
+from stewart_pin.rig import Rig, RigSummary
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant, Plant
 from stewart_pin.simulation.results import SimulationResult
@@ -208,7 +208,8 @@ def build(s: Scenario) -> Setup:
         u_max=base.u_max,
     )
     platform = rig.platform(s.payload_mass)
-    _check_static_load(s, rig, platform)
+    summary = rig.summary(platform=platform)  # sized once: the refusal below and the warnings use it
+    _check_static_load(s, rig, summary)
     reference = pose_reference(s, platform.home_pose, platform.gravity)
     check_reachable(s, platform, reference)
     plant = _plant(s, platform, actuator)
@@ -225,13 +226,12 @@ def build(s: Scenario) -> Setup:
 
         ident_plant = _plant(s.replace(disturbance=None), nominal_platform, base, true_valve=False)
         nominal = identify_nominal(ident_plant, base.K_sv, N=512, legs=(0,)).nominal
-    warnings = _warnings(s, rig, platform, reference)
+    warnings = _warnings(s, summary, platform, reference)
     return Setup(s, platform, actuator, plant, nominal, reference, rig, leg_limits(rig, platform), warnings)
 
 
-def _check_static_load(s: Scenario, rig: Rig, platform: StewartPlatform) -> None:
+def _check_static_load(s: Scenario, rig: Rig, summary: RigSummary) -> None:
     """Refuse a rig whose actuators cannot hold the platform at rest on the scenario's plant (naming the quantity)."""
-    summary = rig.summary(platform=platform)
     G = summary.static_leg_force
     if s.plant == "linear":
         need = float(np.max(np.abs(G) / summary.linear_force_limit))
@@ -250,9 +250,8 @@ def _check_static_load(s: Scenario, rig: Rig, platform: StewartPlatform) -> None
         )
 
 
-def _warnings(s: Scenario, rig: Rig, platform: StewartPlatform, reference: PoseReference) -> tuple[str, ...]:
+def _warnings(s: Scenario, summary: RigSummary, platform: StewartPlatform, reference: PoseReference) -> tuple[str, ...]:
     """What the rig cannot do on this scenario, said before the run: static load; leg speed (hydraulic plant)."""
-    summary = rig.summary(platform=platform)
     out = list(summary.warnings)
     if s.plant == "hydraulic":
         t = np.arange(0.0, s.duration + 1e-9, s.dt)

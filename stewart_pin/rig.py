@@ -124,11 +124,6 @@ class Rig:
         """The valve command limit [V] (the actuator's)."""
         return float(self.actuator.u_max)
 
-    def stroke_centre(self, platform: StewartPlatform | None = None) -> np.ndarray:
-        """Mid-stroke leg length per leg [m], shape (6,)."""
-        p = platform if platform is not None else self.platform()
-        return p.stroke_limits.mean(axis=1)
-
     def replace(self, **changes: Any) -> Rig:
         """A copy with some fields changed; ``"actuator.K_sv"``-style keys change one sub-field."""
         direct = {k: v for k, v in changes.items() if "." not in k}

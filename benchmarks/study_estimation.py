@@ -19,6 +19,7 @@ import argparse
 import numpy as np
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.scenario import BUILTIN, Motion, Scenario
+from stewart_pin.control.fuzzy import FANConfig
 from stewart_pin.control.gains import ESOGains, SPOGains
 
 from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
@@ -26,10 +27,12 @@ from stewart_pin.simulation.trajectory import Sine
 
 RUNS = {
     "smc-fan": ("smc-fan", {}),
+    "smc-fan dsgn": ("smc-fan", {"fan": FANConfig.designed()}),
     "smc-spo": ("smc-spo", {}),
     "smc-spo dsgn": ("smc-spo", {"observer": SPOGains.designed(20.0)}),
     "smc-eso": ("smc-eso", {}),
     "smc-eso 130": ("smc-eso", {"observer": ESOGains(bandwidth=130.0)}),
+    "smc-eso 15 Hz": ("smc-eso", {"observer": ESOGains(filter_hz=15.0)}),
 }
 
 
@@ -69,7 +72,7 @@ def _constant_reference(res) -> tuple[float, float]:  # noqa: ANN001
 def _row(label: str, m: dict) -> str:
     f = lambda v, s=1.0, spec=".3f": "-" if v is None else format(v * s, spec)  # noqa: E731
     return (
-        f"  {label:<13} {f(m['rms_error_m'], 1e3, '.3f'):>8} {f(m['chattering_tv'], 1, '.2f'):>9} {f(m['hf_fraction']):>7}"
+        f"  {label:<16} {f(m['rms_error_m'], 1e3, '.3f'):>8} {f(m['chattering_tv'], 1, '.2f'):>9} {f(m['hf_fraction']):>7}"
         f" {f(m['psi_nrmse']):>9} {f(m['psi_skill']):>9} {f(m['psi_nrmse_raw']):>9}"
     )
 
@@ -88,7 +91,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
-    head = f"  {'controller':<13} {'RMS e mm':>8} {'TV V/s':>9} {'u>10Hz':>7} {'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9}"
+    head = f"  {'controller':<16} {'RMS e mm':>8} {'TV V/s':>9} {'u>10Hz':>7} {'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9}"
     for s in scenarios(args.quick):
         print(f"{s.name} ({s.plant} plant, payload {s.true_payload:g} kg, nominal for {s.nominal_payload:g} kg)")
         print(head)
@@ -96,8 +99,10 @@ def main(argv: list[str] | None = None) -> None:
         for label, (m, _) in runs.items():
             print(_row(label, m))
         nrmse, raw = _constant_reference(runs["smc-eso"][1])
-        print(f"  {'constant':<13} {'':>8} {'':>9} {'':>7} {nrmse:9.3f} {1.0:9.3f} {raw:9.3f}")
-    print("sensor noise (smc-eso default and smc-fan): RMS noise, quantisation")
+        print(f"  {'constant':<16} {'':>8} {'':>9} {'':>7} {nrmse:9.3f} {1.0:9.3f} {raw:9.3f}")
+    print(
+        "sensor noise (smc-eso without and with a 15 Hz estimate filter, smc-fan paper and designed): RMS noise/quantisation"
+    )
     print(head)
     plants = ("linear",) if args.quick else ("linear", "hydraulic")
     for plant in plants:
@@ -107,9 +112,10 @@ def main(argv: list[str] | None = None) -> None:
             )
             if args.quick:
                 s = s.replace(duration=2.0)
-            for label in ("smc-eso", "smc-fan"):
+            print(f" {plant} plant, {noise * 1e6:g} um RMS noise, {res_q * 1e6:g} um quantisation")
+            for label in ("smc-eso", "smc-eso 15 Hz", "smc-fan", "smc-fan dsgn"):
                 m = _compare(s, [label])[label][0]
-                print(_row(f"{label[:7]} {plant[:3]} {noise * 1e6:g}/{res_q * 1e6:g}um", m))
+                print(_row(f"{label} {noise * 1e6:g}/{res_q * 1e6:g}um", m))
 
 
 if __name__ == "__main__":

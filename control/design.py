@@ -28,7 +28,15 @@ import numpy as np
 from .errors import GainError
 from .observer import zoh_coefficients
 
-__all__ = ["KINDS", "error_map", "place_poles", "spectral_radius", "poles_at_bandwidth", "characteristic_polynomial"]
+__all__ = [
+    "KINDS",
+    "error_map",
+    "place_poles",
+    "spectral_radius",
+    "poles_at_bandwidth",
+    "characteristic_polynomial",
+    "fan_learning_rate",
+]
 
 #: Observer kinds and the number of their error states.
 KINDS = {"sso": 2, "spo": 3, "eso": 3}
@@ -138,3 +146,34 @@ def poles_at_bandwidth(kind: str, bandwidth: float, dt: float) -> np.ndarray:
     if not (math.isfinite(bandwidth) and bandwidth > 0 and bandwidth * dt < 30):
         raise GainError("observer bandwidth", bandwidth, "a finite number > 0 [rad/s] with bandwidth * T < 30")
     return np.full(KINDS[kind], math.exp(-bandwidth * dt))
+
+
+def fan_learning_rate(
+    a: np.ndarray, L1: float, L2: float, w1: float, w2: float, phi_sq: np.ndarray, adaptation_time: float
+) -> np.ndarray:
+    """Each leg's FAN learning rate ``gamma`` for a given adaptation time constant (Eq. 11 on the real nominal leg).
+
+    Inside the observer's boundary layer, with the observer errors quasi-static
+    (``x~1 = Psi_a~ / (L2 + a L1)``, ``x~2 = L1 x~1`` in the measurable form), the
+    adaptive law ``theta' = -gamma (w1 x~1 + w2 x~2) phibar`` moves the estimate
+    ``theta . phibar`` as a first-order lag with time constant
+    ``tau = (L2 + a L1) / (gamma (w1 + w2 L1) |phibar|^2)``; this solves it for ``gamma``.
+    The nominal damping ``a`` makes the paper's fixed ``gamma`` about twenty times slower
+    on a valve-controlled leg than on the linear plant.
+
+    Args:
+        a: ``C_TL / M_TL`` per leg [1/s].
+        L1: The observer's linear gain ``k1/eps + a1`` [1/s].
+        L2: ``k2/eps + a2`` [1/s^2].
+        w1: Weight of the position error [1/m].
+        w2: Weight of the velocity error [s/m].
+        phi_sq: ``|phibar|^2`` per leg at the operating point (the centre of the input square).
+        adaptation_time: The time constant wanted [s].
+
+    Returns:
+        ``gamma`` per leg.
+    """
+    a = np.asarray(a, dtype=float)
+    if not (math.isfinite(adaptation_time) and adaptation_time > 0):
+        raise GainError("adaptation_time", adaptation_time, "a finite number > 0 [s]")
+    return (L2 + a * L1) / (adaptation_time * (w1 + w2 * L1) * np.asarray(phi_sq, dtype=float))

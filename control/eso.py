@@ -51,17 +51,14 @@ class ExtendedStateObserver:
         self.L = np.column_stack([place_poles("eso", float(a), dt, z) for a in form.a])
         self._e, self._p, _, self._g12 = zoh_coefficients(form.a, dt)
         self._alpha = 1.0 - math.exp(-2 * math.pi * gains.filter_hz * dt) if gains.filter_hz > 0 else 1.0
-        self.x1 = np.zeros(6)
-        self.x2 = np.zeros(6)
-        self.x3 = np.zeros(6)
-        self.psi_a = np.zeros(6)  # the (filtered) estimate the control law uses
+        self.reset(np.zeros(6))
 
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths, at rest, with no perturbation estimate."""
         self.x1 = np.array(lengths, dtype=float)
         self.x2 = np.zeros(6)
         self.x3 = np.zeros(6)
-        self.psi_a = np.zeros(6)
+        self.psi_a = np.zeros(6)  # the (filtered) estimate the control law uses
 
     def advance(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
         """One step with the measurement ``y`` [m] at ``t_k`` and the command ``u`` [V] held over the sample.

@@ -44,6 +44,13 @@ class PerturbationEstimator:
         self.x2_err = np.zeros(6)
         self._innovation: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._L1 = observer.L1
+        if fan.adaptation_time is not None:
+            from .design import fan_learning_rate
+
+            centre = self.network.basis(np.zeros((self.network.legs, 2)))
+            self.network.gamma = fan_learning_rate(
+                form.a, observer.L1, observer.L2, fan.w1, fan.w2, np.sum(centre**2, axis=1), fan.adaptation_time
+            )
 
     def reset(self, lengths: np.ndarray) -> None:
         """Observer at the measured lengths, weights at zero."""
@@ -83,6 +90,14 @@ class PerturbationEstimator:
             self._innovation = self.observer.innovation(y)
         self.observer.advance_with(*self._innovation, u, self.psi_a)
         self._innovation = None
+
+    def adapted_estimate(self) -> np.ndarray:
+        """``Psi_a^`` [m/s^2] at the basis of the last :meth:`estimate`, with the weights :meth:`advance` adapted.
+
+        This is the estimate at ``t_k`` that has taken in the measurement at ``t_k``
+        (the control law at ``t_k`` used the one before the adaptation).
+        """
+        return self.network.output(self._phibar)
 
     @property
     def x1_rate(self) -> np.ndarray:

@@ -56,6 +56,10 @@ class FANConfig:
         leakage: ``sigma`` [1/s], >= 0.
         theta_max: Projection bound on each weight [m/s^2] (in the acceleration form).
         velocity_error: ``"measurable"`` (``x~2 = L1 x~1``) or ``"oracle"`` (given).
+        adaptation_time: ``None`` (the paper: ``gamma`` as given) or a time constant [s]: each leg's
+            learning rate is then designed on the leg's own nominal model so that the estimate
+            follows a perturbation as a first-order lag with this time constant
+            (:func:`~stewart_pin.control.design.fan_learning_rate`), and ``gamma`` is not used.
     """
 
     centres: tuple[float, ...] = (-1.0, 0.0, 1.0)
@@ -70,6 +74,7 @@ class FANConfig:
     leakage: float = 0.0
     theta_max: float = 50.0
     velocity_error: str = "measurable"
+    adaptation_time: float | None = None
 
     def __post_init__(self) -> None:
         """Validate every field."""
@@ -97,6 +102,12 @@ class FANConfig:
             and self.position_scale > 0
         ):
             raise GainError("FANConfig.position_scale", self.position_scale, "a finite number > 0 [m] or None")
+        if self.adaptation_time is not None and not (
+            isinstance(self.adaptation_time, (int, float))
+            and np.isfinite(self.adaptation_time)
+            and self.adaptation_time > 0
+        ):
+            raise GainError("FANConfig.adaptation_time", self.adaptation_time, "a finite number > 0 [s] or None")
         if self.velocity_error not in ("measurable", "oracle"):
             raise GainError("FANConfig.velocity_error", self.velocity_error, "'measurable' or 'oracle'")
 
@@ -104,6 +115,19 @@ class FANConfig:
     def paper(cls) -> FANConfig:
         """The paper's network: 3 bells per input, 9 rules, gamma 0.95, w1 20, w2 100."""
         return cls()
+
+    @classmethod
+    def designed(cls, adaptation_time: float = 0.05) -> FANConfig:
+        """The paper's network with each leg's learning rate designed for ``adaptation_time`` [s].
+
+        The paper's ``gamma = 0.95`` gives a time constant that scales with the nominal
+        ``a = C_TL / M_TL`` (``tau = (L2 + a L1) / (gamma (w1 + w2 L1) |phi|^2)``): 0.40 s on the
+        reference platform's linear plant (``a`` = 16 1/s) and 5.2 s on its hydraulic plant
+        (identified ``a`` = 438 1/s). The default 0.05 s (five samples at 10 ms) gives
+        ``gamma`` = 7.6 and 99 there; of 0.4, 0.2, 0.1 and 0.05 s it estimated and tracked
+        best on both plants (``benchmarks/study_estimation.py``).
+        """
+        return cls(adaptation_time=adaptation_time)
 
     @property
     def rules(self) -> int:
@@ -137,6 +161,8 @@ class FuzzyAdaptiveNetwork:
         self._offset = np.array([float(centre), 0.0])
         self._inv_scale = np.array([1.0 / float(scale), 1.0 / cfg.velocity_scale])
         self._z = np.empty((legs, 2))
+        #: Learning rate per leg (Eq. 11's ``gamma``); the estimator replaces it when the config designs it.
+        self.gamma = np.full(legs, float(cfg.gamma))
 
     def reset(self) -> None:
         """Weights back to zero."""
@@ -175,7 +201,7 @@ class FuzzyAdaptiveNetwork:
             dt: Step [s].
         """
         cfg = self.config
-        drive = (-dt * cfg.gamma) * (cfg.w1 * x1_err + cfg.w2 * x2_err)
+        drive = (-dt * self.gamma) * (cfg.w1 * x1_err + cfg.w2 * x2_err)
         th = self.theta
         if cfg.leakage:
             th *= 1.0 - dt * cfg.leakage

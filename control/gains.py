@@ -108,7 +108,7 @@ class SPOGains:
     """Sliding perturbation observer with a third state (Moura, Elmali, Olgac 1997).
 
     All three poles of the linearised estimation error sit at ``-lambda``:
-    ``k1/eps = 3 lambda``, ``k2/eps = 3 lambda^2``, ``a3 = sqrt(lambda / 3)``.
+    ``l1 = k1/eps = 3 lambda``, ``l2 = k2/eps = 3 lambda^2``, ``l3 = k3/eps = lambda^3``.
 
     The default ``lambda = 20`` was measured on the reference platform at
     10 ms: with the control law's observer-compensation terms the sampled loop
@@ -145,21 +145,6 @@ class SPOGains:
         """Both finite and > 0."""
         check_positive(self, "lam", "eps")
 
-    @property
-    def k1(self) -> float:
-        """``3 lambda eps`` [m/s]."""
-        return 3 * self.lam * self.eps
-
-    @property
-    def k2(self) -> float:
-        """``3 lambda^2 eps`` [m/s^2]."""
-        return 3 * self.lam**2 * self.eps
-
-    @property
-    def a3(self) -> float:
-        """``sqrt(lambda / 3)`` [1/sqrt(s)]."""
-        return math.sqrt(self.lam / 3)
-
 
 @dataclass(frozen=True)
 class ESOGains:
@@ -170,13 +155,18 @@ class ESOGains:
     exactly, for the leg's own nominal ``a = C_TL / M_TL``
     (:func:`~stewart_pin.control.design.place_poles`). The estimate fed to the
     control law passes a first-order low-pass at ``filter_hz`` (0: none), which
-    keeps sensor noise out of the command.
+    keeps sensor noise out of the command; the estimate the controller reports is
+    the observer's own ``x3``, unfiltered.
 
-    The default 80 rad/s was measured on the reference platform at 10 ms
+    The defaults were measured on the reference platform at 10 ms
     (``benchmarks/study_estimation.py``): on the linear plant the loop chatters
     from about 100 rad/s; on the hydraulic plant (identified nominal, ``a T``
-    about 4.4) estimation keeps improving up to 160 rad/s (130: ``psi_nrmse``
-    0.08 on the paper motion).
+    about 4.4) estimation keeps improving up to 160 rad/s. The margin is narrow
+    off the nominal payload: on the paper motion at half amplitude with 350 kg
+    (nominal 250 kg) the loop chatters at 60 and at 130 rad/s, and at 80 rad/s
+    with any estimate filter of 15-25 Hz. Without the filter, 10 um RMS of
+    leg-length noise puts 11 % of the command's energy above 10 Hz on the linear
+    plant; ``filter_hz=15`` brings that to 3 % where the loop tolerates it.
 
     Attributes:
         bandwidth: Continuous-time image of the error poles [rad/s].

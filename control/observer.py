@@ -96,8 +96,7 @@ class SlidingStateObserver:
     def __init__(self, gains: ObserverGains, form: StateForm, dt: float) -> None:
         """Start at rest at zero length (call :meth:`reset`)."""
         self.gains, self.form, self.dt = gains, form, dt
-        self.x1 = np.zeros(6)
-        self.x2 = np.zeros(6)
+        self.reset(np.zeros(6))
         self._k1, self._k2, self._a1, self._a2 = gains.k1, gains.k2, gains.a1, gains.a2
         self._inv_eps = 1.0 / gains.eps
         self._e, self._p, _, _ = zoh_coefficients(form.a, dt)
@@ -106,10 +105,6 @@ class SlidingStateObserver:
         """Start at the measured lengths with zero velocity."""
         self.x1 = np.array(lengths, dtype=float)
         self.x2 = np.zeros(6)
-
-    def error(self, y: np.ndarray) -> np.ndarray:
-        """``x~1 = x1^ - y`` [m]."""
-        return self.x1 - y
 
     def innovation(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``x~1`` [m], ``sat(x~1/eps)`` and the observer's own ``x1^'`` [m/s] for measurement ``y``."""
@@ -152,9 +147,7 @@ class SlidingPerturbationObserver:
     def __init__(self, gains: SPOGains, form: StateForm, dt: float) -> None:
         """Zero state (call :meth:`reset`)."""
         self.gains, self.form, self.dt = gains, form, dt
-        self.x1 = np.zeros(6)
-        self.x2 = np.zeros(6)
-        self.x3 = np.zeros(6)
+        self.reset(np.zeros(6))
         self._e, self._p, _, _ = zoh_coefficients(form.a, dt)
         lam = gains.lam
         if gains.sampled:

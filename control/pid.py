@@ -59,9 +59,8 @@ class LegPID:
             raise GainError("LegPID.limits", limits, "the rig's LegLimits(u_max, stroke_centre, stroke_half)")
         self.limits = limits
         self.u_max = limits.u_max
-        self._integral = np.zeros(6)
         self._prev: np.ndarray | None = None
-        self._ed = np.zeros(6)
+        self.reset(0.0, np.zeros(6))
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Zero the integral and the derivative filter."""

@@ -189,15 +189,17 @@ class SMCWithFAN:
             _diagnose(t, lengths, reference, theta=est.network.theta, x1_hat=obs.x1, x2_hat=obs.x2)
         u = clip(u, -self.u_max, self.u_max)
         # the arrays below are replaced, never mutated, by the next step: no copies needed
+        x1_hat, x2_hat = obs.x1, obs.x2
+        est.advance(y, u, self.x2_true)
+        # the estimate at t_k is the network's once it has adapted on the errors at t_k (at the same basis)
         self._report = {
-            "psi_a_hat": psi_a,
-            "x1_hat": obs.x1,
-            "x2_hat": obs.x2,
+            "psi_a_hat": est.adapted_estimate(),
+            "x1_hat": x1_hat,
+            "x2_hat": x2_hat,
             "x1_err": est.x1_err,
             "x2_err": x2_err,
             "s_hat": s_hat,
         }
-        est.advance(y, u, self.x2_true)
         return u
 
     def report(self) -> dict[str, np.ndarray]:
@@ -326,14 +328,15 @@ class SMCWithSPO(_ObserverSMC):
         )
         u = np.clip(u, -self.u_max, self.u_max)
         _finite(t, u=u, x3_hat=obs.x3)
+        obs.advance(y, u)
+        # the estimate at t_k is the observer's after it has taken in y_k (its x3 update does not involve u_k)
         self._report = {
             "psi_hat": -form.M_TL * obs.x3,
-            "psi_a_hat": obs.x3.copy(),
+            "psi_a_hat": obs.x3,
             "x1_err": x1_err,
             "x2_err": L1 * x1_err,
             "s_hat": s_hat,
         }
-        obs.advance(y, u)
         return u
 
 
@@ -384,6 +387,8 @@ class SMCWithESO(_ObserverSMC):
         u = (target - (x2_free - ld_next + c * (x1_free - l_next))) / self._gain_u
         u = np.clip(u, -self.u_max, self.u_max)
         _finite(t, u=u, psi_a_hat=psi_a)
-        self._report = {"psi_hat": -self.form.M_TL * psi_a, "psi_a_hat": psi_a, "x1_err": -nu, "s_hat": s_hat}
         obs.advance(y, u)
+        # the estimate at t_k is the observer's after it has taken in y_k (its x3 update does not involve u_k)
+        # (the law uses the low-passed psi_a when ESOGains.filter_hz > 0; the estimate reported is x3 itself)
+        self._report = {"psi_hat": -self.form.M_TL * obs.x3, "psi_a_hat": obs.x3, "x1_err": -nu, "s_hat": s_hat}
         return u

@@ -54,20 +54,21 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "smc": ("smc", {}),
     "smc-fan": ("smc-fan", {}),
     "smc-spo": ("smc-spo", {}),
-    "smc-spo designed": ("smc-spo", {"observer": "designed"}),
+    "smc-fan designed": ("smc-fan", {"fan": "fan-designed"}),
+    "smc-spo designed": ("smc-spo", {"observer": "spo-designed"}),
     "smc-eso": ("smc-eso", {}),
-    "smc-eso 130 rad/s": ("smc-eso", {"observer": "bandwidth-130"}),
     "ctc": ("ctc", {}),
     "pid": ("pid", {}),
 }
 
-ESTIMATORS = ["smc-fan", "smc-spo", "smc-spo designed", "smc-eso", "smc-eso 130 rad/s"]
+ESTIMATORS = ["smc-fan", "smc-fan designed", "smc-spo", "smc-spo designed", "smc-eso"]
 
 
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
-    from stewart_pin.control.gains import ESOGains, SPOGains
+    from stewart_pin.control.fuzzy import FANConfig
+    from stewart_pin.control.gains import SPOGains
 
-    named = {"designed": SPOGains.designed(20.0), "bandwidth-130": ESOGains(bandwidth=130.0)}
+    named = {"spo-designed": SPOGains.designed(20.0), "fan-designed": FANConfig.designed()}
     return {k: named[v] for k, v in spec.items()}
 
 
@@ -75,7 +76,12 @@ def cases() -> list[dict[str, Any]]:
     """Every case: an id, the scenario's construction, the labels to run, which table shows it."""
     out = [
         {"id": "paper/linear", "base": "paper", "set": {}, "labels": ["smc", "smc-fan", "smc-spo", "ctc", "pid"]},
-        {"id": "paper/linear/estimators", "base": "paper", "set": {}, "labels": ["smc-spo designed", "smc-eso"]},
+        {
+            "id": "paper/linear/estimators",
+            "base": "paper",
+            "set": {},
+            "labels": ["smc-fan designed", "smc-spo designed", "smc-eso"],
+        },
         {"id": "paper/hydraulic", "base": "paper", "set": {"plant": "hydraulic"}, "labels": ESTIMATORS},
         {
             "id": "paper-half/hydraulic/350kg",
@@ -258,6 +264,7 @@ _ESTIMATION_ROWS = [
         "paper, linear",
         [
             ("paper/linear", "smc-fan"),
+            ("paper/linear/estimators", "smc-fan designed"),
             ("paper/linear", "smc-spo"),
             ("paper/linear/estimators", "smc-spo designed"),
             ("paper/linear/estimators", "smc-eso"),

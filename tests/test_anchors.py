@@ -38,3 +38,27 @@ def rerun():
 def test_the_figures_of_record_reproduce(rerun):
     off = anchors.moved(anchors.load(), rerun)
     assert not off, "figures moved (rewrite on purpose with python tests/anchors.py --write):\n" + "\n".join(off)
+
+
+HYDRAULIC_ESTIMATION = ["paper/hydraulic", "paper-half/hydraulic/350kg", "roll-pitch/hydraulic/350kg"]
+
+
+@pytest.mark.parametrize("case", HYDRAULIC_ESTIMATION)
+def test_on_the_hydraulic_plant_the_eso_estimates_and_the_designed_fan_beats_a_constant(rerun, case):
+    """The estimation claims of the README, on the rerun figures (not the stored ones)."""
+    got = rerun["cases"][case]
+    m = got["controllers"]
+    assert m["smc-eso"]["psi_nrmse"] <= 0.10 and m["smc-eso"]["psi_skill"] <= 0.5
+    assert m["smc-fan designed"]["psi_skill"] < 1.0  # better than the best per-leg constant
+    assert m["smc-fan designed"]["psi_skill"] < m["smc-fan"]["psi_skill"]  # and than its paper-gain self
+    for label in anchors.ESTIMATORS:
+        assert m[label]["hf_fraction"] < 0.05, label  # no estimator chatters
+    assert m["smc-eso"]["rms_error_m"] <= m["smc-fan"]["rms_error_m"]  # tracking no worse than smc-fan
+
+
+def test_on_the_linear_plant_the_designed_estimators_are_at_least_as_good_as_the_papers(rerun):
+    lin = rerun["cases"]["paper/linear"]["controllers"]
+    est = rerun["cases"]["paper/linear/estimators"]["controllers"]
+    assert est["smc-fan designed"]["psi_nrmse_raw"] <= lin["smc-fan"]["psi_nrmse_raw"]
+    assert est["smc-spo designed"]["psi_nrmse_raw"] <= lin["smc-spo"]["psi_nrmse_raw"]
+    assert est["smc-eso"]["psi_nrmse_raw"] <= min(lin["smc-fan"]["psi_nrmse_raw"], lin["smc-spo"]["psi_nrmse_raw"])

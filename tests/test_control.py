@@ -171,10 +171,24 @@ def test_continuous_observer_poles_match_physics_md():
 
 
 def test_spo_error_poles_are_a_triple_pole_at_minus_lambda():
-    lam = 20.0
-    A = np.array([[-3 * lam, 1, 0], [-3 * lam**2, 0, 1], [-(lam**3), 0, 0]])
-    np.testing.assert_allclose(np.linalg.eigvals(A).real, -lam, rtol=1e-4)
-    assert SPOGains(lam=lam).k1 == pytest.approx(3 * lam * 0.002)
+    """The SPO object's own error map, identified at a fine step, is ``I + T A_c`` with ``det(sI - A_c) = (s + lambda)^3``.
+
+    Inside the boundary layer every line of the observer is affine in its state, so one step from a state
+    and from the state plus a unit perturbation of one error component gives a column of the map.
+    """
+    from stewart_pin.control.observer import SlidingPerturbationObserver
+
+    lam, dt = 20.0, 1e-6
+    form = state_form(type("N", (), {"M_TL": 1.0, "C_TL": 1e-9, "K_sv": 1.0})())  # a = 1e-9: no damping
+    obs = SlidingPerturbationObserver(SPOGains(lam=lam), form, dt)
+    columns = []
+    for j in range(3):
+        obs.reset(np.zeros(6))
+        (obs.x1, obs.x2, obs.x3)[j][:] = 1e-4  # inside the 2 mm boundary layer
+        obs.advance(np.zeros(6), np.zeros(6))
+        columns.append(np.array([obs.x1[0], obs.x2[0], obs.x3[0]]) / 1e-4)
+    A_c = (np.column_stack(columns) - np.eye(3)) / dt
+    np.testing.assert_allclose(np.poly(A_c), [1, 3 * lam, 3 * lam**2, lam**3], rtol=1e-4)  # O(T) from the fine step
 
 
 # ------------------------------------------------------------------ control law

@@ -101,13 +101,15 @@ def test_the_eso_follows_a_1_hz_sinusoid_with_the_lag_its_poles_predict(platform
     t = res.t[1:]
     keep = t >= 2.0
     err = (est - bar)[keep, 0]
-    # prediction: with the perturbation piecewise constant (d_k over [t_k, t_k+1]) the estimate at t_k
-    # misses d_k by E(z) = -(z - 1) [(zI - F)^-1 e3]_3 D(z), F the placed error map; the metric
-    # compares it with the interval that ended at t_k, d_k-1, which adds (1 - 1/z) D(z)
+    # prediction: with the perturbation piecewise constant (d_k over [t_k, t_k+1]) the predictor's x3
+    # before the measurement at t_k misses d_k by E(z) D(z), E = -(z - 1) [(zI - F)^-1 e3]_3, F the placed
+    # error map; the estimate reported at t_k is x3 after that measurement, z (1 + E) D, and the metric
+    # compares it with the interval that ended at t_k, z^-1 D
     F = ExtendedStateObserver(ESOGains(bandwidth=80.0), state_form(_nominal(16.0)), T)
     Fm = error_map("eso", F.L[:, 0], 16.0, T)
     z = np.exp(1j * w * T)
-    H_err = -(z - 1) * np.linalg.solve(z * np.eye(3) - Fm, np.array([0.0, 0.0, 1.0]))[2] + (1 - 1 / z)
+    E = -(z - 1) * np.linalg.solve(z * np.eye(3) - Fm, np.array([0.0, 0.0, 1.0]))[2]
+    H_err = z * (1 + E) - 1 / z
     predicted = abs(H_err) * A  # amplitude of the error sinusoid [N], in force units (M_TL scale cancels)
     measured = np.sqrt(2) * np.sqrt(np.mean(err**2))
     # the plant's perturbation is continuous, not piecewise constant: second order in w T (about 0.4 %)

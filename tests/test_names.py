@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from stewart_pin.analysis.names import safe_name
+
 from stewart_pin.errors import InputError
 
 
@@ -58,8 +59,21 @@ def test_a_killed_sweep_leaves_no_pool_worker_running(tmp_path):
     """``kill -9`` of a sweep: its workers, which the kernel re-parents, are gone within 5 s (PR_SET_PDEATHSIG)."""
     exe = shutil.which("stewart-pin") or str(Path(sys.executable).parent / "stewart-pin")
     cli = subprocess.Popen(
-        [exe, "sweep", "--scenario", "heave", "--param", "payload_mass=100,200,300,400,500,600",
-         "--controllers", "smc", "--workers", "2", "--no-progress", "--out", str(tmp_path / "s")],
+        [
+            exe,
+            "sweep",
+            "--scenario",
+            "heave",
+            "--param",
+            "payload_mass=100,200,300,400,500,600",
+            "--controllers",
+            "smc",
+            "--workers",
+            "2",
+            "--no-progress",
+            "--out",
+            str(tmp_path / "s"),
+        ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         cwd=tmp_path,

@@ -1,0 +1,239 @@
+"""The control layer's parts against hand-derived values: presets, network layers, filters, the ESO's law.
+
+Each expected value here comes from the paper's text or from a derivation written in the test, not from
+the package's own formula: the paper's printed gains, the bell's value at a chosen point, the exact
+zero-order hold of the nominal leg by a matrix exponential, the deadbeat ratio of the sampled sliding law.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+from stewart_pin.control import (
+    ConventionalSMC,
+    FANConfig,
+    FuzzyAdaptiveNetwork,
+    LegLimits,
+    LegPID,
+    ObserverGains,
+    SlidingGains,
+    SMCWithFAN,
+    SMCWithSPO,
+    SPOGains,
+    bell,
+    default_registry,
+    state_form,
+)
+from stewart_pin.control.design import poles_at_bandwidth
+from stewart_pin.control.eso import ExtendedStateObserver
+from stewart_pin.control.gains import ESOGains
+from stewart_pin.control.observer import SlidingPerturbationObserver, observer_error_matrix, zoh_coefficients
+from stewart_pin.control.smc import SMCWithESO
+
+LIMITS = LegLimits(u_max=10.0, stroke_centre=1.4, stroke_half=0.2)
+
+
+class Nominal:
+    M_TL = np.full(6, 280.0)
+    C_TL = np.full(6, 4500.0)
+    K_sv = np.full(6, 2000.0)
+
+
+class Ref:
+    def __init__(self, l, ld=None, ldd=None):  # noqa: E741
+        self.l = np.asarray(l, dtype=float)
+        self.ld = np.zeros(6) if ld is None else np.asarray(ld, dtype=float)
+        self.ldd = np.zeros(6) if ldd is None else np.asarray(ldd, dtype=float)
+
+
+# ------------------------------------------------------------------ the paper's numbers (section IV)
+def test_the_paper_presets_carry_the_papers_printed_gains():
+    obs = ObserverGains.paper()
+    assert (obs.k1, obs.k2, obs.a1, obs.a2, obs.eps) == (0.12, 2.4, 3.0, 5.0, 0.002)
+    assert ObserverGains() == obs
+    assert (obs.L1, obs.L2) == (0.12 / 0.002 + 3.0, 2.4 / 0.002 + 5.0)  # 63 and 1205 (docs/physics.md)
+    fan = FANConfig.paper()
+    assert (fan.gamma, fan.w1, fan.w2, fan.slope, fan.centres, fan.rules) == (
+        0.95,
+        20.0,
+        100.0,
+        3.278,
+        (-1.0, 0.0, 1.0),
+        9,
+    )
+    assert FANConfig() == fan and fan.adaptation_time is None
+    sl = SlidingGains.paper()
+    assert (sl.c, sl.K, sl.Phi) == (20.0, 40.0, 0.002)
+    tuned = SlidingGains.tuned()
+    assert (tuned.c, tuned.K) == (20.0, 40.0) and tuned.discrete_ratio(0.01) == pytest.approx(1.0)  # deadbeat
+    assert SlidingGains() == tuned
+    assert SPOGains.paper() == SPOGains() and SPOGains().lam == 20.0 and not SPOGains().sampled
+    assert SPOGains.designed() == SPOGains(lam=20.0, sampled=True)
+
+
+def test_every_controller_defaults_to_the_papers_10_ms_period():
+    for cls in (ConventionalSMC, SMCWithFAN, SMCWithSPO, SMCWithESO, LegPID):
+        assert cls(Nominal, limits=LIMITS).dt == 0.01, cls
+    assert default_registry.create("smc", Nominal, limits=LIMITS).dt == 0.01
+
+
+# ------------------------------------------------------------------ the network's layers (Eq. 7-11)
+def test_the_bell_at_two_half_widths_has_its_closed_form_value():
+    # mu(z) = 1 / (1 + |(z - c)/a|^(2b)): at z = c + 2a it is 1 / (1 + 2^(2b)), at c + a/2 it is 1 / (1 + 2^(-2b))
+    b = 3.278
+    assert float(bell(np.array(1.0 + 2 * 0.5), 1.0, 0.5, b)) == pytest.approx(1 / (1 + 2 ** (2 * b)), rel=1e-12)
+    assert float(bell(np.array(-0.25), 0.0, 0.5, b)) == pytest.approx(1 / (1 + 2 ** (-2 * b)), rel=1e-12)
+
+
+def test_normalise_maps_the_stroke_and_the_velocity_scale_to_the_unit_square_and_clips():
+    net = FuzzyAdaptiveNetwork(FANConfig(), limits=LIMITS)
+    pos = np.array([1.4, 1.5, 1.3, 1.9, 0.0, 1.45])  # centre, +half/2, -half/2, beyond, beyond, +half/4
+    vel = np.array([0.0, 0.15, -0.15, 1.0, -1.0, 0.075])  # velocity_scale 0.3 m/s
+    z = net.normalise(pos, vel)
+    np.testing.assert_allclose(z[:, 0], [0, 0.5, -0.5, 1, -1, 0.25], atol=1e-12)
+    np.testing.assert_allclose(z[:, 1], [0, 0.5, -0.5, 1, -1, 0.25], atol=1e-12)
+    explicit = FuzzyAdaptiveNetwork(FANConfig(position_centre=1.0, position_scale=0.5), limits=LIMITS)
+    np.testing.assert_allclose(explicit.normalise(np.full(6, 1.25), np.zeros(6))[:, 0], 0.5)
+
+
+def test_the_basis_is_the_normalised_product_of_the_two_inputs_memberships():
+    """Eq. 7-8 written out with loops: ``phi_ij = mu_i(z1) mu_j(z2) / sum``, rule (i, j) at ``3 i + j``."""
+    net = FuzzyAdaptiveNetwork(FANConfig(), limits=LIMITS)
+    z = np.column_stack([np.linspace(-1, 1, 6), np.array([0.3, -0.7, 0.0, 1.0, -0.2, 0.55])])
+    got = net.basis(z)
+    for leg in range(6):
+        mu = [[1 / (1 + abs((z[leg, k] - c) / 0.5) ** (2 * 3.278)) for c in (-1.0, 0.0, 1.0)] for k in range(2)]
+        phi = np.array([mu[0][i] * mu[1][j] for i in range(3) for j in range(3)])
+        np.testing.assert_allclose(got[leg], phi / phi.sum(), rtol=1e-12)
+
+
+def test_reset_zeroes_the_weights_and_leakage_decays_them_geometrically():
+    sigma, dt, n = 2.0, 0.01, 50
+    net = FuzzyAdaptiveNetwork(FANConfig(leakage=sigma), limits=LIMITS)
+    net.theta[:] = 3.0
+    phibar = net.basis(np.zeros((6, 2)))
+    for _ in range(n):  # no errors: only the leakage acts, theta <- (1 - dt sigma) theta
+        net.adapt(phibar, np.zeros(6), np.zeros(6), dt)
+    np.testing.assert_allclose(net.theta, 3.0 * (1 - dt * sigma) ** n, rtol=1e-12)
+    net.reset()
+    assert not net.theta.any() and not net.output(phibar).any()
+
+
+def test_a_designed_learning_rate_solves_the_time_constant_for_each_legs_own_damping():
+    """``gamma = (L2 + a L1) / (tau (w1 + w2 L1) |phibar|^2)`` at the centre of the input square."""
+    from stewart_pin.control.estimator import PerturbationEstimator
+
+    nominal = type("N", (), {"M_TL": 280.0, "C_TL": np.array([1, 2, 3, 4, 5, 6]) * 1000.0, "K_sv": 2000.0})()
+    form = state_form(nominal)
+    est = PerturbationEstimator(ObserverGains(), FANConfig.designed(0.05), form, 0.01, limits=LIMITS)
+    mu = [1 / (1 + abs(c / 0.5) ** (2 * 3.278)) for c in (-1.0, 0.0, 1.0)]
+    phi = np.array([mi * mj for mi in mu for mj in mu])
+    phi_sq = float(np.sum((phi / phi.sum()) ** 2))
+    a = np.array([1, 2, 3, 4, 5, 6]) * 1000.0 / 280.0
+    np.testing.assert_allclose(est.network.gamma, (1205 + a * 63) / (0.05 * (20 + 100 * 63) * phi_sq), rtol=1e-12)
+    paper = PerturbationEstimator(ObserverGains(), FANConfig(), form, 0.01, limits=LIMITS)
+    np.testing.assert_array_equal(paper.network.gamma, 0.95)
+
+
+# ------------------------------------------------------------------ the observers
+def test_zoh_coefficients_equal_the_matrix_exponential_of_the_nominal_leg_down_to_tiny_damping():
+    """``expm`` of ``[[0, 1, 0], [0, -a, 1], [0, 0, 0]] T`` holds ``e``, ``p`` and ``g12`` (the series branch too)."""
+    T = 0.01
+    for a in (0.0, 1e-9, 3e-5, 9e-5, 0.5, 16.0, 438.0):
+        E = scipy.linalg.expm(np.array([[0.0, 1.0, 0.0], [0.0, -a, 1.0], [0.0, 0.0, 0.0]]) * T)
+        e, p, dt, g12 = (float(np.asarray(c).ravel()[0]) for c in zoh_coefficients(np.array([a]), T))
+        assert e == pytest.approx(E[1, 1], rel=1e-14)
+        assert p == pytest.approx(E[0, 1], rel=1e-13) and p == pytest.approx(E[1, 2], rel=1e-13)
+        assert g12 == pytest.approx(E[0, 2], rel=1e-12)  # the a -> 0 series is 1e-12 from the exact form
+        assert dt == T
+
+
+def test_the_continuous_error_matrix_has_the_damped_characteristic_polynomial():
+    # x~1' = x~2 - L1 x~1, x~2' = -a x~2 - L2 x~1: s^2 + (L1 + a) s + (L2 + a L1)
+    g, a = ObserverGains.paper(), 16.0
+    A = observer_error_matrix(g, a)
+    np.testing.assert_allclose(np.poly(A), [1, g.L1 + a, g.L2 + a * g.L1], rtol=1e-12)
+    np.testing.assert_allclose(np.poly(observer_error_matrix(g)), [1, g.L1, g.L2], rtol=1e-12)
+
+
+def test_the_spo_position_rate_is_linear_inside_its_boundary_layer_and_saturates_outside():
+    form = state_form(Nominal)
+    obs = SlidingPerturbationObserver(SPOGains(lam=20.0, eps=0.002), form, 0.01)
+    obs.x2 = np.full(6, 0.1)
+    err = np.array([0.001, -0.001, 0.01, -0.01, 0.0, 0.002])
+    # x1^' = x2^ - k1 sat(x~1 / eps), k1 = l1 eps = 3 lambda eps
+    expected = 0.1 - 60.0 * 0.002 * np.clip(err / 0.002, -1, 1)
+    np.testing.assert_allclose(obs.position_rate(err), expected, rtol=1e-12)
+
+
+def test_bandwidth_poles_are_the_sampled_image_and_out_of_range_bandwidths_are_refused():
+    np.testing.assert_allclose(poles_at_bandwidth("eso", 80.0, 0.01), np.full(3, math.exp(-0.8)), rtol=1e-15)
+    np.testing.assert_allclose(poles_at_bandwidth("sso", 30.0, 0.002), np.full(2, math.exp(-0.06)), rtol=1e-15)
+    from stewart_pin.control import GainError
+
+    poles_at_bandwidth("eso", 2999.0, 0.01)  # bandwidth T = 29.99 is allowed
+    for bad in (0.0, -1.0, 3000.0, math.inf, math.nan):
+        with pytest.raises(GainError):
+            poles_at_bandwidth("eso", bad, 0.01)
+
+
+def test_the_eso_estimate_filter_is_a_first_order_low_pass_at_its_cut_off():
+    """With no innovation ``x3`` holds; the filtered estimate covers ``1 - exp(-2 pi f T n)`` of a step in n samples."""
+    f, T = 5.0, 0.01
+    obs = ExtendedStateObserver(ESOGains(filter_hz=f), state_form(Nominal), T)
+    obs.reset(np.zeros(6))
+    obs.x3 = np.ones(6)
+    for n in range(1, 41):
+        obs.advance(obs.x1.copy(), np.zeros(6))  # y = x1^: no innovation
+        np.testing.assert_allclose(obs.psi_a, 1 - math.exp(-2 * math.pi * f * T * n), rtol=1e-12)
+    unfiltered = ExtendedStateObserver(ESOGains(), state_form(Nominal), T)
+    unfiltered.x3 = np.full(6, 2.0)
+    unfiltered.advance(unfiltered.x1.copy(), np.zeros(6))
+    np.testing.assert_allclose(unfiltered.psi_a, 2.0)
+
+
+# ------------------------------------------------------------------ the ESO's sampled sliding law
+def test_smc_eso_on_the_exact_nominal_leg_is_deadbeat_on_its_surface_then_decays_at_the_hand_derived_ratio():
+    """On the exact ZOH model of the nominal leg, with the observer started at the plant's state.
+
+    The law puts ``s_k+1 = s_k - T K sat(s_k / Phi)``; with the tuned gains (``K T / Phi = 1``) and
+    ``|s_0| < Phi`` that is ``s_1 = 0`` and ``s_k = 0`` after. Then ``v_k = -c e_k`` at each sample, and the
+    command that keeps ``s_k+1 = 0`` from ``(e_k, v_k)`` (``e_k+1 = e_k + p v_k + g12 w``,
+    ``v_k+1 = E v_k + p w``, ``w = b u``) gives ``e_k+1 = rho e_k`` with
+    ``rho = 1 - c p - c g12 (1 - E - c p) / (p + c g12)``.
+    """
+    T, c = 0.01, 20.0
+    form = state_form(Nominal)
+    a, b = float(form.a[0]), float(form.b[0])
+    Phi = scipy.linalg.expm(np.array([[0.0, 1.0, 0.0], [0.0, -a, 1.0], [0.0, 0.0, 0.0]]) * T)
+    E, p, g12 = Phi[1, 1], Phi[0, 1], Phi[0, 2]
+    rho = 1 - c * p - c * g12 * (1 - E - c * p) / (p + c * g12)
+    ctrl = SMCWithESO(Nominal, T, limits=LIMITS)
+    l0, target = np.full(6, 1.40), np.full(6, 1.41) + np.arange(6) * 1e-3  # 10-15 mm steps
+    x, v = l0.copy(), np.zeros(6)
+    ctrl.reset(0.0, x)
+    es, ss = [], []
+    for k in range(30):
+        u = ctrl.step(k * T, x, Ref(target))
+        assert np.all(np.abs(u) < LIMITS.u_max)
+        w = b * u
+        x, v = x + p * v + g12 * w, E * v + p * w
+        e = x - target
+        es.append(e)
+        ss.append(v + c * e)
+    es, ss = np.array(es), np.array(ss)
+    assert np.abs(ss).max() < 1e-12  # on the surface from the first sample on
+    np.testing.assert_allclose(es[1:] / es[:-1], rho, rtol=1e-8)
+    assert 0 < rho < 1 and rho == pytest.approx(math.exp(-c * T), abs=0.02)  # close to the continuous e^{-cT}
+
+
+def test_every_observer_controller_reports_the_observer_error_with_the_papers_sign():
+    """``x~1 = x1^ - x1`` (Eq. 4): an observer started at 1.40 m that then measures 1.401 m reports -1 mm."""
+    for cls in (SMCWithFAN, SMCWithSPO, SMCWithESO):
+        ctrl = cls(Nominal, 0.01, limits=LIMITS)
+        ctrl.reset(0.0, np.full(6, 1.40))
+        ctrl.step(0.0, np.full(6, 1.401), Ref(np.full(6, 1.40)))
+        np.testing.assert_allclose(ctrl.report()["x1_err"], -0.001, rtol=1e-9, err_msg=cls.__name__)

@@ -18,14 +18,21 @@ from __future__ import annotations
 
 import argparse
 import ast
+import importlib.abc
+import importlib.util
+import json
+import os
 import random
-import subprocess
+import signal
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_FILES = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "control").glob("*.py"))]
+DEFAULT_TESTS = "tests/test_gains.py tests/test_estimators.py tests/test_control.py tests/test_errors.py"
 
 
 @dataclass(frozen=True)
@@ -75,9 +82,9 @@ def mutants(path: Path) -> list[Mutant]:
         target = [
             n
             for n in ast.walk(tree_k)
-            if getattr(n, "lineno", None) in {node.lineno}
-            and getattr(n, "col_offset", None) == node.col_offset
-            and type(n) is type(node)
+            if type(n) is type(node)
+            and (n.lineno, n.col_offset, n.end_lineno, n.end_col_offset)
+            == (node.lineno, node.col_offset, node.end_lineno, node.end_col_offset)
         ]
         if not target:
             continue
@@ -110,56 +117,165 @@ def mutants(path: Path) -> list[Mutant]:
     return out
 
 
-def _killed(tests: list[str], anchors: bool, timeout: float) -> bool:
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
-    try:
-        if subprocess.run(cmd, cwd=ROOT, capture_output=True, timeout=timeout).returncode != 0:
-            return True
-        if anchors:
-            check = [sys.executable, "tests/anchors.py", "--check", "paper/linear"]
-            return subprocess.run(check, cwd=ROOT, capture_output=True, timeout=timeout).returncode != 0
-    except subprocess.TimeoutExpired:
-        return True  # a mutant that hangs the loop is caught by the suite's own time limits
-    return False
+def module_name(rel: str) -> str:
+    """The import name of a source file of this checkout (``control/smc.py`` -> ``stewart_pin.control.smc``)."""
+    parts = Path(rel).with_suffix("").parts
+    if parts[0] in ("control", "analysis"):
+        parts = ("stewart_pin", *parts)
+    return ".".join(parts)
+
+
+class _MutantFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Serves one module from the mutant's source instead of its file (in the forked child only)."""
+
+    def __init__(self, name: str, source: str, filename: str):
+        self.name, self.source, self.filename = name, source, filename
+
+    def find_spec(self, fullname, path=None, target=None):  # noqa: D102
+        if fullname != self.name:
+            return None
+        spec = importlib.util.spec_from_loader(fullname, self, origin=self.filename)
+        spec.has_location = True
+        return spec
+
+    def create_module(self, spec):  # noqa: D102
+        return None
+
+    def exec_module(self, module):  # noqa: D102
+        module.__file__ = self.filename
+        exec(compile(self.source, self.filename, "exec"), module.__dict__)
+
+
+def _child(m: Mutant, tests: list[str], anchors: bool, scratch: Path) -> int:
+    """In a forked child: import the mutant in place of its module, run the tests; 0 when it survives."""
+    os.chdir(ROOT)
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    # numba caches compiled code by source file: a compiled module's mutant gets a file of its own, so
+    # it is compiled afresh instead of loading the original's cache
+    filename = str(ROOT / m.file)
+    if "numba" in m.source:
+        path = scratch / f"m{os.getpid()}" / Path(m.file).name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(m.source, encoding="utf-8")
+        filename = str(path)
+    sys.meta_path.insert(0, _MutantFinder(module_name(m.file), m.source, filename))
+    import pytest
+
+    rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", *tests])
+    if rc != 0:
+        return 1
+    if anchors:
+        sys.path.insert(0, str(ROOT / "tests"))
+        import anchors as figures
+
+        if figures.moved(figures.load(), figures.run_all(workers=1, only="paper/linear")):
+            return 1
+    return 0
+
+
+def _preload(files: list[str]) -> None:
+    """Import, once in the parent, what every child would otherwise import again (never a mutated module).
+
+    The children are forked from this process, so third-party imports (Pinocchio, numba, scipy, pytest)
+    and, when only ``control/`` is mutated, the model with its compiled kernels, cost nothing per mutant.
+    """
+    import hypothesis  # noqa: F401
+    import matplotlib  # noqa: F401
+    import numba  # noqa: F401
+    import pinocchio  # noqa: F401
+    import pytest  # noqa: F401
+    import scipy.integrate  # noqa: F401
+    import scipy.signal  # noqa: F401
+
+    if all(f.startswith("control/") for f in files):
+        import stewart_pin
+        from stewart_pin import kernels
+
+        kernels.warm_up(stewart_pin.StewartPlatform.from_urdf())
+
+
+def run(ms: list[Mutant], tests: list[str], anchors: bool, timeout: float, workers: int) -> dict[Mutant, str]:
+    """Every mutant's fate (``killed``, ``survived`` or ``timeout``), ``workers`` forked children at a time."""
+    fate: dict[Mutant, str] = {}
+    todo = list(ms)
+    running: dict[int, tuple[Mutant, float]] = {}
+    with tempfile.TemporaryDirectory() as scratch:
+        while todo or running:
+            while todo and len(running) < workers:
+                m = todo.pop(0)
+                pid = os.fork()
+                if pid == 0:  # pragma: no cover - the child
+                    code = 2
+                    try:
+                        code = _child(m, tests, anchors, Path(scratch))
+                    except BaseException:
+                        code = 3
+                    finally:
+                        os._exit(code)
+                running[pid] = (m, time.monotonic())
+            time.sleep(0.02)
+            for pid, (m, started) in list(running.items()):
+                done, status = os.waitpid(pid, os.WNOHANG)
+                if done:
+                    fate[m] = "survived" if os.waitstatus_to_exitcode(status) == 0 else "killed"
+                    del running[pid]
+                elif time.monotonic() - started > timeout:
+                    os.kill(pid, signal.SIGKILL)
+                    os.waitpid(pid, 0)
+                    fate[m] = "timeout"
+                    del running[pid]
+    return fate
+
+
+def select(spec: str) -> tuple[Path, range | None]:
+    """``path`` or ``path:first-last`` (mutate only those lines, e.g. the reductions of a file)."""
+    path, _, lines = spec.partition(":")
+    if not lines:
+        return ROOT / path, None
+    first, _, last = lines.partition("-")
+    return ROOT / path, range(int(first), int(last) + 1)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--files", nargs="+", default=["control/smc.py", "control/fuzzy.py", "control/observer.py"])
-    ap.add_argument("--tests", default="tests/test_gains.py tests/test_estimators.py")
+    ap.add_argument(
+        "--files", nargs="+", default=DEFAULT_FILES, help="files to mutate, each `path` or `path:first-last`"
+    )
+    ap.add_argument("--tests", default=DEFAULT_TESTS)
     ap.add_argument("--anchors", action="store_true", help="also rerun the figures of record of the paper case")
     ap.add_argument("--sample", type=int, default=0, help="mutants per file, drawn at random (0: all)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--timeout", type=float, default=300.0)
+    ap.add_argument("--timeout", type=float, default=300.0, help="[s] per mutant; a mutant that hangs counts as killed")
+    ap.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    ap.add_argument("--json", type=Path, default=None, help="write every mutant's fate to this file")
     args = ap.parse_args(argv)
     rng = random.Random(args.seed)
     tests = args.tests.split()
-    total_k = total_n = 0
-    survivors: list[Mutant] = []
-    t0 = time.perf_counter()
-    for f in args.files:
-        path = ROOT / f
-        original = path.read_text(encoding="utf-8")
-        ms = mutants(path)
+    chosen: list[Mutant] = []
+    for spec in args.files:
+        path, lines = select(spec)
+        ms = [m for m in mutants(path) if lines is None or m.line in lines]
         if args.sample and len(ms) > args.sample:
             ms = rng.sample(ms, args.sample)
-        killed = 0
-        try:
-            for m in ms:
-                path.write_text(m.source, encoding="utf-8")
-                if _killed(tests, args.anchors, args.timeout):
-                    killed += 1
-                else:
-                    survivors.append(m)
-                path.write_text(original, encoding="utf-8")
-        finally:
-            path.write_text(original, encoding="utf-8")
-        total_k += killed
-        total_n += len(ms)
-        print(f"{f}: {killed}/{len(ms)} killed ({killed / max(len(ms), 1):.0%})", flush=True)
-    print(f"all: {total_k}/{total_n} killed ({total_k / max(total_n, 1):.0%}) in {time.perf_counter() - t0:.0f} s")
-    for m in survivors:
-        print(f"  survived {m.file}:{m.line}: {m.what}")
+        chosen += ms
+    _preload([m.file for m in chosen])
+    t0 = time.perf_counter()
+    fate = run(chosen, tests, args.anchors, args.timeout, max(args.workers, 1))
+    files = list(dict.fromkeys(m.file for m in chosen))
+    for f in files:
+        mine = [m for m in chosen if m.file == f]
+        k = sum(fate[m] != "survived" for m in mine)
+        print(f"{f}: {k}/{len(mine)} killed ({k / max(len(mine), 1):.0%})", flush=True)
+    k = sum(v != "survived" for v in fate.values())
+    print(f"all: {k}/{len(chosen)} killed ({k / max(len(chosen), 1):.0%}) in {time.perf_counter() - t0:.0f} s")
+    for m in chosen:
+        if fate[m] != "killed":
+            print(f"  {fate[m]} {m.file}:{m.line}:{m.col}: {m.what}")
+    if args.json is not None:
+        rows = [{"file": m.file, "line": m.line, "col": m.col, "what": m.what, "fate": fate[m]} for m in chosen]
+        args.json.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     return 0
 
 

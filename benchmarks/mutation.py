@@ -32,12 +32,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_FILES = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "control").glob("*.py"))]
-DEFAULT_TESTS = "tests/test_gains.py tests/test_estimators.py tests/test_control.py tests/test_errors.py"
+DEFAULT_TESTS = "tests/test_control_parts.py tests/test_gains.py tests/test_estimators.py tests/test_control.py tests/test_errors.py"
 
 
 @dataclass(frozen=True)
 class Mutant:
     file: str
+    index: int  # its place among the file's mutants (two mutants may share a line, column and kind)
     line: int
     col: int
     what: str
@@ -113,7 +114,7 @@ def mutants(path: Path) -> list[Mutant]:
             src = ast.unparse(tree_k)
         except Exception:  # pragma: no cover - an unparsable mutant is skipped
             continue
-        out.append(Mutant(rel, node.lineno, node.col_offset, what, src))
+        out.append(Mutant(rel, len(out), node.lineno, node.col_offset, what, src))
     return out
 
 
@@ -250,6 +251,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="[s] per mutant; a mutant that hangs counts as killed")
     ap.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
     ap.add_argument("--json", type=Path, default=None, help="write every mutant's fate to this file")
+    ap.add_argument(
+        "--survivors-of",
+        type=Path,
+        default=None,
+        help="run only the mutants that survived in this earlier --json (e.g. again, with --anchors)",
+    )
     args = ap.parse_args(argv)
     rng = random.Random(args.seed)
     tests = args.tests.split()
@@ -260,6 +267,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.sample and len(ms) > args.sample:
             ms = rng.sample(ms, args.sample)
         chosen += ms
+    if args.survivors_of is not None:
+        alive = {(r["file"], r["index"]) for r in json.loads(args.survivors_of.read_text()) if r["fate"] == "survived"}
+        chosen = [m for m in chosen if (m.file, m.index) in alive]
     _preload([m.file for m in chosen])
     t0 = time.perf_counter()
     fate = run(chosen, tests, args.anchors, args.timeout, max(args.workers, 1))
@@ -274,7 +284,10 @@ def main(argv: list[str] | None = None) -> int:
         if fate[m] != "killed":
             print(f"  {fate[m]} {m.file}:{m.line}:{m.col}: {m.what}")
     if args.json is not None:
-        rows = [{"file": m.file, "line": m.line, "col": m.col, "what": m.what, "fate": fate[m]} for m in chosen]
+        rows = [
+            {"file": m.file, "index": m.index, "line": m.line, "col": m.col, "what": m.what, "fate": fate[m]}
+            for m in chosen
+        ]
         args.json.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     return 0
 

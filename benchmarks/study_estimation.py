@@ -33,6 +33,7 @@ RUNS = {
     "smc-eso": ("smc-eso", {}),
     "smc-eso 130": ("smc-eso", {"observer": ESOGains(bandwidth=130.0)}),
     "smc-eso 15 Hz": ("smc-eso", {"observer": ESOGains(filter_hz=15.0)}),
+    "smc-eso w3 40": ("smc-eso", {"observer": ESOGains(perturbation_bandwidth=40.0)}),
 }
 
 
@@ -101,7 +102,7 @@ def main(argv: list[str] | None = None) -> None:
         nrmse, raw = _constant_reference(runs["smc-eso"][1])
         print(f"  {'constant':<16} {'':>8} {'':>9} {'':>7} {nrmse:9.3f} {1.0:9.3f} {raw:9.3f}")
     print(
-        "sensor noise (smc-eso without and with a 15 Hz estimate filter, smc-fan paper and designed): RMS noise/quantisation"
+        "sensor noise (smc-eso: default, a 15 Hz estimate filter, the perturbation pole at 40 rad/s; smc-fan paper and designed): RMS noise/quantisation"
     )
     print(head)
     plants = ("linear",) if args.quick else ("linear", "hydraulic")
@@ -113,7 +114,7 @@ def main(argv: list[str] | None = None) -> None:
             if args.quick:
                 s = s.replace(duration=2.0)
             print(f" {plant} plant, {noise * 1e6:g} um RMS noise, {res_q * 1e6:g} um quantisation")
-            for label in ("smc-eso", "smc-eso 15 Hz", "smc-fan", "smc-fan dsgn"):
+            for label in ("smc-eso", "smc-eso 15 Hz", "smc-eso w3 40", "smc-fan", "smc-fan dsgn"):
                 m = _compare(s, [label])[label][0]
                 print(_row(f"{label} {noise * 1e6:g}/{res_q * 1e6:g}um", m))
 

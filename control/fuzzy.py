@@ -160,7 +160,6 @@ class FuzzyAdaptiveNetwork:
             raise GainError("FANConfig.position_centre", cfg.position_centre, "give it, or the rig's LegLimits")
         self._offset = np.array([float(centre), 0.0])
         self._inv_scale = np.array([1.0 / float(scale), 1.0 / cfg.velocity_scale])
-        self._z = np.empty((legs, 2))
         #: Learning rate per leg (Eq. 11's ``gamma``); the estimator replaces it when the config designs it.
         self.gamma = np.full(legs, float(cfg.gamma))
 

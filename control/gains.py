@@ -168,17 +168,28 @@ class ESOGains:
     leg-length noise puts 11 % of the command's energy above 10 Hz on the linear
     plant; ``filter_hz=15`` brings that to 3 % where the loop tolerates it.
 
+    With sensor noise, a slower perturbation pole keeps the command clean where the
+    filter would cost stability: ``perturbation_bandwidth=40`` with 10 um RMS of noise
+    on the linear plant puts 0.8 % of the command's energy above 10 Hz (11 % at the
+    default) and estimates better under that noise, but on the hydraulic plant without
+    noise its estimate lags (``psi_nrmse`` 0.12 against 0.09 on the paper motion).
+
     Attributes:
         bandwidth: Continuous-time image of the error poles [rad/s].
         filter_hz: Cut-off of the estimate's low-pass [Hz], 0 for none.
+        perturbation_bandwidth: The third pole's image [rad/s] (the perturbation state's);
+            ``None``: at ``bandwidth`` with the other two.
     """
 
     bandwidth: float = 80.0
     filter_hz: float = 0.0
+    perturbation_bandwidth: float | None = None
 
     def __post_init__(self) -> None:
-        """``bandwidth`` > 0, ``filter_hz`` >= 0, both finite."""
+        """``bandwidth`` (and ``perturbation_bandwidth`` if given) > 0, ``filter_hz`` >= 0, all finite."""
         check_positive(self, "bandwidth")
+        if self.perturbation_bandwidth is not None:
+            check_positive(self, "perturbation_bandwidth")
         if not (isinstance(self.filter_hz, (int, float)) and math.isfinite(self.filter_hz) and self.filter_hz >= 0):
             raise GainError("ESOGains.filter_hz", self.filter_hz, "a finite number >= 0 [Hz]")
 

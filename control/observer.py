@@ -80,8 +80,9 @@ def discrete_error_matrix(gains: ObserverGains, a: float, dt: float) -> np.ndarr
     error with the perturbation known (``v1 = -L1 x~1``, ``v2 = -L2 x~1``):
     ``A_d = [[1 - T L1, T], [-p L2, e]]``.
     """
-    e, p, _, _ = (float(np.asarray(c).ravel()[0]) for c in zoh_coefficients(np.array([a]), dt))
-    return np.array([[1.0 - dt * gains.L1, dt], [-p * gains.L2, e]])
+    from .design import error_map  # the one definition of the sampled maps (design builds on this module)
+
+    return error_map("sso", (gains.L1, gains.L2), a, dt)
 
 
 class SlidingStateObserver:

@@ -72,6 +72,7 @@ def test_the_paper_presets_carry_the_papers_printed_gains():
     assert SlidingGains() == tuned
     assert SPOGains.paper() == SPOGains() and SPOGains().lam == 20.0 and not SPOGains().sampled
     assert SPOGains.designed() == SPOGains(lam=20.0, sampled=True)
+    assert SPOGains().eps == obs.eps  # the baseline observer keeps the paper's boundary layer
 
 
 def test_every_controller_defaults_to_the_papers_10_ms_period():
@@ -175,6 +176,7 @@ def test_bandwidth_poles_are_the_sampled_image_and_out_of_range_bandwidths_are_r
     from stewart_pin.control import GainError
 
     poles_at_bandwidth("eso", 2999.0, 0.01)  # bandwidth T = 29.99 is allowed
+    poles_at_bandwidth("eso", 0.5, 0.01)  # and a slow one
     for bad in (0.0, -1.0, 3000.0, math.inf, math.nan):
         with pytest.raises(GainError):
             poles_at_bandwidth("eso", bad, 0.01)
@@ -189,6 +191,10 @@ def test_the_eso_estimate_filter_is_a_first_order_low_pass_at_its_cut_off():
     for n in range(1, 41):
         obs.advance(obs.x1.copy(), np.zeros(6))  # y = x1^: no innovation
         np.testing.assert_allclose(obs.psi_a, 1 - math.exp(-2 * math.pi * f * T * n), rtol=1e-12)
+    slow = ExtendedStateObserver(ESOGains(filter_hz=0.5), state_form(Nominal), T)
+    slow.x3 = np.ones(6)
+    slow.advance(slow.x1.copy(), np.zeros(6))
+    np.testing.assert_allclose(slow.psi_a, 1 - math.exp(-2 * math.pi * 0.5 * T), rtol=1e-12)  # filters below 1 Hz too
     unfiltered = ExtendedStateObserver(ESOGains(), state_form(Nominal), T)
     unfiltered.x3 = np.full(6, 2.0)
     unfiltered.advance(unfiltered.x1.copy(), np.zeros(6))
@@ -237,3 +243,150 @@ def test_every_observer_controller_reports_the_observer_error_with_the_papers_si
         ctrl.reset(0.0, np.full(6, 1.40))
         ctrl.step(0.0, np.full(6, 1.401), Ref(np.full(6, 1.40)))
         np.testing.assert_allclose(ctrl.report()["x1_err"], -0.001, rtol=1e-9, err_msg=cls.__name__)
+
+
+def _exact_leg(a: float, T: float) -> np.ndarray:
+    """The nominal leg ``x'' = -a x' + w`` over one sample with ``w`` held: ``expm`` of the augmented system."""
+    return scipy.linalg.expm(np.array([[0.0, 1.0, 0.0], [0.0, -a, 1.0], [0.0, 0.0, 0.0]]) * T)
+
+
+def test_smc_eso_under_an_unknown_perturbation_and_an_accelerating_reference_keeps_the_predicted_surface():
+    """The law puts the observer's own predicted surface on zero, so the true surface is what the observer misses.
+
+    Plant: the exact ZOH of ``x'' = -a x' + b u + Psi_a`` with a constant ``Psi_a`` the observer does not know
+    at the start. Reference with constant acceleration (its Taylor step over a sample is exact). With the
+    observer error ``x~ = x^ - x`` evolving as ``x~_k+1 = F x~_k``, ``F = A - L e1^T`` (``A`` the exact
+    augmented ZOH, ``L`` the object's gains), and the predicted surface ``s^_k = 0`` from ``k = 1`` (deadbeat,
+    ``|s^_0| < Phi``), the true surface is ``s_k = -(c x~1_k + x~2_k)`` with ``x~_k = F^k x~_0``.
+    """
+    T, c = 0.01, 20.0
+    form = state_form(Nominal)
+    a, b = float(form.a[0]), float(form.b[0])
+    Phi = _exact_leg(a, T)
+    E, p, g12 = Phi[1, 1], Phi[0, 1], Phi[0, 2]
+    ctrl = SMCWithESO(Nominal, T, limits=LIMITS)
+    L = ctrl.observer.L[:, 0]
+    A = np.array([[1, p, g12], [0, E, p], [0, 0, 1]])
+    F = A - np.outer(L, [1.0, 0.0, 0.0])
+    psi_a = -1.5  # [m/s^2], unknown to the observer at the start
+    l0, v0, acc = 1.40, 0.02, 0.3
+    x, v = np.full(6, l0), np.zeros(6)
+    ctrl.reset(0.0, x)
+    x_err0 = np.array([0.0, 0.0, -psi_a])  # observer at the true position and velocity, x3^ = 0
+    for k in range(40):
+        t = k * T
+        ref = Ref(np.full(6, l0 + 0.005 + v0 * t + 0.5 * acc * t * t), np.full(6, v0 + acc * t), np.full(6, acc))
+        u = ctrl.step(t, x, ref)
+        assert np.all(np.abs(u) < LIMITS.u_max)
+        w = b * u + psi_a
+        x, v = x + p * v + g12 * w, E * v + p * w
+        t1 = (k + 1) * T
+        s_true = (v - (v0 + acc * t1)) + c * (x - (l0 + 0.005 + v0 * t1 + 0.5 * acc * t1 * t1))
+        xe = np.linalg.matrix_power(F, k + 1) @ x_err0
+        np.testing.assert_allclose(s_true, -(c * xe[0] + xe[1]), rtol=0, atol=1e-9, err_msg=f"sample {k + 1}")
+
+
+@pytest.mark.parametrize("name", ["smc-fan designed", "smc-spo", "smc-eso"])
+def test_each_estimate_converges_to_a_known_perturbation_force_with_eq_22s_sign(name):
+    """``Psi = K_sv u - M_TL l'' - C_TL l'`` (Eq. 22): a plant ``M l'' + C l' = K u - d`` has ``Psi = d``, here +600 N."""
+    T, d = 0.01, 600.0
+    form = state_form(Nominal)
+    a, b = float(form.a[0]), float(form.b[0])
+    Phi = _exact_leg(a, T)
+    E, p, g12 = Phi[1, 1], Phi[0, 1], Phi[0, 2]
+    options = {"fan": FANConfig.designed(0.05)} if name == "smc-fan designed" else {}
+    ctrl = default_registry.create(name.split()[0], Nominal, T, limits=LIMITS, **options)
+    x, v = np.full(6, 1.40), np.zeros(6)
+    ctrl.reset(0.0, x)
+    for k in range(400):
+        u = ctrl.step(k * T, x, Ref(np.full(6, 1.40)))
+        w = b * u - d / 280.0
+        x, v = x + p * v + g12 * w, E * v + p * w
+    rep = ctrl.report()
+    np.testing.assert_allclose(rep["psi_hat"], d, rtol=0.02)  # 4 s: many time constants of each estimator
+    if name != "smc-eso":  # the measurable velocity error of the sliding observers, x~2 = L1 x~1
+        L1 = ctrl.observer.L[0] if name == "smc-spo" else ObserverGains().L1
+        np.testing.assert_allclose(rep["x2_err"], L1 * rep["x1_err"], rtol=1e-12)
+    if name == "smc-fan designed":
+        np.testing.assert_allclose(ctrl.estimator.psi, d, rtol=0.02)
+
+
+def test_law_17c_with_the_measurable_velocity_error_is_law_17m():
+    """17c: ``kappa = L1 x~2 + (L2 + c L1 - L1^2) x~1``; with ``x~2 = L1 x~1`` that is 17m's ``(L2 + c L1) x~1``."""
+    ua, ub = [], []
+    for law, out in (("17m", ua), ("17c", ub)):
+        ctrl = SMCWithFAN(Nominal, 0.01, law=law, limits=LIMITS)
+        ctrl.reset(0.0, np.full(6, 1.40))
+        for k, y in enumerate(np.linspace(1.40, 1.401, 5)):
+            out.append(ctrl.step(k * 0.01, np.full(6, y), Ref(np.full(6, 1.40))))
+    np.testing.assert_allclose(ua, ub, rtol=1e-12, atol=1e-15)
+
+
+def test_the_oracle_velocity_error_is_the_observer_minus_the_true_velocity():
+    ctrl = SMCWithFAN(Nominal, 0.01, fan=FANConfig(velocity_error="oracle"), limits=LIMITS)
+    ctrl.reset(0.0, np.full(6, 1.40))  # x2^ = 0
+    ctrl.x2_true = np.full(6, 0.1)
+    ctrl.step(0.0, np.full(6, 1.40), Ref(np.full(6, 1.40)))
+    np.testing.assert_allclose(ctrl.report()["x2_err"], -0.1)
+
+
+def test_the_pid_derivative_is_a_first_order_lag_of_its_filter_time_constant_and_the_integral_does_not_wind_up():
+    """The PID of a triple pole ``w``: ``b u = 3 w^2 e + w^3 int e + 3 w e'_f`` (+ feed-forward, zero here).
+
+    For an error ramp of slope ``r`` the filtered derivative ``e'_f`` covers 63 % of ``r`` after about the
+    filter's time constant ``tf`` (backward Euler at ``T``: between ``tf`` and ``tf + T``). While the command
+    is saturated the integral holds, so when the error vanishes the command is back at zero at once.
+    """
+    T, w, tf, r = 0.01, 12.0, 0.02, -0.01
+    form = state_form(Nominal)
+    b = float(form.b[0])
+    ctrl = LegPID(Nominal, T, limits=LIMITS)
+    assert (ctrl.gains.omega, ctrl.gains.derivative_filter) == (w, tf)
+    ctrl.reset(0.0, np.full(6, 1.40))
+    integral, frac = 0.0, []
+    for k in range(20):
+        e = r * k * T  # e = l_d - y
+        u = ctrl.step(k * T, np.full(6, 1.40 - e), Ref(np.full(6, 1.40)))
+        ed = (b * u[0] - 3 * w * w * e - w**3 * integral) / (3 * w)
+        integral += e * T
+        frac.append(ed / r)
+    t63 = T * next(k for k, f in enumerate(frac) if f >= 0.632)
+    assert tf <= t63 <= tf + T + 1e-12, (t63, frac)
+    assert frac[-1] == pytest.approx(1.0, abs=0.01)
+    sat = LegPID(Nominal, T, limits=LIMITS)
+    sat.reset(0.0, np.full(6, 1.40))
+    for k in range(50):  # 300 mm of error: far beyond the valve (3 w^2 e / b = 18 V)
+        assert np.all(sat.step(k * T, np.full(6, 1.10), Ref(np.full(6, 1.40))) == LIMITS.u_max)
+    for k in range(50, 80):  # the error gone: the derivative's kick decays, the integral held while saturated
+        back = sat.step(k * T, np.full(6, 1.40), Ref(np.full(6, 1.40)))
+    assert np.all(np.abs(back) < 0.05 * LIMITS.u_max), back  # a wound-up integral would hold the valve open
+
+
+@pytest.mark.parametrize("a", [0.5, 16.0, 438.0])
+def test_the_sliding_state_observers_error_map_is_the_designed_sso_map(a):
+    """One step of the object from a state and from that state perturbed (inside the 2 mm boundary layer)."""
+    from stewart_pin.control.design import error_map
+    from stewart_pin.control.observer import SlidingStateObserver, discrete_error_matrix
+
+    T = 0.01
+    nominal = type("N", (), {"M_TL": 100.0, "C_TL": 100.0 * a, "K_sv": 1000.0})()
+    obs = SlidingStateObserver(ObserverGains(), state_form(nominal), T)
+
+    def step(x):  # noqa: ANN001, ANN202
+        obs.reset(np.full(6, x[0]))
+        obs.x2 = np.full(6, x[1])
+        obs.advance(np.full(6, 1.4), np.full(6, 0.2), np.full(6, -1.0))  # the perturbation known: psi_a given
+        return np.array([obs.x1[0], obs.x2[0]])
+
+    base = np.array([1.4, 0.05])
+    F = np.column_stack([(step(base + 1e-6 * np.eye(2)[j]) - step(base)) / 1e-6 for j in range(2)])
+    np.testing.assert_allclose(F, error_map("sso", (63.0, 1205.0), a, T), rtol=0, atol=1e-7)
+    np.testing.assert_allclose(discrete_error_matrix(ObserverGains(), a, T), F, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("bad", [0.0, -40.0, math.nan, math.inf, "40"])
+def test_a_bad_perturbation_bandwidth_is_refused_naming_it(bad):
+    from stewart_pin.control import GainError
+
+    with pytest.raises(GainError, match="perturbation_bandwidth"):
+        ESOGains(perturbation_bandwidth=bad)

@@ -51,11 +51,12 @@ def _nominal(a: float) -> NominalModel:
     return NominalModel(M, a * M, 3000.0)
 
 
+@pytest.mark.parametrize("third", [None, 25.0])
 @pytest.mark.parametrize("a", [0.5, 16.0, 438.0])
-def test_the_eso_objects_error_map_has_the_placed_poles(a):
+def test_the_eso_objects_error_map_has_the_placed_poles(a, third):
     """Identify A - LC by running the observer itself on an exact nominal trajectory, one unit error at a time."""
     form = state_form(_nominal(a))
-    obs = ExtendedStateObserver(ESOGains(bandwidth=60.0), form, T)
+    obs = ExtendedStateObserver(ESOGains(bandwidth=60.0, perturbation_bandwidth=third), form, T)
     true = np.array([1.4, 0.05, -2.0])  # x1 [m], x2 [m/s], Psi_a [m/s^2], the same on every leg
     u = np.full(6, 0.3)
     e, p, g12 = obs._e[0], obs._p[0], obs._g12[0]
@@ -72,7 +73,8 @@ def test_the_eso_objects_error_map_has_the_placed_poles(a):
         obs.advance(np.full(6, true[0]), u)
         columns.append((np.array([obs.x1[0], obs.x2[0], obs.x3[0]]) - nxt) / 1e-3)
     F = np.column_stack(columns)
-    np.testing.assert_allclose(np.poly(F), np.poly(poles_at_bandwidth("eso", 60.0, T)), rtol=0, atol=1e-6)
+    want = np.exp(-np.array([60.0, 60.0, 60.0 if third is None else third]) * T)
+    np.testing.assert_allclose(np.poly(F), np.poly(want), rtol=0, atol=1e-6)
 
 
 def _decoupled_run(platform, d, bandwidth=80.0, duration=4.0):

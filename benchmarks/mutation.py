@@ -1,17 +1,22 @@
-"""Mutation testing of the controllers: plant small bugs, one at a time, and see which tests catch them.
+"""Mutation testing of the controllers and the reductions: plant small bugs, one at a time, and see which tests catch them.
 
-Usage: python benchmarks/mutation.py [--files control/smc.py ...] [--sample N] [--seed S]
-                                     [--tests "tests/test_gains.py tests/test_estimators.py"] [--anchors]
+Usage: python benchmarks/mutation.py [--files control/smc.py stewart_pin/model/velocity_map.py:216-395 ...]
+                                     [--tests "tests/test_control_parts.py ..."] [--anchors]
+                                     [--sample N] [--seed S] [--workers W] [--json fates.json]
+                                     [--survivors-of fates.json]
 
 Each mutant changes one operator or constant of the source (``+`` <-> ``-``, ``*`` <-> ``/``,
-comparisons turned over, a unary minus dropped, a number doubled or zero made one), in place in
-this checkout (an editable install runs it), and runs the given tests (and, with ``--anchors``,
-``python tests/anchors.py --check paper/linear``, the figures of record); the mutant is killed if
-any fails. The source is restored after every mutant, whatever happens. Prints the kill rate per
-file and lists the survivors (file, line, the change), which ``docs/testing.md`` discusses.
-
-A full run over ``control/`` takes hours on two cores; ``--sample`` draws that many mutants per
-file (seeded) for a figure in minutes.
+comparisons turned over, a unary minus dropped, a number doubled or zero made one). The files
+are never written: a parent process imports the heavy dependencies once (and, when only
+``control/`` is mutated, the model with its compiled kernels), then forks one child per mutant,
+``--workers`` at a time; the child serves the mutated module through an import hook (a compiled
+module from a file of its own, so numba compiles the mutant instead of loading the original's
+cache) and runs the given tests with ``pytest -x``, and with ``--anchors`` the figures of record of
+the paper case (``tests/anchors.py``). A failing test, an error or a hang past ``--timeout`` kills
+the mutant. Before the mutants, every file is run unchanged through the same path and must
+survive (the harness itself is checked). Prints the kill rate per file and the survivors;
+``--json`` keeps every fate, and ``--survivors-of`` reruns only an earlier run's survivors (for
+example again with ``--anchors``). ``docs/testing.md`` gives the figures and discusses each survivor.
 """
 
 from __future__ import annotations
@@ -272,8 +277,16 @@ def main(argv: list[str] | None = None) -> int:
         chosen = [m for m in chosen if (m.file, m.index) in alive]
     _preload([m.file for m in chosen])
     t0 = time.perf_counter()
-    fate = run(chosen, tests, args.anchors, args.timeout, max(args.workers, 1))
+    # the harness itself first: each file served unchanged through the same path must pass the tests
     files = list(dict.fromkeys(m.file for m in chosen))
+    same = [Mutant(f, -1, 0, 0, "unchanged", (ROOT / f).read_text(encoding="utf-8")) for f in files]
+    broken = [
+        m.file for m, v in run(same, tests, args.anchors, args.timeout, max(args.workers, 1)).items() if v != "survived"
+    ]
+    if broken:
+        print(f"the tests fail with these files unchanged, nothing to measure: {broken}", file=sys.stderr)
+        return 1
+    fate = run(chosen, tests, args.anchors, args.timeout, max(args.workers, 1))
     for f in files:
         mine = [m for m in chosen if m.file == f]
         k = sum(fate[m] != "survived" for m in mine)

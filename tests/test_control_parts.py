@@ -250,21 +250,24 @@ def _exact_leg(a: float, T: float) -> np.ndarray:
     return scipy.linalg.expm(np.array([[0.0, 1.0, 0.0], [0.0, -a, 1.0], [0.0, 0.0, 0.0]]) * T)
 
 
-def test_smc_eso_under_an_unknown_perturbation_and_an_accelerating_reference_keeps_the_predicted_surface():
+@pytest.mark.parametrize("Phi", [0.4, 0.8])
+def test_smc_eso_under_an_unknown_perturbation_and_an_accelerating_reference_keeps_the_predicted_surface(Phi):
     """The law puts the observer's own predicted surface on zero, so the true surface is what the observer misses.
 
     Plant: the exact ZOH of ``x'' = -a x' + b u + Psi_a`` with a constant ``Psi_a`` the observer does not know
     at the start. Reference with constant acceleration (its Taylor step over a sample is exact). With the
     observer error ``x~ = x^ - x`` evolving as ``x~_k+1 = F x~_k``, ``F = A - L e1^T`` (``A`` the exact
-    augmented ZOH, ``L`` the object's gains), and the predicted surface ``s^_k = 0`` from ``k = 1`` (deadbeat,
-    ``|s^_0| < Phi``), the true surface is ``s_k = -(c x~1_k + x~2_k)`` with ``x~_k = F^k x~_0``.
+    augmented ZOH, ``L`` the object's gains), and the predicted surface contracting inside the boundary
+    layer, ``s^_k = (1 - K T / Phi)^k s^_0`` (deadbeat for ``Phi = 0.4``), the true surface is
+    ``s_k = s^_k - (c x~1_k + x~2_k)`` with ``x~_k = F^k x~_0``.
     """
     T, c = 0.01, 20.0
     form = state_form(Nominal)
     a, b = float(form.a[0]), float(form.b[0])
-    Phi = _exact_leg(a, T)
-    E, p, g12 = Phi[1, 1], Phi[0, 1], Phi[0, 2]
-    ctrl = SMCWithESO(Nominal, T, limits=LIMITS)
+    Z = _exact_leg(a, T)
+    E, p, g12 = Z[1, 1], Z[0, 1], Z[0, 2]
+    K = 40.0
+    ctrl = SMCWithESO(Nominal, T, sliding=SlidingGains(c=c, K=K, Phi=Phi), limits=LIMITS)
     L = ctrl.observer.L[:, 0]
     A = np.array([[1, p, g12], [0, E, p], [0, 0, 1]])
     F = A - np.outer(L, [1.0, 0.0, 0.0])
@@ -273,6 +276,7 @@ def test_smc_eso_under_an_unknown_perturbation_and_an_accelerating_reference_kee
     x, v = np.full(6, l0), np.zeros(6)
     ctrl.reset(0.0, x)
     x_err0 = np.array([0.0, 0.0, -psi_a])  # observer at the true position and velocity, x3^ = 0
+    s_hat0 = 0.0 - v0 + c * (l0 - (l0 + 0.005))  # x2^ = 0, x1^ = l0: -0.12 m/s, inside the boundary layer
     for k in range(40):
         t = k * T
         ref = Ref(np.full(6, l0 + 0.005 + v0 * t + 0.5 * acc * t * t), np.full(6, v0 + acc * t), np.full(6, acc))
@@ -283,7 +287,8 @@ def test_smc_eso_under_an_unknown_perturbation_and_an_accelerating_reference_kee
         t1 = (k + 1) * T
         s_true = (v - (v0 + acc * t1)) + c * (x - (l0 + 0.005 + v0 * t1 + 0.5 * acc * t1 * t1))
         xe = np.linalg.matrix_power(F, k + 1) @ x_err0
-        np.testing.assert_allclose(s_true, -(c * xe[0] + xe[1]), rtol=0, atol=1e-9, err_msg=f"sample {k + 1}")
+        s_hat = (1 - K * T / Phi) ** (k + 1) * s_hat0
+        np.testing.assert_allclose(s_true, s_hat - (c * xe[0] + xe[1]), rtol=0, atol=1e-9, err_msg=f"sample {k + 1}")
 
 
 @pytest.mark.parametrize("name", ["smc-fan designed", "smc-spo", "smc-eso"])

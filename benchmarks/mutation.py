@@ -162,6 +162,11 @@ def _child(m: Mutant, tests: list[str], anchors: bool, scratch: Path) -> int:
     # it is compiled afresh instead of loading the original's cache
     filename = str(ROOT / m.file)
     if "numba" in m.source:
+        import numba
+
+        # compiled code reads and writes past an array's end silently: with bounds checking on, a mutant
+        # that indexes out of range is an error (the unchanged file passes with it on, checked first)
+        numba.config.BOUNDSCHECK = 1
         path = scratch / f"m{os.getpid()}" / Path(m.file).name
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(m.source, encoding="utf-8")

@@ -207,3 +207,41 @@ def test_bad_inputs_to_dynamics(platform):
         platform.forward_dynamics(platform.home_pose, np.zeros(5), np.zeros(6))
     with pytest.raises(sp.InputError, match="f"):
         platform.forward_dynamics(platform.home_pose, np.zeros(6), [np.inf] * 6)
+
+
+def test_the_compiled_cholesky_solve_matches_numpy_at_every_scale_and_flags_a_singular_matrix():
+    """The 6 x 6 SPD solve of the forward dynamics, on its own: scales from 1e-4 to 1e4 (a small or a heavy
+    platform's reduced inertia), the output array pre-filled with garbage, and a non-positive pivot -> NaN."""
+    from stewart_pin.model.velocity_map import _cholesky_solve6
+
+    rng = np.random.default_rng(7)
+    for scale in (1e-4, 1e-2, 1.0, 1e2, 1e4):
+        B = rng.normal(size=(6, 6))
+        A = scale * (B @ B.T + 0.5 * np.eye(6))
+        b = rng.normal(size=6)
+        x = np.full(6, 7.0)
+        _cholesky_solve6(A, b, x)
+        np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-9)  # condition numbers up to about 1e3
+    x = np.zeros(6)
+    _cholesky_solve6(np.diag([1.0, 2.0, -1.0, 1.0, 1.0, 1.0]), np.ones(6), x)
+    assert np.isnan(x).all()
+
+
+@pytest.mark.parametrize("masses", [[1.0] * 6, [12.0, 0.0, 30.0, 1.0, 5.5, 80.0]])
+def test_reflected_actuator_masses_match_the_cylinder_space_form_of_eq_21(platform, workspace_states, rng, masses):
+    """Task space with ``J^T diag(m) J`` added (the compiled solve) against cylinder space solved with numpy.
+
+    A rod of mass ``m`` between the leg force ``f`` and the platform: ``(M~ + diag(m)) ldd + C~ ld + G~ = f``
+    (Eq. 19 with Eq. 21's ``M_A``), then ``qdd = J^-1 (ldd - Jdot qd)``. Exactly 1 kg is included: a leg
+    mass is never special.
+    """
+    m = np.array(masses)
+    Q, QD = workspace_states
+    for q, qd in zip(Q[:8], QD[:8]):
+        f = rng.normal(scale=3000.0, size=6)
+        state = platform.state(q, qd)
+        qdd = state.accelerate(f - m * state.Jdot_qd, leg_mass=m)
+        cyl = platform.cylinder_space_dynamics(q, qd)
+        ld = cyl.J @ qd
+        ldd = np.linalg.solve(cyl.M + np.diag(m), f - cyl.C @ ld - cyl.G)
+        np.testing.assert_allclose(qdd, cyl.Jinv @ (ldd - state.Jdot_qd), rtol=1e-8, atol=1e-9)

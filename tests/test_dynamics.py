@@ -245,3 +245,40 @@ def test_reflected_actuator_masses_match_the_cylinder_space_form_of_eq_21(platfo
         ld = cyl.J @ qd
         ldd = np.linalg.solve(cyl.M + np.diag(m), f - cyl.C @ ld - cyl.G)
         np.testing.assert_allclose(qdd, cyl.Jinv @ (ldd - state.Jdot_qd), rtol=1e-8, atol=1e-9)
+
+
+@pytest.mark.parametrize("cylinder", [False, True])
+def test_the_compiled_reduction_equals_numpy_on_synthetic_trees(cylinder):
+    """``reduce_dynamics`` on its own against numpy products: ``M_P = S^T M S``, ``C_P = S^T C S + S^T M Sdot``,
+    ``G_P = S^T g`` and, in cylinder space, ``M~ = J^-T M_P J^-1`` and so on (Eq. 18-19). The tree's ``M`` and
+    ``C`` are sparse with some entries exactly 1.0 where the other is zero: the kernel skips only zero pairs."""
+    from stewart_pin.model.velocity_map import reduce_dynamics
+
+    rng = np.random.default_rng(3)
+    nv = 24
+    B = rng.normal(size=(nv, nv)) * (rng.random((nv, nv)) < 0.3)
+    M = B @ B.T + np.eye(nv)
+    C = rng.normal(size=(nv, nv)) * (rng.random((nv, nv)) < 0.3)
+    M[0, 5] = M[5, 0] = 1.0
+    C[0, 5] = C[5, 0] = 0.0
+    M[2, 7] = M[7, 2] = 0.0
+    C[2, 7] = 1.0
+    g = rng.normal(size=nv)
+    S, Sdot = rng.normal(size=(nv, 6)), rng.normal(size=(nv, 6))
+    rows = np.array([3, 7, 11, 15, 19, 23])
+    mats, vecs = np.full((8, 6, 6), 9.0), np.full((2, 6), 9.0)
+    reduce_dynamics(M, C, g, S, Sdot, rows, cylinder, mats, vecs)
+    MP, CP, GP = S.T @ M @ S, S.T @ C @ S + S.T @ M @ Sdot, S.T @ g
+    np.testing.assert_allclose(mats[0], MP, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(mats[1], CP, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(vecs[0], GP, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(mats[2], S[rows])
+    np.testing.assert_array_equal(mats[3], Sdot[rows])
+    if cylinder:
+        Jinv = np.linalg.inv(S[rows])
+        Jinv_dot = -Jinv @ Sdot[rows] @ Jinv
+        np.testing.assert_allclose(mats[6], Jinv, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(mats[7], Jinv_dot, rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(mats[4], Jinv.T @ MP @ Jinv, rtol=1e-8, atol=1e-9)
+        np.testing.assert_allclose(mats[5], Jinv.T @ (MP @ Jinv_dot + CP @ Jinv), rtol=1e-8, atol=1e-9)
+        np.testing.assert_allclose(vecs[1], Jinv.T @ GP, rtol=1e-8, atol=1e-9)

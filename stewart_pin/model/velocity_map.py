@@ -248,8 +248,8 @@ def reduce_dynamics(
 
     """
     nv = S.shape[0]
-    MS = np.zeros((nv, 6))
-    W = np.zeros((nv, 6))  # C S + M Sdot
+    MS = np.zeros_like(S)
+    W = np.zeros_like(S)  # C S + M Sdot
     for r in range(nv):  # row by row, the inner loop over the six contiguous columns
         for c in range(nv):
             m = M[r, c]
@@ -289,8 +289,8 @@ def reduce_dynamics(
     if not np.isfinite(cond):
         return np.inf
     # d(J^-1)/dt = -J^-1 Jdot J^-1; M~ = J^-T M_P J^-1; C~ = J^-T (M_P d(J^-1)/dt + C_P J^-1); G~ = J^-T G_P
-    T1 = np.empty((6, 6))
-    T2 = np.empty((6, 6))
+    T1 = np.empty_like(mats[0])
+    T2 = np.empty_like(mats[0])
     Jinv_dot = mats[7]
     _mm6(mats[3], Jinv, T1, False)
     _mm6(Jinv, T1, Jinv_dot, False)
@@ -331,15 +331,15 @@ def solve_forward_dynamics(
     through the legs (``m = M_A``; ``f`` must then already hold ``-M_A Jdot qd``).
     """
     nv = S.shape[0]
-    MS = np.empty((nv, 6))
+    MS = np.empty_like(S)
     for r in range(nv):
         for j in range(6):
             acc = 0.0
             for c in range(nv):
                 acc += M[r, c] * S[c, j]
             MS[r, j] = acc
-    MP = np.empty((6, 6))
-    rhs = np.empty(6)
+    MP = np.empty((S.shape[1], S.shape[1]))
+    rhs = np.empty_like(qdd)
     for i in range(6):
         for j in range(6):
             acc = 0.0
@@ -367,7 +367,7 @@ def _cholesky_solve6(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:  # pr
     A non-positive pivot (a singular configuration) leaves NaN in ``x``, which the
     simulator reports as a non-finite state.
     """
-    L = np.zeros((6, 6))
+    L = np.zeros_like(A)
     for j in range(6):
         d = A[j, j]
         for k in range(j):
@@ -382,7 +382,7 @@ def _cholesky_solve6(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:  # pr
             for k in range(j):
                 v -= L[i, k] * L[j, k]
             L[i, j] = v / L[j, j]
-    y = np.empty(6)
+    y = np.empty_like(b)
     for i in range(6):
         v = b[i]
         for k in range(i):

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .design import place_poles, poles_at_bandwidth
+from .design import place_poles
 from .gains import ESOGains
 from .model import StateForm
 from .observer import zoh_coefficients
@@ -47,10 +47,7 @@ class ExtendedStateObserver:
     def __init__(self, gains: ESOGains, form: StateForm, dt: float) -> None:
         """Place the gains for each leg's own nominal model."""
         self.gains, self.form, self.dt = gains, form, dt
-        z = poles_at_bandwidth("eso", gains.bandwidth, dt)
-        if gains.perturbation_bandwidth is not None:
-            z[2] = poles_at_bandwidth("eso", gains.perturbation_bandwidth, dt)[2]
-        self.L = np.column_stack([place_poles("eso", float(a), dt, z) for a in form.a])
+        self.L = np.column_stack([place_poles("eso", float(a), dt, gains.poles(float(a), dt)) for a in form.a])
         self._e, self._p, _, self._g12 = zoh_coefficients(form.a, dt)
         self._alpha = 1.0 - math.exp(-2 * math.pi * gains.filter_hz * dt) if gains.filter_hz > 0 else 1.0
         self.reset(np.zeros(6))

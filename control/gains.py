@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .errors import GainError
 from .model import check_positive
 
@@ -168,17 +170,21 @@ class ESOGains:
     leg-length noise puts 11 % of the command's energy above 10 Hz on the linear
     plant; ``filter_hz=15`` brings that to 3 % where the loop tolerates it.
 
-    With sensor noise, a slower perturbation pole keeps the command clean where the
-    filter would cost stability: ``perturbation_bandwidth=40`` with 10 um RMS of noise
-    on the linear plant puts 0.8 % of the command's energy above 10 Hz (11 % at the
-    default) and estimates better under that noise, but on the hydraulic plant without
-    noise its estimate lags (``psi_nrmse`` 0.12 against 0.09 on the paper motion).
+    The third pole (the perturbation state's) is at ``perturbation_bandwidth`` when
+    given; by default it is at half the bandwidth on a lightly damped leg (``a T < 1``)
+    and at the bandwidth on a strongly damped one (a valve-controlled leg, ``a T`` of
+    several units). Measured on the reference platform: on the linear plant (``a T`` =
+    0.16) all three poles at 80 rad/s leave the loop near its margin (the roll-pitch cue:
+    7 % of the command's energy above 10 Hz and ``psi_nrmse`` 0.54) and turn 10 um RMS of
+    leg-length noise into 11 % above 10 Hz; with the third pole at 40 rad/s, 0.2 % and
+    0.8 %, for about 45 % more tracking error. On the hydraulic plant (``a T`` = 4.4) the
+    same slower pole makes the estimate lag (``psi_nrmse`` 0.12 against 0.09 on the
+    paper motion), so it stays with the others there.
 
     Attributes:
         bandwidth: Continuous-time image of the error poles [rad/s].
         filter_hz: Cut-off of the estimate's low-pass [Hz], 0 for none.
-        perturbation_bandwidth: The third pole's image [rad/s] (the perturbation state's);
-            ``None``: at ``bandwidth`` with the other two.
+        perturbation_bandwidth: The third pole's image [rad/s], or ``None`` for the rule above.
     """
 
     bandwidth: float = 80.0
@@ -190,6 +196,13 @@ class ESOGains:
         check_positive(self, "bandwidth")
         if self.perturbation_bandwidth is not None:
             check_positive(self, "perturbation_bandwidth")
+
+    def poles(self, a: float, dt: float) -> np.ndarray:
+        """The three discrete error poles for a leg with nominal ``a`` [1/s] sampled at ``dt`` [s]."""
+        third = self.perturbation_bandwidth
+        if third is None:
+            third = self.bandwidth / 2 if a * dt < 1.0 else self.bandwidth
+        return np.exp(-np.array([self.bandwidth, self.bandwidth, third]) * dt)
         if not (isinstance(self.filter_hz, (int, float)) and math.isfinite(self.filter_hz) and self.filter_hz >= 0):
             raise GainError("ESOGains.filter_hz", self.filter_hz, "a finite number >= 0 [Hz]")
 

@@ -73,7 +73,9 @@ def test_the_eso_objects_error_map_has_the_placed_poles(a, third):
         obs.advance(np.full(6, true[0]), u)
         columns.append((np.array([obs.x1[0], obs.x2[0], obs.x3[0]]) - nxt) / 1e-3)
     F = np.column_stack(columns)
-    want = np.exp(-np.array([60.0, 60.0, 60.0 if third is None else third]) * T)
+    # by default the third pole sits at half the bandwidth on a lightly damped leg (a T < 1)
+    default_third = 30.0 if a * T < 1 else 60.0
+    want = np.exp(-np.array([60.0, 60.0, default_third if third is None else third]) * T)
     np.testing.assert_allclose(np.poly(F), np.poly(want), rtol=0, atol=1e-6)
 
 

@@ -194,6 +194,8 @@ class ESOGains:
     def __post_init__(self) -> None:
         """``bandwidth`` (and ``perturbation_bandwidth`` if given) > 0, ``filter_hz`` >= 0, all finite."""
         check_positive(self, "bandwidth")
+        if not (isinstance(self.filter_hz, (int, float)) and math.isfinite(self.filter_hz) and self.filter_hz >= 0):
+            raise GainError("ESOGains.filter_hz", self.filter_hz, "a finite number >= 0 [Hz]")
         if self.perturbation_bandwidth is not None:
             check_positive(self, "perturbation_bandwidth")
 
@@ -203,8 +205,6 @@ class ESOGains:
         if third is None:
             third = self.bandwidth / 2 if a * dt < 1.0 else self.bandwidth
         return np.exp(-np.array([self.bandwidth, self.bandwidth, third]) * dt)
-        if not (isinstance(self.filter_hz, (int, float)) and math.isfinite(self.filter_hz) and self.filter_hz >= 0):
-            raise GainError("ESOGains.filter_hz", self.filter_hz, "a finite number >= 0 [Hz]")
 
 
 def check_dt(dt: float) -> float:

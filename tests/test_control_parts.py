@@ -395,3 +395,12 @@ def test_a_bad_perturbation_bandwidth_is_refused_naming_it(bad):
 
     with pytest.raises(GainError, match="perturbation_bandwidth"):
         ESOGains(perturbation_bandwidth=bad)
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, "5"])
+def test_a_bad_estimate_filter_is_refused_naming_it(bad):
+    from stewart_pin.control import GainError
+
+    with pytest.raises(GainError, match="filter_hz"):
+        ESOGains(filter_hz=bad)
+    assert ESOGains(filter_hz=0.0).filter_hz == 0.0  # 0: no filter

@@ -52,7 +52,7 @@ def _nominal(a: float) -> NominalModel:
 
 
 @pytest.mark.parametrize("third", [None, 25.0])
-@pytest.mark.parametrize("a", [0.5, 16.0, 438.0])
+@pytest.mark.parametrize("a", [0.5, 16.0, 90.0, 110.0, 438.0])  # a T from 0.005 to 4.4, both sides of 1
 def test_the_eso_objects_error_map_has_the_placed_poles(a, third):
     """Identify A - LC by running the observer itself on an exact nominal trajectory, one unit error at a time."""
     form = state_form(_nominal(a))

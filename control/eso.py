@@ -24,12 +24,27 @@ import math
 
 import numpy as np
 
-from .design import place_poles
+from .design import place_poles, poles_at_bandwidth
 from .gains import ESOGains
 from .model import StateForm
 from .observer import zoh_coefficients
 
-__all__ = ["ExtendedStateObserver"]
+__all__ = ["ExtendedStateObserver", "error_poles"]
+
+
+def error_poles(gains: ESOGains, a: float, dt: float) -> np.ndarray:
+    """The three discrete error poles for a leg with nominal ``a`` [1/s] sampled at ``dt`` [s].
+
+    Two at ``exp(-bandwidth T)``; the third (the perturbation state's) at
+    ``perturbation_bandwidth``, or by default at half the bandwidth on a lightly damped
+    leg (``a T < 1``) and at the bandwidth otherwise (:class:`ESOGains`).
+    """
+    z = poles_at_bandwidth("eso", gains.bandwidth, dt)
+    third = gains.perturbation_bandwidth
+    if third is None:
+        third = gains.bandwidth / 2 if a * dt < 1.0 else gains.bandwidth
+    z[2] = poles_at_bandwidth("eso", third, dt)[2]
+    return z
 
 
 class ExtendedStateObserver:
@@ -47,7 +62,7 @@ class ExtendedStateObserver:
     def __init__(self, gains: ESOGains, form: StateForm, dt: float) -> None:
         """Place the gains for each leg's own nominal model."""
         self.gains, self.form, self.dt = gains, form, dt
-        self.L = np.column_stack([place_poles("eso", float(a), dt, gains.poles(float(a), dt)) for a in form.a])
+        self.L = np.column_stack([place_poles("eso", float(a), dt, error_poles(gains, float(a), dt)) for a in form.a])
         self._e, self._p, _, self._g12 = zoh_coefficients(form.a, dt)
         self._alpha = 1.0 - math.exp(-2 * math.pi * gains.filter_hz * dt) if gains.filter_hz > 0 else 1.0
         self.reset(np.zeros(6))

@@ -10,8 +10,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from .errors import GainError
 from .model import check_positive
 
@@ -166,12 +164,10 @@ class ESOGains:
     about 4.4) estimation keeps improving up to 160 rad/s. The margin is narrow
     off the nominal payload: on the paper motion at half amplitude with 350 kg
     (nominal 250 kg) the loop chatters at 60 and at 130 rad/s, and at 80 rad/s
-    with any estimate filter of 15-25 Hz. Without the filter, 10 um RMS of
-    leg-length noise puts 11 % of the command's energy above 10 Hz on the linear
-    plant; ``filter_hz=15`` brings that to 3 % where the loop tolerates it.
+    with any estimate filter of 15-25 Hz, so the filter is off by default.
 
     The third pole (the perturbation state's) is at ``perturbation_bandwidth`` when
-    given; by default it is at half the bandwidth on a lightly damped leg (``a T < 1``)
+    given (:func:`~stewart_pin.control.eso.error_poles`); by default it is at half the bandwidth on a lightly damped leg (``a T < 1``)
     and at the bandwidth on a strongly damped one (a valve-controlled leg, ``a T`` of
     several units). Measured on the reference platform: on the linear plant (``a T`` =
     0.16) all three poles at 80 rad/s leave the loop near its margin (the roll-pitch cue:
@@ -198,13 +194,6 @@ class ESOGains:
             raise GainError("ESOGains.filter_hz", self.filter_hz, "a finite number >= 0 [Hz]")
         if self.perturbation_bandwidth is not None:
             check_positive(self, "perturbation_bandwidth")
-
-    def poles(self, a: float, dt: float) -> np.ndarray:
-        """The three discrete error poles for a leg with nominal ``a`` [1/s] sampled at ``dt`` [s]."""
-        third = self.perturbation_bandwidth
-        if third is None:
-            third = self.bandwidth / 2 if a * dt < 1.0 else self.bandwidth
-        return np.exp(-np.array([self.bandwidth, self.bandwidth, third]) * dt)
 
 
 def check_dt(dt: float) -> float:

@@ -24,7 +24,7 @@ from .scenario import Scenario, scenario_to_dict
 
 __all__ = ["Comparison", "compare", "format_table", "table_cells", "DEFAULT_CONTROLLERS"]
 
-DEFAULT_CONTROLLERS = ("smc", "smc-fan", "smc-spo", "ctc", "pid")
+DEFAULT_CONTROLLERS = ("smc", "smc-fan-paper", "smc-fan", "smc-eso", "ctc", "pid")
 
 
 @dataclass(eq=False)

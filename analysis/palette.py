@@ -25,12 +25,15 @@ __all__ = [
 CONTROLLER_COLOURS = {
     "smc": "#d62728",
     "smc-fan": "#1f77b4",
+    "smc-fan-paper": "#17becf",
     "smc-spo": "#2ca02c",
+    "smc-spo-paper": "#bcbd22",
     "smc-eso": "#9467bd",
+    "smc-eso-fan": "#e377c2",
     "ctc": "#7f7f7f",
     "pid": "#8c564b",
 }
-_SPARE = ("#ff7f0e", "#e377c2", "#bcbd22", "#17becf", "#393b79", "#637939", "#8c6d31", "#843c39")
+_SPARE = ("#ff7f0e", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd", "#e6550d")
 
 #: Leg errors mapped to rod colours, [m]: green at or below the first, red at or above the second,
 #: logarithmic in between (tracking errors of the controllers span 0.01 to 15 mm).

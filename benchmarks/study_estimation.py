@@ -2,9 +2,11 @@
 
 Usage: python benchmarks/study_estimation.py [--quick]
 
-For each scenario it runs smc-fan (the paper's gains), smc-spo (lambda 20, the
-continuous design, and ``SPOGains.designed(20)``, its sampled error poles placed on the real nominal model),
-smc-eso at its default bandwidth (80 rad/s) and at 130 rad/s, and prints
+For each scenario it runs smc-fan-paper (the paper's learning rate) and smc-fan (the
+rate designed per leg), smc-spo-paper (lambda 20, the continuous design) and smc-spo
+(its sampled error poles placed on the real nominal model), smc-eso at its default
+bandwidth (80 rad/s) and at 130 rad/s, and smc-eso-fan (the network stacked on the ESO,
+at three time constants), and prints
 tracking, chattering and the three estimation metrics (``psi_nrmse`` and
 ``psi_skill`` against ``Psi_bar``, ``psi_nrmse_raw`` against the raw sample),
 with the best per-leg constant as a reference line. Then the sensor-noise study:
@@ -20,17 +22,20 @@ import numpy as np
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.scenario import BUILTIN, Motion, Scenario
 from stewart_pin.control.fuzzy import FANConfig
-from stewart_pin.control.gains import ESOGains, SPOGains
+from stewart_pin.control.gains import ESOGains
 
 from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
 from stewart_pin.simulation.trajectory import Sine
 
 RUNS = {
+    "smc-fan-paper": ("smc-fan-paper", {}),
     "smc-fan": ("smc-fan", {}),
-    "smc-fan dsgn": ("smc-fan", {"fan": FANConfig.designed()}),
+    "smc-spo-paper": ("smc-spo-paper", {}),
     "smc-spo": ("smc-spo", {}),
-    "smc-spo dsgn": ("smc-spo", {"observer": SPOGains.designed(20.0)}),
     "smc-eso": ("smc-eso", {}),
+    "smc-eso-fan": ("smc-eso-fan", {}),
+    "eso-fan tau 0.2": ("smc-eso-fan", {"fan": FANConfig.designed(0.2)}),
+    "eso-fan tau 1": ("smc-eso-fan", {"fan": FANConfig.designed(1.0)}),
     "smc-eso 130": ("smc-eso", {"observer": ESOGains(bandwidth=130.0)}),
     "smc-eso 15 Hz": ("smc-eso", {"observer": ESOGains(filter_hz=15.0)}),
     "smc-eso w3 40": ("smc-eso", {"observer": ESOGains(perturbation_bandwidth=40.0)}),
@@ -102,7 +107,8 @@ def main(argv: list[str] | None = None) -> None:
         nrmse, raw = _constant_reference(runs["smc-eso"][1])
         print(f"  {'constant':<16} {'':>8} {'':>9} {'':>7} {nrmse:9.3f} {1.0:9.3f} {raw:9.3f}")
     print(
-        "sensor noise (smc-eso: default, a 15 Hz estimate filter, the perturbation pole at 40 rad/s; smc-fan paper and designed): RMS noise/quantisation"
+        "sensor noise (smc-eso: default, a 15 Hz estimate filter, the perturbation pole at 40 rad/s;"
+        " smc-eso-fan; smc-fan paper and designed): RMS noise/quantisation"
     )
     print(head)
     plants = ("linear",) if args.quick else ("linear", "hydraulic")
@@ -114,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
             if args.quick:
                 s = s.replace(duration=2.0)
             print(f" {plant} plant, {noise * 1e6:g} um RMS noise, {res_q * 1e6:g} um quantisation")
-            for label in ("smc-eso", "smc-eso 15 Hz", "smc-eso w3 40", "smc-fan", "smc-fan dsgn"):
+            for label in ("smc-eso", "smc-eso 15 Hz", "smc-eso w3 40", "smc-eso-fan", "smc-fan-paper", "smc-fan"):
                 m = _compare(s, [label])[label][0]
                 print(_row(f"{label} {noise * 1e6:g}/{res_q * 1e6:g}um", m))
 

@@ -21,12 +21,13 @@ from .errors import (
 )
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork, bell
-from .gains import ObserverGains, SlidingGains, SPOGains
+from .eso import ExtendedStateObserver
+from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains
 from .model import LegLimits, NominalLegModel, StateForm, state_form
 from .observer import SlidingPerturbationObserver, SlidingStateObserver, observer_error_matrix
 from .pid import LegPID, PIDGains
 from .registry import ControllerRegistry, default_registry
-from .smc import ConventionalSMC, SMCWithFAN, SMCWithSPO
+from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
 __all__ = [
     "ControlError",
@@ -43,6 +44,8 @@ __all__ = [
     "ObserverGains",
     "SlidingGains",
     "SPOGains",
+    "ESOGains",
+    "ExtendedStateObserver",
     "NominalLegModel",
     "LegLimits",
     "StateForm",
@@ -57,4 +60,6 @@ __all__ = [
     "ConventionalSMC",
     "SMCWithFAN",
     "SMCWithSPO",
+    "SMCWithESO",
+    "SMCWithESOFAN",
 ]

@@ -74,14 +74,20 @@ class ExtendedStateObserver:
         self.x3 = np.zeros(6)
         self.psi_a = np.zeros(6)  # the (filtered) estimate the control law uses
 
-    def advance(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def advance(self, y: np.ndarray, u: np.ndarray, known: np.ndarray | float = 0.0) -> np.ndarray:
         """One step with the measurement ``y`` [m] at ``t_k`` and the command ``u`` [V] held over the sample.
+
+        Args:
+            y: Measured leg lengths [m].
+            u: Applied command [V].
+            known: A part of the perturbation known from elsewhere, held over the sample
+                [m/s^2] (the stacked network's output); ``x3`` then estimates the rest.
 
         Returns:
             The innovation ``y - x1^`` [m] at ``t_k``.
         """
         nu = y - self.x1
-        drive = self.form.b * u + self.x3
+        drive = self.form.b * u + self.x3 + known
         l1, l2, l3 = self.L
         x1 = self.x1 + self._p * self.x2 + self._g12 * drive + l1 * nu
         x2 = self._e * self.x2 + self._p * drive + l2 * nu

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .design import fan_learning_rate
 from .errors import CallOrderError, ControlInputError
-from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
+from .fuzzy import FANConfig, FuzzyAdaptiveNetwork, centre_basis_square
 from .gains import ObserverGains
 from .model import LegLimits, StateForm
 from .observer import SlidingStateObserver
@@ -35,7 +36,11 @@ class PerturbationEstimator:
     ) -> None:
         """Build the observer and the network."""
         self.observer = SlidingStateObserver(observer, form, dt)
-        self.network = FuzzyAdaptiveNetwork(fan, limits=limits)
+        tau = fan.time_constant
+        gamma = None
+        if tau is not None:  # the default: each leg's rate designed on its own nominal model
+            gamma = fan_learning_rate(form.a, observer.L1, observer.L2, fan.w1, fan.w2, centre_basis_square(fan), tau)
+        self.network = FuzzyAdaptiveNetwork(fan, limits=limits, gamma=gamma)
         self.form = form
         self.dt = dt
         self._phibar = np.full((6, fan.rules), 1.0 / fan.rules)
@@ -44,13 +49,6 @@ class PerturbationEstimator:
         self.x2_err = np.zeros(6)
         self._innovation: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._L1 = observer.L1
-        if fan.adaptation_time is not None:
-            from .design import fan_learning_rate
-
-            centre = self.network.basis(np.zeros((self.network.legs, 2)))
-            self.network.gamma = fan_learning_rate(
-                form.a, observer.L1, observer.L2, fan.w1, fan.w2, np.sum(centre**2, axis=1), fan.adaptation_time
-            )
 
     def reset(self, lengths: np.ndarray) -> None:
         """Observer at the measured lengths, weights at zero."""

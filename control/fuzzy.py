@@ -27,7 +27,10 @@ import numpy as np
 from .errors import GainError
 from .model import LegLimits, check_positive, clip
 
-__all__ = ["FANConfig", "FuzzyAdaptiveNetwork", "bell"]
+__all__ = ["DEFAULT_ADAPTATION_TIME", "FANConfig", "FuzzyAdaptiveNetwork", "bell", "centre_basis_square"]
+
+#: Adaptation time constant of the default (designed) learning rate [s]: five samples at 10 ms.
+DEFAULT_ADAPTATION_TIME = 0.05
 
 
 def bell(z: np.ndarray, centre: float | np.ndarray, a: float, b: float) -> np.ndarray:
@@ -39,6 +42,18 @@ def bell(z: np.ndarray, centre: float | np.ndarray, a: float, b: float) -> np.nd
     return 1.0 / (1.0 + np.abs(z * (1.0 / a) - centre * (1.0 / a)) ** (2.0 * b))
 
 
+def centre_basis_square(config: FANConfig) -> float:
+    """``|phibar|^2`` at the centre of the input square (both normalised inputs 0), Eq. 6-8.
+
+    The operating point at which :func:`~stewart_pin.control.design.fan_learning_rate`
+    designs the learning rate.
+    """
+    mu = bell(np.zeros(1), np.asarray(config.centres, dtype=float), config.width, config.slope)
+    phi = np.outer(mu, mu).ravel()
+    phibar = phi / phi.sum()
+    return float(phibar @ phibar)
+
+
 @dataclass(frozen=True)
 class FANConfig:
     """Structure, input scaling and adaptation of the fuzzy adaptive network.
@@ -47,7 +62,8 @@ class FANConfig:
         centres: Membership centres on the normalised inputs (default -1, 0, 1).
         width: Bell half-width ``a`` (default 0.5).
         slope: Bell exponent ``b`` (default 3.278, the paper's).
-        gamma: Learning constant (paper: 0.95).
+        gamma: Learning constant (paper: 0.95), or ``None`` (the default) to design it per leg for
+            ``adaptation_time``. Give one of the two, not both.
         w1: Weight of the position error (paper: 20) [1/m].
         w2: Weight of the velocity error (paper: 100) [s/m].
         position_centre: Leg length mapped to 0 [m]; ``None``: the rig's mid-stroke (:class:`LegLimits`).
@@ -56,16 +72,18 @@ class FANConfig:
         leakage: ``sigma`` [1/s], >= 0.
         theta_max: Projection bound on each weight [m/s^2] (in the acceleration form).
         velocity_error: ``"measurable"`` (``x~2 = L1 x~1``) or ``"oracle"`` (given).
-        adaptation_time: ``None`` (the paper: ``gamma`` as given) or a time constant [s]: each leg's
-            learning rate is then designed on the leg's own nominal model so that the estimate
-            follows a perturbation as a first-order lag with this time constant
-            (:func:`~stewart_pin.control.design.fan_learning_rate`), and ``gamma`` is not used.
+        adaptation_time: Time constant [s] for which each leg's learning rate is designed on the
+            leg's own nominal model, so that the estimate follows a perturbation as a first-order
+            lag with it (:func:`~stewart_pin.control.design.fan_learning_rate`); ``None`` with
+            ``gamma`` ``None`` means :data:`DEFAULT_ADAPTATION_TIME`.
+
+    The default is the designed rate; :meth:`paper` gives the printed ``gamma``.
     """
 
     centres: tuple[float, ...] = (-1.0, 0.0, 1.0)
     width: float = 0.5
     slope: float = 3.278
-    gamma: float = 0.95
+    gamma: float | None = None
     w1: float = 20.0
     w2: float = 100.0
     position_centre: float | None = None
@@ -82,7 +100,6 @@ class FANConfig:
             self,
             "width",
             "slope",
-            "gamma",
             "w1",
             "w2",
             "velocity_scale",
@@ -102,6 +119,14 @@ class FANConfig:
             and self.position_scale > 0
         ):
             raise GainError("FANConfig.position_scale", self.position_scale, "a finite number > 0 [m] or None")
+        if self.gamma is not None:
+            check_positive(self, "gamma")
+            if self.adaptation_time is not None:
+                raise GainError(
+                    "FANConfig.adaptation_time",
+                    self.adaptation_time,
+                    "None when gamma is given (give a learning rate or a time constant, not both)",
+                )
         if self.adaptation_time is not None and not (
             isinstance(self.adaptation_time, (int, float))
             and np.isfinite(self.adaptation_time)
@@ -114,7 +139,7 @@ class FANConfig:
     @classmethod
     def paper(cls) -> FANConfig:
         """The paper's network: 3 bells per input, 9 rules, gamma 0.95, w1 20, w2 100."""
-        return cls()
+        return cls(gamma=0.95)
 
     @classmethod
     def designed(cls, adaptation_time: float = 0.05) -> FANConfig:
@@ -125,9 +150,16 @@ class FANConfig:
         reference platform's linear plant (``a`` = 16 1/s) and 5.2 s on its hydraulic plant
         (identified ``a`` = 438 1/s). The default 0.05 s (five samples at 10 ms) gives
         ``gamma`` = 7.6 and 99 there; of 0.4, 0.2, 0.1 and 0.05 s it estimated and tracked
-        best on both plants (``benchmarks/study_estimation.py``).
+        best on both plants (``benchmarks/study_estimation.py``). ``FANConfig()`` is ``designed()``.
         """
         return cls(adaptation_time=adaptation_time)
+
+    @property
+    def time_constant(self) -> float | None:
+        """The adaptation time constant the rate is designed for [s], ``None`` when ``gamma`` is given."""
+        if self.gamma is not None:
+            return None
+        return DEFAULT_ADAPTATION_TIME if self.adaptation_time is None else self.adaptation_time
 
     @property
     def rules(self) -> int:
@@ -142,12 +174,22 @@ class FuzzyAdaptiveNetwork:
         config: Structure and adaptation.
         legs: Number of legs (6).
         limits: The rig's stroke, for the input scaling the config leaves to it (``None`` fields).
+        gamma: Learning rate per leg; ``None``: the config's ``gamma``. A config that designs its
+            rate (``gamma`` ``None``) needs the nominal model, which
+            :class:`~stewart_pin.control.estimator.PerturbationEstimator` has and passes here.
 
     Raises:
-        GainError: The config leaves the scaling to the rig and no ``limits`` are given.
+        GainError: The config leaves the scaling to the rig and no ``limits`` are given; from
+            :meth:`adapt`, when no learning rate is known.
     """
 
-    def __init__(self, config: FANConfig | None = None, legs: int = 6, limits: LegLimits | None = None) -> None:
+    def __init__(
+        self,
+        config: FANConfig | None = None,
+        legs: int = 6,
+        limits: LegLimits | None = None,
+        gamma: np.ndarray | float | None = None,
+    ) -> None:
         """Weights start at zero."""
         self.config = config if config is not None else FANConfig()
         self.legs = legs
@@ -160,8 +202,11 @@ class FuzzyAdaptiveNetwork:
             raise GainError("FANConfig.position_centre", cfg.position_centre, "give it, or the rig's LegLimits")
         self._offset = np.array([float(centre), 0.0])
         self._inv_scale = np.array([1.0 / float(scale), 1.0 / cfg.velocity_scale])
-        #: Learning rate per leg (Eq. 11's ``gamma``); the estimator replaces it when the config designs it.
-        self.gamma = np.full(legs, float(cfg.gamma))
+        rate = cfg.gamma if gamma is None else gamma
+        #: Learning rate per leg (Eq. 11's ``gamma``); ``None`` until known (a designed config on its own).
+        self.gamma: np.ndarray | None = (
+            None if rate is None else np.broadcast_to(np.asarray(rate, dtype=float), (legs,)).copy()
+        )
 
     def reset(self) -> None:
         """Weights back to zero."""
@@ -190,6 +235,21 @@ class FuzzyAdaptiveNetwork:
         """Layers 4-5: ``theta^T phibar`` per leg, shape (legs,) (Eq. 9)."""
         return np.einsum("lr,lr->l", self.theta, phibar)
 
+    def shift(self, phibar: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """Move the output at ``phibar`` by ``delta`` per leg (a normalised gradient step), with projection.
+
+        ``theta += delta phibar / |phibar|^2`` changes ``theta^T phibar`` by exactly ``delta``
+        unless the projection ``|theta| <= theta_max`` cuts it.
+
+        Returns:
+            The change of the output at ``phibar`` actually made, shape (legs,).
+        """
+        before = self.output(phibar)
+        th = self.theta
+        th += (delta / np.einsum("lr,lr->l", phibar, phibar))[:, None] * phibar
+        clip(th, -self.config.theta_max, self.config.theta_max, out=th)
+        return self.output(phibar) - before
+
     def adapt(self, phibar: np.ndarray, x1_err: np.ndarray, x2_err: np.ndarray, dt: float) -> None:
         """One Euler step of Eq. 11 with leakage and projection.
 
@@ -200,6 +260,13 @@ class FuzzyAdaptiveNetwork:
             dt: Step [s].
         """
         cfg = self.config
+        if self.gamma is None:
+            raise GainError(
+                "FuzzyAdaptiveNetwork.gamma",
+                None,
+                "a learning rate: the config designs it on a nominal model (use a PerturbationEstimator, "
+                "or give FANConfig(gamma=...) or gamma=...)",
+            )
         drive = (-dt * self.gamma) * (cfg.w1 * x1_err + cfg.w2 * x2_err)
         th = self.theta
         if cfg.leakage:

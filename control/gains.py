@@ -115,11 +115,12 @@ class SPOGains:
     becomes oscillatory from about ``lambda = 25`` (at 30 the estimate is lost and
     the command chatters), and below about 12 the estimate lags the motion.
 
-    With ``sampled=True`` the three poles of the *sampled* error map are placed
-    at ``z = exp(-lambda T)`` for each leg's own nominal ``a = C_TL / M_TL``
+    By default (``sampled=True``) the three poles of the *sampled* error map are
+    placed at ``z = exp(-lambda T)`` for each leg's own nominal ``a = C_TL / M_TL``
     (:func:`~stewart_pin.control.design.place_poles`, kind ``"spo"``) instead: the
     continuous formulas above ignore ``a`` and, for a valve-controlled leg
     (``a T`` of several units), leave a slow root near ``l3 / (l2 + a l1)``.
+    :meth:`paper` is the continuous design (``sampled=False``).
 
     Attributes:
         lam: Observer pole [1/s].
@@ -129,16 +130,16 @@ class SPOGains:
 
     lam: float = 20.0
     eps: float = 0.002
-    sampled: bool = False
+    sampled: bool = True
 
     @classmethod
     def paper(cls) -> SPOGains:
         """The classical design, all continuous-time error poles at ``-20`` 1/s."""
-        return cls(lam=20.0)
+        return cls(lam=20.0, sampled=False)
 
     @classmethod
     def designed(cls, lam: float = 20.0) -> SPOGains:
-        """Poles of the sampled error map at ``exp(-lam T)`` on the leg's own nominal model."""
+        """Poles of the sampled error map at ``exp(-lam T)`` on the leg's own nominal model (the default)."""
         return cls(lam=lam, sampled=True)
 
     def __post_init__(self) -> None:

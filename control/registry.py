@@ -3,7 +3,8 @@
 A factory is called as ``factory(nominal, dt, limits=limits, **options)`` and
 returns a controller; ``limits`` (:class:`~stewart_pin.control.model.LegLimits`)
 are the rig's valve limit and stroke, so no controller assumes a machine's sizes. The registry is an explicit object: :data:`default_registry` holds
-the built-ins (``smc``, ``smc-fan``, ``smc-spo``, ``pid``); the analysis layer adds
+the built-ins (``smc``, ``smc-fan``, ``smc-fan-paper``, ``smc-spo``, ``smc-spo-paper``,
+``smc-eso``, ``smc-eso-fan``, ``pid``); the analysis layer adds
 ``ctc``, which needs the exact model; a user adds their own with
 :meth:`ControllerRegistry.register`.
 """
@@ -13,10 +14,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from .errors import RegistryError, UnknownControllerError
+from .errors import GainError, RegistryError, UnknownControllerError
+from .fuzzy import FANConfig
+from .gains import SPOGains
 from .model import LegLimits
 from .pid import LegPID
-from .smc import ConventionalSMC, SMCWithESO, SMCWithFAN, SMCWithSPO
+from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
 __all__ = ["ControllerRegistry", "default_registry"]
 
@@ -77,12 +80,48 @@ class ControllerRegistry:
         return new
 
 
+def _with_preset(cls: type, key: str, preset: Callable[[], Any], name: str) -> Factory:
+    """A factory of ``cls`` whose ``key`` option is fixed to ``preset()`` (the paper's gains)."""
+
+    def factory(nominal: Any, dt: float = 0.01, *, limits: LegLimits, **options: Any) -> Any:
+        if key in options:
+            raise GainError(f"{name}.{key}", options[key], f"not given: {name} uses the paper's; pass it to {cls.__name__}'s own name")
+        return cls(nominal, dt, limits=limits, **{key: preset()}, **options)
+
+    factory.__name__ = factory.__qualname__ = name.replace("-", "_")
+    factory.__doc__ = f"{cls.__name__} with ``{key}`` fixed to the paper's gains."
+    return factory
+
+
 def _builtins() -> ControllerRegistry:
     r = ControllerRegistry()
-    r.register("smc-fan", SMCWithFAN, "SMC with the observer-based fuzzy adaptive network estimator (the paper's)")
+    r.register(
+        "smc-fan",
+        SMCWithFAN,
+        "SMC with the paper's observer-based fuzzy adaptive network, learning rate designed per leg",
+    )
+    r.register(
+        "smc-fan-paper",
+        _with_preset(SMCWithFAN, "fan", FANConfig.paper, "smc-fan-paper"),
+        "smc-fan with the paper's printed learning rate (gamma 0.95)",
+    )
     r.register("smc", ConventionalSMC, "conventional SMC of Eq. 25 with the same nominal model")
-    r.register("smc-spo", SMCWithSPO, "SMC with a third-order sliding perturbation observer")
+    r.register(
+        "smc-spo",
+        SMCWithSPO,
+        "SMC with a third-order sliding perturbation observer, sampled error poles placed per leg",
+    )
+    r.register(
+        "smc-spo-paper",
+        _with_preset(SMCWithSPO, "observer", SPOGains.paper, "smc-spo-paper"),
+        "smc-spo with the classical continuous design (all error poles at -20 1/s)",
+    )
     r.register("smc-eso", SMCWithESO, "SMC with a discrete extended-state observer on the ZOH-exact nominal leg")
+    r.register(
+        "smc-eso-fan",
+        SMCWithESOFAN,
+        "smc-eso with the fuzzy adaptive network learning, from the ESO's estimate, what recurs with the state",
+    )
     r.register("pid", LegPID, "PID per leg with feed-forward, scaled by the nominal model")
     return r
 

@@ -33,12 +33,12 @@ import numpy as np
 from .errors import ControllerStateError, GainError
 from .eso import ExtendedStateObserver
 from .estimator import PerturbationEstimator
-from .fuzzy import FANConfig
+from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
 from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains, check_dt
 from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
 
-__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "SMCWithESO", "sliding_command"]
+__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "SMCWithESO", "SMCWithESOFAN", "sliding_command"]
 
 
 def sliding_command(
@@ -119,7 +119,8 @@ class SMCWithFAN:
         dt: Control period [s].
         observer: Observer gains (default: the paper's).
         sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
-        fan: Network (default: the paper's).
+        fan: Network (default :class:`FANConfig`: the paper's network with each leg's learning rate
+            designed on its nominal model; :meth:`FANConfig.paper` for the printed ``gamma``).
         law: ``"17m"`` (measurable ``x~2 = L1 x~1``) or ``"17c"`` (uses the
             estimator's ``x~2``, the same unless the FAN runs in oracle mode).
         limits: The rig's valve limit ``u_max`` [V] (the observer is driven by the clipped
@@ -147,7 +148,7 @@ class SMCWithFAN:
         self.law = law
         self.limits = _limits(limits, "SMCWithFAN")
         self.u_max = self.limits.u_max
-        fan_config = fan or FANConfig.paper()
+        fan_config = fan if fan is not None else FANConfig()
         self.estimator = PerturbationEstimator(self.obs_gains, fan_config, self.form, self.dt, self.limits)
         g, sg = self.obs_gains, self.sliding
         self._L1 = g.L1
@@ -307,7 +308,8 @@ class SMCWithSPO(_ObserverSMC):
     Args:
         nominal: Nominal model.
         dt: Control period [s].
-        observer: SPO gains.
+        observer: SPO gains (default :class:`SPOGains`: the sampled error poles placed on the leg's
+            nominal model; :meth:`SPOGains.paper` for the classical continuous design).
         sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
@@ -369,6 +371,13 @@ class SMCWithESO(_ObserverSMC):
         self._gain_u = (obs._p + self.sliding.c * obs._g12) * self.form.b  # d s_{k+1} / d u
         return obs
 
+    def _learned(self) -> np.ndarray | float:
+        """The part of the perturbation known before the measurement at ``t_k`` [m/s^2]: none here."""
+        return 0.0
+
+    def _learn(self, learned: np.ndarray | float) -> None:
+        """After the observer's update: nothing to learn here."""
+
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
         y = vector6(lengths, "lengths")
@@ -381,14 +390,80 @@ class SMCWithESO(_ObserverSMC):
         l_next = l_d + T * ld_d + 0.5 * T * T * ldd_d
         ld_next = ld_d + T * ldd_d
         l1, l2, _ = obs.L
-        psi_a = obs.psi_a
+        learned = self._learned()
+        psi_a = obs.psi_a + learned
         x1_free = obs.x1 + obs._p * obs.x2 + obs._g12 * psi_a + l1 * nu  # the prediction at u = 0
         x2_free = obs._e * obs.x2 + obs._p * psi_a + l2 * nu
         u = (target - (x2_free - ld_next + c * (x1_free - l_next))) / self._gain_u
         u = np.clip(u, -self.u_max, self.u_max)
         _finite(t, u=u, psi_a_hat=psi_a)
-        obs.advance(y, u)
+        obs.advance(y, u, learned)
         # the estimate at t_k is the observer's after it has taken in y_k (its x3 update does not involve u_k)
         # (the law uses the low-passed psi_a when ESOGains.filter_hz > 0; the estimate reported is x3 itself)
-        self._report = {"psi_hat": -self.form.M_TL * obs.x3, "psi_a_hat": obs.x3, "x1_err": -nu, "s_hat": s_hat}
+        estimate = obs.x3 + learned
+        self._report = {"psi_hat": -self.form.M_TL * estimate, "psi_a_hat": estimate, "x1_err": -nu, "s_hat": s_hat}
+        self._learn(learned)
         return u
+
+
+class SMCWithESOFAN(SMCWithESO):
+    r"""The ESO of ``smc-eso`` with the paper's fuzzy adaptive network stacked on it (``smc-eso-fan``), beyond the paper.
+
+    The network (Eq. 6-10, on the ESO's position and velocity estimates) supplies a
+    state-dependent part ``f(x^)`` of the perturbation, which the observer takes as a
+    known input held over the sample; the observer's ``x3`` estimates the rest. After
+    each update the network takes over a fraction ``T / tau`` of ``x3``:
+
+    .. math::
+        \Delta_k = rac{T}{	au}\hat x_{3,k}, \quad
+        	heta \mathrel{+}= \Delta_k rac{ar\phi_k}{|ar\phi_k|^2}, \quad
+        \hat x_{3,k} \mathrel{-}= \Delta_k
+
+    which leaves the total estimate ``f + x3`` at ``t_k`` unchanged (so the observer's
+    error dynamics are those of ``smc-eso``) and moves into the network what recurs
+    with the state. ``tau`` is the network config's time constant
+    (:attr:`FANConfig.time_constant`, a config with a printed ``gamma`` is refused).
+
+    Args:
+        nominal: Nominal model.
+        dt: Control period [s].
+        observer: ESO bandwidth and estimate filter (default :class:`ESOGains`).
+        sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
+        fan: Network structure, input scaling and the time constant ``tau`` (default: :class:`FANConfig`).
+        limits: The rig's limits (valve limit, stroke for the network's input scaling).
+    """
+
+    def __init__(
+        self,
+        nominal: NominalLegModel,
+        dt: float = 0.01,
+        observer: ESOGains | None = None,
+        sliding: SlidingGains | None = None,
+        fan: FANConfig | None = None,
+        *,
+        limits: LegLimits,
+    ) -> None:
+        """Validate and build the observer and the network."""
+        super().__init__(nominal, dt, observer, sliding, limits=limits)
+        cfg = fan if fan is not None else FANConfig()
+        if cfg.time_constant is None:
+            raise GainError("SMCWithESOFAN.fan", cfg, "a FANConfig with a time constant (gamma None), not a printed gamma")
+        self.network = FuzzyAdaptiveNetwork(cfg, limits=self.limits, gamma=0.0)
+        self._share = self.dt / cfg.time_constant
+        self._phibar = self.network.basis(self.network.normalise(self.observer.x1, self.observer.x2))
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Observer at the first measurement, weights at zero."""
+        super().reset(t, lengths)
+        self.network.reset()
+
+    def _learned(self) -> np.ndarray:
+        net, obs = self.network, self.observer
+        self._phibar = net.basis(net.normalise(obs.x1, obs.x2))
+        return net.output(self._phibar)
+
+    def _learn(self, learned: np.ndarray | float) -> None:
+        obs = self.observer
+        moved = self.network.shift(self._phibar, self._share * obs.x3)
+        obs.x3 = obs.x3 - moved
+        obs.psi_a = obs.psi_a - moved

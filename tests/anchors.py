@@ -49,38 +49,32 @@ TOLERANCE = {
 }
 CHATTERING_RELATIVE = 0.10
 
-#: Label -> (registered controller, factory options): gain variants run under their own label.
+#: Label -> (registered controller, factory options): a gain variant that has no registered name runs
+#: under a label of its own (none at present: the paper's gains are registered as ``*-paper``).
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
-    "smc": ("smc", {}),
-    "smc-fan": ("smc-fan", {}),
-    "smc-spo": ("smc-spo", {}),
-    "smc-fan designed": ("smc-fan", {"fan": "fan-designed"}),
-    "smc-spo designed": ("smc-spo", {"observer": "spo-designed"}),
-    "smc-eso": ("smc-eso", {}),
-    "ctc": ("ctc", {}),
-    "pid": ("pid", {}),
+    name: (name, {})
+    for name in ("smc", "smc-fan", "smc-fan-paper", "smc-spo", "smc-spo-paper", "smc-eso", "smc-eso-fan", "ctc", "pid")
 }
 
-ESTIMATORS = ["smc-fan", "smc-fan designed", "smc-spo", "smc-spo designed", "smc-eso"]
+ESTIMATORS = ["smc-fan-paper", "smc-fan", "smc-spo-paper", "smc-spo", "smc-eso", "smc-eso-fan"]
+
+#: The main job's controllers (``stewart_pin.analysis.compare.DEFAULT_CONTROLLERS``, checked by a test).
+MAIN_JOB = ["smc", "smc-fan-paper", "smc-fan", "smc-eso", "ctc", "pid"]
 
 
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
-    from stewart_pin.control.fuzzy import FANConfig
-    from stewart_pin.control.gains import SPOGains
-
-    named = {"spo-designed": SPOGains.designed(20.0), "fan-designed": FANConfig.designed()}
-    return {k: named[v] for k, v in spec.items()}
+    return dict(spec)
 
 
 def cases() -> list[dict[str, Any]]:
     """Every case: an id, the scenario's construction, the labels to run, which table shows it."""
     out = [
-        {"id": "paper/linear", "base": "paper", "set": {}, "labels": ["smc", "smc-fan", "smc-spo", "ctc", "pid"]},
+        {"id": "paper/linear", "base": "paper", "set": {}, "labels": MAIN_JOB},
         {
             "id": "paper/linear/estimators",
             "base": "paper",
             "set": {},
-            "labels": ["smc-fan designed", "smc-spo designed", "smc-eso"],
+            "labels": ["smc-spo-paper", "smc-spo", "smc-eso-fan"],
         },
         {"id": "paper/hydraulic", "base": "paper", "set": {"plant": "hydraulic"}, "labels": ESTIMATORS},
         {
@@ -153,7 +147,10 @@ def _run(job: tuple[dict[str, Any], str]) -> tuple[str, str, dict[str, Any], Any
 
 def constant_from(case: dict[str, Any]) -> str:
     """Whose run the best-constant reference line is computed on (its recorded perturbation)."""
-    return "smc-eso" if "smc-eso" in case["labels"] else "smc-fan" if "smc-fan" in case["labels"] else ""
+    for label in ("smc-eso", "smc-fan", "smc-spo"):
+        if label in case["labels"]:
+            return label
+    return ""
 
 
 def _constant_reference(res: Any, transient: float) -> dict[str, float] | None:
@@ -245,7 +242,7 @@ def _main_table(a: dict[str, Any]) -> str:
             _f(m["psi_skill"], 1, ".2f"),
             _f(m["psi_nrmse_raw"], 1, ".2f"),
         ]
-        if label == "smc-fan":
+        if label in ("smc-fan-paper", "smc-fan"):
             lines.append(
                 f"| **{label}** | " + " | ".join(f"**{c}**" if i < 3 else c for i, c in enumerate(cells)) + " |"
             )
@@ -263,11 +260,12 @@ _ESTIMATION_ROWS = [
     (
         "paper, linear",
         [
+            ("paper/linear", "smc-fan-paper"),
             ("paper/linear", "smc-fan"),
-            ("paper/linear/estimators", "smc-fan designed"),
-            ("paper/linear", "smc-spo"),
-            ("paper/linear/estimators", "smc-spo designed"),
-            ("paper/linear/estimators", "smc-eso"),
+            ("paper/linear/estimators", "smc-spo-paper"),
+            ("paper/linear/estimators", "smc-spo"),
+            ("paper/linear", "smc-eso"),
+            ("paper/linear/estimators", "smc-eso-fan"),
         ],
         "paper/linear",
     ),

@@ -49,16 +49,25 @@ def test_on_the_hydraulic_plant_the_eso_estimates_and_the_designed_fan_beats_a_c
     got = rerun["cases"][case]
     m = got["controllers"]
     assert m["smc-eso"]["psi_nrmse"] <= 0.10 and m["smc-eso"]["psi_skill"] <= 0.5
-    assert m["smc-fan designed"]["psi_skill"] < 1.0  # better than the best per-leg constant
-    assert m["smc-fan designed"]["psi_skill"] < m["smc-fan"]["psi_skill"]  # and than its paper-gain self
+    assert m["smc-fan"]["psi_skill"] < 1.0  # the designed FAN: better than the best per-leg constant
+    assert m["smc-fan"]["psi_skill"] < m["smc-fan-paper"]["psi_skill"]  # and than its paper-gain self
+    assert m["smc-spo"]["psi_skill"] < m["smc-spo-paper"]["psi_skill"]  # the placed SPO than the classical one
     for label in anchors.ESTIMATORS:
         assert m[label]["hf_fraction"] < 0.05, label  # no estimator chatters
-    assert m["smc-eso"]["rms_error_m"] <= m["smc-fan"]["rms_error_m"]  # tracking no worse than smc-fan
+    for label in ("smc-eso", "smc-eso-fan"):  # tracking no worse than the paper's smc-fan
+        assert m[label]["rms_error_m"] <= m["smc-fan-paper"]["rms_error_m"], label
 
 
 def test_on_the_linear_plant_the_designed_estimators_are_at_least_as_good_as_the_papers(rerun):
-    lin = rerun["cases"]["paper/linear"]["controllers"]
-    est = rerun["cases"]["paper/linear/estimators"]["controllers"]
-    assert est["smc-fan designed"]["psi_nrmse_raw"] <= lin["smc-fan"]["psi_nrmse_raw"]
-    assert est["smc-spo designed"]["psi_nrmse_raw"] <= lin["smc-spo"]["psi_nrmse_raw"]
-    assert est["smc-eso"]["psi_nrmse_raw"] <= min(lin["smc-fan"]["psi_nrmse_raw"], lin["smc-spo"]["psi_nrmse_raw"])
+    m = {**rerun["cases"]["paper/linear"]["controllers"], **rerun["cases"]["paper/linear/estimators"]["controllers"]}
+    assert m["smc-fan"]["psi_nrmse_raw"] <= m["smc-fan-paper"]["psi_nrmse_raw"]
+    assert m["smc-spo"]["psi_nrmse_raw"] <= m["smc-spo-paper"]["psi_nrmse_raw"]
+    papers = min(m["smc-fan-paper"]["psi_nrmse_raw"], m["smc-spo-paper"]["psi_nrmse_raw"])
+    for label in ("smc-eso", "smc-eso-fan"):
+        assert m[label]["psi_nrmse_raw"] <= papers, label
+
+
+def test_the_anchored_main_job_is_the_main_jobs_controllers():
+    from stewart_pin.analysis.compare import DEFAULT_CONTROLLERS
+
+    assert list(DEFAULT_CONTROLLERS) == anchors.MAIN_JOB

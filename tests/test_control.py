@@ -180,7 +180,7 @@ def test_spo_error_poles_are_a_triple_pole_at_minus_lambda():
 
     lam, dt = 20.0, 1e-6
     form = state_form(type("N", (), {"M_TL": 1.0, "C_TL": 1e-9, "K_sv": 1.0})())  # a = 1e-9: no damping
-    obs = SlidingPerturbationObserver(SPOGains(lam=lam), form, dt)
+    obs = SlidingPerturbationObserver(SPOGains.paper(), form, dt)
     columns = []
     for j in range(3):
         obs.reset(np.zeros(6))

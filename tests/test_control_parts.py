@@ -16,6 +16,7 @@ from stewart_pin.control import (
     ConventionalSMC,
     FANConfig,
     FuzzyAdaptiveNetwork,
+    GainError,
     LegLimits,
     LegPID,
     ObserverGains,
@@ -64,14 +65,17 @@ def test_the_paper_presets_carry_the_papers_printed_gains():
         (-1.0, 0.0, 1.0),
         9,
     )
-    assert FANConfig() == fan and fan.adaptation_time is None
+    assert fan.adaptation_time is None and fan.time_constant is None
+    # the defaults are the designed ones; the paper's are presets
+    assert FANConfig() != fan and FANConfig().gamma is None and FANConfig().time_constant == 0.05
+    assert FANConfig.designed().time_constant == 0.05 and FANConfig.designed(0.2).time_constant == 0.2
     sl = SlidingGains.paper()
     assert (sl.c, sl.K, sl.Phi) == (20.0, 40.0, 0.002)
     tuned = SlidingGains.tuned()
     assert (tuned.c, tuned.K) == (20.0, 40.0) and tuned.discrete_ratio(0.01) == pytest.approx(1.0)  # deadbeat
     assert SlidingGains() == tuned
-    assert SPOGains.paper() == SPOGains() and SPOGains().lam == 20.0 and not SPOGains().sampled
-    assert SPOGains.designed() == SPOGains(lam=20.0, sampled=True)
+    assert SPOGains.paper() == SPOGains(lam=20.0, sampled=False)
+    assert SPOGains.designed() == SPOGains() and SPOGains().lam == 20.0 and SPOGains().sampled
     assert SPOGains().eps == obs.eps  # the baseline observer keeps the paper's boundary layer
 
 
@@ -113,7 +117,7 @@ def test_the_basis_is_the_normalised_product_of_the_two_inputs_memberships():
 
 def test_reset_zeroes_the_weights_and_leakage_decays_them_geometrically():
     sigma, dt, n = 2.0, 0.01, 50
-    net = FuzzyAdaptiveNetwork(FANConfig(leakage=sigma), limits=LIMITS)
+    net = FuzzyAdaptiveNetwork(FANConfig(gamma=0.95, leakage=sigma), limits=LIMITS)
     net.theta[:] = 3.0
     phibar = net.basis(np.zeros((6, 2)))
     for _ in range(n):  # no errors: only the leakage acts, theta <- (1 - dt sigma) theta
@@ -135,8 +139,44 @@ def test_a_designed_learning_rate_solves_the_time_constant_for_each_legs_own_dam
     phi_sq = float(np.sum((phi / phi.sum()) ** 2))
     a = np.array([1, 2, 3, 4, 5, 6]) * 1000.0 / 280.0
     np.testing.assert_allclose(est.network.gamma, (1205 + a * 63) / (0.05 * (20 + 100 * 63) * phi_sq), rtol=1e-12)
-    paper = PerturbationEstimator(ObserverGains(), FANConfig(), form, 0.01, limits=LIMITS)
+    paper = PerturbationEstimator(ObserverGains(), FANConfig.paper(), form, 0.01, limits=LIMITS)
     np.testing.assert_array_equal(paper.network.gamma, 0.95)
+    default = PerturbationEstimator(ObserverGains(), FANConfig(), form, 0.01, limits=LIMITS)
+    np.testing.assert_array_equal(default.network.gamma, est.network.gamma)  # the default is the design
+    from stewart_pin.control.fuzzy import centre_basis_square
+
+    assert centre_basis_square(FANConfig()) == pytest.approx(phi_sq, rel=1e-14)
+
+
+def test_a_rate_and_a_time_constant_together_are_refused_and_a_bare_network_needs_a_rate():
+    with pytest.raises(GainError, match="adaptation_time"):
+        FANConfig(gamma=1.0, adaptation_time=0.1)
+    net = FuzzyAdaptiveNetwork(FANConfig(), limits=LIMITS)  # designed, and no nominal model to design on
+    with pytest.raises(GainError, match="gamma"):
+        net.adapt(np.full((6, 9), 1 / 9), np.zeros(6), np.zeros(6), 0.01)
+    np.testing.assert_array_equal(FuzzyAdaptiveNetwork(FANConfig(), limits=LIMITS, gamma=2.0).gamma, 2.0)
+
+
+def test_the_paper_gain_names_fix_the_papers_presets_and_refuse_another():
+    fan = default_registry.create("smc-fan-paper", Nominal, 0.01, limits=LIMITS)
+    np.testing.assert_array_equal(fan.estimator.network.gamma, 0.95)
+    spo = default_registry.create("smc-spo-paper", Nominal, 0.01, limits=LIMITS)
+    assert spo.observer.L == (60.0, 1200.0, 8000.0)  # 3 lam, 3 lam^2, lam^3 at lam = 20
+    assert np.ndim(default_registry.create("smc-spo", Nominal, 0.01, limits=LIMITS).observer.L[0]) == 1  # per leg
+    with pytest.raises(GainError, match="smc-fan-paper.fan"):
+        default_registry.create("smc-fan-paper", Nominal, 0.01, limits=LIMITS, fan=FANConfig())
+
+
+def test_shifting_the_network_moves_its_output_by_exactly_the_step_unless_projected():
+    net = FuzzyAdaptiveNetwork(FANConfig(), limits=LIMITS, gamma=0.0)
+    z = np.column_stack([np.linspace(-0.9, 0.9, 6), np.linspace(0.5, -0.5, 6)])
+    phibar = net.basis(z)
+    delta = np.array([0.5, -1.0, 2.0, 0.0, 3.0, -0.25])
+    moved = net.shift(phibar, delta)
+    np.testing.assert_allclose(moved, delta, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(net.output(phibar), delta, rtol=1e-12, atol=1e-15)
+    cut = net.shift(phibar, np.full(6, 1e6))  # far beyond theta_max: the projection cuts the step
+    assert np.all(cut < 1e6) and np.all(np.abs(net.theta) <= FANConfig().theta_max)
 
 
 # ------------------------------------------------------------------ the observers
@@ -162,7 +202,7 @@ def test_the_continuous_error_matrix_has_the_damped_characteristic_polynomial():
 
 def test_the_spo_position_rate_is_linear_inside_its_boundary_layer_and_saturates_outside():
     form = state_form(Nominal)
-    obs = SlidingPerturbationObserver(SPOGains(lam=20.0, eps=0.002), form, 0.01)
+    obs = SlidingPerturbationObserver(SPOGains(lam=20.0, eps=0.002, sampled=False), form, 0.01)
     obs.x2 = np.full(6, 0.1)
     err = np.array([0.001, -0.001, 0.01, -0.01, 0.0, 0.002])
     # x1^' = x2^ - k1 sat(x~1 / eps), k1 = l1 eps = 3 lambda eps
@@ -291,7 +331,7 @@ def test_smc_eso_under_an_unknown_perturbation_and_an_accelerating_reference_kee
         np.testing.assert_allclose(s_true, s_hat - (c * xe[0] + xe[1]), rtol=0, atol=1e-9, err_msg=f"sample {k + 1}")
 
 
-@pytest.mark.parametrize("name", ["smc-fan designed", "smc-spo", "smc-eso"])
+@pytest.mark.parametrize("name", ["smc-fan", "smc-fan-paper", "smc-spo", "smc-eso", "smc-eso-fan"])
 def test_each_estimate_converges_to_a_known_perturbation_force_with_eq_22s_sign(name):
     """``Psi = K_sv u - M_TL l'' - C_TL l'`` (Eq. 22): a plant ``M l'' + C l' = K u - d`` has ``Psi = d``, here +600 N."""
     T, d = 0.01, 600.0
@@ -299,8 +339,7 @@ def test_each_estimate_converges_to_a_known_perturbation_force_with_eq_22s_sign(
     a, b = float(form.a[0]), float(form.b[0])
     Phi = _exact_leg(a, T)
     E, p, g12 = Phi[1, 1], Phi[0, 1], Phi[0, 2]
-    options = {"fan": FANConfig.designed(0.05)} if name == "smc-fan designed" else {}
-    ctrl = default_registry.create(name.split()[0], Nominal, T, limits=LIMITS, **options)
+    ctrl = default_registry.create(name, Nominal, T, limits=LIMITS)
     x, v = np.full(6, 1.40), np.zeros(6)
     ctrl.reset(0.0, x)
     for k in range(400):
@@ -308,12 +347,29 @@ def test_each_estimate_converges_to_a_known_perturbation_force_with_eq_22s_sign(
         w = b * u - d / 280.0
         x, v = x + p * v + g12 * w, E * v + p * w
     rep = ctrl.report()
-    np.testing.assert_allclose(rep["psi_hat"], d, rtol=0.02)  # 4 s: many time constants of each estimator
-    if name != "smc-eso":  # the measurable velocity error of the sliding observers, x~2 = L1 x~1
+    # 4 s: many time constants of each estimator, except the paper's FAN rate (0.40 s here: 10 of them, 2 %)
+    np.testing.assert_allclose(rep["psi_hat"], d, rtol=0.02)
+    if name.startswith(("smc-fan", "smc-spo")):  # the measurable velocity error of the sliding observers
         L1 = ctrl.observer.L[0] if name == "smc-spo" else ObserverGains().L1
         np.testing.assert_allclose(rep["x2_err"], L1 * rep["x1_err"], rtol=1e-12)
-    if name == "smc-fan designed":
-        np.testing.assert_allclose(ctrl.estimator.psi, d, rtol=0.02)
+    if name == "smc-eso-fan":  # the constant has moved into the network; the observer's x3 keeps almost none
+        carried = -280.0 * ctrl.network.output(ctrl._phibar)
+        np.testing.assert_allclose(carried, d, rtol=0.02)
+        assert np.all(np.abs(ctrl.observer.x3) * 280.0 < 0.02 * d)
+
+
+def test_the_stacked_network_takes_over_from_the_eso_without_changing_the_total_estimate():
+    """After each step ``x3 + f(x^_k)`` equals the estimate reported at ``t_k`` (the transfer preserves it)."""
+    ctrl = default_registry.create("smc-eso-fan", Nominal, 0.01, limits=LIMITS)
+    ctrl.reset(0.0, np.full(6, 1.40))
+    rng = np.random.default_rng(3)
+    for k in range(50):
+        y = 1.40 + 1e-3 * np.sin(0.3 * k + np.arange(6)) + 1e-5 * rng.standard_normal(6)
+        ctrl.step(k * 0.01, y, Ref(np.full(6, 1.40)))
+        total = ctrl.observer.x3 + ctrl.network.output(ctrl._phibar)
+        np.testing.assert_allclose(total, ctrl.report()["psi_a_hat"], rtol=1e-12, atol=1e-12)
+    with pytest.raises(GainError, match="time constant"):
+        default_registry.create("smc-eso-fan", Nominal, 0.01, limits=LIMITS, fan=FANConfig.paper())
 
 
 def test_law_17c_with_the_measurable_velocity_error_is_law_17m():

@@ -88,7 +88,7 @@ def test_fan_learns_a_perturbation_step_with_its_hand_derived_time_constant(sett
 
 def test_fan_follows_a_slow_sinusoid_with_the_first_order_lag_it_predicts(setting):
     _, limits = setting
-    fan = FANConfig()
+    fan = FANConfig.paper()
     ctrl = SMCWithFAN(Nominal, fan=fan, limits=limits)
     f = 0.2
     w = 2 * np.pi * f

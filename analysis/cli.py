@@ -256,13 +256,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             f"stewart-pin: warning: unreadable record moved aside to {bad}; its run was computed again", file=sys.stderr
         )
     print(f"{len(res.records)} runs ({res.computed} computed, {res.reused} reused) in {out}/")
-    header = f"{'controller':<10} " + " ".join(f"{k:>14}" for k in grid) + f" {'RMS e [mm]':>11} {'TV u [V/s]':>11}"
+    w = max([10] + [len(r["controller"]) for r in res.records])  # the name column fits the longest name
+    header = f"{'controller':<{w}} " + " ".join(f"{k:>14}" for k in grid) + f" {'RMS e [mm]':>11} {'TV u [V/s]':>11}"
     print(header)
     for r in res.records:
         m = r["metrics"]
         vals = " ".join(f"{r['params'].get(k, float('nan')):>14.4g}" for k in grid)
         tail = "   failed" if m is None else f" {m['rms_error_m'] * 1e3:>11.3f} {m['chattering_tv']:>11.2f}"
-        print(f"{r['controller']:<10} {vals}{tail}")
+        print(f"{r['controller']:<{w}} {vals}{tail}")
     failed = [r for r in res.records if r.get("status") != "completed"]
     for r in failed:
         print(
@@ -499,6 +500,8 @@ def _positive(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
+    from .compare import DEFAULT_CONTROLLERS
+
     ap = _Parser(
         prog="stewart-pin",
         description="Exact closed-chain dynamics and sliding mode control of hydraulic Stewart platforms.",
@@ -531,7 +534,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
     p_cmp.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
-    controllers(p_cmp, None, "comma-separated registered names (default: smc,smc-fan,smc-spo,ctc,pid)")
+    controllers(p_cmp, None, "comma-separated registered names (default: " + ",".join(DEFAULT_CONTROLLERS) + ")")
     p_cmp.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/<scenario>)")
     p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
     no_progress(p_cmp)
@@ -561,7 +564,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
     p_sw = sub.add_parser("sweep", help="parameter sweep on a process pool or a Dask cluster")
     p_sw.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
-    controllers(p_sw, None, "comma-separated registered names (default: smc,smc-fan,smc-spo,ctc,pid)")
+    controllers(p_sw, None, "comma-separated registered names (default: " + ",".join(DEFAULT_CONTROLLERS) + ")")
     p_sw.add_argument(
         "--param",
         action="append",

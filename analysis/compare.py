@@ -134,13 +134,13 @@ def table_cells(metrics_by_name: dict[str, dict[str, Any]]) -> tuple[list[list[s
 def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
     """A fixed-width table, a row per controller."""
     rows, notes = table_cells(metrics_by_name)
-    head = " ".join(f"{h:<{w}}" if i == 0 else f"{h:>{w}}" for i, (h, w) in enumerate(TABLE_COLUMNS))
+    first = max([TABLE_COLUMNS[0][1]] + [len(cells[0].removesuffix(" *")) for cells in rows])
+    columns = ((TABLE_COLUMNS[0][0], first),) + TABLE_COLUMNS[1:]  # the name column fits the longest name
+    head = " ".join(f"{h:<{w}}" if i == 0 else f"{h:>{w}}" for i, (h, w) in enumerate(columns))
     lines = [head, "-" * len(head)]
     for cells in rows:
         name = cells[0].removesuffix(" *")
-        text = " ".join(
-            f"{name:<{w}}" if i == 0 else f"{c:>{w}}" for i, (c, (_, w)) in enumerate(zip(cells, TABLE_COLUMNS))
-        )
+        text = " ".join(f"{name:<{w}}" if i == 0 else f"{c:>{w}}" for i, (c, (_, w)) in enumerate(zip(cells, columns)))
         lines.append(text + ("  *" if cells[0].endswith(" *") else ""))
     return "\n".join(lines + notes)
 

@@ -37,7 +37,8 @@ from .scenario import Scenario, ScenarioError, scenario_from_dict, scenario_to_d
 __all__ = ["RunSpec", "sweep_runs", "monte_carlo_runs", "run_spec", "sweep", "ROBUSTNESS_GRID", "SweepResult"]
 
 SLIDING_KEYS = ("sliding.c", "sliding.K", "sliding.Phi")
-SMC_TYPES = ("smc", "smc-fan", "smc-spo")
+#: Controllers that take ``sliding`` gains (a sweep over ``sliding.*`` leaves the others out of it).
+SMC_TYPES = ("smc", "smc-fan", "smc-fan-paper", "smc-spo", "smc-spo-paper", "smc-eso", "smc-eso-fan")
 ROBUSTNESS_GRID: dict[str, list[Any]] = {"payload_mass": [0.0, 250.0, 350.0], "ksv_error": [-0.2, 0.0, 0.2]}
 
 

@@ -19,9 +19,9 @@ from .errors import (
     RegistryError,
     UnknownControllerError,
 )
+from .eso import ExtendedStateObserver
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork, bell
-from .eso import ExtendedStateObserver
 from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains
 from .model import LegLimits, NominalLegModel, StateForm, state_form
 from .observer import SlidingPerturbationObserver, SlidingStateObserver, observer_error_matrix

@@ -12,6 +12,7 @@ the built-ins (``smc``, ``smc-fan``, ``smc-fan-paper``, ``smc-spo``, ``smc-spo-p
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from .errors import GainError, RegistryError, UnknownControllerError
@@ -21,7 +22,7 @@ from .model import LegLimits
 from .pid import LegPID
 from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
-__all__ = ["ControllerRegistry", "default_registry"]
+__all__ = ["ControllerRegistry", "PresetFactory", "default_registry"]
 
 Factory = Callable[..., Any]
 
@@ -80,17 +81,31 @@ class ControllerRegistry:
         return new
 
 
-def _with_preset(cls: type, key: str, preset: Callable[[], Any], name: str) -> Factory:
-    """A factory of ``cls`` whose ``key`` option is fixed to ``preset()`` (the paper's gains)."""
+@dataclass(frozen=True)
+class PresetFactory:
+    """A factory of ``cls`` whose ``key`` option is fixed to ``preset()`` (the paper's gains); picklable.
 
-    def factory(nominal: Any, dt: float = 0.01, *, limits: LegLimits, **options: Any) -> Any:
-        if key in options:
-            raise GainError(f"{name}.{key}", options[key], f"not given: {name} uses the paper's; pass it to {cls.__name__}'s own name")
-        return cls(nominal, dt, limits=limits, **{key: preset()}, **options)
+    Attributes:
+        cls: The controller class.
+        key: The option it fixes (``"fan"``, ``"observer"``).
+        preset: Returns the option's value (``FANConfig.paper``, ``SPOGains.paper``).
+        name: The registered name, for error messages.
+    """
 
-    factory.__name__ = factory.__qualname__ = name.replace("-", "_")
-    factory.__doc__ = f"{cls.__name__} with ``{key}`` fixed to the paper's gains."
-    return factory
+    cls: type
+    key: str
+    preset: Callable[[], Any]
+    name: str
+
+    def __call__(self, nominal: Any, dt: float = 0.01, *, limits: LegLimits, **options: Any) -> Any:
+        """``cls(nominal, dt, limits=limits, key=preset(), **options)``; ``key`` among ``options`` is refused."""
+        if self.key in options:
+            raise GainError(
+                f"{self.name}.{self.key}",
+                options[self.key],
+                f"not given: {self.name} uses the paper's; pass it to {self.cls.__name__}'s own name",
+            )
+        return self.cls(nominal, dt, limits=limits, **{self.key: self.preset()}, **options)
 
 
 def _builtins() -> ControllerRegistry:
@@ -102,7 +117,7 @@ def _builtins() -> ControllerRegistry:
     )
     r.register(
         "smc-fan-paper",
-        _with_preset(SMCWithFAN, "fan", FANConfig.paper, "smc-fan-paper"),
+        PresetFactory(SMCWithFAN, "fan", FANConfig.paper, "smc-fan-paper"),
         "smc-fan with the paper's printed learning rate (gamma 0.95)",
     )
     r.register("smc", ConventionalSMC, "conventional SMC of Eq. 25 with the same nominal model")
@@ -113,7 +128,7 @@ def _builtins() -> ControllerRegistry:
     )
     r.register(
         "smc-spo-paper",
-        _with_preset(SMCWithSPO, "observer", SPOGains.paper, "smc-spo-paper"),
+        PresetFactory(SMCWithSPO, "observer", SPOGains.paper, "smc-spo-paper"),
         "smc-spo with the classical continuous design (all error poles at -20 1/s)",
     )
     r.register("smc-eso", SMCWithESO, "SMC with a discrete extended-state observer on the ZOH-exact nominal leg")

@@ -415,8 +415,8 @@ class SMCWithESOFAN(SMCWithESO):
     each update the network takes over a fraction ``T / tau`` of ``x3``:
 
     .. math::
-        \Delta_k = rac{T}{	au}\hat x_{3,k}, \quad
-        	heta \mathrel{+}= \Delta_k rac{ar\phi_k}{|ar\phi_k|^2}, \quad
+        \Delta_k = \frac{T}{\tau}\hat x_{3,k}, \quad
+        \theta \mathrel{+}= \Delta_k \frac{\bar\phi_k}{|\bar\phi_k|^2}, \quad
         \hat x_{3,k} \mathrel{-}= \Delta_k
 
     which leaves the total estimate ``f + x3`` at ``t_k`` unchanged (so the observer's
@@ -447,7 +447,9 @@ class SMCWithESOFAN(SMCWithESO):
         super().__init__(nominal, dt, observer, sliding, limits=limits)
         cfg = fan if fan is not None else FANConfig()
         if cfg.time_constant is None:
-            raise GainError("SMCWithESOFAN.fan", cfg, "a FANConfig with a time constant (gamma None), not a printed gamma")
+            raise GainError(
+                "SMCWithESOFAN.fan", cfg, "a FANConfig with a time constant (gamma None), not a printed gamma"
+            )
         self.network = FuzzyAdaptiveNetwork(cfg, limits=self.limits, gamma=0.0)
         self._share = self.dt / cfg.time_constant
         self._phibar = self.network.basis(self.network.normalise(self.observer.x1, self.observer.x2))

@@ -73,7 +73,7 @@ def test_main_job_the_paper_comparison_with_no_arguments(tmp_path):
     assert "smc-fan" in out.stdout and "RMS e [mm]" in out.stdout
     folder = tmp_path / "stewart-pin-out" / "paper"
     data = json.loads((folder / "comparison.json").read_text())
-    assert set(data["controllers"]) == {"smc", "smc-fan", "smc-spo", "ctc", "pid"}
+    assert set(data["controllers"]) == {"smc", "smc-fan-paper", "smc-fan", "smc-eso", "ctc", "pid"}
     assert (folder / "report.html").is_file() and (folder / "report.md").is_file()
 
 

@@ -1,4 +1,4 @@
-"""Sliding mode controllers: with the FAN perturbation estimator (the paper's), conventional, and with an SPO.
+"""Sliding mode controllers: with the FAN perturbation estimator (the paper's), conventional, with an SPO, an ESO, and the FAN on the ESO.
 
 All act per leg on the nominal model ``xdd = -a xd + b u + Psi_a`` (Eq. 22 in
 state form) and satisfy the simulator's controller interface structurally:

@@ -17,6 +17,7 @@ import io
 import math
 import os
 import uuid
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -98,54 +99,92 @@ def _rx90() -> np.ndarray:
     return T
 
 
+def _numbers(el: ET.Element | None, key: str, n: int, default: tuple[float, ...], file: str) -> tuple[float, ...]:
+    """``n`` floats from attribute ``key`` of ``el`` (``default`` when absent)."""
+    text = None if el is None else el.get(key)
+    if text is None:
+        return default
+    try:
+        values = tuple(float(v) for v in text.split())
+    except ValueError:
+        values = ()
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise URDFError(file, f"<{el.tag} {key}=...>", f"expected {n} finite numbers, got {text!r}")  # type: ignore[union-attr]
+    return values
+
+
+def _origin(el: ET.Element | None, file: str) -> np.ndarray:
+    """The 4x4 transform of a URDF ``<origin xyz rpy>`` (identity when absent)."""
+    from stewart_pin.model.rotations import rpy_to_matrix
+
+    T = np.eye(4)
+    T[:3, 3] = _numbers(el, "xyz", 3, (0.0, 0.0, 0.0), file)
+    T[:3, :3] = rpy_to_matrix(np.array([_numbers(el, "rpy", 3, (0.0, 0.0, 0.0), file)]))[0]
+    return T
+
+
 def scene_items(urdf_text: str, urdf_dir: Path | None, file: str = "<urdf>") -> list[VisualItem]:
     """Every visual of a URDF as meshcat geometry (meshes loaded by trimesh, resolved safely).
 
+    The visuals are read from the URDF's XML by the package's own safe parser (the tree
+    itself is validated by yourdfpy when a platform is loaded from a file); trimesh is
+    imported only for a mesh.
+
     Raises:
         UnsafeURDFError: A mesh outside the URDF's package folder, or a DOCTYPE.
-        URDFError: A mesh that cannot be read.
+        URDFError: A mesh that cannot be read, or a malformed visual.
     """
     import meshcat.geometry as mg
-    import trimesh
-    import yourdfpy
 
-    read_urdf_text(urdf_text, file)  # refuses DOCTYPE / entities before any other parser sees it
-    urdf = yourdfpy.URDF.load(io.BytesIO(urdf_text.encode("utf-8")), load_meshes=False, build_scene_graph=False)
-    colours = {m.name: m.color.rgba for m in urdf.robot.materials if m.color is not None}
+    root = read_urdf_text(urdf_text, file)  # refuses DOCTYPE / entities before any other parser sees it
+    colours = {}
+    for m in root.findall("material"):
+        c = m.find("color")
+        if c is not None:
+            colours[m.get("name", "")] = _numbers(c, "rgba", 4, _DEFAULT_RGBA, file)
     items: list[VisualItem] = []
-    for link in urdf.robot.links:
-        for i, vis in enumerate(link.visuals):
-            g = vis.geometry
-            origin = np.array(vis.origin) if vis.origin is not None else np.eye(4)
-            if g.box is not None:
-                geom = mg.Box(list(map(float, g.box.size)))
-            elif g.cylinder is not None:
-                geom = mg.Cylinder(float(g.cylinder.length), float(g.cylinder.radius))
+    for link in root.findall("link"):
+        for i, vis in enumerate(link.findall("visual")):
+            g = vis.find("geometry")
+            if g is None:
+                continue
+            origin = _origin(vis.find("origin"), file)
+            box, cyl, sph, mesh_el = (g.find(tag) for tag in ("box", "cylinder", "sphere", "mesh"))
+            if box is not None:
+                geom = mg.Box(list(_numbers(box, "size", 3, (0.0, 0.0, 0.0), file)))
+            elif cyl is not None:
+                geom = mg.Cylinder(
+                    _numbers(cyl, "length", 1, (0.0,), file)[0], _numbers(cyl, "radius", 1, (0.0,), file)[0]
+                )
                 origin = origin @ _rx90()  # meshcat cylinders run along y, URDF's along z
-            elif g.sphere is not None:
-                geom = mg.Sphere(float(g.sphere.radius))
-            elif g.mesh is not None:
+            elif sph is not None:
+                geom = mg.Sphere(_numbers(sph, "radius", 1, (0.0,), file)[0])
+            elif mesh_el is not None:
+                filename = mesh_el.get("filename", "")
                 if urdf_dir is None:
-                    raise URDFError(file, f"link {link.name!r}", "a mesh needs the URDF's folder to resolve")
-                path = resolve_mesh_path(g.mesh.filename, urdf_dir, file)
+                    raise URDFError(file, f"link {link.get('name')!r}", "a mesh needs the URDF's folder to resolve")
+                path = resolve_mesh_path(filename, urdf_dir, file)
+                import trimesh
+
                 try:
                     mesh: Any = trimesh.load(str(path), force="mesh")
                 except Exception as exc:
-                    raise URDFError(file, f"mesh {g.mesh.filename!r}", f"cannot be read: {exc}") from exc
+                    raise URDFError(file, f"mesh {filename!r}", f"cannot be read: {exc}") from exc
                 v = np.asarray(mesh.vertices, dtype=np.float64)
-                if g.mesh.scale is not None:
-                    v = v * np.broadcast_to(np.asarray(g.mesh.scale, dtype=float), (3,))
+                if mesh_el.get("scale") is not None:
+                    v = v * np.asarray(_numbers(mesh_el, "scale", 3, (1.0, 1.0, 1.0), file))
                 geom = mg.TriangularMeshGeometry(v.astype(np.float32), np.asarray(mesh.faces, dtype=np.uint32))
             else:
                 continue
             rgba = _DEFAULT_RGBA
-            mat = vis.material
+            mat = vis.find("material")
             if mat is not None:
-                if mat.color is not None:
-                    rgba = tuple(float(c) for c in mat.color.rgba)  # type: ignore[assignment]
-                elif mat.name in colours:
-                    rgba = tuple(float(c) for c in colours[mat.name])  # type: ignore[assignment]
-            items.append(VisualItem(link.name, i, geom, rgba, origin))  # type: ignore[arg-type]
+                inline = mat.find("color")
+                if inline is not None:
+                    rgba = _numbers(inline, "rgba", 4, _DEFAULT_RGBA, file)
+                elif mat.get("name", "") in colours:
+                    rgba = colours[mat.get("name", "")]
+            items.append(VisualItem(link.get("name", ""), i, geom, tuple(rgba), origin))  # type: ignore[arg-type]
     return items
 
 

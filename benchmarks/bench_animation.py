@@ -1,7 +1,7 @@
-"""Export of an offline HTML page: 10 s of the paper run, one platform and the five of the main job.
+"""Export of an offline HTML page: 10 s of the paper run, one platform and all of the main job's.
 
 Usage: python benchmarks/bench_animation.py [--quick]
-Targets: five platforms at 30 fps under 1 s and 3 MB. Baseline in the same run: reading
+Targets: the main job's platforms (five when the target was set, six now) at 30 fps under 1 s and 3 MB. Baseline in the same run: reading
 meshcat's viewer script from disk, the part of every export that does not depend on the
 trajectory.
 """
@@ -28,16 +28,16 @@ def main(argv: list[str] | None = None) -> None:
     duration, repeats = (2.0, 1) if args.quick else (10.0, 5)
     scenario = BUILTIN["paper"].replace(duration=duration)
     setup = build(scenario)
-    five = {n: run(scenario, n, setup=setup) for n in DEFAULT_CONTROLLERS}
+    every = {n: run(scenario, n, setup=setup) for n in DEFAULT_CONTROLLERS}
     js = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
     t0 = time.perf_counter()
     js.read_text(encoding="utf-8")
     base = time.perf_counter() - t0
     print(f"HTML export of {duration:.0f} s of the paper run (median of {repeats}; one core)")
     with tempfile.TemporaryDirectory() as d:
-        export_html(five["smc-fan"], Path(d) / "warm.html", platform=setup.platform)  # imports, caches
-        cases = [("one platform", {"smc-fan": five["smc-fan"]}, 30), ("one platform", {"smc-fan": five["smc-fan"]}, 60)]
-        cases.append(("five platforms", five, 30))
+        export_html(every["smc-fan"], Path(d) / "warm.html", platform=setup.platform)  # imports, caches
+        cases = [("one platform", {"smc-fan": every["smc-fan"]}, 30), ("one platform", {"smc-fan": every["smc-fan"]}, 60)]
+        cases.append((f"{len(every)} platforms", every, 30))
         for what, source, fps in cases:
             walls = []
             for _ in range(repeats):

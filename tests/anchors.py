@@ -7,7 +7,7 @@ what this file renders from the JSON, and reruns the cases against it within
 :data:`TOLERANCE`. A change that moves a figure therefore fails the suite until the JSON
 is rewritten on purpose, and the diff of the JSON and the README shows what moved.
 
-Cases: the main job (paper scenario, linear plant, the five default controllers); the
+Cases: the main job (paper scenario, linear plant, the six default controllers); the
 estimation study (the paper motion on both plants, the half-amplitude and roll-pitch
 motions on the hydraulic plant with 350 kg, each estimator with its gain variants); every
 other built-in scenario on both plants for smc, smc-fan and smc-eso.

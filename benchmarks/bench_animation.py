@@ -36,7 +36,10 @@ def main(argv: list[str] | None = None) -> None:
     print(f"HTML export of {duration:.0f} s of the paper run (median of {repeats}; one core)")
     with tempfile.TemporaryDirectory() as d:
         export_html(every["smc-fan"], Path(d) / "warm.html", platform=setup.platform)  # imports, caches
-        cases = [("one platform", {"smc-fan": every["smc-fan"]}, 30), ("one platform", {"smc-fan": every["smc-fan"]}, 60)]
+        cases = [
+            ("one platform", {"smc-fan": every["smc-fan"]}, 30),
+            ("one platform", {"smc-fan": every["smc-fan"]}, 60),
+        ]
         cases.append((f"{len(every)} platforms", every, 30))
         for what, source, fps in cases:
             walls = []

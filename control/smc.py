@@ -450,7 +450,7 @@ class SMCWithESOFAN(SMCWithESO):
             raise GainError(
                 "SMCWithESOFAN.fan", cfg, "a FANConfig with a time constant (gamma None), not a printed gamma"
             )
-        self.network = FuzzyAdaptiveNetwork(cfg, limits=self.limits, gamma=0.0)
+        self.network = FuzzyAdaptiveNetwork(cfg, limits=self.limits)  # no Eq. 11 rate: it learns by shift()
         self._share = self.dt / cfg.time_constant
         self._phibar = self.network.basis(self.network.normalise(self.observer.x1, self.observer.x2))
 

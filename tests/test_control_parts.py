@@ -32,7 +32,7 @@ from stewart_pin.control.design import poles_at_bandwidth
 from stewart_pin.control.eso import ExtendedStateObserver
 from stewart_pin.control.gains import ESOGains
 from stewart_pin.control.observer import SlidingPerturbationObserver, observer_error_matrix, zoh_coefficients
-from stewart_pin.control.smc import SMCWithESO
+from stewart_pin.control.smc import SMCWithESO, SMCWithESOFAN
 
 LIMITS = LegLimits(u_max=10.0, stroke_centre=1.4, stroke_half=0.2)
 
@@ -80,8 +80,10 @@ def test_the_paper_presets_carry_the_papers_printed_gains():
 
 
 def test_every_controller_defaults_to_the_papers_10_ms_period():
-    for cls in (ConventionalSMC, SMCWithFAN, SMCWithSPO, SMCWithESO, LegPID):
+    for cls in (ConventionalSMC, SMCWithFAN, SMCWithSPO, SMCWithESO, SMCWithESOFAN, LegPID):
         assert cls(Nominal, limits=LIMITS).dt == 0.01, cls
+    for name in ("smc-fan-paper", "smc-spo-paper"):  # the preset factories called directly
+        assert default_registry.factory(name)(Nominal, limits=LIMITS).dt == 0.01, name
     assert default_registry.create("smc", Nominal, limits=LIMITS).dt == 0.01
 
 
@@ -349,6 +351,8 @@ def test_each_estimate_converges_to_a_known_perturbation_force_with_eq_22s_sign(
     rep = ctrl.report()
     # 4 s: many time constants of each estimator, except the paper's FAN rate (0.40 s here: 10 of them, 2 %)
     np.testing.assert_allclose(rep["psi_hat"], d, rtol=0.02)
+    # and the law uses it: the leg holds the reference (d uncompensated would leave d Phi / (M K c) = 1.1 mm)
+    np.testing.assert_allclose(x, 1.40, atol=0.02 * d / 280.0 * 0.4 / (40.0 * 20.0))
     if name.startswith(("smc-fan", "smc-spo")):  # the measurable velocity error of the sliding observers
         L1 = ctrl.observer.L[0] if name == "smc-spo" else ObserverGains().L1
         np.testing.assert_allclose(rep["x2_err"], L1 * rep["x1_err"], rtol=1e-12)
@@ -370,6 +374,22 @@ def test_the_stacked_network_takes_over_from_the_eso_without_changing_the_total_
         np.testing.assert_allclose(total, ctrl.report()["psi_a_hat"], rtol=1e-12, atol=1e-12)
     with pytest.raises(GainError, match="time constant"):
         default_registry.create("smc-eso-fan", Nominal, 0.01, limits=LIMITS, fan=FANConfig.paper())
+
+
+def test_the_transfer_also_keeps_the_filtered_estimate_the_law_uses():
+    """With an estimate filter the law reads ``psi_a`` (low-passed ``x3``) + ``f``: the transfer keeps that sum too."""
+    ctrl = SMCWithESOFAN(Nominal, 0.01, observer=ESOGains(filter_hz=5.0), limits=LIMITS)
+    ctrl.reset(0.0, np.full(6, 1.40))
+    for k in range(30):
+        ctrl.step(k * 0.01, 1.40 + 1e-3 * np.sin(0.2 * k + np.arange(6)), Ref(np.full(6, 1.40)))
+    obs = ctrl.observer
+    learned = ctrl._learned()
+    before_law, before_total = obs.psi_a + learned, obs.x3 + learned
+    ctrl._learn(learned)
+    after = ctrl.network.output(ctrl._phibar)
+    assert np.any(after != learned)  # something moved
+    np.testing.assert_allclose(obs.psi_a + after, before_law, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(obs.x3 + after, before_total, rtol=1e-12, atol=1e-12)
 
 
 def test_law_17c_with_the_measurable_velocity_error_is_law_17m():

@@ -61,6 +61,31 @@ def test_hydraulic_plant_default_integrator_matches_a_10_khz_rk4_reference(platf
     assert np.abs(fast.q - exact.q).max() < 1e-6  # measured 5.8e-7 m with 12 steps per sample
 
 
+@pytest.mark.parametrize("kind", ["linear", "hydraulic"])
+def test_the_sample_workspace_path_equals_the_state_object_path_bit_for_bit(platform, actuator, kind):
+    """``held_derivative`` (the simulator's path, on the sample's workspace) against ``derivative`` (through
+    ``platform.state``): the same operations, so the same bits, at random states, commands and with end stops."""
+    rng = np.random.default_rng(7)
+    for stops in (None, EndStops()):
+        plant = (
+            LinearPlant(platform, actuator, end_stops=stops)
+            if kind == "linear"
+            else HydraulicPlant(platform, end_stops=stops)
+        )
+        for _ in range(20):
+            x = plant.initial_state(platform.home_pose + 0.02 * rng.standard_normal(6))
+            x[6:12] = 0.2 * rng.standard_normal(6)
+            if kind == "hydraulic":
+                x[12:24] += 0.3 * rng.standard_normal(12)
+                x[24:36] *= 1.0 + 0.1 * rng.standard_normal(12)
+            u = 3.0 * rng.standard_normal(6)
+            held = plant.hold(u)
+            np.testing.assert_array_equal(plant.held_derivative(0.3, x, held), plant.derivative(0.3, x, u))
+        x[0] = np.nan
+        with pytest.raises(sp.InputError, match="q"):
+            plant.held_derivative(0.3, x, held)
+
+
 def test_linear_plant_satisfies_eq21_at_every_sample(platform, actuator):
     plant = LinearPlant(platform, actuator)
     res = simulate(plant, PD(), paper_motion(platform), 2.0)

@@ -34,9 +34,9 @@ from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .state import ClosedChainState
 from .urdf_loader import URDFDescription
-from .velocity_map import reduce_dynamics, solve_forward_dynamics, tree_state_kernel
+from .velocity_map import packed_state_kernel, reduce_dynamics, solve_forward_dynamics, tree_state_kernel
 
-__all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState"]
+__all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState", "EvaluationWorkspace"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,6 +163,13 @@ class ClosedChainDynamics:
             int(model.joints[fj].idx_v),
         )
         self._nq, self._nv = int(model.nq), int(nv)
+        b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v = self._kernel_args
+        self._packed = (
+            np.concatenate([b.ravel(), a.ravel(), axis1.ravel(), frames_T.ravel()]),
+            np.concatenate([q_leg.ravel(), rows_leg.ravel(), np.array([ff_q, ff_v, self._nq, self._nv])]).astype(
+                np.int64
+            ),
+        )
         self._local = threading.local()
         self.home = _frozen(self._find_home())
 
@@ -176,6 +183,14 @@ class ClosedChainDynamics:
         """Restore, with fresh per-thread workspaces."""
         self.__dict__.update(state)
         self._local = threading.local()
+
+    def workspace(self) -> EvaluationWorkspace:
+        """Arrays for evaluating the forward dynamics at states ``x = [q, qd, ...]``, owned by the caller.
+
+        The simulator's derivative evaluations use one per control sample: no
+        allocation and no state object per evaluation (:class:`EvaluationWorkspace`).
+        """
+        return EvaluationWorkspace(self)
 
     def _data(self) -> pin.Data:
         """This thread's Pinocchio workspace (created on first use)."""
@@ -480,6 +495,65 @@ class ClosedChainDynamics:
 
 _ZERO6 = np.zeros(6)
 _ZERO6.setflags(write=False)
+
+
+class EvaluationWorkspace:
+    """One caller's arrays for the forward dynamics at a state ``x = [q, qd, ...]``: the simulator's fast path.
+
+    :meth:`kinematics` fills the tree state of ``x`` (the same compiled kernel as
+    :meth:`ClosedChainDynamics.state`, on packed arguments), after which ``legs``
+    holds the leg lengths, ``J qd`` and ``Jdot qd`` (rows of a (3, 6) view, valid until
+    the next call); :meth:`accelerate` then gives the pose acceleration exactly as
+    :meth:`ClosedChainState.accelerate` does, bit for bit (a test checks). Not for
+    sharing between threads: each simulation (each control sample) has its own.
+
+    Args:
+        dynamics: The mechanism's dynamics.
+    """
+
+    __slots__ = ("_dyn", "_floats", "_ints", "_work", "Q", "Qd", "S", "Sdot", "bias", "legs")
+
+    def __init__(self, dynamics: ClosedChainDynamics) -> None:
+        """Allocate the work array and its views."""
+        self._dyn = dynamics
+        self._floats, self._ints = dynamics._packed
+        nq, nv = dynamics._nq, dynamics._nv
+        self._work = w = np.empty(nq + 14 * nv + 18)
+        o = 0
+        self.Q = w[o : o + nq]
+        o += nq
+        self.Qd = w[o : o + nv]
+        o += nv
+        self.S = w[o : o + 6 * nv].reshape(nv, 6)
+        o += 6 * nv
+        self.Sdot = w[o : o + 6 * nv].reshape(nv, 6)
+        o += 6 * nv
+        self.bias = w[o : o + nv]
+        o += nv
+        self.legs = w[o : o + 18].reshape(3, 6)
+
+    def kinematics(self, x: np.ndarray) -> bool:
+        """Fill the tree state of ``x[:12] = [q, qd]``; ``False`` (nothing filled) if it holds a NaN or inf."""
+        return bool(packed_state_kernel(x, self._floats, self._ints, self._work))
+
+    def accelerate(
+        self, f: np.ndarray, leg_mass: np.ndarray | None, wrench: np.ndarray | None, out: np.ndarray
+    ) -> None:
+        """Pose acceleration under leg forces ``f`` [N] into ``out`` (6,), after :meth:`kinematics`."""
+        d = self._dyn
+        model, data = d.model, d._data()
+        M = pin.crba(model, data, self.Q)
+        h = pin.rnea(model, data, self.Q, self.Qd, self.bias)
+        solve_forward_dynamics(
+            M,
+            h,
+            self.S,
+            d._rows,
+            f,
+            _ZERO6 if leg_mass is None else leg_mass,
+            _ZERO6 if wrench is None else wrench,
+            out,
+        )
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:

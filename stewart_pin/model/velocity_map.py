@@ -38,7 +38,7 @@ import numpy as np
 from .kinematics import inverse_and_condition, leg_vector
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
-__all__ = ["tree_state_kernel", "reduce_dynamics", "solve_forward_dynamics"]
+__all__ = ["tree_state_kernel", "packed_state_kernel", "reduce_dynamics", "solve_forward_dynamics"]
 
 _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
@@ -222,6 +222,55 @@ def _mm6(A: np.ndarray, B: np.ndarray, out: np.ndarray, transpose_a: bool) -> No
             for k in range(6):
                 acc += (A[k, i] if transpose_a else A[i, k]) * B[k, j]
             out[i, j] = acc
+
+
+@_jit
+def packed_state_kernel(
+    x: np.ndarray, floats: np.ndarray, ints: np.ndarray, work: np.ndarray
+) -> bool:  # pragma: no cover - compiled
+    """:func:`tree_state_kernel` at the state ``x = [q, qd, ...]`` on packed arguments: four instead of seventeen.
+
+    The simulator calls this once per derivative evaluation, where the dispatch of
+    seventeen arguments costs a third of the kernel itself. ``floats`` holds the
+    platform's base joints, platform joints, first universal-joint axes (each (6, 3))
+    and joint frames (6, 3, 3), flattened in that order; ``ints`` the leg configuration
+    and velocity rows (each (6, 3)), the free-flyer's ``idx_q`` and ``idx_v``, ``nq`` and
+    ``nv``; ``work`` receives ``Q`` (nq), ``Qd`` (nv), ``S`` and ``Sdot`` (nv x 6 each),
+    ``Sdot qd`` (nv) and the legs' ``l, J qd, Jdot qd`` (3 x 6), in that order
+    (:class:`~stewart_pin.model.dynamics.EvaluationWorkspace` holds the views).
+    """
+    nq, nv = ints[38], ints[39]
+    o = 0
+    Q = work[o : o + nq]
+    o += nq
+    Qd = work[o : o + nv]
+    o += nv
+    S = work[o : o + 6 * nv].reshape(nv, 6)
+    o += 6 * nv
+    Sdot = work[o : o + 6 * nv].reshape(nv, 6)
+    o += 6 * nv
+    bias = work[o : o + nv]
+    o += nv
+    legs = work[o : o + 18].reshape(3, 6)
+    return tree_state_kernel(
+        x[:6],
+        x[6:12],
+        True,
+        floats[0:18].reshape(6, 3),
+        floats[18:36].reshape(6, 3),
+        floats[36:54].reshape(6, 3),
+        floats[54:108].reshape(6, 3, 3),
+        ints[0:18].reshape(6, 3),
+        ints[18:36].reshape(6, 3),
+        ints[36],
+        ints[37],
+        Q,
+        Qd,
+        S,
+        Sdot,
+        bias,
+        legs,
+    )
 
 
 @_jit

@@ -17,13 +17,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numba
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError, ParameterError
 from ..model.actuator import HydraulicActuator, seal_friction
+from ..model.dynamics import EvaluationWorkspace
 from ..model.kinematics import check_stroke
 from ..model.platform import StewartPlatform
 from ..model.state import ClosedChainState
@@ -101,6 +102,28 @@ class _PoseStatePlant:
         return x[:6].copy(), x[6:12].copy()
 
 
+class Held(NamedTuple):
+    """What a pose-state plant keeps over one control sample: the held command's value and a workspace.
+
+    Attributes:
+        value: The command as the plant uses it over the sample (valve force [N] on the
+            linear plant, spool command in [-1, 1] on the hydraulic one), shape (6,).
+        work: The sample's own arrays for the derivative evaluations
+            (:class:`~stewart_pin.model.dynamics.EvaluationWorkspace`).
+    """
+
+    value: np.ndarray
+    work: EvaluationWorkspace
+
+
+def _fill_kinematics(platform: StewartPlatform, work: EvaluationWorkspace, x: np.ndarray) -> np.ndarray:
+    """The leg rows ``l, J qd, Jdot qd`` (3, 6) of state ``x``, in ``work``; a non-finite state is refused."""
+    if not work.kinematics(x):
+        platform.state(x[:6], x[6:12])  # names the non-finite entry
+        raise InputError("x", "holds a NaN or inf")  # pragma: no cover - state() raises first
+    return work.legs
+
+
 @dataclass(frozen=True)
 class EndStops:
     """Stiff spring-damper end stops at the stroke limits, used when a run asks for them.
@@ -166,9 +189,9 @@ class LinearPlant(_PoseStatePlant):
         """``sat(u)`` at ``+-u_max``."""
         return self.actuator.saturate(u)
 
-    def hold(self, u: np.ndarray) -> np.ndarray:
-        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,)."""
-        return self.actuator.force(u)
+    def hold(self, u: np.ndarray) -> Held:
+        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,), with the sample's workspace."""
+        return Held(self.actuator.force(u), self.platform.dynamics.workspace())
 
     def _acc(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
@@ -181,20 +204,33 @@ class LinearPlant(_PoseStatePlant):
         return st.accelerate(f + extra, self._M_A, w), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``[qd, qdd]`` under the command ``u`` [V]."""
-        return self.held_derivative(t, x, self.hold(u))
-
-    def held_derivative(self, t: float, x: np.ndarray, held: np.ndarray) -> np.ndarray:
-        """``[qd, qdd]`` under the valve force ``held = hold(u)``."""
-        qdd, _ = self._acc(t, x, held)
+        """``[qd, qdd]`` under the command ``u`` [V] (through a state object)."""
+        qdd, _ = self._acc(t, x, self.actuator.force(u))
         out = np.empty(12)
         out[:6] = x[6:12]
         out[6:] = qdd
         return out
 
+    def held_derivative(self, t: float, x: np.ndarray, held: Held) -> np.ndarray:
+        """``[qd, qdd]`` under the valve force of ``held = hold(u)``.
+
+        The same operations as :meth:`derivative` through a state object, on the sample's
+        workspace: no state object and no allocation per evaluation beyond the result.
+        """
+        legs = _fill_kinematics(self.platform, held.work, x)
+        lengths, ld, bias = legs[0], legs[1], legs[2]
+        extra, w = self._external_forces(t, lengths, ld)
+        f = np.empty(6)
+        act = self.actuator
+        _leg_force(held.value, ld, bias, self._C_A, self._b, self._fc, act.coulomb_velocity, self._M_A, f)
+        out = np.empty(12)
+        out[:6] = x[6:12]
+        held.work.accelerate(f + extra, self._M_A, w, out[6:])
+        return out
+
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd = J qdd + Jdot qd``."""
-        qdd, st = self._acc(t, x, self.hold(u))
+        qdd, st = self._acc(t, x, self.actuator.force(u))
         lengths, ld, _ = st.leg_kinematics()
         return lengths, ld, st.leg_acceleration(qdd)
 
@@ -443,9 +479,9 @@ class HydraulicPlant(_PoseStatePlant):
         pB = hp.supply_pressure + hp.return_pressure - pA
         return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
 
-    def hold(self, u: np.ndarray) -> np.ndarray:
-        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,)."""
-        return self.applied_command(u) / self.actuator.u_max
+    def hold(self, u: np.ndarray) -> Held:
+        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with the sample's workspace."""
+        return Held(self.applied_command(u) / self.actuator.u_max, self.platform.dynamics.workspace())
 
     def _parts(self, t: float, x: np.ndarray, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
@@ -457,21 +493,36 @@ class HydraulicPlant(_PoseStatePlant):
         return st.accelerate(f, self._M_A, w), rates, st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the command ``u`` [V]."""
-        return self.held_derivative(t, x, self.hold(u))
-
-    def held_derivative(self, t: float, x: np.ndarray, held: np.ndarray) -> np.ndarray:
-        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the spool command ``held = hold(u)``."""
-        qdd, rates, _ = self._parts(t, x, held)
+        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the command ``u`` [V] (through a state object)."""
+        qdd, rates, _ = self._parts(t, x, self.applied_command(u) / self.actuator.u_max)
         out = np.empty(36)
         out[:6] = x[6:12]
         out[6:12] = qdd
         out[12:] = rates[:4].ravel()
         return out
 
+    def held_derivative(self, t: float, x: np.ndarray, held: Held) -> np.ndarray:
+        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the spool command of ``held = hold(u)``.
+
+        The same operations as :meth:`derivative` through a state object, on the sample's workspace.
+        """
+        legs = _fill_kinematics(self.platform, held.work, x)
+        lengths, ld, bias = legs[0], legs[1], legs[2]
+        extra, w = self._external_forces(t, lengths, ld)
+        rates = np.empty((5, 6))
+        _hydraulic_rates(
+            x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, held.value, self._stroke, self._par, rates
+        )
+        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias + extra
+        out = np.empty(36)
+        out[:6] = x[6:12]
+        held.work.accelerate(f, self._M_A, w, out[6:12])
+        out[12:] = rates[:4].ravel()
+        return out
+
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``l, ld, ldd``."""
-        qdd, _, st = self._parts(t, x, self.hold(u))
+        qdd, _, st = self._parts(t, x, self.applied_command(u) / self.actuator.u_max)
         lengths, ld, _ = st.leg_kinematics()
         return lengths, ld, st.leg_acceleration(qdd)
 

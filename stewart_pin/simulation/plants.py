@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import InputError, ParameterError
 from ..model.actuator import HydraulicActuator, seal_friction
 from ..model.dynamics import EvaluationWorkspace
-from ..model.kinematics import check_stroke
+from ..model.kinematics import check_stroke, first_leg_outside
 from ..model.platform import StewartPlatform
 from ..model.state import ClosedChainState
 from ..params import check_number, check_per_leg
@@ -180,6 +180,8 @@ class LinearPlant(_PoseStatePlant):
         self._C_A = np.array(act.C_A, dtype=float)
         self._b = np.array(act.viscous_friction, dtype=float)
         self._fc = np.array(act.coulomb_friction, dtype=float)
+        # the force law's constants in one array for the compiled fast path: C_A, b, F_c, M_A, v_s
+        self._force_par = np.array([self._C_A, self._b, self._fc, self._M_A, np.full(6, act.coulomb_velocity)])
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0``: ``[q0, 0]``."""
@@ -218,14 +220,15 @@ class LinearPlant(_PoseStatePlant):
         workspace: no state object and no allocation per evaluation beyond the result.
         """
         legs = _fill_kinematics(self.platform, held.work, x)
-        lengths, ld, bias = legs[0], legs[1], legs[2]
-        extra, w = self._external_forces(t, lengths, ld)
         f = np.empty(6)
-        act = self.actuator
-        _leg_force(held.value, ld, bias, self._C_A, self._b, self._fc, act.coulomb_velocity, self._M_A, f)
+        if _linear_leg_forces(held.value, legs, self._stroke, self.end_stops is None, self._force_par, f) >= 0:
+            check_stroke(legs[0], self._stroke)  # raises, naming the leg
+        if self.end_stops is not None:
+            f = f + self.end_stops.force(legs[0], legs[1], self._stroke)
+        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
         out = np.empty(12)
         out[:6] = x[6:12]
-        held.work.accelerate(f + extra, self._M_A, w, out[6:])
+        held.work.accelerate(f, self._M_A, w, out[6:])
         return out
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -321,6 +324,26 @@ class HydraulicParameters:
     def flow_gain(self) -> float:
         """Orifice coefficient per edge ``K = Q_n / sqrt(dp_n / 2)`` [m^3/(s sqrt(Pa))]."""
         return self.rated_flow / math.sqrt(self.rated_drop / 2)
+
+
+@numba.njit(cache=True, nogil=True)
+def _linear_leg_forces(
+    valve: np.ndarray, legs: np.ndarray, stroke: np.ndarray, check: bool, par: np.ndarray, out: np.ndarray
+) -> int:  # pragma: no cover - compiled
+    """:func:`_leg_force` on the leg rows ``legs = [l, ld, Jdot qd]`` and packed constants, after the stroke check.
+
+    ``par`` rows: ``C_A``, ``b``, ``F_c``, ``M_A``, ``v_s``. Returns the first leg outside its
+    stroke (with ``check``; ``out`` is then not filled), else -1.
+    """
+    if check:
+        i = first_leg_outside(legs[0], stroke, 0.0)
+        if i >= 0:
+            return i
+    v_s = par[4, 0]
+    for i in range(6):
+        ld = legs[1, i]
+        out[i] = valve[i] - par[0, i] * ld - seal_friction(ld, par[1, i], par[2, i], v_s) - par[3, i] * legs[2, i]
+    return -1
 
 
 @numba.njit(cache=True, nogil=True)

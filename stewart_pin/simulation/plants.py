@@ -409,6 +409,40 @@ def _hydraulic_rates(
         out[4, i] = AA * pA[i] - AB * pB[i]
 
 
+@numba.njit(cache=True, nogil=True)
+def _hydraulic_fast(
+    x: np.ndarray,
+    legs: np.ndarray,
+    cmd: np.ndarray,
+    stroke: np.ndarray,
+    check: bool,
+    par: np.ndarray,
+    force_par: np.ndarray,
+    out: np.ndarray,
+    f: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:func:`_hydraulic_rates` and the leg forces of :class:`HydraulicPlant` at state ``x``, after the stroke check.
+
+    ``legs = [l, ld, Jdot qd]``; ``force_par`` rows: ``b``, ``F_c``, ``M_A``, ``v_s``. Writes the
+    hydraulic rates into ``out[12:36]`` and ``f = A_A p_A - A_B p_B - F_fr(ld) - M_A Jdot qd``.
+    Returns the first leg outside its stroke (with ``check``; nothing is written then), else -1.
+    """
+    if check:
+        i = first_leg_outside(legs[0], stroke, 0.0)
+        if i >= 0:
+            return i
+    rates = np.empty((5, 6))
+    _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], legs[0], legs[1], cmd, stroke, par, rates)
+    v_s = force_par[3, 0]
+    for i in range(6):
+        for r in range(4):
+            out[12 + 6 * r + i] = rates[r, i]
+        f[i] = (rates[4, i] - seal_friction(legs[1, i], force_par[0, i], force_par[1, i], v_s)) - force_par[
+            2, i
+        ] * legs[2, i]
+    return -1
+
+
 class HydraulicPlant(_PoseStatePlant):
     """Servo-valve-controlled differential cylinders on the exact rigid body.
 
@@ -478,6 +512,15 @@ class HydraulicPlant(_PoseStatePlant):
                 hp.smoothing_pressure,
             ]
         )
+        act = self.actuator  # the seal friction and M_A for the compiled fast path: b, F_c, M_A, v_s
+        self._force_par = np.array(
+            [
+                np.broadcast_to(np.asarray(act.viscous_friction, dtype=float), (6,)),
+                np.broadcast_to(np.asarray(act.coulomb_friction, dtype=float), (6,)),
+                np.broadcast_to(self._M_A, (6,)),
+                np.full(6, act.coulomb_velocity),
+            ]
+        )
 
     def applied_command(self, u: np.ndarray) -> np.ndarray:
         """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
@@ -530,17 +573,16 @@ class HydraulicPlant(_PoseStatePlant):
         The same operations as :meth:`derivative` through a state object, on the sample's workspace.
         """
         legs = _fill_kinematics(self.platform, held.work, x)
-        lengths, ld, bias = legs[0], legs[1], legs[2]
-        extra, w = self._external_forces(t, lengths, ld)
-        rates = np.empty((5, 6))
-        _hydraulic_rates(
-            x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, held.value, self._stroke, self._par, rates
-        )
-        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias + extra
         out = np.empty(36)
+        f = np.empty(6)
+        check = self.end_stops is None
+        if _hydraulic_fast(x, legs, held.value, self._stroke, check, self._par, self._force_par, out, f) >= 0:
+            check_stroke(legs[0], self._stroke)  # raises, naming the leg
+        if self.end_stops is not None:
+            f = f + self.end_stops.force(legs[0], legs[1], self._stroke)
+        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
         out[:6] = x[6:12]
         held.work.accelerate(f, self._M_A, w, out[6:12])
-        out[12:] = rates[:4].ravel()
         return out
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -51,6 +51,20 @@ def _kernel_floor(p) -> float:  # noqa: ANN001
     return min(timeit.repeat(kernels, number=500, repeat=5)) / 500
 
 
+def _evaluation_costs(plant) -> tuple[float, float]:  # noqa: ANN001
+    """One derivative evaluation [s]: the simulator's path on a sample workspace, and through a state object."""
+    import timeit
+
+    p = plant.platform
+    x = plant.initial_state(p.home_pose + 0.01)
+    x[6:12] = 0.05
+    u = np.full(6, 0.3)
+    held = plant.hold(u)
+    fast = min(timeit.repeat(lambda: plant.held_derivative(0.0, x, held), number=2000, repeat=7)) / 2000
+    slow = min(timeit.repeat(lambda: plant.derivative(0.0, x, u), number=2000, repeat=7)) / 2000
+    return fast, slow
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -65,6 +79,12 @@ def main(argv: list[str] | None = None) -> None:
     floor = _kernel_floor(p)
     print(f"{duration:.0f} s of the paper motion, PD at 100 Hz (median of {repeats}; one core)")
     print(f"  kernel floor: the five Pinocchio kernels at one state, measured now: {floor * 1e6:.1f} us")
+    for name, plant, _ in cases:
+        fast, slow = _evaluation_costs(plant)
+        print(
+            f"  {name:<9} one derivative evaluation: {fast * 1e6:.1f} us on the sample workspace, "
+            f"{slow * 1e6:.1f} us through a state object (ratio {slow / fast:.2f})"
+        )
     linear_wall = None
     for name, plant, gains in cases:
         reference = simulate(plant, PD(*gains), ref, duration, steps_per_sample=100)

@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  {w} worker(s): {t:6.2f} s, {16 / t:5.2f} runs/s, {16 / t / w:5.2f} runs/s per worker")
     if every > 1:
         ratio = walls[1] / walls[every]
-        print(f"  scaling {every} vs 1 workers: {ratio:.2f} (target >= {0.85 * every:.2f})")
+        print(f"  scaling ratio {every} vs 1 workers: {ratio:.2f} (target >= {0.85 * every:.2f})")
 
 
 if __name__ == "__main__":

@@ -33,12 +33,15 @@ KERNELS = (
     "stewart_pin.model.kinematics:pose_kernel",
     "stewart_pin.model.kinematics:first_leg_outside",
     "stewart_pin.model.velocity_map:tree_state_kernel",
+    "stewart_pin.model.velocity_map:packed_state_kernel",
     "stewart_pin.model.velocity_map:reduce_dynamics",
     "stewart_pin.model.velocity_map:solve_forward_dynamics",
     "stewart_pin.model.actuator:seal_friction",
     "stewart_pin.model.actuator:_friction_batch",
     "stewart_pin.simulation.plants:_leg_force",
     "stewart_pin.simulation.plants:_hydraulic_rates",
+    "stewart_pin.simulation.plants:_linear_leg_forces",
+    "stewart_pin.simulation.plants:_hydraulic_fast",
 )
 
 #: What a cold compile of everything took on a 2-core AMD EPYC machine [s] (``benchmarks/bench_main_job.py``).
@@ -86,7 +89,7 @@ def warm_up(platform: Any, progress: Callable[[int, int, str], None] | None = No
         ("closed-chain state", lambda: platform.state(q, qd)),
         ("reduced dynamics", lambda: platform.cylinder_space_dynamics(q, qd)),
         ("forward dynamics", lambda: platform.forward_dynamics(q, qd, np.zeros(6))),
-        ("linear plant", lambda: LinearPlant(platform, HydraulicActuator()).derivative(0.0, np.r_[q, qd], u)),
+        ("linear plant", lambda: _linear(LinearPlant(platform, HydraulicActuator()), np.r_[q, qd], u)),
         ("hydraulic plant", lambda: _hydraulic(HydraulicPlant(platform), q, u)),
     ]
     for k, (what, fn) in enumerate(steps, 1):
@@ -95,5 +98,13 @@ def warm_up(platform: Any, progress: Callable[[int, int, str], None] | None = No
             progress(k, len(steps), what)
 
 
+def _linear(plant: Any, x: np.ndarray, u: np.ndarray) -> Any:
+    """Both of the plant's paths: through a state object, and the simulator's on a sample workspace."""
+    plant.derivative(0.0, x, u)
+    return plant.held_derivative(0.0, x, plant.hold(u))
+
+
 def _hydraulic(plant: Any, q: np.ndarray, u: np.ndarray) -> Any:
-    return plant.derivative(0.0, plant.initial_state(q), u)
+    x = plant.initial_state(q)
+    plant.derivative(0.0, x, u)
+    return plant.held_derivative(0.0, x, plant.hold(u))

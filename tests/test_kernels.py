@@ -1,0 +1,69 @@
+"""The compiled kernels: every one is listed for the first-run check, and the warm-up loads every one a run uses.
+
+A kernel missing from :data:`stewart_pin.kernels.KERNELS` escapes the "compiling numerical
+kernels" message; one that :func:`stewart_pin.kernels.warm_up` does not call is compiled (or
+loaded from the cache) by every forked worker of a comparison instead of once before the fork.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import subprocess
+import sys
+
+import numba.core.registry
+
+import stewart_pin
+from stewart_pin.kernels import KERNELS
+
+
+def _package_kernels() -> set[str]:
+    found = set()
+    for mod in pkgutil.walk_packages(stewart_pin.__path__, "stewart_pin."):
+        if mod.name.startswith(("stewart_pin.analysis", "stewart_pin.control")):
+            continue  # the analysis and control layers compile nothing
+        module = importlib.import_module(mod.name)
+        for name, obj in vars(module).items():
+            if isinstance(obj, numba.core.registry.CPUDispatcher) and obj.py_func.__module__ == mod.name:
+                found.add(f"{mod.name}:{name}")
+    return found
+
+
+#: Compiled helpers only ever called from other kernels, which compile them into themselves: they
+#: keep no cache index of their own, so listing them would make every run look like a first one.
+INNER = {"stewart_pin.model.velocity_map:_mm6", "stewart_pin.model.velocity_map:_cholesky_solve6"}
+
+
+def test_every_compiled_function_of_the_package_is_listed():
+    assert _package_kernels() - INNER == set(KERNELS)
+
+
+_AFTER_WARM_UP = """
+import numpy as np, stewart_pin as sp
+from stewart_pin.kernels import KERNELS, _dispatcher, warm_up
+from stewart_pin.simulation import simulate
+from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant
+from stewart_pin.simulation.trajectory import Sine, SumOfSines
+
+p = sp.StewartPlatform.from_urdf()
+warm_up(p)
+before = {k: len(_dispatcher(k).signatures) for k in KERNELS}
+ref = SumOfSines(tuple(p.home_pose), {"z": (Sine(0.02, 0.5),)}, 0.2)
+
+class Hold:
+    def step(self, t, lengths, ref):
+        return 0.5 * (ref.l - lengths) * 100
+
+for plant in (LinearPlant(p, sp.HydraulicActuator()), HydraulicPlant(p)):
+    simulate(plant, Hold(), ref, 0.05, nominal=None)
+after = {k: len(_dispatcher(k).signatures) for k in KERNELS}
+print(sorted(k for k in KERNELS if after[k] != before[k]))
+"""
+
+
+def test_after_the_warm_up_a_simulation_compiles_and_loads_nothing_more():
+    """In a fresh interpreter (this process has loaded every kernel already): no dispatcher gains a signature."""
+    out = subprocess.run([sys.executable, "-c", _AFTER_WARM_UP], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]", out.stdout

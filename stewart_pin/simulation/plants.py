@@ -473,9 +473,10 @@ class HydraulicPlant(_PoseStatePlant):
 
     name = "hydraulic"
     n_states = 36
-    #: RK4 steps per 10 ms sample for 1e-6 m against a 10 kHz RK4 reference (12: 5.8e-7 m): the
-    #: spool (100 Hz) and the oil columns (about 90 Hz) are stiff, and the valve's
-    #: edge switch at zero opening is only continuous, which lowers RK4's order.
+    #: RK4 steps per 10 ms sample for 1e-6 m against a 10 kHz RK4 reference (12: 4.7e-7 m, 11:
+    #: 6.6e-7 m, 10: 9.6e-7 m on 10 s of the benchmark motion): the oil columns (about 90 Hz,
+    #: lightly damped) are stiff; the error falls as the fourth power of the step, and solving
+    #: the spool exactly over the sample instead of integrating it changes none of it.
     rk4_steps_per_sample = 12
 
     def __init__(

@@ -339,21 +339,39 @@ class ClosedChainDynamics:
         wrench: np.ndarray | None = None,
     ) -> np.ndarray:
         """Pose acceleration at a state (see :meth:`ClosedChainState.accelerate`)."""
-        model, data = self.model, self._data()
-        M = pin.crba(model, data, st._Q)
-        h = pin.rnea(model, data, st._Q, st._Qd, st._tree_bias)
         qdd = np.empty(6)
+        self._forward_into(st._Q, st._Qd, st._S, st._tree_bias, f, leg_mass, wrench, qdd)
+        return qdd
+
+    def _forward_into(
+        self,
+        Q: np.ndarray,
+        Qd: np.ndarray,
+        S: np.ndarray,
+        tree_bias: np.ndarray,
+        f: np.ndarray,
+        leg_mass: np.ndarray | None,
+        wrench: np.ndarray | None,
+        out: np.ndarray,
+    ) -> None:
+        """Eq. 18 solved for the pose acceleration from a tree state, into ``out`` (the one place it is done).
+
+        ``M`` from ``crba``, ``h = rnea(Q, Qd, Sdot qd)`` (the tree's bias along the closed
+        chain), then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
+        """
+        model, data = self.model, self._data()
+        M = pin.crba(model, data, Q)
+        h = pin.rnea(model, data, Q, Qd, tree_bias)
         solve_forward_dynamics(
             M,
             h,
-            st._S,
+            S,
             self._rows,
             f,
             _ZERO6 if leg_mass is None else leg_mass,
             _ZERO6 if wrench is None else wrench,
-            qdd,
+            out,
         )
-        return qdd
 
     def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray:
         """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""
@@ -540,20 +558,7 @@ class EvaluationWorkspace:
         self, f: np.ndarray, leg_mass: np.ndarray | None, wrench: np.ndarray | None, out: np.ndarray
     ) -> None:
         """Pose acceleration under leg forces ``f`` [N] into ``out`` (6,), after :meth:`kinematics`."""
-        d = self._dyn
-        model, data = d.model, d._data()
-        M = pin.crba(model, data, self.Q)
-        h = pin.rnea(model, data, self.Q, self.Qd, self.bias)
-        solve_forward_dynamics(
-            M,
-            h,
-            self.S,
-            d._rows,
-            f,
-            _ZERO6 if leg_mass is None else leg_mass,
-            _ZERO6 if wrench is None else wrench,
-            out,
-        )
+        self._dyn._forward_into(self.Q, self.Qd, self.S, self.bias, f, leg_mass, wrench, out)
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:

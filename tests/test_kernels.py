@@ -62,8 +62,13 @@ print(sorted(k for k in KERNELS if after[k] != before[k]))
 """
 
 
-def test_after_the_warm_up_a_simulation_compiles_and_loads_nothing_more():
-    """In a fresh interpreter (this process has loaded every kernel already): no dispatcher gains a signature."""
-    out = subprocess.run([sys.executable, "-c", _AFTER_WARM_UP], capture_output=True, text=True, timeout=600)
+def test_after_the_warm_up_a_simulation_compiles_and_loads_nothing_more(tmp_path):
+    """In a fresh interpreter (this process has loaded every kernel already): no dispatcher gains a signature.
+
+    It runs in an empty folder, so it imports the installed package, not the source tree.
+    """
+    out = subprocess.run(
+        [sys.executable, "-c", _AFTER_WARM_UP], capture_output=True, text=True, timeout=600, cwd=tmp_path
+    )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]", out.stdout

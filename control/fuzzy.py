@@ -142,7 +142,7 @@ class FANConfig:
         return cls(gamma=0.95)
 
     @classmethod
-    def designed(cls, adaptation_time: float = 0.05) -> FANConfig:
+    def designed(cls, adaptation_time: float = DEFAULT_ADAPTATION_TIME) -> FANConfig:
         """The paper's network with each leg's learning rate designed for ``adaptation_time`` [s].
 
         The paper's ``gamma = 0.95`` gives a time constant that scales with the nominal

@@ -1,4 +1,4 @@
-"""Cost of one control step for all six legs (issue target: smc-fan <= 20 us median).
+"""Cost of one control step for all six legs (no target: the control layer is numpy by design).
 
 Usage: python benchmarks/bench_control.py [--quick]
 Baselines measured in the same run: one numpy subtraction of two 6-vectors (the
@@ -45,11 +45,11 @@ def main(argv: list[str] | None = None) -> None:
     limits = leg_limits(rig, rig.platform())
     print(f"control step, all six legs (median of {repeats} runs of {number}; one core)")
     print(f"  numpy 6-vector subtraction (unit)      {unit * 1e6:7.2f} us")
-    for name in ("smc", "pid", "smc-spo", "smc-fan"):
+    for name in ("smc", "pid", "smc-spo", "smc-fan-paper", "smc-fan", "smc-eso", "smc-eso-fan"):
         c = default_registry.create(name, Nominal(), 0.01, limits=limits)
         c.reset(0.0, y)
         t = median_time(lambda c=c: c.step(0.0, y, Ref), number, repeats)
-        print(f"  {name:<8} step                          {t * 1e6:7.2f} us   ratio to unit {t / unit:6.1f}")
+        print(f"  {name:<13} step                     {t * 1e6:7.2f} us   ratio to unit {t / unit:6.1f}")
 
 
 if __name__ == "__main__":

@@ -38,7 +38,6 @@ KERNELS = (
     "stewart_pin.model.velocity_map:solve_forward_dynamics",
     "stewart_pin.model.actuator:seal_friction",
     "stewart_pin.model.actuator:_friction_batch",
-    "stewart_pin.simulation.plants:_leg_force",
     "stewart_pin.simulation.plants:_hydraulic_rates",
     "stewart_pin.simulation.plants:_linear_leg_forces",
     "stewart_pin.simulation.plants:_hydraulic_fast",

@@ -199,10 +199,8 @@ class LinearPlant(_PoseStatePlant):
         st = self.platform.state(x[:6], x[6:12])
         lengths, ld, bias = st.leg_kinematics()
         extra, w = self._external_forces(t, lengths, ld)
-        # K_sv sat(u) - C_A ld - F_fr(ld) - M_A Jdot qd (Eq. 20, friction of HydraulicActuator.friction)
-        f = np.empty(6)
-        act = self.actuator
-        _leg_force(valve_force, ld, bias, self._C_A, self._b, self._fc, act.coulomb_velocity, self._M_A, f)
+        f = np.empty(6)  # K_sv sat(u) - C_A ld - F_fr(ld) - M_A Jdot qd (Eq. 20); the stroke is checked above
+        _linear_leg_forces(valve_force, np.stack((lengths, ld, bias)), self._stroke, False, self._force_par, f)
         return st.accelerate(f + extra, self._M_A, w), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -330,10 +328,11 @@ class HydraulicParameters:
 def _linear_leg_forces(
     valve: np.ndarray, legs: np.ndarray, stroke: np.ndarray, check: bool, par: np.ndarray, out: np.ndarray
 ) -> int:  # pragma: no cover - compiled
-    """:func:`_leg_force` on the leg rows ``legs = [l, ld, Jdot qd]`` and packed constants, after the stroke check.
+    """Eq. 20's leg forces ``out = valve - C_A ld - F_fr(ld) - M_A Jdot qd`` [N] (:func:`seal_friction`).
 
-    ``par`` rows: ``C_A``, ``b``, ``F_c``, ``M_A``, ``v_s``. Returns the first leg outside its
-    stroke (with ``check``; ``out`` is then not filled), else -1.
+    ``legs = [l, ld, Jdot qd]`` (3, 6); ``par`` rows: ``C_A``, ``b``, ``F_c``, ``M_A``, ``v_s``. With
+    ``check``, first the stroke: returns the first leg outside it (``out`` is then not filled),
+    else -1. Both of :class:`LinearPlant`'s paths use it.
     """
     if check:
         i = first_leg_outside(legs[0], stroke, 0.0)
@@ -344,23 +343,6 @@ def _linear_leg_forces(
         ld = legs[1, i]
         out[i] = valve[i] - par[0, i] * ld - seal_friction(ld, par[1, i], par[2, i], v_s) - par[3, i] * legs[2, i]
     return -1
-
-
-@numba.njit(cache=True, nogil=True)
-def _leg_force(
-    valve: np.ndarray,
-    ld: np.ndarray,
-    bias: np.ndarray,
-    C_A: np.ndarray,
-    b: np.ndarray,
-    fc: np.ndarray,
-    v_s: float,
-    M_A: np.ndarray,
-    out: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """``out = valve - C_A ld - F_fr(ld) - M_A Jdot qd`` per leg [N] (Eq. 20 with :func:`seal_friction`)."""
-    for i in range(6):
-        out[i] = valve[i] - C_A[i] * ld[i] - seal_friction(ld[i], b[i], fc[i], v_s) - M_A[i] * bias[i]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -426,6 +408,7 @@ def _hydraulic_fast(
     ``legs = [l, ld, Jdot qd]``; ``force_par`` rows: ``b``, ``F_c``, ``M_A``, ``v_s``. Writes the
     hydraulic rates into ``out[12:36]`` and ``f = A_A p_A - A_B p_B - F_fr(ld) - M_A Jdot qd``.
     Returns the first leg outside its stroke (with ``check``; nothing is written then), else -1.
+    Both of :class:`HydraulicPlant`'s paths use it.
     """
     if check:
         i = first_leg_outside(legs[0], stroke, 0.0)
@@ -553,11 +536,10 @@ class HydraulicPlant(_PoseStatePlant):
     def _parts(self, t: float, x: np.ndarray, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
         lengths, ld, bias = st.leg_kinematics()
-        extra, w = self._external_forces(t, lengths, ld)
-        rates = np.empty((5, 6))
-        _hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], lengths, ld, cmd, self._stroke, self._par, rates)
-        f = rates[4] - self.actuator.friction(ld) - self._M_A * bias + extra
-        return st.accelerate(f, self._M_A, w), rates, st
+        extra, w = self._external_forces(t, lengths, ld)  # the stroke is checked here
+        out, f = np.empty(36), np.empty(6)
+        _hydraulic_fast(x, np.stack((lengths, ld, bias)), cmd, self._stroke, False, self._par, self._force_par, out, f)
+        return st.accelerate(f + extra, self._M_A, w), out[12:].reshape(4, 6), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the command ``u`` [V] (through a state object)."""
@@ -565,7 +547,7 @@ class HydraulicPlant(_PoseStatePlant):
         out = np.empty(36)
         out[:6] = x[6:12]
         out[6:12] = qdd
-        out[12:] = rates[:4].ravel()
+        out[12:] = rates.ravel()
         return out
 
     def held_derivative(self, t: float, x: np.ndarray, held: Held) -> np.ndarray:

@@ -208,6 +208,28 @@ def test_psi_recorded_equals_eq22(platform, actuator):
     assert np.all(res.psi[0] > 500)
 
 
+@pytest.mark.parametrize("kind", ["linear", "hydraulic"])
+def test_psi_read_off_the_first_rk4_stage_equals_a_separate_evaluation_bit_for_bit(platform, actuator, kind):
+    """The simulator reads the leg motion for ``Psi`` off the first RK4 stage (``held_leg_motion``); a plant
+    without that method gets a separate ``leg_motion`` evaluation: same run, same bits."""
+    nominal = sp.NominalModel(np.full(6, 281.0), np.full(6, 4500.0), np.full(6, 2000.0))
+    plant = LinearPlant(platform, actuator) if kind == "linear" else HydraulicPlant(platform)
+
+    class WithoutReuse:  # the same plant, without held_leg_motion
+        def __init__(self, inner):
+            self._inner = inner
+
+        def __getattr__(self, name):
+            if name == "held_leg_motion":
+                raise AttributeError(name)
+            return getattr(self._inner, name)
+
+    a = simulate(plant, PD(), paper_motion(platform), 0.3, nominal=nominal)
+    b = simulate(WithoutReuse(plant), PD(), paper_motion(platform), 0.3, nominal=nominal)
+    np.testing.assert_array_equal(a.psi, b.psi)
+    np.testing.assert_array_equal(a.q, b.q)
+
+
 # ------------------------------------------------------------------ failures
 def test_leg_leaving_its_stroke_stops_the_run_with_the_partial_result(platform, actuator):
     class Push:

@@ -343,6 +343,10 @@ class ClosedChainDynamics:
         self._forward_into(st._Q, st._Qd, st._S, st._tree_bias, f, leg_mass, wrench, qdd)
         return qdd
 
+    def _leg_acceleration(self, S: np.ndarray, legs: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """``ldd = J qdd + Jdot qd`` [m/s^2] from a tree state's ``S`` and leg rows ``[l, J qd, Jdot qd]``."""
+        return S[self._rows] @ qdd + legs[2]
+
     def _forward_into(
         self,
         Q: np.ndarray,
@@ -559,6 +563,10 @@ class EvaluationWorkspace:
     ) -> None:
         """Pose acceleration under leg forces ``f`` [N] into ``out`` (6,), after :meth:`kinematics`."""
         self._dyn._forward_into(self.Q, self.Qd, self.S, self.bias, f, leg_mass, wrench, out)
+
+    def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
+        """``ldd = J qdd + Jdot qd`` [m/s^2] at the state of the last :meth:`kinematics`, shape (6,)."""
+        return self._dyn._leg_acceleration(self.S, self.legs, qdd)
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:

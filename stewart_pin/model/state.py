@@ -138,7 +138,7 @@ class ClosedChainState:
 
     def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2], shape (6,)."""
-        return self._S[self._dynamics._rows] @ qdd + self._legs[2]
+        return self._dynamics._leg_acceleration(self._S, self._legs, qdd)
 
     def inverse_dynamics(self, qdd: np.ndarray) -> np.ndarray:
         """Leg forces [N] that produce ``qdd``: ``f = J^-T S^T rnea(Q, Qd, S qdd + Sdot qd)``, shape (6,)."""

@@ -101,6 +101,16 @@ class _PoseStatePlant:
         """``(q, qd)``: the first twelve states."""
         return x[:6].copy(), x[6:12].copy()
 
+    def held_leg_motion(self, held: Held, xdot: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``l, ld, ldd`` at the state of the last ``held_derivative(t, x, held)``, which returned ``xdot``.
+
+        What :meth:`leg_motion` computes at ``(t, x)`` under the held command, read off the
+        sample's workspace instead of evaluated again (the simulator records the true
+        perturbation from it at each sample, from the first RK4 stage it needs anyway).
+        """
+        legs = held.work.legs
+        return legs[0].copy(), legs[1].copy(), held.work.leg_acceleration(xdot[6:12])
+
 
 class Held(NamedTuple):
     """What a pose-state plant keeps over one control sample: the held command's value and a workspace.

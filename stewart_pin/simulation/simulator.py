@@ -82,11 +82,19 @@ def leg_reference(platform: Any, reference: PoseReference, t: float) -> LegRefer
     return LegReference(lengths, ld, st.leg_acceleration(qdd), np.array(q, dtype=float))
 
 
-def _rk4(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, dt: float, n: int) -> np.ndarray:
+def _rk4(
+    f: Callable[[float, np.ndarray], np.ndarray],
+    t: float,
+    x: np.ndarray,
+    dt: float,
+    n: int,
+    first: np.ndarray | None = None,
+) -> np.ndarray:
+    """``n`` classical Runge-Kutta steps over ``[t, t + dt]``; ``first``, if given, is ``f(t, x)``."""
     h = dt / n
     for i in range(n):
         ti = t + i * h
-        k1 = f(ti, x)
+        k1 = first if i == 0 and first is not None else f(ti, x)
         k2 = f(ti + 0.5 * h, x + (0.5 * h) * k1)
         k3 = f(ti + 0.5 * h, x + (0.5 * h) * k2)
         k4 = f(ti + h, x + h * k3)
@@ -202,6 +210,9 @@ def simulate(
         "nominal": None if nominal is None else nominal.to_dict(),
     }
     rec = _Recorder(n, meta, nominal is not None)
+    reuse_first_stage = integrator == "rk4" and all(
+        callable(getattr(plant, name, None)) for name in ("hold", "held_derivative", "held_leg_motion")
+    )
     reset = getattr(controller, "reset", None)
     report = getattr(controller, "report", None)
     t = 0.0
@@ -250,8 +261,17 @@ def simulate(
         a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
         a["q_ref"][i], a["l_ref"][i], a["ld_ref"][i], a["ldd_ref"][i] = ref_rec
         a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
+        held, first = None, None
         if nominal is not None and rec.psi is not None:
-            _, ld_k, ldd_k = plant.leg_motion(t, x, u)
+            try:
+                if reuse_first_stage:  # the leg motion at t_k is read off the first RK4 stage, which it equals
+                    held = plant.hold(u)  # type: ignore[attr-defined]
+                    first = plant.held_derivative(t, x, held)  # type: ignore[attr-defined]
+                    _, ld_k, ldd_k = plant.held_leg_motion(held, first)  # type: ignore[attr-defined]
+                else:
+                    _, ld_k, ldd_k = plant.leg_motion(t, x, u)
+            except StewartError as exc:
+                raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
             rec.psi[i] = perturbation_from_input(nominal, a["u_applied"][i], ld_k, ldd_k)
         if callable(report):
             try:
@@ -262,7 +282,7 @@ def simulate(
                 rec.internals.setdefault(name, []).append(value)
         rec.n += 1
         try:
-            x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method)
+            x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method, held, first)
         except StewartError as exc:
             raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
         if not np.all(np.isfinite(x)):
@@ -286,10 +306,13 @@ def _advance(
     rtol: float,
     atol: float,
     method: str,
+    held: Any = None,
+    first: np.ndarray | None = None,
 ) -> np.ndarray:
+    """The state at ``t + dt`` under ``u``; ``held`` and ``first`` (the first RK4 stage), when given, are reused."""
     hold = getattr(plant, "hold", None)
     if callable(hold):  # what depends on the held command alone, once per sample
-        held = hold(u)
+        held = hold(u) if held is None else held
 
         def f(tt: float, xx: np.ndarray) -> np.ndarray:
             return plant.held_derivative(tt, xx, held)
@@ -300,7 +323,7 @@ def _advance(
             return plant.derivative(tt, xx, u)
 
     if integrator == "rk4":
-        return _rk4(f, t, x, dt, steps)
+        return _rk4(f, t, x, dt, steps, first)
     from scipy.integrate import solve_ivp
 
     sol = solve_ivp(f, (t, t + dt), x, method=method, rtol=rtol, atol=atol)

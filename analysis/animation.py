@@ -27,7 +27,7 @@ import numpy as np
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, StewartError, URDFError, WorkspaceError, as_finite_array
-from stewart_pin.model.urdf_loader import read_urdf_text, resolve_mesh_path
+from stewart_pin.model.urdf_loader import read_floats, read_urdf_text, resolve_mesh_path
 from stewart_pin.simulation.results import SimulationResult
 
 from .names import safe_name
@@ -100,17 +100,9 @@ def _rx90() -> np.ndarray:
 
 
 def _numbers(el: ET.Element | None, key: str, n: int, default: tuple[float, ...], file: str) -> tuple[float, ...]:
-    """``n`` floats from attribute ``key`` of ``el`` (``default`` when absent)."""
+    """``n`` floats from attribute ``key`` of ``el`` (``default`` when absent), by the URDF loader's reader."""
     text = None if el is None else el.get(key)
-    if text is None:
-        return default
-    try:
-        values = tuple(float(v) for v in text.split())
-    except ValueError:
-        values = ()
-    if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise URDFError(file, f"<{el.tag} {key}=...>", f"expected {n} finite numbers, got {text!r}")  # type: ignore[union-attr]
-    return values
+    return read_floats(text, n, file, f"<{getattr(el, 'tag', '?')} {key}>", default)
 
 
 def _origin(el: ET.Element | None, file: str) -> np.ndarray:

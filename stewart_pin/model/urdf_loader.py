@@ -22,7 +22,7 @@ from ..errors import UnsafeURDFError, URDFError
 from .rotations import rpy_to_matrix
 from .urdf_writer import LOOP_JOINT_TAG
 
-__all__ = ["LoopClosure", "JointSpec", "LegSpec", "URDFDescription", "parse_urdf", "read_urdf_text"]
+__all__ = ["LoopClosure", "JointSpec", "LegSpec", "URDFDescription", "parse_urdf", "read_floats", "read_urdf_text"]
 
 _FORBIDDEN = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 
@@ -167,7 +167,7 @@ def _check_inertials(root: ET.Element, file: str) -> None:
         origin = inertial.find("origin")
         if origin is not None:
             for key in ("xyz", "rpy"):
-                _floats(origin.get(key), 3, file, f"{where} inertial origin {key}", (0.0, 0.0, 0.0))
+                read_floats(origin.get(key), 3, file, f"{where} inertial origin {key}", (0.0, 0.0, 0.0))
         el = inertial.find("inertia")
         if el is None:
             continue
@@ -194,7 +194,12 @@ def _check_inertials(root: ET.Element, file: str) -> None:
             )
 
 
-def _floats(text: str | None, n: int, file: str, where: str, default: tuple[float, ...]) -> tuple[float, ...]:
+def read_floats(text: str | None, n: int, file: str, where: str, default: tuple[float, ...]) -> tuple[float, ...]:
+    """``n`` finite numbers from a URDF attribute's text (``default`` when it is absent).
+
+    Raises:
+        URDFError: Not ``n`` finite numbers, naming ``file`` and ``where``.
+    """
     if text is None:
         return default
     try:
@@ -217,17 +222,17 @@ def _joint(el: ET.Element, file: str) -> JointSpec:
     if parent is None or child is None or not parent.get("link") or not child.get("link"):
         raise URDFError(file, where, "needs <parent link=..> and <child link=..>")
     origin = el.find("origin")
-    xyz = _floats(origin.get("xyz") if origin is not None else None, 3, file, where, (0.0, 0.0, 0.0))
-    rpy = _floats(origin.get("rpy") if origin is not None else None, 3, file, where, (0.0, 0.0, 0.0))
+    xyz = read_floats(origin.get("xyz") if origin is not None else None, 3, file, where, (0.0, 0.0, 0.0))
+    rpy = read_floats(origin.get("rpy") if origin is not None else None, 3, file, where, (0.0, 0.0, 0.0))
     axis_el = el.find("axis")
-    axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, file, where, (1.0, 0.0, 0.0))
+    axis = read_floats(axis_el.get("xyz") if axis_el is not None else None, 3, file, where, (1.0, 0.0, 0.0))
     limit = el.find("limit")
     lower = upper = None
     if limit is not None:
         if limit.get("lower") is not None:
-            lower = _floats(limit.get("lower"), 1, file, where, (0.0,))[0]
+            lower = read_floats(limit.get("lower"), 1, file, where, (0.0,))[0]
         if limit.get("upper") is not None:
-            upper = _floats(limit.get("upper"), 1, file, where, (0.0,))[0]
+            upper = read_floats(limit.get("upper"), 1, file, where, (0.0,))[0]
     return JointSpec(name, jtype, parent.get("link", ""), child.get("link", ""), xyz, rpy, axis, lower, upper)  # type: ignore[arg-type]
 
 
@@ -244,11 +249,11 @@ def _closure(el: ET.Element, file: str, links: set[str]) -> LoopClosure:
         link = sub.get("link", "")
         if link not in links:
             raise URDFError(file, where, f"<{tag}> names link {link!r}, which does not exist")
-        ends.append((link, _floats(sub.get("xyz"), 3, file, where, (0.0, 0.0, 0.0))))
+        ends.append((link, read_floats(sub.get("xyz"), 3, file, where, (0.0, 0.0, 0.0))))
     lim_el = el.find("limit")
     limit = math.pi / 2
     if lim_el is not None and lim_el.get("upper") is not None:
-        limit = _floats(lim_el.get("upper"), 1, file, where, (limit,))[0]
+        limit = read_floats(lim_el.get("upper"), 1, file, where, (limit,))[0]
     return LoopClosure(name, ends[0][0], ends[0][1], ends[1][0], ends[1][1], limit)  # type: ignore[arg-type]
 
 

@@ -90,7 +90,15 @@ class _PoseStatePlant:
             extra: Any = 0.0
         else:
             extra = self.end_stops.force(lengths, ld, self._stroke)
-        return extra, None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+        return extra, self._wrench(t)
+
+    def _wrench(self, t: float) -> np.ndarray | None:
+        """The external generalised force on the platform at ``t`` [N, N m], or ``None``."""
+        return None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+
+    def _with_end_stops(self, f: np.ndarray, lengths: np.ndarray, ld: np.ndarray) -> np.ndarray:
+        """Leg forces ``f`` plus the end stops' (``f`` itself without them: the force law checked the stroke)."""
+        return f if self.end_stops is None else f + self.end_stops.force(lengths, ld, self._stroke)
 
     def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Leg lengths and velocities from the pose state."""
@@ -231,9 +239,8 @@ class LinearPlant(_PoseStatePlant):
         f = np.empty(6)
         if _linear_leg_forces(held.value, legs, self._stroke, self.end_stops is None, self._force_par, f) >= 0:
             check_stroke(legs[0], self._stroke)  # raises, naming the leg
-        if self.end_stops is not None:
-            f = f + self.end_stops.force(legs[0], legs[1], self._stroke)
-        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+        f = self._with_end_stops(f, legs[0], legs[1])
+        w = self._wrench(t)
         out = np.empty(12)
         out[:6] = x[6:12]
         held.work.accelerate(f, self._M_A, w, out[6:])
@@ -571,9 +578,8 @@ class HydraulicPlant(_PoseStatePlant):
         check = self.end_stops is None
         if _hydraulic_fast(x, legs, held.value, self._stroke, check, self._par, self._force_par, out, f) >= 0:
             check_stroke(legs[0], self._stroke)  # raises, naming the leg
-        if self.end_stops is not None:
-            f = f + self.end_stops.force(legs[0], legs[1], self._stroke)
-        w = None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+        f = self._with_end_stops(f, legs[0], legs[1])
+        w = self._wrench(t)
         out[:6] = x[6:12]
         held.work.accelerate(f, self._M_A, w, out[6:12])
         return out

@@ -21,7 +21,7 @@ from stewart_pin.rig import Rig, RigSummary
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant, Plant
 from stewart_pin.simulation.results import SimulationResult
-from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledReference, SumOfSines
+from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledReference, SumOfSines, pose_samples
 
 from .ctc import make_ctc
 from .scenario import Scenario, ScenarioError, recorded_surge_acceleration
@@ -82,8 +82,10 @@ class _PayloadStepPlant:
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return self._at(t).derivative(t, x, u)
 
-    def hold(self, u: np.ndarray) -> tuple[Any, Any]:
-        return self.before.hold(u), self.after.hold(u)
+    def hold(self, u: np.ndarray, previous: tuple[Any, Any] | None = None) -> tuple[Any, Any]:
+        if previous is None:
+            return self.before.hold(u), self.after.hold(u)
+        return self.before.hold(u, previous[0]), self.after.hold(u, previous[1])
 
     def held_derivative(self, t: float, x: np.ndarray, held: tuple[Any, Any]) -> np.ndarray:
         return self._at(t).held_derivative(t, x, held[0] if t < self.time else held[1])
@@ -144,7 +146,7 @@ def check_reachable(s: Scenario, platform: StewartPlatform, reference: PoseRefer
     f_max = max((sn.frequency for sines in s.motion.axes.values() for sn in sines), default=0.0)
     step = min(0.01, s.dt, 1.0 / (40.0 * f_max) if f_max > 0 else 0.01)
     t = np.arange(0.0, s.duration + 1e-9, step)
-    q = np.array([reference.pose(float(ti))[0] for ti in t])
+    q = pose_samples(reference, t)[0]
     ok = platform.kinematics.workspace_mask(q)
     if not np.all(ok):
         k = int(np.argmin(ok))
@@ -255,8 +257,7 @@ def _warnings(s: Scenario, summary: RigSummary, platform: StewartPlatform, refer
     out = list(summary.warnings)
     if s.plant == "hydraulic":
         t = np.arange(0.0, s.duration + 1e-9, s.dt)
-        states = [reference.pose(float(ti)) for ti in t]
-        poses, rates = np.array([x[0] for x in states]), np.array([x[1] for x in states])
+        poses, rates, _ = pose_samples(reference, t)
         speeds = np.einsum("nij,nj->ni", platform.leg_jacobian(poses), rates)
         out += summary.speed_warnings(speeds)
     return tuple(out)

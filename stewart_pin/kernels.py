@@ -41,6 +41,8 @@ KERNELS = (
     "stewart_pin.simulation.plants:_hydraulic_rates",
     "stewart_pin.simulation.plants:_linear_leg_forces",
     "stewart_pin.simulation.plants:_hydraulic_fast",
+    "stewart_pin.simulation.simulator:rk4_stage",
+    "stewart_pin.simulation.simulator:rk4_update",
 )
 
 #: What a cold compile of everything took on a 2-core AMD EPYC machine [s] (``benchmarks/bench_main_job.py``).
@@ -90,6 +92,7 @@ def warm_up(platform: Any, progress: Callable[[int, int, str], None] | None = No
         ("forward dynamics", lambda: platform.forward_dynamics(q, qd, np.zeros(6))),
         ("linear plant", lambda: _linear(LinearPlant(platform, HydraulicActuator()), np.r_[q, qd], u)),
         ("hydraulic plant", lambda: _hydraulic(HydraulicPlant(platform), q, u)),
+        ("integrator", _integrator),
     ]
     for k, (what, fn) in enumerate(steps, 1):
         fn()
@@ -107,3 +110,10 @@ def _hydraulic(plant: Any, q: np.ndarray, u: np.ndarray) -> Any:
     x = plant.initial_state(q)
     plant.derivative(0.0, x, u)
     return plant.held_derivative(0.0, x, plant.hold(u))
+
+
+def _integrator() -> Any:
+    """The RK4 stage sums, on a decaying scalar state."""
+    from .simulation.simulator import _rk4
+
+    return _rk4(lambda t, x: -x, 0.0, np.ones(1), 0.01, 1)

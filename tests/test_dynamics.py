@@ -282,3 +282,33 @@ def test_the_compiled_reduction_equals_numpy_on_synthetic_trees(cylinder):
         np.testing.assert_allclose(mats[4], Jinv.T @ MP @ Jinv, rtol=1e-8, atol=1e-9)
         np.testing.assert_allclose(mats[5], Jinv.T @ (MP @ Jinv_dot + CP @ Jinv), rtol=1e-8, atol=1e-9)
         np.testing.assert_allclose(vecs[1], Jinv.T @ GP, rtol=1e-8, atol=1e-9)
+
+
+def test_the_inertia_pattern_holds_every_nonzero_of_crba_and_the_solve_equals_a_dense_one(platform, workspace_states, rng):
+    """The forward solve sums ``M S`` over the tree's inertia pattern only (one branch per leg, the platform's
+    block): at workspace states, every non-zero of Pinocchio's ``M`` is inside it, and the pose acceleration
+    equals a dense numpy solve of ``(S^T M S + J^T diag(m) J) qdd = J^T f - S^T h + w`` (round-off: 1e-10)."""
+    import pinocchio as pin
+
+    from stewart_pin.model.velocity_map import solve_forward_dynamics
+
+    dyn = platform.dynamics
+    nv = dyn.model.nv
+    ptr, cols = dyn._support[: nv + 1], dyn._support[nv + 1 :]
+    pattern = np.zeros((nv, nv), dtype=bool)
+    for r in range(nv):
+        pattern[r, cols[ptr[r] : ptr[r + 1]]] = True
+    assert pattern.sum() == 6 * 9 + 36  # six 3-joint legs and the platform's free flyer
+    np.testing.assert_array_equal(pattern, pattern.T)
+    work = dyn.workspace()
+    for q, qd in list(zip(*workspace_states))[:30]:
+        assert work.kinematics(np.r_[q, qd])
+        M = pin.crba(dyn.model, dyn._data(), work.Q)
+        h = pin.rnea(dyn.model, dyn._data(), work.Q, work.Qd, work.bias)
+        assert not np.any(M[~pattern])
+        f, m, w = rng.normal(scale=3000.0, size=6), rng.uniform(0.0, 30.0, 6), rng.normal(scale=50.0, size=6)
+        out = np.empty(6)
+        solve_forward_dynamics(M, h, work.S, dyn._rows, dyn._support, f, m, w, out)
+        S, J = work.S, work.S[dyn._rows]
+        dense = np.linalg.solve(S.T @ M @ S + J.T @ np.diag(m) @ J, J.T @ f - S.T @ h + w)
+        np.testing.assert_allclose(out, dense, rtol=1e-10, atol=1e-10 * np.abs(dense).max())

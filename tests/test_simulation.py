@@ -86,6 +86,67 @@ def test_the_sample_workspace_path_equals_the_state_object_path_bit_for_bit(plat
             plant.held_derivative(0.3, x, held)
 
 
+def test_the_compiled_stage_sums_equal_numpys_bit_for_bit():
+    """``rk4_stage`` / ``rk4_update`` against the numpy expressions they replace, on wide-ranging values."""
+    from stewart_pin.simulation.simulator import rk4_stage, rk4_update
+
+    rng = np.random.default_rng(3)
+    for n in (1, 12, 36):
+        x, k1, k2, k3, k4 = (rng.standard_normal(n) * 10.0 ** rng.integers(-8, 8, n) for _ in range(5))
+        for h in (1e-3, 1.0 / 3.0 * 1e-2, 0.7):
+            np.testing.assert_array_equal(rk4_stage(x, 0.5 * h, k1), x + (0.5 * h) * k1)
+            np.testing.assert_array_equal(
+                rk4_update(x, h / 6.0, k1, k2, k3, k4), x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+            )
+    with pytest.raises(ValueError, match="length"):
+        rk4_stage(np.zeros(3), 0.1, np.zeros(2))
+
+
+def test_a_plant_whose_derivative_has_the_wrong_length_stops_the_run_with_its_partial_result(platform):
+    inner = DecoupledLegPlant(platform, 300.0, 4500.0, 2000.0)
+
+    class Short:  # a user's plant with only the required methods (the generic path, no held derivative)
+        name, n_states = "short", inner.n_states
+        initial_state, applied_command, legs, pose = inner.initial_state, inner.applied_command, inner.legs, inner.pose
+
+        def __init__(self):
+            self.platform = platform
+
+        def derivative(self, t, x, u):
+            out = inner.derivative(t, x, u)
+            return out[:11] if t > 0.05 else list(out)  # a list is fine; a short vector is not
+
+    plant = Short()
+    with pytest.raises(sp.SimulationError, match="length") as info:
+        simulate(plant, PD(), SumOfSines(tuple(platform.home_pose), {}, 0.0), 0.2)
+    assert 5 <= len(info.value.partial) <= 7
+
+
+def test_the_reference_is_computed_before_the_run_exactly_as_at_each_sample(platform, actuator):
+    """The rows the simulator takes before the first sample are :func:`leg_reference` at each sample time."""
+    from stewart_pin.simulation import leg_reference
+
+    ref = paper_motion(platform)
+    res = simulate(LinearPlant(platform, actuator), PD(), ref, 1.5)
+    for k in (0, 37, 100, 149):  # inside the ramp and after it
+        one = leg_reference(platform, ref, k * 0.01)
+        for got, want in ((res.q_ref[k], one.q), (res.l_ref[k], one.l), (res.ld_ref[k], one.ld), (res.ldd_ref[k], one.ldd)):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_a_reference_that_fails_mid_run_stops_it_there_with_the_partial_result(platform, actuator):
+    class Breaks:
+        def pose(self, t):
+            q = np.array(platform.home_pose)
+            if t > 0.25:
+                q[2] = np.nan
+            return q, np.zeros(6), np.zeros(6)
+
+    with pytest.raises(sp.SimulationError, match="reference") as info:
+        simulate(LinearPlant(platform, actuator), PD(), Breaks(), 1.0)
+    assert len(info.value.partial) == 26  # samples 0..25 (t <= 0.25 s) ran
+
+
 def test_linear_plant_satisfies_eq21_at_every_sample(platform, actuator):
     plant = LinearPlant(platform, actuator)
     res = simulate(plant, PD(), paper_motion(platform), 2.0)
@@ -327,3 +388,23 @@ def test_identification_on_the_full_plant_reports_its_prediction_error(platform,
     # the legs are coupled through the platform and the seals have Coulomb friction, so a
     # second-order model does not fit exactly: the error is what it is, and it is reported
     assert 50.0 < r.nominal.M_TL[0] < 1000.0
+
+
+def test_a_references_samples_are_its_poses_bit_for_bit(platform):
+    """``samples(t)`` (whole columns at once) against ``pose(t)`` one time at a time, for both kinds of reference,
+    inside and after the ramp and outside a sampled reference's span."""
+    from stewart_pin.simulation.trajectory import SampledReference, pose_samples
+
+    sines = SumOfSines(
+        tuple(platform.home_pose),
+        {"z": (Sine(0.05, 0.5), Sine(0.01, 2.3, 0.4)), "pitch": (Sine(0.087, 0.3),), "x": (Sine(0.02, 1.1, 1.0),)},
+        1.0,
+    )
+    tt = np.linspace(0.0, 4.0, 41)
+    sampled = SampledReference(tt, sines.poses(tt))
+    t = np.r_[np.arange(300) * 0.01, -0.5, 4.0, 7.0]
+    for ref in (sines, sampled):
+        got = pose_samples(ref, t)
+        for k, tk in enumerate(t):
+            for i, want in enumerate(ref.pose(float(tk))):
+                np.testing.assert_array_equal(got[i][k], want)

@@ -34,7 +34,7 @@ from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .state import ClosedChainState
 from .urdf_loader import URDFDescription
-from .velocity_map import packed_state_kernel, reduce_dynamics, solve_forward_dynamics, tree_state_kernel
+from .velocity_map import inertia_support, packed_state_kernel, reduce_dynamics, solve_forward_dynamics, tree_state_kernel
 
 __all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState", "EvaluationWorkspace"]
 
@@ -163,6 +163,10 @@ class ClosedChainDynamics:
             int(model.joints[fj].idx_v),
         )
         self._nq, self._nv = int(model.nq), int(nv)
+        dof_joint = np.empty(nv, dtype=np.int64)
+        for j in range(1, model.njoints):
+            dof_joint[model.joints[j].idx_v : model.joints[j].idx_v + model.joints[j].nv] = j
+        self._support = inertia_support(np.array(model.parents), dof_joint)
         b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v = self._kernel_args
         self._packed = (
             np.concatenate([b.ravel(), a.ravel(), axis1.ravel(), frames_T.ravel()]),
@@ -371,6 +375,7 @@ class ClosedChainDynamics:
             h,
             S,
             self._rows,
+            self._support,
             f,
             _ZERO6 if leg_mass is None else leg_mass,
             _ZERO6 if wrench is None else wrench,
@@ -553,6 +558,11 @@ class EvaluationWorkspace:
         self.bias = w[o : o + nv]
         o += nv
         self.legs = w[o : o + 18].reshape(3, 6)
+
+    @property
+    def dynamics(self) -> ClosedChainDynamics:
+        """The dynamics whose arrays these are."""
+        return self._dyn
 
     def kinematics(self, x: np.ndarray) -> bool:
         """Fill the tree state of ``x[:12] = [q, qd]``; ``False`` (nothing filled) if it holds a NaN or inf."""

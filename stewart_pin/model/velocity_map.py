@@ -38,7 +38,7 @@ import numpy as np
 from .kinematics import inverse_and_condition, leg_vector
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
-__all__ = ["tree_state_kernel", "packed_state_kernel", "reduce_dynamics", "solve_forward_dynamics"]
+__all__ = ["tree_state_kernel", "packed_state_kernel", "reduce_dynamics", "solve_forward_dynamics", "inertia_support"]
 
 _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
@@ -368,6 +368,7 @@ def solve_forward_dynamics(
     h: np.ndarray,
     S: np.ndarray,
     rows_p: np.ndarray,
+    support: np.ndarray,
     f: np.ndarray,
     leg_mass: np.ndarray,
     wrench: np.ndarray,
@@ -378,19 +379,27 @@ def solve_forward_dynamics(
     With ``h = rnea(Q, Qd, Sdot qd) = S``-lifted ``C_P qd + G_P`` this is Eq. 18
     (``m = 0``), or Eq. 18 with the actuators' own inertia ``M_A`` reflected
     through the legs (``m = M_A``; ``f`` must then already hold ``-M_A Jdot qd``).
+
+    ``support`` is the tree's inertia pattern (:func:`inertia_support`): row ``r`` of ``M``
+    can be non-zero only in columns ``support[nv + 1 + support[r] : nv + 1 + support[r + 1]]``
+    (the joints on one branch), so ``M S`` sums only those, in the same order as a dense
+    product (what it skips are exact zeros). Only the lower triangle of ``M_P`` is formed:
+    the Cholesky factorisation reads no other.
     """
     nv = S.shape[0]
     MS = np.empty_like(S)
     for r in range(nv):
+        lo, hi = nv + 1 + support[r], nv + 1 + support[r + 1]
         for j in range(6):
             acc = 0.0
-            for c in range(nv):
+            for p in range(lo, hi):
+                c = support[p]
                 acc += M[r, c] * S[c, j]
             MS[r, j] = acc
     MP = np.empty((S.shape[1], S.shape[1]))
     rhs = np.empty_like(qdd)
     for i in range(6):
-        for j in range(6):
+        for j in range(i + 1):
             acc = 0.0
             for r in range(nv):
                 acc += S[r, i] * MS[r, j]
@@ -404,9 +413,42 @@ def solve_forward_dynamics(
         for j in range(6):
             rhs[j] += S[r, j] * f[k]
             if leg_mass[k] != 0.0:
-                for i in range(6):
+                for i in range(j + 1):
                     MP[j, i] += S[r, j] * leg_mass[k] * S[r, i]
     _cholesky_solve6(MP, rhs, qdd)
+
+
+def inertia_support(parents: np.ndarray, joint_of_dof: np.ndarray) -> np.ndarray:
+    """Where a kinematic tree's joint-space inertia can be non-zero, packed for :func:`solve_forward_dynamics`.
+
+    ``M[r, c]`` of ``crba`` is structurally zero unless the joints of dofs ``r`` and ``c``
+    lie on one branch (one is an ancestor of the other, or they are the same joint).
+
+    Args:
+        parents: Parent joint index of each joint (Pinocchio's ``model.parents``; joint 0 the universe).
+        joint_of_dof: Joint index of each velocity dof, shape (nv,).
+
+    Returns:
+        ``[ptr (nv + 1), columns...]`` (int64): row ``r``'s columns, increasing, are
+        ``out[nv + 1 + ptr[r] : nv + 1 + ptr[r + 1]]``.
+    """
+    parents = np.asarray(parents, dtype=np.int64)
+
+    def line(j: int) -> set[int]:
+        out = set()
+        while j > 0:
+            out.add(j)
+            j = int(parents[j])
+        return out
+
+    joints = [int(j) for j in joint_of_dof]
+    ancestors = {j: line(j) for j in set(joints)}
+    ptr, cols = [0], []
+    for r, jr in enumerate(joints):
+        row = [c for c, jc in enumerate(joints) if jc in ancestors[jr] or jr in ancestors[jc]]
+        cols += row
+        ptr.append(len(cols))
+    return np.array(ptr + cols, dtype=np.int64)
 
 
 @_jit

@@ -50,8 +50,12 @@ class Plant(Protocol):
         """``dx/dt`` under the valve command ``u`` [V] (held), shape (n_states,)."""
         ...
 
-    def hold(self, u: np.ndarray) -> Any:
-        """Optional: what the plant computes from a held command alone, once per sample (see :meth:`held_derivative`)."""
+    def hold(self, u: np.ndarray, previous: Any = None) -> Any:
+        """Optional: what the plant computes from a held command alone, once per sample (see :meth:`held_derivative`).
+
+        A ``previous`` parameter is optional too: the simulator then passes the last sample's
+        result, whose arrays the plant may reuse.
+        """
         ...
 
     def held_derivative(self, t: float, x: np.ndarray, held: Any) -> np.ndarray:
@@ -134,6 +138,13 @@ class Held(NamedTuple):
     work: EvaluationWorkspace
 
 
+def _workspace(platform: StewartPlatform, previous: Held | None) -> EvaluationWorkspace:
+    """``previous``'s workspace if it is one of this platform's dynamics, else a new one."""
+    if previous is not None and previous.work.dynamics is platform.dynamics:
+        return previous.work
+    return platform.dynamics.workspace()
+
+
 def _fill_kinematics(platform: StewartPlatform, work: EvaluationWorkspace, x: np.ndarray) -> np.ndarray:
     """The leg rows ``l, J qd, Jdot qd`` (3, 6) of state ``x``, in ``work``; a non-finite state is refused."""
     if not work.kinematics(x):
@@ -209,9 +220,13 @@ class LinearPlant(_PoseStatePlant):
         """``sat(u)`` at ``+-u_max``."""
         return self.actuator.saturate(u)
 
-    def hold(self, u: np.ndarray) -> Held:
-        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,), with the sample's workspace."""
-        return Held(self.actuator.force(u), self.platform.dynamics.workspace())
+    def hold(self, u: np.ndarray, previous: Held | None = None) -> Held:
+        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,), with the sample's workspace.
+
+        ``previous``, the last sample's ``Held`` of this plant, lends its workspace (that
+        sample's evaluations are over); without it a new one is made.
+        """
+        return Held(self.actuator.force(u), _workspace(self.platform, previous))
 
     def _acc(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
@@ -546,9 +561,12 @@ class HydraulicPlant(_PoseStatePlant):
         pB = hp.supply_pressure + hp.return_pressure - pA
         return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
 
-    def hold(self, u: np.ndarray) -> Held:
-        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with the sample's workspace."""
-        return Held(self.applied_command(u) / self.actuator.u_max, self.platform.dynamics.workspace())
+    def hold(self, u: np.ndarray, previous: Held | None = None) -> Held:
+        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with the sample's workspace.
+
+        ``previous``: as for :meth:`LinearPlant.hold`.
+        """
+        return Held(self.applied_command(u) / self.actuator.u_max, _workspace(self.platform, previous))
 
     def _parts(self, t: float, x: np.ndarray, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])

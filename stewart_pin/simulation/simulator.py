@@ -15,12 +15,14 @@ Integrators (between two samples the command is constant):
 
 from __future__ import annotations
 
+import inspect
 import math
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
+import numba
 import numpy as np
 
 from ..errors import InputError, SimulationError, StewartError
@@ -28,7 +30,7 @@ from ..model.nominal import NominalModel, perturbation_from_input
 from ..params import check_number
 from .plants import Plant
 from .results import SimulationResult
-from .trajectory import LegReference, PoseReference
+from .trajectory import LegReference, PoseReference, pose_samples
 
 __all__ = ["Controller", "Sensor", "simulate", "leg_reference"]
 
@@ -77,9 +79,72 @@ class Sensor:
 def leg_reference(platform: Any, reference: PoseReference, t: float) -> LegReference:
     """Leg-space reference of a pose reference at ``t``: IK, ``J qd``, ``J qdd + Jdot qd``."""
     q, qd, qdd = reference.pose(t)
-    st = platform.state(q, qd)
-    lengths, ld, _ = st.leg_kinematics()
-    return LegReference(lengths, ld, st.leg_acceleration(qdd), np.array(q, dtype=float))
+    rows = _leg_rows(platform, platform.dynamics.workspace(), np.asarray(q, float), np.asarray(qd, float), qdd)
+    return LegReference(rows[1], rows[2], rows[3], rows[0])
+
+
+def _leg_rows(platform: Any, work: Any, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """``[q, l, J qd, J qdd + Jdot qd]`` (4, 6) of one reference sample, on a workspace (the one place it is done)."""
+    if not work.kinematics(np.concatenate((q, qd))):
+        platform.state(q, qd)  # names the non-finite entry
+        raise InputError("reference", "holds a NaN or inf")  # pragma: no cover - state() raises first
+    out = np.empty((4, 6))
+    out[0] = q
+    out[1:3] = work.legs[:2]
+    out[3] = work.leg_acceleration(qdd)
+    return out
+
+
+def _reference_rows(
+    platform: Any, reference: PoseReference, times: np.ndarray
+) -> tuple[np.ndarray, StewartError | None]:
+    """The leg-space reference at every sample time before the run: rows ``[q, l, ld, ldd]`` (n, 4, 6).
+
+    Each row equals :func:`leg_reference` at its time, bit for bit. If the reference fails at a
+    sample (it leaves the workspace, it is not finite), the rows stop there and the error is
+    returned with them, to be raised when the run reaches that sample (what ran before is kept).
+    """
+    out = np.full((times.shape[0], 4, 6), np.nan)
+    try:
+        Q, QD, QDD = pose_samples(reference, times)
+    except StewartError:  # find the sample it fails at, one at a time
+        Q = QD = QDD = None
+    work = platform.dynamics.workspace()
+    for k in range(times.shape[0]):
+        try:
+            if Q is None:
+                q, qd, qdd = (np.asarray(a, dtype=float) for a in reference.pose(float(times[k])))
+            else:
+                q, qd, qdd = Q[k], QD[k], QDD[k]
+            out[k] = _leg_rows(platform, work, q, qd, qdd)
+        except StewartError as exc:
+            return out[:k], exc
+    return out, None
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True)
+def rk4_stage(x: np.ndarray, a: float, k: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """A Runge-Kutta stage's state ``x + a k`` (a new array): numpy's ``x + a * k``, element by element."""
+    if k.shape[0] != x.shape[0]:
+        raise ValueError("the plant's derivative has not the state's length")
+    out = np.empty_like(x)
+    for i in range(x.shape[0]):
+        out[i] = x[i] + a * k[i]
+    return out
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True)
+def rk4_update(
+    x: np.ndarray, h6: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray, k4: np.ndarray
+) -> np.ndarray:  # pragma: no cover - compiled
+    """The RK4 step's new state ``x + h/6 (k1 + 2 (k2 + k3) + k4)``, in numpy's order of operations."""
+    n = x.shape[0]
+    if k1.shape[0] != n or k2.shape[0] != n or k3.shape[0] != n or k4.shape[0] != n:
+        raise ValueError("the plant's derivative has not the state's length")
+    out = np.empty_like(x)
+    for i in range(x.shape[0]):
+        out[i] = x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+    return out
 
 
 def _rk4(
@@ -90,16 +155,27 @@ def _rk4(
     n: int,
     first: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``n`` classical Runge-Kutta steps over ``[t, t + dt]``; ``first``, if given, is ``f(t, x)``."""
+    """``n`` classical Runge-Kutta steps over ``[t, t + dt]``; ``first``, if given, is ``f(t, x)``.
+
+    The stage sums are compiled (:func:`rk4_stage`, :func:`rk4_update`): each is one call
+    instead of two to six numpy operations, with the same result bit for bit (a test checks).
+    """
     h = dt / n
+    half = 0.5 * h
+    x = np.ascontiguousarray(x, dtype=np.float64)
     for i in range(n):
         ti = t + i * h
         k1 = first if i == 0 and first is not None else f(ti, x)
-        k2 = f(ti + 0.5 * h, x + (0.5 * h) * k1)
-        k3 = f(ti + 0.5 * h, x + (0.5 * h) * k2)
-        k4 = f(ti + h, x + h * k3)
-        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        k2 = f(ti + half, rk4_stage(x, half, k1))
+        k3 = f(ti + half, rk4_stage(x, half, k2))
+        k4 = f(ti + h, rk4_stage(x, h, k3))
+        x = rk4_update(x, h / 6.0, k1, k2, k3, k4)
     return x
+
+
+def _all_finite(a: np.ndarray) -> bool:
+    """Whether every entry is finite: a finite sum says so at once (a NaN or inf makes it non-finite)."""
+    return math.isfinite(a.sum()) or bool(np.isfinite(a).all())
 
 
 class _Recorder:
@@ -213,6 +289,11 @@ def simulate(
     reuse_first_stage = integrator == "rk4" and all(
         callable(getattr(plant, name, None)) for name in ("hold", "held_derivative", "held_leg_motion")
     )
+    hold = getattr(plant, "hold", None)
+    hold = hold if callable(hold) else None
+    # a plant whose hold takes the previous sample's Held reuses its arrays (that sample is done with them)
+    reuse_arrays = hold is not None and "previous" in inspect.signature(hold).parameters
+    previous = None
     reset = getattr(controller, "reset", None)
     report = getattr(controller, "report", None)
     t = 0.0
@@ -226,17 +307,23 @@ def simulate(
             err.__cause__ = cause
         return err
 
+    rows, ref_error = _reference_rows(platform, reference, np.arange(n) * dt)
+    a = rec.arrays
+    for j, name in enumerate(("q_ref", "l_ref", "ld_ref", "ldd_ref")):
+        a[name][: rows.shape[0]] = rows[:, j]
     for k in range(n):
         t = k * dt
         try:
+            if k == rows.shape[0] and ref_error is not None:
+                raise ref_error
             q, qd = plant.pose(x)
-            ref = leg_reference(platform, reference, t)
             lengths, ld = plant.legs(x)
         except StewartError as exc:
             raise fail(f"plant or reference failed: {exc}", exc) from exc
         measured = sensor.measure(lengths, rng)
-        # what is recorded of the reference is taken before the controller sees it (it may write into it)
-        ref_rec = (np.array(ref.q), np.array(ref.l), np.array(ref.ld), np.array(ref.ldd))
+        # the controller gets copies: it may write into them, the record keeps what the reference was
+        row = rows[k]
+        ref = LegReference(row[1].copy(), row[2].copy(), row[3].copy(), row[0].copy())
         if k == 0 and callable(reset):
             try:
                 reset(t, measured.copy())
@@ -252,20 +339,19 @@ def simulate(
             raise fail(f"controller returned {type(u).__name__} {u!r:.60}, not six numbers", exc) from exc
         if u.shape != (6,):
             raise fail(f"controller returned shape {u.shape}, expected (6,)")
-        if not np.all(np.isfinite(u)):
+        if not _all_finite(u):
             raise fail(f"controller returned a non-finite command {u}")
         u = u.astype(float, copy=True)
         i = rec.n
         rec.t[i] = t
-        a = rec.arrays
         a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
-        a["q_ref"][i], a["l_ref"][i], a["ld_ref"][i], a["ldd_ref"][i] = ref_rec
         a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
         held, first = None, None
+        if hold is not None:  # what depends on the held command alone, once per sample
+            held = previous = hold(u, previous) if reuse_arrays else hold(u)
         if nominal is not None and rec.psi is not None:
             try:
                 if reuse_first_stage:  # the leg motion at t_k is read off the first RK4 stage, which it equals
-                    held = plant.hold(u)  # type: ignore[attr-defined]
                     first = plant.held_derivative(t, x, held)  # type: ignore[attr-defined]
                     _, ld_k, ldd_k = plant.held_leg_motion(held, first)  # type: ignore[attr-defined]
                 else:
@@ -283,9 +369,9 @@ def simulate(
         rec.n += 1
         try:
             x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method, held, first)
-        except StewartError as exc:
+        except (StewartError, ValueError) as exc:  # ValueError: a plant whose derivative has the wrong length
             raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
-        if not np.all(np.isfinite(x)):
+        if not _all_finite(x):
             raise fail("the plant state became non-finite")
         if progress is not None:
             progress(k + 1, n)
@@ -319,8 +405,8 @@ def _advance(
 
     else:
 
-        def f(tt: float, xx: np.ndarray) -> np.ndarray:
-            return plant.derivative(tt, xx, u)
+        def f(tt: float, xx: np.ndarray) -> np.ndarray:  # any plant's: made a float vector for the stage sums
+            return np.ascontiguousarray(plant.derivative(tt, xx, u), dtype=np.float64)
 
     if integrator == "rk4":
         return _rk4(f, t, x, dt, steps, first)

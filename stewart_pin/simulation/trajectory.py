@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError, ParameterError, as_finite_array
 from ..params import check_number
 
-__all__ = ["PoseReference", "Sine", "SumOfSines", "LegReference", "AXES"]
+__all__ = ["PoseReference", "Sine", "SumOfSines", "SampledReference", "LegReference", "AXES", "pose_samples"]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -121,9 +121,32 @@ class SumOfSines:
         qdd = r * sdd + 2 * rd * sd + rdd * s
         return q, qd, qdd
 
+    def samples(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, qd, qdd)`` at many times ``t`` [s] (shape (n,)), each (n, 6).
+
+        The same operations as :meth:`pose` in the same order, on whole columns, so row ``k``
+        equals ``pose(t[k])`` bit for bit (a test checks); the simulator takes a run's
+        reference from it before the first sample.
+        """
+        t = np.ascontiguousarray(as_finite_array(t, "t", (-1,)))
+        arg = np.multiply.outer(t, self._w) + self._phi  # type: ignore[attr-defined]
+        sin, cos = np.sin(arg), np.cos(arg)
+        amp, w = self._amp, self._w  # type: ignore[attr-defined]
+        terms = (amp * sin, amp * w * cos, -amp * w**2 * sin)
+        s, sd, sdd = (np.zeros((t.shape[0], 6)) for _ in range(3))
+        for out, vals in zip((s, sd, sdd), terms):
+            for j, axis in enumerate(self._axis):  # type: ignore[attr-defined]
+                out[:, axis] += vals[:, j]  # the order of np.add.at in raw()
+        ramp = np.array([_ramp(float(ti), self.ramp_time) for ti in t]).reshape(-1, 3)
+        r, rd, rdd = ramp[:, :1], ramp[:, 1:2], ramp[:, 2:]
+        q = np.array(self.centre) + r * s
+        qd = r * sd + rd * s
+        qdd = r * sdd + (2 * rd) * sd + rdd * s
+        return q, qd, qdd
+
     def poses(self, t: np.ndarray) -> np.ndarray:
         """Poses at many times, shape (len(t), 6) (for workspace checks before a run)."""
-        return np.array([self.pose(float(ti))[0] for ti in np.asarray(t, dtype=float)])
+        return self.samples(t)[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,6 +194,28 @@ class SampledReference:
             return np.asarray(self._s(tc)), np.zeros(6), np.zeros(6)
         return np.asarray(self._s(t)), np.asarray(self._d1(t)), np.asarray(self._d2(t))
 
+    def samples(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, qd, qdd)`` at many times ``t`` [s] (shape (n,)), each (n, 6); row ``k`` is ``pose(t[k])``."""
+        t = as_finite_array(t, "t", (-1,))
+        inside = (t > self.t0) & (t < self.t1)
+        q = np.asarray(self._s(np.clip(t, self.t0, self.t1)))
+        qd, qdd = np.zeros_like(q), np.zeros_like(q)
+        qd[inside], qdd[inside] = self._d1(t[inside]), self._d2(t[inside])
+        return q, qd, qdd
+
     def poses(self, t: np.ndarray) -> np.ndarray:
         """Poses at many times, shape (len(t), 6)."""
         return np.asarray(self._s(np.clip(np.asarray(t, dtype=float), self.t0, self.t1)))
+
+
+def pose_samples(reference: PoseReference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(q, qd, qdd)`` of any pose reference at many times, each (n, 6).
+
+    Through the reference's own ``samples(t)`` when it has one (the package's references),
+    else one :meth:`PoseReference.pose` call per time. Row ``k`` is ``reference.pose(t[k])``.
+    """
+    batch = getattr(reference, "samples", None)
+    if callable(batch):
+        return batch(t)
+    rows = [reference.pose(float(ti)) for ti in t]
+    return tuple(np.array([np.asarray(r[i], dtype=float) for r in rows]).reshape(len(rows), 6) for i in range(3))  # type: ignore[return-value]

@@ -362,25 +362,8 @@ class ClosedChainDynamics:
         wrench: np.ndarray | None,
         out: np.ndarray,
     ) -> None:
-        """Eq. 18 solved for the pose acceleration from a tree state, into ``out`` (the one place it is done).
-
-        ``M`` from ``crba``, ``h = rnea(Q, Qd, Sdot qd)`` (the tree's bias along the closed
-        chain), then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
-        """
-        model, data = self.model, self._data()
-        M = pin.crba(model, data, Q)
-        h = pin.rnea(model, data, Q, Qd, tree_bias)
-        solve_forward_dynamics(
-            M,
-            h,
-            S,
-            self._rows,
-            self._support,
-            f,
-            _ZERO6 if leg_mass is None else leg_mass,
-            _ZERO6 if wrench is None else wrench,
-            out,
-        )
+        """Eq. 18 solved for the pose acceleration from a tree state, into ``out`` (:func:`_forward`)."""
+        _forward(self.model, self._data(), Q, Qd, S, tree_bias, self._rows, self._support, f, leg_mass, wrench, out)
 
     def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray:
         """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""
@@ -524,6 +507,48 @@ _ZERO6 = np.zeros(6)
 _ZERO6.setflags(write=False)
 
 
+def _tree_terms(
+    model: pin.Model, data: pin.Data, Q: np.ndarray, Qd: np.ndarray, tree_bias: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The tree's ``M = crba(Q)`` and ``h = rnea(Q, Qd, Sdot qd)``: what Eq. 18's solve takes from Pinocchio."""
+    return pin.crba(model, data, Q), pin.rnea(model, data, Q, Qd, tree_bias)
+
+
+def _forward(
+    model: pin.Model,
+    data: pin.Data,
+    Q: np.ndarray,
+    Qd: np.ndarray,
+    S: np.ndarray,
+    tree_bias: np.ndarray,
+    rows: np.ndarray,
+    support: np.ndarray,
+    f: np.ndarray,
+    leg_mass: np.ndarray | None,
+    wrench: np.ndarray | None,
+    out: np.ndarray,
+) -> None:
+    """Eq. 18 solved for the pose acceleration from a tree state, into ``out``: the one place it is done.
+
+    ``M`` from ``crba``, ``h = rnea(Q, Qd, Sdot qd)`` (the tree's bias along the closed
+    chain), then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`; a state
+    object (:meth:`ClosedChainDynamics.accelerate`) and a workspace
+    (:meth:`EvaluationWorkspace.accelerate`) both come here.
+    """
+    M, h = _tree_terms(model, data, Q, Qd, tree_bias)
+    solve_forward_dynamics(
+        M,
+        h,
+        S,
+        rows,
+        support,
+        f,
+        _ZERO6 if leg_mass is None else leg_mass,
+        _ZERO6 if wrench is None else wrench,
+        out,
+    )
+
+
 class EvaluationWorkspace:
     """One caller's arrays for the forward dynamics at a state ``x = [q, qd, ...]``: the simulator's fast path.
 
@@ -538,11 +563,12 @@ class EvaluationWorkspace:
         dynamics: The mechanism's dynamics.
     """
 
-    __slots__ = ("_dyn", "_floats", "_ints", "_work", "Q", "Qd", "S", "Sdot", "bias", "legs")
+    __slots__ = ("_dyn", "_model", "_data", "_floats", "_ints", "_work", "Q", "Qd", "S", "Sdot", "bias", "legs")
 
     def __init__(self, dynamics: ClosedChainDynamics) -> None:
-        """Allocate the work array and its views."""
+        """Allocate the work array and its views (and take this thread's Pinocchio data)."""
         self._dyn = dynamics
+        self._model, self._data = dynamics.model, dynamics._data()
         self._floats, self._ints = dynamics._packed
         nq, nv = dynamics._nq, dynamics._nv
         self._work = w = np.empty(nq + 14 * nv + 18)
@@ -564,6 +590,18 @@ class EvaluationWorkspace:
         """The dynamics whose arrays these are."""
         return self._dyn
 
+    @staticmethod
+    def leg_rows(dynamics: ClosedChainDynamics, x: np.ndarray) -> np.ndarray | None:
+        """``[l, J qd, Jdot qd]`` (3, 6) of ``x[:12] = [q, qd]`` in a new array, or ``None`` if ``x`` is not finite.
+
+        The kernel of :meth:`kinematics` on a bare work array (no views, no state object):
+        a plant's leg lengths and velocities at a sample.
+        """
+        work = np.empty(dynamics._nq + 14 * dynamics._nv + 18)
+        if not packed_state_kernel(x, dynamics._packed[0], dynamics._packed[1], work):
+            return None
+        return work[-18:].reshape(3, 6)
+
     def kinematics(self, x: np.ndarray) -> bool:
         """Fill the tree state of ``x[:12] = [q, qd]``; ``False`` (nothing filled) if it holds a NaN or inf."""
         return bool(packed_state_kernel(x, self._floats, self._ints, self._work))
@@ -572,7 +610,24 @@ class EvaluationWorkspace:
         self, f: np.ndarray, leg_mass: np.ndarray | None, wrench: np.ndarray | None, out: np.ndarray
     ) -> None:
         """Pose acceleration under leg forces ``f`` [N] into ``out`` (6,), after :meth:`kinematics`."""
-        self._dyn._forward_into(self.Q, self.Qd, self.S, self.bias, f, leg_mass, wrench, out)
+        d = self._dyn
+        _forward(self._model, self._data, self.Q, self.Qd, self.S, self.bias, d._rows, d._support, f, leg_mass, wrench, out)
+
+    def tree_terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """``M`` (nv, nv) and ``h`` (nv,) at the state of the last :meth:`kinematics`, for a plant's compiled
+        solve (:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics` with :attr:`rows` and
+        :attr:`support`); valid until the next call (Pinocchio's own arrays)."""
+        return _tree_terms(self._model, self._data, self.Q, self.Qd, self.bias)
+
+    @property
+    def rows(self) -> np.ndarray:
+        """Velocity index of each leg's prismatic joint (``J = S[rows]``), shape (6,)."""
+        return self._dyn._rows
+
+    @property
+    def support(self) -> np.ndarray:
+        """The tree's inertia pattern (:func:`~stewart_pin.model.velocity_map.inertia_support`)."""
+        return self._dyn._support
 
     def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2] at the state of the last :meth:`kinematics`, shape (6,)."""

@@ -27,6 +27,7 @@ from ..model.actuator import HydraulicActuator, seal_friction
 from ..model.dynamics import EvaluationWorkspace
 from ..model.kinematics import check_stroke, first_leg_outside
 from ..model.platform import StewartPlatform
+from ..model.velocity_map import solve_forward_dynamics
 from ..model.state import ClosedChainState
 from ..params import check_number, check_per_leg
 
@@ -105,9 +106,12 @@ class _PoseStatePlant:
         return f if self.end_stops is None else f + self.end_stops.force(lengths, ld, self._stroke)
 
     def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Leg lengths and velocities from the pose state."""
-        lengths, ld, _ = self.platform.state(x[:6], x[6:12]).leg_kinematics()
-        return lengths, ld
+        """Leg lengths and velocities from the pose state (new arrays)."""
+        rows = EvaluationWorkspace.leg_rows(self.platform.dynamics, x)
+        if rows is None:
+            self.platform.state(x[:6], x[6:12])  # names the non-finite entry
+            raise InputError("x", "holds a NaN or inf")  # pragma: no cover - state() raises first
+        return rows[0].copy(), rows[1].copy()
 
     def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(q, qd)``: the first twelve states."""
@@ -250,15 +254,22 @@ class LinearPlant(_PoseStatePlant):
         The same operations as :meth:`derivative` through a state object, on the sample's
         workspace: no state object and no allocation per evaluation beyond the result.
         """
-        legs = _fill_kinematics(self.platform, held.work, x)
-        f = np.empty(6)
-        if _linear_leg_forces(held.value, legs, self._stroke, self.end_stops is None, self._force_par, f) >= 0:
-            check_stroke(legs[0], self._stroke)  # raises, naming the leg
-        f = self._with_end_stops(f, legs[0], legs[1])
-        w = self._wrench(t)
+        work = held.work
+        legs = _fill_kinematics(self.platform, work, x)
         out = np.empty(12)
+        stops = self.end_stops
+        wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
+        if stops is None:  # one compiled call for Eq. 20's forces and Eq. 18's solve
+            M, h = work.tree_terms()
+            args = (held.value, legs, self._stroke, self._force_par, self._M_A, wrench)
+            if _linear_forward(M, h, work.S, work.rows, work.support, *args, x, out) >= 0:
+                check_stroke(legs[0], self._stroke)  # raises, naming the leg
+            return out
+        f = np.empty(6)
+        _linear_leg_forces(held.value, legs, self._stroke, False, self._force_par, f)
+        f = self._with_end_stops(f, legs[0], legs[1])
         out[:6] = x[6:12]
-        held.work.accelerate(f, self._M_A, w, out[6:])
+        work.accelerate(f, self._M_A, wrench, out[6:])
         return out
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -458,6 +469,72 @@ def _hydraulic_fast(
     return -1
 
 
+_NO_WRENCH = np.zeros(6)
+
+
+@numba.njit(cache=True, nogil=True)
+def _linear_forward(
+    M: np.ndarray,
+    h: np.ndarray,
+    S: np.ndarray,
+    rows: np.ndarray,
+    support: np.ndarray,
+    valve: np.ndarray,
+    legs: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    x: np.ndarray,
+    out: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:class:`LinearPlant`'s derivative ``out = [qd, qdd]`` (12) in one call: :func:`_linear_leg_forces`
+    after the stroke check, then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
+
+    Returns the first leg outside its stroke (nothing is written then), else -1.
+    """
+    f = np.empty(6)
+    i = _linear_leg_forces(valve, legs, stroke, True, par, f)
+    if i >= 0:
+        return i
+    for j in range(6):
+        out[j] = x[6 + j]
+    solve_forward_dynamics(M, h, S, rows, support, f, leg_mass, wrench, out[6:12])
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def _hydraulic_forward(
+    M: np.ndarray,
+    h: np.ndarray,
+    S: np.ndarray,
+    rows: np.ndarray,
+    support: np.ndarray,
+    cmd: np.ndarray,
+    legs: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    force_par: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    x: np.ndarray,
+    out: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:class:`HydraulicPlant`'s derivative (36) in one call: :func:`_hydraulic_fast` after the stroke
+    check, then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
+
+    Returns the first leg outside its stroke (nothing is written then), else -1.
+    """
+    f = np.empty(6)
+    i = _hydraulic_fast(x, legs, cmd, stroke, True, par, force_par, out, f)
+    if i >= 0:
+        return i
+    for j in range(6):
+        out[j] = x[6 + j]
+    solve_forward_dynamics(M, h, S, rows, support, f, leg_mass, wrench, out[6:12])
+    return -1
+
+
 class HydraulicPlant(_PoseStatePlant):
     """Servo-valve-controlled differential cylinders on the exact rigid body.
 
@@ -590,16 +667,22 @@ class HydraulicPlant(_PoseStatePlant):
 
         The same operations as :meth:`derivative` through a state object, on the sample's workspace.
         """
-        legs = _fill_kinematics(self.platform, held.work, x)
+        work = held.work
+        legs = _fill_kinematics(self.platform, work, x)
         out = np.empty(36)
+        stops = self.end_stops
+        wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
+        if stops is None:  # one compiled call for the valve, the chambers, the leg forces and Eq. 18's solve
+            M, h = work.tree_terms()
+            args = (held.value, legs, self._stroke, self._par, self._force_par, self._M_A, wrench)
+            if _hydraulic_forward(M, h, work.S, work.rows, work.support, *args, x, out) >= 0:
+                check_stroke(legs[0], self._stroke)  # raises, naming the leg
+            return out
         f = np.empty(6)
-        check = self.end_stops is None
-        if _hydraulic_fast(x, legs, held.value, self._stroke, check, self._par, self._force_par, out, f) >= 0:
-            check_stroke(legs[0], self._stroke)  # raises, naming the leg
+        _hydraulic_fast(x, legs, held.value, self._stroke, False, self._par, self._force_par, out, f)
         f = self._with_end_stops(f, legs[0], legs[1])
-        w = self._wrench(t)
         out[:6] = x[6:12]
-        held.work.accelerate(f, self._M_A, w, out[6:12])
+        work.accelerate(f, self._M_A, wrench, out[6:12])
         return out
 
     def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

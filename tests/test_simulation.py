@@ -408,3 +408,20 @@ def test_a_references_samples_are_its_poses_bit_for_bit(platform):
         for k, tk in enumerate(t):
             for i, want in enumerate(ref.pose(float(tk))):
                 np.testing.assert_array_equal(got[i][k], want)
+
+
+def test_a_report_that_changes_shape_stops_the_run_and_a_late_name_gets_nan_rows_before(platform, actuator):
+    class Reports(PD):
+        def report(self):
+            out = {"e": np.full(6, float(self.calls))}
+            if self.calls >= 3:
+                out["late"] = np.ones(2)
+            if self.calls == 8:
+                out["e"] = np.zeros(5)
+            return out
+
+    with pytest.raises(sp.SimulationError, match="shape") as info:
+        simulate(LinearPlant(platform, actuator), Reports(), paper_motion(platform), 0.5)
+    part = info.value.partial
+    assert len(part) == 7 and part.internals["e"].shape == (7, 6) and part.internals["e"][6, 0] == 7.0
+    assert np.isnan(part.internals["late"][:2]).all() and (part.internals["late"][2:] == 1.0).all()

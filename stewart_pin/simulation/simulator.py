@@ -191,7 +191,22 @@ class _Recorder:
         }
         self.t = np.full(n, np.nan)
         self.psi = np.full(shape, np.nan) if with_psi else None
-        self.internals: dict[str, list[np.ndarray]] = {}
+        self.internals: dict[str, np.ndarray] = {}
+
+    def record_internals(self, i: int, reported: dict[str, Any]) -> None:
+        """Row ``i`` of each reported internal (copied in); a name first seen later has NaN rows before.
+
+        Raises:
+            ValueError: A value that is not numbers, or whose shape differs from the earlier samples'.
+        """
+        for name, value in reported.items():
+            value = np.asarray(value, dtype=float)
+            arr = self.internals.get(name)
+            if arr is None:
+                arr = self.internals[name] = np.full((self.t.shape[0], *value.shape), np.nan)
+            if value.shape != arr.shape[1:]:
+                raise ValueError(f"{name!r} has shape {value.shape}, earlier samples {arr.shape[1:]}")
+            arr[i] = value
 
     def result(self, status: str, message: str, final_state: np.ndarray | None) -> SimulationResult:
         k = self.n
@@ -200,7 +215,7 @@ class _Recorder:
             t=self.t[:k].copy(),
             **{name: arr[:k].copy() for name, arr in self.arrays.items()},
             psi=None if self.psi is None else self.psi[:k].copy(),
-            internals={name: np.array(v[:k]) for name, v in self.internals.items()},
+            internals={name: v[:k].copy() for name, v in self.internals.items()},
             meta=meta,
             final_state=None if final_state is None else np.array(final_state),
         )
@@ -320,17 +335,20 @@ def simulate(
             lengths, ld = plant.legs(x)
         except StewartError as exc:
             raise fail(f"plant or reference failed: {exc}", exc) from exc
-        measured = sensor.measure(lengths, rng)
-        # the controller gets copies: it may write into them, the record keeps what the reference was
-        row = rows[k]
-        ref = LegReference(row[1].copy(), row[2].copy(), row[3].copy(), row[0].copy())
+        measured = sensor.measure(lengths, rng)  # a new array
+        i = rec.n  # the row is written now and counted once the sample is complete
+        rec.t[i] = t
+        a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
+        # the controller gets its own arrays: it may write into them, the record keeps what they were
+        row = rows[k].copy()
+        ref = LegReference(row[1], row[2], row[3], row[0])
         if k == 0 and callable(reset):
             try:
                 reset(t, measured.copy())
             except Exception as exc:  # a controller's own error stops the run, keeping the partial result
                 raise fail(f"controller reset failed: {type(exc).__name__}: {exc}", exc) from exc
         try:
-            u = controller.step(t, measured.copy(), ref)
+            u = controller.step(t, measured, ref)
         except Exception as exc:  # a controller's own error (any library) stops the run, keeping the partial result
             raise fail(f"controller failed: {type(exc).__name__}: {exc}", exc) from exc
         try:
@@ -341,10 +359,7 @@ def simulate(
             raise fail(f"controller returned shape {u.shape}, expected (6,)")
         if not _all_finite(u):
             raise fail(f"controller returned a non-finite command {u}")
-        u = u.astype(float, copy=True)
-        i = rec.n
-        rec.t[i] = t
-        a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
+        u = u.astype(float, copy=False)  # the plant makes its own arrays from it within this sample
         a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
         held, first = None, None
         if hold is not None:  # what depends on the held command alone, once per sample
@@ -361,11 +376,9 @@ def simulate(
             rec.psi[i] = perturbation_from_input(nominal, a["u_applied"][i], ld_k, ldd_k)
         if callable(report):
             try:
-                reported = {name: np.array(value, dtype=float) for name, value in dict(report()).items()}  # type: ignore[arg-type]
-            except Exception as exc:  # a report that fails or is not numbers: the run so far is kept
+                rec.record_internals(i, dict(report()))  # type: ignore[arg-type]
+            except Exception as exc:  # a report that fails, is not numbers or changes shape: the run so far is kept
                 raise fail(f"controller report failed: {type(exc).__name__}: {exc}", exc) from exc
-            for name, value in reported.items():
-                rec.internals.setdefault(name, []).append(value)
         rec.n += 1
         try:
             x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method, held, first)

@@ -98,7 +98,7 @@ def test_the_compiled_stage_sums_equal_numpys_bit_for_bit():
             np.testing.assert_array_equal(
                 rk4_update(x, h / 6.0, k1, k2, k3, k4), x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
             )
-    with pytest.raises(ValueError, match="length"):
+    with pytest.raises(sp.InputError, match="length"):
         rk4_stage(np.zeros(3), 0.1, np.zeros(2))
 
 

@@ -126,7 +126,7 @@ def _reference_rows(
 def rk4_stage(x: np.ndarray, a: float, k: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     """A Runge-Kutta stage's state ``x + a k`` (a new array): numpy's ``x + a * k``, element by element."""
     if k.shape[0] != x.shape[0]:
-        raise ValueError("the plant's derivative has not the state's length")
+        raise InputError("derivative", "the plant's derivative has not the state's length")
     out = np.empty_like(x)
     for i in range(x.shape[0]):
         out[i] = x[i] + a * k[i]
@@ -140,7 +140,7 @@ def rk4_update(
     """The RK4 step's new state ``x + h/6 (k1 + 2 (k2 + k3) + k4)``, in numpy's order of operations."""
     n = x.shape[0]
     if k1.shape[0] != n or k2.shape[0] != n or k3.shape[0] != n or k4.shape[0] != n:
-        raise ValueError("the plant's derivative has not the state's length")
+        raise InputError("derivative", "the plant's derivative has not the state's length")
     out = np.empty_like(x)
     for i in range(x.shape[0]):
         out[i] = x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
@@ -197,7 +197,7 @@ class _Recorder:
         """Row ``i`` of each reported internal (copied in); a name first seen later has NaN rows before.
 
         Raises:
-            ValueError: A value that is not numbers, or whose shape differs from the earlier samples'.
+            InputError: A value whose shape differs from the earlier samples'.
         """
         for name, value in reported.items():
             value = np.asarray(value, dtype=float)
@@ -205,7 +205,7 @@ class _Recorder:
             if arr is None:
                 arr = self.internals[name] = np.full((self.t.shape[0], *value.shape), np.nan)
             if value.shape != arr.shape[1:]:
-                raise ValueError(f"{name!r} has shape {value.shape}, earlier samples {arr.shape[1:]}")
+                raise InputError(f"report[{name!r}]", f"has shape {value.shape}, earlier samples {arr.shape[1:]}")
             arr[i] = value
 
     def result(self, status: str, message: str, final_state: np.ndarray | None) -> SimulationResult:
@@ -382,7 +382,7 @@ def simulate(
         rec.n += 1
         try:
             x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method, held, first)
-        except (StewartError, ValueError) as exc:  # ValueError: a plant whose derivative has the wrong length
+        except StewartError as exc:
             raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
         if not _all_finite(x):
             raise fail("the plant state became non-finite")

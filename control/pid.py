@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ControllerStateError, GainError
 from .gains import check_dt
-from .model import LegLimits, LegReferenceLike, NominalLegModel, check_positive, state_form, vector6
+from .model import LegLimits, LegReferenceLike, NominalLegModel, check_positive, clip, state_form, vector6
 
 __all__ = ["PIDGains", "LegPID"]
 
@@ -83,7 +83,7 @@ class LegPID:
         self._prev = e
         v = 3 * w * w * e + w**3 * self._integral + 3 * w * self._ed + ldd_d + self.form.a * ld_d
         u = v / self.form.b
-        sat_u = np.clip(u, -self.u_max, self.u_max)
+        sat_u = clip(u, -self.u_max, self.u_max)
         self._integral = self._integral + np.where(sat_u == u, e * dt, 0.0)
         if not np.all(np.isfinite(sat_u)):
             raise ControllerStateError(t, "u")

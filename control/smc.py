@@ -247,7 +247,7 @@ class ConventionalSMC:
         e, ed = y - l_d, x2 - ld_d
         s = ed + sg.c * e
         u = (form.a * x2 - sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d) / form.b
-        u = np.clip(u, -self.u_max, self.u_max)
+        u = clip(u, -self.u_max, self.u_max)
         _finite(t, u=u)
         self._report = {"s": s, "x2": x2}
         return u
@@ -328,7 +328,7 @@ class SMCWithSPO(_ObserverSMC):
         u, s_hat = sliding_command(
             form.a, 1.0 / form.b, sg, obs.x1, obs.x2, obs.position_rate(x1_err), comp, obs.x3, ref
         )
-        u = np.clip(u, -self.u_max, self.u_max)
+        u = clip(u, -self.u_max, self.u_max)
         _finite(t, u=u, x3_hat=obs.x3)
         obs.advance(y, u)
         # the estimate at t_k is the observer's after it has taken in y_k (its x3 update does not involve u_k)
@@ -395,7 +395,7 @@ class SMCWithESO(_ObserverSMC):
         x1_free = obs.x1 + obs._p * obs.x2 + obs._g12 * psi_a + l1 * nu  # the prediction at u = 0
         x2_free = obs._e * obs.x2 + obs._p * psi_a + l2 * nu
         u = (target - (x2_free - ld_next + c * (x1_free - l_next))) / self._gain_u
-        u = np.clip(u, -self.u_max, self.u_max)
+        u = clip(u, -self.u_max, self.u_max)
         _finite(t, u=u, psi_a_hat=psi_a)
         obs.advance(y, u, learned)
         # the estimate at t_k is the observer's after it has taken in y_k (its x3 update does not involve u_k)

@@ -28,6 +28,11 @@ import numba
 import numpy as np
 
 from ..errors import as_finite_array
+
+try:  # numpy's clip ufunc itself: np.clip's Python wrapper costs 2.5 us of its 3 on a 6-vector
+    from numpy._core.umath import clip as _clip_ufunc  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - numpy < 2
+    from numpy.core.umath import clip as _clip_ufunc  # type: ignore[no-redef]
 from ..params import check_number, check_per_leg
 from .dynamics import CylinderSpaceDynamics
 
@@ -95,7 +100,7 @@ class HydraulicActuator:
 
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """Valve command after saturation at ``+-u_max`` [V], shape (6,)."""
-        return np.clip(u, -self.u_max, self.u_max)
+        return _clip_ufunc(np.asarray(u, dtype=float), -self.u_max, self.u_max)
 
     def friction(self, ld: np.ndarray) -> np.ndarray:
         """Seal friction force opposing the cylinder [N]: ``b ld + F_c tanh(ld / v_s)`` (:func:`seal_friction`), shape (6,)."""

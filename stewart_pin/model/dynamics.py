@@ -613,6 +613,13 @@ class EvaluationWorkspace:
         d = self._dyn
         _forward(self._model, self._data, self.Q, self.Qd, self.S, self.bias, d._rows, d._support, f, leg_mass, wrench, out)
 
+    def terms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """:meth:`kinematics` of ``x`` then :meth:`tree_terms`: ``(M, h)``, or ``None`` (nothing filled) if ``x``
+        holds a NaN or inf. One call for what each derivative evaluation needs before the plant's solve."""
+        if not packed_state_kernel(x, self._floats, self._ints, self._work):
+            return None
+        return _tree_terms(self._model, self._data, self.Q, self.Qd, self.bias)
+
     def tree_terms(self) -> tuple[np.ndarray, np.ndarray]:
         """``M`` (nv, nv) and ``h`` (nv,) at the state of the last :meth:`kinematics`, for a plant's compiled
         solve (:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics` with :attr:`rows` and

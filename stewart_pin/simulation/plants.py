@@ -152,9 +152,21 @@ def _workspace(platform: StewartPlatform, previous: Held | None) -> EvaluationWo
 def _fill_kinematics(platform: StewartPlatform, work: EvaluationWorkspace, x: np.ndarray) -> np.ndarray:
     """The leg rows ``l, J qd, Jdot qd`` (3, 6) of state ``x``, in ``work``; a non-finite state is refused."""
     if not work.kinematics(x):
-        platform.state(x[:6], x[6:12])  # names the non-finite entry
-        raise InputError("x", "holds a NaN or inf")  # pragma: no cover - state() raises first
+        _refuse_non_finite(platform, x)
     return work.legs
+
+
+def _fill_terms(platform: StewartPlatform, work: EvaluationWorkspace, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``M``, ``h`` of state ``x`` with its leg rows in ``work.legs``; a non-finite state is refused."""
+    terms = work.terms(x)
+    if terms is None:
+        _refuse_non_finite(platform, x)
+    return terms  # type: ignore[return-value]
+
+
+def _refuse_non_finite(platform: StewartPlatform, x: np.ndarray) -> None:
+    platform.state(x[:6], x[6:12])  # names the non-finite entry
+    raise InputError("x", "holds a NaN or inf")  # pragma: no cover - state() raises first
 
 
 @dataclass(frozen=True)
@@ -255,16 +267,15 @@ class LinearPlant(_PoseStatePlant):
         workspace: no state object and no allocation per evaluation beyond the result.
         """
         work = held.work
-        legs = _fill_kinematics(self.platform, work, x)
         out = np.empty(12)
-        stops = self.end_stops
         wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
-        if stops is None:  # one compiled call for Eq. 20's forces and Eq. 18's solve
-            M, h = work.tree_terms()
-            args = (held.value, legs, self._stroke, self._force_par, self._M_A, wrench)
+        if self.end_stops is None:  # one compiled call for Eq. 20's forces and Eq. 18's solve
+            M, h = _fill_terms(self.platform, work, x)
+            args = (held.value, work.legs, self._stroke, self._force_par, self._M_A, wrench)
             if _linear_forward(M, h, work.S, work.rows, work.support, *args, x, out) >= 0:
-                check_stroke(legs[0], self._stroke)  # raises, naming the leg
+                check_stroke(work.legs[0], self._stroke)  # raises, naming the leg
             return out
+        legs = _fill_kinematics(self.platform, work, x)
         f = np.empty(6)
         _linear_leg_forces(held.value, legs, self._stroke, False, self._force_par, f)
         f = self._with_end_stops(f, legs[0], legs[1])
@@ -617,7 +628,7 @@ class HydraulicPlant(_PoseStatePlant):
 
     def applied_command(self, u: np.ndarray) -> np.ndarray:
         """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
-        return np.clip(u, -self.actuator.u_max, self.actuator.u_max)
+        return self.actuator.saturate(u)
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0`` with spools centred and the pressures that hold the static load.
@@ -668,16 +679,15 @@ class HydraulicPlant(_PoseStatePlant):
         The same operations as :meth:`derivative` through a state object, on the sample's workspace.
         """
         work = held.work
-        legs = _fill_kinematics(self.platform, work, x)
         out = np.empty(36)
-        stops = self.end_stops
         wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
-        if stops is None:  # one compiled call for the valve, the chambers, the leg forces and Eq. 18's solve
-            M, h = work.tree_terms()
-            args = (held.value, legs, self._stroke, self._par, self._force_par, self._M_A, wrench)
+        if self.end_stops is None:  # one compiled call for the valve, the chambers, the leg forces and Eq. 18's solve
+            M, h = _fill_terms(self.platform, work, x)
+            args = (held.value, work.legs, self._stroke, self._par, self._force_par, self._M_A, wrench)
             if _hydraulic_forward(M, h, work.S, work.rows, work.support, *args, x, out) >= 0:
-                check_stroke(legs[0], self._stroke)  # raises, naming the leg
+                check_stroke(work.legs[0], self._stroke)  # raises, naming the leg
             return out
+        legs = _fill_kinematics(self.platform, work, x)
         f = np.empty(6)
         _hydraulic_fast(x, legs, held.value, self._stroke, False, self._par, self._force_par, out, f)
         f = self._with_end_stops(f, legs[0], legs[1])

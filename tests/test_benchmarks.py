@@ -27,3 +27,12 @@ def test_benchmark_runs_in_quick_mode(script):
     out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     assert "ratio" in out.stdout or "real time" in out.stdout, out.stdout
+
+
+def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
+    """``--against`` alternates fresh processes of two installations (here this one twice) and prints their ratio."""
+    cmd = [sys.executable, str(BENCH / "bench_sweep.py"), "--quick", "--pairs", "1"]
+    cmd += ["--against", sys.executable, "--against-controller", "smc-fan-paper"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert "pair 1:" in out.stdout and "median ratio over 1 pairs" in out.stdout, out.stdout

@@ -233,8 +233,14 @@ def _compile_kernels(progress: bool) -> None:
         f"stewart-pin: compiling numerical kernels, once (about {COMPILE_SECONDS} s; later runs load them from the cache)",
         file=sys.stderr,
     )
-    with tqdm(total=7, desc="compile", unit="step", leave=False) as bar:
-        warm_up(StewartPlatform.from_urdf(), lambda k, n, what: (bar.set_postfix_str(what), bar.update(1)))
+    with tqdm(desc="compile", unit="step", leave=False) as bar:
+
+        def step(done: int, total: int, what: str) -> None:
+            bar.total = total  # warm_up says how many steps there are
+            bar.set_postfix_str(what)
+            bar.update(1)
+
+        warm_up(StewartPlatform.from_urdf(), step)
 
 
 def compare(

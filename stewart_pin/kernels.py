@@ -2,7 +2,7 @@
 
 The kernels compile on their first call and are cached beside the installed
 package (or under ``NUMBA_CACHE_DIR``), so only the first run after installing
-pays for it (about 10-15 s on a 2-core machine). :func:`needs_compiling` tells
+pays for it (about 12-15 s on a 2-core machine). :func:`needs_compiling` tells
 whether that run is now; :func:`warm_up` compiles everything a simulation uses,
 step by step, so a command can say what it is doing and so worker processes
 forked afterwards inherit the compiled code instead of compiling it again.
@@ -47,8 +47,9 @@ KERNELS = (
     "stewart_pin.simulation.simulator:rk4_update",
 )
 
-#: What a cold compile of everything took on a 2-core AMD EPYC machine [s] (``benchmarks/bench_main_job.py``).
-COMPILE_SECONDS = 12
+#: What a cold compile of everything took [s]: 14-15 s on a 2-core Intel Xeon machine with the 26 kernels
+#: (12 s on a 2-core AMD EPYC one with 22); ``benchmarks/bench_main_job.py`` times the whole first run.
+COMPILE_SECONDS = 15
 
 
 def _dispatcher(spec: str) -> Any:

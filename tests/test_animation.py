@@ -256,6 +256,25 @@ def test_live_viewer_listens_on_loopback_only_while_asked(result):
     assert proc.poll() is not None  # the server is gone when the call ends
 
 
+def test_the_viewer_server_starts_beside_files_that_shadow_modules(tmp_path, monkeypatch):
+    """The server runs in the temporary folder; a ``grp.py`` or ``stewart_pin/`` left there (a user's scratch
+    script, a checkout) must not shadow the standard library or the installed package."""
+    import tempfile
+
+    from stewart_pin.analysis.animation import _start_loopback_server
+
+    (tmp_path / "grp.py").write_text("raise SystemExit('the scratch grp.py was imported')\n")
+    (tmp_path / "stewart_pin").mkdir()
+    (tmp_path / "stewart_pin" / "__init__.py").write_text("raise SystemExit('the scratch package was imported')\n")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    proc, zmq_url, web_url = _start_loopback_server()
+    try:
+        assert proc.poll() is None and web_url.startswith("http://127.0.0.1:")
+    finally:
+        proc.kill()
+        proc.wait(timeout=10)
+
+
 def test_the_viewer_server_dies_with_a_killed_command(tmp_path):
     """SIGKILL of the command (no cleanup can run) still ends its server: the kernel is asked to."""
     import signal

@@ -425,3 +425,17 @@ def test_a_report_that_changes_shape_stops_the_run_and_a_late_name_gets_nan_rows
     part = info.value.partial
     assert len(part) == 7 and part.internals["e"].shape == (7, 6) and part.internals["e"][6, 0] == 7.0
     assert np.isnan(part.internals["late"][:2]).all() and (part.internals["late"][2:] == 1.0).all()
+
+
+@pytest.mark.parametrize("bad", ["short", "text", "two"])
+def test_a_reference_that_returns_the_wrong_thing_stops_the_run_there_with_a_clear_error(platform, actuator, bad):
+    class Odd:
+        def pose(self, t):
+            q = np.array(platform.home_pose)
+            if t > 0.1:
+                return {"short": (q[:5], np.zeros(6), np.zeros(6)), "text": "home", "two": (q, q)}[bad]
+            return q, np.zeros(6), np.zeros(6)
+
+    with pytest.raises(sp.SimulationError, match="reference.pose") as info:
+        simulate(LinearPlant(platform, actuator), PD(), Odd(), 0.5)
+    assert isinstance(info.value.__cause__, sp.InputError) and len(info.value.partial) == 11

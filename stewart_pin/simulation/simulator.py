@@ -30,7 +30,7 @@ from ..model.nominal import NominalModel, perturbation_from_input
 from ..params import check_number
 from .plants import Plant
 from .results import SimulationResult
-from .trajectory import LegReference, PoseReference, pose_samples
+from .trajectory import LegReference, PoseReference, pose_row, pose_samples
 
 __all__ = ["Controller", "Sensor", "simulate", "leg_reference"]
 
@@ -78,8 +78,8 @@ class Sensor:
 
 def leg_reference(platform: Any, reference: PoseReference, t: float) -> LegReference:
     """Leg-space reference of a pose reference at ``t``: IK, ``J qd``, ``J qdd + Jdot qd``."""
-    q, qd, qdd = reference.pose(t)
-    rows = _leg_rows(platform, platform.dynamics.workspace(), np.asarray(q, float), np.asarray(qd, float), qdd)
+    q, qd, qdd = pose_row(reference.pose(t), t)
+    rows = _leg_rows(platform, platform.dynamics.workspace(), q, qd, qdd)
     return LegReference(rows[1], rows[2], rows[3], rows[0])
 
 
@@ -113,7 +113,7 @@ def _reference_rows(
     for k in range(times.shape[0]):
         try:
             if Q is None:
-                q, qd, qdd = (np.asarray(a, dtype=float) for a in reference.pose(float(times[k])))
+                q, qd, qdd = pose_row(reference.pose(float(times[k])), float(times[k]))
             else:
                 q, qd, qdd = Q[k], QD[k], QDD[k]
             out[k] = _leg_rows(platform, work, q, qd, qdd)
@@ -171,6 +171,14 @@ def _rk4(
         k4 = f(ti + h, rk4_stage(x, h, k3))
         x = rk4_update(x, h / 6.0, k1, k2, k3, k4)
     return x
+
+
+def _takes(fn: Callable[..., Any], name: str) -> bool:
+    """Whether ``fn`` has a parameter ``name`` (``False`` if its signature cannot be read)."""
+    try:
+        return name in inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
 
 
 def _all_finite(a: np.ndarray) -> bool:
@@ -307,7 +315,7 @@ def simulate(
     hold = getattr(plant, "hold", None)
     hold = hold if callable(hold) else None
     # a plant whose hold takes the previous sample's Held reuses its arrays (that sample is done with them)
-    reuse_arrays = hold is not None and "previous" in inspect.signature(hold).parameters
+    reuse_arrays = hold is not None and _takes(hold, "previous")
     previous = None
     reset = getattr(controller, "reset", None)
     report = getattr(controller, "report", None)

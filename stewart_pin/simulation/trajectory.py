@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError, ParameterError, as_finite_array
 from ..params import check_number
 
-__all__ = ["PoseReference", "Sine", "SumOfSines", "SampledReference", "LegReference", "AXES", "pose_samples"]
+__all__ = ["PoseReference", "Sine", "SumOfSines", "SampledReference", "LegReference", "AXES", "pose_samples", "pose_row"]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -217,5 +217,22 @@ def pose_samples(reference: PoseReference, t: np.ndarray) -> tuple[np.ndarray, n
     batch = getattr(reference, "samples", None)
     if callable(batch):
         return batch(t)
-    rows = [reference.pose(float(ti)) for ti in t]
-    return tuple(np.array([np.asarray(r[i], dtype=float) for r in rows]).reshape(len(rows), 6) for i in range(3))  # type: ignore[return-value]
+    out = np.empty((3, len(t), 6))
+    for k, ti in enumerate(t):
+        out[:, k] = pose_row(reference.pose(float(ti)), float(ti))
+    return out[0], out[1], out[2]
+
+
+def pose_row(value: object, t: float) -> np.ndarray:
+    """What a reference's ``pose(t)`` returned as a (3, 6) float array ``[q, qd, qdd]`` (non-finite values pass).
+
+    Raises:
+        InputError: It is not three arrays of six numbers.
+    """
+    try:
+        arr = np.array([np.asarray(v, dtype=float) for v in value], dtype=float)  # type: ignore[attr-defined]
+    except (TypeError, ValueError) as exc:
+        raise InputError("reference.pose", f"at t = {t:g} s returned {type(value).__name__}, not (q, qd, qdd)") from exc
+    if arr.shape != (3, 6):
+        raise InputError("reference.pose", f"at t = {t:g} s returned shape {arr.shape}, expected three of (6,)")
+    return arr

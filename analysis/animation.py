@@ -661,7 +661,13 @@ def _start_loopback_server(timeout: float = 60.0) -> tuple[Any, str, str]:
 
     log = tempfile.TemporaryFile(mode="w+")  # its connection log (a pipe left unread would block it)
     proc = subprocess.Popen(
-        [sys.executable, "-u", "-P", "-m", "stewart_pin.analysis.viewer_server"],  # -P: no folder of the caller on sys.path
+        [
+            sys.executable,
+            "-u",
+            "-P",
+            "-m",
+            "stewart_pin.analysis.viewer_server",
+        ],  # -P: no folder of the caller on sys.path
         stdout=subprocess.PIPE,
         stderr=log,
         text=True,

@@ -284,7 +284,9 @@ def test_the_compiled_reduction_equals_numpy_on_synthetic_trees(cylinder):
         np.testing.assert_allclose(vecs[1], Jinv.T @ GP, rtol=1e-8, atol=1e-9)
 
 
-def test_the_inertia_pattern_holds_every_nonzero_of_crba_and_the_solve_equals_a_dense_one(platform, workspace_states, rng):
+def test_the_inertia_pattern_holds_every_nonzero_of_crba_and_the_solve_equals_a_dense_one(
+    platform, workspace_states, rng
+):
     """The forward solve sums ``M S`` over the tree's inertia pattern only (one branch per leg, the platform's
     block): at workspace states, every non-zero of Pinocchio's ``M`` is inside it, and the pose acceleration
     equals a dense numpy solve of ``(S^T M S + J^T diag(m) J) qdd = J^T f - S^T h + w`` (round-off: 1e-10)."""

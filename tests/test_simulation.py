@@ -130,7 +130,12 @@ def test_the_reference_is_computed_before_the_run_exactly_as_at_each_sample(plat
     res = simulate(LinearPlant(platform, actuator), PD(), ref, 1.5)
     for k in (0, 37, 100, 149):  # inside the ramp and after it
         one = leg_reference(platform, ref, k * 0.01)
-        for got, want in ((res.q_ref[k], one.q), (res.l_ref[k], one.l), (res.ld_ref[k], one.ld), (res.ldd_ref[k], one.ldd)):
+        for got, want in (
+            (res.q_ref[k], one.q),
+            (res.l_ref[k], one.l),
+            (res.ld_ref[k], one.ld),
+            (res.ldd_ref[k], one.ldd),
+        ):
             np.testing.assert_array_equal(got, want)
 
 

@@ -34,7 +34,13 @@ from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .state import ClosedChainState
 from .urdf_loader import URDFDescription
-from .velocity_map import inertia_support, packed_state_kernel, reduce_dynamics, solve_forward_dynamics, tree_state_kernel
+from .velocity_map import (
+    inertia_support,
+    packed_state_kernel,
+    reduce_dynamics,
+    solve_forward_dynamics,
+    tree_state_kernel,
+)
 
 __all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState", "EvaluationWorkspace"]
 
@@ -563,12 +569,18 @@ class EvaluationWorkspace:
         dynamics: The mechanism's dynamics.
     """
 
-    __slots__ = ("_dyn", "_model", "_data", "_floats", "_ints", "_work", "Q", "Qd", "S", "Sdot", "bias", "legs")
+    __slots__ = (
+        "_dyn", "_model", "_data", "_floats", "_ints", "_work", "Q", "Qd", "S", "Sdot", "bias", "legs", "rows", "support"
+    )  # fmt: skip
 
     def __init__(self, dynamics: ClosedChainDynamics) -> None:
         """Allocate the work array and its views (and take this thread's Pinocchio data)."""
         self._dyn = dynamics
         self._model, self._data = dynamics.model, dynamics._data()
+        #: Velocity index of each leg's prismatic joint (``J = S[rows]``), shape (6,).
+        self.rows = dynamics._rows
+        #: The tree's inertia pattern (:func:`~stewart_pin.model.velocity_map.inertia_support`).
+        self.support = dynamics._support
         self._floats, self._ints = dynamics._packed
         nq, nv = dynamics._nq, dynamics._nv
         self._work = w = np.empty(nq + 14 * nv + 18)
@@ -611,30 +623,27 @@ class EvaluationWorkspace:
     ) -> None:
         """Pose acceleration under leg forces ``f`` [N] into ``out`` (6,), after :meth:`kinematics`."""
         d = self._dyn
-        _forward(self._model, self._data, self.Q, self.Qd, self.S, self.bias, d._rows, d._support, f, leg_mass, wrench, out)
+        _forward(
+            self._model, self._data, self.Q, self.Qd, self.S, self.bias, d._rows, d._support, f, leg_mass, wrench, out
+        )
 
     def terms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """:meth:`kinematics` of ``x`` then :meth:`tree_terms`: ``(M, h)``, or ``None`` (nothing filled) if ``x``
-        holds a NaN or inf. One call for what each derivative evaluation needs before the plant's solve."""
+        """:meth:`kinematics` of ``x`` then :meth:`tree_terms`: ``(M, h)``, or ``None`` if ``x`` is not finite.
+
+        One call for what each derivative evaluation needs before the plant's solve (nothing
+        is filled for a state that holds a NaN or inf).
+        """
         if not packed_state_kernel(x, self._floats, self._ints, self._work):
             return None
         return _tree_terms(self._model, self._data, self.Q, self.Qd, self.bias)
 
     def tree_terms(self) -> tuple[np.ndarray, np.ndarray]:
-        """``M`` (nv, nv) and ``h`` (nv,) at the state of the last :meth:`kinematics`, for a plant's compiled
-        solve (:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics` with :attr:`rows` and
-        :attr:`support`); valid until the next call (Pinocchio's own arrays)."""
+        """``M`` (nv, nv) and ``h`` (nv,) at the state of the last :meth:`kinematics`.
+
+        For a plant's compiled solve (:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`
+        with :attr:`rows` and :attr:`support`); valid until the next call (Pinocchio's own arrays).
+        """
         return _tree_terms(self._model, self._data, self.Q, self.Qd, self.bias)
-
-    @property
-    def rows(self) -> np.ndarray:
-        """Velocity index of each leg's prismatic joint (``J = S[rows]``), shape (6,)."""
-        return self._dyn._rows
-
-    @property
-    def support(self) -> np.ndarray:
-        """The tree's inertia pattern (:func:`~stewart_pin.model.velocity_map.inertia_support`)."""
-        return self._dyn._support
 
     def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2] at the state of the last :meth:`kinematics`, shape (6,)."""

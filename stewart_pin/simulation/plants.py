@@ -27,8 +27,8 @@ from ..model.actuator import HydraulicActuator, seal_friction
 from ..model.dynamics import EvaluationWorkspace
 from ..model.kinematics import check_stroke, first_leg_outside
 from ..model.platform import StewartPlatform
-from ..model.velocity_map import solve_forward_dynamics
 from ..model.state import ClosedChainState
+from ..model.velocity_map import solve_forward_dynamics
 from ..params import check_number, check_per_leg
 
 __all__ = ["Plant", "LinearPlant", "HydraulicParameters", "HydraulicPlant", "EndStops"]
@@ -156,14 +156,6 @@ def _fill_kinematics(platform: StewartPlatform, work: EvaluationWorkspace, x: np
     return work.legs
 
 
-def _fill_terms(platform: StewartPlatform, work: EvaluationWorkspace, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``M``, ``h`` of state ``x`` with its leg rows in ``work.legs``; a non-finite state is refused."""
-    terms = work.terms(x)
-    if terms is None:
-        _refuse_non_finite(platform, x)
-    return terms  # type: ignore[return-value]
-
-
 def _refuse_non_finite(platform: StewartPlatform, x: np.ndarray) -> None:
     platform.state(x[:6], x[6:12])  # names the non-finite entry
     raise InputError("x", "holds a NaN or inf")  # pragma: no cover - state() raises first
@@ -270,10 +262,30 @@ class LinearPlant(_PoseStatePlant):
         out = np.empty(12)
         wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
         if self.end_stops is None:  # one compiled call for Eq. 20's forces and Eq. 18's solve
-            M, h = _fill_terms(self.platform, work, x)
-            args = (held.value, work.legs, self._stroke, self._force_par, self._M_A, wrench)
-            if _linear_forward(M, h, work.S, work.rows, work.support, *args, x, out) >= 0:
-                check_stroke(work.legs[0], self._stroke)  # raises, naming the leg
+            terms = work.terms(x)
+            if terms is None:
+                _refuse_non_finite(self.platform, x)
+            legs, stroke = work.legs, self._stroke
+            M, h = terms  # type: ignore[misc]
+            if (
+                _linear_forward(
+                    M,
+                    h,
+                    work.S,
+                    work.rows,
+                    work.support,
+                    held.value,
+                    legs,
+                    stroke,
+                    self._force_par,
+                    self._M_A,
+                    wrench,
+                    x,
+                    out,
+                )
+                >= 0
+            ):
+                check_stroke(legs[0], stroke)  # raises, naming the leg
             return out
         legs = _fill_kinematics(self.platform, work, x)
         f = np.empty(6)
@@ -499,8 +511,10 @@ def _linear_forward(
     x: np.ndarray,
     out: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:class:`LinearPlant`'s derivative ``out = [qd, qdd]`` (12) in one call: :func:`_linear_leg_forces`
-    after the stroke check, then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
+    """:class:`LinearPlant`'s derivative ``out = [qd, qdd]`` (12) in one call.
+
+    :func:`_linear_leg_forces` after the stroke check, then
+    :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
 
     Returns the first leg outside its stroke (nothing is written then), else -1.
     """
@@ -531,8 +545,10 @@ def _hydraulic_forward(
     x: np.ndarray,
     out: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:class:`HydraulicPlant`'s derivative (36) in one call: :func:`_hydraulic_fast` after the stroke
-    check, then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
+    """:class:`HydraulicPlant`'s derivative (36) in one call.
+
+    :func:`_hydraulic_fast` after the stroke check, then
+    :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
 
     Returns the first leg outside its stroke (nothing is written then), else -1.
     """
@@ -682,10 +698,31 @@ class HydraulicPlant(_PoseStatePlant):
         out = np.empty(36)
         wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
         if self.end_stops is None:  # one compiled call for the valve, the chambers, the leg forces and Eq. 18's solve
-            M, h = _fill_terms(self.platform, work, x)
-            args = (held.value, work.legs, self._stroke, self._par, self._force_par, self._M_A, wrench)
-            if _hydraulic_forward(M, h, work.S, work.rows, work.support, *args, x, out) >= 0:
-                check_stroke(work.legs[0], self._stroke)  # raises, naming the leg
+            terms = work.terms(x)
+            if terms is None:
+                _refuse_non_finite(self.platform, x)
+            legs, stroke = work.legs, self._stroke
+            M, h = terms  # type: ignore[misc]
+            if (
+                _hydraulic_forward(
+                    M,
+                    h,
+                    work.S,
+                    work.rows,
+                    work.support,
+                    held.value,
+                    legs,
+                    stroke,
+                    self._par,
+                    self._force_par,
+                    self._M_A,
+                    wrench,
+                    x,
+                    out,
+                )
+                >= 0
+            ):
+                check_stroke(legs[0], stroke)  # raises, naming the leg
             return out
         legs = _fill_kinematics(self.platform, work, x)
         f = np.empty(6)

@@ -16,7 +16,16 @@ import numpy as np
 from ..errors import InputError, ParameterError, as_finite_array
 from ..params import check_number
 
-__all__ = ["PoseReference", "Sine", "SumOfSines", "SampledReference", "LegReference", "AXES", "pose_samples", "pose_row"]
+__all__ = [
+    "PoseReference",
+    "Sine",
+    "SumOfSines",
+    "SampledReference",
+    "LegReference",
+    "AXES",
+    "pose_samples",
+    "pose_row",
+]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 

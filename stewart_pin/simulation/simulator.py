@@ -208,7 +208,8 @@ class _Recorder:
             InputError: A value whose shape differs from the earlier samples'.
         """
         for name, value in reported.items():
-            value = np.asarray(value, dtype=float)
+            if type(value) is not np.ndarray or value.dtype != np.float64:
+                value = np.asarray(value, dtype=float)
             arr = self.internals.get(name)
             if arr is None:
                 arr = self.internals[name] = np.full((self.t.shape[0], *value.shape), np.nan)

@@ -236,9 +236,9 @@ def _compile_kernels(progress: bool) -> None:
     with tqdm(desc="compile", unit="step", leave=False) as bar:
 
         def step(done: int, total: int, what: str) -> None:
-            bar.total = total  # warm_up says how many steps there are
-            bar.set_postfix_str(what)
-            bar.update(1)
+            bar.total = total  # warm_up says how many steps there are, and how many are done
+            bar.n = done
+            bar.set_postfix_str(what[:40])  # refreshes
 
         warm_up(StewartPlatform.from_urdf(), step)
 

@@ -2,10 +2,11 @@
 
 The kernels compile on their first call and are cached beside the installed
 package (or under ``NUMBA_CACHE_DIR``), so only the first run after installing
-pays for it (about 12-15 s on a 2-core machine). :func:`needs_compiling` tells
-whether that run is now; :func:`warm_up` compiles everything a simulation uses,
-step by step, so a command can say what it is doing and so worker processes
-forked afterwards inherit the compiled code instead of compiling it again.
+pays for it (about 10-15 s on a 2-core machine). :func:`needs_compiling` tells
+whether that run is now; :func:`warm_up` compiles everything a simulation uses
+(on a cold cache in two processes side by side), so a command can say what it is
+doing and so worker processes forked afterwards inherit the compiled code instead
+of compiling it again.
 """
 
 from __future__ import annotations
@@ -47,9 +48,9 @@ KERNELS = (
     "stewart_pin.simulation.simulator:rk4_update",
 )
 
-#: What a cold compile of everything took [s]: 14-15 s on a 2-core Intel Xeon machine with the 26 kernels
-#: (12 s on a 2-core AMD EPYC one with 22); ``benchmarks/bench_main_job.py`` times the whole first run.
-COMPILE_SECONDS = 15
+#: What a cold compile of everything takes [s] on a 2-core Intel Xeon machine: 10-11 s in two processes
+#: (15 s in one); ``benchmarks/bench_main_job.py`` times the whole first run.
+COMPILE_SECONDS = 11
 
 
 def _dispatcher(spec: str) -> Any:
@@ -73,46 +74,108 @@ def needs_compiling() -> list[str]:
     return missing
 
 
-def warm_up(platform: Any, progress: Callable[[int, int, str], None] | None = None) -> None:
-    """Compile (or load from the cache) every kernel a simulation on ``platform`` calls.
+#: The warm-up's steps in two groups of about equal compile time that share few kernels: the
+#: state-object paths, and the simulator's paths (each plant's on a workspace, the stage sums).
+_GROUPS = (
+    ("kinematics", "workspace", "closed-chain state", "reduced dynamics", "forward dynamics",
+     "Jacobian rate and friction", "linear plant", "hydraulic plant"),
+    ("linear plant (simulator)", "hydraulic plant (simulator)", "integrator"),
+)  # fmt: skip
 
-    Args:
-        platform: A :class:`~stewart_pin.StewartPlatform`.
-        progress: Called as ``progress(done, total, what)`` after each step.
 
-    """
+def _steps(platform: Any) -> list[tuple[str, Callable[[], Any]]]:
+    """The warm-up's steps: each exercises a path a simulation or a model call takes."""
     from .model.actuator import HydraulicActuator
     from .simulation.plants import HydraulicPlant, LinearPlant
 
     q = platform.home_pose
     qd = np.full(6, 0.01)
     u = np.zeros(6)
-    steps: list[tuple[str, Callable[[], Any]]] = [
+    x = np.r_[q, qd]
+    return [
         ("kinematics", lambda: platform.forward_kinematics(platform.leg_lengths(q))),
         ("workspace", lambda: platform.kinematics.workspace_mask(np.tile(q, (2, 1)))),
         ("closed-chain state", lambda: platform.state(q, qd)),
         ("reduced dynamics", lambda: platform.cylinder_space_dynamics(q, qd)),
         ("forward dynamics", lambda: platform.forward_dynamics(q, qd, np.zeros(6))),
-        ("linear plant", lambda: _linear(LinearPlant(platform, HydraulicActuator()), np.r_[q, qd], u)),
-        ("hydraulic plant", lambda: _hydraulic(HydraulicPlant(platform), q, u)),
+        ("Jacobian rate and friction", lambda: (platform.leg_jacobian_dot(q, qd), HydraulicActuator().friction(u))),
+        ("linear plant (simulator)", lambda: _held(LinearPlant(platform, HydraulicActuator()), x, u)),
+        ("hydraulic plant (simulator)", lambda: _held(HydraulicPlant(platform), None, u)),
+        ("linear plant", lambda: _state_path(LinearPlant(platform, HydraulicActuator()), x, u)),
+        ("hydraulic plant", lambda: _state_path(HydraulicPlant(platform), None, u)),
         ("integrator", _integrator),
     ]
+
+
+def warm_up(
+    platform: Any, progress: Callable[[int, int, str], None] | None = None, *, processes: int | None = None
+) -> None:
+    """Compile (or load from the cache) every kernel a simulation on ``platform`` calls.
+
+    On a cold cache (:func:`needs_compiling`) and with two cores or more, two processes
+    compile the two halves of the kernels side by side and write them to the cache, which
+    this process then loads (on a 2-core Intel Xeon machine 15 s became about 10 s); a half
+    that fails to compile there is compiled here, step by step, so the outcome is the same.
+
+    Args:
+        platform: A :class:`~stewart_pin.StewartPlatform`.
+        progress: Called as ``progress(done, total, what)`` after each step (after each half
+            when the halves compile in parallel).
+        processes: Compile in this many processes on a cold cache (``None``: 2 if this
+            process may use two cores, else 1; 1: here, step by step).
+
+    """
+    steps = _steps(platform)
+    names = [what for what, _ in steps]
+    if processes is None:
+        processes = 2 if len(os.sched_getaffinity(0)) >= 2 else 1
+    done_in_parallel = processes > 1 and bool(needs_compiling()) and _compile_in_processes(platform, progress, names)
     for k, (what, fn) in enumerate(steps, 1):
-        fn()
-        if progress is not None:
+        fn()  # a load from the cache if the halves compiled
+        if progress is not None and not done_in_parallel:
             progress(k, len(steps), what)
+    if progress is not None and done_in_parallel:
+        progress(len(steps), len(steps), "loaded")
 
 
-def _linear(plant: Any, x: np.ndarray, u: np.ndarray) -> Any:
-    """Both of the plant's paths: through a state object, and the simulator's on a sample workspace."""
-    plant.derivative(0.0, x, u)
+def _compile_in_processes(platform: Any, progress: Callable[[int, int, str], None] | None, names: list[str]) -> bool:
+    """Compile each of :data:`_GROUPS` in its own process (they write the cache); ``True`` if all of them did."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    total, done, ok = len(names), 0, True
+    try:
+        with ProcessPoolExecutor(max_workers=len(_GROUPS), mp_context=context) as pool:
+            futures = {pool.submit(_compile_group, platform, group): group for group in _GROUPS}
+            for fut in as_completed(futures):
+                group = futures[fut]
+                ok = ok and fut.exception() is None
+                done += len(group)
+                if progress is not None:
+                    progress(min(done, total - 1), total, " + ".join(group))
+    except (OSError, RuntimeError):  # no processes here (a sandbox, a broken pool): compile in this one
+        return False
+    return ok
+
+
+def _compile_group(platform: Any, group: tuple[str, ...]) -> None:
+    """Run the named warm-up steps (in a compiling process)."""
+    steps = dict(_steps(platform))
+    for what in group:
+        steps[what]()
+
+
+def _held(plant: Any, x: np.ndarray | None, u: np.ndarray) -> Any:
+    """The simulator's path of a plant: its derivative on a workspace (``x``: the plant's rest state)."""
+    x = plant.initial_state(plant.platform.home_pose) if x is None else x
     return plant.held_derivative(0.0, x, plant.hold(u))
 
 
-def _hydraulic(plant: Any, q: np.ndarray, u: np.ndarray) -> Any:
-    x = plant.initial_state(q)
-    plant.derivative(0.0, x, u)
-    return plant.held_derivative(0.0, x, plant.hold(u))
+def _state_path(plant: Any, x: np.ndarray | None, u: np.ndarray) -> Any:
+    """A plant's derivative through a state object (``x``: the plant's rest state)."""
+    x = plant.initial_state(plant.platform.home_pose) if x is None else x
+    return plant.derivative(0.0, x, u)
 
 
 def _integrator() -> Any:

@@ -8,11 +8,13 @@ loaded from the cache) by every forked worker of a comparison instead of once be
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 import subprocess
 import sys
 
 import numba.core.registry
+import pytest
 
 import stewart_pin
 from stewart_pin.kernels import KERNELS
@@ -72,3 +74,36 @@ def test_after_the_warm_up_a_simulation_compiles_and_loads_nothing_more(tmp_path
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]", out.stdout
+
+
+_COLD = """
+import time
+import stewart_pin as sp
+from stewart_pin.kernels import KERNELS, needs_compiling, warm_up
+
+assert len(needs_compiling()) == len(KERNELS)  # the cache folder is empty
+steps = []
+warm_up(sp.StewartPlatform.from_urdf(), lambda k, n, what: steps.append((k, n)), processes={processes})
+print(needs_compiling())
+print(steps[-1])
+"""
+
+
+@pytest.mark.parametrize("processes", [2, 1])
+def test_a_cold_warm_up_compiles_every_kernel_in_either_way(tmp_path, processes):
+    """On an empty cache, the warm-up (in two compiling processes, or step by step here) leaves nothing to compile:
+    no later run says "compiling" again. A fresh interpreter, its own cache folder."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    out = subprocess.run(
+        [sys.executable, "-c", _COLD.format(processes=processes)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        cwd=tmp_path,
+        env=env,
+    )
+    assert out.returncode == 0, out.stderr
+    missing, last = out.stdout.strip().splitlines()[-2:]
+    assert missing == "[]", missing
+    k, n = (int(v) for v in last.strip("()").split(","))  # the progress reached its end
+    assert k == n

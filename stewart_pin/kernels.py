@@ -42,6 +42,7 @@ KERNELS = (
     "stewart_pin.simulation.plants:_hydraulic_rates",
     "stewart_pin.simulation.plants:_linear_leg_forces",
     "stewart_pin.simulation.plants:_hydraulic_fast",
+    "stewart_pin.simulation.plants:_pose_rates",
     "stewart_pin.simulation.plants:_linear_forward",
     "stewart_pin.simulation.plants:_hydraulic_forward",
     "stewart_pin.simulation.simulator:rk4_stage",

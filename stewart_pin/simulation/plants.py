@@ -105,6 +105,30 @@ class _PoseStatePlant:
         """Leg forces ``f`` plus the end stops' (``f`` itself without them: the force law checked the stroke)."""
         return f if self.end_stops is None else f + self.end_stops.force(lengths, ld, self._stroke)
 
+    def _held_fast(
+        self,
+        x: np.ndarray,
+        held: Held,
+        wrench: np.ndarray,
+        out: np.ndarray,
+        forward: Callable[..., int],
+        params: tuple[np.ndarray, ...],
+    ) -> np.ndarray:
+        """The derivative without end stops through the plant's compiled ``forward`` (one call after Pinocchio's).
+
+        ``forward(M, h, S, rows, support, command, legs, stroke, *params, wrench, x, out)`` fills
+        ``out`` and returns the first leg outside its stroke, or -1.
+        """
+        work = held.work
+        terms = work.terms(x)
+        if terms is None:
+            _refuse_non_finite(self.platform, x)
+        legs, stroke = work.legs, self._stroke
+        M, h = terms  # type: ignore[misc]
+        if forward(M, h, work.S, work.rows, work.support, held.value, legs, stroke, *params, wrench, x, out) >= 0:
+            check_stroke(legs[0], stroke)  # raises, naming the leg
+        return out
+
     def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Leg lengths and velocities from the pose state (new arrays)."""
         rows = EvaluationWorkspace.leg_rows(self.platform.dynamics, x)
@@ -262,31 +286,7 @@ class LinearPlant(_PoseStatePlant):
         out = np.empty(12)
         wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
         if self.end_stops is None:  # one compiled call for Eq. 20's forces and Eq. 18's solve
-            terms = work.terms(x)
-            if terms is None:
-                _refuse_non_finite(self.platform, x)
-            legs, stroke = work.legs, self._stroke
-            M, h = terms  # type: ignore[misc]
-            if (
-                _linear_forward(
-                    M,
-                    h,
-                    work.S,
-                    work.rows,
-                    work.support,
-                    held.value,
-                    legs,
-                    stroke,
-                    self._force_par,
-                    self._M_A,
-                    wrench,
-                    x,
-                    out,
-                )
-                >= 0
-            ):
-                check_stroke(legs[0], stroke)  # raises, naming the leg
-            return out
+            return self._held_fast(x, held, wrench, out, _linear_forward, (self._force_par, self._M_A))
         legs = _fill_kinematics(self.platform, work, x)
         f = np.empty(6)
         _linear_leg_forces(held.value, legs, self._stroke, False, self._force_par, f)
@@ -496,6 +496,25 @@ _NO_WRENCH = np.zeros(6)
 
 
 @numba.njit(cache=True, nogil=True)
+def _pose_rates(
+    M: np.ndarray,
+    h: np.ndarray,
+    S: np.ndarray,
+    rows: np.ndarray,
+    support: np.ndarray,
+    f: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    x: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """``out[:6] = qd`` (from ``x``) and ``out[6:12] = qdd`` of Eq. 18 under the leg forces ``f``."""
+    for j in range(6):
+        out[j] = x[6 + j]
+    solve_forward_dynamics(M, h, S, rows, support, f, leg_mass, wrench, out[6:12])
+
+
+@numba.njit(cache=True, nogil=True)
 def _linear_forward(
     M: np.ndarray,
     h: np.ndarray,
@@ -522,9 +541,7 @@ def _linear_forward(
     i = _linear_leg_forces(valve, legs, stroke, True, par, f)
     if i >= 0:
         return i
-    for j in range(6):
-        out[j] = x[6 + j]
-    solve_forward_dynamics(M, h, S, rows, support, f, leg_mass, wrench, out[6:12])
+    _pose_rates(M, h, S, rows, support, f, leg_mass, wrench, x, out)
     return -1
 
 
@@ -556,9 +573,7 @@ def _hydraulic_forward(
     i = _hydraulic_fast(x, legs, cmd, stroke, True, par, force_par, out, f)
     if i >= 0:
         return i
-    for j in range(6):
-        out[j] = x[6 + j]
-    solve_forward_dynamics(M, h, S, rows, support, f, leg_mass, wrench, out[6:12])
+    _pose_rates(M, h, S, rows, support, f, leg_mass, wrench, x, out)
     return -1
 
 
@@ -698,32 +713,7 @@ class HydraulicPlant(_PoseStatePlant):
         out = np.empty(36)
         wrench = _NO_WRENCH if self.disturbance is None else self._wrench(t)
         if self.end_stops is None:  # one compiled call for the valve, the chambers, the leg forces and Eq. 18's solve
-            terms = work.terms(x)
-            if terms is None:
-                _refuse_non_finite(self.platform, x)
-            legs, stroke = work.legs, self._stroke
-            M, h = terms  # type: ignore[misc]
-            if (
-                _hydraulic_forward(
-                    M,
-                    h,
-                    work.S,
-                    work.rows,
-                    work.support,
-                    held.value,
-                    legs,
-                    stroke,
-                    self._par,
-                    self._force_par,
-                    self._M_A,
-                    wrench,
-                    x,
-                    out,
-                )
-                >= 0
-            ):
-                check_stroke(legs[0], stroke)  # raises, naming the leg
-            return out
+            return self._held_fast(x, held, wrench, out, _hydraulic_forward, (self._par, self._force_par, self._M_A))
         legs = _fill_kinematics(self.platform, work, x)
         f = np.empty(6)
         _hydraulic_fast(x, legs, held.value, self._stroke, False, self._par, self._force_par, out, f)

@@ -197,8 +197,8 @@ class ClosedChainDynamics:
     def workspace(self) -> EvaluationWorkspace:
         """Arrays for evaluating the forward dynamics at states ``x = [q, qd, ...]``, owned by the caller.
 
-        The simulator's derivative evaluations use one per control sample: no
-        allocation and no state object per evaluation (:class:`EvaluationWorkspace`).
+        The simulator's derivative evaluations use one per run: no allocation and no
+        state object per evaluation (:class:`EvaluationWorkspace`).
         """
         return EvaluationWorkspace(self)
 
@@ -562,8 +562,10 @@ class EvaluationWorkspace:
     :meth:`ClosedChainDynamics.state`, on packed arguments), after which ``legs``
     holds the leg lengths, ``J qd`` and ``Jdot qd`` (rows of a (3, 6) view, valid until
     the next call); :meth:`accelerate` then gives the pose acceleration exactly as
-    :meth:`ClosedChainState.accelerate` does, bit for bit (a test checks). Not for
-    sharing between threads: each simulation (each control sample) has its own.
+    :meth:`ClosedChainState.accelerate` does, bit for bit (a test checks), and
+    :meth:`terms` hands a plant's compiled solve what it needs. It holds the creating
+    thread's Pinocchio data, so it is not for sharing between threads: each simulation
+    run has its own, lent from sample to sample.
 
     Args:
         dynamics: The mechanism's dynamics.
@@ -628,21 +630,15 @@ class EvaluationWorkspace:
         )
 
     def terms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """:meth:`kinematics` of ``x`` then :meth:`tree_terms`: ``(M, h)``, or ``None`` if ``x`` is not finite.
+        """:meth:`kinematics` of ``x`` then Pinocchio's ``M`` and ``h``: ``(M, h)``, or ``None`` if ``x`` is not finite.
 
-        One call for what each derivative evaluation needs before the plant's solve (nothing
-        is filled for a state that holds a NaN or inf).
+        One call for what each derivative evaluation needs before the plant's compiled solve
+        (:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics` with :attr:`rows` and
+        :attr:`support`); the arrays are Pinocchio's own, valid until the next call. Nothing is
+        filled for a state that holds a NaN or inf.
         """
         if not packed_state_kernel(x, self._floats, self._ints, self._work):
             return None
-        return _tree_terms(self._model, self._data, self.Q, self.Qd, self.bias)
-
-    def tree_terms(self) -> tuple[np.ndarray, np.ndarray]:
-        """``M`` (nv, nv) and ``h`` (nv,) at the state of the last :meth:`kinematics`.
-
-        For a plant's compiled solve (:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`
-        with :attr:`rows` and :attr:`support`); valid until the next call (Pinocchio's own arrays).
-        """
         return _tree_terms(self._model, self._data, self.Q, self.Qd, self.bias)
 
     def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:

@@ -145,7 +145,7 @@ class _PoseStatePlant:
         """``l, ld, ldd`` at the state of the last ``held_derivative(t, x, held)``, which returned ``xdot``.
 
         What :meth:`leg_motion` computes at ``(t, x)`` under the held command, read off the
-        sample's workspace instead of evaluated again (the simulator records the true
+        run's workspace instead of evaluated again (the simulator records the true
         perturbation from it at each sample, from the first RK4 stage it needs anyway).
         """
         legs = held.work.legs
@@ -158,8 +158,9 @@ class Held(NamedTuple):
     Attributes:
         value: The command as the plant uses it over the sample (valve force [N] on the
             linear plant, spool command in [-1, 1] on the hydraulic one), shape (6,).
-        work: The sample's own arrays for the derivative evaluations
-            (:class:`~stewart_pin.model.dynamics.EvaluationWorkspace`).
+        work: The arrays for the sample's derivative evaluations
+            (:class:`~stewart_pin.model.dynamics.EvaluationWorkspace`), lent on to the next
+            sample's ``hold(u, previous)``.
     """
 
     value: np.ndarray
@@ -253,7 +254,7 @@ class LinearPlant(_PoseStatePlant):
         return self.actuator.saturate(u)
 
     def hold(self, u: np.ndarray, previous: Held | None = None) -> Held:
-        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,), with the sample's workspace.
+        """The valve force ``K_sv sat(u)`` [N] of a held command, shape (6,), with a workspace.
 
         ``previous``, the last sample's ``Held`` of this plant, lends its workspace (that
         sample's evaluations are over); without it a new one is made.
@@ -681,7 +682,7 @@ class HydraulicPlant(_PoseStatePlant):
         return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
 
     def hold(self, u: np.ndarray, previous: Held | None = None) -> Held:
-        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with the sample's workspace.
+        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with a workspace.
 
         ``previous``: as for :meth:`LinearPlant.hold`.
         """
@@ -707,7 +708,7 @@ class HydraulicPlant(_PoseStatePlant):
     def held_derivative(self, t: float, x: np.ndarray, held: Held) -> np.ndarray:
         """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the spool command of ``held = hold(u)``.
 
-        The same operations as :meth:`derivative` through a state object, on the sample's workspace.
+        The same operations as :meth:`derivative` through a state object, on the run's workspace.
         """
         work = held.work
         out = np.empty(36)

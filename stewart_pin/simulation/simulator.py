@@ -372,7 +372,10 @@ def simulate(
         a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
         held, first = None, None
         if hold is not None:  # what depends on the held command alone, once per sample
-            held = previous = hold(u, previous) if reuse_arrays else hold(u)
+            try:
+                held = previous = hold(u, previous) if reuse_arrays else hold(u)
+            except StewartError as exc:
+                raise fail(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
         if nominal is not None and rec.psi is not None:
             try:
                 if reuse_first_stage:  # the leg motion at t_k is read off the first RK4 stage, which it equals
@@ -417,10 +420,12 @@ def _advance(
     held: Any = None,
     first: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The state at ``t + dt`` under ``u``; ``held`` and ``first`` (the first RK4 stage), when given, are reused."""
-    hold = getattr(plant, "hold", None)
-    if callable(hold):  # what depends on the held command alone, once per sample
-        held = hold(u) if held is None else held
+    """The state at ``t + dt`` under ``u``.
+
+    ``held``: the plant's ``hold(u)`` of this sample (its derivative is then ``held_derivative``);
+    ``first``, if given, the first RK4 stage, reused.
+    """
+    if held is not None:
 
         def f(tt: float, xx: np.ndarray) -> np.ndarray:
             return plant.held_derivative(tt, xx, held)

@@ -350,26 +350,25 @@ class ClosedChainDynamics:
     ) -> np.ndarray:
         """Pose acceleration at a state (see :meth:`ClosedChainState.accelerate`)."""
         qdd = np.empty(6)
-        self._forward_into(st._Q, st._Qd, st._S, st._tree_bias, f, leg_mass, wrench, qdd)
+        _forward(
+            self.model,
+            self._data(),
+            st._Q,
+            st._Qd,
+            st._S,
+            st._tree_bias,
+            self._rows,
+            self._support,
+            f,
+            leg_mass,
+            wrench,
+            qdd,
+        )
         return qdd
 
     def _leg_acceleration(self, S: np.ndarray, legs: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2] from a tree state's ``S`` and leg rows ``[l, J qd, Jdot qd]``."""
         return S[self._rows] @ qdd + legs[2]
-
-    def _forward_into(
-        self,
-        Q: np.ndarray,
-        Qd: np.ndarray,
-        S: np.ndarray,
-        tree_bias: np.ndarray,
-        f: np.ndarray,
-        leg_mass: np.ndarray | None,
-        wrench: np.ndarray | None,
-        out: np.ndarray,
-    ) -> None:
-        """Eq. 18 solved for the pose acceleration from a tree state, into ``out`` (:func:`_forward`)."""
-        _forward(self.model, self._data(), Q, Qd, S, tree_bias, self._rows, self._support, f, leg_mass, wrench, out)
 
     def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray:
         """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""

@@ -23,6 +23,7 @@ import numpy as np
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, MissingExtraError
+from stewart_pin.simulation.plants import default_plants
 
 __all__ = ["main"]
 
@@ -589,7 +590,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_sw.set_defaults(func=_cmd_sweep)
     p_id = sub.add_parser("identify", help="identify the nominal leg model by signal compression")
     p_id.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant and period)")
-    p_id.add_argument("--plant", choices=("linear", "hydraulic"), default=None, help="override the scenario's plant")
+    p_id.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
     p_id.add_argument(
         "--legs", default="1,2,3,4,5,6", help="legs to excite, 1-6 comma-separated (the others copy the first)"
     )

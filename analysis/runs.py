@@ -19,7 +19,8 @@ from stewart_pin.control.model import LegLimits
 from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
 from stewart_pin.rig import Rig, RigSummary
 from stewart_pin.simulation import Sensor, simulate
-from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant, Plant
+from stewart_pin.simulation.identification import identify_nominal
+from stewart_pin.simulation.plants import Disturbance, Plant, RigErrors, SwitchedPlant, default_plants
 from stewart_pin.simulation.results import SimulationResult
 from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledReference, SumOfSines, pose_samples
 
@@ -61,46 +62,6 @@ class Setup:
     rig: Rig
     limits: LegLimits
     warnings: tuple[str, ...] = ()
-
-
-class _PayloadStepPlant:
-    """Switches between two plants (payloads) at a time; the state layout is shared."""
-
-    def __init__(self, before: Any, after: Any, time: float) -> None:
-        self.before, self.after, self.time = before, after, time
-        self.platform = before.platform
-        self.name = before.name
-        self.n_states = before.n_states
-        self.rk4_steps_per_sample = before.rk4_steps_per_sample
-
-    def _at(self, t: float) -> Any:
-        return self.before if t < self.time else self.after
-
-    def initial_state(self, q0: np.ndarray) -> np.ndarray:
-        return self.before.initial_state(q0)
-
-    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        return self._at(t).derivative(t, x, u)
-
-    def hold(self, u: np.ndarray, previous: tuple[Any, Any] | None = None) -> tuple[Any, Any]:
-        if previous is None:
-            return self.before.hold(u), self.after.hold(u)
-        return self.before.hold(u, previous[0]), self.after.hold(u, previous[1])
-
-    def held_derivative(self, t: float, x: np.ndarray, held: tuple[Any, Any]) -> np.ndarray:
-        return self._at(t).held_derivative(t, x, held[0] if t < self.time else held[1])
-
-    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self._at(t).leg_motion(t, x, u)
-
-    def applied_command(self, u: np.ndarray) -> np.ndarray:
-        return self.before.applied_command(u)
-
-    def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self.before.legs(x)
-
-    def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self.before.pose(x)
 
 
 def leg_limits(rig: Rig, platform: StewartPlatform) -> LegLimits:
@@ -157,39 +118,24 @@ def check_reachable(s: Scenario, platform: StewartPlatform, reference: PoseRefer
         raise ScenarioError("motion", f"leaves the workspace at t = {t[k]:.2f} s")
 
 
-def _plant(s: Scenario, platform: StewartPlatform, actuator: HydraulicActuator, true_valve: bool = True) -> Any:
-    """The plant of a scenario; ``true_valve``: the hydraulic valve's gain off by ``ksv_error`` (the true plant)."""
-    disturbance = None
-    if s.disturbance is not None:
-        d = s.disturbance
-        i = AXES.index(d.axis)
+def _disturbance(s: Scenario) -> Disturbance | None:
+    """The scenario's sine wrench on one pose axis as a function of time, or ``None``."""
+    if s.disturbance is None:
+        return None
+    d = s.disturbance
+    i = AXES.index(d.axis)
 
-        def disturbance(t: float, d: Any = d, i: int = i) -> np.ndarray:
-            w = np.zeros(6)
-            w[i] = d.offset + d.amplitude * math.sin(2 * math.pi * d.frequency * t)
-            return w
+    def wrench(t: float) -> np.ndarray:
+        w = np.zeros(6)
+        w[i] = d.offset + d.amplitude * math.sin(2 * math.pi * d.frequency * t)
+        return w
 
-    if s.plant == "linear":
-        return LinearPlant(platform, actuator, disturbance)
-    hydraulics = s.rig.hydraulics
-    if true_valve and s.ksv_error != 0.0:
-        # K_sv error on the flow-controlled valve: the true valve passes (1 + error) times the flow
-        # the controllers' nominal model (identified on the nominal valve) assumes
-        from dataclasses import replace
+    return wrench
 
-        hydraulics = replace(hydraulics, rated_flow=hydraulics.rated_flow * (1.0 + s.ksv_error))
-    return HydraulicPlant(
-        platform,
-        hydraulics=hydraulics,
-        actuator=HydraulicActuator(
-            C_A=0.0,
-            M_A=actuator.M_A,
-            viscous_friction=actuator.viscous_friction,
-            coulomb_friction=actuator.coulomb_friction,
-            u_max=actuator.u_max,
-        ),
-        disturbance=disturbance,
-    )
+
+def _plant(s: Scenario, platform: StewartPlatform, errors: RigErrors, disturbance: Disturbance | None) -> Plant:
+    """The scenario's plant, built by its registered class from the rig."""
+    return default_plants.get(s.plant).from_rig(s.rig, platform, errors, disturbance)
 
 
 def build(s: Scenario) -> Setup:
@@ -199,68 +145,43 @@ def build(s: Scenario) -> Setup:
         ScenarioError: The motion leaves the workspace.
     """
     rig = s.rig
-    base = rig.actuator
-    actuator = HydraulicActuator(
-        M_A=base.M_A,
-        C_A=base.C_A,
-        K_sv=np.asarray(base.K_sv) * (1.0 + s.ksv_error),
-        viscous_friction=np.asarray(base.viscous_friction) * s.friction_scale,
-        coulomb_friction=np.asarray(base.coulomb_friction) * s.friction_scale,
-        coulomb_velocity=base.coulomb_velocity,
-        u_max=base.u_max,
-    )
+    errors = RigErrors(ksv_error=s.ksv_error, friction_scale=s.friction_scale)
+    actuator = rig.actuator.with_errors(errors.ksv_error, errors.friction_scale)
     platform = rig.platform(s.payload_mass)
     summary = rig.summary(platform=platform)  # sized once: the refusal below and the warnings use it
-    _check_static_load(s, rig, summary)
+    plant_class = default_plants.get(s.plant)
+    problem = plant_class.static_load_problem(rig, summary)
+    if problem is not None:
+        raise ScenarioError(*problem)
     reference = pose_reference(s, platform.home_pose, platform.gravity)
     check_reachable(s, platform, reference)
-    plant = _plant(s, platform, actuator)
+    disturbance = _disturbance(s)
+    plant = _plant(s, platform, errors, disturbance)
     if s.payload_step is not None:
-        after = rig.platform(s.payload_step.mass)
-        plant = _PayloadStepPlant(plant, _plant(s, after, actuator), s.payload_step.time)
+        after = _plant(s, rig.platform(s.payload_step.mass), errors, disturbance)
+        plant = SwitchedPlant([plant, after], [s.payload_step.time])
     nominal_platform = platform if s.nominal_payload == s.true_payload else rig.platform(s.nominal_payload)
-    mode = s.nominal if s.nominal != "auto" else ("analytic" if s.plant == "linear" else "identified")
+    mode = s.nominal if s.nominal != "auto" else plant_class.nominal_by_default
     if mode == "analytic":
-        home = base.total_dynamics(nominal_platform.cylinder_space_dynamics(nominal_platform.home_pose, np.zeros(6)))
-        nominal = NominalModel.analytic(home, base)  # the designer's actuator: nominal K_sv, nominal friction
-    else:
-        from stewart_pin.simulation.identification import identify_nominal
-
-        ident_plant = _plant(s.replace(disturbance=None), nominal_platform, base, true_valve=False)
-        nominal = identify_nominal(ident_plant, base.K_sv, N=512, legs=(0,)).nominal
-    warnings = _warnings(s, summary, platform, reference)
+        home = rig.actuator.total_dynamics(
+            nominal_platform.cylinder_space_dynamics(nominal_platform.home_pose, np.zeros(6))
+        )
+        nominal = NominalModel.analytic(home, rig.actuator)  # the designer's actuator: nominal K_sv, nominal friction
+    else:  # identified on the nominal machine: no errors, no disturbance
+        ident_plant = _plant(s, nominal_platform, RigErrors(), None)
+        nominal = identify_nominal(ident_plant, rig.actuator.K_sv, N=512, legs=(0,)).nominal
+    warnings = _warnings(s, plant_class, summary, platform, reference)
     return Setup(s, platform, actuator, plant, nominal, reference, rig, leg_limits(rig, platform), warnings)
 
 
-def _check_static_load(s: Scenario, rig: Rig, summary: RigSummary) -> None:
-    """Refuse a rig whose actuators cannot hold the platform at rest on the scenario's plant (naming the quantity)."""
-    G = summary.static_leg_force
-    if s.plant == "linear":
-        need = float(np.max(np.abs(G) / summary.linear_force_limit))
-        if need >= 1.0:
-            raise ScenarioError(
-                "actuator.K_sv",
-                f"K_sv u_max = {summary.linear_force_limit.min():.0f} N cannot hold the static leg load "
-                f"{np.abs(G).max():.0f} N at home (raise K_sv or u_max)",
-            )
-    elif G.max() >= summary.stall_push or -G.min() >= summary.stall_pull:
-        h = rig.hydraulics
-        raise ScenarioError(
-            "hydraulics.supply_pressure",
-            f"{h.supply_pressure / 1e5:g} bar on a {h.bore_diameter * 1e3:g} mm bore gives {summary.stall_push:.0f} N; "
-            f"the static leg load at home is {G.max():.0f} N (raise the pressure or the bore)",
-        )
-
-
-def _warnings(s: Scenario, summary: RigSummary, platform: StewartPlatform, reference: PoseReference) -> tuple[str, ...]:
-    """What the rig cannot do on this scenario, said before the run: static load; leg speed (hydraulic plant)."""
-    out = list(summary.warnings)
-    if s.plant == "hydraulic":
-        t = np.arange(0.0, s.duration + 1e-9, s.dt)
-        poses, rates, _ = pose_samples(reference, t)
-        speeds = np.einsum("nij,nj->ni", platform.leg_jacobian(poses), rates)
-        out += summary.speed_warnings(speeds)
-    return tuple(out)
+def _warnings(
+    s: Scenario, plant_class: type[Plant], summary: RigSummary, platform: StewartPlatform, reference: PoseReference
+) -> tuple[str, ...]:
+    """What the rig cannot do on this scenario, said before the run: the rig's own, then the plant's."""
+    t = np.arange(0.0, s.duration + 1e-9, s.dt)
+    poses, rates, _ = pose_samples(reference, t)
+    speeds = np.einsum("nij,nj->ni", platform.leg_jacobian(poses), rates)
+    return tuple(summary.warnings) + tuple(plant_class.sizing_warnings(summary, speeds))
 
 
 def run(

@@ -5,7 +5,7 @@ A scenario file::
     name = "my-case"
     duration = 10.0          # [s]
     payload_mass = 350.0     # [kg] true payload (default: the rig's); the nominal keeps the rig's
-    plant = "linear"         # or "hydraulic"
+    plant = "linear"         # or "hydraulic", or a registered plant's name
     urdf = "my_platform.urdf"  # the rig's platform (relative to this file); or a [geometry] table
     [actuator]               # fields of HydraulicActuator (Eq. 20 and the valve limit u_max)
     K_sv = 2500.0
@@ -46,6 +46,7 @@ import numpy as np
 
 from stewart_pin.errors import StewartError
 from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
+from stewart_pin.simulation.plants import default_plants
 from stewart_pin.simulation.trajectory import AXES, Sine
 
 __all__ = [
@@ -195,8 +196,10 @@ class Scenario:
                         key,
                         f"this rig carries its payload in {self.rig.file.name}; change it there",  # type: ignore[union-attr]
                     )
-        if self.plant not in ("linear", "hydraulic"):
-            raise ScenarioError("plant", f"must be 'linear' or 'hydraulic', got {self.plant!r}")
+        if self.plant not in default_plants:
+            raise ScenarioError(
+                "plant", f"must be a registered plant ({', '.join(default_plants.names())}), got {self.plant!r}"
+            )
         if self.nominal not in ("auto", "analytic", "identified"):
             raise ScenarioError("nominal", f"must be 'auto', 'analytic' or 'identified', got {self.nominal!r}")
         if not -0.9 <= _number(self.ksv_error, "ksv_error") <= 10:

@@ -30,11 +30,6 @@ __all__ = [
     "clip",
 ]
 
-try:  # numpy's clip ufunc: one call instead of maximum + minimum (the hot path is small arrays)
-    from numpy._core.umath import clip as _clip_ufunc  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - numpy < 2
-    from numpy.core.umath import clip as _clip_ufunc  # type: ignore[no-redef]
-
 
 class NominalLegModel(Protocol):
     """The nominal model of Eq. 22, one value per leg."""
@@ -133,9 +128,12 @@ def check_positive(obj: object, *names: str, allow_zero: tuple[str, ...] = ()) -
 
 def sat(x: np.ndarray) -> np.ndarray:
     """Unit saturation: ``x`` inside [-1, 1], its sign outside (NaN stays NaN)."""
-    return _clip_ufunc(x, -1.0, 1.0)
+    return np.minimum(np.maximum(x, -1.0), 1.0)
 
 
 def clip(x: np.ndarray, lo: float, hi: float, out: np.ndarray | None = None) -> np.ndarray:
     """``x`` clipped to ``[lo, hi]`` (NaN stays NaN), optionally in place."""
-    return _clip_ufunc(x, lo, hi, out=out) if out is not None else _clip_ufunc(x, lo, hi)
+    if out is None:
+        return np.minimum(np.maximum(x, lo), hi)
+    np.maximum(x, lo, out=out)
+    return np.minimum(out, hi, out=out)

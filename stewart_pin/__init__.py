@@ -42,7 +42,10 @@ _LAZY = {
     "SimulationResult": "stewart_pin.simulation.results",
     "LinearPlant": "stewart_pin.simulation.plants",
     "HydraulicPlant": "stewart_pin.simulation.plants",
-    "HydraulicParameters": "stewart_pin.simulation.plants",
+    "HydraulicParameters": "stewart_pin.model.hydraulics",
+    "Plant": "stewart_pin.simulation.plants",
+    "SwitchedPlant": "stewart_pin.simulation.plants",
+    "default_plants": "stewart_pin.simulation.plants",
     "DecoupledLegPlant": "stewart_pin.simulation.plants",
     "SumOfSines": "stewart_pin.simulation.trajectory",
     "Sine": "stewart_pin.simulation.trajectory",
@@ -73,6 +76,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .model.actuator import HydraulicActuator, TotalDynamics
     from .model.dynamics import CylinderSpaceDynamics, TaskSpaceDynamics
     from .model.geometry import StewartGeometry
+    from .model.hydraulics import HydraulicParameters
     from .model.kinematics import StewartKinematics
     from .model.nominal import NominalModel, PerturbationDecomposition
     from .model.platform import StewartPlatform, reference_urdf_path
@@ -80,7 +84,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .model.urdf_writer import generate_urdf, write_urdf
     from .rig import Rig, RigSummary
     from .simulation.identification import identify_nominal
-    from .simulation.plants import DecoupledLegPlant, HydraulicParameters, HydraulicPlant, LinearPlant
+    from .simulation.plants import DecoupledLegPlant, HydraulicPlant, LinearPlant, Plant, SwitchedPlant, default_plants
     from .simulation.results import SimulationResult
     from .simulation.simulator import Sensor, simulate
     from .simulation.trajectory import Sine, SumOfSines

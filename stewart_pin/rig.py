@@ -25,8 +25,8 @@ import numpy as np
 from .errors import ParameterError
 from .model.actuator import HydraulicActuator
 from .model.geometry import StewartGeometry
+from .model.hydraulics import HydraulicParameters
 from .model.platform import STANDARD_GRAVITY, StewartPlatform
-from .simulation.plants import HydraulicParameters
 
 __all__ = ["Rig", "RigSummary", "BUILTIN_RIGS", "rig_from_dict"]
 

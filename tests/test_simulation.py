@@ -8,7 +8,14 @@ import pytest
 import stewart_pin as sp
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.identification import compress, identify_nominal, tsp
-from stewart_pin.simulation.plants import DecoupledLegPlant, EndStops, HydraulicParameters, HydraulicPlant, LinearPlant
+from stewart_pin.simulation.plants import (
+    DecoupledLegPlant,
+    EndStops,
+    HydraulicParameters,
+    HydraulicPlant,
+    LinearPlant,
+    Plant,
+)
 from stewart_pin.simulation.trajectory import Sine, SumOfSines
 
 
@@ -105,12 +112,27 @@ def test_the_compiled_stage_sums_equal_numpys_bit_for_bit():
 def test_a_plant_whose_derivative_has_the_wrong_length_stops_the_run_with_its_partial_result(platform):
     inner = DecoupledLegPlant(platform, 300.0, 4500.0, 2000.0)
 
-    class Short:  # a user's plant with only the required methods (the generic path, no held derivative)
-        name, n_states = "short", inner.n_states
-        initial_state, applied_command, legs, pose = inner.initial_state, inner.applied_command, inner.legs, inner.pose
+    class Short(Plant):  # a user's plant with only the required methods (the base's defaults for the rest)
+        name = "short"
+        n_states = inner.n_states
 
         def __init__(self):
             self.platform = platform
+
+        def initial_state(self, q0):
+            return inner.initial_state(q0)
+
+        def applied_command(self, u):
+            return inner.applied_command(u)
+
+        def legs(self, x):
+            return inner.legs(x)
+
+        def pose(self, x):
+            return inner.pose(x)
+
+        def leg_motion(self, t, x, u):
+            return inner.leg_motion(t, x, u)
 
         def derivative(self, t, x, u):
             out = inner.derivative(t, x, u)
@@ -276,22 +298,23 @@ def test_psi_recorded_equals_eq22(platform, actuator):
 
 @pytest.mark.parametrize("kind", ["linear", "hydraulic"])
 def test_psi_read_off_the_first_rk4_stage_equals_a_separate_evaluation_bit_for_bit(platform, actuator, kind):
-    """The simulator reads the leg motion for ``Psi`` off the first RK4 stage (``held_leg_motion``); a plant
-    without that method gets a separate ``leg_motion`` evaluation: same run, same bits."""
+    """The simulator reads the leg motion for ``Psi`` off the first RK4 stage (``held_leg_motion``); the
+    base's default, a separate ``leg_motion`` evaluation, gives the same run, the same bits."""
     nominal = sp.NominalModel(np.full(6, 281.0), np.full(6, 4500.0), np.full(6, 2000.0))
-    plant = LinearPlant(platform, actuator) if kind == "linear" else HydraulicPlant(platform)
+    cls = LinearPlant if kind == "linear" else HydraulicPlant
 
-    class WithoutReuse:  # the same plant, without held_leg_motion
-        def __init__(self, inner):
-            self._inner = inner
+    class WithoutReuse(cls):  # the same plant, with the base's held_leg_motion
+        held_leg_motion = Plant.held_leg_motion
 
-        def __getattr__(self, name):
-            if name == "held_leg_motion":
-                raise AttributeError(name)
-            return getattr(self._inner, name)
-
-    a = simulate(plant, PD(), paper_motion(platform), 0.3, nominal=nominal)
-    b = simulate(WithoutReuse(plant), PD(), paper_motion(platform), 0.3, nominal=nominal)
+    a = simulate(
+        cls(platform, actuator) if kind == "linear" else cls(platform),
+        PD(),
+        paper_motion(platform),
+        0.3,
+        nominal=nominal,
+    )
+    b_plant = WithoutReuse(platform, actuator) if kind == "linear" else WithoutReuse(platform)
+    b = simulate(b_plant, PD(), paper_motion(platform), 0.3, nominal=nominal)
     np.testing.assert_array_equal(a.psi, b.psi)
     np.testing.assert_array_equal(a.q, b.q)
 

@@ -22,30 +22,25 @@ cross are URDF bodies and are already inside ``M~`` through Pinocchio, so
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-import numba
 import numpy as np
 
 from ..errors import as_finite_array
-
-try:  # numpy's clip ufunc itself: np.clip's Python wrapper costs 2.5 us of its 3 on a 6-vector
-    from numpy._core.umath import clip as _clip_ufunc  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - numpy < 2
-    from numpy.core.umath import clip as _clip_ufunc  # type: ignore[no-redef]
+from ..jit import kernel as _jit
 from ..params import check_number, check_per_leg
 from .dynamics import CylinderSpaceDynamics
 
 __all__ = ["HydraulicActuator", "TotalDynamics", "seal_friction"]
 
 
-@numba.njit(cache=True, nogil=True)
+@_jit
 def seal_friction(ld: float, b: float, fc: float, v_s: float) -> float:  # pragma: no cover - compiled
     """Seal friction of one leg [N]: viscous ``b ld`` plus Coulomb ``F_c tanh(ld / v_s)`` smoothed over ``v_s`` [m/s]."""
     return b * ld + fc * math.tanh(ld / v_s)
 
 
-@numba.njit(cache=True, nogil=True)
+@_jit
 def _friction_batch(
     ld: np.ndarray, b: np.ndarray, fc: np.ndarray, v_s: float, out: np.ndarray
 ) -> None:  # pragma: no cover - compiled
@@ -98,9 +93,23 @@ class HydraulicActuator:
         object.__setattr__(self, "_b", np.array(self.viscous_friction))
         object.__setattr__(self, "_fc", np.array(self.coulomb_friction))
 
+    def with_errors(self, ksv_error: float = 0.0, friction_scale: float = 1.0) -> HydraulicActuator:
+        """The true actuator when the machine differs from this nominal one (every other field kept).
+
+        Args:
+            ksv_error: ``K_sv`` becomes ``(1 + ksv_error) K_sv``.
+            friction_scale: Factor on the viscous and Coulomb seal friction.
+        """
+        return replace(
+            self,
+            K_sv=np.asarray(self.K_sv) * (1.0 + ksv_error),
+            viscous_friction=np.asarray(self.viscous_friction) * friction_scale,
+            coulomb_friction=np.asarray(self.coulomb_friction) * friction_scale,
+        )
+
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """Valve command after saturation at ``+-u_max`` [V], shape (6,)."""
-        return _clip_ufunc(np.asarray(u, dtype=float), -self.u_max, self.u_max)
+        return np.minimum(np.maximum(np.asarray(u, dtype=float), -self.u_max), self.u_max)
 
     def friction(self, ld: np.ndarray) -> np.ndarray:
         """Seal friction force opposing the cylinder [N]: ``b ld + F_c tanh(ld / v_s)`` (:func:`seal_friction`), shape (6,)."""

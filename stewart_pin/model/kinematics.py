@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from ..errors import (
@@ -35,6 +34,7 @@ from ..errors import (
     StrokeLimitError,
     as_finite_array,
 )
+from ..jit import kernel as _jit
 from .rotations import cross, rotation_and_rate_map, rpy_rate_map, rpy_rate_map_dot, rpy_to_matrix
 
 __all__ = [
@@ -46,9 +46,6 @@ __all__ = [
     "leg_vector",
     "jacobian_row",
 ]
-
-
-_jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit

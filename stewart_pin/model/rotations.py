@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from ..jit import kernel as _jit
 
 __all__ = [
     "cross",
@@ -28,8 +29,6 @@ __all__ = [
     "rate_map_dot_into",
     "rpy_quaternion_into",
 ]
-
-_jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit

@@ -32,15 +32,13 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from ..jit import kernel as _jit
 from .kinematics import inverse_and_condition, leg_vector
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
 __all__ = ["tree_state_kernel", "packed_state_kernel", "reduce_dynamics", "solve_forward_dynamics", "inertia_support"]
-
-_jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
 
 @_jit

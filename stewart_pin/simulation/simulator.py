@@ -15,17 +15,17 @@ Integrators (between two samples the command is constant):
 
 from __future__ import annotations
 
-import inspect
 import math
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-import numba
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from ..errors import InputError, SimulationError, StewartError
+from ..jit import kernel as _jit
 from ..model.nominal import NominalModel, perturbation_from_input
 from ..params import check_number
 from .plants import Plant
@@ -41,7 +41,8 @@ class Controller(Protocol):
 
     ``step(t, lengths, reference)`` gets the sample time [s], the measured leg
     lengths [m] (shape (6,)) and the :class:`~stewart_pin.simulation.trajectory.LegReference`,
-    and returns six valve commands [V]. Optional: ``reset(t0, lengths)`` before
+    and returns six valve commands [V]. Optional: ``dt``, the control period [s] it was
+    designed for (a run at another period is refused), ``reset(t0, lengths)`` before
     the first sample, and ``report() -> Mapping[str, array]`` after each step
     for the internals it wants recorded (estimates, observer errors).
     """
@@ -122,7 +123,7 @@ def _reference_rows(
     return out, None
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True)
+@_jit
 def rk4_stage(x: np.ndarray, a: float, k: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     """A Runge-Kutta stage's state ``x + a k`` (a new array): numpy's ``x + a * k``, element by element."""
     if k.shape[0] != x.shape[0]:
@@ -133,7 +134,7 @@ def rk4_stage(x: np.ndarray, a: float, k: np.ndarray) -> np.ndarray:  # pragma: 
     return out
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True)
+@_jit
 def rk4_update(
     x: np.ndarray, h6: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray, k4: np.ndarray
 ) -> np.ndarray:  # pragma: no cover - compiled
@@ -173,12 +174,20 @@ def _rk4(
     return x
 
 
-def _takes(fn: Callable[..., Any], name: str) -> bool:
-    """Whether ``fn`` has a parameter ``name`` (``False`` if its signature cannot be read)."""
-    try:
-        return name in inspect.signature(fn).parameters
-    except (TypeError, ValueError):
-        return False
+def _control_period(controller: Controller, dt: float | None) -> float:
+    """The run's control period: ``dt``, else the controller's declared ``dt``, else 10 ms; both must agree."""
+    declared = getattr(controller, "dt", None)
+    if declared is not None and not (isinstance(declared, (int, float)) and math.isfinite(declared) and declared > 0):
+        raise InputError("controller.dt", f"must be a finite period > 0 [s], got {declared!r}")
+    if dt is None:
+        dt = 0.01 if declared is None else float(declared)
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise InputError("dt", f"must be finite and > 0 [s], got {dt!r}")
+    if declared is not None and abs(declared - dt) > 1e-12 * dt:
+        raise InputError(
+            "dt", f"the run's period {dt!r} s differs from the {declared!r} s the controller was designed for"
+        )
+    return float(dt)
 
 
 def _all_finite(a: np.ndarray) -> bool:
@@ -236,7 +245,7 @@ def simulate(
     reference: PoseReference,
     duration: float,
     *,
-    dt: float = 0.01,
+    dt: float | None = None,
     integrator: str = "rk4",
     steps_per_sample: int | None = None,
     rtol: float = 1e-10,
@@ -255,10 +264,11 @@ def simulate(
         controller: A :class:`Controller`.
         reference: A :class:`~stewart_pin.simulation.trajectory.PoseReference`.
         duration: Run length [s]; the controller is called ``round(duration / dt)`` times.
-        dt: Control period ``T`` [s] (the paper: 10 ms).
+        dt: Control period ``T`` [s] (``None``: the one the controller declares as its ``dt``,
+            else the paper's 10 ms). A controller that declares another period is refused.
         integrator: ``"rk4"`` (fixed step) or ``"scipy"`` (adaptive).
         steps_per_sample: RK4 steps per control period (``None``: the plant's
-            ``rk4_steps_per_sample``, chosen for 1e-6 m accuracy).
+            :meth:`~stewart_pin.simulation.plants.Plant.steps_per_sample`).
         rtol: Relative tolerance of the adaptive integrator.
         atol: Absolute tolerance of the adaptive integrator.
         method: ``solve_ivp`` method of the adaptive integrator.
@@ -279,12 +289,15 @@ def simulate(
     """
     if not (math.isfinite(duration) and duration > 0):
         raise InputError("duration", f"must be finite and > 0 [s], got {duration!r}")
-    if not (math.isfinite(dt) and dt > 0):
-        raise InputError("dt", f"must be finite and > 0 [s], got {dt!r}")
+    dt = _control_period(controller, dt)
     if integrator not in ("rk4", "scipy"):
         raise InputError("integrator", f"must be 'rk4' or 'scipy', got {integrator!r}")
+    if not isinstance(plant, Plant):
+        raise InputError(
+            "plant", f"must be a stewart_pin.simulation.plants.Plant (subclass the base), got {type(plant).__name__}"
+        )
     if steps_per_sample is None:
-        steps_per_sample = int(getattr(plant, "rk4_steps_per_sample", 4))
+        steps_per_sample = plant.steps_per_sample(dt)
     if not (isinstance(steps_per_sample, int) and steps_per_sample >= 1):
         raise InputError("steps_per_sample", f"must be an integer >= 1, got {steps_per_sample!r}")
     n = int(round(duration / dt))
@@ -310,14 +323,7 @@ def simulate(
         "nominal": None if nominal is None else nominal.to_dict(),
     }
     rec = _Recorder(n, meta, nominal is not None)
-    reuse_first_stage = integrator == "rk4" and all(
-        callable(getattr(plant, name, None)) for name in ("hold", "held_derivative", "held_leg_motion")
-    )
-    hold = getattr(plant, "hold", None)
-    hold = hold if callable(hold) else None
-    # a plant whose hold takes the previous sample's Held reuses its arrays (that sample is done with them)
-    reuse_arrays = hold is not None and _takes(hold, "previous")
-    previous = None
+    previous = None  # the last sample's plant.hold, whose arrays the plant may reuse
     reset = getattr(controller, "reset", None)
     report = getattr(controller, "report", None)
     t = 0.0
@@ -370,19 +376,15 @@ def simulate(
             raise fail(f"controller returned a non-finite command {u}")
         u = u.astype(float, copy=False)  # the plant makes its own arrays from it within this sample
         a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
-        held, first = None, None
-        if hold is not None:  # what depends on the held command alone, once per sample
-            try:
-                held = previous = hold(u, previous) if reuse_arrays else hold(u)
-            except StewartError as exc:
-                raise fail(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
+        first = None
+        try:  # what depends on the held command alone, once per sample
+            held = previous = plant.hold(u, previous)
+        except StewartError as exc:
+            raise fail(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
         if nominal is not None and rec.psi is not None:
-            try:
-                if reuse_first_stage:  # the leg motion at t_k is read off the first RK4 stage, which it equals
-                    first = plant.held_derivative(t, x, held)  # type: ignore[attr-defined]
-                    _, ld_k, ldd_k = plant.held_leg_motion(held, first)  # type: ignore[attr-defined]
-                else:
-                    _, ld_k, ldd_k = plant.leg_motion(t, x, u)
+            try:  # the leg motion at t_k from the first RK4 stage, which the integrator then reuses
+                first = plant.held_derivative(t, x, held)
+                _, ld_k, ldd_k = plant.held_leg_motion(t, x, u, held, first)
             except StewartError as exc:
                 raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
             rec.psi[i] = perturbation_from_input(nominal, a["u_applied"][i], ld_k, ldd_k)
@@ -417,28 +419,20 @@ def _advance(
     rtol: float,
     atol: float,
     method: str,
-    held: Any = None,
+    held: Any,
     first: np.ndarray | None = None,
 ) -> np.ndarray:
     """The state at ``t + dt`` under ``u``.
 
-    ``held``: the plant's ``hold(u)`` of this sample (its derivative is then ``held_derivative``);
+    ``held``: the plant's ``hold(u)`` of this sample (the derivative is ``held_derivative``);
     ``first``, if given, the first RK4 stage, reused.
     """
-    if held is not None:
 
-        def f(tt: float, xx: np.ndarray) -> np.ndarray:
-            return plant.held_derivative(tt, xx, held)
-
-    else:
-
-        def f(tt: float, xx: np.ndarray) -> np.ndarray:  # any plant's: made a float vector for the stage sums
-            return np.ascontiguousarray(plant.derivative(tt, xx, u), dtype=np.float64)
+    def f(tt: float, xx: np.ndarray) -> np.ndarray:
+        return plant.held_derivative(tt, xx, held)
 
     if integrator == "rk4":
         return _rk4(f, t, x, dt, steps, first)
-    from scipy.integrate import solve_ivp
-
     sol = solve_ivp(f, (t, t + dt), x, method=method, rtol=rtol, atol=atol)
     if not sol.success:
         raise SimulationError(f"solve_ivp failed: {sol.message}", t, state=x)

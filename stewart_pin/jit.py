@@ -1,0 +1,70 @@
+"""How the package's numerical kernels are compiled, and where their compiled code is cached.
+
+Every kernel is decorated with :data:`kernel` (numba's ``njit`` with the on-disk cache,
+no fast-math, the GIL released). numba caches beside the source by default, which for an
+installed package means inside ``site-packages``: the files outlive ``pip uninstall`` and a
+stale copy can confuse a later editable install of another checkout. This module puts the
+cache of this package's kernels (and of no other code) in the user's cache folder instead:
+
+- ``$NUMBA_CACHE_DIR`` if the user set it (numba's own rule, left alone);
+- else ``$STEWART_PIN_CACHE_DIR`` if set;
+- else the platform's user cache folder: ``$XDG_CACHE_HOME/stewart-pin`` or
+  ``~/.cache/stewart-pin`` (Linux), ``~/Library/Caches/stewart-pin`` (macOS),
+  ``%LOCALAPPDATA%\\stewart-pin`` (Windows).
+
+Inside it, one folder per source folder (hashed from its path, as numba does), so two
+checkouts never share an entry. Deleting the folder is always safe: the kernels then
+compile again on their next call.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import numba
+from numba.core.caching import CacheImpl, UserProvidedCacheLocator
+
+__all__ = ["kernel", "cache_dir", "PACKAGE_ROOT"]
+
+#: The package's own folder (``stewart_pin/``): only kernels defined under it are cached here.
+PACKAGE_ROOT = Path(__file__).resolve().parent
+
+
+def cache_dir() -> Path:
+    """The folder this package's compiled kernels are cached in (see the module doc for the rule)."""
+    own = os.environ.get("STEWART_PIN_CACHE_DIR")
+    if own:
+        return Path(own)
+    if sys.platform == "win32":  # pragma: no cover - not the CI platform
+        return Path(os.environ.get("LOCALAPPDATA", Path.home() / "AppData" / "Local")) / "stewart-pin"
+    if sys.platform == "darwin":  # pragma: no cover - not the CI platform
+        return Path.home() / "Library" / "Caches" / "stewart-pin"
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "stewart-pin"
+
+
+class _PackageCacheLocator(UserProvidedCacheLocator):
+    """numba's user-directory locator, pointed at :func:`cache_dir`, for this package's own files only."""
+
+    def __init__(self, py_func: Any, py_file: str) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = str(cache_dir() / self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> Any:
+        """A locator for a function of this package (``None`` for other code, or under ``NUMBA_CACHE_DIR``)."""
+        if numba.config.CACHE_DIR or not Path(py_file).resolve().is_relative_to(PACKAGE_ROOT):
+            return None
+        if not os.path.exists(py_file):  # pragma: no cover - a function without a source file
+            return None
+        return cls(py_func, py_file)
+
+
+if _PackageCacheLocator not in CacheImpl._locator_classes:  # numba's documented extension point for locators
+    CacheImpl._locator_classes.insert(0, _PackageCacheLocator)
+
+#: The decorator of every compiled kernel: ``@kernel`` over a function numba can compile.
+kernel = numba.njit(cache=True, fastmath=False, nogil=True)

@@ -1,0 +1,296 @@
+"""What every plant is: the abstract base :class:`Plant` the simulator calls, and the parts plants share.
+
+A plant declares its name, its state size and how many RK4 steps a control period needs,
+and implements six methods (:meth:`Plant.initial_state`, :meth:`Plant.derivative`,
+:meth:`Plant.leg_motion`, :meth:`Plant.applied_command`, :meth:`Plant.legs`,
+:meth:`Plant.pose`). The rest have defaults a plant may override to be faster, with the
+same results:
+
+- :meth:`Plant.hold` / :meth:`Plant.held_derivative`: what depends on the held command
+  alone is computed once per sample (default: nothing, the command itself is held);
+- :meth:`Plant.held_leg_motion`: the leg motion at the start of a sample, read off the
+  first RK4 stage (default: :meth:`Plant.leg_motion` evaluated again);
+- :meth:`Plant.steps_per_sample`: the integrator's steps for a control period;
+- :meth:`Plant.from_rig` and :meth:`Plant.static_load_problem`: how a plant is built from a
+  :class:`~stewart_pin.rig.Rig` and whether the rig can hold the platform at rest on it,
+  so that a registered plant reaches every command without code elsewhere.
+
+:class:`PoseStatePlant` is the shared part of plants whose state starts with the pose and
+its rate ``[q, qd]`` (both built-in rigid-body plants).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
+
+import numpy as np
+
+from ...errors import InputError
+from ...model.dynamics import EvaluationWorkspace
+from ...model.kinematics import check_stroke
+from ...model.platform import StewartPlatform
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ...rig import Rig, RigSummary
+
+__all__ = ["Plant", "PoseStatePlant", "Held", "EndStops", "Disturbance", "RigErrors"]
+
+#: An external generalised force on the platform as a function of time [N, N m], shape (6,).
+Disturbance = Callable[[float], np.ndarray]
+
+
+@dataclass(frozen=True)
+class RigErrors:
+    """How the true machine differs from its nominal rig, as a plant applies it when built from the rig.
+
+    Attributes:
+        ksv_error: Relative error of the valve gain: the true valve gives ``(1 + ksv_error)``
+            times the nominal (force per volt on the linear plant, flow on the hydraulic one).
+        friction_scale: Factor on the seal friction (viscous and Coulomb).
+    """
+
+    ksv_error: float = 0.0
+    friction_scale: float = 1.0
+
+
+class Plant(ABC):
+    """The continuous system the simulator integrates between two control samples.
+
+    Class attributes:
+        name: The registered name (``"linear"``, ``"hydraulic"``, a user's).
+        rk4_steps_per_sample: RK4 steps per control period that meet the plant's stated
+            accuracy at the paper's 10 ms period (what :meth:`steps_per_sample` returns by default).
+        description: One line for listings.
+        nominal_by_default: How a scenario's ``nominal = "auto"`` gets the controllers' nominal
+            model on this plant: ``"identified"`` (from an open-loop test on the plant, the
+            default) or ``"analytic"`` (Eq. 22 from the model, for a plant that is Eq. 20 itself).
+
+    Instance attributes:
+        platform: The mechanism (its kinematics give the legs and the stroke).
+        n_states: Length of the state vector.
+    """
+
+    name: ClassVar[str] = ""
+    rk4_steps_per_sample: ClassVar[int] = 4
+    description: ClassVar[str] = ""
+    nominal_by_default: ClassVar[str] = "identified"
+    platform: StewartPlatform
+    n_states: int
+
+    # ------------------------------------------------------------ required
+    @abstractmethod
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
+        """State at rest at pose ``q0`` [m, rad] (holding the static load), shape (n_states,)."""
+
+    @abstractmethod
+    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``dx/dt`` at time ``t`` [s] and state ``x`` under the held valve command ``u`` [V], shape (n_states,)."""
+
+    @abstractmethod
+    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Leg lengths [m], velocities [m/s] and accelerations [m/s^2] at ``(t, x)`` under ``u``."""
+
+    @abstractmethod
+    def applied_command(self, u: np.ndarray) -> np.ndarray:
+        """The command as the valve sees it (after saturation) [V], shape (6,)."""
+
+    @abstractmethod
+    def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """True leg lengths [m] and velocities [m/s] of state ``x`` (new arrays)."""
+
+    @abstractmethod
+    def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pose ``[x y z roll pitch yaw]`` [m, rad] and its rate of state ``x`` (new arrays)."""
+
+    # ------------------------------------------------------------ defaults
+    def hold(self, u: np.ndarray, previous: Any = None) -> Any:
+        """What the plant computes from a held command alone, once per sample (default: a copy of ``u``).
+
+        Args:
+            u: The valve command [V] held over the sample, shape (6,).
+            previous: The last sample's result of this method (its arrays may be reused:
+                that sample's evaluations are over), or ``None`` at the first sample.
+        """
+        return np.array(u, dtype=float)
+
+    def held_derivative(self, t: float, x: np.ndarray, held: Any) -> np.ndarray:
+        """``dx/dt`` given ``held = hold(u)``; equals ``derivative(t, x, u)`` (default: that call).
+
+        Returns a contiguous float64 vector (the RK4 stage sums are compiled for it).
+        """
+        return np.ascontiguousarray(self.derivative(t, x, held), dtype=np.float64)
+
+    def held_leg_motion(
+        self, t: float, x: np.ndarray, u: np.ndarray, held: Any, xdot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``l, ld, ldd`` at ``(t, x)`` right after ``xdot = held_derivative(t, x, held)``.
+
+        Equals :meth:`leg_motion` ``(t, x, u)``; a plant may read it off the evaluation it just
+        did instead of evaluating again (default: :meth:`leg_motion`).
+        """
+        return self.leg_motion(t, x, u)
+
+    def steps_per_sample(self, dt: float) -> int:
+        """RK4 steps for a control period ``dt`` [s] (default: :attr:`rk4_steps_per_sample`)."""
+        return int(self.rk4_steps_per_sample)
+
+    @classmethod
+    def from_rig(
+        cls,
+        rig: Rig,
+        platform: StewartPlatform,
+        errors: RigErrors = RigErrors(),
+        disturbance: Disturbance | None = None,
+    ) -> Plant:
+        """The plant of a rig's machine on ``platform`` (which carries the run's payload).
+
+        Args:
+            rig: The machine: its actuator, hydraulics and limits.
+            platform: The rig's platform with the payload of the run.
+            errors: How the true machine differs from the rig (the nominal).
+            disturbance: An external wrench on the platform against time, or ``None``.
+
+        A plant that cannot be built from a rig alone (one that needs parameters of its own)
+        keeps this default, which refuses.
+        """
+        raise InputError("plant", f"{cls.__name__} cannot be built from a rig: construct it directly")
+
+    @classmethod
+    def sizing_warnings(cls, summary: RigSummary, leg_speed: np.ndarray) -> list[str]:
+        """What the rig cannot do on this plant for desired leg speeds [m/s] of shape (n, 6) (default: nothing)."""
+        return []
+
+    @classmethod
+    def static_load_problem(cls, rig: Rig, summary: RigSummary) -> tuple[str, str] | None:
+        """Why the rig cannot hold its platform at rest on this plant, as ``(field, message)``, or ``None``."""
+        return None
+
+
+class Held(NamedTuple):
+    """What a pose-state plant keeps over one control sample: the held command's value and a workspace.
+
+    Attributes:
+        value: The command as the plant uses it over the sample (valve force [N] on the
+            linear plant, spool command in [-1, 1] on the hydraulic one), shape (6,).
+        work: The arrays for the sample's derivative evaluations
+            (:class:`~stewart_pin.model.dynamics.EvaluationWorkspace`), lent on to the next
+            sample's ``hold(u, previous)``.
+    """
+
+    value: np.ndarray
+    work: EvaluationWorkspace
+
+
+@dataclass(frozen=True)
+class EndStops:
+    """Stiff spring-damper end stops at the stroke limits, used when a run asks for them.
+
+    Attributes:
+        stiffness: Contact stiffness [N/m].
+        damping: Contact damping [N s/m].
+    """
+
+    stiffness: float = 2.0e6
+    damping: float = 2.0e4
+
+    def force(self, lengths: np.ndarray, ld: np.ndarray, stroke: np.ndarray) -> np.ndarray:
+        """Force on each leg past an end stop [N] (pushes back into the stroke), shape (6,)."""
+        below = np.minimum(lengths - stroke[:, 0], 0.0)
+        above = np.maximum(lengths - stroke[:, 1], 0.0)
+        pen = below + above
+        return np.where(pen != 0.0, -self.stiffness * pen - self.damping * ld, 0.0)
+
+
+#: The wrench of a plant without a disturbance.
+NO_WRENCH = np.zeros(6)
+
+
+class PoseStatePlant(Plant):
+    """Shared by plants whose state starts with ``[q, qd]``: legs, pose, end stops, the fast path.
+
+    A subclass sets ``platform``, ``end_stops``, ``disturbance`` and ``stroke`` (the
+    platform's stroke limits [m], (6, 2)) in its constructor.
+    """
+
+    end_stops: EndStops | None
+    disturbance: Disturbance | None
+    stroke: np.ndarray
+
+    def external_forces(self, t: float, lengths: np.ndarray, ld: np.ndarray) -> tuple[Any, np.ndarray | None]:
+        """End-stop leg forces [N] (or the stroke check, without end stops) and the external wrench at ``t``."""
+        if self.end_stops is None:
+            check_stroke(lengths, self.stroke)
+            extra: Any = 0.0
+        else:
+            extra = self.end_stops.force(lengths, ld, self.stroke)
+        return extra, self.wrench(t)
+
+    def wrench(self, t: float) -> np.ndarray | None:
+        """The external generalised force on the platform at ``t`` [N, N m], or ``None``."""
+        return None if self.disturbance is None else np.asarray(self.disturbance(t), dtype=float)
+
+    def with_end_stops(self, f: np.ndarray, lengths: np.ndarray, ld: np.ndarray) -> np.ndarray:
+        """Leg forces ``f`` plus the end stops' (``f`` itself without them: the force law checked the stroke)."""
+        return f if self.end_stops is None else f + self.end_stops.force(lengths, ld, self.stroke)
+
+    def workspace(self, previous: Held | None) -> EvaluationWorkspace:
+        """``previous``'s workspace if it is one of this platform's dynamics, else a new one."""
+        if previous is not None and previous.work.dynamics is self.platform.dynamics:
+            return previous.work
+        return self.platform.dynamics.workspace()
+
+    def fill_kinematics(self, work: EvaluationWorkspace, x: np.ndarray) -> np.ndarray:
+        """The leg rows ``l, J qd, Jdot qd`` (3, 6) of state ``x``, in ``work``; a non-finite state is refused."""
+        if not work.kinematics(x):
+            self.refuse_non_finite(x)
+        return work.legs
+
+    def refuse_non_finite(self, x: np.ndarray) -> None:
+        """Raise the platform's error naming the non-finite entry of ``x``."""
+        self.platform.state(x[:6], x[6:12])
+        raise InputError("x", "holds a NaN or inf")  # pragma: no cover - state() raises first
+
+    def held_fast(
+        self,
+        x: np.ndarray,
+        held: Held,
+        wrench: np.ndarray,
+        out: np.ndarray,
+        forward: Callable[..., int],
+        params: tuple[np.ndarray, ...],
+    ) -> np.ndarray:
+        """The derivative without end stops through the plant's compiled ``forward`` (one call after Pinocchio's).
+
+        ``forward(M, h, S, rows, support, command, legs, stroke, *params, wrench, x, out)`` fills
+        ``out`` and returns the first leg outside its stroke, or -1.
+        """
+        work = held.work
+        terms = work.terms(x)
+        if terms is None:
+            self.refuse_non_finite(x)
+        legs, stroke = work.legs, self.stroke
+        M, h = terms  # type: ignore[misc]
+        if forward(M, h, work.S, work.rows, work.support, held.value, legs, stroke, *params, wrench, x, out) >= 0:
+            check_stroke(legs[0], stroke)  # raises, naming the leg
+        return out
+
+    def legs(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Leg lengths and velocities from the pose state (new arrays)."""
+        rows = EvaluationWorkspace.leg_rows(self.platform.dynamics, x)
+        if rows is None:
+            self.refuse_non_finite(x)
+        return rows[0].copy(), rows[1].copy()  # type: ignore[index]
+
+    def pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, qd)``: the first twelve states."""
+        return x[:6].copy(), x[6:12].copy()
+
+    def held_leg_motion(
+        self, t: float, x: np.ndarray, u: np.ndarray, held: Held, xdot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``l, ld, ldd`` read off the workspace of the ``held_derivative`` that returned ``xdot``."""
+        legs = held.work.legs
+        return legs[0].copy(), legs[1].copy(), held.work.leg_acceleration(xdot[6:12])

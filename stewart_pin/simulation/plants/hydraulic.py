@@ -1,0 +1,225 @@
+"""Servo-valve-controlled differential cylinders on the exact rigid body: ``hydraulic``.
+
+A servo valve per leg (second order, saturated spool), orifice flow with the square-root
+pressure law on each control edge, two chamber pressures with bulk modulus and
+stroke-dependent volumes, internal leakage, and the cylinder force ``A_A p_A - A_B p_B``;
+``x = [q, qd, x_v, x_v', p_A, p_B]`` (36).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ...model.actuator import HydraulicActuator
+from ...model.hydraulics import HydraulicParameters
+from ...model.platform import StewartPlatform
+from ...model.state import ClosedChainState
+from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors
+from .kernels import hydraulic_forward, hydraulic_leg_forces
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ...rig import Rig, RigSummary
+
+__all__ = ["HydraulicPlant"]
+
+
+class HydraulicPlant(PoseStatePlant):
+    """Servo-valve-controlled differential cylinders on the exact rigid body.
+
+    Per leg, with spool opening ``x_v`` in [-1, 1], cap-side pressure ``p_A`` and
+    rod-side ``p_B``:
+
+    .. math::
+        \\ddot x_v = \\omega_v^2 (u/u_{max} - x_v) - 2 \\zeta \\omega_v \\dot x_v
+
+        Q_A = K x_v \\sqrt[s]{p_s - p_A}\\ (x_v>0), \\; K x_v \\sqrt[s]{p_A - p_r}\\ (x_v<0)
+
+        \\dot p_A = \\frac{\\beta}{V_A}(Q_A - A_A \\dot l - C_l (p_A - p_B)), \\quad
+        \\dot p_B = \\frac{\\beta}{V_B}(Q_B + A_B \\dot l + C_l (p_A - p_B))
+
+        M_A \\ddot l + f + F_{fr} = A_A p_A - A_B p_B
+
+    with ``V_A = V_0 + A_A (l - l_min)``, ``V_B = V_0 + A_B (l_max - l)`` and the
+    signed square root rounded below ``smoothing_pressure``. The spool is
+    clamped at its stops (its rate is zeroed there).
+
+    Args:
+        platform: The mechanism.
+        hydraulics: Valve and cylinder parameters.
+        actuator: Supplies the seal friction, ``M_A`` and the valve limit ``u_max`` (its ``K_sv``, ``C_A`` are unused).
+        disturbance: External generalised force on the platform (time -> (6,)), or ``None``.
+        end_stops: As in :class:`LinearPlant`.
+    """
+
+    name = "hydraulic"
+    description = "servo valve, orifice flow, chamber pressures and leakage per leg on the exact rigid body"
+    n_states = 36
+    #: RK4 steps per 10 ms sample for 1e-6 m against a 10 kHz RK4 reference (12: 4.7e-7 m, 11:
+    #: 6.6e-7 m, 10: 9.6e-7 m on 10 s of the benchmark motion): the oil columns (about 90 Hz,
+    #: lightly damped) are stiff; the error falls as the fourth power of the step, and solving
+    #: the spool exactly over the sample instead of integrating it changes none of it.
+    rk4_steps_per_sample = 12
+
+    def __init__(
+        self,
+        platform: StewartPlatform,
+        hydraulics: HydraulicParameters | None = None,
+        actuator: HydraulicActuator | None = None,
+        disturbance: Disturbance | None = None,
+        end_stops: EndStops | None = None,
+    ) -> None:
+        """Store the parts and precompute areas and gains."""
+        self.platform = platform
+        self.hydraulics = hp = hydraulics if hydraulics is not None else HydraulicParameters()
+        self.actuator = actuator if actuator is not None else HydraulicActuator(C_A=0.0)
+        self.disturbance = disturbance
+        self.end_stops = end_stops
+        self.stroke = platform.stroke_limits
+        self._M_A = np.asarray(self.actuator.M_A, dtype=float)
+        self._wv = 2 * math.pi * hp.valve_frequency
+        self._AA, self._AB = hp.area_cap, hp.area_rod
+        self._K = hp.flow_gain
+        self._par = np.array(
+            [
+                hp.supply_pressure,
+                hp.return_pressure,
+                hp.bulk_modulus,
+                self._AA,
+                self._AB,
+                hp.dead_volume,
+                self._K,
+                self._wv,
+                hp.valve_damping,
+                hp.leakage,
+                hp.smoothing_pressure,
+            ]
+        )
+        act = self.actuator  # the seal friction and M_A for the compiled fast path: b, F_c, M_A, v_s
+        self._force_par = np.array(
+            [
+                np.broadcast_to(np.asarray(act.viscous_friction, dtype=float), (6,)),
+                np.broadcast_to(np.asarray(act.coulomb_friction, dtype=float), (6,)),
+                np.broadcast_to(self._M_A, (6,)),
+                np.full(6, act.coulomb_velocity),
+            ]
+        )
+
+    @classmethod
+    def from_rig(
+        cls,
+        rig: Rig,
+        platform: StewartPlatform,
+        errors: RigErrors = RigErrors(),
+        disturbance: Disturbance | None = None,
+    ) -> HydraulicPlant:
+        """The rig's valves and cylinders; friction scaled by ``errors.friction_scale``.
+
+        A ``K_sv`` error on a flow-controlled valve is a flow error: the true valve passes
+        ``(1 + errors.ksv_error)`` times the flow of the nominal one at the same opening (the
+        controllers' nominal model is identified on the nominal valve). The actuator's
+        ``K_sv`` and ``C_A`` are not used here: the flow law and the chambers replace them.
+        """
+        hydraulics = rig.hydraulics
+        if errors.ksv_error != 0.0:
+            hydraulics = replace(hydraulics, rated_flow=hydraulics.rated_flow * (1.0 + errors.ksv_error))
+        actuator = replace(rig.actuator.with_errors(0.0, errors.friction_scale), C_A=0.0)
+        return cls(platform, hydraulics=hydraulics, actuator=actuator, disturbance=disturbance)
+
+    @classmethod
+    def sizing_warnings(cls, summary: RigSummary, leg_speed: np.ndarray) -> list[str]:
+        """Legs that must move faster than the valve's rated flow allows."""
+        return summary.speed_warnings(leg_speed)
+
+    @classmethod
+    def static_load_problem(cls, rig: Rig, summary: RigSummary) -> tuple[str, str] | None:
+        """The stall forces at the supply pressure must exceed the static leg loads at home."""
+        G = summary.static_leg_force
+        if G.max() < summary.stall_push and -G.min() < summary.stall_pull:
+            return None
+        h = rig.hydraulics
+        return (
+            "hydraulics.supply_pressure",
+            f"{h.supply_pressure / 1e5:g} bar on a {h.bore_diameter * 1e3:g} mm bore gives {summary.stall_push:.0f} N; "
+            f"the static leg load at home is {G.max():.0f} N (raise the pressure or the bore)",
+        )
+
+    def applied_command(self, u: np.ndarray) -> np.ndarray:
+        """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
+        return self.actuator.saturate(u)
+
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
+        """Rest at ``q0`` with spools centred and the pressures that hold the static load.
+
+        With the valve closed the flows vanish, so any ``(p_A, p_B)`` is an
+        equilibrium; the one chosen balances ``A_A p_A - A_B p_B = f_static``
+        around the null-point pressure of a critically lapped valve,
+        ``p_A A_A + p_B A_B = p_s (A_A + A_B) / 2`` shifted by the load.
+        """
+        q0 = np.asarray(q0, dtype=float)
+        c = self.platform.cylinder_space_dynamics(q0, np.zeros(6))
+        f = c.G  # static leg forces
+        hp = self.hydraulics
+        AA, AB = self._AA, self._AB
+        # equal valve pressure drops on both edges at null: (p_s - p_A) = (p_B - p_r)
+        # with A_A p_A - A_B p_B = f  ->  p_A (A_A + A_B) = f + A_B (p_s + p_r)
+        pA = (f + AB * (hp.supply_pressure + hp.return_pressure)) / (AA + AB)
+        pB = hp.supply_pressure + hp.return_pressure - pA
+        return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
+
+    def hold(self, u: np.ndarray, previous: Held | None = None) -> Held:
+        """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with a workspace.
+
+        ``previous``: as for :meth:`LinearPlant.hold`.
+        """
+        return Held(self.applied_command(u) / self.actuator.u_max, self.workspace(previous))
+
+    def _parts(self, t: float, x: np.ndarray, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, ClosedChainState]:
+        st = self.platform.state(x[:6], x[6:12])
+        lengths, ld, bias = st.leg_kinematics()
+        extra, w = self.external_forces(t, lengths, ld)  # the stroke is checked here
+        out, f = np.empty(36), np.empty(6)
+        hydraulic_leg_forces(
+            x, np.stack((lengths, ld, bias)), cmd, self.stroke, False, self._par, self._force_par, out, f
+        )
+        return st.accelerate(f + extra, self._M_A, w), out[12:].reshape(4, 6), st
+
+    def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the command ``u`` [V] (through a state object)."""
+        qdd, rates, _ = self._parts(t, x, self.applied_command(u) / self.actuator.u_max)
+        out = np.empty(36)
+        out[:6] = x[6:12]
+        out[6:12] = qdd
+        out[12:] = rates.ravel()
+        return out
+
+    def held_derivative(self, t: float, x: np.ndarray, held: Held) -> np.ndarray:
+        """``[qd, qdd, x_v', x_v'', p_A', p_B']`` under the spool command of ``held = hold(u)``.
+
+        The same operations as :meth:`derivative` through a state object, on the run's workspace.
+        """
+        work = held.work
+        out = np.empty(36)
+        wrench = NO_WRENCH if self.disturbance is None else self.wrench(t)
+        if self.end_stops is None:  # one compiled call for the valve, the chambers, the leg forces and Eq. 18's solve
+            return self.held_fast(x, held, wrench, out, hydraulic_forward, (self._par, self._force_par, self._M_A))
+        legs = self.fill_kinematics(work, x)
+        f = np.empty(6)
+        hydraulic_leg_forces(x, legs, held.value, self.stroke, False, self._par, self._force_par, out, f)
+        f = self.with_end_stops(f, legs[0], legs[1])
+        out[:6] = x[6:12]
+        work.accelerate(f, self._M_A, wrench, out[6:12])
+        return out
+
+    def leg_motion(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``l, ld, ldd``."""
+        qdd, _, st = self._parts(t, x, self.applied_command(u) / self.actuator.u_max)
+        lengths, ld, _ = st.leg_kinematics()
+        return lengths, ld, st.leg_acceleration(qdd)
+
+    def cylinder_force(self, x: np.ndarray) -> np.ndarray:
+        """Hydraulic force ``A_A p_A - A_B p_B`` [N] of state ``x``, shape (6,)."""
+        return self._AA * x[24:30] - self._AB * x[30:36]

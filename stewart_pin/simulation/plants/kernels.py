@@ -1,0 +1,209 @@
+"""The plants' compiled force laws: each equation once, used by both paths of its plant.
+
+:func:`linear_leg_forces` is Eq. 20's leg force; :func:`hydraulic_rates` the valve, orifice and
+chamber equations of the hydraulic leg; :func:`linear_forward` and :func:`hydraulic_forward`
+each a plant's whole derivative after Pinocchio's terms (force law, then Eq. 18's solve,
+:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`), in one compiled call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...jit import kernel as _jit
+from ...model.actuator import seal_friction
+from ...model.kinematics import first_leg_outside
+from ...model.velocity_map import solve_forward_dynamics
+
+__all__ = [
+    "linear_leg_forces",
+    "hydraulic_rates",
+    "hydraulic_leg_forces",
+    "pose_rates",
+    "linear_forward",
+    "hydraulic_forward",
+]
+
+
+@_jit
+def linear_leg_forces(
+    valve: np.ndarray, legs: np.ndarray, stroke: np.ndarray, check: bool, par: np.ndarray, out: np.ndarray
+) -> int:  # pragma: no cover - compiled
+    """Eq. 20's leg forces ``out = valve - C_A ld - F_fr(ld) - M_A Jdot qd`` [N] (:func:`seal_friction`).
+
+    ``legs = [l, ld, Jdot qd]`` (3, 6); ``par`` rows: ``C_A``, ``b``, ``F_c``, ``M_A``, ``v_s``. With
+    ``check``, first the stroke: returns the first leg outside it (``out`` is then not filled),
+    else -1. Both of :class:`LinearPlant`'s paths use it.
+    """
+    if check:
+        i = first_leg_outside(legs[0], stroke, 0.0)
+        if i >= 0:
+            return i
+    v_s = par[4, 0]
+    for i in range(6):
+        ld = legs[1, i]
+        out[i] = valve[i] - par[0, i] * ld - seal_friction(ld, par[1, i], par[2, i], v_s) - par[3, i] * legs[2, i]
+    return -1
+
+
+@_jit
+def hydraulic_rates(
+    xv: np.ndarray,
+    xvd: np.ndarray,
+    pA: np.ndarray,
+    pB: np.ndarray,
+    lengths: np.ndarray,
+    ld: np.ndarray,
+    cmd: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Valve, orifice and chamber equations of :class:`HydraulicPlant` for six legs, in place.
+
+    ``par = [p_s, p_r, beta, A_A, A_B, V_0, K, w_v, zeta, C_l, p_smooth]``;
+    ``out`` rows: spool rate, spool acceleration, ``dp_A``, ``dp_B``, cylinder force.
+    """
+    ps, pr, beta, AA, AB, V0, K, wv, zeta, Cl, pd = par
+    pd2 = pd * pd
+    for i in range(6):
+        x = min(1.0, max(-1.0, xv[i]))
+        if x >= 0.0:
+            dA = ps - pA[i]
+            dB = pB[i] - pr
+        else:
+            dA = pA[i] - pr
+            dB = ps - pB[i]
+        QA = K * x * dA / (dA * dA + pd2) ** 0.25
+        QB = -K * x * dB / (dB * dB + pd2) ** 0.25
+        VA = V0 + AA * max(lengths[i] - stroke[i, 0], 0.0)
+        VB = V0 + AB * max(stroke[i, 1] - lengths[i], 0.0)
+        leak = Cl * (pA[i] - pB[i])
+        acc = wv * wv * (cmd[i] - xv[i]) - 2.0 * zeta * wv * xvd[i]
+        rate = xvd[i]
+        if (xv[i] >= 1.0 and rate > 0.0) or (xv[i] <= -1.0 and rate < 0.0):
+            rate = 0.0
+            if acc * xv[i] > 0.0:
+                acc = 0.0
+        out[0, i] = rate
+        out[1, i] = acc
+        out[2, i] = beta / VA * (QA - AA * ld[i] - leak)
+        out[3, i] = beta / VB * (QB + AB * ld[i] + leak)
+        out[4, i] = AA * pA[i] - AB * pB[i]
+
+
+@_jit
+def hydraulic_leg_forces(
+    x: np.ndarray,
+    legs: np.ndarray,
+    cmd: np.ndarray,
+    stroke: np.ndarray,
+    check: bool,
+    par: np.ndarray,
+    force_par: np.ndarray,
+    out: np.ndarray,
+    f: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:func:`hydraulic_rates` and the leg forces of :class:`HydraulicPlant` at state ``x``, after the stroke check.
+
+    ``legs = [l, ld, Jdot qd]``; ``force_par`` rows: ``b``, ``F_c``, ``M_A``, ``v_s``. Writes the
+    hydraulic rates into ``out[12:36]`` and ``f = A_A p_A - A_B p_B - F_fr(ld) - M_A Jdot qd``.
+    Returns the first leg outside its stroke (with ``check``; nothing is written then), else -1.
+    Both of :class:`HydraulicPlant`'s paths use it.
+    """
+    if check:
+        i = first_leg_outside(legs[0], stroke, 0.0)
+        if i >= 0:
+            return i
+    rates = np.empty((5, 6))
+    hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], legs[0], legs[1], cmd, stroke, par, rates)
+    v_s = force_par[3, 0]
+    for i in range(6):
+        for r in range(4):
+            out[12 + 6 * r + i] = rates[r, i]
+        f[i] = (rates[4, i] - seal_friction(legs[1, i], force_par[0, i], force_par[1, i], v_s)) - force_par[
+            2, i
+        ] * legs[2, i]
+    return -1
+
+
+@_jit
+def pose_rates(
+    M: np.ndarray,
+    h: np.ndarray,
+    S: np.ndarray,
+    rows: np.ndarray,
+    support: np.ndarray,
+    f: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    x: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """``out[:6] = qd`` (from ``x``) and ``out[6:12] = qdd`` of Eq. 18 under the leg forces ``f``."""
+    for j in range(6):
+        out[j] = x[6 + j]
+    solve_forward_dynamics(M, h, S, rows, support, f, leg_mass, wrench, out[6:12])
+
+
+@_jit
+def linear_forward(
+    M: np.ndarray,
+    h: np.ndarray,
+    S: np.ndarray,
+    rows: np.ndarray,
+    support: np.ndarray,
+    valve: np.ndarray,
+    legs: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    x: np.ndarray,
+    out: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:class:`LinearPlant`'s derivative ``out = [qd, qdd]`` (12) in one call.
+
+    :func:`linear_leg_forces` after the stroke check, then
+    :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
+
+    Returns the first leg outside its stroke (nothing is written then), else -1.
+    """
+    f = np.empty(6)
+    i = linear_leg_forces(valve, legs, stroke, True, par, f)
+    if i >= 0:
+        return i
+    pose_rates(M, h, S, rows, support, f, leg_mass, wrench, x, out)
+    return -1
+
+
+@_jit
+def hydraulic_forward(
+    M: np.ndarray,
+    h: np.ndarray,
+    S: np.ndarray,
+    rows: np.ndarray,
+    support: np.ndarray,
+    cmd: np.ndarray,
+    legs: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    force_par: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    x: np.ndarray,
+    out: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:class:`HydraulicPlant`'s derivative (36) in one call.
+
+    :func:`hydraulic_leg_forces` after the stroke check, then
+    :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`.
+
+    Returns the first leg outside its stroke (nothing is written then), else -1.
+    """
+    f = np.empty(6)
+    i = hydraulic_leg_forces(x, legs, cmd, stroke, True, par, force_par, out, f)
+    if i >= 0:
+        return i
+    pose_rates(M, h, S, rows, support, f, leg_mass, wrench, x, out)
+    return -1

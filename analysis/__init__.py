@@ -14,7 +14,7 @@ if __name__ != "stewart_pin.analysis":  # pragma: no cover - guard against a wro
 from .animation import LiveViewer, RobotTrajectory, export_html  # noqa: E402
 from .compare import Comparison, compare, format_table  # noqa: E402
 from .ctc import ComputedTorqueController  # noqa: E402
-from .metrics import metrics  # noqa: E402
+from .metrics import Metric, MetricRegistry, default_metrics, metrics  # noqa: E402
 from .runs import build, registry, run  # noqa: E402
 from .scenario import BUILTIN, Scenario, ScenarioError, load_scenario, scenario_to_toml  # noqa: E402
 from .sweep import monte_carlo_runs, sweep, sweep_runs  # noqa: E402
@@ -24,11 +24,14 @@ __all__ = [
     "Comparison",
     "ComputedTorqueController",
     "LiveViewer",
+    "Metric",
+    "MetricRegistry",
     "RobotTrajectory",
     "Scenario",
     "ScenarioError",
     "build",
     "compare",
+    "default_metrics",
     "export_html",
     "format_table",
     "load_scenario",

@@ -31,6 +31,7 @@ from stewart_pin.model.urdf_loader import read_floats, read_urdf_text, resolve_m
 from stewart_pin.simulation.results import SimulationResult
 
 from .names import safe_name
+from .page import ExportError, Stage, render_page
 
 __all__ = [
     "RobotTrajectory",
@@ -44,10 +45,6 @@ __all__ = [
     "LiveViewer",
     "ExportError",
 ]
-
-
-class ExportError(StewartError, RuntimeError):
-    """The page cannot be built from what the installed meshcat ships (its viewer script, its messages)."""
 
 
 _NS = uuid.UUID("6f1c7a52-0d1b-4b59-9a55-1c2d3e4f5a6b")
@@ -457,7 +454,6 @@ def stewart_stage(
 ) -> tuple[Any, float]:
     """The animated stage of a page for simulation results (see :func:`export_html`); returns it and ``K``."""
     from .metrics import tracking_rms
-    from .page import Stage
     from .palette import ERROR_SCALE_M, controller_colours, error_scale_stops
 
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 240):
@@ -543,8 +539,6 @@ def export_html(
         WorkspaceError: A pose outside the workspace.
         UnsafeURDFError: A mesh outside the URDF's package folder.
     """
-    from .page import Stage, render_page
-
     dest = Path(path)
     if isinstance(source, RobotTrajectory):
         import pinocchio as pin

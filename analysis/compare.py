@@ -17,14 +17,16 @@ from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, SimulationError
 from stewart_pin.simulation.results import SimulationResult
 
-from .metrics import metrics
+from .metrics import MetricRegistry, default_metrics, metrics
 from .names import safe_name
 from .runs import Setup, build, registry, run
 from .scenario import Scenario, scenario_to_dict
+from .table import format_table, table_cells, table_columns
 
-__all__ = ["Comparison", "compare", "format_table", "table_cells", "DEFAULT_CONTROLLERS"]
+__all__ = ["Comparison", "compare", "format_table", "table_cells", "table_columns", "DEFAULT_CONTROLLERS"]
 
-DEFAULT_CONTROLLERS = ("smc", "smc-fan-paper", "smc-fan", "smc-eso", "ctc", "pid")
+#: The default comparison: the registered controllers that declare a ``default_rank``, in its order.
+DEFAULT_CONTROLLERS = registry().defaults()
 
 
 @dataclass(eq=False)
@@ -55,94 +57,14 @@ class Comparison:
         }
 
 
-def _metrics(r: SimulationResult, s: Scenario) -> dict[str, Any]:
+def _metrics(r: SimulationResult, s: Scenario, registry: MetricRegistry) -> dict[str, Any]:
     """Metrics plus the run's status; a run that stopped early is measured up to where it stopped."""
     status = {"status": r.meta.get("status", "completed"), "failure": r.meta.get("message") or None}
     if status["status"] != "completed":
         status["failed_at_s"] = float(r.t[-1]) + float(r.meta["dt"]) if len(r) else 0.0
     if int((r.t >= s.transient).sum()) < 2:
-        keys = (
-            "rms_error_m",
-            "peak_error_m",
-            "chattering_tv",
-            "hf_fraction",
-            "psi_nrmse",
-            "psi_skill",
-            "psi_nrmse_raw",
-            "psi_convergence_s",
-            "peak_command_v",
-        )
-        return {**{k: None for k in keys}, **status}
-    return {**metrics(r, s.transient), **status}
-
-
-def _fmt(v: float | None, scale: float = 1.0, spec: str = ".3f") -> str:
-    return "-" if v is None else format(v * scale, spec)
-
-
-def _convergence(m: dict[str, Any]) -> str:
-    """``-`` without an estimator, ``never`` for an estimate that never settled, else the time [s]."""
-    if m.get("psi_nrmse") is None:
-        return "-"
-    return "never" if m.get("psi_convergence_s") is None else format(m["psi_convergence_s"], ".2f")
-
-
-#: Columns of the comparison table: heading, width.
-TABLE_COLUMNS = (
-    ("controller", 10),
-    ("RMS e [mm]", 10),
-    ("peak e [mm]", 11),
-    ("TV u [V/s]", 11),
-    ("u>10Hz", 7),
-    ("Psi NRMSE", 9),
-    ("Psi skill", 9),
-    ("raw NRMSE", 9),
-    ("Psi conv [s]", 12),
-    ("peak u [V]", 10),
-)
-
-TABLE_NOTE = (
-    "Psi NRMSE / skill: the estimate at t_k against the mean of Psi over [t_k-1, t_k] (skill: per-leg std as unit,"
-    " a constant scores about 1); raw: against the sample of Psi at t_k; '-': no estimator"
-)
-
-
-def table_cells(metrics_by_name: dict[str, dict[str, Any]]) -> tuple[list[list[str]], list[str]]:
-    """The table's rows as text cells (one row per controller, :data:`TABLE_COLUMNS`) and its footnotes."""
-    rows, notes = [], [TABLE_NOTE]
-    for name, m in metrics_by_name.items():
-        stopped = m.get("status", "completed") != "completed"
-        rows.append(
-            [
-                name + (" *" if stopped else ""),
-                _fmt(m["rms_error_m"], 1e3),
-                _fmt(m["peak_error_m"], 1e3),
-                _fmt(m["chattering_tv"], 1, ".2f"),
-                _fmt(m["hf_fraction"]),
-                _fmt(m["psi_nrmse"]),
-                _fmt(m.get("psi_skill")),
-                _fmt(m.get("psi_nrmse_raw")),
-                _convergence(m),
-                _fmt(m["peak_command_v"], 1, ".2f"),
-            ]
-        )
-        if stopped:
-            notes.append(f"* {name} stopped at t = {m['failed_at_s']:.2f} s: {m['failure']} (metrics up to there)")
-    return rows, notes
-
-
-def format_table(metrics_by_name: dict[str, dict[str, Any]]) -> str:
-    """A fixed-width table, a row per controller."""
-    rows, notes = table_cells(metrics_by_name)
-    first = max([TABLE_COLUMNS[0][1]] + [len(cells[0].removesuffix(" *")) for cells in rows])
-    columns = ((TABLE_COLUMNS[0][0], first),) + TABLE_COLUMNS[1:]  # the name column fits the longest name
-    head = " ".join(f"{h:<{w}}" if i == 0 else f"{h:>{w}}" for i, (h, w) in enumerate(columns))
-    lines = [head, "-" * len(head)]
-    for cells in rows:
-        name = cells[0].removesuffix(" *")
-        text = " ".join(f"{name:<{w}}" if i == 0 else f"{c:>{w}}" for i, (c, (_, w)) in enumerate(zip(cells, columns)))
-        lines.append(text + ("  *" if cells[0].endswith(" *") else ""))
-    return "\n".join(lines + notes)
+        return {**{k: None for k in registry.keys()}, **status}
+    return {**metrics(r, s.transient, registry=registry), **status}
 
 
 def _previous_files(folder: Path) -> set[str]:
@@ -329,7 +251,7 @@ def compare(
                     advance(name, k)
 
                 results[name] = _run_one(scenario, name, setup, reg, (options or {}).get(name), False, cb)
-        m = {name: _metrics(r, scenario) for name, r in results.items()}
+        m = {name: _metrics(r, scenario, default_metrics) for name, r in results.items()}
         comp = Comparison(scenario, results, m, warnings=setup.warnings)
         if out is not None:
             outp = Path(out)
@@ -357,7 +279,7 @@ def compare(
             if animation:
                 from .animation import stewart_stage
 
-                labels = {n: f"RMS e {_fmt(mm['rms_error_m'], 1e3)} mm" for n, mm in m.items()}
+                labels = {n: f"RMS e {default_metrics.get('rms_error_m').format(mm)} mm" for n, mm in m.items()}
                 stage, K = stewart_stage(
                     results, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient
                 )

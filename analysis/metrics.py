@@ -24,13 +24,20 @@ All metrics are taken after a transient window (the scenario's ``transient``):
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from stewart_pin.errors import InputError
+from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
 from stewart_pin.simulation.results import SimulationResult
 
 __all__ = [
+    "Metric",
+    "MetricRegistry",
+    "default_metrics",
     "rms",
     "total_variation_rate",
     "high_frequency_fraction",
@@ -85,8 +92,6 @@ def estimation_metrics(res: SimulationResult, transient: float) -> dict[str, Any
 
     ``None`` when the run has no estimate (``psi_hat``), no recorded ``Psi``, or no nominal model in its metadata.
     """
-    from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
-
     psi_hat = res.internals.get("psi_hat")
     nom = res.meta.get("nominal")
     if psi_hat is None or res.psi is None or not nom or len(res) < 3:
@@ -115,11 +120,14 @@ def tracking_rms(res: SimulationResult, transient: float) -> float:
     return float(rms(res.leg_error[res.t >= transient]).mean())
 
 
-def metrics(res: SimulationResult, transient: float, u_max: float | None = None) -> dict[str, Any]:
+def metrics(
+    res: SimulationResult, transient: float, u_max: float | None = None, registry: MetricRegistry | None = None
+) -> dict[str, Any]:
     """The metrics of one run (JSON-ready; per-leg lists under ``per_leg``).
 
     ``u_max`` [V]: the valve limit for ``saturation_s`` (default: the rig's, recorded in the run's
-    metadata; ``saturation_s`` is ``None`` when neither is known).
+    metadata; ``saturation_s`` is ``None`` when neither is known). ``registry``: whose
+    metrics with a ``compute`` function are added (default: :data:`default_metrics`).
     """
     dt = float(res.meta["dt"])
     if u_max is None:
@@ -161,4 +169,153 @@ def metrics(res: SimulationResult, transient: float, u_max: float | None = None)
     for key, name in (("x1_err", "x1_err_rms_m"), ("x2_err", "x2_err_rms")):
         if key in res.internals:
             out[name] = float(rms(res.internals[key][keep], None))
+    for m in registry if registry is not None else default_metrics:
+        if m.compute is not None:  # a metric declared with its own function (a user's)
+            value = m.compute(res, transient)
+            out[m.key] = None if value is None else float(value)
     return out
+
+
+# ------------------------------------------------------------------ declarations
+@dataclass(frozen=True)
+class Metric:
+    """A metric, declared once: every table, sweep summary and anchor reads it from here.
+
+    Attributes:
+        key: Its name in the metrics dict and the JSON (``rms_error_m``).
+        header: Column heading of the comparison table (``None``: not a column).
+        unit: SI unit of the value (``""``: dimensionless).
+        description: One line for the report and the docs.
+        scale: Factor from the value to the table's cell (``1e3``: metres shown as mm).
+        spec: Format of the cell (``".3f"``).
+        width: Column width [characters].
+        summary: Whether a sweep's ``summary.csv`` has a column of it.
+        rerun_tolerance: ``(relative, absolute floor)`` within which a rerun on another machine
+            must reproduce an anchored value (``None``: not anchored).
+        compute: ``compute(result, transient) -> float | None`` for a metric that is not among
+            :func:`metrics`' own (a user's); ``None`` for the built-ins.
+        cell: ``cell(metrics_of_a_run) -> str`` for a cell that is not the scaled value.
+    """
+
+    key: str
+    header: str | None
+    unit: str
+    description: str
+    scale: float = 1.0
+    spec: str = ".3f"
+    width: int = 9
+    summary: bool = False
+    rerun_tolerance: tuple[float, float] | None = None
+    compute: Callable[[SimulationResult, float], float | None] | None = None
+    cell: Callable[[dict[str, Any]], str] | None = None
+
+    def __post_init__(self) -> None:
+        """Check the key and the layout."""
+        if not self.key or not self.key.isidentifier():
+            raise InputError("metric.key", f"must be an identifier, got {self.key!r}")
+        if self.header is not None and self.width < len(self.header):
+            raise InputError(f"metric {self.key}.width", f"{self.width} is narrower than the header {self.header!r}")
+
+    def format(self, m: dict[str, Any]) -> str:
+        """The table cell of this metric for one run's metrics (``-`` for ``None``)."""
+        if self.cell is not None:
+            return self.cell(m)
+        v = m.get(self.key)
+        return "-" if v is None else format(v * self.scale, self.spec)
+
+
+class MetricRegistry:
+    """The declared metrics, in table order."""
+
+    def __init__(self) -> None:
+        """Empty registry."""
+        self._metrics: dict[str, Metric] = {}
+
+    def register(self, metric: Metric, *, replace: bool = False) -> Metric:
+        """Add a metric (``replace=True`` to overwrite one of the same key); returns it."""
+        if not isinstance(metric, Metric):
+            raise InputError("metric", f"must be a Metric, got {metric!r}")
+        if metric.key in self._metrics and not replace:
+            raise InputError("metric", f"a metric named {metric.key!r} is already registered (pass replace=True)")
+        self._metrics[metric.key] = metric
+        return metric
+
+    def unregister(self, key: str) -> None:
+        """Remove a metric (a test's or a script's own)."""
+        self._metrics.pop(key, None)
+
+    def get(self, key: str) -> Metric:
+        """The metric declared as ``key``."""
+        try:
+            return self._metrics[key]
+        except KeyError:
+            raise InputError("metric", f"unknown metric {key!r}; known: {', '.join(self._metrics)}") from None
+
+    def keys(self) -> list[str]:
+        """Every key, in table order."""
+        return list(self._metrics)
+
+    def columns(self) -> list[Metric]:
+        """The comparison table's columns."""
+        return [m for m in self._metrics.values() if m.header is not None]
+
+    def summary_keys(self) -> list[str]:
+        """The columns of a sweep's summary."""
+        return [m.key for m in self._metrics.values() if m.summary]
+
+    def tolerances(self) -> dict[str, tuple[float, float]]:
+        """Key -> rerun tolerance of the anchored metrics."""
+        return {k: m.rerun_tolerance for k, m in self._metrics.items() if m.rerun_tolerance is not None}
+
+    def __iter__(self) -> Iterator[Metric]:
+        return iter(list(self._metrics.values()))
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._metrics
+
+
+def _convergence_cell(m: dict[str, Any]) -> str:
+    """``-`` without an estimator, ``never`` for an estimate that never settled, else the time [s]."""
+    if m.get("psi_nrmse") is None:
+        return "-"
+    return "never" if m.get("psi_convergence_s") is None else format(m["psi_convergence_s"], ".2f")
+
+
+def _builtin_metrics() -> MetricRegistry:
+    """The metrics :func:`metrics` computes, with their table layout and rerun tolerances.
+
+    Rerun tolerances: runs are seeded and deterministic, so on one machine a rerun is
+    bit-identical; the tolerance is for other machines, whose numpy/BLAS may order sums
+    differently (1e-12 differences that a well-damped closed loop does not amplify). 2 % is
+    far below what any planted controller bug moves (20-140 %); the floors keep figures near
+    zero (0.003 of energy above 10 Hz) from failing on noise.
+    """
+    r = MetricRegistry()
+    for m in (
+        Metric("rms_error_m", "RMS e [mm]", "m", "RMS leg tracking error after the transient, mean over legs",
+               1e3, ".3f", 10, True, (0.02, 1e-6)),
+        Metric("peak_error_m", "peak e [mm]", "m", "largest |leg error| after the transient",
+               1e3, ".3f", 11, True, (0.02, 2e-6)),
+        Metric("chattering_tv", "TV u [V/s]", "V/s", "total variation of the command per second, mean over legs",
+               1.0, ".2f", 11, True, (0.02, 0.05)),
+        Metric("hf_fraction", "u>10Hz", "", "fraction of the command's energy (mean removed) above 10 Hz",
+               1.0, ".3f", 7, False, (0.02, 0.002)),
+        Metric("psi_nrmse", "Psi NRMSE", "", "RMS(Psi^_k - Psi_bar_k-1) / RMS(Psi_bar)",
+               1.0, ".3f", 9, True, (0.02, 0.003)),
+        Metric("psi_skill", "Psi skill", "", "the same error per leg over that leg's std of Psi_bar (a constant: about 1)",
+               1.0, ".3f", 9, False, (0.02, 0.005)),
+        Metric("psi_nrmse_raw", "raw NRMSE", "", "RMS(Psi^ - Psi) / RMS(Psi) against the raw sample at t_k",
+               1.0, ".3f", 9, False, (0.02, 0.003)),
+        Metric("psi_convergence_s", "Psi conv [s]", "s", "time after which the windowed estimation error stays below 20 %",
+               1.0, ".2f", 12, cell=_convergence_cell),
+        Metric("peak_command_v", "peak u [V]", "V", "largest |u|", 1.0, ".2f", 10),
+        Metric("saturation_s", None, "s", "time at the valve limit"),
+        Metric("x1_err_rms_m", None, "m", "RMS of the observer's position error, where reported"),
+        Metric("x2_err_rms", None, "m/s", "RMS of the observer's velocity error, where reported"),
+    ):  # fmt: skip
+        r.register(m)
+    return r
+
+
+#: The declared metrics: the built-ins; a metric registered here reaches compare, sweep and the report.
+default_metrics = _builtin_metrics()

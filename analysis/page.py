@@ -24,7 +24,13 @@ import json
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Stage", "render_page", "escape"]
+import meshcat
+import msgpack
+import umsgpack
+
+from stewart_pin.errors import StewartError
+
+__all__ = ["Stage", "render_page", "escape", "ExportError"]
 
 
 def escape(text: object) -> str:
@@ -48,11 +54,11 @@ class Stage:
         self.cmds, self.tracks, self.duration, self.overlay = cmds, tracks, duration, overlay
 
 
+class ExportError(StewartError, RuntimeError):
+    """The page cannot be built from what the installed meshcat ships (its viewer script, its messages)."""
+
+
 def _viewer_script() -> str:
-    import meshcat
-
-    from .animation import ExportError
-
     js_path = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
     viewer_js = js_path.read_text(encoding="utf-8")
     if "</script" in viewer_js.lower():
@@ -61,11 +67,6 @@ def _viewer_script() -> str:
 
 
 def _packed(cmds: list[dict[str, Any]]) -> str:
-    import msgpack
-    import umsgpack
-
-    from .animation import ExportError
-
     def ext(obj: Any) -> Any:  # meshcat packs binary buffers (mesh vertices) as umsgpack extension types
         if isinstance(obj, umsgpack.Ext):
             return msgpack.ExtType(obj.type, obj.data)

@@ -1,38 +1,28 @@
 """Colours shared by every figure, the animation page and the report.
 
 A controller keeps its colour everywhere (figures, the page's labels and
-plot): the registered names have fixed colours, other names take the next free
-colour of the same palette in the order they come. The leg-error colour scale
+plot): a registered controller has the colour it declares
+(:class:`~stewart_pin.control.ControllerSpec`), other names take the next free
+colour of the spare palette in the order they come. The leg-error colour scale
 of the animated rods is one fixed logarithmic map, stated in the page.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
+from .runs import registry
+
 __all__ = [
-    "CONTROLLER_COLOURS",
     "controller_colours",
     "ERROR_SCALE_M",
     "error_rgb",
     "error_scale_stops",
 ]
 
-#: Fixed colours of the registered controllers (matplotlib's "tab10" hues).
-CONTROLLER_COLOURS = {
-    "smc": "#d62728",
-    "smc-fan": "#1f77b4",
-    "smc-fan-paper": "#17becf",
-    "smc-spo": "#2ca02c",
-    "smc-spo-paper": "#bcbd22",
-    "smc-eso": "#9467bd",
-    "smc-eso-fan": "#e377c2",
-    "ctc": "#7f7f7f",
-    "pid": "#8c564b",
-}
 _SPARE = ("#ff7f0e", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd", "#e6550d")
 
 #: Leg errors mapped to rod colours, [m]: green at or below the first, red at or above the second,
@@ -40,12 +30,21 @@ _SPARE = ("#ff7f0e", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#31
 ERROR_SCALE_M = (1e-4, 1e-2)
 
 
-def controller_colours(names: Iterable[str]) -> dict[str, str]:
-    """Name -> ``#rrggbb`` for ``names``: fixed for registered controllers, spare colours for others in order."""
+def controller_colours(names: Iterable[str], declared: Mapping[str, str] | None = None) -> dict[str, str]:
+    """Name -> ``#rrggbb`` for ``names``: each controller's declared colour, spare colours for others in order.
+
+    Args:
+        names: The controllers to draw.
+        declared: Name -> colour as registered (default: the analysis registry's,
+            :func:`~stewart_pin.analysis.runs.registry`).
+    """
+    if declared is None:
+        declared = registry().colours()
     out: dict[str, str] = {}
-    spare = iter(_SPARE * 8)
+    taken = set(declared.values())
+    spare = iter([c for c in _SPARE if c not in taken] * 8 + list(_SPARE) * 8)
     for name in names:
-        out[name] = CONTROLLER_COLOURS.get(name) or next(spare)
+        out[name] = declared.get(name) or next(spare)
     return out
 
 

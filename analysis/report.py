@@ -16,7 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from .page import Stage, escape, render_page
+from .palette import controller_colours
 from .scenario import Scenario, scenario_to_toml
+from .table import table_cells, table_columns
 
 __all__ = ["CAPTIONS", "markdown_report", "html_report"]
 
@@ -71,9 +73,8 @@ def markdown_report(s: Scenario, nominal_source: str, table: str, files: dict[st
 
 
 def _html_table(rows: list[list[str]], notes: list[str], colours: dict[str, str]) -> str:
-    from .compare import TABLE_COLUMNS
 
-    head = "".join(f"<th>{escape(h)}</th>" for h, _ in TABLE_COLUMNS)
+    head = "".join(f"<th>{escape(h)}</th>" for h, _ in table_columns())
     body = []
     for cells in rows:
         name = cells[0].removesuffix(" *")
@@ -94,9 +95,6 @@ def html_report(
     magnification: str,
 ) -> bytes:
     """``report.html``: the stage (if any), the table, every figure of ``figures`` (read from ``folder``) inline."""
-    from .compare import table_cells
-    from .palette import controller_colours
-
     rows, notes = table_cells(metrics_by_name)
     parts = [
         '<main class="sp-report">',

@@ -33,7 +33,14 @@ __all__ = ["Setup", "build", "run", "registry", "check_reachable", "pose_referen
 def registry() -> ControllerRegistry:
     """The control layer's built-ins plus ``ctc`` (which needs the exact model)."""
     r = default_registry.copy()
-    r.register("ctc", make_ctc, "computed torque on the exact Pinocchio model (best case)")
+    r.register(
+        "ctc",
+        make_ctc,
+        "computed torque on the exact Pinocchio model (best case)",
+        colour="#7f7f7f",
+        needs_model=True,
+        default_rank=4,
+    )
     return r
 
 
@@ -206,7 +213,7 @@ def run(
     setup = setup if setup is not None else build(s)
     reg = controllers if controllers is not None else registry()
     opts = dict(options or {})
-    if getattr(reg.factory(controller), "needs_model", False):
+    if reg.spec(controller).needs_model:
         opts.update(platform=setup.platform, actuator=setup.actuator)
     ctrl = reg.create(controller, setup.nominal, s.dt, limits=setup.limits, **opts)
     res = simulate(

@@ -30,15 +30,14 @@ import numpy as np
 
 from stewart_pin.atomic import atomic_write
 
-from .metrics import metrics
+from .metrics import default_metrics, metrics
 from .names import safe_name
+from .runs import registry
 from .scenario import Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
 
 __all__ = ["RunSpec", "sweep_runs", "monte_carlo_runs", "run_spec", "sweep", "ROBUSTNESS_GRID", "SweepResult"]
 
 SLIDING_KEYS = ("sliding.c", "sliding.K", "sliding.Phi")
-#: Controllers that take ``sliding`` gains (a sweep over ``sliding.*`` leaves the others out of it).
-SMC_TYPES = ("smc", "smc-fan", "smc-fan-paper", "smc-spo", "smc-spo-paper", "smc-eso", "smc-eso-fan")
 ROBUSTNESS_GRID: dict[str, list[Any]] = {"payload_mass": [0.0, 250.0, 350.0], "ksv_error": [-0.2, 0.0, 0.2]}
 
 
@@ -89,8 +88,6 @@ def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
 
 def _check_controllers(controllers: Iterable[str]) -> list[str]:
     """Registered, file-safe names, checked before any run (an unknown name is the registry's error)."""
-    from .runs import registry
-
     names = list(controllers)
     reg = registry()
     for name in names:
@@ -102,6 +99,8 @@ def _check_controllers(controllers: Iterable[str]) -> list[str]:
 def sweep_runs(base: Scenario, grid: dict[str, list[Any]], controllers: Iterable[str]) -> list[RunSpec]:
     """Every combination of the grid's values, for each controller."""
     controllers = _check_controllers(controllers)
+    reg = registry()
+    sliding = {c: reg.spec(c).sliding for c in controllers}  # declared with the controller
     names = list(grid)
     for n in names:
         if not isinstance(grid[n], (list, tuple)) or not grid[n]:
@@ -110,7 +109,7 @@ def sweep_runs(base: Scenario, grid: dict[str, list[Any]], controllers: Iterable
     for controller in controllers:
         for values in itertools.product(*(grid[n] for n in names)):
             params = dict(zip(names, values))
-            if controller not in SMC_TYPES and any(k in params for k in SLIDING_KEYS):
+            if not sliding[controller] and any(k in params for k in SLIDING_KEYS):
                 params = {k: v for k, v in params.items() if k not in SLIDING_KEYS}
             spec = _spec(base, controller, params)
             if spec.key not in {s.key for s in out}:
@@ -294,20 +293,13 @@ def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
     """``summary.json``, ``summary.csv`` and one plot per varied parameter (metric vs value, mean +- std)."""
     import csv
 
+    summary_keys = default_metrics.summary_keys()  # and a user's metric declared with summary=True
     rows = []
     for r in result.records:
         m = r["metrics"] or {}
-        rows.append(
-            {
-                "controller": r["controller"],
-                **r["params"],
-                "status": r["status"],
-                "rms_error_m": m.get("rms_error_m"),
-                "peak_error_m": m.get("peak_error_m"),
-                "chattering_tv": m.get("chattering_tv"),
-                "psi_nrmse": m.get("psi_nrmse"),
-            }
-        )
+        row = {"controller": r["controller"], **r["params"], "status": r["status"]}
+        row.update({k: m.get(k) for k in summary_keys})
+        rows.append(row)
     atomic_write(out / "summary.json", json.dumps(rows, indent=1))
     cols: list[str] = []
     for row in rows:

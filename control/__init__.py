@@ -26,7 +26,7 @@ from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains
 from .model import LegLimits, NominalLegModel, StateForm, state_form
 from .observer import SlidingPerturbationObserver, SlidingStateObserver, observer_error_matrix
 from .pid import LegPID, PIDGains
-from .registry import ControllerRegistry, default_registry
+from .registry import ControllerRegistry, ControllerSpec, default_registry
 from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
 __all__ = [
@@ -56,6 +56,7 @@ __all__ = [
     "LegPID",
     "PIDGains",
     "ControllerRegistry",
+    "ControllerSpec",
     "default_registry",
     "ConventionalSMC",
     "SMCWithFAN",

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .errors import GainError
-from .observer import zoh_coefficients
+from .sampling import zoh_coefficients
 
 __all__ = [
     "KINDS",

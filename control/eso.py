@@ -27,7 +27,7 @@ import numpy as np
 from .design import place_poles, poles_at_bandwidth
 from .gains import ESOGains
 from .model import StateForm
-from .observer import zoh_coefficients
+from .sampling import zoh_coefficients
 
 __all__ = ["ExtendedStateObserver", "error_poles"]
 

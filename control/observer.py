@@ -33,8 +33,10 @@ from typing import Any
 
 import numpy as np
 
+from .design import error_map, place_poles, poles_at_bandwidth
 from .gains import ObserverGains, SPOGains
 from .model import StateForm, sat
+from .sampling import zoh_coefficients
 
 __all__ = [
     "SlidingStateObserver",
@@ -43,26 +45,6 @@ __all__ = [
     "discrete_error_matrix",
     "zoh_coefficients",
 ]
-
-
-def zoh_coefficients(a: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Exact one-step coefficients of ``x1' = x2 + v1``, ``x2' = -a x2 + v2`` with ``v`` held.
-
-    Returns ``(e, p, dt, g12)`` (arrays like ``a``) such that::
-
-        x1+ = x1 + p x2 + dt v1 + g12 v2
-        x2+ = e x2 + p v2,        e = exp(-a dt),  p = (1 - e) / a,  g12 = (dt - p) / a
-
-    (``p -> dt`` and ``g12 -> dt^2 / 2`` as ``a -> 0``).
-    """
-    a = np.asarray(a, dtype=float)
-    x = a * dt
-    small = np.abs(x) < 1e-6
-    safe = np.where(small, 1.0, a)
-    p = np.where(small, dt * (1 - x / 2), -np.expm1(-x) / safe)
-    g12 = np.where(small, dt * dt * (0.5 - x / 6), (dt - p) / safe)
-    e = np.exp(-x)
-    return e, p, np.full_like(a, dt), g12
 
 
 def observer_error_matrix(gains: ObserverGains, a: float = 0.0) -> np.ndarray:
@@ -80,8 +62,6 @@ def discrete_error_matrix(gains: ObserverGains, a: float, dt: float) -> np.ndarr
     error with the perturbation known (``v1 = -L1 x~1``, ``v2 = -L2 x~1``):
     ``A_d = [[1 - T L1, T], [-p L2, e]]``.
     """
-    from .design import error_map  # the one definition of the sampled maps (design builds on this module)
-
     return error_map("sso", (gains.L1, gains.L2), a, dt)
 
 
@@ -152,8 +132,6 @@ class SlidingPerturbationObserver:
         self._e, self._p, _, _ = zoh_coefficients(form.a, dt)
         lam = gains.lam
         if gains.sampled:
-            from .design import place_poles, poles_at_bandwidth  # the design module builds on this one
-
             z = poles_at_bandwidth("spo", lam, dt)
             per_leg = np.column_stack([place_poles("spo", float(a), dt, z) for a in form.a])
             self._L: tuple[Any, Any, Any] = (per_leg[0], per_leg[1], per_leg[2])

@@ -22,27 +22,88 @@ from .model import LegLimits
 from .pid import LegPID
 from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
-__all__ = ["ControllerRegistry", "PresetFactory", "default_registry"]
+__all__ = ["ControllerRegistry", "ControllerSpec", "PresetFactory", "default_registry"]
 
 Factory = Callable[..., Any]
 
 
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Everything about a registered controller, declared once where it is registered.
+
+    Attributes:
+        name: The registered name (also a file name: ``run-<name>.npz``).
+        factory: ``factory(nominal, dt, limits=limits, **options)`` returns the controller.
+        description: One line for listings.
+        colour: ``#rrggbb`` it is drawn in everywhere (``None``: the next spare colour).
+        sliding: Whether it takes ``sliding`` gains (an SMC-type controller; a sweep over
+            ``sliding.*`` leaves the others out).
+        needs_model: Whether the factory also gets the exact ``platform`` and ``actuator``
+            (a model-based controller such as computed torque).
+        default_rank: Its place in the default comparison (``None``: not in it).
+    """
+
+    name: str
+    factory: Factory
+    description: str = ""
+    colour: str | None = None
+    sliding: bool = False
+    needs_model: bool = False
+    default_rank: int | None = None
+
+    def __post_init__(self) -> None:
+        """Check the name and colour."""
+        if not self.name or not isinstance(self.name, str):
+            raise RegistryError(f"controller name must be a non-empty string, got {self.name!r}")
+        if not callable(self.factory):
+            raise RegistryError(f"controller {self.name!r}: factory must be callable, got {self.factory!r}")
+        c = self.colour
+        if c is not None and not (
+            isinstance(c, str) and len(c) == 7 and c[0] == "#" and all(ch in "0123456789abcdefABCDEF" for ch in c[1:])
+        ):
+            raise RegistryError(f"controller {self.name!r}: colour must be '#rrggbb', got {c!r}")
+
+
 class ControllerRegistry:
-    """Name -> controller factory."""
+    """Name -> :class:`ControllerSpec`."""
 
     def __init__(self) -> None:
         """Empty registry."""
-        self._factories: dict[str, Factory] = {}
-        self._docs: dict[str, str] = {}
+        self._specs: dict[str, ControllerSpec] = {}
 
-    def register(self, name: str, factory: Factory, description: str = "", *, replace: bool = False) -> None:
-        """Add a factory under ``name`` (``replace=True`` to overwrite an existing one)."""
-        if not name or not isinstance(name, str):
-            raise RegistryError(f"controller name must be a non-empty string, got {name!r}")
-        if name in self._factories and not replace:
+    def register(
+        self,
+        name: str,
+        factory: Factory,
+        description: str = "",
+        *,
+        colour: str | None = None,
+        sliding: bool = False,
+        needs_model: bool = False,
+        default_rank: int | None = None,
+        replace: bool = False,
+    ) -> ControllerSpec:
+        """Add a controller under ``name`` (``replace=True`` to overwrite an existing one); see :class:`ControllerSpec`."""
+        spec = ControllerSpec(name, factory, description, colour, sliding, needs_model, default_rank)
+        if name in self._specs and not replace:
             raise RegistryError(f"a controller named {name!r} is already registered (pass replace=True)")
-        self._factories[name] = factory
-        self._docs[name] = description
+        self._specs[name] = spec
+        return spec
+
+    def unregister(self, name: str) -> None:
+        """Remove a controller (a test's or a script's own)."""
+        self._specs.pop(name, None)
+
+    def spec(self, name: str) -> ControllerSpec:
+        """Everything registered about ``name``.
+
+        Raises:
+            UnknownControllerError: No such name (the message lists the known ones).
+        """
+        try:
+            return self._specs[name]
+        except KeyError:
+            raise UnknownControllerError(f"unknown controller {name!r}; known: {', '.join(self.names())}") from None
 
     def create(self, name: str, nominal: Any, dt: float = 0.01, *, limits: LegLimits, **options: Any) -> Any:
         """Build the controller registered as ``name`` for a rig's ``limits``.
@@ -50,34 +111,40 @@ class ControllerRegistry:
         Raises:
             UnknownControllerError: No such name (the message lists the known ones).
         """
-        try:
-            factory = self._factories[name]
-        except KeyError:
-            raise UnknownControllerError(f"unknown controller {name!r}; known: {', '.join(self.names())}") from None
-        return factory(nominal, dt, limits=limits, **options)
+        return self.spec(name).factory(nominal, dt, limits=limits, **options)
 
     def factory(self, name: str) -> Factory:
         """The factory registered as ``name``."""
-        if name not in self._factories:
-            raise UnknownControllerError(f"unknown controller {name!r}; known: {', '.join(self.names())}")
-        return self._factories[name]
+        return self.spec(name).factory
 
     def names(self) -> list[str]:
         """Registered names, sorted."""
-        return sorted(self._factories)
+        return sorted(self._specs)
+
+    def defaults(self) -> tuple[str, ...]:
+        """The default comparison's controllers, by their ``default_rank``."""
+        ranked = [s for s in self._specs.values() if s.default_rank is not None]
+        return tuple(s.name for s in sorted(ranked, key=lambda s: (s.default_rank, s.name)))
+
+    def colours(self) -> dict[str, str]:
+        """Name -> declared colour, for the controllers that declare one."""
+        return {n: s.colour for n, s in self._specs.items() if s.colour is not None}
+
+    def sliding(self) -> tuple[str, ...]:
+        """The SMC-type controllers (those that take ``sliding`` gains), sorted."""
+        return tuple(n for n in self.names() if self._specs[n].sliding)
 
     def describe(self) -> dict[str, str]:
         """Name -> one-line description."""
-        return {n: self._docs[n] for n in self.names()}
+        return {n: self._specs[n].description for n in self.names()}
 
     def __contains__(self, name: object) -> bool:
-        return name in self._factories
+        return name in self._specs
 
     def copy(self) -> ControllerRegistry:
         """An independent registry with the same entries."""
         new = ControllerRegistry()
-        new._factories = dict(self._factories)
-        new._docs = dict(self._docs)
+        new._specs = dict(self._specs)
         return new
 
 
@@ -109,36 +176,66 @@ class PresetFactory:
 
 
 def _builtins() -> ControllerRegistry:
+    """The control layer's controllers, with their colours (matplotlib's "tab10" hues)."""
     r = ControllerRegistry()
     r.register(
-        "smc-fan",
-        SMCWithFAN,
-        "SMC with the paper's observer-based fuzzy adaptive network, learning rate designed per leg",
+        "smc",
+        ConventionalSMC,
+        "conventional SMC of Eq. 25 with the same nominal model",
+        colour="#d62728",
+        sliding=True,
+        default_rank=0,
     )
     r.register(
         "smc-fan-paper",
         PresetFactory(SMCWithFAN, "fan", FANConfig.paper, "smc-fan-paper"),
         "smc-fan with the paper's printed learning rate (gamma 0.95)",
+        colour="#17becf",
+        sliding=True,
+        default_rank=1,
     )
-    r.register("smc", ConventionalSMC, "conventional SMC of Eq. 25 with the same nominal model")
+    r.register(
+        "smc-fan",
+        SMCWithFAN,
+        "SMC with the paper's observer-based fuzzy adaptive network, learning rate designed per leg",
+        colour="#1f77b4",
+        sliding=True,
+        default_rank=2,
+    )
+    r.register(
+        "smc-eso",
+        SMCWithESO,
+        "SMC with a discrete extended-state observer on the ZOH-exact nominal leg",
+        colour="#9467bd",
+        sliding=True,
+        default_rank=3,
+    )
     r.register(
         "smc-spo",
         SMCWithSPO,
         "SMC with a third-order sliding perturbation observer, sampled error poles placed per leg",
+        colour="#2ca02c",
+        sliding=True,
     )
     r.register(
         "smc-spo-paper",
         PresetFactory(SMCWithSPO, "observer", SPOGains.paper, "smc-spo-paper"),
         "smc-spo with the classical continuous design (all error poles at -20 1/s)",
+        colour="#bcbd22",
+        sliding=True,
     )
-    r.register("smc-eso", SMCWithESO, "SMC with a discrete extended-state observer on the ZOH-exact nominal leg")
     r.register(
         "smc-eso-fan",
         SMCWithESOFAN,
         "smc-eso with the fuzzy adaptive network learning, from the ESO's estimate, what recurs with the state",
+        colour="#e377c2",
+        sliding=True,
     )
-    r.register("pid", LegPID, "PID per leg with feed-forward, scaled by the nominal model")
+    r.register(
+        "pid", LegPID, "PID per leg with feed-forward, scaled by the nominal model", colour="#8c564b", default_rank=5
+    )
     return r
 
 
+#: The control layer's built-in controllers; the analysis layer adds ``ctc`` (rank 4 of the defaults).
 default_registry = _builtins()

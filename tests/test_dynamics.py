@@ -296,7 +296,7 @@ def test_the_inertia_pattern_holds_every_nonzero_of_crba_and_the_solve_equals_a_
 
     dyn = platform.dynamics
     nv = dyn.model.nv
-    ptr, cols = dyn._support[: nv + 1], dyn._support[nv + 1 :]
+    ptr, cols = dyn.support[: nv + 1], dyn.support[nv + 1 :]
     pattern = np.zeros((nv, nv), dtype=bool)
     for r in range(nv):
         pattern[r, cols[ptr[r] : ptr[r + 1]]] = True
@@ -310,7 +310,7 @@ def test_the_inertia_pattern_holds_every_nonzero_of_crba_and_the_solve_equals_a_
         assert not np.any(M[~pattern])
         f, m, w = rng.normal(scale=3000.0, size=6), rng.uniform(0.0, 30.0, 6), rng.normal(scale=50.0, size=6)
         out = np.empty(6)
-        solve_forward_dynamics(M, h, work.S, dyn._rows, dyn._support, f, m, w, out)
-        S, J = work.S, work.S[dyn._rows]
+        solve_forward_dynamics(M, h, work.S, dyn.kernel_rows, dyn.support, f, m, w, out)
+        S, J = work.S, work.S[dyn.kernel_rows]
         dense = np.linalg.solve(S.T @ M @ S + J.T @ np.diag(m) @ J, J.T @ f - S.T @ h + w)
         np.testing.assert_allclose(out, dense, rtol=1e-10, atol=1e-10 * np.abs(dense).max())

@@ -8,10 +8,12 @@ import pytest
 from matplotlib.colors import to_hex
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.figures import FIGURES, comparison_figures
-from stewart_pin.analysis.palette import CONTROLLER_COLOURS, controller_colours
+from stewart_pin.analysis.palette import controller_colours
 from stewart_pin.analysis.report import CAPTIONS
+from stewart_pin.analysis.runs import registry
 from stewart_pin.analysis.scenario import BUILTIN
 
+CONTROLLER_COLOURS = registry().colours()  # as each controller declares it where it is registered
 NAMES = ("smc", "smc-fan", "smc-spo", "pid")
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
-from stewart_pin.model.mjcf import write_mjcf
+from stewart_pin.model.mjcf_writer import write_mjcf
 
 
 @pytest.fixture(scope="module")

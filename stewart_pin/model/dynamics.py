@@ -24,7 +24,6 @@ through Pinocchio; nothing is lumped or neglected.
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -33,6 +32,7 @@ import pinocchio as pin
 from ..errors import InputError, SingularityError, as_finite_array
 from .kinematics import StewartKinematics
 from .state import ClosedChainState
+from .terms import CylinderSpaceDynamics, TaskSpaceDynamics, TreeState
 from .urdf_loader import URDFDescription
 from .velocity_map import (
     inertia_support,
@@ -43,68 +43,6 @@ from .velocity_map import (
 )
 
 __all__ = ["TaskSpaceDynamics", "CylinderSpaceDynamics", "ClosedChainDynamics", "TreeState", "EvaluationWorkspace"]
-
-
-@dataclass(frozen=True, eq=False)
-class TreeState:
-    """Full tree configuration and velocity map of one or more poses.
-
-    Attributes:
-        Q: Pinocchio configurations, shape (N, nq).
-        S: ``dQd/dqd``, shape (N, nv, 6).
-        Sdot: ``dS/dt`` (``None`` when no velocity was given), shape (N, nv, 6).
-        Qd: Tree velocities ``S qd`` (``None`` without velocity), shape (N, nv).
-
-    """
-
-    Q: np.ndarray
-    S: np.ndarray
-    Sdot: np.ndarray | None
-    Qd: np.ndarray | None
-
-
-@dataclass(frozen=True, eq=False)
-class TaskSpaceDynamics:
-    """Task-space terms of Eq. 18: ``M qdd + C qd + G = J^T f``.
-
-    Attributes:
-        M: Inertia matrix ``M_P`` [kg, kg m, kg m^2], shape (6, 6) (or (N, 6, 6)).
-        C: Coriolis/centrifugal matrix ``C_P``, shape (6, 6).
-        G: Gravity vector ``G_P`` [N, N m], shape (6,).
-        J: Leg Jacobian ``dl/dq``, shape (6, 6).
-        Jdot: ``dJ/dt``, shape (6, 6).
-
-    """
-
-    M: np.ndarray
-    C: np.ndarray
-    G: np.ndarray
-    J: np.ndarray
-    Jdot: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
-class CylinderSpaceDynamics:
-    """Cylinder-space terms of Eq. 19: ``M ldd + C ld + G = f``.
-
-    Attributes:
-        M: ``M~ = J^-T M_P J^-1`` [kg], shape (6, 6).
-        C: ``C~ = J^-T M_P d(J^-1)/dt + J^-T C_P J^-1`` [kg/s], shape (6, 6).
-        G: ``G~ = J^-T G_P`` [N], shape (6,).
-        J: Leg Jacobian, shape (6, 6).
-        Jinv: ``J^-1``, shape (6, 6).
-        Jinv_dot: ``d(J^-1)/dt = -J^-1 Jdot J^-1``, shape (6, 6).
-        condition_number: 1-norm condition number of ``J``.
-
-    """
-
-    M: np.ndarray
-    C: np.ndarray
-    G: np.ndarray
-    J: np.ndarray
-    Jinv: np.ndarray
-    Jinv_dot: np.ndarray
-    condition_number: float
 
 
 class ClosedChainDynamics:
@@ -130,6 +68,10 @@ class ClosedChainDynamics:
         prismatic_rows: Velocity index of each leg's prismatic joint (``J = S[prismatic_rows]``), shape (6,).
         leg_velocity_rows: Velocity indices of each leg's three joints, shape (6, 3).
         leg_config_rows: Configuration indices of each leg's three joints, shape (6, 3).
+        kernel_rows: A writable copy of ``prismatic_rows`` for the compiled kernels (numba
+            dispatches read-only arrays slowly); read it, never write it.
+        support: The tree's inertia pattern (:func:`~stewart_pin.model.velocity_map.inertia_support`).
+        kernel_tables: The geometry and index tables of the packed state kernel (floats, ints).
 
     """
 
@@ -157,12 +99,12 @@ class ClosedChainDynamics:
         self.prismatic_rows = _frozen(np.ascontiguousarray(self.leg_velocity_rows[:, 2]))
         # writable private copies for the compiled kernels: numba's dispatch of
         # read-only arrays costs about twice that of writable ones
-        self._rows = np.array(self.prismatic_rows)
+        self.kernel_rows = np.array(self.prismatic_rows)
         self._kernel_args = (
             np.array(kinematics.base_joints),
             np.array(kinematics.platform_joints),
             np.array(kinematics.ujoint_frames[:, :, 0]),
-            np.array(kinematics._frames_T),
+            np.array(kinematics.ujoint_frames_T),
             np.array(self.leg_config_rows),
             np.array(self.leg_velocity_rows),
             int(model.joints[fj].idx_q),
@@ -172,9 +114,9 @@ class ClosedChainDynamics:
         dof_joint = np.empty(nv, dtype=np.int64)
         for j in range(1, model.njoints):
             dof_joint[model.joints[j].idx_v : model.joints[j].idx_v + model.joints[j].nv] = j
-        self._support = inertia_support(np.array(model.parents), dof_joint)
+        self.support = inertia_support(np.array(model.parents), dof_joint)
         b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v = self._kernel_args
-        self._packed = (
+        self.kernel_tables = (
             np.concatenate([b.ravel(), a.ravel(), axis1.ravel(), frames_T.ravel()]),
             np.concatenate([q_leg.ravel(), rows_leg.ravel(), np.array([ff_q, ff_v, self._nq, self._nv])]).astype(
                 np.int64
@@ -319,7 +261,7 @@ class ClosedChainDynamics:
         g = pin.computeGeneralizedGravity(model, data, Q)
         mats = np.empty((8, 6, 6))
         vecs = np.empty((2, 6))
-        cond = reduce_dynamics(M, C, g, S, Sdot, self._rows, cylinder, mats, vecs)
+        cond = reduce_dynamics(M, C, g, S, Sdot, self.kernel_rows, cylinder, mats, vecs)
         return mats, vecs, cond
 
     @staticmethod
@@ -335,11 +277,11 @@ class ClosedChainDynamics:
 
     def task_terms(self, st: ClosedChainState) -> TaskSpaceDynamics:
         """Eq. 18 terms at a state (see :meth:`ClosedChainState.task_space`)."""
-        return self._task(self._reduce(st._Q, st._Qd, st._S, st._Sdot, False))
+        return self._task(self._reduce(st.arrays.Q, st.arrays.Qd, st.arrays.S, st.arrays.Sdot, False))
 
     def cylinder_terms(self, st: ClosedChainState) -> CylinderSpaceDynamics:
         """Eq. 19 terms at a state (see :meth:`ClosedChainState.cylinder_space`)."""
-        return self._cylinder(self._reduce(st._Q, st._Qd, st._S, st._Sdot, True))
+        return self._cylinder(self._reduce(st.arrays.Q, st.arrays.Qd, st.arrays.S, st.arrays.Sdot, True))
 
     def accelerate(
         self,
@@ -353,12 +295,12 @@ class ClosedChainDynamics:
         _forward(
             self.model,
             self._data(),
-            st._Q,
-            st._Qd,
-            st._S,
-            st._tree_bias,
-            self._rows,
-            self._support,
+            st.arrays.Q,
+            st.arrays.Qd,
+            st.arrays.S,
+            st.arrays.tree_bias,
+            self.kernel_rows,
+            self.support,
             f,
             leg_mass,
             wrench,
@@ -366,15 +308,17 @@ class ClosedChainDynamics:
         )
         return qdd
 
-    def _leg_acceleration(self, S: np.ndarray, legs: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    def leg_acceleration(self, S: np.ndarray, legs: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2] from a tree state's ``S`` and leg rows ``[l, J qd, Jdot qd]``."""
-        return S[self._rows] @ qdd + legs[2]
+        return S[self.kernel_rows] @ qdd + legs[2]
 
     def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray:
         """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""
         qdd = as_finite_array(qdd, "qdd", (6,))
-        S = st._S
-        tau = pin.rnea(self.model, self._data(), st._Q, st._Qd, S @ qdd + st._tree_bias)  # the state's Sdot qd
+        S = st.arrays.S
+        tau = pin.rnea(
+            self.model, self._data(), st.arrays.Q, st.arrays.Qd, S @ qdd + st.arrays.tree_bias
+        )  # the state's Sdot qd
         J = S[self.prismatic_rows]
         try:
             return np.linalg.solve(J.T, S.T @ tau)
@@ -383,7 +327,7 @@ class ClosedChainDynamics:
 
     def kinetic(self, st: ClosedChainState) -> float:
         """Kinetic energy at a state [J]."""
-        return float(pin.computeKineticEnergy(self.model, self._data(), st._Q, st._Qd))
+        return float(pin.computeKineticEnergy(self.model, self._data(), st.arrays.Q, st.arrays.Qd))
 
     # ------------------------------------------------- the pose-argument API
     def task_space_dynamics(self, q: np.ndarray, qd: np.ndarray) -> TaskSpaceDynamics:
@@ -579,10 +523,10 @@ class EvaluationWorkspace:
         self._dyn = dynamics
         self._model, self._data = dynamics.model, dynamics._data()
         #: Velocity index of each leg's prismatic joint (``J = S[rows]``), shape (6,).
-        self.rows = dynamics._rows
+        self.rows = dynamics.kernel_rows
         #: The tree's inertia pattern (:func:`~stewart_pin.model.velocity_map.inertia_support`).
-        self.support = dynamics._support
-        self._floats, self._ints = dynamics._packed
+        self.support = dynamics.support
+        self._floats, self._ints = dynamics.kernel_tables
         nq, nv = dynamics._nq, dynamics._nv
         self._work = w = np.empty(nq + 14 * nv + 18)
         o = 0
@@ -611,7 +555,7 @@ class EvaluationWorkspace:
         a plant's leg lengths and velocities at a sample.
         """
         work = np.empty(dynamics._nq + 14 * dynamics._nv + 18)
-        if not packed_state_kernel(x, dynamics._packed[0], dynamics._packed[1], work):
+        if not packed_state_kernel(x, dynamics.kernel_tables[0], dynamics.kernel_tables[1], work):
             return None
         return work[-18:].reshape(3, 6)
 
@@ -625,7 +569,18 @@ class EvaluationWorkspace:
         """Pose acceleration under leg forces ``f`` [N] into ``out`` (6,), after :meth:`kinematics`."""
         d = self._dyn
         _forward(
-            self._model, self._data, self.Q, self.Qd, self.S, self.bias, d._rows, d._support, f, leg_mass, wrench, out
+            self._model,
+            self._data,
+            self.Q,
+            self.Qd,
+            self.S,
+            self.bias,
+            d.kernel_rows,
+            d.support,
+            f,
+            leg_mass,
+            wrench,
+            out,
         )
 
     def terms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -642,7 +597,7 @@ class EvaluationWorkspace:
 
     def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2] at the state of the last :meth:`kinematics`, shape (6,)."""
-        return self._dyn._leg_acceleration(self.S, self.legs, qdd)
+        return self._dyn.leg_acceleration(self.S, self.legs, qdd)
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:

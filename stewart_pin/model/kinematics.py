@@ -236,6 +236,8 @@ class StewartKinematics:
     spherical_limits: np.ndarray
     condition_limit: float = 1e6
     _frames_T: np.ndarray = field(init=False, repr=False)
+    #: The universal-joint frames transposed (base-to-joint rotations), shape (6, 3, 3), read-only.
+    ujoint_frames_T: np.ndarray = field(init=False, repr=False)
     _kernel_b: np.ndarray = field(init=False, repr=False)
     _kernel_a: np.ndarray = field(init=False, repr=False)
     _kernel_stroke: np.ndarray = field(init=False, repr=False)
@@ -261,6 +263,7 @@ class StewartKinematics:
         ft = np.ascontiguousarray(np.swapaxes(self.ujoint_frames, 1, 2))
         ft.setflags(write=False)
         object.__setattr__(self, "_frames_T", ft)
+        object.__setattr__(self, "ujoint_frames_T", ft)
         # writable private copies for the compiled kernel (numba dispatches read-only arrays twice as slowly)
         object.__setattr__(self, "_kernel_b", np.array(self.base_joints))
         object.__setattr__(self, "_kernel_a", np.array(self.platform_joints))

@@ -17,7 +17,7 @@ centroids at the frame origins). What is supported:
   visuals from ``box``, ``cylinder`` and ``sphere`` geoms;
 - angles in radians (``<compiler angle="radian"/>``).
 
-Writing (:func:`write_mjcf`): the package's URDF of a geometry as MJCF, assembled at home,
+Writing (:func:`~stewart_pin.model.mjcf_writer.write_mjcf`): the package's URDF of a geometry as MJCF, assembled at home,
 so a test can read it back and compare the dynamics with the URDF's.
 """
 
@@ -29,12 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_write
 from ..errors import URDFError
 from .geometry import StewartGeometry
 from .rotations import matrix_to_rpy, rpy_to_matrix
 
-__all__ = ["mjcf_to_urdf", "urdf_to_mjcf", "write_mjcf"]
+__all__ = ["mjcf_to_urdf", "urdf_to_mjcf"]
 
 
 def _f(x: float) -> str:
@@ -299,18 +298,3 @@ def _quat(R: np.ndarray) -> np.ndarray:
 
     x, y, z, w = Rotation.from_matrix(R).as_quat()
     return np.array([w, x, y, z])
-
-
-def write_mjcf(path: str | Path, geometry: StewartGeometry | None = None) -> Path:
-    """Write a geometry's platform as MJCF, assembled at its home pose (atomically); returns the path."""
-    from .platform import StewartPlatform
-    from .urdf_writer import generate_urdf
-
-    g = geometry if geometry is not None else StewartGeometry()
-    text = generate_urdf(g)
-    platform = StewartPlatform.from_geometry(g)
-    home = platform.home_pose
-    mjcf = urdf_to_mjcf(text, platform.leg_lengths(home), home)
-    dest = Path(path)
-    atomic_write(dest, mjcf)
-    return dest

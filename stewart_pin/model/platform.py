@@ -20,6 +20,7 @@ from ..params import check_number
 from .dynamics import ClosedChainDynamics, CylinderSpaceDynamics, TaskSpaceDynamics, TreeState
 from .geometry import StewartGeometry
 from .kinematics import StewartKinematics
+from .mjcf import mjcf_to_urdf
 from .state import ClosedChainState
 from .urdf_loader import URDFDescription, load_urdf_file, parse_urdf
 from .urdf_writer import generate_urdf
@@ -107,8 +108,6 @@ class StewartPlatform:
         Raises:
             URDFError: Pinocchio cannot read it, or it is not a supported 6-UPS platform.
         """
-        from .mjcf import mjcf_to_urdf
-
         p = Path(path)
         text = mjcf_to_urdf(p, spherical_limit)
         desc = parse_urdf(text, str(p))

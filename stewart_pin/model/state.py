@@ -15,14 +15,48 @@ platform) serves several threads at once.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .dynamics import ClosedChainDynamics, CylinderSpaceDynamics, TaskSpaceDynamics
+from .terms import CylinderSpaceDynamics, TaskSpaceDynamics
 
-__all__ = ["ClosedChainState"]
+
+class ClosedChainDynamics(Protocol):
+    """What a state asks of the dynamics that made it (:class:`~stewart_pin.model.dynamics.ClosedChainDynamics`)."""
+
+    kernel_rows: np.ndarray
+
+    def state(self, q: np.ndarray, qd: np.ndarray) -> ClosedChainState: ...  # noqa: D102
+    def task_terms(self, st: ClosedChainState) -> TaskSpaceDynamics: ...  # noqa: D102
+    def cylinder_terms(self, st: ClosedChainState) -> CylinderSpaceDynamics: ...  # noqa: D102
+    def accelerate(self, st: ClosedChainState, f: np.ndarray, leg_mass: Any, wrench: Any) -> np.ndarray: ...  # noqa: D102
+    def leg_acceleration(self, S: np.ndarray, legs: np.ndarray, qdd: np.ndarray) -> np.ndarray: ...  # noqa: D102
+    def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray: ...  # noqa: D102
+    def kinetic(self, st: ClosedChainState) -> float: ...  # noqa: D102
+
+
+__all__ = ["ClosedChainState", "StateArrays"]
+
+
+class StateArrays(NamedTuple):
+    """A state's own arrays, for the dynamics' compiled kernels: read them, never write them.
+
+    Attributes:
+        Q: Tree configuration, (nq,).
+        Qd: Tree velocity, (nv,).
+        S: Velocity map, (nv, 6).
+        Sdot: Its rate, (nv, 6).
+        tree_bias: ``Sdot qd``, (nv,).
+        legs: Rows ``l, J qd, Jdot qd``, (3, 6).
+    """
+
+    Q: np.ndarray
+    Qd: np.ndarray
+    S: np.ndarray
+    Sdot: np.ndarray
+    tree_bias: np.ndarray
+    legs: np.ndarray
 
 
 class ClosedChainState:
@@ -65,9 +99,8 @@ class ClosedChainState:
         self._tree_bias, self._legs = tree_bias, legs  # legs: rows l, J qd, Jdot qd
 
     # The arrays are the state's own; the attributes below are read-only views
-    # of them (a caller cannot change a state), and the compiled kernels read
-    # the private arrays directly (numba's dispatch of read-only arrays is
-    # twice as slow).
+    # of them (a caller cannot change a state); the compiled kernels read them
+    # through ``arrays``.
     q = property(lambda self: _view(self._q), doc="Pose [m, rad], (6,).")
     qd = property(lambda self: _view(self._qd), doc="Pose rate [m/s, rad/s], (6,).")
     Q = property(lambda self: _view(self._Q), doc="Tree configuration, every loop closed, (nq,).")
@@ -78,6 +111,11 @@ class ClosedChainState:
     lengths = property(lambda self: _view(self._legs[0]), doc="Leg lengths [m], (6,).")
     ld = property(lambda self: _view(self._legs[1]), doc="Leg rates ``J qd`` [m/s], (6,).")
     Jdot_qd = property(lambda self: _view(self._legs[2]), doc="``Jdot qd`` [m/s^2], (6,).")
+
+    @property
+    def arrays(self) -> StateArrays:
+        """The state's own (writable) arrays for compiled kernels, which dispatch read-only views slowly."""
+        return StateArrays(self._Q, self._Qd, self._S, self._Sdot, self._tree_bias, self._legs)
 
     def leg_kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Fresh, writable copies of ``(lengths, ld, Jdot_qd)`` [m, m/s, m/s^2], each (6,): what a plant needs."""
@@ -97,12 +135,12 @@ class ClosedChainState:
     @property
     def J(self) -> np.ndarray:
         """Leg Jacobian ``J = dl/dq`` (the prismatic rows of ``S``), shape (6, 6), a fresh array."""
-        return self._S[self._dynamics._rows]
+        return self._S[self._dynamics.kernel_rows]
 
     @property
     def Jdot(self) -> np.ndarray:
         """``dJ/dt`` along ``qd`` (the prismatic rows of ``Sdot``), shape (6, 6), a fresh array."""
-        return self._Sdot[self._dynamics._rows]
+        return self._Sdot[self._dynamics.kernel_rows]
 
     def task_space(self) -> TaskSpaceDynamics:
         """Eq. 18 terms ``M_P``, ``C_P``, ``G_P``, ``J``, ``Jdot`` at this state."""
@@ -138,7 +176,7 @@ class ClosedChainState:
 
     def leg_acceleration(self, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2], shape (6,)."""
-        return self._dynamics._leg_acceleration(self._S, self._legs, qdd)
+        return self._dynamics.leg_acceleration(self._S, self._legs, qdd)
 
     def inverse_dynamics(self, qdd: np.ndarray) -> np.ndarray:
         """Leg forces [N] that produce ``qdd``: ``f = J^-T S^T rnea(Q, Qd, S qdd + Sdot qd)``, shape (6,)."""

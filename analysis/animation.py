@@ -13,9 +13,14 @@ the animation.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import math
 import os
+import subprocess
+import sys
+import tempfile
+import time
 import uuid
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -23,15 +28,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import meshcat
+import meshcat.geometry as mg
 import numpy as np
+import pinocchio as pin
+import trimesh
+from meshcat.animation import Animation, AnimationClip, AnimationTrack
+from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
+from meshcat.path import Path as MPath
+from scipy.spatial.transform import Rotation
 
+from stewart_pin import StewartPlatform
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, StewartError, URDFError, WorkspaceError, as_finite_array
+from stewart_pin.model.rotations import matrix_to_rpy, rpy_to_matrix
 from stewart_pin.model.urdf_loader import read_floats, read_urdf_text, resolve_mesh_path
 from stewart_pin.simulation.results import SimulationResult
 
+from .metrics import tracking_rms
 from .names import safe_name
 from .page import ExportError, Stage, render_page
+from .palette import ERROR_SCALE_M, controller_colours, error_rgb, error_scale_stops
 
 __all__ = [
     "RobotTrajectory",
@@ -104,8 +121,6 @@ def _numbers(el: ET.Element | None, key: str, n: int, default: tuple[float, ...]
 
 def _origin(el: ET.Element | None, file: str) -> np.ndarray:
     """The 4x4 transform of a URDF ``<origin xyz rpy>`` (identity when absent)."""
-    from stewart_pin.model.rotations import rpy_to_matrix
-
     T = np.eye(4)
     T[:3, 3] = _numbers(el, "xyz", 3, (0.0, 0.0, 0.0), file)
     T[:3, :3] = rpy_to_matrix(np.array([_numbers(el, "rpy", 3, (0.0, 0.0, 0.0), file)]))[0]
@@ -123,8 +138,6 @@ def scene_items(urdf_text: str, urdf_dir: Path | None, file: str = "<urdf>") -> 
         UnsafeURDFError: A mesh outside the URDF's package folder, or a DOCTYPE.
         URDFError: A mesh that cannot be read, or a malformed visual.
     """
-    import meshcat.geometry as mg
-
     root = read_urdf_text(urdf_text, file)  # refuses DOCTYPE / entities before any other parser sees it
     colours = {}
     for m in root.findall("material"):
@@ -153,7 +166,6 @@ def scene_items(urdf_text: str, urdf_dir: Path | None, file: str = "<urdf>") -> 
                 if urdf_dir is None:
                     raise URDFError(file, f"link {link.get('name')!r}", "a mesh needs the URDF's folder to resolve")
                 path = resolve_mesh_path(filename, urdf_dir, file)
-                import trimesh
 
                 try:
                     mesh: Any = trimesh.load(str(path), force="mesh")
@@ -208,10 +220,6 @@ def _commands(instances: list[_Instance], camera: np.ndarray | None = None) -> t
 
     A node whose pose never changes (the base) gets its first pose only, no track.
     """
-    import meshcat.geometry as mg
-    from meshcat.commands import SetObject, SetProperty, SetTransform
-    from meshcat.path import Path as MPath
-
     cmds: list[dict[str, Any]] = []
     tracks: list[Track] = []
     for inst in instances:
@@ -244,9 +252,6 @@ def _commands(instances: list[_Instance], camera: np.ndarray | None = None) -> t
 
 def _set_animation(tracks: list[Track], fps: float) -> dict[str, Any]:
     """Meshcat's ``set_animation`` command of the tracks (for the live viewer; the page builds it itself)."""
-    from meshcat.animation import Animation, AnimationClip, AnimationTrack
-    from meshcat.commands import SetAnimation
-
     anim = Animation(default_framerate=fps)
     for path, pos, quat in tracks:
         frames = list(range(len(pos)))
@@ -267,8 +272,6 @@ class _PathText(str):
 
 def _quaternions(R: np.ndarray) -> np.ndarray:
     """Unit quaternions ``[x, y, z, w]`` of rotation matrices, shape (n, 4) (sign-continuous)."""
-    from scipy.spatial.transform import Rotation
-
     q = Rotation.from_matrix(R).as_quat()
     for k in range(1, len(q)):
         if np.dot(q[k], q[k - 1]) < 0:
@@ -286,7 +289,6 @@ def _interp(t: np.ndarray, x: np.ndarray, tf: np.ndarray) -> np.ndarray:
 
 
 def _link_poses(model: Any, links: list[str], Qs: np.ndarray) -> dict[str, np.ndarray]:
-    import pinocchio as pin
 
     data = model.createData()
     fids = {}
@@ -319,10 +321,6 @@ def magnified_poses(q: np.ndarray, q_ref: np.ndarray, magnify: float) -> np.ndar
     Returns:
         Drawn poses, shape (n, 6).
     """
-    from scipy.spatial.transform import Rotation
-
-    from stewart_pin.model.rotations import matrix_to_rpy, rpy_to_matrix
-
     q, q_ref = np.asarray(q, dtype=float), np.asarray(q_ref, dtype=float)
     if magnify == 1.0:
         return q.copy()
@@ -378,8 +376,6 @@ def _stewart_scene(
     colours: Mapping[str, str],
 ) -> tuple[list[_Instance], np.ndarray, list[dict[str, Any]]]:
     """Instances to draw, frame times, and per run the page's overlay (label, rod colours, plot series)."""
-    from .palette import error_rgb
-
     desc = platform.description
     urdf_dir = platform.urdf_path.parent if platform.urdf_path is not None else None
     items = scene_items(desc.text, urdf_dir, desc.file)
@@ -453,9 +449,6 @@ def stewart_stage(
     transient: float = 1.0,
 ) -> tuple[Any, float]:
     """The animated stage of a page for simulation results (see :func:`export_html`); returns it and ``K``."""
-    from .metrics import tracking_rms
-    from .palette import ERROR_SCALE_M, controller_colours, error_scale_stops
-
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 240):
         raise InputError("fps", f"must lie in [1, 240], got {fps!r}")
     check_magnify(magnify)
@@ -467,8 +460,6 @@ def stewart_stage(
         if not isinstance(r, SimulationResult) or len(r) < 2:
             raise InputError("source", f"{name}: a run needs at least two samples to be animated")
     if platform is None:
-        from stewart_pin import StewartPlatform
-
         platform = StewartPlatform.from_urdf()
     K = auto_magnification(results) if magnify is None else float(magnify)
     if labels is None:
@@ -541,8 +532,6 @@ def export_html(
     """
     dest = Path(path)
     if isinstance(source, RobotTrajectory):
-        import pinocchio as pin
-
         if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 240):
             raise InputError("fps", f"must lie in [1, 240], got {fps!r}")
         t = as_finite_array(source.t, "t", (-1,))
@@ -598,22 +587,15 @@ class LiveViewer:
 
     def __enter__(self) -> LiveViewer:
         """Start meshcat's server (a subprocess on 127.0.0.1 only, ending with this process) and send the scene."""
-        import meshcat
-
         results = {"run": self.source} if isinstance(self.source, SimulationResult) else dict(self.source)
         platform = self.platform
         if platform is None:
-            from stewart_pin import StewartPlatform
-
             platform = StewartPlatform.from_urdf()
-        from .palette import controller_colours
 
         labels = {n: n for n in results}
         instances, tf, _ = _stewart_scene(results, platform, self.fps, True, 1.0, labels, controller_colours(results))
         self.server_proc, zmq_url, self.url = _start_loopback_server()
         try:
-            import contextlib
-
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; the CLI says it once
                 self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
         except Exception:
@@ -626,8 +608,6 @@ class LiveViewer:
 
     def wait(self, seconds: float) -> None:
         """Keep the server up for ``seconds`` (Ctrl-C ends it early)."""
-        import time
-
         try:
             time.sleep(seconds)
         except KeyboardInterrupt:
@@ -648,11 +628,6 @@ def _start_loopback_server(timeout: float = 60.0) -> tuple[Any, str, str]:
     Raises:
         ExportError: The server did not start (its output is in the message).
     """
-    import subprocess
-    import sys
-    import tempfile
-    import time
-
     log = tempfile.TemporaryFile(mode="w+")  # its connection log (a pipe left unread would block it)
     proc = subprocess.Popen(
         [

@@ -14,24 +14,38 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
 import numpy as np
+from stewart_pin.control import ControlError
+from tqdm import tqdm
 
+from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform, __version__, write_urdf
 from stewart_pin.atomic import atomic_write
-from stewart_pin.errors import InputError, MissingExtraError
+from stewart_pin.errors import InputError, MissingExtraError, ParameterError, StewartError
+from stewart_pin.model.validation import check_identities, perturbation_budget
+from stewart_pin.model.workspace import platform_summary
+from stewart_pin.rig import BUILTIN_RIGS, Rig
 from stewart_pin.simulation.plants import default_plants
+
+from .animation import LiveViewer, export_html
+from .compare import DEFAULT_CONTROLLERS, compare, format_table
+from .identify import identify, write_identification
+from .names import safe_name
+from .runs import build, registry, run
+from .scenario import ScenarioError, load_scenario
+from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs
 
 __all__ = ["main"]
 
 
 def _platform_file(args: argparse.Namespace) -> tuple[str, Path] | None:
     """``("urdf" | "mjcf", path)`` of the platform option given, checked to exist; ``None`` for neither."""
-    from stewart_pin.errors import InputError
-
     given = [(k, Path(v)) for k in ("urdf", "mjcf") if (v := getattr(args, k, None))]
     if len(given) > 1:
         raise InputError("--urdf", "give --urdf or --mjcf, not both")
@@ -42,8 +56,6 @@ def _platform_file(args: argparse.Namespace) -> tuple[str, Path] | None:
 
 def _file_rig(chosen: tuple[str, Path], **parts: object):  # noqa: ANN202
     """A rig whose platform is the file of ``--urdf`` / ``--mjcf`` (with the given actuator, hydraulics)."""
-    from stewart_pin.rig import Rig
-
     kind, path = chosen
     return Rig(
         name=path.stem,
@@ -54,7 +66,6 @@ def _file_rig(chosen: tuple[str, Path], **parts: object):  # noqa: ANN202
 
 
 def _platform(args: argparse.Namespace):  # noqa: ANN202
-    from stewart_pin import StewartPlatform
 
     chosen = _platform_file(args)
     if chosen is not None and chosen[0] == "mjcf":
@@ -64,8 +75,6 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
 
 def _cmd_info(args: argparse.Namespace) -> int:
     p = _platform(args)
-    from stewart_pin.model.workspace import platform_summary
-    from stewart_pin.rig import BUILTIN_RIGS
 
     s = platform_summary(p)
     base = BUILTIN_RIGS["reference"]
@@ -98,8 +107,6 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_decompose(args: argparse.Namespace) -> int:
-    from stewart_pin import HydraulicActuator, NominalModel
-    from stewart_pin.model.validation import check_identities, perturbation_budget
 
     p = _platform(args)
     act = HydraulicActuator()
@@ -134,8 +141,6 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
 
 def _check_output_paths(folder: Path | None, *files: str | None) -> None:
     """Refuse, before any work, outputs that cannot be written: a folder that is a file, a file in a missing folder."""
-    from stewart_pin.errors import InputError
-
     if folder is not None and folder.exists() and not folder.is_dir():
         raise InputError("--out", f"{folder} exists and is not a folder")
     for f in files:
@@ -145,13 +150,9 @@ def _check_output_paths(folder: Path | None, *files: str | None) -> None:
 
 def _scenario(args: argparse.Namespace):  # noqa: ANN202
     """The scenario of ``--scenario``, on the rig of ``--urdf``/``--mjcf`` when given (its actuator and hydraulics kept)."""
-    from .scenario import ScenarioError, load_scenario
-
     scenario = load_scenario(args.scenario)
     chosen = _platform_file(args)
     if chosen is not None:
-        from stewart_pin.errors import ParameterError
-
         kind, path = chosen
         base = scenario.rig
         try:
@@ -164,15 +165,12 @@ def _scenario(args: argparse.Namespace):  # noqa: ANN202
 
 
 def _say_warnings(setup) -> None:  # noqa: ANN001
-    import sys
 
     for w in setup.warnings:
         print(f"stewart-pin: warning: {w}", file=sys.stderr)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import DEFAULT_CONTROLLERS, compare, format_table
-    from .names import safe_name
 
     scenario = _scenario(args)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
@@ -211,8 +209,6 @@ def _parse_grid(items: list[str]) -> dict[str, list[object]]:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .compare import DEFAULT_CONTROLLERS
-    from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs
 
     base = _scenario(args)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
@@ -281,8 +277,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], object, object]:
-    from .names import safe_name
-    from .runs import build, registry, run
 
     scenario = _scenario(args)
     setup = build(scenario)
@@ -294,8 +288,6 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
     n_samples = round(scenario.duration / scenario.dt)
     bar = None
     if not getattr(args, "no_progress", False):
-        from tqdm import tqdm
-
         bar = tqdm(total=n_samples * len(names), unit="sample", desc=args.command, leave=False)
     results = {}
     try:
@@ -314,7 +306,6 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    from .animation import export_html
 
     _check_output_paths(None, args.html)  # before any simulation
     results, platform, scenario = _simulate_for_view(args)
@@ -331,7 +322,6 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from .animation import LiveViewer
 
     results, platform, _ = _simulate_for_view(args)
     with LiveViewer(results, fps=args.fps, platform=platform) as viewer:
@@ -345,10 +335,6 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
-    from stewart_pin.errors import InputError
-
-    from .identify import identify, write_identification
-    from .names import safe_name
 
     scenario = _scenario(args)
     if args.plant is not None:
@@ -373,8 +359,6 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     )
     bar = None
     if not args.no_progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=2 * len(legs), unit="experiment", desc="identify", leave=False)
     try:
         res = identify(scenario, legs, N=args.samples, progress=None if bar is None else lambda k, n: bar.update(1))
@@ -395,7 +379,6 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
-    from stewart_pin import StewartGeometry, StewartPlatform, write_urdf
 
     changes: dict[str, object] = {}
     fields = StewartGeometry.__dataclass_fields__
@@ -419,7 +402,6 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 
 
 def _version() -> str:
-    from stewart_pin import __version__
 
     return __version__
 
@@ -488,8 +470,6 @@ def _count(minimum: int) -> object:
 
 def _positive(text: str) -> float:
     """Argparse type: a finite number > 0."""
-    import math
-
     try:
         value = float(text)
     except ValueError:
@@ -501,8 +481,6 @@ def _positive(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
-    from .compare import DEFAULT_CONTROLLERS
-
     ap = _Parser(
         prog="stewart-pin",
         description="Exact closed-chain dynamics and sliding mode control of hydraulic Stewart platforms.",
@@ -625,9 +603,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _UsageError as exc:  # argparse's own errors in the package's one-line format
         print(f"stewart-pin: error: {exc} (see stewart-pin --help)", file=sys.stderr)
         return 2
-    from stewart_pin.control import ControlError
-
-    from stewart_pin.errors import StewartError
 
     try:
         return int(args.func(args))
@@ -637,8 +612,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"stewart-pin: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into a reader that stopped (head): not an error of ours
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
 

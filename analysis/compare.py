@@ -8,18 +8,28 @@ JSON, the PNG figures, a Markdown report and every run's ``.npz``.
 
 from __future__ import annotations
 
+import hashlib
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from stewart_pin.atomic import atomic_write
+from tqdm import tqdm
+
+from stewart_pin import StewartPlatform, __version__
+from stewart_pin.atomic import atomic_write, clean_temporaries
 from stewart_pin.errors import InputError, SimulationError
+from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
 from stewart_pin.simulation.results import SimulationResult
 
+from .animation import check_magnify, magnification_note, stewart_stage
+from .figures import FIGURES, write_figures
 from .metrics import MetricRegistry, default_metrics, metrics
 from .names import safe_name
-from .runs import Setup, build, registry, run
+from .parallel import ProgressPool, available_workers, report_progress
+from .report import html_report, markdown_report
+from .runs import Setup, build, check_controller_tables, registry, run
 from .scenario import Scenario, scenario_to_dict
 from .table import format_table, table_cells, table_columns
 
@@ -84,9 +94,6 @@ def _write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> 
     """
     for stale in _previous_files(folder) - set(files.values()):
         (folder / stale).unlink(missing_ok=True)
-    import hashlib
-
-    from stewart_pin import __version__
 
     entries = {}
     for key, name in files.items():
@@ -115,8 +122,6 @@ def _run_one(
     Progress goes to ``cb(k, n)`` if given, else (``report``) to the pool's queue, every 2 % of the run.
     """
     if cb is None and report:
-        from .parallel import report_progress
-
         step = max(1, round(scenario.duration / scenario.dt) // 50)
 
         def cb(k: int, n: int) -> None:
@@ -134,22 +139,14 @@ def _run_one(
 def _save_figures(
     results: dict[str, SimulationResult], out: Path, keys: tuple[str, ...] | None = None
 ) -> dict[str, str]:
-    from .figures import write_figures
 
     return write_figures(results, out, keys=keys)
 
 
 def _compile_kernels(progress: bool) -> None:
     """On a cold kernel cache, compile the kernels now, saying so and showing each step (with ``progress``)."""
-    from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
-
     if not (progress and needs_compiling()):
         return
-    import sys
-
-    from tqdm import tqdm
-
-    from stewart_pin import StewartPlatform
 
     print(
         f"stewart-pin: compiling numerical kernels, once (about {COMPILE_SECONDS} s; later runs load them from the cache)",
@@ -197,21 +194,16 @@ def compare(
         magnify: The animation's deviation magnification ``K`` (``None``: chosen so the worst
             run's error shows at about 5 cm; see :func:`~stewart_pin.analysis.animation.auto_magnification`).
     """
-    from .animation import check_magnify
-    from .parallel import ProgressPool, available_workers
-
     check_magnify(magnify)
     reg = registry()
+    check_controller_tables(scenario, reg)
     for name in controllers:
         safe_name(name, "controller")  # names become file names (run-<name>.npz)
-        reg.factory(name)  # unknown names fail before any run
-    from stewart_pin.kernels import warm_up
+        reg.spec(name).options_from_data(scenario.controller.get(name, {}))  # unknown names, bad gains: before any run
 
     _compile_kernels(progress)  # first, so a cold start is announced before anything compiles
     setup = setup if setup is not None else build(scenario)
     if progress:
-        import sys
-
         for w in setup.warnings:
             print(f"stewart-pin: warning: {w}", file=sys.stderr)
     n_workers = min(len(controllers), available_workers()) if workers is None else int(workers)
@@ -222,8 +214,6 @@ def compare(
     phases = (2 if out is not None else 0) + (1 if out is not None and animation else 0)
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=n * len(controllers) + phases, unit="sample", desc="compare", leave=True)
     done: dict[str, int] = {}
 
@@ -256,7 +246,6 @@ def compare(
         if out is not None:
             outp = Path(out)
             outp.mkdir(parents=True, exist_ok=True)
-            from stewart_pin.atomic import clean_temporaries
 
             # temporaries a killed earlier comparison left behind (its files' own hidden names)
             clean_temporaries(outp, _previous_files(outp) | {"manifest.json", "comparison.json", "report.md"})
@@ -277,8 +266,6 @@ def compare(
                 r.save(outp / f"run-{name}.npz")
             stage, K = None, 1.0
             if animation:
-                from .animation import stewart_stage
-
                 labels = {n: f"RMS e {default_metrics.get('rms_error_m').format(mm)} mm" for n, mm in m.items()}
                 stage, K = stewart_stage(
                     results, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient
@@ -288,12 +275,9 @@ def compare(
                 files = {}
                 for fut in figures:
                     files.update(fut.result())
-                from .figures import FIGURES
 
                 files = {k: files[k] for k in FIGURES if k in files}  # report order
                 advance("figures", 1)
-            from .animation import magnification_note
-            from .report import html_report, markdown_report
 
             first = next(iter(results.values()))
             source = (first.meta.get("nominal") or {}).get("source", scenario.nominal)

@@ -10,6 +10,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from matplotlib.figure import Figure
+
+from stewart_pin.atomic import atomic_path
+from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
 from stewart_pin.simulation.results import SimulationResult
 
 from .palette import controller_colours
@@ -38,8 +43,6 @@ def _legs(ax, t, y, scale, ylabel, title):  # noqa: ANN001, ANN202
 
 def _figure(rows: int, cols: int, size: tuple[float, float]) -> tuple[Any, Any]:
     """A figure and its axes grid, laid out by fixed margins (``tight_layout`` costs most of a figure's time)."""
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=size)
     axs = fig.subplots(rows, cols, sharex=True, squeeze=False)
     h = size[1]
@@ -79,9 +82,6 @@ def tracking_figure(results: dict[str, SimulationResult]) -> Any:
 
 def error_envelope_figure(results: dict[str, SimulationResult]) -> Any:
     """The worst leg's ``|e|`` against time, one line per controller in its colour (log scale)."""
-    import numpy as np
-    from matplotlib.figure import Figure
-
     colours = controller_colours(results)
     fig = Figure(figsize=(9, 3.6))
     ax = fig.subplots()
@@ -133,8 +133,6 @@ def estimation_figure(results: dict[str, SimulationResult]) -> Any:
 
 def _interval_means(r: SimulationResult) -> Any:
     """``Psi_bar`` of a run (its nominal model from the metadata), or ``None``."""
-    from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
-
     nom = r.meta.get("nominal")
     if not nom or len(r) < 3:
         return None
@@ -180,12 +178,9 @@ def perturbation_figure(results: dict[str, SimulationResult]) -> Any:
 
 def estimation_spectra_figure(results: dict[str, SimulationResult]) -> Any:
     """Power spectrum of each estimator's error against ``Psi_bar`` (mean over legs): where in frequency it fails."""
-    import numpy as np
-
     est = {k: r for k, r in _estimators(results).items() if _interval_means(r) is not None}
     if not est:
         return None
-    from matplotlib.figure import Figure
 
     colours = controller_colours(results)
     fig = Figure(figsize=(8, 4.2))
@@ -251,8 +246,6 @@ def write_figures(
 
     Each file is written atomically (a temporary file renamed into place).
     """
-    from stewart_pin.atomic import atomic_path
-
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, str] = {}
     for key, fig in comparison_figures(results, keys).items():

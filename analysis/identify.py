@@ -13,10 +13,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from stewart_pin.atomic import atomic_path, atomic_write
-from stewart_pin.simulation.identification import IdentificationResult, identify_nominal
+from stewart_pin.simulation.identification import IdentificationResult, _zoh_model, identify_nominal
 
+from .runs import _plant
 from .scenario import Scenario
 
 __all__ = ["identify", "bode_figure", "write_identification", "identification_to_dict"]
@@ -29,8 +31,6 @@ def identify(
 
     ``progress(k, n)`` is called after each experiment (two per leg).
     """
-    from .runs import _plant
-
     rig = scenario.rig
     platform = rig.platform(scenario.nominal_payload_mass)
     plant = _plant(scenario.replace(disturbance=None), platform, rig.actuator, true_valve=False)
@@ -52,10 +52,6 @@ def identification_to_dict(res: IdentificationResult) -> dict[str, Any]:
 
 def bode_figure(res: IdentificationResult, legs: tuple[int, ...] | None = None) -> Any:
     """Bode plot of the measured ``l/u`` (dots) and the fitted ZOH model (lines), per identified leg."""
-    from matplotlib.figure import Figure
-
-    from stewart_pin.simulation.identification import _zoh_model
-
     legs = tuple(res.meta.get("legs", range(6))) if legs is None else legs
     dt = float(res.meta["dt"])
     f = res.frequencies

@@ -26,6 +26,7 @@ from typing import Any
 
 import meshcat
 import msgpack
+import numpy as np
 import umsgpack
 
 from stewart_pin.errors import StewartError
@@ -83,7 +84,6 @@ def _packed_tracks(tracks: list[Any]) -> str:
     Single precision as the rest of the scene; about a third of meshcat's own keyframe messages,
     which spell out ``{"time": k, "value": [...]}`` per frame.
     """
-    import numpy as np
 
     def b64(a: Any) -> str:
         return base64.b64encode(np.ascontiguousarray(a, dtype="<f4").tobytes()).decode("ascii")

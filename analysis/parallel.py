@@ -11,9 +11,11 @@ serial ones bit for bit (a test checks).
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing as mp
 import os
 import queue as queue_module
+import signal
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ProcessPoolExecutor, wait
 from typing import Any
@@ -43,9 +45,6 @@ def die_with_parent() -> None:
     listening after the command that started it is killed, even with SIGKILL.
     """
     try:
-        import ctypes
-        import signal
-
         ctypes.CDLL("libc.so.6").prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):  # pragma: no cover - not Linux
         pass

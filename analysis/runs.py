@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import signal
 from stewart_pin.control import ControllerRegistry, default_registry
 from stewart_pin.control.model import LegLimits
 
@@ -27,7 +28,16 @@ from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledRefere
 from .ctc import make_ctc
 from .scenario import Scenario, ScenarioError, recorded_surge_acceleration
 
-__all__ = ["Setup", "build", "run", "registry", "check_reachable", "pose_reference", "leg_limits"]
+__all__ = [
+    "Setup",
+    "build",
+    "run",
+    "registry",
+    "check_reachable",
+    "pose_reference",
+    "leg_limits",
+    "check_controller_tables",
+]
 
 
 def registry() -> ControllerRegistry:
@@ -40,6 +50,7 @@ def registry() -> ControllerRegistry:
         colour="#7f7f7f",
         needs_model=True,
         default_rank=4,
+        options={"omega": float},
     )
     return r
 
@@ -71,6 +82,14 @@ class Setup:
     warnings: tuple[str, ...] = ()
 
 
+def check_controller_tables(s: Scenario, reg: ControllerRegistry) -> None:
+    """Refuse a scenario's ``[controller.NAME]`` table for an unknown controller or with options it refuses."""
+    for name, table in s.controller.items():
+        if name not in reg:
+            raise ScenarioError(f"controller.{name}", f"no such controller; known: {', '.join(reg.names())}")
+        reg.spec(name).options_from_data(table)
+
+
 def leg_limits(rig: Rig, platform: StewartPlatform) -> LegLimits:
     """What the controllers get of the rig: its valve limit, the mean mid-stroke and half stroke [m]."""
     stroke = platform.stroke_limits
@@ -85,7 +104,6 @@ def pose_reference(s: Scenario, home: np.ndarray, gravity: float) -> PoseReferen
     """The scenario's pose reference about ``home``."""
     if s.washout is None:
         return SumOfSines(tuple(home), dict(s.motion.axes), s.motion.ramp_time)
-    from scipy import signal
 
     w = s.washout
     t = np.arange(0.0, s.duration + 0.5, 0.005)
@@ -212,8 +230,9 @@ def run(
     """
     setup = setup if setup is not None else build(s)
     reg = controllers if controllers is not None else registry()
-    opts = dict(options or {})
-    if reg.spec(controller).needs_model:
+    spec = reg.spec(controller)
+    opts = {**spec.options_from_data(s.controller.get(controller, {})), **(options or {})}
+    if spec.needs_model:
         opts.update(platform=setup.platform, actuator=setup.actuator)
     ctrl = reg.create(controller, setup.nominal, s.dt, limits=setup.limits, **opts)
     res = simulate(

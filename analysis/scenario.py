@@ -26,7 +26,9 @@ Optional keys: ``dt``, ``transient`` (metrics ignore the first seconds),
 ``nominal_payload_mass``, ``nominal`` (``"auto"``: analytic on the linear plant, identified
 on the hydraulic one; or ``"analytic"``, ``"identified"``),
 ``ksv_error`` (true ``K_sv = (1 + ksv_error)`` nominal), ``friction_scale``,
-``sensor_noise``, ``sensor_resolution``, ``seed``, ``[disturbance]`` (a sine wrench
+``sensor_noise``, ``sensor_resolution``, ``seed``, ``[controller.NAME]`` (options of a
+registered controller: its gains, e.g. ``sliding = {c = 20.0, K = 40.0, Phi = 1.0}``; what
+each controller accepts is declared where it is registered), ``[disturbance]`` (a sine wrench
 on one pose axis), ``[payload_step]`` (``time``, ``mass``), ``[washout]`` (motion
 from a recorded acceleration profile through a classical washout filter).
 Unknown keys and wrong types are errors, and so is a motion that leaves the
@@ -43,8 +45,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomli_w
 
-from stewart_pin.errors import StewartError
+from stewart_pin.errors import ParameterError, StewartError
 from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
 from stewart_pin.simulation.plants import default_plants
 from stewart_pin.simulation.trajectory import AXES, Sine
@@ -173,9 +176,14 @@ class Scenario:
     payload_step: PayloadStep | None = None
     washout: Washout | None = None
     rig: Rig = field(default_factory=lambda: BUILTIN_RIGS["reference"])
+    controller: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         """Validate ranges (types are checked when read from a dict or file)."""
+        if not isinstance(self.controller, dict) or not all(
+            isinstance(k, str) and isinstance(v, dict) for k, v in self.controller.items()
+        ):
+            raise ScenarioError("controller", "expected a table of tables: [controller.NAME] with option = value")
         if not self.name:
             raise ScenarioError("name", "must be a non-empty string")
         _number(self.duration, "duration", 0.0, strict=True)
@@ -244,7 +252,7 @@ class Scenario:
 
 
 # ------------------------------------------------------------------ dict / TOML
-_TABLES = ("motion", "disturbance", "payload_step", "washout", "rig")
+_TABLES = ("motion", "disturbance", "payload_step", "washout", "rig", "controller")
 _SIMPLE = {f.name: f for f in fields(Scenario) if f.name not in _TABLES}
 #: Keys of a scenario file that describe its rig.
 RIG_KEYS = ("rig", "rig_name", "urdf", "mjcf", "geometry", "actuator", "hydraulics")
@@ -297,8 +305,6 @@ def rig_of(data: dict[str, Any], base_dir: Path | None = None, where: str = "sce
     Raises:
         ScenarioError: An unknown built-in rig, a bad table or field (naming it).
     """
-    from stewart_pin.errors import ParameterError
-
     given = {k: data[k] for k in RIG_KEYS if k in data}
     if not given:
         return None
@@ -374,6 +380,12 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: 
             kw[k] = _sub(PayloadStep, v, k)
         elif k == "washout":
             kw[k] = _sub(Washout, v, k)
+        elif k == "controller":
+            if not isinstance(v, dict) or not all(isinstance(t, dict) for t in v.values()):
+                raise ScenarioError(
+                    "controller", "expected [controller.NAME] tables of options, e.g. sliding = {Phi = 1.0}"
+                )
+            kw[k] = {name: dict(t) for name, t in v.items()}
         else:
             kw[k] = _number(v, k)
     return Scenario(**kw)
@@ -396,13 +408,13 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
             out[name] = dataclasses.asdict(v)
     if s.rig is not BUILTIN_RIGS["reference"]:
         out["rig"] = s.rig.to_dict()
+    if s.controller:
+        out["controller"] = {name: dict(t) for name, t in s.controller.items()}
     return out
 
 
 def scenario_to_toml(s: Scenario) -> str:
     """TOML text of a scenario (``load_scenario`` reads it back to an equal scenario)."""
-    import tomli_w
-
     return tomli_w.dumps(scenario_to_dict(s))
 
 

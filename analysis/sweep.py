@@ -17,6 +17,7 @@ geometry, actuator or hydraulics) and the sliding gains ``sliding.c``,
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import itertools
 import json
@@ -26,14 +27,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from matplotlib.figure import Figure
 import numpy as np
+from stewart_pin.control import SlidingGains
+from tqdm import tqdm
 
 from stewart_pin.atomic import atomic_write
+from stewart_pin.errors import ParameterError
+from stewart_pin.simulation.results import _extra
 
 from .metrics import default_metrics, metrics
 from .names import safe_name
-from .runs import registry
-from .scenario import Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
+from .parallel import die_with_parent
+from .runs import registry, run
+from .scenario import _SIMPLE, Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
 
 __all__ = ["RunSpec", "sweep_runs", "monte_carlo_runs", "run_spec", "sweep", "ROBUSTNESS_GRID", "SweepResult"]
 
@@ -64,9 +71,6 @@ RIG_PARTS = ("geometry", "actuator", "hydraulics")
 
 
 def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
-    from stewart_pin.errors import ParameterError
-
-    from .scenario import _SIMPLE
 
     rig = {k: v for k, v in params.items() if k.split(".", 1)[0] in RIG_PARTS}
     scen = {k: v for k, v in params.items() if not k.startswith("sliding.") and k not in rig}
@@ -131,16 +135,12 @@ def monte_carlo_runs(
 
 def _sliding_gains(changes: dict[str, Any]) -> Any:
     """The tuned sliding gains with some fields changed (the control layer validates them)."""
-    from stewart_pin.control import SlidingGains
-
     base = SlidingGains.tuned()
     return SlidingGains(**{"c": base.c, "K": base.K, "Phi": base.Phi, **changes})
 
 
 def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
     """Execute one run (in a worker): returns the record that is written to its JSON file."""
-    from .runs import run
-
     s = scenario_from_dict(spec["scenario"], spec["key"])
     record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
     try:
@@ -196,8 +196,6 @@ class SweepResult:
 
         Needs the ``pandas`` extra.
         """
-        from stewart_pin.simulation.results import _extra
-
         pd = _extra("pandas", "pandas")
         rows = []
         for r in self.records:
@@ -257,14 +255,11 @@ def sweep(
         elif retry_failed and rec.get("status") != "completed":
             todo.append(s)
     own = executor is None and todo
-    from .parallel import die_with_parent
 
     # the pool's workers end with this process, even after a SIGKILL (no orphan left computing)
     ex = ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent) if own else executor
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc="sweep")
     try:
         if todo:
@@ -291,8 +286,6 @@ def sweep(
 
 def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
     """``summary.json``, ``summary.csv`` and one plot per varied parameter (metric vs value, mean +- std)."""
-    import csv
-
     summary_keys = default_metrics.summary_keys()  # and a user's metric declared with summary=True
     rows = []
     for r in result.records:
@@ -311,13 +304,9 @@ def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
     files = {"json": "summary.json", "csv": "summary.csv"}
     params = sorted({k for r in result.records for k in r["params"] if k != "seed"})
     if params:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         for p in params:
-            fig, ax = plt.subplots(figsize=(6, 4))
+            fig = Figure(figsize=(6, 4))
+            ax = fig.subplots()
             for c in sorted({r["controller"] for r in rows}):
                 pts: dict[float, list[float]] = {}
                 for row in rows:
@@ -336,6 +325,5 @@ def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
             fig.tight_layout()
             name = f"sweep_{p.replace('.', '_')}.png"
             fig.savefig(out / name, dpi=110)
-            plt.close(fig)
             files[p] = name
     return files

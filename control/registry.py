@@ -11,15 +11,17 @@ the built-ins (``smc``, ``smc-fan``, ``smc-fan-paper``, ``smc-spo``, ``smc-spo-p
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any
+
+import numpy as np
 
 from .errors import GainError, RegistryError, UnknownControllerError
 from .fuzzy import FANConfig
-from .gains import SPOGains
+from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains
 from .model import LegLimits
-from .pid import LegPID
+from .pid import LegPID, PIDGains
 from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
 __all__ = ["ControllerRegistry", "ControllerSpec", "PresetFactory", "default_registry"]
@@ -41,6 +43,9 @@ class ControllerSpec:
         needs_model: Whether the factory also gets the exact ``platform`` and ``actuator``
             (a model-based controller such as computed torque).
         default_rank: Its place in the default comparison (``None``: not in it).
+        options: Option name -> its type, for the options a scenario file may set
+            (``[controller.NAME]`` tables): a gains dataclass is built from a table
+            (``sliding = {c = 20.0, K = 40.0, Phi = 0.4}``), a number or string taken as is.
     """
 
     name: str
@@ -50,6 +55,65 @@ class ControllerSpec:
     sliding: bool = False
     needs_model: bool = False
     default_rank: int | None = None
+    options: Mapping[str, type] = field(default_factory=dict)
+
+    def options_from_data(self, data: Mapping[str, Any]) -> dict[str, Any]:
+        """Factory options from plain data (a scenario's ``[controller.NAME]`` table).
+
+        Raises:
+            GainError: An option the controller does not declare, a value of the wrong kind, or
+                a gain its dataclass refuses (naming the option and field).
+        """
+        out: dict[str, Any] = {}
+        for key, value in data.items():
+            kind = self.options.get(key)
+            where = f"controller.{self.name}.{key}"
+            if kind is None:
+                allowed = ", ".join(sorted(self.options)) or "none"
+                raise GainError(where, value, f"an option a scenario may set for {self.name}: {allowed}")
+            if is_dataclass(kind):
+                if not isinstance(value, Mapping):
+                    raise GainError(where, value, f"a table of {kind.__name__} fields")
+                names = {f.name for f in fields(kind)}
+                unknown = sorted(set(value) - names)
+                if unknown:
+                    raise GainError(where, unknown, f"fields of {kind.__name__}: {', '.join(sorted(names))}")
+                try:
+                    out[key] = kind(**value)
+                except GainError:
+                    raise
+                except (TypeError, ValueError) as exc:
+                    raise GainError(where, value, str(exc)) from exc
+            elif kind is float:
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise GainError(where, value, "a number")
+                out[key] = float(value)
+            elif not isinstance(value, kind):
+                raise GainError(where, value, f"a {kind.__name__}")
+            else:
+                out[key] = value
+        return out
+
+    def options_to_data(self, options: Mapping[str, Any]) -> dict[str, Any]:
+        """Plain data (TOML-ready) of factory options: the inverse of :meth:`options_from_data`."""
+        out: dict[str, Any] = {}
+        for key, value in options.items():
+            if is_dataclass(value) and not isinstance(value, type):
+                out[key] = {
+                    f.name: _plain(getattr(value, f.name)) for f in fields(value) if getattr(value, f.name) is not None
+                }
+            else:
+                out[key] = _plain(value)
+        return out
+
+
+def _plain(value: Any) -> Any:
+    """A gain value as TOML-ready data (arrays as lists of floats)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
 
     def __post_init__(self) -> None:
         """Check the name and colour."""
@@ -81,10 +145,13 @@ class ControllerRegistry:
         sliding: bool = False,
         needs_model: bool = False,
         default_rank: int | None = None,
+        options: Mapping[str, type] | None = None,
         replace: bool = False,
     ) -> ControllerSpec:
         """Add a controller under ``name`` (``replace=True`` to overwrite an existing one); see :class:`ControllerSpec`."""
-        spec = ControllerSpec(name, factory, description, colour, sliding, needs_model, default_rank)
+        spec = ControllerSpec(
+            name, factory, description, colour, sliding, needs_model, default_rank, dict(options or {})
+        )
         if name in self._specs and not replace:
             raise RegistryError(f"a controller named {name!r} is already registered (pass replace=True)")
         self._specs[name] = spec
@@ -185,6 +252,7 @@ def _builtins() -> ControllerRegistry:
         colour="#d62728",
         sliding=True,
         default_rank=0,
+        options={"sliding": SlidingGains},
     )
     r.register(
         "smc-fan-paper",
@@ -193,6 +261,7 @@ def _builtins() -> ControllerRegistry:
         colour="#17becf",
         sliding=True,
         default_rank=1,
+        options={"sliding": SlidingGains, "observer": ObserverGains},
     )
     r.register(
         "smc-fan",
@@ -201,6 +270,7 @@ def _builtins() -> ControllerRegistry:
         colour="#1f77b4",
         sliding=True,
         default_rank=2,
+        options={"sliding": SlidingGains, "observer": ObserverGains, "fan": FANConfig},
     )
     r.register(
         "smc-eso",
@@ -209,6 +279,7 @@ def _builtins() -> ControllerRegistry:
         colour="#9467bd",
         sliding=True,
         default_rank=3,
+        options={"sliding": SlidingGains, "observer": ESOGains},
     )
     r.register(
         "smc-spo",
@@ -216,6 +287,7 @@ def _builtins() -> ControllerRegistry:
         "SMC with a third-order sliding perturbation observer, sampled error poles placed per leg",
         colour="#2ca02c",
         sliding=True,
+        options={"sliding": SlidingGains, "observer": SPOGains},
     )
     r.register(
         "smc-spo-paper",
@@ -223,6 +295,7 @@ def _builtins() -> ControllerRegistry:
         "smc-spo with the classical continuous design (all error poles at -20 1/s)",
         colour="#bcbd22",
         sliding=True,
+        options={"sliding": SlidingGains},
     )
     r.register(
         "smc-eso-fan",
@@ -230,9 +303,15 @@ def _builtins() -> ControllerRegistry:
         "smc-eso with the fuzzy adaptive network learning, from the ESO's estimate, what recurs with the state",
         colour="#e377c2",
         sliding=True,
+        options={"sliding": SlidingGains, "observer": ESOGains, "fan": FANConfig},
     )
     r.register(
-        "pid", LegPID, "PID per leg with feed-forward, scaled by the nominal model", colour="#8c564b", default_rank=5
+        "pid",
+        LegPID,
+        "PID per leg with feed-forward, scaled by the nominal model",
+        colour="#8c564b",
+        default_rank=5,
+        options={"gains": PIDGains},
     )
     return r
 

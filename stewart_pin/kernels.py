@@ -12,11 +12,17 @@ of compiling it again.
 from __future__ import annotations
 
 import importlib
+import multiprocessing as mp
 import os
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 import numpy as np
+
+from .model.actuator import HydraulicActuator
+from .simulation.plants import HydraulicPlant, LinearPlant
+from .simulation.simulator import _rk4
 
 __all__ = ["KERNELS", "needs_compiling", "warm_up", "COMPILE_SECONDS"]
 
@@ -86,9 +92,6 @@ _GROUPS = (
 
 def _steps(platform: Any) -> list[tuple[str, Callable[[], Any]]]:
     """The warm-up's steps: each exercises a path a simulation or a model call takes."""
-    from .model.actuator import HydraulicActuator
-    from .simulation.plants import HydraulicPlant, LinearPlant
-
     q = platform.home_pose
     qd = np.full(6, 0.01)
     u = np.zeros(6)
@@ -141,9 +144,6 @@ def warm_up(
 
 def _compile_in_processes(platform: Any, progress: Callable[[int, int, str], None] | None, names: list[str]) -> bool:
     """Compile each of :data:`_GROUPS` in its own process (they write the cache); ``True`` if all of them did."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
     context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     total, done, ok = len(names), 0, True
     try:
@@ -181,6 +181,4 @@ def _state_path(plant: Any, x: np.ndarray | None, u: np.ndarray) -> Any:
 
 def _integrator() -> Any:
     """The RK4 stage sums, on a decaying scalar state."""
-    from .simulation.simulator import _rk4
-
     return _rk4(lambda t, x: -x, 0.0, np.ones(1), 0.01, 1)

@@ -10,6 +10,7 @@ pair. Conventions (frames, pose coordinates) are those of the README.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, fields
 
@@ -194,6 +195,4 @@ class StewartGeometry:
 
     def replace(self, **changes: object) -> StewartGeometry:
         """Return a copy with some fields changed (validated again)."""
-        import dataclasses
-
         return dataclasses.replace(self, **changes)  # type: ignore[arg-type]

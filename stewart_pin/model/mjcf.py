@@ -28,10 +28,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
 
 from ..errors import URDFError
 from .geometry import StewartGeometry
 from .rotations import matrix_to_rpy, rpy_to_matrix
+from .urdf_loader import parse_urdf
 
 __all__ = ["mjcf_to_urdf", "urdf_to_mjcf"]
 
@@ -57,8 +60,6 @@ def mjcf_to_urdf(path: str | Path, spherical_limit: float | None = None) -> str:
         URDFError: Pinocchio cannot read the file, or it is not a 6-UPS platform as
             supported here (the message names the body, joint or constraint).
     """
-    import pinocchio as pin
-
     p = Path(path)
     file = str(p)
     if not p.is_file():
@@ -187,8 +188,6 @@ def urdf_to_mjcf(
     frame has its z axis along the home leg direction); the platform's free body sits at
     ``home_pose`` ([m, rad], zero rotation supported).
     """
-    from .urdf_loader import parse_urdf
-
     desc = parse_urdf(urdf_text, "<mjcf export>")
     root = ET.fromstring(urdf_text)
     links = {el.get("name"): el for el in root.findall("link")}
@@ -294,7 +293,5 @@ def urdf_to_mjcf(
 
 def _quat(R: np.ndarray) -> np.ndarray:
     """``[w, x, y, z]`` of a rotation matrix (MJCF's order)."""
-    from scipy.spatial.transform import Rotation
-
     x, y, z, w = Rotation.from_matrix(R).as_quat()
     return np.array([w, x, y, z])

@@ -20,11 +20,15 @@ the observer's state form the perturbation is an acceleration,
 
 from __future__ import annotations
 
+import importlib
 import math
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import signal
 
 from ..errors import InputError, MissingExtraError, as_finite_array
 from ..params import check_per_leg
@@ -98,8 +102,6 @@ class NominalModel:
         Returns:
             ``scipy.signal.TransferFunction`` [m/V] (or a list of six).
         """
-        from scipy import signal
-
         if leg is None:
             return [self.to_lti(i, dt) for i in range(6)]
         M, C, K = self._leg(leg)
@@ -153,10 +155,6 @@ def python_control() -> Any:
     Raises:
         MissingExtraError: python-control is not installed.
     """
-    import importlib
-    import sys
-    from pathlib import Path
-
     try:
         module = importlib.import_module("control")
         if hasattr(module, "tf"):

@@ -8,12 +8,14 @@ Pinocchio model of the open tree, the closed-form kinematics
 
 from __future__ import annotations
 
+import io
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
+import yourdfpy
 
 from ..errors import URDFError
 from ..params import check_number
@@ -244,10 +246,6 @@ def _kinematics_from(desc: URDFDescription) -> StewartKinematics:
 
 def _validate_with_yourdfpy(desc: URDFDescription) -> None:
     """Let yourdfpy load and validate the tree (links, joints, materials)."""
-    import io
-
-    import yourdfpy
-
     try:
         urdf = yourdfpy.URDF.load(
             io.BytesIO(desc.text.encode("utf-8")),

@@ -16,6 +16,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+import defusedxml
+import defusedxml.ElementTree as DET
 import numpy as np
 
 from ..errors import UnsafeURDFError, URDFError
@@ -124,9 +126,6 @@ def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
         URDFError: It is not UTF-8, not well-formed XML, or its root is not ``<robot>``.
 
     """
-    import defusedxml
-    import defusedxml.ElementTree as DET
-
     raw = data.encode("utf-8") if isinstance(data, str) else data
     if _FORBIDDEN.search(raw):
         raise UnsafeURDFError(file, "DOCTYPE", "declares a DOCTYPE or entities; refused (entities are never resolved)")

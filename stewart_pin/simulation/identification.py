@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from ..errors import InputError
 from ..model.nominal import NominalModel
@@ -81,8 +82,6 @@ def _zoh_model(M: float, C: float, K: float, w: np.ndarray, dt: float) -> np.nda
 
 def _fit_second_order(G: np.ndarray, w: np.ndarray, K: float, dt: float) -> tuple[float, float]:
     """Fit ``M, C`` of the ZOH model to a measured response (relative least squares)."""
-    from scipy.optimize import least_squares
-
     Z = K / (G * np.exp(1j * w * dt / 2))  # half-sample delay compensated: ~ -M w^2 + j C w
     M0 = max(-np.sum(Z.real * w**2) / np.sum(w**4), 1e-3)
     C0 = max(np.sum(Z.imag * w) / np.sum(w**2), 1e-3)

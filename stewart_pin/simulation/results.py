@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import csv
+import importlib
 import json
 import os
 from dataclasses import dataclass, field
@@ -45,7 +46,6 @@ UNITS = {
 
 
 def _extra(module: str, extra: str) -> Any:
-    import importlib
 
     try:
         return importlib.import_module(module)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from ..errors import InputError, ParameterError, as_finite_array
 from ..params import check_number
@@ -185,8 +186,6 @@ class SampledReference:
 
     def __init__(self, t: np.ndarray, q: np.ndarray) -> None:
         """Fit the splines."""
-        from scipy.interpolate import CubicSpline
-
         t = as_finite_array(t, "t", (-1,))
         q = as_finite_array(q, "q", (t.shape[0], 6))
         if t.shape[0] < 4 or np.any(np.diff(t) <= 0):

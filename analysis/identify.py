@@ -16,9 +16,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from stewart_pin.atomic import atomic_path, atomic_write
-from stewart_pin.simulation.identification import IdentificationResult, _zoh_model, identify_nominal
+from stewart_pin.simulation.identification import IdentificationResult, identify_nominal, zoh_model
 
-from .runs import _plant
+from .runs import nominal_plant
 from .scenario import Scenario
 
 __all__ = ["identify", "bode_figure", "write_identification", "identification_to_dict"]
@@ -33,7 +33,7 @@ def identify(
     """
     rig = scenario.rig
     platform = rig.platform(scenario.nominal_payload_mass)
-    plant = _plant(scenario.replace(disturbance=None), platform, rig.actuator, true_valve=False)
+    plant = nominal_plant(scenario, platform)
     return identify_nominal(plant, rig.actuator.K_sv, N=N, legs=tuple(legs), dt=scenario.dt, progress=progress)
 
 
@@ -62,7 +62,7 @@ def bode_figure(res: IdentificationResult, legs: tuple[int, ...] | None = None) 
     colours = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
     for i in legs:
         M, C, K = (float(np.asarray(getattr(res.nominal, k))[i]) for k in ("M_TL", "C_TL", "K_sv"))
-        fit = _zoh_model(M, C, K, w, dt)
+        fit = zoh_model(M, C, K, w, dt)
         c = colours[i % 6]
         mag.loglog(f, np.abs(res.frf[i]) * 1e3, ".", ms=3, color=c)
         mag.loglog(f, np.abs(fit) * 1e3, "-", lw=1, color=c, label=f"leg {i + 1}: M_TL {M:.1f} kg, C_TL {C:.3g} N s/m")

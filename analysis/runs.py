@@ -163,6 +163,11 @@ def _plant(s: Scenario, platform: StewartPlatform, errors: RigErrors, disturbanc
     return default_plants.get(s.plant).from_rig(s.rig, platform, errors, disturbance)
 
 
+def nominal_plant(s: Scenario, platform: StewartPlatform) -> Plant:
+    """The scenario's plant on the nominal machine (no valve or friction error, no disturbance): what is identified."""
+    return _plant(s, platform, RigErrors(), None)
+
+
 def build(s: Scenario) -> Setup:
     """Platform, actuator, plant, nominal model and reference of a scenario.
 
@@ -193,8 +198,7 @@ def build(s: Scenario) -> Setup:
         )
         nominal = NominalModel.analytic(home, rig.actuator)  # the designer's actuator: nominal K_sv, nominal friction
     else:  # identified on the nominal machine: no errors, no disturbance
-        ident_plant = _plant(s, nominal_platform, RigErrors(), None)
-        nominal = identify_nominal(ident_plant, rig.actuator.K_sv, N=512, legs=(0,)).nominal
+        nominal = identify_nominal(nominal_plant(s, nominal_platform), rig.actuator.K_sv, N=512, legs=(0,)).nominal
     warnings = _warnings(s, plant_class, summary, platform, reference)
     return Setup(s, platform, actuator, plant, nominal, reference, rig, leg_limits(rig, platform), warnings)
 

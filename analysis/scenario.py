@@ -253,7 +253,7 @@ class Scenario:
 
 # ------------------------------------------------------------------ dict / TOML
 _TABLES = ("motion", "disturbance", "payload_step", "washout", "rig", "controller")
-_SIMPLE = {f.name: f for f in fields(Scenario) if f.name not in _TABLES}
+SIMPLE_FIELDS = {f.name: f for f in fields(Scenario) if f.name not in _TABLES}
 #: Keys of a scenario file that describe its rig.
 RIG_KEYS = ("rig", "rig_name", "urdf", "mjcf", "geometry", "actuator", "hydraulics")
 
@@ -347,7 +347,7 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: 
     Raises:
         ScenarioError: Unknown keys, wrong types, out-of-range values.
     """
-    allowed = set(_SIMPLE) | set(_TABLES) | set(RIG_KEYS)
+    allowed = set(SIMPLE_FIELDS) | set(_TABLES) | set(RIG_KEYS)
     unknown = set(data) - allowed
     if unknown:
         raise ScenarioError(where, f"unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -394,7 +394,7 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: 
 def scenario_to_dict(s: Scenario) -> dict[str, Any]:
     """Plain data of a scenario (TOML- and JSON-ready; ``None`` fields omitted)."""
     out: dict[str, Any] = {}
-    for name in _SIMPLE:
+    for name in SIMPLE_FIELDS:
         v = getattr(s, name)
         if v is not None:
             out[name] = v

@@ -27,20 +27,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from matplotlib.figure import Figure
 import numpy as np
+from matplotlib.figure import Figure
 from stewart_pin.control import SlidingGains
 from tqdm import tqdm
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import ParameterError
-from stewart_pin.simulation.results import _extra
+from stewart_pin.simulation.results import optional_module
 
 from .metrics import default_metrics, metrics
 from .names import safe_name
 from .parallel import die_with_parent
 from .runs import registry, run
-from .scenario import _SIMPLE, Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
+from .scenario import SIMPLE_FIELDS, Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
 
 __all__ = ["RunSpec", "sweep_runs", "monte_carlo_runs", "run_spec", "sweep", "ROBUSTNESS_GRID", "SweepResult"]
 
@@ -74,7 +74,7 @@ def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
 
     rig = {k: v for k, v in params.items() if k.split(".", 1)[0] in RIG_PARTS}
     scen = {k: v for k, v in params.items() if not k.startswith("sliding.") and k not in rig}
-    unknown = set(scen) - set(_SIMPLE)
+    unknown = set(scen) - set(SIMPLE_FIELDS)
     if unknown:
         raise ScenarioError("sweep", f"unknown parameters {sorted(unknown)}")
     sliding = {k.split(".", 1)[1]: v for k, v in params.items() if k in SLIDING_KEYS}
@@ -196,7 +196,7 @@ class SweepResult:
 
         Needs the ``pandas`` extra.
         """
-        pd = _extra("pandas", "pandas")
+        pd = optional_module("pandas", "pandas")
         rows = []
         for r in self.records:
             row: dict[str, Any] = {"key": r["key"], "controller": r["controller"], **r["params"]}

@@ -1,8 +1,8 @@
 """The compiled (numba) kernels: whether they are cached on disk, and compiling them up front.
 
-The kernels compile on their first call and are cached beside the installed
-package (or under ``NUMBA_CACHE_DIR``), so only the first run after installing
-pays for it (about 10-15 s on a 2-core machine). :func:`needs_compiling` tells
+The kernels compile on their first call and are cached in the user's cache folder
+(:func:`stewart_pin.jit.cache_dir`), so only the first run after installing pays for it
+(about 10-15 s on a 2-core machine). :func:`needs_compiling` tells
 whether that run is now; :func:`warm_up` compiles everything a simulation uses
 (on a cold cache in two processes side by side), so a command can say what it is
 doing and so worker processes forked afterwards inherit the compiled code instead
@@ -22,7 +22,7 @@ import numpy as np
 
 from .model.actuator import HydraulicActuator
 from .simulation.plants import HydraulicPlant, LinearPlant
-from .simulation.simulator import _rk4
+from .simulation.simulator import rk4
 
 __all__ = ["KERNELS", "needs_compiling", "warm_up", "COMPILE_SECONDS"]
 
@@ -55,8 +55,8 @@ KERNELS = (
     "stewart_pin.simulation.simulator:rk4_update",
 )
 
-#: What a cold compile of everything takes [s] on a 2-core Intel Xeon machine: 10-11 s in two processes
-#: (15 s in one); ``benchmarks/bench_main_job.py`` times the whole first run.
+#: What a cold compile of everything takes [s] on a 2-core machine, for the message that announces it
+#: (``benchmarks/bench_main_job.py`` times the whole first run; ``docs/performance.md``).
 COMPILE_SECONDS = 11
 
 
@@ -118,7 +118,7 @@ def warm_up(
 
     On a cold cache (:func:`needs_compiling`) and with two cores or more, two processes
     compile the two halves of the kernels side by side and write them to the cache, which
-    this process then loads (on a 2-core Intel Xeon machine 15 s became about 10 s); a half
+    this process then loads (``docs/performance.md`` has the times); a half
     that fails to compile there is compiled here, step by step, so the outcome is the same.
 
     Args:
@@ -181,4 +181,4 @@ def _state_path(plant: Any, x: np.ndarray | None, u: np.ndarray) -> Any:
 
 def _integrator() -> Any:
     """The RK4 stage sums, on a decaying scalar state."""
-    return _rk4(lambda t, x: -x, 0.0, np.ones(1), 0.01, 1)
+    return rk4(lambda t, x: -x, 0.0, np.ones(1), 0.01, 1)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
-from stewart_pin.simulation.identification import _zoh_model
+from stewart_pin.simulation.identification import zoh_model
 
 ROOT = Path(__file__).resolve().parents[1]
 NOMINAL = sp.NominalModel([141.7, 150.0, 160.0, 170.0, 180.0, 190.0], [6843.0, 7000.0, 7.8e4, 5e3, 1e4, 2e4], 2000.0)
@@ -27,7 +27,7 @@ def test_scipy_and_control_models_equal_the_identification_zoh_model(dt):
     w = 2 * np.pi * np.geomspace(0.2, 0.45 / dt, 40)  # below Nyquist
     for leg in range(6):
         M, C, K = (float(np.asarray(getattr(NOMINAL, k))[leg]) for k in ("M_TL", "C_TL", "K_sv"))
-        want = _zoh_model(M, C, K, w, dt)
+        want = zoh_model(M, C, K, w, dt)
         _, H = NOMINAL.to_lti(leg, dt).freqresp(w * dt)  # discrete systems take w in rad/sample
         assert np.abs(H - want).max() <= 1e-10 * np.abs(want).max()
         G = control.frequency_response(NOMINAL.to_control(leg, dt), w).complex

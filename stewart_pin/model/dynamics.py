@@ -477,12 +477,14 @@ def _forward(
     wrench: np.ndarray | None,
     out: np.ndarray,
 ) -> None:
-    """Eq. 18 solved for the pose acceleration from a tree state, into ``out``: the one place it is done.
+    """Eq. 18 solved for the pose acceleration from a tree state, into ``out``.
 
     ``M`` from ``crba``, ``h = rnea(Q, Qd, Sdot qd)`` (the tree's bias along the closed
-    chain), then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`; a state
-    object (:meth:`ClosedChainDynamics.accelerate`) and a workspace
-    (:meth:`EvaluationWorkspace.accelerate`) both come here.
+    chain), then :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`, the one
+    place the solve itself is written. A state object (:meth:`ClosedChainDynamics.accelerate`,
+    the public path) and a workspace (:meth:`EvaluationWorkspace.accelerate`) come here; the
+    plants' compiled derivatives (:mod:`stewart_pin.simulation.plants.kernels`) call that solve
+    directly after the same two Pinocchio calls, fused with their force laws.
     """
     M, h = _tree_terms(model, data, Q, Qd, tree_bias)
     solve_forward_dynamics(

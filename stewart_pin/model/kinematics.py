@@ -264,7 +264,7 @@ class StewartKinematics:
         ft.setflags(write=False)
         object.__setattr__(self, "_frames_T", ft)
         object.__setattr__(self, "ujoint_frames_T", ft)
-        # writable private copies for the compiled kernel (numba dispatches read-only arrays twice as slowly)
+        # writable private copies for the compiled kernel (numba dispatches read-only arrays slowly)
         object.__setattr__(self, "_kernel_b", np.array(self.base_joints))
         object.__setattr__(self, "_kernel_a", np.array(self.platform_joints))
         object.__setattr__(self, "_kernel_stroke", np.array(self.stroke))

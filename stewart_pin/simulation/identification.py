@@ -73,7 +73,7 @@ def compress(y: np.ndarray, H: np.ndarray) -> np.ndarray:
     return np.real(np.fft.ifft(np.fft.fft(y) / H))
 
 
-def _zoh_model(M: float, C: float, K: float, w: np.ndarray, dt: float) -> np.ndarray:
+def zoh_model(M: float, C: float, K: float, w: np.ndarray, dt: float) -> np.ndarray:
     """Frequency response of the ZOH equivalent of ``K / (s (M s + C))`` at ``w`` [rad/s]."""
     a = C / M
     z = np.exp(1j * w * dt)
@@ -87,7 +87,7 @@ def _fit_second_order(G: np.ndarray, w: np.ndarray, K: float, dt: float) -> tupl
     C0 = max(np.sum(Z.imag * w) / np.sum(w**2), 1e-3)
 
     def resid(p: np.ndarray) -> np.ndarray:
-        r = (G - _zoh_model(np.exp(p[0]), np.exp(p[1]), K, w, dt)) / np.abs(G)
+        r = (G - zoh_model(np.exp(p[0]), np.exp(p[1]), K, w, dt)) / np.abs(G)
         return np.concatenate([r.real, r.imag])
 
     sol = least_squares(resid, np.log([M0, C0]), xtol=1e-14, ftol=1e-14, gtol=1e-14)
@@ -208,7 +208,7 @@ def identify_nominal(
         G = np.fft.fft(hy)[sel] / np.fft.fft(hu)[sel]
         frf[i] = G
         M[i], C[i] = _fit_second_order(G, w, K[i], dt)
-        Gfit = _zoh_model(M[i], C[i], K[i], w, dt)
+        Gfit = zoh_model(M[i], C[i], K[i], w, dt)
         fit_err[i] = float(np.sqrt(np.mean(np.abs(G - Gfit) ** 2) / np.mean(np.abs(G) ** 2)))
         # held-out multisine: predict l from the measured u through the fitted model
         u2, y2 = _response(plant, q0, i, multisine, amplitude, gain, dt)

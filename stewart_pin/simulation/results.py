@@ -45,8 +45,8 @@ UNITS = {
 }
 
 
-def _extra(module: str, extra: str) -> Any:
-
+def optional_module(module: str, extra: str) -> Any:
+    """The optional-extra module ``module``, or :class:`~stewart_pin.errors.MissingExtraError` naming ``extra``."""
     try:
         return importlib.import_module(module)
     except ImportError as exc:
@@ -145,7 +145,7 @@ class SimulationResult:
         Internals appear as ``("internal:<name>", k)`` columns (flattened per row; their shapes
         in ``attrs["internal_shapes"]``). Needs the ``pandas`` extra.
         """
-        pd = _extra("pandas", "pandas")
+        pd = optional_module("pandas", "pandas")
         blocks, keys = [], []
         for name, arr in self._named_series():
             comps = AXES if name in _POSE_SERIES else LEGS
@@ -191,7 +191,7 @@ class SimulationResult:
         ``attrs["meta_json"]`` holds the whole metadata (nested values included), and its
         scalar entries are attributes too. Needs the ``xarray`` extra.
         """
-        xr = _extra("xarray", "xarray")
+        xr = optional_module("xarray", "xarray")
         variables: dict[str, Any] = {}
         for name, arr in self._named_series():
             dim = "axis" if name in _POSE_SERIES else "leg"

@@ -148,7 +148,7 @@ def rk4_update(
     return out
 
 
-def _rk4(
+def rk4(
     f: Callable[[float, np.ndarray], np.ndarray],
     t: float,
     x: np.ndarray,
@@ -432,7 +432,7 @@ def _advance(
         return plant.held_derivative(tt, xx, held)
 
     if integrator == "rk4":
-        return _rk4(f, t, x, dt, steps, first)
+        return rk4(f, t, x, dt, steps, first)
     sol = solve_ivp(f, (t, t + dt), x, method=method, rtol=rtol, atol=atol)
     if not sol.success:
         raise SimulationError(f"solve_ivp failed: {sol.message}", t, state=x)

@@ -58,10 +58,9 @@ class HydraulicPlant(PoseStatePlant):
     name = "hydraulic"
     description = "servo valve, orifice flow, chamber pressures and leakage per leg on the exact rigid body"
     n_states = 36
-    #: RK4 steps per 10 ms sample for 1e-6 m against a 10 kHz RK4 reference (12: 4.7e-7 m, 11:
-    #: 6.6e-7 m, 10: 9.6e-7 m on 10 s of the benchmark motion): the oil columns (about 90 Hz,
-    #: lightly damped) are stiff; the error falls as the fourth power of the step, and solving
-    #: the spool exactly over the sample instead of integrating it changes none of it.
+    #: RK4 steps per 10 ms sample that keep the pose within 1e-6 m of a 10 kHz RK4 reference on
+    #: the reference rig (``docs/performance.md``): the oil columns (about 90 Hz, lightly damped)
+    #: are stiff, and the error falls as the fourth power of the step.
     rk4_steps_per_sample = 12
 
     def __init__(

@@ -39,7 +39,7 @@ class LinearPlant(PoseStatePlant):
     n_states = 12
     nominal_by_default = "analytic"  # the plant is Eq. 20 itself: its nominal model is exact at home
     #: RK4 steps per 10 ms sample that keep the pose within 1e-6 m of a 10 kHz
-    #: RK4 reference on the paper motion (3: 2.8e-7 m measured).
+    #: RK4 reference on the paper motion (``docs/performance.md``).
     rk4_steps_per_sample = 3
 
     def __init__(

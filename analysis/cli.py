@@ -148,13 +148,35 @@ def _check_output_paths(folder: Path | None, *files: str | None) -> None:
             raise InputError("output file", f"the folder of {f} does not exist")
 
 
+def _steps(text: str) -> int | str:
+    """``--steps-per-sample``: ``auto`` or an integer >= 1."""
+    if text == "auto":
+        return text
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or an integer >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or an integer >= 1, got {text!r}")
+    return n
+
+
 def _scenario(args: argparse.Namespace):  # noqa: ANN202
     """The scenario of ``--scenario``, on the rig of ``--urdf``/``--mjcf`` when given (its actuator and hydraulics kept)."""
     scenario = load_scenario(args.scenario)
+    steps = getattr(args, "steps_per_sample", None)
+    if steps is not None:
+        scenario = scenario.replace(steps_per_sample=steps)
     chosen = _platform_file(args)
     if chosen is not None:
         kind, path = chosen
         base = scenario.rig
+        if base.file is not None or (base.geometry is not None and base.geometry != StewartGeometry()):
+            raise InputError(
+                f"--{kind}",
+                f"scenario {scenario.name!r} names its own platform (rig {base.name!r}); "
+                "change it in the scenario file, or give --urdf with a scenario that does not",
+            )
         try:
             rig = _file_rig(chosen, actuator=base.actuator, hydraulics=base.hydraulics)
             rig.platform()  # the file is read and checked before anything runs
@@ -510,6 +532,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     def no_progress(p: argparse.ArgumentParser) -> None:
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
+        p.add_argument(
+            "--steps-per-sample",
+            type=_steps,
+            default=None,
+            metavar="N|auto",
+            help="RK4 steps per control period (default: the scenario's, 'auto': from the plant's fastest mode)",
+        )
 
     p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
     p_cmp.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)

@@ -248,6 +248,7 @@ def run(
         sensor=Sensor(s.sensor_noise, s.sensor_resolution),
         seed=s.seed,
         nominal=setup.nominal,
+        steps_per_sample=None if s.steps_per_sample == "auto" else int(s.steps_per_sample),
         progress=progress,
     )
     res.meta["controller"] = controller

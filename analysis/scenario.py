@@ -26,7 +26,9 @@ Optional keys: ``dt``, ``transient`` (metrics ignore the first seconds),
 ``nominal_payload_mass``, ``nominal`` (``"auto"``: analytic on the linear plant, identified
 on the hydraulic one; or ``"analytic"``, ``"identified"``),
 ``ksv_error`` (true ``K_sv = (1 + ksv_error)`` nominal), ``friction_scale``,
-``sensor_noise``, ``sensor_resolution``, ``seed``, ``[controller.NAME]`` (options of a
+``sensor_noise``, ``sensor_resolution``, ``seed``, ``steps_per_sample`` (RK4 steps per
+control period: ``"auto"``, the default, derives them from the plant's fastest mode; or an
+integer), ``[controller.NAME]`` (options of a
 registered controller: its gains, e.g. ``sliding = {c = 20.0, K = 40.0, Phi = 1.0}``; what
 each controller accepts is declared where it is registered), ``[disturbance]`` (a sine wrench
 on one pose axis), ``[payload_step]`` (``time``, ``mass``), ``[washout]`` (motion
@@ -82,6 +84,8 @@ class ScenarioError(StewartError, ValueError):
 #: Largest run a scenario may ask for [samples]: its series take about 0.8 kB per sample, so 10^6
 #: samples (10^4 s at the 10 ms period) is about 0.8 GB; beyond that a typo, not a study.
 MAX_SAMPLES = 1_000_000
+#: Most RK4 steps per control period a scenario may ask for (beyond it, a typo rather than a need).
+MAX_STEPS = 10_000
 #: Control periods a scenario may use [s].
 DT_RANGE = (1e-4, 0.5)
 
@@ -171,6 +175,7 @@ class Scenario:
     sensor_noise: float = 0.0
     sensor_resolution: float = 0.0
     seed: int = 0
+    steps_per_sample: int | str = "auto"
     motion: Motion = field(default_factory=Motion)
     disturbance: Disturbance | None = None
     payload_step: PayloadStep | None = None
@@ -213,6 +218,12 @@ class Scenario:
         if not -0.9 <= _number(self.ksv_error, "ksv_error") <= 10:
             raise ScenarioError("ksv_error", f"must lie in [-0.9, 10], got {self.ksv_error}")
         _number(self.friction_scale, "friction_scale", 0.0)
+        sps = self.steps_per_sample
+        if sps != "auto" and not (isinstance(sps, int) and not isinstance(sps, bool) and 1 <= sps <= MAX_STEPS):
+            raise ScenarioError(
+                "steps_per_sample",
+                f'must be "auto" (from the plant\'s fastest mode) or an integer in [1, {MAX_STEPS}], got {sps!r}',
+            )
         _number(self.sensor_noise, "sensor_noise", 0.0)
         _number(self.sensor_resolution, "sensor_resolution", 0.0)
         if not DT_RANGE[0] <= self.dt <= DT_RANGE[1]:
@@ -320,6 +331,8 @@ def rig_of(data: dict[str, Any], base_dir: Path | None = None, where: str = "sce
         raise ScenarioError("rig", f"expected a built-in rig's name or a table, got {choice!r}")
     if "rig_name" in given:
         base["name"] = given.pop("rig_name")
+    elif choice is None and where.endswith(".toml"):  # a file's own rig is named after the file
+        base["name"] = Path(where).stem
     if "urdf" in given or "mjcf" in given or "geometry" in given:
         for key in ("urdf", "mjcf", "geometry"):
             base.pop(key, None)
@@ -361,6 +374,10 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: 
         if k in ("name", "plant", "nominal"):
             if not isinstance(v, str):
                 raise ScenarioError(k, f"expected a string, got {v!r}")
+            kw[k] = v
+        elif k == "steps_per_sample":
+            if v != "auto" and (isinstance(v, bool) or not isinstance(v, int)):
+                raise ScenarioError(k, f'expected "auto" or an integer, got {v!r}')
             kw[k] = v
         elif k == "seed":
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:

@@ -239,6 +239,66 @@ class _Recorder:
         )
 
 
+class _Stop(Exception):
+    """The run stops at its current sample, with this message and cause (the partial result is kept)."""
+
+    def __init__(self, message: str, cause: BaseException | None = None) -> None:
+        super().__init__(message)
+        self.message, self.cause = message, cause
+
+
+def _check_run(
+    plant: Plant, controller: Controller, duration: float, dt: float | None, integrator: str, steps: int | None
+) -> tuple[float, int, int]:
+    """The run's control period, RK4 steps per sample and sample count, every argument checked first."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise InputError("duration", f"must be finite and > 0 [s], got {duration!r}")
+    dt = _control_period(controller, dt)
+    if integrator not in ("rk4", "scipy"):
+        raise InputError("integrator", f"must be 'rk4' or 'scipy', got {integrator!r}")
+    if not isinstance(plant, Plant):
+        raise InputError(
+            "plant", f"must be a stewart_pin.simulation.plants.Plant (subclass the base), got {type(plant).__name__}"
+        )
+    if steps is None:
+        steps = plant.steps_per_sample(dt)
+    if not (isinstance(steps, int) and steps >= 1):
+        raise InputError("steps_per_sample", f"must be an integer >= 1, got {steps!r}")
+    n = int(round(duration / dt))
+    if n < 1 or abs(n * dt - duration) > 1e-9 * max(1.0, duration):
+        raise InputError("duration", f"must be a whole number of control periods dt = {dt} s, got {duration}")
+    return dt, steps, n
+
+
+def _controller_command(
+    controller: Controller, t: float, measured: np.ndarray, ref: LegReference, first: bool
+) -> np.ndarray:
+    """The controller's six commands [V] for the sample at ``t`` (reset before the first), checked.
+
+    Raises:
+        _Stop: The controller failed (any library's error) or returned anything but six finite numbers.
+    """
+    reset = getattr(controller, "reset", None)
+    if first and callable(reset):
+        try:
+            reset(t, measured.copy())
+        except Exception as exc:  # a controller's own error stops the run, keeping the partial result
+            raise _Stop(f"controller reset failed: {type(exc).__name__}: {exc}", exc) from exc
+    try:
+        u = controller.step(t, measured, ref)
+    except Exception as exc:  # a controller's own error (any library) stops the run, keeping the partial result
+        raise _Stop(f"controller failed: {type(exc).__name__}: {exc}", exc) from exc
+    try:
+        u = np.asarray(u, dtype=float) if not isinstance(u, np.ndarray) else u
+    except (TypeError, ValueError) as exc:
+        raise _Stop(f"controller returned {type(u).__name__} {u!r:.60}, not six numbers", exc) from exc
+    if u.shape != (6,):
+        raise _Stop(f"controller returned shape {u.shape}, expected (6,)")
+    if not _all_finite(u):
+        raise _Stop(f"controller returned a non-finite command {u}")
+    return u.astype(float, copy=False)  # the plant makes its own arrays from it within this sample
+
+
 def simulate(
     plant: Plant,
     controller: Controller,
@@ -287,22 +347,7 @@ def simulate(
             its stroke, a kinematic failure, a bad controller output); its
             ``partial`` attribute holds the result up to the failure.
     """
-    if not (math.isfinite(duration) and duration > 0):
-        raise InputError("duration", f"must be finite and > 0 [s], got {duration!r}")
-    dt = _control_period(controller, dt)
-    if integrator not in ("rk4", "scipy"):
-        raise InputError("integrator", f"must be 'rk4' or 'scipy', got {integrator!r}")
-    if not isinstance(plant, Plant):
-        raise InputError(
-            "plant", f"must be a stewart_pin.simulation.plants.Plant (subclass the base), got {type(plant).__name__}"
-        )
-    if steps_per_sample is None:
-        steps_per_sample = plant.steps_per_sample(dt)
-    if not (isinstance(steps_per_sample, int) and steps_per_sample >= 1):
-        raise InputError("steps_per_sample", f"must be an integer >= 1, got {steps_per_sample!r}")
-    n = int(round(duration / dt))
-    if n < 1 or abs(n * dt - duration) > 1e-9 * max(1.0, duration):
-        raise InputError("duration", f"must be a whole number of control periods dt = {dt} s, got {duration}")
+    dt, steps_per_sample, n = _check_run(plant, controller, duration, dt, integrator, steps_per_sample)
     sensor = sensor if sensor is not None else Sensor()
     rng = np.random.default_rng(seed)
     platform = plant.platform
@@ -324,84 +369,62 @@ def simulate(
     }
     rec = _Recorder(n, meta, nominal is not None)
     previous = None  # the last sample's plant.hold, whose arrays the plant may reuse
-    reset = getattr(controller, "reset", None)
     report = getattr(controller, "report", None)
     t = 0.0
     wall0 = _time.perf_counter()
-
-    def fail(message: str, cause: BaseException | None = None) -> SimulationError:
-        res = rec.result("failed", message, x)
-        res.meta["wall_time_s"] = _time.perf_counter() - wall0
-        err = SimulationError(message, t, state=np.array(x), partial=res)
-        if cause is not None:
-            err.__cause__ = cause
-        return err
-
     rows, ref_error = _reference_rows(platform, reference, np.arange(n) * dt)
     a = rec.arrays
     for j, name in enumerate(("q_ref", "l_ref", "ld_ref", "ldd_ref")):
         a[name][: rows.shape[0]] = rows[:, j]
-    for k in range(n):
-        t = k * dt
-        try:
-            if k == rows.shape[0] and ref_error is not None:
-                raise ref_error
-            q, qd = plant.pose(x)
-            lengths, ld = plant.legs(x)
-        except StewartError as exc:
-            raise fail(f"plant or reference failed: {exc}", exc) from exc
-        measured = sensor.measure(lengths, rng)  # a new array
-        i = rec.n  # the row is written now and counted once the sample is complete
-        rec.t[i] = t
-        a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
-        # the controller gets its own arrays: it may write into them, the record keeps what they were
-        row = rows[k].copy()
-        ref = LegReference(row[1], row[2], row[3], row[0])
-        if k == 0 and callable(reset):
+    try:
+        for k in range(n):
+            t = k * dt
             try:
-                reset(t, measured.copy())
-            except Exception as exc:  # a controller's own error stops the run, keeping the partial result
-                raise fail(f"controller reset failed: {type(exc).__name__}: {exc}", exc) from exc
-        try:
-            u = controller.step(t, measured, ref)
-        except Exception as exc:  # a controller's own error (any library) stops the run, keeping the partial result
-            raise fail(f"controller failed: {type(exc).__name__}: {exc}", exc) from exc
-        try:
-            u = np.asarray(u, dtype=float) if not isinstance(u, np.ndarray) else u
-        except (TypeError, ValueError) as exc:
-            raise fail(f"controller returned {type(u).__name__} {u!r:.60}, not six numbers", exc) from exc
-        if u.shape != (6,):
-            raise fail(f"controller returned shape {u.shape}, expected (6,)")
-        if not _all_finite(u):
-            raise fail(f"controller returned a non-finite command {u}")
-        u = u.astype(float, copy=False)  # the plant makes its own arrays from it within this sample
-        a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
-        first = None
-        try:  # what depends on the held command alone, once per sample
-            held = previous = plant.hold(u, previous)
-        except StewartError as exc:
-            raise fail(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
-        if nominal is not None and rec.psi is not None:
-            try:  # the leg motion at t_k from the first RK4 stage, which the integrator then reuses
-                first = plant.held_derivative(t, x, held)
-                _, ld_k, ldd_k = plant.held_leg_motion(t, x, u, held, first)
+                if k == rows.shape[0] and ref_error is not None:
+                    raise ref_error
+                q, qd = plant.pose(x)
+                lengths, ld = plant.legs(x)
             except StewartError as exc:
-                raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
-            rec.psi[i] = perturbation_from_input(nominal, a["u_applied"][i], ld_k, ldd_k)
-        if callable(report):
+                raise _Stop(f"plant or reference failed: {exc}", exc) from exc
+            measured = sensor.measure(lengths, rng)  # a new array
+            i = rec.n  # the row is written now and counted once the sample is complete
+            rec.t[i] = t
+            a["q"][i], a["qd"][i], a["l"][i], a["ld"][i], a["l_measured"][i] = q, qd, lengths, ld, measured
+            # the controller gets its own arrays: it may write into them, the record keeps what they were
+            row = rows[k].copy()
+            u = _controller_command(controller, t, measured, LegReference(row[1], row[2], row[3], row[0]), k == 0)
+            a["u"][i], a["u_applied"][i] = u, plant.applied_command(u)
+            first = None
+            try:  # what depends on the held command alone, once per sample
+                held = previous = plant.hold(u, previous)
+            except StewartError as exc:
+                raise _Stop(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
+            if nominal is not None and rec.psi is not None:
+                try:  # the leg motion at t_k from the first RK4 stage, which the integrator then reuses
+                    first = plant.held_derivative(t, x, held)
+                    _, ld_k, ldd_k = plant.held_leg_motion(t, x, u, held, first)
+                except StewartError as exc:
+                    raise _Stop(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
+                rec.psi[i] = perturbation_from_input(nominal, a["u_applied"][i], ld_k, ldd_k)
+            if callable(report):
+                try:
+                    rec.record_internals(i, dict(report()))  # type: ignore[arg-type]
+                except Exception as exc:  # a report that fails, is not numbers or changes shape: the run so far is kept
+                    raise _Stop(f"controller report failed: {type(exc).__name__}: {exc}", exc) from exc
+            rec.n += 1
             try:
-                rec.record_internals(i, dict(report()))  # type: ignore[arg-type]
-            except Exception as exc:  # a report that fails, is not numbers or changes shape: the run so far is kept
-                raise fail(f"controller report failed: {type(exc).__name__}: {exc}", exc) from exc
-        rec.n += 1
-        try:
-            x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method, held, first)
-        except StewartError as exc:
-            raise fail(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
-        if not _all_finite(x):
-            raise fail("the plant state became non-finite")
-        if progress is not None:
-            progress(k + 1, n)
+                x = _advance(plant, x, u, t, dt, integrator, steps_per_sample, rtol, atol, method, held, first)
+            except StewartError as exc:
+                raise _Stop(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc) from exc
+            if not _all_finite(x):
+                raise _Stop("the plant state became non-finite")
+            if progress is not None:
+                progress(k + 1, n)
+    except _Stop as stop:  # the run stops at this sample; what ran before is kept
+        res = rec.result("failed", stop.message, x)
+        res.meta["wall_time_s"] = _time.perf_counter() - wall0
+        err = SimulationError(stop.message, t, state=np.array(x), partial=res)
+        raise err from stop.cause
     t = n * dt
     res = rec.result("completed", "", x)
     res.meta["wall_time_s"] = _time.perf_counter() - wall0

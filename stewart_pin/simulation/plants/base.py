@@ -21,6 +21,7 @@ its rate ``[q, qd]`` (both built-in rigid-body plants).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -36,7 +37,16 @@ from ...model.platform import StewartPlatform
 if TYPE_CHECKING:  # pragma: no cover
     from ...rig import Rig, RigSummary
 
-__all__ = ["Plant", "PoseStatePlant", "Held", "EndStops", "Disturbance", "RigErrors"]
+__all__ = [
+    "Plant",
+    "PoseStatePlant",
+    "Held",
+    "EndStops",
+    "Disturbance",
+    "RigErrors",
+    "RK4_STEP_RADIANS",
+    "steps_for_mode",
+]
 
 #: An external generalised force on the platform as a function of time [N, N m], shape (6,).
 Disturbance = Callable[[float], np.ndarray]
@@ -137,6 +147,10 @@ class Plant(ABC):
         """RK4 steps for a control period ``dt`` [s] (default: :attr:`rk4_steps_per_sample`)."""
         return int(self.rk4_steps_per_sample)
 
+    def fastest_mode(self) -> float | None:
+        """The plant's fastest natural mode [rad/s] at home, or ``None`` if it does not know it."""
+        return None
+
     @classmethod
     def from_rig(
         cls,
@@ -167,6 +181,21 @@ class Plant(ABC):
     def static_load_problem(cls, rig: Rig, summary: RigSummary) -> tuple[str, str] | None:
         """Why the rig cannot hold its platform at rest on this plant, as ``(field, message)``, or ``None``."""
         return None
+
+
+#: RK4's step, as a fraction of the fastest mode's period, that "auto" steps keep to: ``h omega_max <=
+#: RK4_STEP_RADIANS``. RK4 is stable up to 2.83 rad on the imaginary axis; 0.65 rad is where the
+#: reference rig's hydraulic plant (fastest coupled oil-column mode 117 Hz) gets its 12 steps per
+#: 10 ms, the count that keeps its pose within 1e-6 m of a 10 kHz reference (``docs/performance.md``);
+#: the error of a step falls as its fifth power, so the same angle holds the same accuracy on any rig.
+RK4_STEP_RADIANS = 0.65
+
+
+def steps_for_mode(omega: float, dt: float, minimum: int = 1) -> int:
+    """RK4 steps over ``dt`` [s] that keep ``h omega <= RK4_STEP_RADIANS`` for a mode of ``omega`` [rad/s]."""
+    if not (math.isfinite(omega) and omega >= 0):
+        raise InputError("fastest mode", f"must be a finite frequency >= 0 [rad/s], got {omega!r}")
+    return max(minimum, int(math.ceil(omega * dt / RK4_STEP_RADIANS - 1e-9)))
 
 
 class Held(NamedTuple):

@@ -13,12 +13,13 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.linalg
 
 from ...model.actuator import HydraulicActuator
 from ...model.hydraulics import HydraulicParameters
 from ...model.platform import StewartPlatform
 from ...model.state import ClosedChainState
-from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors
+from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors, steps_for_mode
 from .kernels import hydraulic_forward, hydraulic_leg_forces
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -58,9 +59,7 @@ class HydraulicPlant(PoseStatePlant):
     name = "hydraulic"
     description = "servo valve, orifice flow, chamber pressures and leakage per leg on the exact rigid body"
     n_states = 36
-    #: RK4 steps per 10 ms sample that keep the pose within 1e-6 m of a 10 kHz RK4 reference on
-    #: the reference rig (``docs/performance.md``): the oil columns (about 90 Hz, lightly damped)
-    #: are stiff, and the error falls as the fourth power of the step.
+    #: The reference rig's RK4 steps per 10 ms sample (what :meth:`steps_per_sample` derives there).
     rk4_steps_per_sample = 12
 
     def __init__(
@@ -168,6 +167,31 @@ class HydraulicPlant(PoseStatePlant):
         pA = (f + AB * (hp.supply_pressure + hp.return_pressure)) / (AA + AB)
         pB = hp.supply_pressure + hp.return_pressure - pA
         return np.concatenate([q0, np.zeros(6), np.zeros(6), np.zeros(6), pA, pB])
+
+    def oil_column_frequencies(self, q: np.ndarray | None = None) -> np.ndarray:
+        """Natural frequencies of the oil columns on the rigid body at pose ``q`` (default: home) [rad/s], (6,).
+
+        Each leg's hydraulic stiffness ``k_i = beta (A_A^2 / V_A + A_B^2 / V_B)`` against the
+        cylinder-space inertia with the oil mass, ``M~ + M_A`` (Eq. 21): the square roots of the
+        generalised eigenvalues of ``(diag(k), M~ + diag(M_A))``, the coupled modes of the six legs.
+        """
+        q = self.platform.home_pose if q is None else np.asarray(q, dtype=float)
+        hp = self.hydraulics
+        lengths = self.platform.leg_lengths(q)
+        VA = hp.dead_volume + self._AA * np.maximum(lengths - self.stroke[:, 0], 0.0)
+        VB = hp.dead_volume + self._AB * np.maximum(self.stroke[:, 1] - lengths, 0.0)
+        k = hp.bulk_modulus * (self._AA**2 / VA + self._AB**2 / VB)
+        M = self.platform.cylinder_space_dynamics(q, np.zeros(6)).M + np.diag(np.broadcast_to(self._M_A, (6,)))
+        w2 = scipy.linalg.eigh(np.diag(k), M, eigvals_only=True)
+        return np.sqrt(np.maximum(w2, 0.0))
+
+    def fastest_mode(self) -> float:
+        """The faster of the fastest oil-column mode at home and the spool's natural frequency [rad/s]."""
+        return float(max(self.oil_column_frequencies().max(), self._wv))
+
+    def steps_per_sample(self, dt: float) -> int:
+        """RK4 steps per control period from the fastest mode (:func:`~.base.steps_for_mode`): 12 on the reference rig at 10 ms."""
+        return steps_for_mode(self.fastest_mode(), dt)
 
     def hold(self, u: np.ndarray, previous: Held | None = None) -> Held:
         """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with a workspace.

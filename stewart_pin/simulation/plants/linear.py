@@ -9,11 +9,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.linalg
 
 from ...model.actuator import HydraulicActuator
 from ...model.platform import StewartPlatform
 from ...model.state import ClosedChainState
-from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors
+from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors, steps_for_mode
 from .kernels import linear_forward, linear_leg_forces
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -85,6 +86,16 @@ class LinearPlant(PoseStatePlant):
             f"K_sv u_max = {summary.linear_force_limit.min():.0f} N cannot hold the static leg load "
             f"{np.abs(G).max():.0f} N at home (raise K_sv or u_max)",
         )
+
+    def fastest_mode(self) -> float:
+        """The fastest pole of the legs' damping at home [1/s]: the largest eigenvalue of ``(C_A, M~ + M_A)``."""
+        home = self.platform.home_pose
+        M = self.platform.cylinder_space_dynamics(home, np.zeros(6)).M + np.diag(self._M_A)
+        return float(scipy.linalg.eigh(np.diag(self._C_A), M, eigvals_only=True).max())
+
+    def steps_per_sample(self, dt: float) -> int:
+        """At least :attr:`rk4_steps_per_sample`, more when the damping pole needs them (:func:`~.base.steps_for_mode`)."""
+        return steps_for_mode(self.fastest_mode(), dt, minimum=self.rk4_steps_per_sample)
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0``: ``[q0, 0]``."""

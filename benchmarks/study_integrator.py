@@ -1,9 +1,12 @@
 """The hydraulic plant's "auto" RK4 steps against a tight reference, on rigs of four sizes.
 
-For each rig of the zoo (``tests/zoo``) one closed loop (``smc-eso``, the scenario's motion) runs
+For each rig of the zoo (``tests/zoo``) one closed loop (``pid``, the scenario's motion) runs
 with the steps "auto" derives from the plant's fastest mode, with one step fewer than that, and
 with eight times as many (the reference); it prints the largest pose error against the reference
 [m], relative to the rig's stroke, and whether the run stayed stable. ``--quick``: 2 s runs.
+
+The loop is a smooth one on purpose: a loop near chattering (an SMC at its margin) amplifies any
+difference of 1e-12 m to millimetres whatever the integrator, which measures the loop, not the steps.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from stewart_pin.simulation import Sensor, simulate
 ZOO = Path(__file__).resolve().parents[1] / "tests" / "zoo"
 
 
-def pose_error(rig: str, duration: float, controller: str = "smc-eso") -> dict:
+def pose_error(rig: str, duration: float, controller: str = "pid") -> dict:
     s = load_scenario(ZOO / f"{rig}.toml").replace(plant="hydraulic", duration=duration, nominal="analytic")
     setup = build(s)
     auto = setup.plant.steps_per_sample(s.dt)

@@ -58,7 +58,13 @@ def rig(name: str, s: float, m: float, payload: float, platform: float, speed: f
     }
     moving = platform + payload + 6 * (0.5 + 15.0 + 8.0) * m
     M = moving / REF_MASS  # actuator scale: force per kg moved stays the reference's
-    a = {"M_A": 5.0 * M, "C_A": 4000.0 * M, "K_sv": 2000.0 * M, "viscous_friction": 500.0 * M, "coulomb_friction": 200.0 * M}
+    a = {
+        "M_A": 5.0 * M,
+        "C_A": 4000.0 * M,
+        "K_sv": 2000.0 * M,
+        "viscous_friction": 500.0 * M,
+        "coulomb_friction": 200.0 * M,
+    }
     h = {
         "bore_diameter": 0.100 * math.sqrt(M),
         "rod_diameter": 0.056 * math.sqrt(M),

@@ -10,7 +10,7 @@
 """
 
 from ...model.hydraulics import HydraulicParameters
-from .base import Disturbance, EndStops, Held, Plant, PoseStatePlant, RigErrors
+from .base import RK4_STEP_RADIANS, Disturbance, EndStops, Held, Plant, PoseStatePlant, RigErrors, steps_for_mode
 from .decoupled import DecoupledLegPlant
 from .hydraulic import HydraulicPlant
 from .linear import LinearPlant
@@ -24,6 +24,8 @@ __all__ = [
     "EndStops",
     "Disturbance",
     "RigErrors",
+    "RK4_STEP_RADIANS",
+    "steps_for_mode",
     "LinearPlant",
     "HydraulicPlant",
     "HydraulicParameters",

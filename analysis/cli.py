@@ -39,7 +39,7 @@ from .identify import identify, write_identification
 from .names import safe_name
 from .runs import build, registry, run
 from .scenario import ScenarioError, load_scenario
-from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs
+from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs, unused_parameters
 
 __all__ = ["main"]
 
@@ -96,11 +96,15 @@ def _cmd_info(args: argparse.Namespace) -> int:
     print(f"  stroke                 [{lo:.3f}, {hi:.3f}] m")
     print(f"  cond(J) at home        {s['home_jacobian_condition']:.3f}")
     print("  single-axis reach from home (stroke, joint limits, conditioning):")
+    edges = s["single_axis_reach_at_search_edge"]
     for ax, (a, b) in s["single_axis_reach"].items():  # type: ignore[union-attr]
+        lo, hi = ("<=" if edges[ax][0] else "  "), (">=" if edges[ax][1] else "  ")  # type: ignore[index]
         if ax in ("roll", "pitch", "yaw"):
-            print(f"    {ax:<6} {np.degrees(a):+8.2f} .. {np.degrees(b):+8.2f} deg")
+            print(f"    {ax:<6} {lo}{np.degrees(a):+8.2f} .. {hi}{np.degrees(b):+8.2f} deg")
         else:
-            print(f"    {ax:<6} {a * 1000:+8.1f} .. {b * 1000:+8.1f} mm")
+            print(f"    {ax:<6} {lo}{a * 1000:+8.1f} .. {hi}{b * 1000:+8.1f} mm")
+    if any(any(e) for e in edges.values()):  # type: ignore[union-attr]
+        print("    (<=, >=: the edge of the search, half a turn or twice the longest leg; the reach is at least that)")
     print("sizing with the reference actuator and hydraulics (a scenario's [actuator], [hydraulics] change them):")
     print(sizing.text())
     return 0
@@ -118,12 +122,18 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
         flag = "ok  " if c.passed else "FAIL"
         print(f"  {flag} {c.name:<58} worst {c.worst:9.2e}  tol {c.tolerance:.0e} ({c.reason})")
     print(
-        "perturbation parts over the standard motion, RMS relative to the nominal force "
+        "perturbation parts over the standard motion (scaled with the rig's stroke), RMS relative to the nominal force "
         f"(RMS {budget['nominal_rms_N']:.1f} N):"
     )
     for k, v in budget.items():
-        if k != "nominal_rms_N":
+        if k not in ("nominal_rms_N", "poses_outside_workspace"):
             print(f"  {k:<12} {v:8.3f}")
+    if budget["poses_outside_workspace"]:
+        print(
+            f"stewart-pin: warning: {budget['poses_outside_workspace']} of the motion's poses leave the workspace "
+            "(their perturbation parts are still computed)",
+            file=sys.stderr,
+        )
     if args.json:
         out = {
             "samples": args.samples,
@@ -207,6 +217,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         workers=args.workers,
         magnify=args.magnify,
     )
+    if args.no_progress:  # with progress, compare says them before the runs
+        for w in comp.warnings:
+            print(f"stewart-pin: warning: {w}", file=sys.stderr)
     print(format_table(comp.metrics))
     print(f"\nwrote {out}/: " + ", ".join(sorted(comp.files.values())))
     if args.json:
@@ -245,6 +258,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         if not grid:
             raise InputError("--param", "give --param NAME=V1,V2,... or --robustness")
         runs = sweep_runs(base, grid, names)
+    _say_warnings(build(base))  # the rig's sizing lines, said once for the base scenario
+    for w in unused_parameters(base, grid):
+        print(f"stewart-pin: warning: {w}", file=sys.stderr)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / f"sweep-{base.name}"
     executor = None
     client = None

@@ -281,12 +281,12 @@ def compare(
 
             first = next(iter(results.values()))
             source = (first.meta.get("nominal") or {}).get("source", scenario.nominal)
-            page = html_report(scenario, source, m, files, outp, stage, magnification_note(K))
+            page = html_report(scenario, source, m, files, outp, stage, magnification_note(K), setup.warnings)
             atomic_write(outp / "report.html", page)
             files["report_html"] = "report.html"
             table = format_table(m)
             atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
-            atomic_write(outp / "report.md", markdown_report(scenario, source, table, files))
+            atomic_write(outp / "report.md", markdown_report(scenario, source, table, files, setup.warnings))
             advance("report", 1)
             comp.files = {**files, "json": "comparison.json", "report": "report.md"}
             runs = {f"run-{name}": f"run-{name}.npz" for name in results}

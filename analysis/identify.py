@@ -34,7 +34,9 @@ def identify(
     rig = scenario.rig
     platform = rig.platform(scenario.nominal_payload_mass)
     plant = nominal_plant(scenario, platform)
-    return identify_nominal(plant, rig.actuator.K_sv, N=N, legs=tuple(legs), dt=scenario.dt, progress=progress)
+    return identify_nominal(
+        plant, rig.actuator.K_sv, N=N, legs=tuple(legs), dt=scenario.dt, u_max=rig.u_max, progress=progress
+    )
 
 
 def identification_to_dict(res: IdentificationResult) -> dict[str, Any]:

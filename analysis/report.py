@@ -59,9 +59,13 @@ def scenario_line(s: Scenario, nominal_source: str) -> str:
     )
 
 
-def markdown_report(s: Scenario, nominal_source: str, table: str, files: dict[str, str]) -> str:
+def markdown_report(
+    s: Scenario, nominal_source: str, table: str, files: dict[str, str], warnings: tuple[str, ...] = ()
+) -> str:
     """``report.md``: the table as text, figures as links to the PNG files, the HTML report linked."""
     lines = [f"# Controller comparison: scenario `{s.name}`", "", scenario_line(s, nominal_source), ""]
+    if warnings:
+        lines += ["## Sizing: what the rig cannot do on this scenario", ""] + [f"- {w}" for w in warnings] + [""]
     if "report_html" in files:
         lines += [f"[Open the interactive report (animation, plot, figures)]({files['report_html']})", ""]
     lines += ["```", table, "```", "", METRICS_TEXT, ""]
@@ -93,12 +97,20 @@ def html_report(
     folder: Path,
     stage: Stage | None,
     magnification: str,
+    warnings: tuple[str, ...] = (),
 ) -> bytes:
     """``report.html``: the stage (if any), the table, every figure of ``figures`` (read from ``folder``) inline."""
     rows, notes = table_cells(metrics_by_name)
     parts = [
         '<main class="sp-report">',
         f"<h2>Results</h2><p>{escape(scenario_line(s, nominal_source))}</p>",
+        *(
+            ['<section id="sp-sizing"><h3>Sizing: what the rig cannot do on this scenario</h3><ul>']
+            + [f"<li>{escape(w)}</li>" for w in warnings]
+            + ["</ul></section>"]
+            if warnings
+            else []
+        ),
         _html_table(rows, notes, controller_colours(metrics_by_name)),
         f"<p><small>{escape(METRICS_TEXT)}</small></p>",
     ]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -18,7 +18,7 @@ from stewart_pin.control import ControllerRegistry, default_registry
 from stewart_pin.control.model import LegLimits
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
-from stewart_pin.rig import Rig, RigSummary
+from stewart_pin.rig import BUILTIN_RIGS, Rig, RigSummary
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.identification import identify_nominal
 from stewart_pin.simulation.plants import Disturbance, Plant, RigErrors, SwitchedPlant, default_plants
@@ -198,7 +198,9 @@ def build(s: Scenario) -> Setup:
         )
         nominal = NominalModel.analytic(home, rig.actuator)  # the designer's actuator: nominal K_sv, nominal friction
     else:  # identified on the nominal machine: no errors, no disturbance
-        nominal = identify_nominal(nominal_plant(s, nominal_platform), rig.actuator.K_sv, N=512, legs=(0,)).nominal
+        nominal = identify_nominal(
+            nominal_plant(s, nominal_platform), rig.actuator.K_sv, N=512, legs=(0,), u_max=rig.u_max
+        ).nominal
     warnings = _warnings(s, plant_class, summary, platform, reference)
     return Setup(s, platform, actuator, plant, nominal, reference, rig, leg_limits(rig, platform), warnings)
 
@@ -206,11 +208,33 @@ def build(s: Scenario) -> Setup:
 def _warnings(
     s: Scenario, plant_class: type[Plant], summary: RigSummary, platform: StewartPlatform, reference: PoseReference
 ) -> tuple[str, ...]:
-    """What the rig cannot do on this scenario, said before the run: the rig's own, then the plant's."""
+    """What the rig cannot do on this scenario, said before the run, and rig fields set that the plant ignores.
+
+    The rig's own problems on the fields this plant uses, then the plant's (valve speed on the
+    hydraulic plant), each naming the field and a value that would do.
+    """
     t = np.arange(0.0, s.duration + 1e-9, s.dt)
     poses, rates, _ = pose_samples(reference, t)
     speeds = np.einsum("nij,nj->ni", platform.leg_jacobian(poses), rates)
-    return tuple(summary.warnings) + tuple(plant_class.sizing_warnings(summary, speeds))
+    out = [str(p) for p in summary.problems if plant_class.uses_field(p.field)]
+    out += plant_class.sizing_warnings(summary, speeds)
+    unused = [name for name in changed_rig_fields(s.rig) if not plant_class.uses_field(name)]
+    if unused:
+        out.append(f"{', '.join(unused)} set but not used by the {s.plant} plant (its results do not depend on them)")
+    return tuple(out)
+
+
+def changed_rig_fields(rig: Rig) -> dict[str, Any]:
+    """The actuator and hydraulics fields of ``rig`` that differ from the reference rig's, as ``part.field``."""
+    ref = BUILTIN_RIGS["reference"]
+    out: dict[str, Any] = {}
+    for part in ("actuator", "hydraulics"):
+        mine, theirs = getattr(rig, part), getattr(ref, part)
+        for f in fields(mine):
+            a, b = getattr(mine, f.name), getattr(theirs, f.name)
+            if not np.array_equal(np.asarray(a), np.asarray(b)):
+                out[f"{part}.{f.name}"] = np.asarray(a).tolist() if isinstance(a, np.ndarray) else a
+    return out
 
 
 def run(

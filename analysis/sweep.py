@@ -34,6 +34,7 @@ from tqdm import tqdm
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import ParameterError
+from stewart_pin.simulation.plants import default_plants
 from stewart_pin.simulation.results import optional_module
 
 from .metrics import default_metrics, metrics
@@ -42,7 +43,16 @@ from .parallel import die_with_parent
 from .runs import registry, run
 from .scenario import SIMPLE_FIELDS, Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
 
-__all__ = ["RunSpec", "sweep_runs", "monte_carlo_runs", "run_spec", "sweep", "ROBUSTNESS_GRID", "SweepResult"]
+__all__ = [
+    "RunSpec",
+    "sweep_runs",
+    "unused_parameters",
+    "monte_carlo_runs",
+    "run_spec",
+    "sweep",
+    "ROBUSTNESS_GRID",
+    "SweepResult",
+]
 
 SLIDING_KEYS = ("sliding.c", "sliding.K", "sliding.Phi")
 ROBUSTNESS_GRID: dict[str, list[Any]] = {"payload_mass": [0.0, 250.0, 350.0], "ksv_error": [-0.2, 0.0, 0.2]}
@@ -110,15 +120,27 @@ def sweep_runs(base: Scenario, grid: dict[str, list[Any]], controllers: Iterable
         if not isinstance(grid[n], (list, tuple)) or not grid[n]:
             raise ScenarioError(f"sweep.{n}", "needs a non-empty list of values")
     out: list[RunSpec] = []
+    seen: set[str] = set()
     for controller in controllers:
         for values in itertools.product(*(grid[n] for n in names)):
             params = dict(zip(names, values))
             if not sliding[controller] and any(k in params for k in SLIDING_KEYS):
                 params = {k: v for k, v in params.items() if k not in SLIDING_KEYS}
             spec = _spec(base, controller, params)
-            if spec.key not in {s.key for s in out}:
+            if spec.key not in seen:
+                seen.add(spec.key)
                 out.append(spec)
     return out
+
+
+def unused_parameters(base: Scenario, names: Iterable[str]) -> list[str]:
+    """Warnings for swept rig fields that the scenario's plant does not use (every run would be the same)."""
+    plant = default_plants.get(base.plant)
+    return [
+        f"{name} is swept but the {base.plant} plant does not use it: its runs differ only in their seeds"
+        for name in names
+        if name.split(".", 1)[0] in RIG_PARTS and not plant.uses_field(name)
+    ]
 
 
 def monte_carlo_runs(

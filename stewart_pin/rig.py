@@ -28,7 +28,7 @@ from .model.geometry import StewartGeometry
 from .model.hydraulics import HydraulicParameters
 from .model.platform import STANDARD_GRAVITY, StewartPlatform
 
-__all__ = ["Rig", "RigSummary", "BUILTIN_RIGS", "rig_from_dict"]
+__all__ = ["Rig", "RigSummary", "SizingProblem", "BUILTIN_RIGS", "rig_from_dict"]
 
 
 def _per_leg_list(value: Any) -> Any:
@@ -206,18 +206,34 @@ class Rig:
         v_ext = np.sqrt(np.maximum(push - G, 0.0) / denom)
         v_ret = np.sqrt(np.maximum(pull + G, 0.0) / denom)
         linear_force = np.asarray(self.actuator.K_sv, dtype=float) * self.u_max
-        warnings: list[str] = []
-        for i in range(6):
-            if G[i] >= push or -G[i] >= pull:
-                warnings.append(
-                    f"leg {i + 1}: the cylinders cannot hold the static load at home ({G[i]:.0f} N; stall force "
-                    f"{push:.0f} N extending, {pull:.0f} N retracting at {h.supply_pressure / 1e5:g} bar)"
+        problems: list[SizingProblem] = []
+        if G.max() >= push or -G.min() >= pull:  # the supply pressure that holds both ways, A_A/A_B fixed
+            need = max((G.max() + A_B * h.return_pressure) / A_A, (-G.min() + A_A * h.return_pressure) / A_B)
+            worst = int(np.argmax(np.maximum(G / push, -G / pull)))
+            problems.append(
+                SizingProblem(
+                    "hydraulics.supply_pressure",
+                    h.supply_pressure,
+                    need,
+                    "Pa",
+                    f"for the cylinders to hold leg {worst + 1}'s static load of {G[worst]:.0f} N at home "
+                    f"(stall force {push:.0f} N extending, {pull:.0f} N retracting now)",
                 )
-            if abs(G[i]) >= linear_force[i]:
-                warnings.append(
-                    f"leg {i + 1}: K_sv u_max = {linear_force[i]:.0f} N cannot hold the static load {G[i]:.0f} N "
-                    "(the linear plant of Eq. 20)"
+            )
+        ratio = np.abs(G) / linear_force
+        if ratio.max() >= 1.0:
+            worst = int(np.argmax(ratio))
+            K = np.asarray(self.actuator.K_sv, dtype=float)
+            problems.append(
+                SizingProblem(
+                    "actuator.K_sv",
+                    float(K[worst]),
+                    float(K[worst] * ratio.max()),
+                    "N/V",
+                    f"for K_sv u_max to hold leg {worst + 1}'s static load of {G[worst]:.0f} N at home "
+                    f"on the linear plant (Eq. 20; u_max = {self.u_max:g} V)",
                 )
+            )
         return RigSummary(
             name=self.name,
             moving_mass=float(p.total_moving_mass),
@@ -227,8 +243,48 @@ class Rig:
             stall_push=float(push),
             stall_pull=float(pull),
             linear_force_limit=linear_force,
-            warnings=tuple(warnings),
+            rated_flow=float(h.rated_flow),
+            problems=tuple(problems),
         )
+
+
+@dataclass(frozen=True)
+class SizingProblem:
+    """Something the rig cannot do, with the field to change and a value that would suffice.
+
+    Attributes:
+        field: The rig field, as a scenario or ``--set`` names it (``hydraulics.rated_flow``).
+        value: Its present value [``unit``].
+        needed: The least value that would suffice (the printed one is rounded up, 2 digits).
+        unit: Its unit.
+        reason: What it is needed for.
+    """
+
+    field: str
+    value: float
+    needed: float
+    unit: str
+    reason: str
+
+    @property
+    def suggested(self) -> float:
+        """``needed`` rounded up to two significant digits, plus 1 % so that it suffices after rounding."""
+        x = self.needed * 1.01
+        step = 10.0 ** (math.floor(math.log10(abs(x))) - 1) if x != 0 else 1.0
+        return math.ceil(x / step) * step
+
+    def __str__(self) -> str:
+        return f"{self.field} = {self.value:.3g} {self.unit}: at least {self.suggested:.2g} needed {self.reason}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {
+            "field": self.field,
+            "value": self.value,
+            "needed": self.suggested,
+            "unit": self.unit,
+            "reason": self.reason,
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -243,7 +299,8 @@ class RigSummary:
         stall_push: Largest cylinder force extending, at supply pressure [N].
         stall_pull: Largest cylinder force retracting [N].
         linear_force_limit: ``K_sv u_max`` of the linear model of Eq. 20 [N], (6,).
-        warnings: What cannot work, one sentence each.
+        rated_flow: The valve's rated flow the speeds are computed for [m^3/s].
+        problems: What cannot work at home, each naming the field to change and a value that would do.
     """
 
     name: str
@@ -254,28 +311,49 @@ class RigSummary:
     stall_push: float
     stall_pull: float
     linear_force_limit: np.ndarray
-    warnings: tuple[str, ...]
+    rated_flow: float
+    problems: tuple[SizingProblem, ...] = ()
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """The problems as sentences."""
+        return tuple(str(p) for p in self.problems)
 
     @property
     def force_margin(self) -> float:
         """Stall push over the largest static leg force (above 1: the cylinders can hold the platform)."""
         return self.stall_push / max(float(np.max(self.static_leg_force)), 1e-9)
 
-    def speed_warnings(self, leg_speed: np.ndarray) -> list[str]:
-        """For desired leg speeds [m/s] of shape (n, 6): legs that need more than the valve gives."""
+    def speed_problems(self, leg_speed: np.ndarray) -> list[SizingProblem]:
+        """For desired leg speeds [m/s] of shape (n, 6): the rated flow that would give every leg its speed.
+
+        The valve-limited speed is proportional to the valve's flow gain, so to the rated flow:
+        the flow that suffices is the present one times the largest ratio of needed to given speed.
+        One problem for all legs (the one field to change), naming the leg that needs the most.
+        """
         v = np.asarray(leg_speed, dtype=float)
-        out = []
-        for i in range(6):
-            up, down = float(v[:, i].max()), float(-v[:, i].min())
-            if up > self.valve_speed_extend[i]:
-                out.append(
-                    f"leg {i + 1} must extend at {up:.3f} m/s; the valve gives {self.valve_speed_extend[i]:.3f} m/s"
-                )
-            if down > self.valve_speed_retract[i]:
-                out.append(
-                    f"leg {i + 1} must retract at {down:.3f} m/s; the valve gives {self.valve_speed_retract[i]:.3f} m/s"
-                )
-        return out
+        up, down = v.max(axis=0), -v.min(axis=0)
+        have_up = np.where(self.valve_speed_extend > 0, self.valve_speed_extend, np.inf)
+        have_down = np.where(self.valve_speed_retract > 0, self.valve_speed_retract, np.inf)
+        ratios = np.concatenate([up / have_up, down / have_down])
+        if ratios.max() <= 1.0:
+            return []
+        k = int(np.argmax(ratios))
+        leg, how, speed = k % 6, ("extend" if k < 6 else "retract"), (up if k < 6 else down)[k % 6]
+        return [
+            SizingProblem(
+                "hydraulics.rated_flow",
+                self.rated_flow,
+                self.rated_flow * float(ratios.max()),
+                "m^3/s",
+                f"for leg {leg + 1} to {how} at {speed:.3f} m/s against its static load "
+                f"(the valve gives {(self.valve_speed_extend if k < 6 else self.valve_speed_retract)[leg]:.3f} m/s)",
+            )
+        ]
+
+    def speed_warnings(self, leg_speed: np.ndarray) -> list[str]:
+        """:meth:`speed_problems` as sentences."""
+        return [str(p) for p in self.speed_problems(leg_speed)]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready figures."""
@@ -290,6 +368,7 @@ class RigSummary:
             "force_margin": self.force_margin,
             "linear_force_limit_N": self.linear_force_limit.tolist(),
             "warnings": list(self.warnings),
+            "problems": [p.to_dict() for p in self.problems],
         }
 
     def text(self) -> str:

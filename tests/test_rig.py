@@ -131,7 +131,39 @@ def test_actuators_that_cannot_hold_the_platform_are_refused_before_any_run():
     )
     with pytest.raises(ScenarioError, match="hydraulics.supply_pressure"):
         build(BUILTIN["heave"].replace(rig=heavy, plant="hydraulic"))
-    assert any("cannot hold" in w for w in heavy.summary().warnings)
+    assert any(w.startswith("hydraulics.supply_pressure = 5e+06 Pa: at least") for w in heavy.summary().warnings)
+
+
+def _apply(rig, problem):
+    return rig.replace(**{problem.field: problem.suggested})
+
+
+def test_each_sizing_line_names_a_field_and_a_value_that_applied_removes_it():
+    """Static load on both plants, and valve-limited speed: the suggested value suffices (and the present one does not)."""
+    weak = Rig(actuator=sp.HydraulicActuator(K_sv=50.0))
+    (p,) = [q for q in weak.summary().problems if q.field == "actuator.K_sv"]
+    assert p.value == 50.0 and p.suggested > p.needed > 50.0
+    assert str(p).startswith("actuator.K_sv = 50 N/V: at least ")
+    assert not _apply(weak, p).summary().problems
+    # a suggestion 5 % short of what is needed does not suffice: the value is close to the least
+    assert weak.replace(**{"actuator.K_sv": 0.95 * p.needed}).summary().problems
+
+    heavy = Rig(
+        geometry=sp.StewartGeometry(payload_mass=2000.0),
+        hydraulics=sp.HydraulicParameters(supply_pressure=50e5, bore_diameter=0.02, rod_diameter=0.01),
+    )
+    (p,) = [q for q in heavy.summary().problems if q.field == "hydraulics.supply_pressure"]
+    fixed = _apply(heavy, p)
+    assert not [q for q in fixed.summary().problems if q.field == "hydraulics.supply_pressure"]
+
+    ref = BUILTIN_RIGS["reference"]
+    v = np.zeros((3, 6))
+    v[1, 2] = 1.5 * ref.summary().valve_speed_extend[2]
+    v[2, 4] = -2.0 * ref.summary().valve_speed_retract[4]
+    (p,) = ref.summary().speed_problems(v)
+    assert p.field == "hydraulics.rated_flow" and "leg 5 to retract" in p.reason
+    assert p.needed == pytest.approx(2.0 * ref.hydraulics.rated_flow, rel=1e-9)  # speed is proportional to the flow
+    assert _apply(ref, p).summary().speed_problems(v) == []
 
 
 def test_a_urdf_rig_refuses_a_payload_it_cannot_change(tmp_path):
@@ -176,13 +208,14 @@ def test_valve_limited_speed_solves_the_orifice_equations():
     assert G_P[2] > 0.9 * p.total_moving_mass * p.gravity / 2  # most of the weight is carried by the legs
 
 
-def test_speed_warnings_name_the_leg_and_the_figures():
+def test_speed_warnings_are_one_line_naming_the_worst_leg_and_the_figures():
     s = BUILTIN_RIGS["reference"].summary()
     v = np.zeros((3, 6))
-    v[1, 2] = 2.0 * s.valve_speed_extend[2]
+    v[1, 2] = 3.0 * s.valve_speed_extend[2]
     v[2, 4] = -2.0 * s.valve_speed_retract[4]
-    w = s.speed_warnings(v)
-    assert len(w) == 2 and w[0].startswith("leg 3 must extend") and w[1].startswith("leg 5 must retract")
+    (w,) = s.speed_warnings(v)
+    assert w.startswith("hydraulics.rated_flow = 0.001 m^3/s: at least 0.003")
+    assert f"leg 3 to extend at {v[1, 2]:.3f} m/s" in w
 
 
 def test_ksv_error_means_the_same_on_both_plants():

@@ -25,6 +25,7 @@ from .nominal import NominalModel, PerturbationDecomposition, decompose_perturba
 from .platform import StewartPlatform
 
 __all__ = [
+    "rig_scale",
     "IdentityCheck",
     "sample_states",
     "constraint_dynamics",
@@ -57,9 +58,9 @@ def sample_states(
     platform: StewartPlatform,
     rng: np.random.Generator,
     n: int,
-    translation: float = 0.15,
+    translation: float | None = None,
     rotation: float = np.radians(15.0),
-    speed: float = 0.3,
+    speed: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Random workspace states by rejection sampling around the home pose.
 
@@ -67,14 +68,17 @@ def sample_states(
         platform: The platform.
         rng: Random generator.
         n: Number of states.
-        translation: Half-range of each position offset [m].
+        translation: Half-range of each position offset [m] (default: 0.15 m times :func:`rig_scale`).
         rotation: Half-range of each angle [rad].
-        speed: Scale of the random velocities [m/s, rad/s].
+        speed: Scale of the random velocities [m/s, rad/s] (default: 0.3 times :func:`rig_scale`).
 
     Returns:
         Poses (n, 6) that pass every workspace limit, and velocities (n, 6).
 
     """
+    scale = rig_scale(platform)
+    translation = 0.15 * scale if translation is None else translation
+    speed = 0.3 * scale if speed is None else speed
     span = np.array([translation] * 3 + [rotation] * 3)
     out: list[np.ndarray] = []
     while sum(len(o) for o in out) < n:
@@ -171,15 +175,23 @@ def check_identities(
     ]
 
 
-def standard_motion(platform: StewartPlatform, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A smooth multi-axis motion cue about home.
+def rig_scale(platform: StewartPlatform) -> float:
+    """The rig's size relative to the reference: its mean stroke over the reference's 0.5 m."""
+    stroke = platform.stroke_limits
+    return float(np.mean(stroke[:, 1] - stroke[:, 0]) / 0.5)
 
-    50 mm heave at 0.5 Hz, 5 deg pitch at 0.3 Hz, 30 mm surge at 0.4 Hz, 3 deg roll at 0.6 Hz.
+
+def standard_motion(platform: StewartPlatform, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A smooth multi-axis motion cue about home, its translations scaled with the rig (:func:`rig_scale`).
+
+    On the reference rig: 50 mm heave at 0.5 Hz, 5 deg pitch at 0.3 Hz, 30 mm surge at 0.4 Hz,
+    3 deg roll at 0.6 Hz.
 
     Returns:
         ``q, qd, qdd`` of shape (len(t), 6).
     """
-    amp = np.array([0.03, 0.0, 0.05, np.radians(3.0), np.radians(5.0), 0.0])
+    s = rig_scale(platform)
+    amp = np.array([0.03 * s, 0.0, 0.05 * s, np.radians(3.0), np.radians(5.0), 0.0])
     freq = np.array([0.4, 0.5, 0.5, 0.6, 0.3, 0.5])
     w = 2 * np.pi * freq
     arg = np.outer(t, w)
@@ -202,11 +214,14 @@ def perturbation_budget(
     that makes the true plant (Eq. 21) follow the motion exactly.
 
     Returns:
-        Part name -> RMS(part) / RMS(nominal), plus ``"total"``.
+        Part name -> RMS(part) / RMS(nominal), plus ``"total"``, ``"nominal_rms_N"`` and
+        ``"poses_outside_workspace"`` (how many of the motion's poses leave the workspace; the
+        motion is scaled with the rig, so on a sensible rig none).
 
     """
     t = np.linspace(0.0, duration, samples)
     qs, qds, qdds = standard_motion(platform, t)
+    outside = int(np.sum(~platform.kinematics.workspace_mask(qs)))
     parts: dict[str, list[np.ndarray]] = {p: [] for p in PerturbationDecomposition.PARTS}
     nominal_force: list[np.ndarray] = []
     total_psi: list[np.ndarray] = []
@@ -226,4 +241,5 @@ def perturbation_budget(
     out = {p: float(np.sqrt(np.mean(np.square(v)))) / ref for p, v in parts.items()}
     out["total"] = float(np.sqrt(np.mean(np.square(total_psi)))) / ref
     out["nominal_rms_N"] = ref
+    out["poses_outside_workspace"] = outside
     return out

@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..errors import InputError
+from ..errors import InputError, SimulationError
+from ..model.actuator import HydraulicActuator
 from ..model.nominal import NominalModel
 from .plants import Plant
 from .simulator import simulate
@@ -147,7 +148,16 @@ def _response(
     N = len(signal)
     hold = plant.platform.leg_lengths(q0)
     ctrl = _ExcitationLoop(hold, gain, leg, signal, amplitude)
-    res = simulate(plant, ctrl, _Hold(q0), 2 * N * dt, dt=dt)
+    try:
+        res = simulate(plant, ctrl, _Hold(q0), 2 * N * dt, dt=dt)
+    except SimulationError as exc:
+        raise SimulationError(
+            f"while identifying the nominal model (leg {leg + 1}, excitation {amplitude:.3g} V, position loop "
+            f"{gain:.3g} V/m): {exc}",
+            exc.time,
+            exc.state,
+            exc.partial,
+        ) from exc
     return res.u_applied[N:, leg], res.l[N:, leg]
 
 
@@ -157,8 +167,9 @@ def identify_nominal(
     *,
     N: int = 1024,
     dt: float = 0.01,
-    gain: float = 20.0,
-    amplitude: float = 3.0,
+    gain: float | None = None,
+    amplitude: float | None = None,
+    u_max: float = HydraulicActuator.u_max,
     band: tuple[float, float] = (1.0, 10.0),
     q0: np.ndarray | None = None,
     legs: tuple[int, ...] = (0, 1, 2, 3, 4, 5),
@@ -172,8 +183,12 @@ def identify_nominal(
         K_sv: Known spool constants [N/V] (scalar or (6,)).
         N: TSP period [samples] (``N dt`` seconds, twice: one period to settle).
         dt: Sample period [s].
-        gain: Position-loop gain [V/m] (low: it only keeps the leg in its stroke).
-        amplitude: Peak of the pulse [V].
+        gain: Position-loop gain [V/m] (low: it only keeps the leg in its stroke; default
+            ``20 V/m`` scaled by ``u_max / 10 V`` and by the reference's 0.5 m over the rig's stroke).
+        amplitude: Peak of the pulse [V] (default 30 % of ``u_max``, times the rig's stroke over
+            the reference's 0.5 m where it is smaller: the leg then moves by the same fraction of
+            its stroke on any rig).
+        u_max: The valve's command limit [V] (the rig's; default the actuator's).
         band: Fit band [Hz].
         q0: Pose to hold (default: the platform's home pose).
         legs: Legs to excite (0-based); the others keep the first excited leg's values.
@@ -185,6 +200,10 @@ def identify_nominal(
     """
     K = np.broadcast_to(np.asarray(K_sv, dtype=float), (6,)).copy()
     q0 = plant.platform.home_pose if q0 is None else np.asarray(q0, dtype=float)
+    stroke = plant.platform.stroke_limits
+    size = float(np.mean(stroke[:, 1] - stroke[:, 0]) / 0.5)  # the rig's stroke relative to the reference's
+    amplitude = 0.3 * u_max * min(1.0, size) if amplitude is None else float(amplitude)
+    gain = 20.0 * (u_max / 10.0) / size if gain is None else float(gain)
     signal, H = tsp(N)
     freqs = np.fft.fftfreq(N, dt)
     sel = (freqs >= band[0]) & (freqs <= band[1])

@@ -84,7 +84,7 @@ def scenario(name: str, note: str, rig_tables: dict, motion: dict, duration: flo
 ZOO = {
     "bench": (
         "A 0.2 m bench hexapod carrying 2.5 kg: the reference scaled by 0.2 in length, 1/100 in mass.",
-        rig("bench", 0.2, 0.01, 2.5, 1.5, 0.2),
+        rig("bench", 0.2, 0.01, 2.5, 1.5, 0.4),
         paper_motion(0.2),
     ),
     "reference": (
@@ -94,7 +94,7 @@ ZOO = {
     ),
     "shaker": (
         "A fast shaker table: 0.5 m, 60 kg, 2-3 Hz cues of a few mm, a 200 Hz valve.",
-        rig("shaker", 0.5, 0.25, 60.0, 37.5, 1.0, valve_hz=200.0),
+        rig("shaker", 0.5, 0.25, 60.0, 37.5, 2.0, valve_hz=200.0),
         {
             "ramp_time": 0.5,
             "x": [{"amplitude": 0.008, "frequency": 2.0}],
@@ -104,7 +104,7 @@ ZOO = {
     ),
     "cockpit": (
         "A 2 m motion-simulator cockpit moving about 2.9 t: the reference scaled by 2 in length, 5 in mass.",
-        rig("cockpit", 2.0, 5.0, 1500.0, 750.0, 2.0),
+        rig("cockpit", 2.0, 5.0, 1500.0, 750.0, 4.0),
         paper_motion(2.0),
     ),
 }

@@ -172,6 +172,15 @@ class Plant(ABC):
         """
         raise InputError("plant", f"{cls.__name__} cannot be built from a rig: construct it directly")
 
+    #: Rig fields (``part.field`` or a whole ``part``) this plant does not use: a scenario that sets
+    #: one, or a sweep over one, gets a warning naming it.
+    unused_rig_fields: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def uses_field(cls, name: str) -> bool:
+        """Whether the rig field ``name`` (``hydraulics.rated_flow``) changes this plant."""
+        return not any(name == f or name.startswith(f + ".") for f in cls.unused_rig_fields)
+
     @classmethod
     def sizing_warnings(cls, summary: RigSummary, leg_speed: np.ndarray) -> list[str]:
         """What the rig cannot do on this plant for desired leg speeds [m/s] of shape (n, 6) (default: nothing)."""

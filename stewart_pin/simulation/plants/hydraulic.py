@@ -59,6 +59,7 @@ class HydraulicPlant(PoseStatePlant):
     name = "hydraulic"
     description = "servo valve, orifice flow, chamber pressures and leakage per leg on the exact rigid body"
     n_states = 36
+    unused_rig_fields = ("actuator.K_sv", "actuator.C_A")  # the flow law and the chambers replace them
     #: The reference rig's RK4 steps per 10 ms sample (what :meth:`steps_per_sample` derives there).
     rk4_steps_per_sample = 12
 
@@ -129,7 +130,7 @@ class HydraulicPlant(PoseStatePlant):
 
     @classmethod
     def sizing_warnings(cls, summary: RigSummary, leg_speed: np.ndarray) -> list[str]:
-        """Legs that must move faster than the valve's rated flow allows."""
+        """Legs that must move faster than the valve's rated flow allows (naming the flow that would do)."""
         return summary.speed_warnings(leg_speed)
 
     @classmethod

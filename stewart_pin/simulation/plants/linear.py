@@ -38,6 +38,7 @@ class LinearPlant(PoseStatePlant):
     name = "linear"
     description = "Eq. 20-21: valve force K_sv sat(u) on the exact closed-chain rigid body"
     n_states = 12
+    unused_rig_fields = ("hydraulics",)
     nominal_by_default = "analytic"  # the plant is Eq. 20 itself: its nominal model is exact at home
     #: RK4 steps per 10 ms sample that keep the pose within 1e-6 m of a 10 kHz
     #: RK4 reference on the paper motion (``docs/performance.md``).

@@ -35,6 +35,7 @@ from stewart_pin.simulation.plants import default_plants
 
 from .animation import LiveViewer, export_html
 from .compare import DEFAULT_CONTROLLERS, compare, format_table
+from .design import design_text
 from .identify import identify, write_identification
 from .names import safe_name
 from .runs import build, registry, run
@@ -372,6 +373,23 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_design(args: argparse.Namespace) -> int:
+    scenario = _scenario(args)
+    if args.plant is not None:
+        scenario = scenario.replace(plant=args.plant)
+    names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
+    reg = registry()
+    for name in names:
+        reg.spec(name)  # an unknown name: before the build
+    setup = build(scenario)
+    _say_warnings(setup)
+    text, data = design_text(setup, names, reg)
+    if args.json:
+        atomic_write(args.json, json.dumps({"scenario": scenario.name, "controllers": data}, indent=2))
+    print(text)
+    return 0
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
@@ -621,6 +639,16 @@ def build_parser() -> argparse.ArgumentParser:
     p_id.add_argument("--out", default=None, help="output folder (None: stewart-pin-out/identify-<scenario>)")
     no_progress(p_id)
     p_id.set_defaults(func=_cmd_identify)
+    p_design = sub.add_parser(
+        "design", help="the gains each controller gets on a scenario's rig, their rules and the sampled-data check"
+    )
+    p_design.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant and period)")
+    p_design.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+    p_design.add_argument(
+        "--controllers", default=None, help="comma-separated registered names (default: the comparison's)"
+    )
+    p_design.add_argument("--json", default=None, help="also write the gains and checks to this JSON file")
+    p_design.set_defaults(func=_cmd_design)
     p_info = sub.add_parser("info", help="model summary and sizing")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
 from stewart_pin.simulation.results import SimulationResult
 
 from .animation import check_magnify, magnification_note, stewart_stage
+from .design import loop_checks
 from .figures import FIGURES, write_figures
 from .metrics import MetricRegistry, default_metrics, metrics
 from .names import safe_name
@@ -203,6 +204,8 @@ def compare(
 
     _compile_kernels(progress)  # first, so a cold start is announced before anything compiles
     setup = setup if setup is not None else build(scenario)
+    loop = tuple(c.warning for c in loop_checks(setup, controllers, reg) if c.warning is not None)
+    setup = replace(setup, warnings=setup.warnings + loop)  # sampled-data check: before any run
     if progress:
         for w in setup.warnings:
             print(f"stewart-pin: warning: {w}", file=sys.stderr)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from stewart_pin.control.errors import ControllerStateError, GainError
 from stewart_pin.control.model import LegLimits, LegReferenceLike, NominalLegModel, vector6
+from stewart_pin.control.synthesis import designed
 
 from stewart_pin import HydraulicActuator, StewartPlatform
 
@@ -86,10 +87,14 @@ def make_ctc(
     limits: LegLimits,
     platform: StewartPlatform,
     actuator: HydraulicActuator,
-    omega: float = 20.0,
+    omega: float | None = None,
 ) -> ComputedTorqueController:
-    """Registry factory: the nominal model is ignored, the exact one is used; the limit is the rig's."""
-    return ComputedTorqueController(platform, actuator, dt, omega, u_max=limits.u_max)
+    """Registry factory: the nominal model is ignored, the exact one is used; the limit is the rig's.
+
+    ``omega`` [rad/s]: default designed for the rig and period (:func:`stewart_pin.control.synthesis.designed`).
+    """
+    w = designed("ctc", dt, limits)["omega"] if omega is None else omega
+    return ComputedTorqueController(platform, actuator, dt, w, u_max=limits.u_max)
 
 
 make_ctc.needs_model = True  # type: ignore[attr-defined]

@@ -90,13 +90,29 @@ def check_controller_tables(s: Scenario, reg: ControllerRegistry) -> None:
         reg.spec(name).options_from_data(table)
 
 
-def leg_limits(rig: Rig, platform: StewartPlatform) -> LegLimits:
-    """What the controllers get of the rig: its valve limit, the mean mid-stroke and half stroke [m]."""
+def leg_limits(
+    rig: Rig, platform: StewartPlatform, nominal: NominalModel | None = None, plant: Plant | None = None
+) -> LegLimits:
+    """What the controllers get of the rig: its valve limit, the mean mid-stroke and half stroke [m].
+
+    With the ``nominal`` model, also the rigid body's modal masses over it (the eigenvalues of the
+    cylinder-space inertia of Eq. 21 with the oil mass, at home, over the mean nominal ``M_TL``);
+    with the ``plant``, the slowest mode the nominal model leaves out (:meth:`Plant.unmodelled_mode`).
+    """
     stroke = platform.stroke_limits
+    factors: tuple[float, ...] = (1.0,)
+    if nominal is not None:
+        M = platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6)).M + np.diag(
+            np.broadcast_to(rig.actuator.M_A, (6,))
+        )
+        mu = np.linalg.eigvalsh(0.5 * (M + M.T)) / float(np.mean(nominal.M_TL))
+        factors = tuple(float(f) for f in np.unique(np.round(mu, 6)))
     return LegLimits(
         u_max=rig.u_max,
         stroke_centre=float(stroke.mean()),
         stroke_half=float((stroke[:, 1] - stroke[:, 0]).mean() / 2),
+        modal_mass_factors=factors,
+        unmodelled_mode=None if plant is None else plant.unmodelled_mode(),
     )
 
 
@@ -202,7 +218,10 @@ def build(s: Scenario) -> Setup:
             nominal_plant(s, nominal_platform), rig.actuator.K_sv, N=512, legs=(0,), u_max=rig.u_max
         ).nominal
     warnings = _warnings(s, plant_class, summary, platform, reference)
-    return Setup(s, platform, actuator, plant, nominal, reference, rig, leg_limits(rig, platform), warnings)
+    # what the designer knows: the nominal payload (its modes, its oil columns)
+    designer_plant = plant if nominal_platform is platform else nominal_plant(s, nominal_platform)
+    limits = leg_limits(rig, nominal_platform, nominal, designer_plant)
+    return Setup(s, platform, actuator, plant, nominal, reference, rig, limits, warnings)
 
 
 def _warnings(

@@ -46,21 +46,45 @@ class LegLimits:
     The caller takes them from its rig (``stewart_pin.Rig``: the actuator's ``u_max``, the
     platform's stroke), so a controller never assumes a machine's sizes.
 
+    Two more facts of the machine let the controllers' defaults be designed for it
+    (:mod:`~stewart_pin.control.synthesis`); a caller that does not know them leaves the defaults:
+
     Attributes:
         u_max: Valve command limit [V], > 0.
         stroke_centre: Mid-stroke leg length [m] (the FAN's input scaling maps it to 0).
         stroke_half: Half the stroke [m], > 0 (mapped to +-1 by the FAN).
+        modal_mass_factors: The rigid body's moving masses seen by the legs in its six coupled
+            modes, over the nominal ``M_TL`` (the eigenvalues of the cylinder-space inertia over the
+            nominal; ``(1.0,)``: the legs taken as decoupled). A leg-by-leg controller meets each
+            mode as a leg of that mass, so its sampled loop must be stable for each.
+        unmodelled_mode: The slowest mode the nominal model leaves out [rad/s] (the oil columns
+            on the rigid body, for a valve-controlled rig), or ``None`` if there is none: a loop
+            or an observer faster than about a third of it excites it.
     """
 
     u_max: float
     stroke_centre: float
     stroke_half: float
+    modal_mass_factors: tuple[float, ...] = (1.0,)
+    unmodelled_mode: float | None = None
 
     def __post_init__(self) -> None:
-        """All finite; ``u_max`` and ``stroke_half`` > 0."""
+        """All finite; ``u_max``, ``stroke_half``, every factor and the mode > 0."""
         check_positive(self, "u_max", "stroke_half")
         if not (isinstance(self.stroke_centre, (int, float)) and math.isfinite(self.stroke_centre)):
             raise GainError("LegLimits.stroke_centre", self.stroke_centre, "a finite number [m]")
+        f = self.modal_mass_factors
+        if not (
+            isinstance(f, tuple)
+            and f
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0 for v in f)
+        ):
+            raise GainError("LegLimits.modal_mass_factors", f, "a non-empty tuple of finite numbers > 0")
+        w = self.unmodelled_mode
+        if w is not None and not (
+            isinstance(w, (int, float)) and not isinstance(w, bool) and math.isfinite(w) and w > 0
+        ):
+            raise GainError("LegLimits.unmodelled_mode", w, "None or a finite number > 0 [rad/s]")
 
 
 class LegReferenceLike(Protocol):

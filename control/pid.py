@@ -17,6 +17,7 @@ import numpy as np
 from .errors import ControllerStateError, GainError
 from .gains import check_dt
 from .model import LegLimits, LegReferenceLike, NominalLegModel, check_positive, clip, state_form, vector6
+from .synthesis import designed
 
 __all__ = ["PIDGains", "LegPID"]
 
@@ -44,7 +45,7 @@ class LegPID:
     Args:
         nominal: Nominal model (scales the gains to volts).
         dt: Control period [s].
-        gains: PID tuning.
+        gains: PID tuning (default: the triple pole designed for the rig and period, :mod:`~stewart_pin.control.synthesis`).
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
@@ -54,9 +55,9 @@ class LegPID:
         """Validate."""
         self.form = state_form(nominal)
         self.dt = check_dt(dt)
-        self.gains = gains if gains is not None else PIDGains()
         if not isinstance(limits, LegLimits):
             raise GainError("LegPID.limits", limits, "the rig's LegLimits(u_max, stroke_centre, stroke_half)")
+        self.gains = gains if gains is not None else PIDGains(omega=designed("pid", self.dt, limits)["omega"])
         self.limits = limits
         self.u_max = limits.u_max
         self._prev: np.ndarray | None = None

@@ -219,6 +219,9 @@ class ControllerRegistry:
 class PresetFactory:
     """A factory of ``cls`` whose ``key`` option is fixed to ``preset()`` (the paper's gains); picklable.
 
+    Its sliding gains default to :meth:`SlidingGains.tuned` (c 20, K 40, Phi 0.4: the reference
+    rig's at 10 ms), not the rig's designed ones: a preset is a fixed published gain set.
+
     Attributes:
         cls: The controller class.
         key: The option it fixes (``"fan"``, ``"observer"``).
@@ -239,6 +242,8 @@ class PresetFactory:
                 options[self.key],
                 f"not given: {self.name} uses the paper's; pass it to {self.cls.__name__}'s own name",
             )
+        # the presets keep the sliding gains they were published with (the reference rig's), not the designed ones
+        options.setdefault("sliding", SlidingGains.tuned())
         return self.cls(nominal, dt, limits=limits, **{self.key: self.preset()}, **options)
 
 

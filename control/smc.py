@@ -37,6 +37,7 @@ from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
 from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains, check_dt
 from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
+from .synthesis import designed, reaching_gains
 
 __all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "SMCWithESO", "SMCWithESOFAN", "sliding_command"]
 
@@ -142,11 +143,17 @@ class SMCWithFAN:
         self.form = state_form(nominal)
         self.dt = check_dt(dt)
         self.obs_gains = observer if observer is not None else ObserverGains.paper()
-        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
         if law not in ("17m", "17c"):
             raise GainError("SMCWithFAN.law", law, "'17m' or '17c'")
         self.law = law
         self.limits = _limits(limits, "SMCWithFAN")
+        self.sliding = (
+            sliding
+            if sliding is not None
+            else reaching_gains(
+                SMCWithFAN, nominal, self.form, self.dt, self.limits, observer=self.obs_gains, fan=fan, law=law
+            )
+        )
         self.u_max = self.limits.u_max
         fan_config = fan if fan is not None else FANConfig()
         self.estimator = PerturbationEstimator(self.obs_gains, fan_config, self.form, self.dt, self.limits)
@@ -227,8 +234,12 @@ class ConventionalSMC:
         """Validate."""
         self.form = state_form(nominal)
         self.dt = check_dt(dt)
-        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
         self.limits = _limits(limits, "ConventionalSMC")
+        self.sliding = (
+            sliding
+            if sliding is not None
+            else reaching_gains(ConventionalSMC, nominal, self.form, self.dt, self.limits)
+        )
         self.u_max = self.limits.u_max
         self._prev: np.ndarray | None = None
         self._report: dict[str, np.ndarray] = {}
@@ -280,15 +291,30 @@ class _ObserverSMC(ABC):
         """Validate and build the observer."""
         self.form = state_form(nominal)
         self.dt = check_dt(dt)
-        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
         self.limits = _limits(limits, type(self).__name__)
         self.u_max = self.limits.u_max
+        observer = observer if observer is not None else self._designed_observer()
+        self.sliding = (
+            sliding
+            if sliding is not None
+            else reaching_gains(
+                type(self), nominal, self.form, self.dt, self.limits, observer=observer, **self._design_options()
+            )
+        )
         self.observer = self._observer(observer)
         self._report: dict[str, np.ndarray] = {}
 
     @abstractmethod
     def _observer(self, gains: Any) -> Any:
         """Build the subclass's observer from its gains."""
+
+    @abstractmethod
+    def _designed_observer(self) -> Any:
+        """The observer gains designed for this rig and period (:mod:`~stewart_pin.control.synthesis`)."""
+
+    def _design_options(self) -> dict[str, Any]:
+        """Options beyond the observer the sampled-loop search builds this controller with."""
+        return {}
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Observer at the first measurement."""
@@ -314,8 +340,11 @@ class SMCWithSPO(_ObserverSMC):
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
-    def _observer(self, gains: SPOGains | None) -> SlidingPerturbationObserver:
-        return SlidingPerturbationObserver(gains or SPOGains(), self.form, self.dt)
+    def _observer(self, gains: SPOGains) -> SlidingPerturbationObserver:
+        return SlidingPerturbationObserver(gains, self.form, self.dt)
+
+    def _designed_observer(self) -> SPOGains:
+        return designed("spo", self.dt, self.limits)["observer"]
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
@@ -366,8 +395,11 @@ class SMCWithESO(_ObserverSMC):
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
-    def _observer(self, gains: ESOGains | None) -> ExtendedStateObserver:
-        obs = ExtendedStateObserver(gains or ESOGains(), self.form, self.dt)
+    def _designed_observer(self) -> ESOGains:
+        return designed("eso", self.dt, self.limits)["observer"]
+
+    def _observer(self, gains: ESOGains) -> ExtendedStateObserver:
+        obs = ExtendedStateObserver(gains, self.form, self.dt)
         self._gain_u = (obs._p + self.sliding.c * obs._g12) * self.form.b  # d s_{k+1} / d u
         return obs
 
@@ -444,6 +476,7 @@ class SMCWithESOFAN(SMCWithESO):
         limits: LegLimits,
     ) -> None:
         """Validate and build the observer and the network."""
+        self._fan_option = fan
         super().__init__(nominal, dt, observer, sliding, limits=limits)
         cfg = fan if fan is not None else FANConfig()
         if cfg.time_constant is None:
@@ -453,6 +486,9 @@ class SMCWithESOFAN(SMCWithESO):
         self.network = FuzzyAdaptiveNetwork(cfg, limits=self.limits)  # no Eq. 11 rate: it learns by shift()
         self._share = self.dt / cfg.time_constant
         self._phibar = self.network.basis(self.network.normalise(self.observer.x1, self.observer.x2))
+
+    def _design_options(self) -> dict[str, Any]:
+        return {"fan": self._fan_option}
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Observer at the first measurement, weights at zero."""

@@ -259,7 +259,7 @@ def test_smc_eso_on_the_exact_nominal_leg_is_deadbeat_on_its_surface_then_decays
     Phi = scipy.linalg.expm(np.array([[0.0, 1.0, 0.0], [0.0, -a, 1.0], [0.0, 0.0, 0.0]]) * T)
     E, p, g12 = Phi[1, 1], Phi[0, 1], Phi[0, 2]
     rho = 1 - c * p - c * g12 * (1 - E - c * p) / (p + c * g12)
-    ctrl = SMCWithESO(Nominal, T, limits=LIMITS)
+    ctrl = SMCWithESO(Nominal, T, sliding=SlidingGains.tuned(), limits=LIMITS)  # the law's test: Phi 0.4 > |s_0|
     l0, target = np.full(6, 1.40), np.full(6, 1.41) + np.arange(6) * 1e-3  # 10-15 mm steps
     x, v = l0.copy(), np.zeros(6)
     ctrl.reset(0.0, x)

@@ -76,8 +76,8 @@ def rig(name: str, s: float, m: float, payload: float, platform: float, speed: f
     return {"rig_name": name, "geometry": g, "actuator": a, "hydraulics": h}
 
 
-def scenario(name: str, note: str, rig_tables: dict, motion: dict, duration: float = 10.0) -> str:
-    data = {"name": name, "duration": duration, "transient": 1.0, **rig_tables, "motion": motion}
+def scenario(name: str, note: str, rig_tables: dict, motion: dict, dt: float = 0.01, duration: float = 10.0) -> str:
+    data = {"name": name, "duration": duration, "dt": dt, "transient": 1.0, **rig_tables, "motion": motion}
     return f"# {note}\n# Written by tests/zoo/make_zoo.py.\n" + tomli_w.dumps(data)
 
 
@@ -101,6 +101,7 @@ ZOO = {
             "z": [{"amplitude": 0.010, "frequency": 2.5}],
             "roll": [{"amplitude": math.radians(1.0), "frequency": 3.0, "phase": 0.5}],
         },
+        0.01,
     ),
     "cockpit": (
         "A 2 m motion-simulator cockpit moving about 2.9 t: the reference scaled by 2 in length, 5 in mass.",
@@ -110,6 +111,6 @@ ZOO = {
 }
 
 if __name__ == "__main__":
-    for key, (note, tables, motion) in ZOO.items():
-        (HERE / f"{key}.toml").write_text(scenario(key, note, tables, motion))
+    for key, (note, tables, motion, *dt) in ZOO.items():
+        (HERE / f"{key}.toml").write_text(scenario(key, note, tables, motion, *dt))
         print("wrote", HERE / f"{key}.toml")

@@ -151,6 +151,13 @@ class Plant(ABC):
         """The plant's fastest natural mode [rad/s] at home, or ``None`` if it does not know it."""
         return None
 
+    def unmodelled_mode(self) -> float | None:
+        """The slowest mode the nominal model of Eq. 22 leaves out [rad/s] at home, or ``None`` if none.
+
+        What a controller's bandwidth must stay below (``LegLimits.unmodelled_mode``).
+        """
+        return None
+
     @classmethod
     def from_rig(
         cls,

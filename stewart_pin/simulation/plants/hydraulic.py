@@ -186,6 +186,10 @@ class HydraulicPlant(PoseStatePlant):
         w2 = scipy.linalg.eigh(np.diag(k), M, eigvals_only=True)
         return np.sqrt(np.maximum(w2, 0.0))
 
+    def unmodelled_mode(self) -> float:
+        """The slowest oil-column mode at home [rad/s]: the nominal leg of Eq. 22 has no oil compliance."""
+        return float(self.oil_column_frequencies().min())
+
     def fastest_mode(self) -> float:
         """The faster of the fastest oil-column mode at home and the spool's natural frequency [rad/s]."""
         return float(max(self.oil_column_frequencies().max(), self._wv))

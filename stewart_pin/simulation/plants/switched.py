@@ -59,6 +59,11 @@ class SwitchedPlant(Plant):
         """The most steps any of the plants needs."""
         return max(p.steps_per_sample(dt) for p in self.plants)
 
+    def unmodelled_mode(self) -> float | None:
+        """The slowest unmodelled mode over the plants (``None`` if none has one)."""
+        modes = [w for w in (p.unmodelled_mode() for p in self.plants) if w is not None]
+        return min(modes) if modes else None
+
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """The first plant's state at rest at ``q0``."""
         return self.plants[0].initial_state(q0)

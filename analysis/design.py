@@ -1,0 +1,132 @@
+"""The gains each controller is given on a scenario's rig, where each comes from, and its sampled-data check.
+
+``stewart-pin design`` prints it; ``compare`` warns, before any run, of a controller whose
+sampled loop (:mod:`stewart_pin.control.loop_check`) is unstable or near its margin on the
+nominal leg, in the rig's rigid-body modes or with the payload and ``K_sv`` off.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from stewart_pin.control import ControllerRegistry
+from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop
+from stewart_pin.control.synthesis import DesignSpec
+
+from .runs import Setup, check_controller_tables
+
+__all__ = ["controller_gains", "gain_origins", "loop_checks", "design_text"]
+
+
+def controller_gains(ctrl: Any) -> dict[str, str]:
+    """The gains a built controller runs with, as ``name -> value`` text (the built-ins' attributes)."""
+    out: dict[str, str] = {}
+    sg = getattr(ctrl, "sliding", None)
+    if sg is not None:
+        out["sliding"] = f"c = {sg.c:.4g} 1/s, K = {sg.K:.4g} m/s^2, Phi = {sg.Phi:.4g} m/s"
+    obs = getattr(ctrl, "obs_gains", None)
+    if obs is not None:
+        out["observer"] = f"L1 = {obs.L1:.4g} 1/s, L2 = {obs.L2:.4g} 1/s^2, eps = {obs.eps:.4g} m"
+    est = getattr(ctrl, "estimator", None)
+    if est is not None:
+        cfg = est.network.config
+        rate = f"gamma = {cfg.gamma}" if cfg.gamma is not None else f"adaptation time {cfg.time_constant:.4g} s"
+        out["fan"] = rate
+    o = getattr(ctrl, "observer", None)
+    g = getattr(o, "gains", None)
+    if g is not None and hasattr(g, "bandwidth"):
+        out["observer"] = f"bandwidth = {g.bandwidth:.4g} rad/s"
+    elif g is not None and hasattr(g, "lam"):
+        out["observer"] = f"lambda = {g.lam:.4g} 1/s ({'sampled poles' if g.sampled else 'continuous design'})"
+    pid = getattr(ctrl, "gains", None)
+    if pid is not None and hasattr(pid, "derivative_filter"):
+        out["gains"] = f"omega = {pid.omega:.4g} rad/s, derivative filter {pid.derivative_filter:.4g} s"
+    if hasattr(ctrl, "kp") and hasattr(ctrl, "kd"):
+        out["omega"] = f"{ctrl.kd / 2:.4g} rad/s"
+    return out
+
+
+def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
+    """The design rules, with this rig's numbers (``docs/physics.md``, "Gains designed from the rig")."""
+    dt, lim = setup.scenario.dt, setup.limits
+    b = float(np.mean(np.asarray(setup.nominal.K_sv) / np.asarray(setup.nominal.M_TL)))
+    wu = (
+        "none (the nominal model is the plant's)" if lim.unmodelled_mode is None else f"{lim.unmodelled_mode:.4g} rad/s"
+    )
+    modes = ", ".join(f"{m:.3g}" for m in lim.modal_mass_factors)
+    return [
+        f"c   = {spec.surface_per_sample} / T = {spec.surface_per_sample / dt:.4g} 1/s   (T = {dt:g} s)",
+        f"K   = {spec.reaching_share} b u_max = {spec.reaching_share * b * lim.u_max:.4g} m/s^2"
+        f"   (b = {b:.4g} m/(s^2 V), u_max = {lim.u_max:g} V)",
+        f"Phi = K T / r, r the largest of {spec.reaching_ratio:g}, 0.8 x, ... with the sampled loop's spectral"
+        f" radius <= {spec.radius_target} in each rigid-body mode (M_TL x {modes})",
+        f"observer bandwidth = min({spec.observer_per_sample} / T, {spec.observer_per_mode} w_u); slowest unmodelled"
+        f" mode w_u: {wu}",
+        f"pid omega = min({spec.pid_per_sample} / T, {spec.loop_per_mode} w_u); ctc omega ="
+        f" min({spec.surface_per_sample} / T, {spec.loop_per_mode} w_u)",
+    ]
+
+
+def loop_checks(
+    setup: Setup,
+    names: Sequence[str],
+    reg: ControllerRegistry,
+    margins: LoopMargins | None = None,
+) -> list[LoopCheck]:
+    """The sampled-data check of each named controller as the scenario builds it (its table's gains).
+
+    Model-based controllers (``needs_model``) act on the exact model, not the nominal leg, and are
+    left out.
+    """
+    s = setup.scenario
+    check_controller_tables(s, reg)
+    out = []
+    for name in names:
+        spec = reg.spec(name)
+        if spec.needs_model:
+            continue
+        opts = spec.options_from_data(s.controller.get(name, {}))
+        ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)
+        gains = controller_gains(ctrl)
+        # checked at the gains the controller was built with, so the designed ones are not redesigned
+        fixed = _built_options(ctrl, spec.options, opts)
+        check = check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, **fixed)
+        out.append(check)
+    return out
+
+
+def _built_options(ctrl: Any, declared: Any, given: dict[str, Any]) -> dict[str, Any]:
+    """The options that rebuild ``ctrl`` as it is (its designed sliding gains fixed)."""
+    opts = dict(given)
+    if "sliding" in declared and "sliding" not in opts and getattr(ctrl, "sliding", None) is not None:
+        opts["sliding"] = ctrl.sliding
+    return opts
+
+
+def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> tuple[str, list[dict[str, Any]]]:
+    """The printout of ``stewart-pin design`` and its JSON-ready data."""
+    lines = [f"gains designed for rig {setup.rig.name!r}, plant {setup.scenario.plant}, T = {setup.scenario.dt:g} s:"]
+    lines += ["  " + r for r in gain_origins(setup)]
+    checks = {c.controller: c for c in loop_checks(setup, names, reg)}
+    data = []
+    for name in names:
+        spec = reg.spec(name)
+        opts = spec.options_from_data(setup.scenario.controller.get(name, {}))
+        if spec.needs_model:
+            opts.update(platform=setup.platform, actuator=setup.actuator)
+        gains = controller_gains(reg.create(name, setup.nominal, setup.scenario.dt, limits=setup.limits, **opts))
+        lines.append(f"{name}:")
+        lines += [f"  {k:<9} {v}" for k, v in gains.items()]
+        c = checks.get(name)
+        if c is None:
+            lines.append("  sampled loop: not checked (acts on the exact model, not the nominal leg)")
+        else:
+            lines.append(
+                f"  sampled loop: spectral radius {c.radius:.3f} on the nominal leg, worst {c.worst_radius:.3f}"
+                f" (M_TL x{c.worst_case[0]:.3g}, K_sv x{c.worst_case[1]:.3g})"
+                + ("" if c.warning is None else "  <- WARNING")
+            )
+        data.append({"controller": name, "gains": gains, "loop": None if c is None else c.to_dict()})
+    return "\n".join(lines), data

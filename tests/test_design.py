@@ -1,0 +1,144 @@
+"""Gains designed from the rig (control/synthesis.py) and the sampled-data check (control/loop_check.py).
+
+The check reads a spectral radius off a closed-loop response; it is held against the radius
+computed by hand for conventional SMC, whose sampled loop on the nominal leg is a 3x3 map
+(position, velocity and the previous measurement the velocity is differenced from).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from stewart_pin.analysis.cli import main
+from stewart_pin.analysis.design import design_text, loop_checks
+from stewart_pin.analysis.runs import build, registry
+from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.control import ConventionalSMC, SlidingGains
+from stewart_pin.control.errors import GainError
+from stewart_pin.control.loop_check import LoopMargins, check_loop, closed_loop_radius
+from stewart_pin.control.model import LegLimits, state_form
+from stewart_pin.control.sampling import zoh_coefficients
+from stewart_pin.control.synthesis import DesignSpec, observer_bandwidth, reaching_gains, surface_slope
+
+
+@dataclasses.dataclass(frozen=True)
+class Nominal:
+    M_TL: float = 280.0
+    C_TL: float = 4480.0
+    K_sv: float = 2000.0
+
+
+LIMITS = LegLimits(u_max=10.0, stroke_centre=1.37, stroke_half=0.25)
+
+
+def smc_radius_by_hand(a: float, b: float, T: float, c: float, K: float, Phi: float, mass: float = 1.0) -> float:
+    """Eigenvalues of conventional SMC's sampled loop inside its boundary layer (Eq. 25, ZOH-exact leg).
+
+    The controller acts on the nominal ``a``, ``b``; the leg is ``mass`` times as heavy (``a / mass``, ``b / mass``).
+    """
+    ap, bp = a / mass, b / mass
+    e, p, _, g12 = (float(np.asarray(x).ravel()[0]) for x in zoh_coefficients(np.array([ap]), T))
+    lam = K / Phi
+    kv = (a - c - lam) / b  # u = kv v - lam c e / b with v = (y_k - y_k-1) / T
+    A = np.array([[1.0, p, 0.0], [0.0, e, 0.0], [1.0, 0.0, 0.0]])
+    B = np.array([g12 * bp, p * bp, 0.0])
+    A = A + np.outer(B, [kv / T - lam * c / b, 0.0, -kv / T])
+    return float(np.abs(np.linalg.eigvals(A)).max())
+
+
+@pytest.mark.parametrize("mass", [1.0, 0.4, 2.5])
+@pytest.mark.parametrize("r", [0.5, 1.0])
+def test_the_checked_radius_is_the_hand_derived_one(mass, r):
+    form = state_form(Nominal())
+    a, b = float(form.a[0]), float(form.b[0])
+    gains = SlidingGains(c=20.0, K=40.0, Phi=40.0 * 0.01 / r)
+    want = smc_radius_by_hand(a, b, 0.01, 20.0, 40.0, gains.Phi, mass)
+    got = closed_loop_radius(ConventionalSMC, Nominal(), 0.01, LIMITS, mass_factor=mass, sliding=gains)
+    # the decay read over windows of 20 samples: 0.3 % is its resolution on these responses; a
+    # growing one is read over its first hundredfold only (2 %)
+    assert got == pytest.approx(want, rel=3e-3 if want < 1 else 2e-2)
+
+
+def test_a_gain_set_known_to_be_unstable_is_flagged_naming_its_gains():
+    gains = SlidingGains(c=20.0, K=40.0, Phi=0.4)
+    assert smc_radius_by_hand(16.0, 7.14, 0.01, 20.0, 40.0, 0.4, mass=0.3) > 1.0  # a leg 0.3x as heavy rings
+    light = dataclasses.replace(LIMITS, modal_mass_factors=(0.3, 1.0, 2.0))
+    check = check_loop("smc", ConventionalSMC, Nominal(), 0.01, light, sliding=gains)
+    assert not check.stable and check.worst_case[0] < 1.0  # a light leg (a mode, or the payload corner)
+    assert check.warning is not None and "unstable" in check.warning and "sliding" in check.warning
+    # the same gains on a leg as heavy as the nominal are stable, and not flagged
+    calm = check_loop("smc", ConventionalSMC, Nominal(), 0.01, LIMITS, LoopMargins(1.1, 1.1), sliding=gains)
+    assert calm.stable and calm.warning is None
+
+
+def test_the_design_lowers_the_reaching_ratio_until_every_mode_is_stable():
+    light = dataclasses.replace(LIMITS, modal_mass_factors=(0.3, 1.0, 2.0))
+    form = state_form(Nominal())
+    g = reaching_gains(ConventionalSMC, Nominal(), form, 0.01, light)
+    assert g.K * 0.01 / g.Phi < 1.0  # not deadbeat any more
+    worst = max(
+        closed_loop_radius(ConventionalSMC, Nominal(), 0.01, light, mass_factor=m, sliding=g) for m in (0.3, 1, 2)
+    )
+    assert worst <= DesignSpec().radius_target + 3e-3
+
+
+def test_the_design_follows_the_period_the_valve_and_the_unmodelled_mode():
+    form = state_form(Nominal())
+    assert surface_slope(0.01) == pytest.approx(20.0) and surface_slope(0.002) == pytest.approx(100.0)
+    full = reaching_gains(None, Nominal(), form, 0.01, LIMITS)
+    half = reaching_gains(None, Nominal(), form, 0.01, dataclasses.replace(LIMITS, u_max=5.0))
+    assert half.K == pytest.approx(full.K / 2) and half.Phi == pytest.approx(full.Phi / 2)
+    assert full.K == pytest.approx(0.35 * float(form.b[0]) * 10.0)
+    assert observer_bandwidth(0.01, LIMITS) == pytest.approx(80.0)
+    slow = dataclasses.replace(LIMITS, unmodelled_mode=100.0)
+    assert observer_bandwidth(0.01, slow) == pytest.approx(35.0)  # a third of a slow oil column, not 80
+
+
+@pytest.mark.parametrize("plant", ["linear", "hydraulic"])
+def test_the_designed_defaults_pass_their_own_check_on_the_reference_rig(plant):
+    setup = build(BUILTIN["paper"].replace(plant=plant, duration=1.0, transient=0.5))
+    checks = {c.controller: c for c in loop_checks(setup, ["smc", "smc-fan", "smc-eso"], registry())}
+    for name in ("smc", "smc-eso"):
+        assert checks[name].stable and checks[name].warning is None, checks[name]
+    # smc-fan runs the paper's observer (not designed): the check finds its loop is slowest in the
+    # heaviest rigid-body mode, near or past 1 on the linear plant (a slow ring the observer's
+    # boundary layer bounds at about 1 mm), and says so
+    fan = checks["smc-fan"]
+    assert (
+        fan.radius < 0.95
+        and fan.worst_case[0] == pytest.approx(max(setup.limits.modal_mass_factors), rel=1e-9)
+        or (fan.worst_radius < 0.99)
+    )
+    # the presets keep their published gains
+    ctrl = registry().create("smc-fan-paper", setup.nominal, 0.01, limits=setup.limits)
+    assert ctrl.sliding == SlidingGains.tuned()
+
+
+def test_the_design_printout_names_each_rule_and_gain(capsys):
+    setup = build(BUILTIN["paper"].replace(duration=1.0, transient=0.5))
+    text, data = design_text(setup, ["smc", "ctc", "pid"], registry())
+    assert "c   = 0.2 / T = 20 1/s" in text and "K   = 0.35 b u_max" in text
+    assert [d["controller"] for d in data] == ["smc", "ctc", "pid"]
+    assert data[1]["loop"] is None and data[0]["loop"]["stable"]
+    assert main(["design", "--controllers", "smc-eso"]) == 0
+    out = capsys.readouterr().out
+    assert "smc-eso:" in out and "bandwidth = 80 rad/s" in out and "sampled loop: spectral radius" in out
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: DesignSpec(reaching_ratio=2.0),
+        lambda: DesignSpec(radius_target=1.0),
+        lambda: DesignSpec(surface_per_sample=float("nan")),
+        lambda: LoopMargins(mass_factor=1.0),
+        lambda: LoopMargins(samples=10),
+        lambda: LegLimits(10.0, 1.0, 0.2, modal_mass_factors=()),
+        lambda: LegLimits(10.0, 1.0, 0.2, unmodelled_mode=-1.0),
+    ],
+)
+def test_bad_specifications_are_refused_by_name(make):
+    with pytest.raises(GainError):
+        make()

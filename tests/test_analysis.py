@@ -95,12 +95,21 @@ def test_short_paper_comparison_end_to_end(tmp_path):
 
 @pytest.mark.slow
 def test_on_the_paper_scenario_smc_fan_beats_conventional_smc():
-    c = compare(BUILTIN["paper"], ["smc", "smc-fan"])
+    from stewart_pin.control import SlidingGains
+
+    reference_tuning = {"smc": {"sliding": SlidingGains.tuned()}}  # c 20, K 40, Phi 0.4: deadbeat, chatters
+    c = compare(BUILTIN["paper"], ["smc", "smc-fan"], options=reference_tuning)
     smc, fan = c.metrics["smc"], c.metrics["smc-fan"]
-    # the paper's claim: smaller tracking errors and less chattering (measured: 17x and 700x)
+    # the paper's claim, against SMC at the reference tuning: smaller errors and less chattering
+    # (measured: 22x and 550x)
     assert fan["rms_error_m"] < smc["rms_error_m"]
     assert fan["chattering_tv"] < smc["chattering_tv"]
     assert fan["peak_error_m"] < smc["peak_error_m"]
+    # against SMC designed for the rig (its boundary layer widened until every rigid-body mode of
+    # its sampled loop is stable) the chattering is gone, and smc-fan's error is still 10x lower
+    designed = compare(BUILTIN["paper"], ["smc"]).metrics["smc"]
+    assert designed["hf_fraction"] < 0.05 < smc["hf_fraction"]
+    assert fan["rms_error_m"] < designed["rms_error_m"] / 5
 
 
 def test_paper_gains_chatter_at_10ms():

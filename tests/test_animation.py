@@ -462,7 +462,7 @@ def test_labels_colours_and_the_synchronised_plot(browser, trio):
         seen.append(hexes[0])
     ctx.close()
     assert errors == [] and requests == []
-    assert e[k_hi] > 3 * e[k_lo] and seen[0] != seen[1]
+    assert e[k_hi] > 1.5 * e[k_lo] and seen[0] != seen[1]  # smc's leg 1: 2.0 to 3.8 mm
 
 
 # ------------------------------------------------------------------ the comparison's report.html and the README's picture

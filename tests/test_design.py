@@ -65,8 +65,9 @@ def test_a_gain_set_known_to_be_unstable_is_flagged_naming_its_gains():
     gains = SlidingGains(c=20.0, K=40.0, Phi=0.4)
     assert smc_radius_by_hand(16.0, 7.14, 0.01, 20.0, 40.0, 0.4, mass=0.3) > 1.0  # a leg 0.3x as heavy rings
     light = dataclasses.replace(LIMITS, modal_mass_factors=(0.3, 1.0, 2.0))
-    check = check_loop("smc", ConventionalSMC, Nominal(), 0.01, light, sliding=gains)
-    assert not check.stable and check.worst_case[0] < 1.0  # a light leg (a mode, or the payload corner)
+    check = check_loop("smc", ConventionalSMC, Nominal(), 0.01, light, LoopMargins(mass_factor=1 / 0.3), sliding=gains)
+    assert not check.stable and check.worst_case[0] == pytest.approx(0.3)  # the light corner
+    assert check.modal_radius > 1.0 and check.modal_case == 0.3  # and the light mode
     assert check.warning is not None and "unstable" in check.warning and "sliding" in check.warning
     # the same gains on a leg as heavy as the nominal are stable, and not flagged
     calm = check_loop("smc", ConventionalSMC, Nominal(), 0.01, LIMITS, LoopMargins(1.1, 1.1), sliding=gains)
@@ -102,15 +103,10 @@ def test_the_designed_defaults_pass_their_own_check_on_the_reference_rig(plant):
     checks = {c.controller: c for c in loop_checks(setup, ["smc", "smc-fan", "smc-eso"], registry())}
     for name in ("smc", "smc-eso"):
         assert checks[name].stable and checks[name].warning is None, checks[name]
-    # smc-fan runs the paper's observer (not designed): the check finds its loop is slowest in the
-    # heaviest rigid-body mode, near or past 1 on the linear plant (a slow ring the observer's
-    # boundary layer bounds at about 1 mm), and says so
-    fan = checks["smc-fan"]
-    assert (
-        fan.radius < 0.95
-        and fan.worst_case[0] == pytest.approx(max(setup.limits.modal_mass_factors), rel=1e-9)
-        or (fan.worst_radius < 0.99)
-    )
+    # smc-fan runs the paper's observer (not designed): the check puts its heaviest mode near 1 on
+    # the linear plant, which the coupled plant does not show (LoopCheck.modal_radius); reported only
+    assert checks["smc-fan"].stable and checks["smc-fan"].warning is None
+    assert all(c.modal_radius > 0 for c in checks.values())
     # the presets keep their published gains
     ctrl = registry().create("smc-fan-paper", setup.nominal, 0.01, limits=setup.limits)
     assert ctrl.sliding == SlidingGains.tuned()

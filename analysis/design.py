@@ -128,5 +128,6 @@ def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> 
                 f" (M_TL x{c.worst_case[0]:.3g}, K_sv x{c.worst_case[1]:.3g})"
                 + ("" if c.warning is None else "  <- WARNING")
             )
+            lines.append(f"  in the rig's rigid-body modes: at most {c.modal_radius:.3f} (M_TL x{c.modal_case:.3g})")
         data.append({"controller": name, "gains": gains, "loop": None if c is None else c.to_dict()})
     return "\n".join(lines), data

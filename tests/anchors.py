@@ -62,6 +62,12 @@ ESTIMATORS = ["smc-fan-paper", "smc-fan", "smc-spo-paper", "smc-spo", "smc-eso",
 MAIN_JOB = ["smc", "smc-fan-paper", "smc-fan", "smc-eso", "ctc", "pid"]
 
 
+#: The rig zoo (tests/zoo): four whole scenario files, 0.2 m to 2 m, 2.5 kg to 1.5 t of payload.
+ZOO_RIGS = ("bench", "reference", "shaker", "cockpit")
+ZOO = Path(__file__).resolve().parent / "zoo"
+ZOO_JOB = ["smc", "smc-fan", "smc-eso", "pid"]
+
+
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
     return dict(spec)
 
@@ -91,6 +97,9 @@ def cases() -> list[dict[str, Any]]:
             "labels": ESTIMATORS,
         },
     ]
+    for rig in ZOO_RIGS:
+        for plant in ("linear", "hydraulic"):
+            out.append({"id": f"zoo/{rig}/{plant}", "base": f"zoo:{rig}", "set": {"plant": plant}, "labels": ZOO_JOB})
     for name in ("heave", "roll-pitch", "payload-step", "washout"):
         for plant in ("linear", "hydraulic"):
             out.append(
@@ -109,7 +118,12 @@ def scenario_of(case: dict[str, Any]) -> Any:
 
     from stewart_pin.simulation.trajectory import Sine
 
-    s = BUILTIN[case["base"]]
+    if case["base"].startswith("zoo:"):
+        from stewart_pin.analysis.scenario import load_scenario
+
+        s = load_scenario(ZOO / f"{case['base'][4:]}.toml")
+    else:
+        s = BUILTIN[case["base"]]
     if "scale" in case:
         k = case["scale"]
         axes = {
@@ -141,6 +155,10 @@ def _run(job: tuple[dict[str, Any], str]) -> tuple[str, str, dict[str, Any], Any
     m = c.metrics[name]
     record: dict[str, Any] = {k: _significant(m.get(k)) for k in TOLERANCE}
     record["status"] = m.get("status", "completed")
+    if case["base"].startswith("zoo:"):  # the RMS leg motion the error is compared with
+        r = c.results[name]
+        ref = r.l_ref[r.t >= s.transient]
+        record["leg_motion_m"] = _significant(np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
     const = _constant_reference(c.results[name], s.transient) if label == constant_from(case) else None
     return case["id"], label, record, const
 
@@ -311,7 +329,7 @@ def _builtin_table(a: dict[str, Any]) -> str:
     ]
     for cid, case in a["cases"].items():
         name, plant = cid.split("/")[:2]
-        if name.startswith("paper") or len(cid.split("/")) != 2:
+        if name.startswith("paper") or name == "zoo" or len(cid.split("/")) != 2:
             continue
         for i, (label, m) in enumerate(case["controllers"].items()):
             cells = [
@@ -328,7 +346,30 @@ def _builtin_table(a: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-TABLES = {"main": _main_table, "estimation": _estimation_table, "builtin": _builtin_table}
+def _zoo_table(a: dict[str, Any]) -> str:
+    lines = [
+        "| rig | plant | controller | RMS e [mm] | of the leg motion | u > 10 Hz | Psi skill | status |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for cid, case in a["cases"].items():
+        if not cid.startswith("zoo/"):
+            continue
+        _, rig, plant = cid.split("/")
+        for i, (label, m) in enumerate(case["controllers"].items()):
+            share = None if not m.get("leg_motion_m") else m["rms_error_m"] / m["leg_motion_m"]
+            cells = [
+                _f(m["rms_error_m"], 1e3),
+                _f(share, 100, ".2f") + (" %" if share is not None else ""),
+                _f(m["hf_fraction"]),
+                _f(m["psi_skill"], 1, ".2f"),
+                m["status"],
+            ]
+            head = f"{rig} | {plant}" if i == 0 else "|"
+            lines.append(f"| {head} | {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+TABLES = {"main": _main_table, "estimation": _estimation_table, "builtin": _builtin_table, "zoo": _zoo_table}
 
 
 def render(a: dict[str, Any]) -> dict[str, str]:

@@ -379,7 +379,7 @@ def _stewart_scene(
     desc = platform.description
     urdf_dir = platform.urdf_path.parent if platform.urdf_path is not None else None
     items = scene_items(desc.text, urdf_dir, desc.file)
-    t_end = min(float(r.t[-1]) for r in results.values())
+    t_end = max(float(r.t[-1]) for r in results.values())  # each run plays to its own end, the page to the last
     tf = _frame_times(t_end, fps)
     links = sorted({it.link for it in items})
     platform_links = {desc.platform_link} | {it.link for it in items if it.link == "payload"}
@@ -387,22 +387,30 @@ def _stewart_scene(
     kin = platform.kinematics
     instances: list[_Instance] = []
     runs: list[dict[str, Any]] = []
+    spacing = stage_spacing(platform)
     for i, (name, r) in enumerate(results.items()):
         for label, arr in (("q", r.q), ("q_ref", r.q_ref)):
             as_finite_array(arr, f"{name}.{label}", (len(r.t), 6))
+        own = int(np.searchsorted(tf, float(r.t[-1]), side="right"))  # the frames this run covers
         q = _interp(r.t, r.q, tf)
         ok = kin.workspace_mask(q)
         if not np.all(ok):
             k = int(np.argmin(ok))
-            raise WorkspaceError(f"{name}: pose at t = {tf[k]:.3f} s lies outside the workspace")
+            if r.meta.get("status") != "failed":
+                raise WorkspaceError(f"{name}: pose at t = {tf[k]:.3f} s lies outside the workspace")
+            own = min(own, k)  # a run that left its stroke is drawn up to its last pose inside
+        own = max(own, 1)
+        q[own:] = q[own - 1]  # after its end a run holds its last pose
         qr = _interp(r.t, r.q_ref, tf)
+        qr[own:] = qr[own - 1]
         shown = magnified_poses(q, qr, magnify)
         try:
             Qs = np.array([platform.configuration(qk) for qk in shown])
         except StewartError as exc:
             raise InputError("magnify", f"{magnify:g} draws {name} where its legs cannot reach ({exc})") from exc
-        offset = np.array([0.0, 3.0 * (i - (len(results) - 1) / 2), 0.0])  # centred on the origin
+        offset = np.array([0.0, spacing * (i - (len(results) - 1) / 2), 0.0])  # centred on the origin
         e = _interp(r.t, r.l - r.l_ref, tf)  # the true leg error, never magnified
+        e[own:] = e[own - 1]
         rgb = error_rgb(e)
         rod_hex = [[_hex(tuple(c)) for c in rgb[:, j]] for j in range(6)]
         recolour = {rod_links[j]: (*rgb[0, j], 1.0) for j in range(6)}
@@ -421,8 +429,9 @@ def _stewart_scene(
                 "node": f"meshcat/{name}/{desc.platform_link}",
                 "rods": [f"meshcat/{name}/{link}" for link in rod_links],
                 "rod_colours": rod_hex,
-                "e_mm": _rounded(np.abs(e).T * 1e3),
-                "u": _rounded(u.T),
+                "e_mm": _rounded(np.abs(e[:own]).T * 1e3),  # the plot's trace ends where the run did
+                "u": _rounded(u[:own].T),
+                "stopped": None if r.meta.get("status") != "failed" else float(tf[own - 1]),
             }
         )
     return instances, tf, runs
@@ -433,9 +442,25 @@ def _rounded(x: np.ndarray, digits: int = 4) -> list[list[float]]:
     return [[float(f"{v:.{digits}g}") for v in row] for row in x]
 
 
-def _stewart_camera(n: int) -> np.ndarray:
+def platform_size(platform: Any) -> float:
+    """The platform's drawn size [m]: the diameter of its widest joint circle (base or platform), times 1.15.
+
+    From the model's joints (the plates overhang them by about that), so the page frames a
+    0.2 m bench and a 2 m cockpit alike.
+    """
+    kin = platform.kinematics
+    pts = np.vstack([kin.base_joints, kin.platform_joints])
+    return 2.3 * float(np.max(np.hypot(pts[:, 0], pts[:, 1])))
+
+
+def stage_spacing(platform: Any) -> float:
+    """Distance between neighbouring platforms on the stage [m]: 1.3 times the platform's size."""
+    return 1.3 * platform_size(platform)
+
+
+def _stewart_camera(n: int, spacing: float = 3.0) -> np.ndarray:
     """Camera position in meshcat's "rotated" camera frame, framing ``n`` platforms side by side (live viewer)."""
-    return np.array([4.5 + 1.3 * (n - 1), 2.2 + 0.4 * (n - 1), 0.0])
+    return np.array([4.5 + 1.3 * (n - 1), 2.2 + 0.4 * (n - 1), 0.0]) * (spacing / 3.0)
 
 
 def stewart_stage(
@@ -464,7 +489,9 @@ def stewart_stage(
     K = auto_magnification(results) if magnify is None else float(magnify)
     if labels is None:
         labels = {
-            n: f"RMS e {tracking_rms(r, min(transient, float(r.t[-1]) / 2)) * 1e3:.3f} mm" for n, r in results.items()
+            n: f"RMS e {tracking_rms(r, min(transient, float(r.t[-1]) / 2)) * 1e3:.3f} mm"
+            + ("" if r.meta.get("status") != "failed" else f", stopped at {float(r.t[-1]):.2f} s")
+            for n, r in results.items()
         }
     instances, tf, runs = _stewart_scene(results, platform, fps, ghost, K, dict(labels), controller_colours(results))
     overlay = {
@@ -472,7 +499,8 @@ def stewart_stage(
         "fps": float(fps),
         "frames": len(tf),
         "magnify": K,
-        "label_height": 0.55,
+        "label_height": 0.25 * platform_size(platform),
+        "all_stopped": all(r.meta.get("status") == "failed" for r in results.values()),
         "scale": {"low_m": ERROR_SCALE_M[0], "high_m": ERROR_SCALE_M[1], "stops": error_scale_stops()},
         "runs": runs,
     }
@@ -601,7 +629,7 @@ class LiveViewer:
         except Exception:
             self.__exit__()
             raise
-        cmds, tracks = _commands(instances, _stewart_camera(len(results)))
+        cmds, tracks = _commands(instances, _stewart_camera(len(results), stage_spacing(platform)))
         for cmd in [*cmds, _set_animation(tracks, self.fps)]:
             self.visualizer.window.send(_Lowered(cmd))
         return self

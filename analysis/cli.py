@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform, __version__, write_urdf
 from stewart_pin.atomic import atomic_write
-from stewart_pin.errors import InputError, MissingExtraError, ParameterError, StewartError
+from stewart_pin.errors import InputError, MissingExtraError, ParameterError, SimulationError, StewartError
 from stewart_pin.model.validation import check_identities, perturbation_budget
 from stewart_pin.model.workspace import platform_summary
 from stewart_pin.rig import BUILTIN_RIGS, Rig
@@ -337,7 +337,16 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
                     bar.n = i * n_samples + k
                     bar.refresh()
 
-            results[n] = run(scenario, n, setup=setup, progress=cb)
+            try:
+                results[n] = run(scenario, n, setup=setup, progress=cb)
+            except SimulationError as exc:  # as compare does: the partial run is shown, up to where it stopped
+                if exc.partial is None or len(exc.partial) < 2:
+                    raise
+                results[n] = exc.partial
+                print(
+                    f"stewart-pin: warning: {n} stopped at t = {exc.time:.3f} s ({exc}); its partial run is shown",
+                    file=sys.stderr,
+                )
     finally:
         if bar is not None:
             bar.close()

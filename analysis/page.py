@@ -390,6 +390,8 @@ def render_page(title: str, subtitle: str = "", stage: Stage | None = None, afte
     """
     if stage is not None:
         body, scripts = _stage_parts(stage)
+        if stage.overlay.get("all_stopped"):
+            subtitle = "every run stopped before the end (each label says when); " + subtitle
     else:
         body, scripts = "", f"<script>{_NO_STAGE_JS}</script>"
     head = f'<header id="sp-head"><h1>{escape(title)}</h1><div class="sub">{escape(subtitle)}</div></header>'

@@ -234,6 +234,9 @@ class Rig:
                     f"on the linear plant (Eq. 20; u_max = {self.u_max:g} V)",
                 )
             )
+        if self.geometry is not None:  # drawn sizes that do not fit the joints: the page would show it
+            for name, value, least, why in self.geometry.visual_problems():
+                problems.append(SizingProblem(f"geometry.{name}", value, least, "m", f"for the plate {why}"))
         return RigSummary(
             name=self.name,
             moving_mass=float(p.total_moving_mass),

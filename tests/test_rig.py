@@ -282,3 +282,15 @@ def test_the_readme_own_platform_commands_run_as_written(tmp_path):
     assert "static leg force" in out.stdout and "4 runs" not in out.stderr
     python = section.split("```python\n", 1)[1].split("\n```", 1)[0]
     exec(compile(python, "README: Your own platform", "exec"), {})  # the snippet runs as written
+
+
+def test_drawn_sizes_that_do_not_fit_the_geometry_are_refused_or_named():
+    # a rod that cannot reach its cylinder at full extension would float: refused, naming the field
+    with pytest.raises(sp.ParameterError, match="rod_length"):
+        sp.StewartGeometry(cylinder_length=0.7, rod_length=0.8, stroke_max=1.62)
+    # a plate smaller than its joint circle changes no dynamics: a sizing line with a value that fits
+    rig = Rig(name="wide", geometry=sp.StewartGeometry(base_radius=1.2))
+    (line,) = [p for p in rig.summary().problems if p.field == "geometry.base_plate_radius"]
+    assert line.value == 1.15 and line.suggested >= 1.2 and "base_radius" in str(line)
+    fixed = Rig(name="wide", geometry=sp.StewartGeometry(base_radius=1.2, base_plate_radius=line.suggested))
+    assert not [p for p in fixed.summary().problems if p.field.startswith("geometry.")]

@@ -24,7 +24,7 @@ from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
 from stewart_pin.simulation.results import SimulationResult
 
 from .animation import check_magnify, magnification_note, stewart_stage
-from .design import loop_checks
+from .design import designed_options, loop_checks
 from .figures import FIGURES, write_figures
 from .metrics import MetricRegistry, default_metrics, metrics
 from .names import safe_name
@@ -204,7 +204,8 @@ def compare(
 
     _compile_kernels(progress)  # first, so a cold start is announced before anything compiles
     setup = setup if setup is not None else build(scenario)
-    loop = tuple(c.warning for c in loop_checks(setup, controllers, reg) if c.warning is not None)
+    options = designed_options(setup, controllers, reg, options)  # designed once, passed to every run
+    loop = tuple(c.warning for c in loop_checks(setup, controllers, reg, options=options) if c.warning is not None)
     setup = replace(setup, warnings=setup.warnings + loop)  # sampled-data check: before any run
     if progress:
         for w in setup.warnings:

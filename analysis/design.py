@@ -17,7 +17,7 @@ from stewart_pin.control.synthesis import DesignSpec
 
 from .runs import Setup, check_controller_tables
 
-__all__ = ["controller_gains", "gain_origins", "loop_checks", "design_text"]
+__all__ = ["controller_gains", "gain_origins", "designed_options", "loop_checks", "design_text"]
 
 
 def controller_gains(ctrl: Any) -> dict[str, str]:
@@ -69,40 +69,56 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
     ]
 
 
+def designed_options(
+    setup: Setup, names: Sequence[str], reg: ControllerRegistry, options: dict[str, dict[str, Any]] | None = None
+) -> dict[str, dict[str, Any]]:
+    """Each controller's options as it will run: the scenario's table, ``options``, and its designed sliding gains.
+
+    Building a sliding controller designs its reaching ratio on the rig's modes
+    (:func:`~stewart_pin.control.synthesis.reaching_gains`), which takes a moment; done once
+    here, the gains are passed on to every run (and to the check), which then build the
+    controller as it was designed. Model-based controllers get their options unchanged.
+    """
+    s = setup.scenario
+    check_controller_tables(s, reg)
+    out: dict[str, dict[str, Any]] = {}
+    for name in names:
+        spec = reg.spec(name)
+        given = dict((options or {}).get(name, {}))
+        if spec.needs_model:
+            out[name] = given
+            continue
+        opts = {**spec.options_from_data(s.controller.get(name, {})), **given}
+        ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)
+        if "sliding" in spec.options and "sliding" not in opts and getattr(ctrl, "sliding", None) is not None:
+            given["sliding"] = ctrl.sliding
+        out[name] = given
+    return out
+
+
 def loop_checks(
     setup: Setup,
     names: Sequence[str],
     reg: ControllerRegistry,
     margins: LoopMargins | None = None,
+    options: dict[str, dict[str, Any]] | None = None,
 ) -> list[LoopCheck]:
-    """The sampled-data check of each named controller as the scenario builds it (its table's gains).
+    """The sampled-data check of each named controller as the scenario builds it (its table's gains and ``options``).
 
-    Model-based controllers (``needs_model``) act on the exact model, not the nominal leg, and are
-    left out.
+    ``options`` as from :func:`designed_options` (default: designed here). Model-based controllers
+    (``needs_model``) act on the exact model, not the nominal leg, and are left out.
     """
     s = setup.scenario
-    check_controller_tables(s, reg)
+    options = options if options is not None else designed_options(setup, names, reg)
     out = []
     for name in names:
         spec = reg.spec(name)
         if spec.needs_model:
             continue
-        opts = spec.options_from_data(s.controller.get(name, {}))
-        ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)
-        gains = controller_gains(ctrl)
-        # checked at the gains the controller was built with, so the designed ones are not redesigned
-        fixed = _built_options(ctrl, spec.options, opts)
-        check = check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, **fixed)
-        out.append(check)
+        opts = {**spec.options_from_data(s.controller.get(name, {})), **options.get(name, {})}
+        gains = controller_gains(reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts))
+        out.append(check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, **opts))
     return out
-
-
-def _built_options(ctrl: Any, declared: Any, given: dict[str, Any]) -> dict[str, Any]:
-    """The options that rebuild ``ctrl`` as it is (its designed sliding gains fixed)."""
-    opts = dict(given)
-    if "sliding" in declared and "sliding" not in opts and getattr(ctrl, "sliding", None) is not None:
-        opts["sliding"] = ctrl.sliding
-    return opts
 
 
 def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> tuple[str, list[dict[str, Any]]]:

@@ -16,6 +16,7 @@ import numpy as np
 from scipy import signal
 from stewart_pin.control import ControllerRegistry, default_registry
 from stewart_pin.control.model import LegLimits
+from stewart_pin.control.synthesis import DesignSpec, surface_slope
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
 from stewart_pin.rig import BUILTIN_RIGS, Rig, RigSummary
@@ -237,10 +238,25 @@ def _warnings(
     speeds = np.einsum("nij,nj->ni", platform.leg_jacobian(poses), rates)
     out = [str(p) for p in summary.problems if plant_class.uses_field(p.field)]
     out += plant_class.sizing_warnings(summary, speeds)
+    out += _motion_warnings(s)
     unused = [name for name in changed_rig_fields(s.rig) if not plant_class.uses_field(name)]
     if unused:
         out.append(f"{', '.join(unused)} set but not used by the {s.plant} plant (its results do not depend on them)")
     return tuple(out)
+
+
+def _motion_warnings(s: Scenario) -> list[str]:
+    """The control period against the motion: the designed surface ``c = 0.2 / T`` should be twice as fast as the motion."""
+    freqs = [c.frequency for comps in s.motion.axes.values() for c in comps if c.amplitude != 0.0]
+    f_max = max(freqs, default=0.0)
+    c = surface_slope(s.dt)
+    if 2.0 * math.pi * f_max <= 0.5 * c:
+        return []
+    need = DesignSpec().surface_per_sample / (4.0 * math.pi * f_max)
+    return [
+        f"dt = {s.dt:g} s: at most {need:.2g} needed for the designed sliding surface (c = 0.2 / dt = {c:.3g} 1/s)"
+        f" to be twice as fast as the motion's {f_max:g} Hz (the sliding controllers lag it otherwise)"
+    ]
 
 
 def changed_rig_fields(rig: Rig) -> dict[str, Any]:

@@ -64,7 +64,7 @@ class LoopMargins:
     mass_factor: float = 1.5
     ksv_factor: float = 1.3
     warn_radius: float = 0.99
-    samples: int = 600
+    samples: int = 300
 
     def __post_init__(self) -> None:
         """Factors finite and > 1, ``warn_radius`` in (0, 1], ``samples`` at least 4 windows."""
@@ -177,7 +177,7 @@ def closed_loop_radius(
     *,
     mass_factor: float = 1.0,
     ksv_factor: float = 1.0,
-    samples: int = 600,
+    samples: int = 300,
     **options: Any,
 ) -> float:
     """Spectral radius of ``factory``'s controller in closed loop with the sampled leg (see the module doc).

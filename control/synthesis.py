@@ -150,9 +150,12 @@ def reaching_gains(
         # the largest ratio that meets the target, scanning down; if none does, the largest within
         # 0.005 of the best reached (a slow mode the reaching law does not set, such as the
         # network's adaptation, is left to its own gains)
+        tried_first = worst(r)
+        if tried_first > spec.radius_target and worst(RATIO_FLOOR) >= tried_first - 0.005:
+            return SlidingGains(c=c, K=K, Phi=K * dt / r)  # the reaching ratio does not set the slowest mode
         tried: list[tuple[float, float]] = []
         while r >= RATIO_FLOOR:
-            tried.append((r, worst(r)))
+            tried.append((r, tried_first if r == spec.reaching_ratio else worst(r)))
             if tried[-1][1] <= spec.radius_target:
                 break
             r *= RATIO_STEP

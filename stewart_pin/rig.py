@@ -236,7 +236,8 @@ class Rig:
             )
         if self.geometry is not None:  # drawn sizes that do not fit the joints: the page would show it
             for name, value, least, why in self.geometry.visual_problems():
-                problems.append(SizingProblem(f"geometry.{name}", value, least, "m", f"for the plate {why}"))
+                what = "the rod" if name == "rod_length" else "the plate"
+                problems.append(SizingProblem(f"geometry.{name}", value, least, "m", f"for {what} {why}"))
         return RigSummary(
             name=self.name,
             moving_mass=float(p.total_moving_mass),

@@ -8,9 +8,11 @@ computed by hand for conventional SMC, whose sampled loop on the nominal leg is 
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
+from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.cli import main
 from stewart_pin.analysis.design import design_text, loop_checks
 from stewart_pin.analysis.runs import build, registry
@@ -138,3 +140,11 @@ def test_the_design_printout_names_each_rule_and_gain(capsys):
 def test_bad_specifications_are_refused_by_name(make):
     with pytest.raises(GainError):
         make()
+
+
+def test_a_motion_too_fast_for_the_period_is_a_warning_naming_dt():
+    shaker = build(load_scenario(Path(__file__).parent / "zoo" / "shaker.toml").replace(duration=0.5, transient=0.2))
+    (line,) = [w for w in shaker.warnings if w.startswith("dt = ")]
+    assert "at most 0.0053 needed" in line and "3 Hz" in line
+    paper = build(BUILTIN["paper"].replace(duration=0.5, transient=0.2))
+    assert not [w for w in paper.warnings if w.startswith("dt = ")]

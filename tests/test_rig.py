@@ -285,9 +285,10 @@ def test_the_readme_own_platform_commands_run_as_written(tmp_path):
 
 
 def test_drawn_sizes_that_do_not_fit_the_geometry_are_refused_or_named():
-    # a rod that cannot reach its cylinder at full extension would float: refused, naming the field
-    with pytest.raises(sp.ParameterError, match="rod_length"):
-        sp.StewartGeometry(cylinder_length=0.7, rod_length=0.8, stroke_max=1.62)
+    # a rod that cannot reach its cylinder at full extension would float: a line naming the field
+    short = Rig(name="short", geometry=sp.StewartGeometry(cylinder_length=0.7, rod_length=0.8, stroke_max=1.62))
+    (rod,) = [p for p in short.summary().problems if p.field == "geometry.rod_length"]
+    assert rod.value == 0.8 and rod.needed == pytest.approx(0.92)
     # a plate smaller than its joint circle changes no dynamics: a sizing line with a value that fits
     rig = Rig(name="wide", geometry=sp.StewartGeometry(base_radius=1.2))
     (line,) = [p for p in rig.summary().problems if p.field == "geometry.base_plate_radius"]

@@ -124,23 +124,24 @@ class StewartGeometry:
                 self.rod_length,
                 f"must be shorter than stroke_min = {self.stroke_min!r} m (the rod would pass through the universal joint)",
             )
-        if self.cylinder_length + self.rod_length < self.stroke_max:
-            raise ParameterError(
-                self,
-                "rod_length",
-                self.rod_length,
-                f"with cylinder_length = {self.cylinder_length!r} m must reach stroke_max = {self.stroke_max!r} m"
-                f" (at full extension the rod would float clear of its cylinder; at least"
-                f" {self.stroke_max - self.cylinder_length:.4g} m)",
-            )
 
     def visual_problems(self) -> list[tuple[str, float, float, str]]:
         """Drawn sizes that do not fit the joints: ``(field, value, least value, why)`` per problem [m].
 
-        A plate smaller than its joint circle is drawn with the joints hanging off it; it
-        changes no dynamics (the plates' masses are the bodies' own), so it is a warning.
+        A rod too short to reach its cylinder at full extension is drawn floating, a plate smaller
+        than its joint circle with the joints hanging off it; neither changes the dynamics (the
+        bodies' masses and inertias are their own fields), so each is a warning.
         """
         out = []
+        if self.cylinder_length + self.rod_length < self.stroke_max:
+            out.append(
+                (
+                    "rod_length",
+                    self.rod_length,
+                    self.stroke_max - self.cylinder_length,
+                    f"to reach its cylinder at full extension (cylinder_length + rod_length >= stroke_max = {self.stroke_max:g} m)",
+                )
+            )
         for plate, circle in (("base_plate_radius", "base_radius"), ("platform_plate_radius", "platform_radius")):
             if getattr(self, plate) < getattr(self, circle):
                 out.append((plate, getattr(self, plate), getattr(self, circle), f"to reach its joints ({circle})"))

@@ -205,7 +205,8 @@ def compare(
     _compile_kernels(progress)  # first, so a cold start is announced before anything compiles
     setup = setup if setup is not None else build(scenario)
     options = designed_options(setup, controllers, reg, options)  # designed once, passed to every run
-    loop = tuple(c.warning for c in loop_checks(setup, controllers, reg, options=options) if c.warning is not None)
+    checks = loop_checks(setup, controllers, reg, options=options, modes=False)  # the modes warn of nothing
+    loop = tuple(c.warning for c in checks if c.warning is not None)
     setup = replace(setup, warnings=setup.warnings + loop)  # sampled-data check: before any run
     if progress:
         for w in setup.warnings:

@@ -102,10 +102,12 @@ def loop_checks(
     reg: ControllerRegistry,
     margins: LoopMargins | None = None,
     options: dict[str, dict[str, Any]] | None = None,
+    modes: bool = True,
 ) -> list[LoopCheck]:
     """The sampled-data check of each named controller as the scenario builds it (its table's gains and ``options``).
 
-    ``options`` as from :func:`designed_options` (default: designed here). Model-based controllers
+    ``options`` as from :func:`designed_options` (default: designed here); ``modes``: also the
+    rig's rigid-body modes (reported, not warned; ``compare`` leaves them out). Model-based controllers
     (``needs_model``) act on the exact model, not the nominal leg, and are left out.
     """
     s = setup.scenario
@@ -117,7 +119,7 @@ def loop_checks(
             continue
         opts = {**spec.options_from_data(s.controller.get(name, {})), **options.get(name, {})}
         gains = controller_gains(reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts))
-        out.append(check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, **opts))
+        out.append(check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, modes, **opts))
     return out
 
 

@@ -229,6 +229,7 @@ def check_loop(
     limits: LegLimits,
     margins: LoopMargins | None = None,
     gains: Mapping[str, str] | None = None,
+    modes: bool = True,
     **options: Any,
 ) -> LoopCheck:
     """The sampled-data check of one controller: the nominal leg and the margin's four corners (and the rig's modes).
@@ -244,6 +245,8 @@ def check_loop(
         limits: The rig's limits.
         margins: What to check against (default :class:`LoopMargins`).
         gains: Gains to name in the warning (default: ``options`` as text).
+        modes: Also check the rig's rigid-body modes (:attr:`LoopCheck.modal_radius`; ``False``:
+            the nominal leg stands for them).
         **options: The controller's options.
     """
     margins = margins if margins is not None else LoopMargins()
@@ -256,8 +259,8 @@ def check_loop(
 
     radii = [radius(m, k) for m, k in cases]
     worst = int(np.argmax(radii))
-    modes = sorted(set(limits.modal_mass_factors))
-    modal = [radius(m, 1.0) for m in modes]
+    factors = sorted(set(limits.modal_mass_factors)) if modes else [1.0]
+    modal = [radius(m, 1.0) if m != 1.0 else radii[0] for m in factors]
     named = dict(gains) if gains is not None else {k: str(v) for k, v in options.items()}
     k = int(np.argmax(modal))
-    return LoopCheck(name, radii[0], radii[worst], cases[worst], named, margins, modal[k], modes[k])
+    return LoopCheck(name, radii[0], radii[worst], cases[worst], named, margins, modal[k], factors[k])

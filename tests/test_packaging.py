@@ -41,6 +41,14 @@ def test_wheel_in_a_fresh_venv(tmp_path):
     assert tops == {"stewart_pin"}, f"the wheel installs top-level {tops}"
     assert "stewart_pin/control/__init__.py" in names and "stewart_pin/analysis/cli.py" in names
     assert "stewart_pin/urdf/stewart_platform.urdf" in names and "stewart_pin/py.typed" in names
+    # every module of the source tree is in the wheel (a subpackage left out of pyproject's list is not)
+    mapping = {"stewart_pin": "stewart_pin", "control": "stewart_pin/control", "analysis": "stewart_pin/analysis"}
+    for folder, inside in mapping.items():
+        for src in (REPO / folder).rglob("*.py"):
+            rel = src.relative_to(REPO / folder).as_posix()
+            if "__pycache__" in rel or (folder == "stewart_pin" and rel.split("/")[0] in ("control", "analysis")):
+                continue
+            assert f"{inside}/{rel}" in names, f"{folder}/{rel} is not in the wheel"
 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)

@@ -19,10 +19,10 @@ from stewart_pin.analysis.runs import build, registry
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.control import ConventionalSMC, SlidingGains
 from stewart_pin.control.errors import GainError
-from stewart_pin.control.loop_check import LoopMargins, check_loop, closed_loop_radius
+from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop, closed_loop_radius
 from stewart_pin.control.model import LegLimits, state_form
 from stewart_pin.control.sampling import zoh_coefficients
-from stewart_pin.control.synthesis import DesignSpec, observer_bandwidth, reaching_gains, surface_slope
+from stewart_pin.control.synthesis import DesignSpec, designed, observer_bandwidth, reaching_gains, surface_slope
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,3 +148,74 @@ def test_a_motion_too_fast_for_the_period_is_a_warning_naming_dt():
     assert "at most 0.0053 needed" in line and "3 Hz" in line
     paper = build(BUILTIN["paper"].replace(duration=0.5, transient=0.2))
     assert not [w for w in paper.warnings if w.startswith("dt = ")]
+
+
+# ------------------------------------------------------------------ the check's parts, one by one
+def test_a_valve_gain_error_scales_the_legs_b_only():
+    form = state_form(Nominal())
+    a, b = float(form.a[0]), float(form.b[0])
+    gains = SlidingGains(c=20.0, K=40.0, Phi=0.4)
+    for k in (0.5, 1.6):
+        # the leg's b is k times the nominal, its a unchanged: the hand map with the plant's b scaled
+        e, p, _, g12 = (float(np.asarray(x).ravel()[0]) for x in zoh_coefficients(np.array([a]), 0.01))
+        lam, kv = 100.0, (a - 20.0 - 100.0) / b
+        A = np.array([[1.0, p, 0.0], [0.0, e, 0.0], [1.0, 0.0, 0.0]])
+        A = A + np.outer([g12 * b * k, p * b * k, 0.0], [kv / 0.01 - lam * 20.0 / b, 0.0, -kv / 0.01])
+        want = float(np.abs(np.linalg.eigvals(A)).max())
+        got = closed_loop_radius(ConventionalSMC, Nominal(), 0.01, LIMITS, ksv_factor=k, sliding=gains)
+        assert got == pytest.approx(want, rel=3e-3 if want < 1 else 2e-2), k
+
+
+def test_the_margin_corners_and_the_warning_text():
+    m = LoopMargins(mass_factor=2.0, ksv_factor=1.25)
+    assert m.corners() == ((0.5, 0.8), (0.5, 1.25), (2.0, 0.8), (2.0, 1.25))
+    LoopMargins(samples=80)  # four windows: the least that reads a decay
+    with pytest.raises(GainError):
+        LoopMargins(samples=79)
+    gains = {"sliding": "c = 20"}
+    calm = LoopCheck("x", 0.5, 0.98, (2.0, 0.8), gains, LoopMargins())
+    near = dataclasses.replace(calm, worst_radius=0.995)
+    gone = dataclasses.replace(calm, radius=1.02, worst_radius=1.02, worst_case=(1.0, 1.0))
+    assert calm.warning is None and calm.stable
+    assert "near its margin with M_TL x2, K_sv x0.8 (spectral radius 0.995, nominal leg 0.500)" in near.warning
+    assert near.stable and not gone.stable
+    assert "unstable on the nominal leg" in gone.warning and "sliding = c = 20" in gone.warning
+    d = gone.to_dict()
+    assert d["worst_case"] == {"mass_factor": 1.0, "ksv_factor": 1.0} and d["stable"] is False
+    assert d["gains"] == gains and d["radius"] == 1.02
+
+
+class FreeLeg:
+    """A controller that commands nothing: the leg's position error never decays (radius 1), whatever Phi."""
+
+    built = 0
+
+    def __init__(self, nominal, dt, *, limits, sliding=None):
+        FreeLeg.built += 1
+
+    def step(self, t, lengths, reference):
+        return np.zeros(6)
+
+
+def test_the_search_leaves_a_mode_the_reaching_ratio_does_not_set():
+    form = state_form(Nominal())
+    FreeLeg.built = 0
+    g = reaching_gains(FreeLeg, Nominal(), form, 0.01, LIMITS)
+    assert g.Phi == pytest.approx(g.K * 0.01)  # r stays at 1: lowering it would only widen the layer
+    assert FreeLeg.built == 2  # the ratio of 1 and the floor, nothing between
+    assert closed_loop_radius(FreeLeg, Nominal(), 0.01, LIMITS) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_pid_ctc_and_spo_bandwidths_follow_the_period_and_the_unmodelled_mode():
+    slow = dataclasses.replace(LIMITS, unmodelled_mode=100.0)
+    assert designed("pid", 0.01, LIMITS)["omega"] == pytest.approx(12.0)
+    assert designed("pid", 0.01, slow)["omega"] == pytest.approx(10.0)  # a tenth of the oil column
+    assert designed("ctc", 0.01, LIMITS)["omega"] == pytest.approx(20.0)
+    assert designed("ctc", 0.005, slow)["omega"] == pytest.approx(10.0)
+    assert designed("spo", 0.01, LIMITS)["observer"].lam == pytest.approx(20.0)
+    assert designed("spo", 0.01, dataclasses.replace(LIMITS, unmodelled_mode=40.0))["observer"].lam == pytest.approx(
+        14.0
+    )
+    assert designed("eso", 0.005, LIMITS)["observer"].bandwidth == pytest.approx(160.0)
+    with pytest.raises(GainError):
+        designed("lqr", 0.01, LIMITS)

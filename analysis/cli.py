@@ -23,7 +23,7 @@ from typing import NoReturn
 
 import numpy as np
 from stewart_pin.control import ControlError
-from tqdm import tqdm
+from tqdm.auto import tqdm
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform, __version__, write_urdf
 from stewart_pin.atomic import atomic_write
@@ -222,7 +222,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         for w in comp.warnings:
             print(f"stewart-pin: warning: {w}", file=sys.stderr)
     print(format_table(comp.metrics))
-    print(f"\nwrote {out}/: " + ", ".join(sorted(comp.files.values())))
+    written = sorted(comp.files.values()) + [f"run-{name}.npz" for name in comp.results]
+    print(f"\nwrote {out}/: " + ", ".join(written))
     if args.json:
         atomic_write(args.json, json.dumps(comp.to_json(), indent=2))
     return 0
@@ -327,7 +328,7 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
     n_samples = round(scenario.duration / scenario.dt)
     bar = None
     if not getattr(args, "no_progress", False):
-        bar = tqdm(total=n_samples * len(names), unit="sample", desc=args.command, leave=False)
+        bar = tqdm(total=n_samples * len(names), unit="sample", desc=args.command, leave=False, disable=None)
     results = {}
     try:
         for i, n in enumerate(names):
@@ -424,7 +425,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     )
     bar = None
     if not args.no_progress:
-        bar = tqdm(total=2 * len(legs), unit="experiment", desc="identify", leave=False)
+        bar = tqdm(total=2 * len(legs), unit="experiment", desc="identify", leave=False, disable=None)
     try:
         res = identify(scenario, legs, N=args.samples, progress=None if bar is None else lambda k, n: bar.update(1))
     finally:
@@ -680,8 +681,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``stewart-pin``; returns the exit status (0 done, 1 a check failed, 2 a usage or input error)."""
+    parser = build_parser()
+    if not (sys.argv[1:] if argv is None else list(argv)):  # a bare command: the usage, not an error line
+        parser.print_help(sys.stderr)
+        return 2
     try:
-        args = build_parser().parse_args(argv)
+        args = parser.parse_args(argv)
     except _UsageError as exc:  # argparse's own errors in the package's one-line format
         print(f"stewart-pin: error: {exc} (see stewart-pin --help)", file=sys.stderr)
         return 2

@@ -12,10 +12,11 @@ import hashlib
 import json
 import sys
 from dataclasses import dataclass, field, replace
+from html import escape
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
+from tqdm.auto import tqdm
 
 from stewart_pin import StewartPlatform, __version__
 from stewart_pin.atomic import atomic_write, clean_temporaries
@@ -57,6 +58,19 @@ class Comparison:
     metrics: dict[str, dict[str, Any]]
     files: dict[str, str] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        """One line per controller: its RMS error and status (not the runs' arrays)."""
+        rows = ", ".join(
+            f"{n} {m['rms_error_m'] * 1e3:.3f} mm"
+            + ("" if m.get("status", "completed") == "completed" else " (stopped)")
+            for n, m in self.metrics.items()
+        )
+        return f"Comparison(scenario {self.scenario.name!r} on rig {self.scenario.rig.name!r}: {rows})"
+
+    def _repr_html_(self) -> str:
+        """The comparison's table, for a notebook."""
+        return "<pre>" + escape(format_table(self.metrics)) + "</pre>"
 
     def to_json(self) -> dict[str, Any]:
         """``{"scenario", "rig" (name, file and sha256, parameters), "warnings", "controllers": {name: metrics}}``."""
@@ -153,7 +167,7 @@ def _compile_kernels(progress: bool) -> None:
         f"stewart-pin: compiling numerical kernels, once (about {COMPILE_SECONDS} s; later runs load them from the cache)",
         file=sys.stderr,
     )
-    with tqdm(desc="compile", unit="step", leave=False) as bar:
+    with tqdm(desc="compile", unit="step", leave=False, disable=None) as bar:
 
         def step(done: int, total: int, what: str) -> None:
             bar.total = total  # warm_up says how many steps there are, and how many are done
@@ -219,7 +233,7 @@ def compare(
     phases = (2 if out is not None else 0) + (1 if out is not None and animation else 0)
     bar = None
     if progress:
-        bar = tqdm(total=n * len(controllers) + phases, unit="sample", desc="compare", leave=True)
+        bar = tqdm(total=n * len(controllers) + phases, unit="sample", desc="compare", leave=True, disable=None)
     done: dict[str, int] = {}
 
     def advance(job: str, k: int) -> None:

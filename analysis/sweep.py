@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 from stewart_pin.control import SlidingGains
-from tqdm import tqdm
+from tqdm.auto import tqdm
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import ParameterError
@@ -282,7 +282,7 @@ def sweep(
     ex = ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent) if own else executor
     bar = None
     if progress:
-        bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc="sweep")
+        bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc="sweep", disable=None)
     try:
         if todo:
             assert ex is not None

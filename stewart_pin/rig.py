@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import html
 import json
 import math
 from dataclasses import dataclass, field
@@ -374,6 +375,14 @@ class RigSummary:
             "warnings": list(self.warnings),
             "problems": [p.to_dict() for p in self.problems],
         }
+
+    def __repr__(self) -> str:
+        """Its text (:meth:`text`), not the raw fields."""
+        return self.text()
+
+    def _repr_html_(self) -> str:
+        """Its text, for a notebook."""
+        return "<pre>" + html.escape(self.text()) + "</pre>"
 
     def text(self) -> str:
         """A few lines for a terminal."""

@@ -150,6 +150,12 @@ class StewartPlatform:
             for jid in range(1, self.model.njoints)
         }
 
+    def __repr__(self) -> str:
+        """One line: the model's file, moving mass and stroke (not the memory address)."""
+        lo, hi = self.stroke_limits[0]
+        name = self.urdf_path.name if self.urdf_path is not None else self.description.file
+        return f"StewartPlatform({name}: moving mass {self.total_moving_mass:.1f} kg, stroke [{lo:.3f}, {hi:.3f}] m)"
+
     @property
     def total_moving_mass(self) -> float:
         """Mass of everything that moves: platform, payload and six legs [kg]."""

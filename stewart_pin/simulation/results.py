@@ -95,6 +95,16 @@ class SimulationResult:
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
+    def __repr__(self) -> str:
+        """One line: controller, plant, samples, time span and status (not the arrays)."""
+        m = self.meta
+        span = f"{self.t[0]:.3g}-{self.t[-1]:.4g} s" if len(self) else "no samples"
+        status = m.get("status", "?") + (f" ({m['message']})" if m.get("message") else "")
+        return (
+            f"SimulationResult({m.get('controller', '?')} on the {m.get('plant', '?')} plant: "
+            f"{len(self)} samples, {span}, {status})"
+        )
+
     @property
     def completed(self) -> bool:
         """Whether the run reached its end."""

@@ -49,7 +49,7 @@ RATIO_STEP = 0.8
 #: The search goes no lower than this ratio (a boundary layer 20x the deadbeat one).
 RATIO_FLOOR = 0.05
 #: Length of the sampled-loop responses the search reads [samples].
-SEARCH_SAMPLES = 300
+SEARCH_SAMPLES = 200
 
 
 @dataclass(frozen=True)

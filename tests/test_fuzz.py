@@ -150,7 +150,9 @@ def test_any_command_line_is_done_or_one_line_with_status_2(argv, capsys, tmp_pa
     code = main(argv)
     err = capsys.readouterr().err.strip().splitlines()
     assert code in (0, 1, 2)
-    if code == 2:
+    if not argv:  # a bare command: the usage, status 2
+        assert code == 2 and err[0].startswith("usage: stewart-pin")
+    elif code == 2:
         assert len(err) >= 1 and err[-1].startswith("stewart-pin: error: ") and "Traceback" not in "\n".join(err)
 
 

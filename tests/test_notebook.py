@@ -33,7 +33,7 @@ def test_progress_bars_stay_off_a_log_and_the_wrote_line_names_the_runs(tmp_path
     out = subprocess.run(
         [sys.executable, "-m", "stewart_pin", "compare", "--scenario", "heave", "--controllers", "smc,pid",
          "--out", str(tmp_path / "o"), "--no-animation"],
-        capture_output=True, text=True, timeout=600,
+        capture_output=True, text=True, timeout=600, cwd=tmp_path,  # not the checkout: the installed package
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
     assert "\r" not in out.stderr and len(out.stderr) < 2000, out.stderr[:500]  # stderr is a pipe, not a terminal

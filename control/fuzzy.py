@@ -34,7 +34,7 @@ DEFAULT_ADAPTATION_TIME = 0.05
 
 
 def bell(z: np.ndarray, centre: float | np.ndarray, a: float, b: float) -> np.ndarray:
-    """Jang's generalised bell ``1 / (1 + |(z - c)/a|^(2b))`` (Eq. 6 as corrected), broadcasting ``z`` and ``centre``.
+    """Jang's generalised bell ``1 / (1 + |(z - c)/a|^(2b))`` (Eq. 6 as printed), broadcasting ``z`` and ``centre``.
 
     The print's form gives 0.10 halfway between centres; this one gives 0.5
     (``docs/physics.md``, "Controller equations as corrected", erratum 7).

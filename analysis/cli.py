@@ -16,6 +16,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -444,7 +445,22 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def geometry_fields_help() -> str:
+    """``name [unit] = reference value`` for each field of :class:`StewartGeometry`, units from its docstring."""
+    doc = StewartGeometry.__doc__ or ""
+    units = dict(re.findall(r"^\s{8}(\w+): (?:[^\[]|\n)*?\[([^\]]+)\]", doc, flags=re.M))
+    ref = StewartGeometry()
+    parts = []
+    for name in StewartGeometry.__dataclass_fields__:
+        value = getattr(ref, name)
+        shown = ",".join(f"{v:g}" for v in value) if isinstance(value, tuple) else f"{value:.4g}"
+        parts.append(f"{name} [{units.get(name, '-')}] = {shown}")
+    return "; ".join(parts)
+
+
 def _cmd_urdf(args: argparse.Namespace) -> int:
+    if getattr(args, "urdf", None) or getattr(args, "mjcf", None):
+        raise InputError("--urdf/--mjcf", "the urdf command writes a platform from --set fields; it reads none")
 
     changes: dict[str, object] = {}
     fields = StewartGeometry.__dataclass_fields__
@@ -662,13 +678,16 @@ def build_parser() -> argparse.ArgumentParser:
     p_info = sub.add_parser("info", help="model summary and sizing")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)
-    p_urdf = sub.add_parser("urdf", help="write the URDF of a geometry")
+    # urdf writes a platform rather than reading one: --urdf and --mjcf mean nothing after it
+    p_urdf = _add("urdf", help="write the URDF of a geometry", formatter_class=_HelpFormatter, allow_abbrev=False)
+    p_urdf.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
     p_urdf.add_argument("--out", required=True, help="URDF file to write (replaced atomically)")
     p_urdf.add_argument(
         "--set",
         action="append",
         metavar="FIELD=VALUE",
-        help="a field of StewartGeometry, e.g. base_radius=1.2; repeat --set for each field",
+        help="a field of StewartGeometry, e.g. base_radius=1.2 (repeat --set for each field); the fields, "
+        "their units and reference values: " + geometry_fields_help(),
     )
     p_urdf.set_defaults(func=_cmd_urdf)
     p_dec = sub.add_parser("decompose", help="check the dynamics identities and the perturbation split")

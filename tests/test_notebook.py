@@ -39,3 +39,15 @@ def test_progress_bars_stay_off_a_log_and_the_wrote_line_names_the_runs(tmp_path
     assert "\r" not in out.stderr and len(out.stderr) < 2000, out.stderr[:500]  # stderr is a pipe, not a terminal
     wrote = [line for line in out.stdout.splitlines() if line.startswith("wrote ")]
     assert wrote and "run-smc.npz" in wrote[0] and "run-pid.npz" in wrote[0]
+
+
+def test_the_urdf_command_lists_its_fields_with_units_and_takes_no_platform(capsys, tmp_path):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main(["urdf", "--help"])
+    out = " ".join(capsys.readouterr().out.split())  # the help's line wrapping undone
+    assert "--urdf" not in out and "--mjcf" not in out
+    assert "base_radius [m] = 1" in out and "base_pair_angle [rad] = 0.3491" in out and "payload_mass [kg] = 250" in out
+    assert main(["--urdf", "x.urdf", "urdf", "--out", str(tmp_path / "y.urdf")]) == 2
+    assert "reads none" in capsys.readouterr().err and not (tmp_path / "y.urdf").exists()

@@ -124,6 +124,8 @@ def test_dataframe_round_trip_keeps_every_array_and_the_metadata(result):
 def test_xarray_round_trip_keeps_every_array_and_the_metadata(result, tmp_path):
     pytest.importorskip("xarray")
     ds = result.to_xarray()
+    per_leg = [k for k, v in result.internals.items() if v.ndim == 2 and v.shape[1] == 6]
+    assert per_leg and all(ds[f"internal_{k}"].dims == ("time", "leg") for k in per_leg)  # psi_a_hat by leg
     assert ds["q"].dims == ("time", "axis") and ds["l"].dims == ("time", "leg") and ds["l"].attrs["units"] == "m"
     assert ds.attrs["controller"] == "smc-fan" and float(ds.attrs["dt"]) == result.meta["dt"]
     assert float(ds["l"].sel(leg=3).isel(time=10)) == result.l[10, 2]

@@ -196,7 +196,7 @@ class SimulationResult:
         )
 
     def to_xarray(self) -> Any:
-        """An xarray ``Dataset``: dimensions ``time``, ``axis`` and ``leg``; units per variable; metadata in ``attrs``.
+        """An xarray ``Dataset``: dimensions ``time``, ``axis`` and ``leg`` (a controller's per-leg report too); units per variable; metadata in ``attrs``.
 
         ``attrs["meta_json"]`` holds the whole metadata (nested values included), and its
         scalar entries are attributes too. Needs the ``xarray`` extra.
@@ -207,7 +207,11 @@ class SimulationResult:
             dim = "axis" if name in _POSE_SERIES else "leg"
             variables[name] = (("time", dim), np.asarray(arr, dtype=float), {"units": UNITS[name]})
         for name, arr in self.internals.items():
-            dims = ("time",) + tuple(f"{name}_dim{i}" for i in range(1, arr.ndim))
+            # a controller's per-leg report (n, 6) shares the leg dimension; other shapes get their own
+            if arr.ndim == 2 and arr.shape[1] == len(LEGS):
+                dims: tuple[str, ...] = ("time", "leg")
+            else:
+                dims = ("time",) + tuple(f"{name}_dim{i}" for i in range(1, arr.ndim))
             variables[f"internal_{name}"] = (dims, np.asarray(arr, dtype=float))
         if self.final_state is not None:
             variables["final_state"] = (("state",), np.asarray(self.final_state, dtype=float))

@@ -612,7 +612,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--workers",
         type=_count(1),
         default=None,
-        help="processes for the controllers and figures (None: one per controller, at most the cores; 1: serial)",
+        help="processes for the controllers and figures (default: one per controller, at most the cores; 1: serial)",
     )
     p_cmp.set_defaults(func=_cmd_compare)
     for cmd, func, hlp in (
@@ -645,12 +645,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--monte-carlo", type=_count(0), default=0, help="N uniform draws between each --param's min and max"
     )
     p_sw.add_argument("--seed", type=_count(0), default=0, help="seed of the Monte Carlo draws")
-    p_sw.add_argument("--workers", type=_count(1), default=None, help="local process pool size (None: all cores)")
+    p_sw.add_argument("--workers", type=_count(1), default=None, help="local process pool size (default: all cores)")
     p_sw.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
     p_sw.add_argument(
         "--out",
         default=None,
-        help="sweep folder; an interrupted sweep resumes from it (None: stewart-pin-out/sweep-<scenario>)",
+        help="sweep folder; an interrupted sweep resumes from it (default: stewart-pin-out/sweep-<scenario>)",
     )
     p_sw.add_argument("--retry-failed", action="store_true", help="run again the runs whose record says they failed")
     no_progress(p_sw)
@@ -662,7 +662,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--legs", default="1,2,3,4,5,6", help="legs to excite, 1-6 comma-separated (the others copy the first)"
     )
     p_id.add_argument("--samples", type=_count(64), default=512, help="period of the time-stretched pulse [samples]")
-    p_id.add_argument("--out", default=None, help="output folder (None: stewart-pin-out/identify-<scenario>)")
+    p_id.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/identify-<scenario>)")
     no_progress(p_id)
     p_id.set_defaults(func=_cmd_identify)
     p_design = sub.add_parser(

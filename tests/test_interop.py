@@ -44,7 +44,10 @@ def test_scipy_and_control_models_equal_the_identification_zoh_model(dt):
 
 
 def test_python_control_and_stewart_pin_control_live_in_one_process(tmp_path):
-    pytest.importorskip("control")
+    # asked in a process of its own, away from the checkout (whose control/ folder is this package's)
+    probe = subprocess.run([sys.executable, "-c", "import control"], capture_output=True, cwd=tmp_path, timeout=120)
+    if probe.returncode != 0:
+        pytest.skip("python-control is not installed")
     code = (
         "import control, stewart_pin.control, stewart_pin as sp;"
         "assert control.__name__ == 'control' and hasattr(control, 'tf');"

@@ -32,6 +32,23 @@ def workspace_states(platform: sp.StewartPlatform) -> tuple[np.ndarray, np.ndarr
     return sample_states(platform, np.random.default_rng(2024), 200)
 
 
+#: The quick tier (``pytest -m quick``): unit and identity tests, no integration runs of seconds;
+#: under a minute on two cores. Everything else runs in the full suite only.
+QUICK_MODULES = {
+    "test_gains", "test_control_parts", "test_geometry", "test_kinematics", "test_state", "test_urdf",
+    "test_names", "test_errors", "test_design", "test_control", "test_estimators", "test_nominal",
+    "test_dynamics", "test_mjcf", "test_fuzz",
+}  # fmt: skip
+
+
+def pytest_collection_modifyitems(config, items):  # noqa: ANN001, ANN201
+    """Mark the quick tier's tests (those of :data:`QUICK_MODULES` that are not marked slow or browser)."""
+    for item in items:
+        name = item.path.stem if hasattr(item, "path") else ""
+        if name in QUICK_MODULES and not any(item.get_closest_marker(m) for m in ("slow", "browser")):
+            item.add_marker(pytest.mark.quick)
+
+
 def ci_is_set() -> bool:
     """Whether ``CI`` is set to anything truthy (``1``, ``true``, ``yes``, a CI system's own value)."""
     return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no", "off")

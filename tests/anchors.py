@@ -1,8 +1,8 @@
-"""The figures of record: every result table of the README, kept in ``tests/anchors.json``.
+"""The figures of record: every result table of the README and ``docs/results.md``, kept in ``tests/anchors.json``.
 
 ``python tests/anchors.py --write`` reruns every case, writes ``tests/anchors.json`` and
-regenerates the README's tables from it (between ``<!-- anchors:NAME -->`` and
-``<!-- /anchors:NAME -->``). ``tests/test_anchors.py`` checks that the README's tables are
+regenerates the tables from it, in whichever of :data:`DOCUMENTS` holds each (between
+``<!-- anchors:NAME -->`` and ``<!-- /anchors:NAME -->``). ``tests/test_anchors.py`` checks that the tables are
 what this file renders from the JSON, and reruns the cases against it within
 :data:`TOLERANCE`. A change that moves a figure therefore fails the suite until the JSON
 is rewritten on purpose, and the diff of the JSON and the README shows what moved.
@@ -30,6 +30,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 ANCHORS = Path(__file__).resolve().parent / "anchors.json"
 README = ROOT / "README.md"
+#: The documents the tables are written into (each table in at least one).
+DOCUMENTS = (README, ROOT / "docs" / "results.md")
 
 #: The metrics of record and, per metric, the tolerance of a rerun: relative, with an absolute floor.
 #: Runs are seeded and deterministic, so on this machine a rerun is bit-identical; the tolerance is
@@ -385,14 +387,26 @@ def readme_blocks(text: str) -> dict[str, str]:
     }
 
 
+def document_blocks() -> dict[Path, dict[str, str]]:
+    """Each document -> its tables (name -> what it holds between the markers)."""
+    return {doc: readme_blocks(doc.read_text(encoding="utf-8")) for doc in DOCUMENTS}
+
+
 def write_readme(a: dict[str, Any]) -> None:
-    text = README.read_text(encoding="utf-8")
-    for name, table in render(a).items():
-        pattern = re.compile(rf"(<!-- anchors:{name} -->\n).*?(<!-- /anchors:{name} -->)", flags=re.S)
-        if not pattern.search(text):
-            raise SystemExit(f"README.md has no <!-- anchors:{name} --> block")
-        text = pattern.sub(lambda m: m.group(1) + table + "\n" + m.group(2), text)
-    README.write_text(text, encoding="utf-8")
+    """Rewrite every table in the documents that hold it; a table none holds is an error."""
+    tables = render(a)
+    held: set[str] = set()
+    for doc in DOCUMENTS:
+        text = doc.read_text(encoding="utf-8")
+        for name, table in tables.items():
+            pattern = re.compile(rf"(<!-- anchors:{name} -->\n).*?(<!-- /anchors:{name} -->)", flags=re.S)
+            if pattern.search(text):
+                held.add(name)
+                text = pattern.sub(lambda m, t=table: m.group(1) + t + "\n" + m.group(2), text)
+        doc.write_text(text, encoding="utf-8")
+    missing = sorted(set(tables) - held)
+    if missing:
+        raise SystemExit(f"no document has a <!-- anchors:NAME --> block for {missing}")
 
 
 def load() -> dict[str, Any]:

@@ -8,11 +8,14 @@ import pytest
 
 
 def test_readme_tables_are_the_anchors():
-    blocks = anchors.readme_blocks(anchors.README.read_text(encoding="utf-8"))
     rendered = anchors.render(anchors.load())
-    assert set(blocks) == set(rendered)
-    for name, table in rendered.items():
-        assert blocks[name] == table, f"README table {name!r} differs: python tests/anchors.py --readme"
+    held = set()
+    for doc, blocks in anchors.document_blocks().items():
+        assert set(blocks) <= set(rendered), doc
+        for name, text in blocks.items():
+            assert text == rendered[name], f"{doc.name} table {name!r} differs: python tests/anchors.py --readme"
+        held |= set(blocks)
+    assert held == set(rendered)  # every table is shown somewhere
 
 
 def test_every_case_is_anchored():

@@ -30,7 +30,6 @@ The paper's printed gains stay as the ``*-paper`` presets.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any
@@ -40,7 +39,7 @@ import numpy as np
 from .errors import GainError
 from .gains import ESOGains, SlidingGains, SPOGains
 from .loop_check import closed_loop_radius
-from .model import LegLimits, StateForm
+from .model import LegLimits, StateForm, check_positive
 
 __all__ = ["DesignSpec", "surface_slope", "reaching_gains", "observer_bandwidth", "loop_bandwidth", "designed"]
 
@@ -79,10 +78,7 @@ class DesignSpec:
 
     def __post_init__(self) -> None:
         """Every field finite and > 0; the ratio below 2 and the radius target below 1."""
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-                raise GainError(f"DesignSpec.{f.name}", v, "a finite number > 0")
+        check_positive(self, *(f.name for f in fields(self)))
         if self.reaching_ratio >= 2.0:
             raise GainError("DesignSpec.reaching_ratio", self.reaching_ratio, "below 2 (the sampled law's limit)")
         if self.radius_target >= 1.0:
@@ -150,16 +146,14 @@ def reaching_gains(
         # the largest ratio that meets the target, scanning down; if none does, the largest within
         # 0.005 of the best reached (a slow mode the reaching law does not set, such as the
         # network's adaptation, is left to its own gains)
-        tried_first = worst(r)
-        if tried_first > spec.radius_target and worst(RATIO_FLOOR) >= tried_first - 0.005:
+        first = worst(r)
+        if first > spec.radius_target and worst(RATIO_FLOOR) >= first - 0.005:
             return SlidingGains(c=c, K=K, Phi=K * dt / r)  # the reaching ratio does not set the slowest mode
-        tried: list[tuple[float, float]] = []
-        while r >= RATIO_FLOOR:
-            tried.append((r, tried_first if r == spec.reaching_ratio else worst(r)))
-            if tried[-1][1] <= spec.radius_target:
-                break
+        tried = [(r, first)]
+        while tried[-1][1] > spec.radius_target and r * RATIO_STEP >= RATIO_FLOOR:
             r *= RATIO_STEP
-        else:
+            tried.append((r, worst(r)))
+        if tried[-1][1] > spec.radius_target:
             best = min(w for _, w in tried)
             r = next(ratio for ratio, w in tried if w <= best + 0.005)
     return SlidingGains(c=c, K=K, Phi=K * dt / r)

@@ -35,12 +35,15 @@ class Nominal:
 LIMITS = LegLimits(u_max=10.0, stroke_centre=1.37, stroke_half=0.25)
 
 
-def smc_radius_by_hand(a: float, b: float, T: float, c: float, K: float, Phi: float, mass: float = 1.0) -> float:
+def smc_radius_by_hand(
+    a: float, b: float, T: float, c: float, K: float, Phi: float, mass: float = 1.0, ksv: float = 1.0
+) -> float:
     """Eigenvalues of conventional SMC's sampled loop inside its boundary layer (Eq. 25, ZOH-exact leg).
 
-    The controller acts on the nominal ``a``, ``b``; the leg is ``mass`` times as heavy (``a / mass``, ``b / mass``).
+    The controller acts on the nominal ``a``, ``b``; the leg is ``mass`` times as heavy and its valve
+    ``ksv`` times as strong (``a / mass``, ``b ksv / mass``).
     """
-    ap, bp = a / mass, b / mass
+    ap, bp = a / mass, b * ksv / mass
     e, p, _, g12 = (float(np.asarray(x).ravel()[0]) for x in zoh_coefficients(np.array([ap]), T))
     lam = K / Phi
     kv = (a - c - lam) / b  # u = kv v - lam c e / b with v = (y_k - y_k-1) / T
@@ -157,11 +160,7 @@ def test_a_valve_gain_error_scales_the_legs_b_only():
     gains = SlidingGains(c=20.0, K=40.0, Phi=0.4)
     for k in (0.5, 1.6):
         # the leg's b is k times the nominal, its a unchanged: the hand map with the plant's b scaled
-        e, p, _, g12 = (float(np.asarray(x).ravel()[0]) for x in zoh_coefficients(np.array([a]), 0.01))
-        lam, kv = 100.0, (a - 20.0 - 100.0) / b
-        A = np.array([[1.0, p, 0.0], [0.0, e, 0.0], [1.0, 0.0, 0.0]])
-        A = A + np.outer([g12 * b * k, p * b * k, 0.0], [kv / 0.01 - lam * 20.0 / b, 0.0, -kv / 0.01])
-        want = float(np.abs(np.linalg.eigvals(A)).max())
+        want = smc_radius_by_hand(a, b, 0.01, 20.0, 40.0, 0.4, ksv=k)
         got = closed_loop_radius(ConventionalSMC, Nominal(), 0.01, LIMITS, ksv_factor=k, sliding=gains)
         assert got == pytest.approx(want, rel=3e-3 if want < 1 else 2e-2), k
 

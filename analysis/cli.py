@@ -34,13 +34,15 @@ from stewart_pin.model.workspace import platform_summary
 from stewart_pin.rig import BUILTIN_RIGS, Rig
 from stewart_pin.simulation.plants import default_plants
 
+from .ablation import FULL as ABLATED
+from .ablation import ablate
 from .animation import LiveViewer, export_html
 from .compare import DEFAULT_CONTROLLERS, compare, format_table
 from .design import design_text
 from .identify import identify, write_identification
 from .names import safe_name
 from .runs import build, registry, run
-from .scenario import ScenarioError, load_scenario
+from .scenario import Scenario, ScenarioError, load_scenario
 from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs, unused_parameters
 
 __all__ = ["main"]
@@ -204,9 +206,26 @@ def _say_warnings(setup) -> None:  # noqa: ANN001
         print(f"stewart-pin: warning: {w}", file=sys.stderr)
 
 
+def _cmd_ablation(args: argparse.Namespace, scenario: Scenario) -> int:
+    """``compare --ablation``: the full controller taken apart, on both plants."""
+    if args.controllers:
+        raise InputError("--controllers", "not with --ablation, whose rows are fixed (docs/results.md, 'Ablation')")
+    name = safe_name(scenario.name, "scenario name")
+    out = Path(args.out) if args.out else Path("stewart-pin-out") / f"{name}-ablation"
+    _check_output_paths(out, args.json)
+    ab = ablate(scenario, args.ablation, out=out, progress=not args.no_progress, workers=args.workers)
+    print(ab.text())
+    print(f"\nwrote {out}/: " + ", ".join(sorted(ab.files.values())))
+    if args.json:
+        atomic_write(args.json, json.dumps(ab.to_json(), indent=2))
+    return 0
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
+    if args.ablation is not None:
+        return _cmd_ablation(args, scenario)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / safe_name(scenario.name, "scenario name")
     _check_output_paths(out, args.json)  # before any simulation
@@ -608,6 +627,16 @@ def build_parser() -> argparse.ArgumentParser:
     no_progress(p_cmp)
     p_cmp.add_argument("--no-animation", action="store_true", help="leave the animated platforms out of report.html")
     p_cmp.add_argument("--magnify", type=_magnify, default=None, metavar="K", help=MAGNIFY_HELP)
+    p_cmp.add_argument(
+        "--ablation",
+        nargs="?",
+        const="smc-fan",
+        choices=tuple(ABLATED),
+        default=None,
+        metavar="FULL",
+        help="take FULL (default: smc-fan; or smc-fan-paper) apart on both plants: conventional SMC, the observer"
+        " without the network, the network without the observer, the whole; writes <out>/ablation.json and .md",
+    )
     p_cmp.add_argument(
         "--workers",
         type=_count(1),

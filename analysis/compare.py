@@ -35,7 +35,17 @@ from .runs import Setup, build, check_controller_tables, registry, run
 from .scenario import Scenario, scenario_to_dict
 from .table import format_table, table_cells, table_columns
 
-__all__ = ["Comparison", "compare", "format_table", "table_cells", "table_columns", "DEFAULT_CONTROLLERS"]
+__all__ = [
+    "Comparison",
+    "compare",
+    "format_table",
+    "table_cells",
+    "table_columns",
+    "DEFAULT_CONTROLLERS",
+    "run_job",
+    "run_metrics",
+    "write_manifest",
+]
 
 #: The default comparison: the registered controllers that declare a ``default_rank``, in its order.
 DEFAULT_CONTROLLERS = registry().defaults()
@@ -82,7 +92,7 @@ class Comparison:
         }
 
 
-def _metrics(r: SimulationResult, s: Scenario, registry: MetricRegistry) -> dict[str, Any]:
+def run_metrics(r: SimulationResult, s: Scenario, registry: MetricRegistry) -> dict[str, Any]:
     """Metrics plus the run's status; a run that stopped early is measured up to where it stopped."""
     status = {"status": r.meta.get("status", "completed"), "failure": r.meta.get("message") or None}
     if status["status"] != "completed":
@@ -101,7 +111,7 @@ def _previous_files(folder: Path) -> set[str]:
         return set()
 
 
-def _write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> None:
+def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> None:
     """``manifest.json``: every file the comparison wrote, with its size and sha256, the rig and the version.
 
     Files the previous comparison in the folder wrote and this one did not (another set of
@@ -123,7 +133,7 @@ def _write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> 
     atomic_write(folder / "manifest.json", json.dumps(manifest, indent=1))
 
 
-def _run_one(
+def run_job(
     scenario: Scenario,
     name: str,
     setup: Setup,
@@ -248,7 +258,7 @@ def compare(
     try:
         if pool is not None:
             futures = {
-                name: pool.submit(_run_one, scenario, name, setup, reg, (options or {}).get(name), progress)
+                name: pool.submit(run_job, scenario, name, setup, reg, (options or {}).get(name), progress)
                 for name in controllers
             }
             pool.wait(futures.values(), advance)
@@ -259,8 +269,8 @@ def compare(
                 def cb(k: int, n_: int, name: str = name) -> None:
                     advance(name, k)
 
-                results[name] = _run_one(scenario, name, setup, reg, (options or {}).get(name), False, cb)
-        m = {name: _metrics(r, scenario, default_metrics) for name, r in results.items()}
+                results[name] = run_job(scenario, name, setup, reg, (options or {}).get(name), False, cb)
+        m = {name: run_metrics(r, scenario, default_metrics) for name, r in results.items()}
         comp = Comparison(scenario, results, m, warnings=setup.warnings)
         if out is not None:
             outp = Path(out)
@@ -309,7 +319,7 @@ def compare(
             advance("report", 1)
             comp.files = {**files, "json": "comparison.json", "report": "report.md"}
             runs = {f"run-{name}": f"run-{name}.npz" for name in results}
-            _write_manifest(outp, {**comp.files, **runs}, scenario)
+            write_manifest(outp, {**comp.files, **runs}, scenario)
             comp.files["manifest"] = "manifest.json"
     finally:
         if pool is not None:

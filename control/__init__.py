@@ -27,7 +27,7 @@ from .model import LegLimits, NominalLegModel, StateForm, state_form
 from .observer import SlidingPerturbationObserver, SlidingStateObserver, observer_error_matrix
 from .pid import LegPID, PIDGains
 from .registry import ControllerRegistry, ControllerSpec, default_registry
-from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
+from .smc import ConventionalSMC, PrintedSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
 __all__ = [
     "ControlError",
@@ -60,6 +60,7 @@ __all__ = [
     "default_registry",
     "ConventionalSMC",
     "SMCWithFAN",
+    "PrintedSMC",
     "SMCWithSPO",
     "SMCWithESO",
     "SMCWithESOFAN",

@@ -29,10 +29,18 @@ class PerturbationEstimator:
         form: Nominal state-form coefficients.
         dt: Sample period [s].
         limits: The rig's limits (the network's input scaling, where ``fan`` leaves it to the rig).
+        learning: ``False``: the network is switched off (``Psi_a^ = 0`` throughout, the weights
+            never adapt): the observer of Eq. 12 alone, for the ablation of the network.
     """
 
     def __init__(
-        self, observer: ObserverGains, fan: FANConfig, form: StateForm, dt: float, limits: LegLimits | None = None
+        self,
+        observer: ObserverGains,
+        fan: FANConfig,
+        form: StateForm,
+        dt: float,
+        limits: LegLimits | None = None,
+        learning: bool = True,
     ) -> None:
         """Build the observer and the network."""
         self.observer = SlidingStateObserver(observer, form, dt)
@@ -49,6 +57,7 @@ class PerturbationEstimator:
         self.x2_err = np.zeros(6)
         self._innovation: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._L1 = observer.L1
+        self.learning = bool(learning)
 
     def reset(self, lengths: np.ndarray) -> None:
         """Observer at the measured lengths, weights at zero."""
@@ -61,6 +70,9 @@ class PerturbationEstimator:
         obs = self.observer
         self._innovation = obs.innovation(y)
         self.x1_err = self._innovation[0]
+        if not self.learning:  # the network off: nothing estimated, nothing learnt
+            self.psi_a = np.zeros(6)
+            return self.psi_a
         z = self.network.normalise(obs.x1, obs.x2)
         self._phibar = self.network.basis(z)
         self.psi_a = self.network.output(self._phibar)
@@ -82,7 +94,8 @@ class PerturbationEstimator:
             self.x2_err = self.observer.x2 - x2_true
         else:
             self.x2_err = self._L1 * self.x1_err
-        self.network.adapt(self._phibar, self.x1_err, self.x2_err, self.dt)
+        if self.learning:
+            self.network.adapt(self._phibar, self.x1_err, self.x2_err, self.dt)
         # psi_a is replaced (not mutated) by the next estimate, so callers may keep it
         if self._innovation is None:
             self._innovation = self.observer.innovation(y)
@@ -95,6 +108,8 @@ class PerturbationEstimator:
         This is the estimate at ``t_k`` that has taken in the measurement at ``t_k``
         (the control law at ``t_k`` used the one before the adaptation).
         """
+        if not self.learning:
+            return np.zeros(6)
         return self.network.output(self._phibar)
 
     @property

@@ -4,7 +4,8 @@ A factory is called as ``factory(nominal, dt, limits=limits, **options)`` and
 returns a controller; ``limits`` (:class:`~stewart_pin.control.model.LegLimits`)
 are the rig's valve limit and stroke, so no controller assumes a machine's sizes. The registry is an explicit object: :data:`default_registry` holds
 the built-ins (``smc``, ``smc-fan``, ``smc-fan-paper``, ``smc-spo``, ``smc-spo-paper``,
-``smc-eso``, ``smc-eso-fan``, ``pid``); the analysis layer adds
+``smc-eso``, ``smc-eso-fan``, ``pid``, the printed Eq. 25 ``smc-paper-printed`` and the
+ablation variants ``smc-fan-no-network`` and ``smc-fan-differenced``); the analysis layer adds
 ``ctc``, which needs the exact model; a user adds their own with
 :meth:`ControllerRegistry.register`.
 """
@@ -22,9 +23,9 @@ from .fuzzy import FANConfig
 from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains
 from .model import LegLimits
 from .pid import LegPID, PIDGains
-from .smc import ConventionalSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
+from .smc import ConventionalSMC, PrintedSMC, SMCWithESO, SMCWithESOFAN, SMCWithFAN, SMCWithSPO
 
-__all__ = ["ControllerRegistry", "ControllerSpec", "PresetFactory", "default_registry"]
+__all__ = ["ControllerRegistry", "ControllerSpec", "PresetFactory", "Variant", "default_registry"]
 
 Factory = Callable[..., Any]
 
@@ -247,6 +248,28 @@ class PresetFactory:
         return self.cls(nominal, dt, limits=limits, **{self.key: self.preset()}, **options)
 
 
+@dataclass(frozen=True)
+class Variant:
+    """A factory of ``cls`` with some of its options fixed (an ablation variant); picklable.
+
+    Attributes:
+        cls: The controller class.
+        fixed: ``(option, value)`` pairs it fixes.
+        name: The registered name, for error messages.
+    """
+
+    cls: type
+    fixed: tuple[tuple[str, Any], ...]
+    name: str
+
+    def __call__(self, nominal: Any, dt: float = 0.01, *, limits: LegLimits, **options: Any) -> Any:
+        """``cls(nominal, dt, limits=limits, **fixed, **options)``; a fixed option among ``options`` is refused."""
+        for key, _ in self.fixed:
+            if key in options:
+                raise GainError(f"{self.name}.{key}", options[key], f"not given: {self.name} fixes it")
+        return self.cls(nominal, dt, limits=limits, **dict(self.fixed), **options)
+
+
 def _builtins() -> ControllerRegistry:
     """The control layer's controllers, with their colours (matplotlib's "tab10" hues)."""
     r = ControllerRegistry()
@@ -258,6 +281,30 @@ def _builtins() -> ControllerRegistry:
         sliding=True,
         default_rank=0,
         options={"sliding": SlidingGains},
+    )
+    r.register(
+        "smc-paper-printed",
+        PrintedSMC,
+        "Eq. 25 as printed: no nominal model (no 1/b, no a x2), K in volts; the paper's record",
+        colour="#ff9896",
+        sliding=True,
+        options={"sliding": SlidingGains},
+    )
+    r.register(
+        "smc-fan-no-network",
+        Variant(SMCWithFAN, (("network", False),), "smc-fan-no-network"),
+        "ablation: smc-fan with the network off (the sliding state observer and Eq. 17 only, Psi^ = 0)",
+        colour="#aec7e8",
+        sliding=True,
+        options={"sliding": SlidingGains, "observer": ObserverGains, "fan": FANConfig},
+    )
+    r.register(
+        "smc-fan-differenced",
+        Variant(SMCWithFAN, (("velocity", "differenced"),), "smc-fan-differenced"),
+        "ablation: smc-fan's network estimate on Eq. 25, the velocity differenced (no observer in the law)",
+        colour="#98df8a",
+        sliding=True,
+        options={"sliding": SlidingGains, "observer": ObserverGains, "fan": FANConfig},
     )
     r.register(
         "smc-fan-paper",

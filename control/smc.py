@@ -39,7 +39,7 @@ from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, stat
 from .observer import SlidingPerturbationObserver
 from .synthesis import designed, reaching_gains
 
-__all__ = ["SMCWithFAN", "ConventionalSMC", "SMCWithSPO", "SMCWithESO", "SMCWithESOFAN", "sliding_command"]
+__all__ = ["SMCWithFAN", "ConventionalSMC", "PrintedSMC", "SMCWithSPO", "SMCWithESO", "SMCWithESOFAN", "sliding_command"]
 
 
 def sliding_command(
@@ -49,7 +49,7 @@ def sliding_command(
     x1_hat: np.ndarray,
     x2_hat: np.ndarray,
     x1_rate: np.ndarray,
-    compensation: np.ndarray,
+    compensation: np.ndarray | float,
     psi_a: np.ndarray,
     ref: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -126,6 +126,12 @@ class SMCWithFAN:
             estimator's ``x~2``, the same unless the FAN runs in oracle mode).
         limits: The rig's valve limit ``u_max`` [V] (the observer is driven by the clipped
             command) and stroke (the FAN's input scaling).
+        network: ``False`` switches the network off (``Psi_a^ = 0``; the observer and the law
+            stay): the ablation ``smc-fan-no-network``.
+        velocity: ``"observer"`` (Eq. 17: the surface and the law on the observer's estimates)
+            or ``"differenced"``: the law of Eq. 25 on the measurement, its velocity the backward
+            difference, with the network's ``Psi_a^`` subtracted (no observer-error
+            compensation): the ablation ``smc-fan-differenced``.
     """
 
     def __init__(
@@ -138,6 +144,8 @@ class SMCWithFAN:
         law: str = "17m",
         *,
         limits: LegLimits,
+        network: bool = True,
+        velocity: str = "observer",
     ) -> None:
         """Validate and build the estimator."""
         self.form = state_form(nominal)
@@ -145,18 +153,36 @@ class SMCWithFAN:
         self.obs_gains = observer if observer is not None else ObserverGains.paper()
         if law not in ("17m", "17c"):
             raise GainError("SMCWithFAN.law", law, "'17m' or '17c'")
+        if velocity not in ("observer", "differenced"):
+            raise GainError("SMCWithFAN.velocity", velocity, "'observer' or 'differenced'")
+        if not isinstance(network, bool):
+            raise GainError("SMCWithFAN.network", network, "True or False")
         self.law = law
+        self.network_on = network
+        self.velocity = velocity
         self.limits = _limits(limits, "SMCWithFAN")
         self.sliding = (
             sliding
             if sliding is not None
             else reaching_gains(
-                SMCWithFAN, nominal, self.form, self.dt, self.limits, observer=self.obs_gains, fan=fan, law=law
+                SMCWithFAN,
+                nominal,
+                self.form,
+                self.dt,
+                self.limits,
+                observer=self.obs_gains,
+                fan=fan,
+                law=law,
+                network=network,
+                velocity=velocity,
             )
         )
         self.u_max = self.limits.u_max
         fan_config = fan if fan is not None else FANConfig()
-        self.estimator = PerturbationEstimator(self.obs_gains, fan_config, self.form, self.dt, self.limits)
+        self.estimator = PerturbationEstimator(
+            self.obs_gains, fan_config, self.form, self.dt, self.limits, learning=network
+        )
+        self._prev: np.ndarray | None = None  # the last measurement, for the differenced velocity
         g, sg = self.obs_gains, self.sliding
         self._L1 = g.L1
         self._g17m = g.L2 + sg.c * g.L1
@@ -167,7 +193,9 @@ class SMCWithFAN:
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Observer at the first measurement, weights at zero."""
-        self.estimator.reset(vector6(lengths, "lengths"))
+        y = vector6(lengths, "lengths")
+        self.estimator.reset(y)
+        self._prev = y.copy()
 
     def control_law(
         self, x1_err: np.ndarray, x2_err: np.ndarray, psi_a: np.ndarray, ref: tuple[np.ndarray, ...]
@@ -191,7 +219,12 @@ class SMCWithFAN:
         obs = est.observer
         psi_a = est.estimate(y)
         x2_err = self._L1 * est.x1_err if self.x2_true is None else obs.x2 - self.x2_true
-        u, s_hat = self.control_law(est.x1_err, x2_err, psi_a, ref)
+        if self.velocity == "observer":
+            u, s_hat = self.control_law(est.x1_err, x2_err, psi_a, ref)
+        else:  # Eq. 25 on the measurement, less the network's estimate
+            x2_d = np.zeros(6) if self._prev is None else (y - self._prev) * (1.0 / self.dt)
+            self._prev = y.copy()
+            u, s_hat = sliding_command(self.form.a, self._inv_b, self.sliding, y, x2_d, x2_d, 0.0, psi_a, ref)
         # before clipping, which would hide an inf; a NaN weight reaches u through Psi_a^
         if not math.isfinite(u.sum()):
             _diagnose(t, lengths, reference, theta=est.network.theta, x1_hat=obs.x1, x2_hat=obs.x2)
@@ -259,6 +292,58 @@ class ConventionalSMC:
         s = ed + sg.c * e
         u = (form.a * x2 - sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d) / form.b
         u = clip(u, -self.u_max, self.u_max)
+        _finite(t, u=u)
+        self._report = {"s": s, "x2": x2}
+        return u
+
+    def report(self) -> dict[str, np.ndarray]:
+        """Sliding variable and velocity estimate of the last step."""
+        return self._report
+
+
+class PrintedSMC:
+    """Eq. 25 exactly as printed (``smc-paper-printed``): ``u = -K sat(s/Phi) - c e' + l_d''``, in volts.
+
+    The printed law has neither the nominal model's ``1/b`` nor its ``-f(x) = a x2``
+    (:class:`ConventionalSMC` adds both, for a fair comparison): ``K`` acts as volts and the
+    reference acceleration [m/s^2] and ``c e'`` [m/s^2] are added to the command [V] as numbers.
+    Kept as the paper's record beside the corrected baseline; on a rig whose ``b`` is far
+    from 1 m/(s^2 V) its loop is not the one the paper's Fig. 7-8 describe.
+
+    Args:
+        nominal: Nominal model (only its size is used: the printed law has no model).
+        dt: Control period [s].
+        sliding: ``c`` [1/s], ``K`` [V], ``Phi`` [m/s] (default: :meth:`SlidingGains.tuned`, the
+            reference tuning, as the paper gives no gains for Eq. 25).
+        limits: The rig's limits (the valve command limit ``u_max`` [V]).
+    """
+
+    def __init__(
+        self, nominal: NominalLegModel, dt: float = 0.01, sliding: SlidingGains | None = None, *, limits: LegLimits
+    ) -> None:
+        """Validate."""
+        self.form = state_form(nominal)
+        self.dt = check_dt(dt)
+        self.limits = _limits(limits, "PrintedSMC")
+        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
+        self.u_max = self.limits.u_max
+        self._prev: np.ndarray | None = None
+        self._report: dict[str, np.ndarray] = {}
+
+    def reset(self, t: float, lengths: np.ndarray) -> None:
+        """Forget the previous measurement."""
+        self._prev = vector6(lengths, "lengths").copy()
+
+    def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
+        """Six valve commands [V]: Eq. 25 as printed, the velocity by backward difference."""
+        y = vector6(lengths, "lengths")
+        l_d, ld_d, ldd_d = _reference(reference)
+        x2 = np.zeros(6) if self._prev is None else (y - self._prev) / self.dt
+        self._prev = y.copy()
+        sg = self.sliding
+        ed = x2 - ld_d
+        s = ed + sg.c * (y - l_d)
+        u = clip(-sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d, -self.u_max, self.u_max)
         _finite(t, u=u)
         self._report = {"s": s, "x2": x2}
         return u

@@ -30,10 +30,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from stewart_pin.control import FANConfig, SlidingGains
 from tqdm.auto import tqdm
 
 from stewart_pin.atomic import atomic_write
-from stewart_pin.control import FANConfig, SlidingGains
 from stewart_pin.errors import InputError
 from stewart_pin.kernels import warm_up
 from stewart_pin.simulation.results import SimulationResult
@@ -274,7 +274,10 @@ def ablate(
     finally:
         if bar is not None:
             bar.close()
-    metrics = {p: {lb: run_metrics(r, setups[p].scenario, default_metrics) for lb, r in rs.items()} for p, rs in results.items()}
+    metrics = {
+        p: {lb: run_metrics(r, setups[p].scenario, default_metrics) for lb, r in rs.items()}
+        for p, rs in results.items()
+    }
     steps = {p: attribution(m) for p, m in metrics.items()}
     ab = Ablation(scenario, full, results, metrics, steps)
     if out is not None:

@@ -39,7 +39,15 @@ from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, stat
 from .observer import SlidingPerturbationObserver
 from .synthesis import designed, reaching_gains
 
-__all__ = ["SMCWithFAN", "ConventionalSMC", "PrintedSMC", "SMCWithSPO", "SMCWithESO", "SMCWithESOFAN", "sliding_command"]
+__all__ = [
+    "SMCWithFAN",
+    "ConventionalSMC",
+    "PrintedSMC",
+    "SMCWithSPO",
+    "SMCWithESO",
+    "SMCWithESOFAN",
+    "sliding_command",
+]
 
 
 def sliding_command(

@@ -10,7 +10,8 @@ is rewritten on purpose, and the diff of the JSON and the README shows what move
 Cases: the main job (paper scenario, linear plant, the six default controllers); the
 estimation study (the paper motion on both plants, the half-amplitude and roll-pitch
 motions on the hydraulic plant with 350 kg, each estimator with its gain variants); every
-other built-in scenario on both plants for smc, smc-fan and smc-eso.
+other built-in scenario on both plants for smc, smc-fan and smc-eso; the ablation of smc-fan
+(:mod:`stewart_pin.analysis.ablation`) on the paper and roll-pitch scenarios, both plants.
 """
 
 from __future__ import annotations
@@ -70,8 +71,28 @@ ZOO = Path(__file__).resolve().parent / "zoo"
 ZOO_JOB = ["smc", "smc-fan", "smc-eso", "pid"]
 
 
+#: The ablation (``stewart-pin compare --ablation``): the controller taken apart and the scenarios it is run on.
+ABLATED = "smc-fan"
+ABLATION_SCENARIOS = ("paper", "roll-pitch")
+
+
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
     return dict(spec)
+
+
+def _ablation_rows() -> Any:
+    from stewart_pin.analysis.ablation import ROWS
+
+    return ROWS
+
+
+@functools.lru_cache(maxsize=4)
+def _ablation_jobs(case_id: str) -> dict[str, tuple[str, dict[str, Any]]]:
+    """An ablation case's rows as (controller, options), designed once per process."""
+    from stewart_pin.analysis.ablation import ablation_runs
+
+    case = next(c for c in cases() if c["id"] == case_id)
+    return ablation_runs(_setup(case_id), case["ablation"])
 
 
 def cases() -> list[dict[str, Any]]:
@@ -99,6 +120,17 @@ def cases() -> list[dict[str, Any]]:
             "labels": ESTIMATORS,
         },
     ]
+    for base in ABLATION_SCENARIOS:
+        for plant in ("linear", "hydraulic"):
+            out.append(
+                {
+                    "id": f"ablation/{base}/{plant}",
+                    "base": base,
+                    "set": {"plant": plant},
+                    "ablation": ABLATED,
+                    "labels": [r.label for r in _ablation_rows()],
+                }
+            )
     for rig in ZOO_RIGS:
         for plant in ("linear", "hydraulic"):
             out.append({"id": f"zoo/{rig}/{plant}", "base": f"zoo:{rig}", "set": {"plant": plant}, "labels": ZOO_JOB})
@@ -151,7 +183,7 @@ def _run(job: tuple[dict[str, Any], str]) -> tuple[str, str, dict[str, Any], Any
     from stewart_pin.analysis.compare import compare
 
     case, label = job
-    name, spec = VARIANTS[label]
+    name, spec = _ablation_jobs(case["id"])[label] if "ablation" in case else VARIANTS[label]
     s = scenario_of(case)
     c = compare(s, [name], options={name: _options(spec)}, workers=1, setup=_setup(case["id"]))
     m = c.metrics[name]
@@ -371,7 +403,78 @@ def _zoo_table(a: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-TABLES = {"main": _main_table, "estimation": _estimation_table, "builtin": _builtin_table, "zoo": _zoo_table}
+def ablation_steps(a: dict[str, Any], base: str, plant: str) -> list[dict[str, Any]]:
+    """The attribution of an anchored ablation case (:func:`stewart_pin.analysis.ablation.attribution`)."""
+    from stewart_pin.analysis.ablation import attribution
+
+    return attribution(a["cases"][f"ablation/{base}/{plant}"]["controllers"])
+
+
+def _ablation_table(a: dict[str, Any]) -> str:
+    lines = [
+        "| scenario | part added | linear: RMS e [mm] | ratio | TV u [V/s] | ratio "
+        "| hydraulic: RMS e [mm] | ratio | TV u [V/s] | ratio |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def pair(v: list[float | None], scale: float) -> str:
+        return "-" if None in v else f"{v[0] * scale:.3g} → {v[1] * scale:.3g}"
+
+    for base in ABLATION_SCENARIOS:
+        steps = {p: ablation_steps(a, base, p) for p in ("linear", "hydraulic")}
+        for i, part in enumerate(s["part"] for s in steps["linear"]):
+            cells = []
+            for p in ("linear", "hydraulic"):
+                st = steps[p][i]
+                cells += [
+                    pair(st["rms_error_m"], 1e3),
+                    _f(st["rms_error_m_ratio"], 1, ".3g") + " x",
+                    pair(st["chattering_tv"], 1),
+                    _f(st["chattering_tv_ratio"], 1, ".3g") + " x",
+                ]
+            lines.append(f"| {base if i == 0 else ''} | {part} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n\n" + _ablation_summary(a)
+
+
+def _ablation_summary(a: dict[str, Any]) -> str:
+    """The headline, in words, from the anchored ablation of the paper scenario."""
+    lin = {st["with"] + "<" + st["without"]: st for st in ablation_steps(a, "paper", "linear")}
+    hyd = {st["with"] + "<" + st["without"]: st for st in ablation_steps(a, "paper", "hydraulic")}
+    m = a["cases"]["ablation/paper/linear"]["controllers"]
+
+    def r(st: dict[str, Any], key: str) -> str:
+        return f"{st[key + '_ratio']:.3g} x"
+
+    whole, obs, net, diff = (
+        lin["full<smc-reference"],
+        lin["no-network<smc"],
+        lin["full<no-network"],
+        lin["differenced<smc"],
+    )
+    own = m["smc-own"]["rms_error_m"] / m["full"]["rms_error_m"]
+    return (
+        f"On the paper scenario (linear plant) smc-fan has {r(whole, 'rms_error_m')} lower RMS error and "
+        f"{r(whole, 'chattering_tv')} less command variation than conventional SMC at the reference tuning "
+        f"(which chatters), and {own:.3g} x lower RMS error than SMC designed for the rig (which does not). "
+        f"The ablation says where that comes from: at the same sliding gains, the sliding state observer's "
+        f"estimates in the law remove the chattering (command variation {obs['chattering_tv'][0]:.3g} → "
+        f"{obs['chattering_tv'][1]:.3g} V/s, {r(obs, 'chattering_tv')}) and cut the RMS error {r(obs, 'rms_error_m')}; "
+        f"the network then cuts it a further {r(net, 'rms_error_m')} ({net['rms_error_m'][0] * 1e3:.3g} → "
+        f"{net['rms_error_m'][1] * 1e3:.3g} mm) and removes no chattering ({r(net, 'chattering_tv')}). The network "
+        f"without the observer, on the differenced law, makes the error worse ({diff['rms_error_m'][0] * 1e3:.3g} → "
+        f"{diff['rms_error_m'][1] * 1e3:.3g} mm). On the hydraulic plant, where no variant chatters, the whole "
+        f"controller gains {r(hyd['full<smc-reference'], 'rms_error_m')} in RMS error: the observer "
+        f"{r(hyd['no-network<smc'], 'rms_error_m')}, the network {r(hyd['full<no-network'], 'rms_error_m')}."
+    )
+
+
+TABLES = {
+    "ablation": _ablation_table,
+    "main": _main_table,
+    "estimation": _estimation_table,
+    "builtin": _builtin_table,
+    "zoo": _zoo_table,
+}
 
 
 def render(a: dict[str, Any]) -> dict[str, str]:

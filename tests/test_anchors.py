@@ -74,3 +74,32 @@ def test_the_anchored_main_job_is_the_main_jobs_controllers():
     from stewart_pin.analysis.compare import DEFAULT_CONTROLLERS
 
     assert list(DEFAULT_CONTROLLERS) == anchors.MAIN_JOB
+
+
+def _chattering(case: dict, label: str) -> bool:
+    return (case["controllers"][label]["hf_fraction"] or 0.0) > 0.5
+
+
+@pytest.mark.parametrize("base", anchors.ABLATION_SCENARIOS)
+@pytest.mark.parametrize("plant", ["linear", "hydraulic"])
+def test_the_ablation_attribution_reproduces(rerun, base, plant):
+    """Each part's ratio within the tolerance its two rows carry: 2 % each (4 % for a ratio), 10 % for a chattering row."""
+    want = anchors.load()
+    case = want["cases"][f"ablation/{base}/{plant}"]
+    for got, ref in zip(anchors.ablation_steps(rerun, base, plant), anchors.ablation_steps(want, base, plant)):
+        rel = 0.2 if _chattering(case, got["without"]) or _chattering(case, got["with"]) else 0.04
+        for key in ("rms_error_m_ratio", "chattering_tv_ratio"):
+            assert got[key] == pytest.approx(ref[key], rel=rel), (got["part"], key)
+
+
+def test_the_ablation_says_what_the_readme_says(rerun):
+    """The headline's causes, on the rerun: the observer removes the chattering, the network the error."""
+    for base in anchors.ABLATION_SCENARIOS:
+        lin = {(s["without"], s["with"]): s for s in anchors.ablation_steps(rerun, base, "linear")}
+        hyd = {(s["without"], s["with"]): s for s in anchors.ablation_steps(rerun, base, "hydraulic")}
+        assert lin[("smc", "no-network")]["chattering_tv_ratio"] > 100  # the observer removes the chattering
+        assert lin[("no-network", "full")]["chattering_tv_ratio"] < 1.5  # the network removes none of it
+        assert lin[("no-network", "full")]["rms_error_m_ratio"] > 3  # but most of the remaining error
+        assert lin[("smc", "differenced")]["rms_error_m_ratio"] < 1  # and without the observer it hurts
+        assert hyd[("smc", "no-network")]["rms_error_m_ratio"] > 2  # hydraulic: the observer's share
+        assert hyd[("no-network", "full")]["rms_error_m_ratio"] < 1.2  # and the network's is small

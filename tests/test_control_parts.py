@@ -480,3 +480,78 @@ def test_a_bad_estimate_filter_is_refused_naming_it(bad):
     with pytest.raises(GainError, match="filter_hz"):
         ESOGains(filter_hz=bad)
     assert ESOGains(filter_hz=0.0).filter_hz == 0.0  # 0: no filter
+
+
+# ------------------------------------------------------------------ ablation variants and the printed Eq. 25
+def _drive(ctrl, steps=30, seed=3):
+    """Commands of ``ctrl`` over a measured sequence near mid-stroke, with a moving reference."""
+    rng = np.random.default_rng(seed)
+    y = np.full(6, 1.4)
+    ctrl.reset(0.0, y)
+    out = []
+    for k in range(steps):
+        y = y + 1e-4 * rng.standard_normal(6)
+        t = 0.01 * k
+        ref = Ref(
+            1.4 + 0.01 * np.sin(t + np.arange(6)), 0.01 * np.cos(t + np.arange(6)), -0.01 * np.sin(t + np.arange(6))
+        )
+        out.append((y.copy(), ref, ctrl.step(t, y, ref), dict(ctrl.report())))
+    return out
+
+
+def test_printed_eq25_is_the_printed_law_in_volts():
+    """u = -K sat(s/Phi) - c e' + l_d'' with e' the backward difference: no 1/b, no a x2 (the print)."""
+    g = SlidingGains(c=20.0, K=3.0, Phi=0.4)
+    ctrl = default_registry.create("smc-paper-printed", Nominal(), 0.01, limits=LIMITS, sliding=g)
+    prev = np.full(6, 1.4)
+    for y, ref, u, _ in _drive(ctrl):
+        ed = (y - prev) / 0.01 - ref.ld
+        s = ed + 20.0 * (y - ref.l)
+        want = np.clip(-3.0 * np.clip(s / 0.4, -1, 1) - 20.0 * ed + ref.ldd, -10, 10)
+        np.testing.assert_allclose(u, want, rtol=0, atol=1e-12)  # the same arithmetic, reordered
+        prev = y
+    assert default_registry.create("smc-paper-printed", Nominal(), 0.01, limits=LIMITS).sliding == SlidingGains.tuned()
+
+
+def test_network_off_estimates_nothing_and_learns_nothing():
+    ctrl = default_registry.create("smc-fan-no-network", Nominal(), 0.01, limits=LIMITS, sliding=SlidingGains.tuned())
+    for *_, rep in _drive(ctrl):
+        assert np.all(rep["psi_a_hat"] == 0.0)
+    assert np.all(ctrl.estimator.network.theta == 0.0)
+    # the same controller with the network on does estimate
+    on = SMCWithFAN(Nominal(), 0.01, sliding=SlidingGains.tuned(), limits=LIMITS)
+    _drive(on)
+    assert np.abs(on.estimator.network.theta).max() > 0.0
+
+
+def test_the_differenced_variant_is_conventional_smc_less_the_networks_estimate():
+    """smc-fan-differenced = Eq. 25 (ConventionalSMC, the same gains) - Psi_a^ / b, the network read before the step."""
+    g = SlidingGains(c=20.0, K=2.0, Phi=2.0)  # a wide layer: no clipping at 10 V on this motion
+    diff = default_registry.create("smc-fan-differenced", Nominal(), 0.01, limits=LIMITS, sliding=g)
+    conv = ConventionalSMC(Nominal(), 0.01, sliding=g, limits=LIMITS)
+    b = 2000.0 / 280.0
+    rng = np.random.default_rng(3)
+    y = np.full(6, 1.4)
+    diff.reset(0.0, y)
+    conv.reset(0.0, y)
+    net, obs = diff.estimator.network, diff.estimator.observer
+    largest = 0.0
+    for k in range(40):
+        y = y + 1e-4 * rng.standard_normal(6)
+        t = 0.01 * k
+        ref = Ref(1.4 + 0.01 * np.sin(t + np.arange(6)), 0.01 * np.cos(t + np.arange(6)))
+        psi = net.output(net.basis(net.normalise(obs.x1, obs.x2)))  # Eq. 10 at the observer's state
+        u_d, u_c = diff.step(t, y, ref), conv.step(t, y, ref)
+        assert np.all(np.abs(u_c) < 10.0)
+        np.testing.assert_allclose(u_d, u_c - psi / b, rtol=0, atol=1e-12)  # sums reordered: 1e-12 V
+        largest = max(largest, float(np.abs(psi).max()))
+    assert largest > 1e-3  # the network did estimate something, so the identity tested its term
+
+
+def test_a_variant_refuses_the_option_it_fixes():
+    with pytest.raises(GainError, match="smc-fan-no-network.network"):
+        default_registry.create("smc-fan-no-network", Nominal(), 0.01, limits=LIMITS, network=True)
+    with pytest.raises(GainError, match="SMCWithFAN.velocity"):
+        SMCWithFAN(Nominal(), 0.01, limits=LIMITS, velocity="measured")
+    with pytest.raises(GainError, match="SMCWithFAN.network"):
+        SMCWithFAN(Nominal(), 0.01, limits=LIMITS, network=0)

@@ -38,6 +38,7 @@ from .ablation import FULL as ABLATED
 from .ablation import ablate
 from .animation import LiveViewer, export_html
 from .compare import DEFAULT_CONTROLLERS, compare, format_table
+from .decomposition import closed_loop_check
 from .design import design_text
 from .identify import identify, write_identification
 from .names import safe_name
@@ -119,12 +120,24 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     p = _platform(args)
     act = HydraulicActuator()
     nominal = NominalModel.analytic(act.total_dynamics(p.cylinder_space_dynamics(p.home_pose, np.zeros(6))), act)
+    scenario = _scenario(args)
+    if scenario.plant != "linear":
+        print(f"stewart-pin: the closed-loop check runs scenario {scenario.name!r} on the linear plant (Eq. 20)")
+        scenario = scenario.replace(plant="linear")
     checks = check_identities(p, act, nominal, n=args.samples, seed=args.seed)
+    loop, _ = closed_loop_check(scenario, args.controllers or "smc-fan")
+    checks.append(loop)
     budget = perturbation_budget(p, act, nominal)
-    print(f"identities over {args.samples} random workspace states (seed {args.seed}):")
-    for c in checks:
-        flag = "ok  " if c.passed else "FAIL"
-        print(f"  {flag} {c.name:<58} worst {c.worst:9.2e}  tol {c.tolerance:.0e} ({c.reason})")
+    print(f"identities over {args.samples} random workspace states (seed {args.seed}) and one closed-loop run:")
+    for kind, title in (
+        ("evidence", "evidence (independent computations)"),
+        ("definition", "definitions (the bookkeeping)"),
+    ):
+        print(f" {title}:")
+        for c in checks:
+            if c.kind == kind:
+                flag = "ok  " if c.passed else "FAIL"
+                print(f"  {flag} {c.name:<58} worst {c.worst:9.2e}  tol {c.tolerance:.0e} ({c.reason})")
     print(
         "perturbation parts over the standard motion (scaled with the rig's stroke), RMS relative to the nominal force "
         f"(RMS {budget['nominal_rms_N']:.1f} N):"
@@ -144,7 +157,14 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
             "seed": args.seed,
             "nominal": nominal.to_dict(),
             "identities": [
-                {"name": c.name, "worst": c.worst, "tolerance": c.tolerance, "reason": c.reason, "passed": c.passed}
+                {
+                    "name": c.name,
+                    "kind": c.kind,
+                    "worst": c.worst,
+                    "tolerance": c.tolerance,
+                    "reason": c.reason,
+                    "passed": c.passed,
+                }
                 for c in checks
             ],
             "perturbation_budget": budget,
@@ -723,6 +743,10 @@ def build_parser() -> argparse.ArgumentParser:
     p_dec.add_argument("--samples", type=_count(1), default=50, help="random workspace states")
     p_dec.add_argument("--seed", type=_count(0), default=0, help="seed of the random states")
     p_dec.add_argument("--json", default=None, help="also write the results to this JSON file")
+    p_dec.add_argument(
+        "--scenario", default="paper", help="the closed-loop run whose recorded Psi is checked (on the linear plant)"
+    )
+    controllers(p_dec, "smc-fan", "the controller of the closed-loop run")
     p_dec.set_defaults(func=_cmd_decompose)
     return ap
 

@@ -36,7 +36,10 @@ def test_decompose_reports_every_identity_and_passes(tmp_path, capsys):
     path = tmp_path / "dec.json"
     assert main(["decompose", "--samples", "5", "--json", str(path)]) == 0
     data = json.loads(path.read_text())
-    assert len(data["identities"]) == 7 and all(c["passed"] for c in data["identities"])
+    assert len(data["identities"]) == 8 and all(c["passed"] for c in data["identities"])
+    kinds = [c["kind"] for c in data["identities"]]
+    assert kinds.count("definition") == 2 and kinds.count("evidence") == 6  # the closed-loop run's among them
+    assert any("closed loop" in c["name"] for c in data["identities"] if c["kind"] == "evidence")
     budget = data["perturbation_budget"]
     # gravity dominates the perturbation of a platform carrying 400 kg; every part is reported
     assert budget["gravity"] > budget["coriolis"] and set(budget) >= {"inertia", "coupling", "friction", "total"}

@@ -314,3 +314,14 @@ def test_the_inertia_pattern_holds_every_nonzero_of_crba_and_the_solve_equals_a_
         S, J = work.S, work.S[dyn.kernel_rows]
         dense = np.linalg.solve(S.T @ M @ S + J.T @ np.diag(m) @ J, J.T @ f - S.T @ h + w)
         np.testing.assert_allclose(out, dense, rtol=1e-10, atol=1e-10 * np.abs(dense).max())
+
+
+def test_the_definitions_are_marked_as_such():
+    from stewart_pin.model.validation import check_identities
+
+    p = sp.StewartPlatform.from_urdf()
+    act = sp.HydraulicActuator()
+    nominal = sp.NominalModel.analytic(act.total_dynamics(p.cylinder_space_dynamics(p.home_pose, np.zeros(6))), act)
+    kinds = {c.name.split(":")[0]: c.kind for c in check_identities(p, act, nominal, n=2)}
+    assert kinds["Eq. 19"] == kinds["Eq. 22"] == "definition"
+    assert sum(k == "evidence" for k in kinds.values()) == 5

@@ -10,7 +10,10 @@ tolerance it must meet, with the reason for that tolerance:
 - ``Mdot - 2C`` skew in task and cylinder space, ``Mdot`` by central
   differences (finite-difference limited: 1e-6 relative);
 - Eq. 19 (``M~ ldd + C~ ld + G~ = f``) and the Eq. 22 decomposition identity
-  (round-off: 1e-9 relative).
+  (round-off: 1e-9 relative). These two are definitions: both sides come from the same
+  equations, so they check the bookkeeping and cannot fail on an error in the equations;
+  the others, and :func:`independent_perturbation` against a run's recorded ``Psi``, are
+  evidence: independent computations that a bug in either would set apart.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ __all__ = [
     "IdentityCheck",
     "sample_states",
     "constraint_dynamics",
+    "independent_perturbation",
     "check_identities",
     "standard_motion",
     "perturbation_budget",
@@ -37,12 +41,23 @@ __all__ = [
 
 @dataclass(frozen=True)
 class IdentityCheck:
-    """Worst residual of one identity over the sampled states."""
+    """Worst residual of one identity over the sampled states.
+
+    Attributes:
+        name: The identity.
+        worst: Its worst residual (relative, see ``reason``).
+        tolerance: What it must meet.
+        reason: Why the tolerance is what it is.
+        kind: ``"evidence"``: two independent computations agree (a bug in either fails
+            it); ``"definition"``: both sides come from the same equations (it checks the
+            bookkeeping, and cannot catch an error in the equations themselves).
+    """
 
     name: str
     worst: float
     tolerance: float
     reason: str
+    kind: str = "evidence"
 
     @property
     def passed(self) -> bool:
@@ -88,9 +103,15 @@ def sample_states(
     return q, rng.normal(scale=speed, size=(n, 6))
 
 
-def constraint_dynamics(platform: StewartPlatform, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Tree accelerations from ``pinocchio.constraintDynamics`` with the six loop constraints, shape (nv,)."""
-    model = platform.model
+def constraint_dynamics(
+    platform: StewartPlatform, q: np.ndarray, qd: np.ndarray, f: np.ndarray, model: pin.Model | None = None
+) -> np.ndarray:
+    """Tree accelerations from ``pinocchio.constraintDynamics`` with the six loop constraints, shape (nv,).
+
+    ``f`` [N] acts on the six prismatic joints; ``model``: the tree to use (default: the
+    platform's own; a copy with, say, an armature on the prismatic joints).
+    """
+    model = platform.model if model is None else model
     data = model.createData()
     cms = pin.StdVec_RigidConstraintModel()
     for k in range(6):
@@ -170,9 +191,60 @@ def check_identities(
         IdentityCheck("Jdot = central finite differences", worst["Jdot"], 1e-6, "1e-6 step truncation"),
         IdentityCheck("Mdot_P - 2 C_P skew (task space)", worst["skew_task"], 1e-6, "finite-difference Mdot"),
         IdentityCheck("Mdot~ - 2 C~ skew (cylinder space)", worst["skew_cyl"], 1e-6, "finite-difference Mdot"),
-        IdentityCheck("Eq. 19: M~ ldd + C~ ld + G~ = f", worst["eq19"], 1e-9, "round-off"),
-        IdentityCheck("Eq. 22: K_sv u - M_TL ldd - C_TL ld = sum of parts", worst["eq22"], 1e-9, "round-off"),
+        IdentityCheck("Eq. 19: M~ ldd + C~ ld + G~ = f", worst["eq19"], 1e-9, "round-off", "definition"),
+        IdentityCheck(
+            "Eq. 22: K_sv u - M_TL ldd - C_TL ld = sum of parts", worst["eq22"], 1e-9, "round-off", "definition"
+        ),
     ]
+
+
+def independent_perturbation(
+    platform: StewartPlatform,
+    actuator: HydraulicActuator,
+    nominal: NominalModel,
+    q: np.ndarray,
+    qd: np.ndarray,
+    u_applied: np.ndarray,
+) -> np.ndarray:
+    """``Psi`` [N] at recorded states, computed without the simulator's force law or reduced dynamics, shape (N, 6).
+
+    Eq. 20 written out from the actuator's fields: each prismatic joint of the open tree
+    carries the oil-column mass ``M_A`` as its armature and the force
+    ``K_sv u - C_A ld - b ld - F_c tanh(ld / v_s)``; ``pinocchio.constraintDynamics`` with the
+    six loop closures gives the tree's accelerations, whose prismatic rows are ``ldd``; and
+    ``Psi = K_sv,nom u - M_TL ldd - C_TL ld`` from the nominal model's fields (Eq. 22). The
+    only code shared with a simulation is the map from the pose state to the tree's
+    coordinates (:meth:`StewartPlatform.tree_state`), which the ``constraintDynamics``
+    identity of :func:`check_identities` checks.
+
+    Args:
+        platform: The true platform (its payload).
+        actuator: The true actuator (``K_sv`` and friction as the plant has them).
+        nominal: The nominal model the perturbation is defined against.
+        q: Poses [m, rad], shape (N, 6).
+        qd: Pose rates [m/s, rad/s], shape (N, 6).
+        u_applied: Valve commands after saturation [V], shape (N, 6).
+    """
+    q, qd, u_applied = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, qd, u_applied))
+    model = pin.Model(platform.model)
+    rows = platform.dynamics.prismatic_rows
+    arm = model.armature.copy()
+    arm[rows] = np.broadcast_to(np.asarray(actuator.M_A, dtype=float), (6,))
+    model.armature = arm
+    K_sv, C_A = (np.broadcast_to(np.asarray(v, dtype=float), (6,)) for v in (actuator.K_sv, actuator.C_A))
+    b, fc = (
+        np.broadcast_to(np.asarray(v, dtype=float), (6,))
+        for v in (actuator.viscous_friction, actuator.coulomb_friction)
+    )
+    out = np.empty_like(q)
+    for k in range(len(q)):
+        ts = platform.tree_state(q[k], qd[k])
+        assert ts.Qd is not None
+        ld = ts.Qd[0][rows]
+        force = K_sv * u_applied[k] - C_A * ld - b * ld - fc * np.tanh(ld / actuator.coulomb_velocity)
+        ldd = constraint_dynamics(platform, q[k], qd[k], force, model)[rows]
+        out[k] = nominal.K_sv * u_applied[k] - nominal.M_TL * ldd - nominal.C_TL * ld
+    return out
 
 
 def rig_scale(platform: StewartPlatform) -> float:

@@ -1,0 +1,57 @@
+"""The perturbation a closed-loop run recorded, against one computed independently of the simulator.
+
+``stewart-pin decompose`` runs a scenario in closed loop on the linear plant (Eq. 20, whose
+force law :func:`~stewart_pin.model.validation.independent_perturbation` writes out from the
+actuator's fields) and compares the recorded ``Psi`` of every sample with the independent one
+(``pinocchio.constraintDynamics`` for the accelerations). A sign or scale error in the
+plant's force law, its friction, the reduced dynamics or the simulator's bookkeeping of
+``Psi`` sets them apart; round-off alone leaves them within 1e-15 of each other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stewart_pin.errors import InputError
+from stewart_pin.model.validation import IdentityCheck, independent_perturbation
+from stewart_pin.simulation.results import SimulationResult
+
+from .runs import Setup, build, run
+from .scenario import Scenario
+
+__all__ = ["RECORDED_TOLERANCE", "closed_loop_check"]
+
+#: Relative tolerance of the recorded ``Psi`` against the independent one: two solves of the same
+#: closed-chain dynamics by different factorisations agree to round-off (5e-15 measured on the
+#: reference rig); 1e-9 leaves room for an ill-conditioned rig and is far below any modelling error.
+RECORDED_TOLERANCE = 1e-9
+
+
+def closed_loop_check(
+    scenario: Scenario, controller: str = "smc-fan", setup: Setup | None = None
+) -> tuple[IdentityCheck, SimulationResult]:
+    """Run ``controller`` on ``scenario`` (linear plant) and compare its recorded ``Psi`` with the independent one.
+
+    Returns the check (worst relative difference over the samples, as an
+    :class:`~stewart_pin.model.validation.IdentityCheck` of kind ``"evidence"``) and the run.
+
+    Raises:
+        InputError: A scenario on another plant, with a ``[disturbance]`` or a ``[payload_step]``
+            (the independent computation knows the linear plant's force law and one platform).
+    """
+    if scenario.plant != "linear":
+        raise InputError(
+            "scenario.plant", f"the closed-loop check runs on the linear plant (Eq. 20), got {scenario.plant!r}"
+        )
+    for key in ("disturbance", "payload_step"):
+        if getattr(scenario, key) is not None:
+            raise InputError(f"scenario.{key}", "the closed-loop check runs a scenario without it")
+    setup = setup if setup is not None else build(scenario)
+    res = run(scenario, controller, setup=setup)
+    if res.psi is None or len(res) == 0:
+        raise InputError("controller", f"{controller}'s run recorded no perturbation")
+    psi = independent_perturbation(setup.platform, setup.actuator, setup.nominal, res.q, res.qd, res.u_applied)
+    worst = float(np.max(np.abs(psi - res.psi)) / max(float(np.max(np.abs(res.psi))), 1e-300))
+    name = "recorded Psi of a closed loop = constraintDynamics + Eq. 20"
+    reason = f"round-off; {controller} on {scenario.name!r}, {len(res)} samples"
+    return IdentityCheck(name, worst, RECORDED_TOLERANCE, reason, "evidence"), res

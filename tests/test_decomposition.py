@@ -1,0 +1,35 @@
+"""The perturbation a closed-loop run records, against one computed without the simulator (``decompose``)."""
+
+from __future__ import annotations
+
+from stewart_pin.analysis.decomposition import closed_loop_check
+from stewart_pin.analysis.runs import build
+from stewart_pin.analysis.scenario import BUILTIN
+
+
+def test_the_recorded_psi_of_a_closed_loop_run_is_the_independent_one():
+    """Along a closed-loop run, the simulator's Psi = constraintDynamics with Eq. 20 written out (round-off)."""
+    check, res = closed_loop_check(BUILTIN["paper"].replace(duration=2.0, transient=0.5))
+    assert check.kind == "evidence" and check.passed and check.worst < 1e-12, check  # measured 5e-15
+    assert len(res) == 200
+
+
+def test_a_sign_error_in_the_plants_friction_fails_the_closed_loop_check():
+    """A planted bug: the linear plant's seal friction added instead of subtracted (both terms)."""
+    s = BUILTIN["paper"].replace(duration=1.0, transient=0.5)
+    setup = build(s)
+    setup.plant._force_par[1:3] *= -1.0  # rows b and F_c of the compiled force law: friction's sign flipped
+    check, _ = closed_loop_check(s, setup=setup)
+    assert not check.passed and check.worst > 0.05, check  # friction is 200-250 N of a 900-2300 N Psi
+
+
+def test_the_check_refuses_what_it_cannot_compute_independently():
+    import pytest
+    from stewart_pin.analysis.scenario import Disturbance
+
+    from stewart_pin.errors import InputError
+
+    with pytest.raises(InputError, match="linear plant"):
+        closed_loop_check(BUILTIN["paper"].replace(plant="hydraulic"))
+    with pytest.raises(InputError, match="disturbance"):
+        closed_loop_check(BUILTIN["paper"].replace(disturbance=Disturbance("z", 100.0)))

@@ -153,6 +153,7 @@ def metrics(
         "psi_skill": None,
         "psi_nrmse_raw": None,
         "psi_convergence_s": None,
+        "psi_gravity_share": res.meta.get("psi_gravity_share"),
         "x1_err_rms_m": None,
         "x2_err_rms": None,
         "per_leg": {
@@ -309,6 +310,8 @@ def _builtin_metrics() -> MetricRegistry:
         Metric("psi_convergence_s", "Psi conv [s]", "s", "time after which the windowed estimation error stays below 20 %",
                1.0, ".2f", 12, cell=_convergence_cell),
         Metric("peak_command_v", "peak u [V]", "V", "largest |u|", 1.0, ".2f", 10),
+        Metric("psi_gravity_share", "Psi grav", "", "RMS of the static load G~(q) over RMS of Psi: how much of the perturbation is gravity",
+               1.0, ".2f", 8, True),
         Metric("saturation_s", None, "s", "time at the valve limit"),
         Metric("x1_err_rms_m", None, "m", "RMS of the observer's position error, where reported"),
         Metric("x2_err_rms", None, "m/s", "RMS of the observer's velocity error, where reported"),

@@ -27,7 +27,7 @@ from stewart_pin.simulation.results import SimulationResult
 from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledReference, SumOfSines, pose_samples
 
 from .ctc import make_ctc
-from .scenario import Scenario, ScenarioError, recorded_surge_acceleration
+from .scenario import RAMP_STEPS, Event, Scenario, ScenarioError, recorded_surge_acceleration
 
 __all__ = [
     "Setup",
@@ -38,6 +38,7 @@ __all__ = [
     "pose_reference",
     "leg_limits",
     "check_controller_tables",
+    "gravity_share",
 ]
 
 
@@ -204,9 +205,9 @@ def build(s: Scenario) -> Setup:
     check_reachable(s, platform, reference)
     disturbance = _disturbance(s)
     plant = _plant(s, platform, errors, disturbance)
-    if s.payload_step is not None:
-        after = _plant(s, rig.platform(s.payload_step.mass), errors, disturbance)
-        plant = SwitchedPlant([plant, after], [s.payload_step.time])
+    switches = _switches(s)
+    if switches:
+        plant = _switched(s, plant, switches, disturbance)
     nominal_platform = platform if s.nominal_payload == s.true_payload else rig.platform(s.nominal_payload)
     mode = s.nominal if s.nominal != "auto" else plant_class.nominal_by_default
     if mode == "analytic":
@@ -223,6 +224,81 @@ def build(s: Scenario) -> Setup:
     designer_plant = plant if nominal_platform is platform else nominal_plant(s, nominal_platform)
     limits = leg_limits(rig, nominal_platform, nominal, designer_plant)
     return Setup(s, platform, actuator, plant, nominal, reference, rig, limits, warnings)
+
+
+def _switches(s: Scenario) -> list[tuple[float, dict[str, float]]]:
+    """The scenario's ``[payload_step]`` and ``[[event]]`` as ``(time, state)`` switches, in time order.
+
+    The state holds every :data:`~stewart_pin.analysis.scenario.EVENT_FIELDS` entry from that
+    moment on; a ramp of ``ramp`` seconds becomes :data:`~stewart_pin.analysis.scenario.RAMP_STEPS`
+    steps, step ``j`` (of ``N``) reaching ``j / N`` of the change at ``time + (j - 1/2) ramp / N``
+    (where the linear ramp crosses it halfway).
+    """
+    events = list(s.events)
+    if s.payload_step is not None:
+        events.append(Event(time=s.payload_step.time, payload_mass=s.payload_step.mass))
+    if not events:
+        return []
+    g = s.rig.geometry
+    state: dict[str, float] = {
+        "payload_mass": float(s.true_payload) if s.true_payload is not None else 0.0,
+        "payload_offset_x": 0.0 if g is None else g.payload_offset_x,
+        "payload_offset_y": 0.0 if g is None else g.payload_offset_y,
+        "friction_scale": s.friction_scale,
+        "ksv_error": s.ksv_error,
+    }
+    out: list[tuple[float, dict[str, float]]] = []
+    for e in sorted(events, key=lambda e: e.time):
+        start, target = dict(state), {**state, **e.changes()}
+        if e.ramp == 0.0:
+            out.append((e.time, target))
+        else:
+            for j in range(1, RAMP_STEPS + 1):
+                frac = j / RAMP_STEPS
+                step = {k: start[k] + frac * (target[k] - start[k]) for k in state}
+                out.append((e.time + (j - 0.5) * e.ramp / RAMP_STEPS, step))
+        state = target
+    return out
+
+
+def _switched(
+    s: Scenario, first: Plant, switches: list[tuple[float, dict[str, float]]], disturbance: Disturbance | None
+) -> Plant:
+    """The plant that switches, at each of ``switches``, to the machine of its state (the controllers are not told)."""
+    platforms: dict[tuple[float, float, float], StewartPlatform] = {}
+    plants = [first]
+    for _, st in switches:
+        key = (st["payload_mass"], st["payload_offset_x"], st["payload_offset_y"])
+        if key not in platforms:
+            geometry = {} if s.rig.has_own_payload else dict(zip(("payload_offset_x", "payload_offset_y"), key[1:]))
+            platforms[key] = s.rig.platform(None if s.rig.has_own_payload else key[0], **geometry)
+        plants.append(_plant(s, platforms[key], RigErrors(st["ksv_error"], st["friction_scale"]), disturbance))
+    return SwitchedPlant(plants, [t for t, _ in switches])
+
+
+def gravity_share(plant: Plant, res: SimulationResult, transient: float) -> float | None:
+    """``psi_gravity_share``: RMS of the static load ``G~(q)`` [N] over RMS of ``Psi`` after the transient.
+
+    ``G~`` is the gravity part of the perturbation of Eq. 22 (Eq. 21's ``G_T`` at the run's
+    poses, on the platform in force at each sample); about 1 when gravity is most of what an
+    estimator has to learn (a constant per leg then does well), small when the dynamics are.
+    ``None`` without a recorded ``Psi`` or samples after the transient.
+    """
+    keep = res.t >= transient
+    if res.psi is None or not np.any(keep):
+        return None
+    q = res.q[keep]
+    t = res.t[keep]
+    G = np.empty_like(q)
+    if isinstance(plant, SwitchedPlant):
+        which = np.array([plant.index(float(tk)) for tk in t])
+        for i in np.unique(which):
+            rows = which == i
+            G[rows] = plant.plants[i].platform.cylinder_space_dynamics_batch(q[rows], np.zeros_like(q[rows])).G
+    else:
+        G = plant.platform.cylinder_space_dynamics_batch(q, np.zeros_like(q)).G
+    psi = res.psi[keep]
+    return float(np.sqrt(np.mean(G**2)) / max(float(np.sqrt(np.mean(psi**2))), 1e-300))
 
 
 def _warnings(
@@ -312,6 +388,7 @@ def run(
     )
     res.meta["controller"] = controller
     res.meta["scenario"] = s.name
+    res.meta["psi_gravity_share"] = gravity_share(setup.plant, res, s.transient)
     res.meta["u_max"] = setup.rig.u_max
     res.meta["rig"] = setup.rig.describe()
     return res

@@ -31,8 +31,10 @@ control period: ``"auto"``, the default, derives them from the plant's fastest m
 integer), ``[controller.NAME]`` (options of a
 registered controller: its gains, e.g. ``sliding = {c = 20.0, K = 40.0, Phi = 1.0}``; what
 each controller accepts is declared where it is registered), ``[disturbance]`` (a sine wrench
-on one pose axis), ``[payload_step]`` (``time``, ``mass``), ``[washout]`` (motion
-from a recorded acceleration profile through a classical washout filter).
+on one pose axis), ``[payload_step]`` (``time``, ``mass``), ``[[event]]`` (from ``time`` on,
+optionally ramped over ``ramp`` seconds, the payload's mass or offset, the friction factor or
+the spool-gain error change: :class:`Event`), ``[washout]`` (motion from a recorded
+acceleration profile through a classical washout filter).
 Unknown keys and wrong types are errors, and so is a motion that leaves the
 workspace (checked by :func:`check_reachable` before a run).
 """
@@ -59,6 +61,8 @@ __all__ = [
     "Motion",
     "Disturbance",
     "PayloadStep",
+    "Event",
+    "EVENT_FIELDS",
     "Washout",
     "Scenario",
     "BUILTIN",
@@ -136,6 +140,56 @@ class PayloadStep:
     mass: float = 350.0
 
 
+#: What an event may change: the payload's mass [kg] and position on the platform [m] (geometry
+#: fields), the seal friction's factor and the spool gain's error (fields of the scenario).
+EVENT_FIELDS = ("payload_mass", "payload_offset_x", "payload_offset_y", "friction_scale", "ksv_error")
+#: A ramped event is realised as this many equal steps over its ramp (the plant switches at each).
+RAMP_STEPS = 20
+
+
+@dataclass(frozen=True)
+class Event:
+    """From ``time`` [s] on, the machine changes (the controllers are not told): ``[[event]]`` in a file.
+
+    Each field left ``None`` keeps its value; a later event starts from what the earlier ones
+    set. With ``ramp`` > 0 the change is reached linearly over ``ramp`` seconds, in
+    :data:`RAMP_STEPS` equal steps (a valve gain that drifts, a load that slides).
+
+    Attributes:
+        time: When it starts [s].
+        ramp: Over how long it is reached [s] (0: at once).
+        payload_mass: The payload from then on [kg].
+        payload_offset_x: The payload's offset along the platform's x axis [m] (a load that shifts).
+        payload_offset_y: The same along y [m].
+        friction_scale: The seal friction's factor (a seal that wears or sticks).
+        ksv_error: The spool gain's relative error (a valve that drifts).
+    """
+
+    time: float = 0.0
+    ramp: float = 0.0
+    payload_mass: float | None = None
+    payload_offset_x: float | None = None
+    payload_offset_y: float | None = None
+    friction_scale: float | None = None
+    ksv_error: float | None = None
+
+    def __post_init__(self) -> None:
+        """A time and ramp >= 0 and at least one change, each in its range."""
+        _number(self.time, "event.time", 0.0)
+        _number(self.ramp, "event.ramp", 0.0)
+        if all(getattr(self, k) is None for k in EVENT_FIELDS):
+            raise ScenarioError("event", f"changes nothing: give one of {', '.join(EVENT_FIELDS)}")
+        for k in EVENT_FIELDS:
+            if getattr(self, k) is not None:
+                _number(getattr(self, k), f"event.{k}", 0.0 if k in ("payload_mass", "friction_scale") else None)
+        if self.ksv_error is not None and not -0.9 <= self.ksv_error <= 10:
+            raise ScenarioError("event.ksv_error", f"must lie in [-0.9, 10], got {self.ksv_error}")
+
+    def changes(self) -> dict[str, float]:
+        """The fields it sets."""
+        return {k: float(getattr(self, k)) for k in EVENT_FIELDS if getattr(self, k) is not None}
+
+
 @dataclass(frozen=True)
 class Washout:
     """Classical washout of a recorded surge acceleration profile.
@@ -180,6 +234,7 @@ class Scenario:
     disturbance: Disturbance | None = None
     payload_step: PayloadStep | None = None
     washout: Washout | None = None
+    events: tuple[Event, ...] = ()
     rig: Rig = field(default_factory=lambda: BUILTIN_RIGS["reference"])
     controller: dict[str, dict[str, Any]] = field(default_factory=dict)
 
@@ -202,7 +257,22 @@ class Scenario:
             _number(self.payload_mass, "payload_mass", 0.0)
         if self.nominal_payload_mass is not None:
             _number(self.nominal_payload_mass, "nominal_payload_mass", 0.0)
+        if not isinstance(self.events, tuple) or not all(isinstance(e, Event) for e in self.events):
+            raise ScenarioError("event", "expected a tuple of Event ([[event]] tables in a file)")
+        for i, e in enumerate(self.events):
+            if e.time + e.ramp > self.duration:
+                raise ScenarioError(
+                    f"event[{i}]", f"ends at {e.time + e.ramp:g} s, after the run's {self.duration:g} s"
+                )
+        if any(b.time < a.time + a.ramp for a, b in zip(self.events, self.events[1:])):
+            raise ScenarioError("event", "events must be in time order, each starting after the last one's ramp")
         if self.rig.has_own_payload:
+            geometry_events = [e for e in self.events if any(k.startswith("payload") for k in e.changes())]
+            if geometry_events:
+                raise ScenarioError(
+                    "event",
+                    f"this rig carries its payload in {self.rig.file.name}; an event cannot change it",  # type: ignore[union-attr]
+                )
             for key in ("payload_mass", "nominal_payload_mass", "payload_step"):
                 if getattr(self, key) is not None:
                     raise ScenarioError(
@@ -264,7 +334,7 @@ class Scenario:
 
 # ------------------------------------------------------------------ dict / TOML
 _TABLES = ("motion", "disturbance", "payload_step", "washout", "rig", "controller")
-SIMPLE_FIELDS = {f.name: f for f in fields(Scenario) if f.name not in _TABLES}
+SIMPLE_FIELDS = {f.name: f for f in fields(Scenario) if f.name not in _TABLES + ("events",)}
 #: Keys of a scenario file that describe its rig.
 RIG_KEYS = ("rig", "rig_name", "urdf", "mjcf", "geometry", "actuator", "hydraulics")
 
@@ -360,7 +430,7 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: 
     Raises:
         ScenarioError: Unknown keys, wrong types, out-of-range values.
     """
-    allowed = set(SIMPLE_FIELDS) | set(_TABLES) | set(RIG_KEYS)
+    allowed = set(SIMPLE_FIELDS) | set(_TABLES) | set(RIG_KEYS) | {"event"}
     unknown = set(data) - allowed
     if unknown:
         raise ScenarioError(where, f"unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -397,6 +467,10 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: 
             kw[k] = _sub(PayloadStep, v, k)
         elif k == "washout":
             kw[k] = _sub(Washout, v, k)
+        elif k == "event":
+            if not isinstance(v, list):
+                raise ScenarioError("event", "expected [[event]] tables (a list of them)")
+            kw["events"] = tuple(_sub(Event, e, f"event[{i}]") for i, e in enumerate(v))
         elif k == "controller":
             if not isinstance(v, dict) or not all(isinstance(t, dict) for t in v.values()):
                 raise ScenarioError(
@@ -423,6 +497,8 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
         v = getattr(s, name)
         if v is not None:
             out[name] = dataclasses.asdict(v)
+    if s.events:
+        out["event"] = [{k: v for k, v in dataclasses.asdict(e).items() if v is not None} for e in s.events]
     if s.rig is not BUILTIN_RIGS["reference"]:
         out["rig"] = s.rig.to_dict()
     if s.controller:
@@ -480,6 +556,15 @@ BUILTIN: dict[str, Scenario] = {
     ),
     "payload-step": Scenario(name="payload-step", motion=_paper_motion(), payload_step=PayloadStep(5.0, 350.0)),
     "washout": Scenario(name="washout", duration=12.0, motion=Motion(0.5, {}), washout=Washout()),
+    "events": Scenario(
+        name="events",
+        motion=_paper_motion(),
+        events=(
+            Event(time=2.0, friction_scale=3.0),  # the seals stick
+            Event(time=3.0, ramp=4.0, ksv_error=-0.25),  # the valve's gain drifts down by a quarter
+            Event(time=7.5, ramp=1.0, payload_offset_x=0.3, payload_offset_y=-0.15),  # the load slides
+        ),
+    ),
 }
 
 

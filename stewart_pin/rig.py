@@ -96,29 +96,38 @@ class Rig:
         """The geometry's payload [kg]; ``None`` for a URDF rig (its payload is merged into the platform body)."""
         return None if self.geometry is None else float(self.geometry.payload_mass)
 
-    def platform(self, payload_mass: float | None = None) -> StewartPlatform:
-        """The platform model; ``payload_mass`` [kg] replaces a geometry's payload (a URDF rig refuses it).
+    def platform(self, payload_mass: float | None = None, **geometry: float) -> StewartPlatform:
+        """The platform model; ``payload_mass`` [kg] and other ``geometry`` fields (``payload_offset_x``
+        [m], ...) replace the geometry's (a URDF rig refuses them).
 
         Raises:
-            ParameterError: A payload asked of a URDF rig.
+            ParameterError: A payload or geometry change asked of a URDF rig; a bad field.
             URDFError: The URDF is not a loadable 6-UPS platform.
         """
         if self.file is not None:
-            if payload_mass is not None:
+            if payload_mass is not None or geometry:
+                name = "payload_mass" if payload_mass is not None else next(iter(geometry))
                 raise ParameterError(
                     "Rig",
-                    "payload_mass",
-                    payload_mass,
+                    name,
+                    payload_mass if payload_mass is not None else geometry[name],
                     f"this rig carries its payload in {self.file.name}; change it there "
-                    "(stewart-pin urdf --set payload_mass=...)",
+                    f"(stewart-pin urdf --set {name}=...)",
                 )
             if self.mjcf is not None:
                 return StewartPlatform.from_mjcf(self.mjcf, gravity=self.gravity)
             return StewartPlatform.from_urdf(self.urdf, gravity=self.gravity)
-        geometry = self.geometry if self.geometry is not None else StewartGeometry()
-        if payload_mass is not None and payload_mass != geometry.payload_mass:
-            geometry = geometry.replace(payload_mass=payload_mass)
-        return StewartPlatform.from_geometry(geometry, gravity=self.gravity)
+        g = self.geometry if self.geometry is not None else StewartGeometry()
+        changes = dict(geometry)
+        if payload_mass is not None:
+            changes["payload_mass"] = payload_mass
+        for k in changes:
+            if not hasattr(g, k):
+                raise ParameterError("Rig", k, changes[k], "a field of StewartGeometry")
+        changes = {k: v for k, v in changes.items() if getattr(g, k) != v}
+        if changes:
+            g = g.replace(**changes)
+        return StewartPlatform.from_geometry(g, gravity=self.gravity)
 
     @property
     def u_max(self) -> float:

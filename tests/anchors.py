@@ -49,6 +49,7 @@ TOLERANCE = {
     "psi_nrmse": (0.02, 0.003),
     "psi_skill": (0.02, 0.005),
     "psi_nrmse_raw": (0.02, 0.003),
+    "psi_gravity_share": (0.02, 0.005),
 }
 CHATTERING_RELATIVE = 0.10
 
@@ -134,7 +135,7 @@ def cases() -> list[dict[str, Any]]:
     for rig in ZOO_RIGS:
         for plant in ("linear", "hydraulic"):
             out.append({"id": f"zoo/{rig}/{plant}", "base": f"zoo:{rig}", "set": {"plant": plant}, "labels": ZOO_JOB})
-    for name in ("heave", "roll-pitch", "payload-step", "washout"):
+    for name in ("heave", "roll-pitch", "payload-step", "washout", "events"):
         for plant in ("linear", "hydraulic"):
             out.append(
                 {
@@ -280,8 +281,9 @@ def _f(v: float | None, scale: float = 1.0, spec: str = ".3f") -> str:
 def _main_table(a: dict[str, Any]) -> str:
     case = a["cases"]["paper/linear"]
     lines = [
-        "| controller | RMS e [mm] | peak e [mm] | TV u [V/s] | u energy > 10 Hz | Psi NRMSE | Psi skill | raw NRMSE |",
-        "|---|---|---|---|---|---|---|---|",
+        "| controller | RMS e [mm] | peak e [mm] | TV u [V/s] | u energy > 10 Hz | Psi NRMSE | Psi skill | raw NRMSE "
+        "| Psi gravity share |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for label, m in case["controllers"].items():
         tv = m["chattering_tv"]
@@ -293,6 +295,7 @@ def _main_table(a: dict[str, Any]) -> str:
             _f(m["psi_nrmse"], 1, ".2f"),
             _f(m["psi_skill"], 1, ".2f"),
             _f(m["psi_nrmse_raw"], 1, ".2f"),
+            _f(m["psi_gravity_share"], 1, ".2f"),
         ]
         if label in ("smc-fan-paper", "smc-fan"):
             lines.append(
@@ -303,7 +306,7 @@ def _main_table(a: dict[str, Any]) -> str:
     const = case["constant"]
     lines.append(
         f"| *best constant per leg (reference)* | | | | | {const['psi_nrmse']:.2f} | {const['psi_skill']:.2f} "
-        f"| {const['psi_nrmse_raw']:.2f} |"
+        f"| {const['psi_nrmse_raw']:.2f} | |"
     )
     return "\n".join(lines)
 
@@ -358,8 +361,9 @@ def _estimation_table(a: dict[str, Any]) -> str:
 
 def _builtin_table(a: dict[str, Any]) -> str:
     lines = [
-        "| scenario | plant | controller | RMS e [mm] | peak e [mm] | TV u [V/s] | u > 10 Hz | Psi NRMSE | Psi skill |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| scenario | plant | controller | RMS e [mm] | peak e [mm] | TV u [V/s] | u > 10 Hz | Psi NRMSE | Psi skill "
+        "| Psi gravity share |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for cid, case in a["cases"].items():
         name, plant = cid.split("/")[:2]
@@ -373,6 +377,7 @@ def _builtin_table(a: dict[str, Any]) -> str:
                 _f(m["hf_fraction"]),
                 _f(m["psi_nrmse"]),
                 _f(m["psi_skill"]),
+                _f(m["psi_gravity_share"], 1, ".2f"),
             ]
             stopped = "" if m["status"] == "completed" else " (stopped)"
             head = f"{name} | {plant}" if i == 0 else "|"

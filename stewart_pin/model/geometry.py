@@ -53,6 +53,9 @@ class StewartGeometry:
         payload_size: Edge lengths (x, y, z) of the payload box [m].
         payload_height: Height of the payload centre of mass above the platform
             frame origin [m].
+        payload_offset_x: Horizontal offset of the payload's centre of mass from the
+            platform's centre along the platform's x axis [m] (a load placed off centre).
+        payload_offset_y: The same along the platform's y axis [m].
         cross_mass: Mass of a universal-joint cross [kg].
         cylinder_mass: Mass of a cylinder barrel [kg].
         cylinder_length: Length of a barrel from the universal-joint centre [m].
@@ -79,6 +82,8 @@ class StewartGeometry:
     payload_mass: float = 250.0
     payload_size: tuple[float, float, float] = (0.8, 0.8, 0.4)
     payload_height: float = 0.24
+    payload_offset_x: float = 0.0
+    payload_offset_y: float = 0.0
     cross_mass: float = 0.5
     cylinder_mass: float = 15.0
     cylinder_length: float = 1.0
@@ -91,10 +96,14 @@ class StewartGeometry:
     def __post_init__(self) -> None:
         """Validate every field; raise :class:`~stewart_pin.errors.ParameterError` naming field, value and range."""
         for f in fields(self):
-            if f.name not in ("payload_mass", "payload_size", "payload_height"):
+            if f.name not in ("payload_mass", "payload_size", "payload_height", "payload_offset_x", "payload_offset_y"):
                 check_number(self, f.name, getattr(self, f.name), 0.0, low_open=True)
         check_number(self, "payload_mass", self.payload_mass, 0.0, unit="kg")
         check_number(self, "payload_height", self.payload_height, unit="m")
+        for name in ("payload_offset_x", "payload_offset_y"):  # within the plate it sits on
+            check_number(
+                self, name, getattr(self, name), -self.platform_plate_radius, self.platform_plate_radius, unit="m"
+            )
         size = self.payload_size
         if not (isinstance(size, (tuple, list)) and len(size) == 3):
             raise ParameterError(self, "payload_size", size, "must be three numbers > 0 [m]")

@@ -163,7 +163,8 @@ def generate_urdf(geometry: StewartGeometry | None = None, name: str = "stewart_
     if g.payload_mass > 0:
         out.append(
             '  <joint name="payload_fixed" type="fixed">\n    <parent link="platform"/>\n'
-            f'    <child link="payload"/>\n    <origin xyz="0 0 {_f(g.payload_height)}" rpy="0 0 0"/>\n'
+            f'    <child link="payload"/>\n    <origin xyz="{_f(g.payload_offset_x)} {_f(g.payload_offset_y)} '
+            f'{_f(g.payload_height)}" rpy="0 0 0"/>\n'
             "  </joint>\n"
         )
         out.append('  <link name="payload">\n')

@@ -97,8 +97,9 @@ class Rig:
         return None if self.geometry is None else float(self.geometry.payload_mass)
 
     def platform(self, payload_mass: float | None = None, **geometry: float) -> StewartPlatform:
-        """The platform model; ``payload_mass`` [kg] and other ``geometry`` fields (``payload_offset_x``
-        [m], ...) replace the geometry's (a URDF rig refuses them).
+        """The platform model, with ``payload_mass`` [kg] and other ``geometry`` fields changed.
+
+        ``payload_offset_x`` [m] and the other fields replace the geometry's; a URDF rig refuses them.
 
         Raises:
             ParameterError: A payload or geometry change asked of a URDF rig; a bad field.

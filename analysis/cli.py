@@ -45,6 +45,8 @@ from .names import safe_name
 from .runs import build, registry, run
 from .scenario import Scenario, ScenarioError, load_scenario
 from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs, unused_parameters
+from .tune import KNOBS as TUNABLE
+from .tune import load_gains, tune, write_tuning
 
 __all__ = ["main"]
 
@@ -241,9 +243,28 @@ def _cmd_ablation(args: argparse.Namespace, scenario: Scenario) -> int:
     return 0
 
 
+def _cmd_tune(args: argparse.Namespace) -> int:
+    """``tune``: each controller's design knobs searched on the training scenarios, checked on the held-out ones."""
+    names = args.controllers.split(",") if args.controllers else list(TUNABLE)
+    train = [load_scenario(n) for n in args.train.split(",")]
+    test = [load_scenario(n) for n in args.test.split(",")] if args.test else []
+    _check_output_paths(None, args.out, args.json)
+    tuning = tune(
+        names, train, test, trials=args.trials, seed=args.seed, workers=args.workers, progress=not args.no_progress
+    )
+    print(tuning.text())
+    write_tuning(tuning, args.out)
+    print(f"\nwrote {args.out} (stewart-pin compare --gains {args.out} runs a comparison with these gains)")
+    if args.json:
+        atomic_write(args.json, json.dumps(tuning.to_json(), indent=2))
+    return 0
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
+    if args.gains:
+        scenario = scenario.replace(controller={**scenario.controller, **load_gains(args.gains)})
     if args.ablation is not None:
         return _cmd_ablation(args, scenario)
     names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
@@ -648,6 +669,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--no-animation", action="store_true", help="leave the animated platforms out of report.html")
     p_cmp.add_argument("--magnify", type=_magnify, default=None, metavar="K", help=MAGNIFY_HELP)
     p_cmp.add_argument(
+        "--gains", default=None, metavar="FILE", help="[controller.NAME] gain tables to run with (as tune writes)"
+    )
+    p_cmp.add_argument(
         "--ablation",
         nargs="?",
         const="smc-fan",
@@ -704,6 +728,22 @@ def build_parser() -> argparse.ArgumentParser:
     p_sw.add_argument("--retry-failed", action="store_true", help="run again the runs whose record says they failed")
     no_progress(p_sw)
     p_sw.set_defaults(func=_cmd_sweep)
+    p_tune = sub.add_parser(
+        "tune",
+        help="tune each controller's design knobs by one procedure on training scenarios, check on held-out ones",
+    )
+    controllers(p_tune, None, "comma-separated tunable names (default: " + ",".join(TUNABLE) + ")")
+    p_tune.add_argument("--train", default="paper", help="comma-separated training scenarios (names or files)")
+    p_tune.add_argument("--test", default="roll-pitch", help="comma-separated held-out scenarios ('' for none)")
+    p_tune.add_argument(
+        "--trials", type=_count(2), default=32, help="candidates per controller, the default among them"
+    )
+    p_tune.add_argument("--seed", type=_count(0), default=0, help="seed of the candidates (the result is reproducible)")
+    p_tune.add_argument("--out", default="tuned.toml", help="where the tuned [controller.NAME] tables are written")
+    p_tune.add_argument("--json", default=None, help="also write every trial to this JSON file")
+    p_tune.add_argument("--workers", type=_count(1), default=None, help="processes (default: the cores available)")
+    no_progress(p_tune)
+    p_tune.set_defaults(func=_cmd_tune)
     p_id = sub.add_parser("identify", help="identify the nominal leg model by signal compression")
     p_id.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant and period)")
     p_id.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")

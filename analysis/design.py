@@ -119,7 +119,7 @@ def loop_checks(
             continue
         opts = {**spec.options_from_data(s.controller.get(name, {})), **options.get(name, {})}
         gains = controller_gains(reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts))
-        out.append(check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, modes, **opts))
+        out.append(check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, modes, opts))
     return out
 
 

@@ -230,7 +230,7 @@ def check_loop(
     margins: LoopMargins | None = None,
     gains: Mapping[str, str] | None = None,
     modes: bool = True,
-    **options: Any,
+    options: Mapping[str, Any] | None = None,
 ) -> LoopCheck:
     """The sampled-data check of one controller: the nominal leg and the margin's four corners (and the rig's modes).
 
@@ -247,8 +247,10 @@ def check_loop(
         gains: Gains to name in the warning (default: ``options`` as text).
         modes: Also check the rig's rigid-body modes (:attr:`LoopCheck.modal_radius`; ``False``:
             the nominal leg stands for them).
-        **options: The controller's options.
+        options: The controller's factory options (a mapping, so an option named like a parameter
+            here, such as ``pid``'s ``gains``, reaches the controller).
     """
+    options = dict(options or {})
     margins = margins if margins is not None else LoopMargins()
     cases = ((1.0, 1.0), *margins.corners())
 

@@ -70,12 +70,16 @@ def test_a_gain_set_known_to_be_unstable_is_flagged_naming_its_gains():
     gains = SlidingGains(c=20.0, K=40.0, Phi=0.4)
     assert smc_radius_by_hand(16.0, 7.14, 0.01, 20.0, 40.0, 0.4, mass=0.3) > 1.0  # a leg 0.3x as heavy rings
     light = dataclasses.replace(LIMITS, modal_mass_factors=(0.3, 1.0, 2.0))
-    check = check_loop("smc", ConventionalSMC, Nominal(), 0.01, light, LoopMargins(mass_factor=1 / 0.3), sliding=gains)
+    check = check_loop(
+        "smc", ConventionalSMC, Nominal(), 0.01, light, LoopMargins(mass_factor=1 / 0.3), options={"sliding": gains}
+    )
     assert not check.stable and check.worst_case[0] == pytest.approx(0.3)  # the light corner
     assert check.modal_radius > 1.0 and check.modal_case == 0.3  # and the light mode
     assert check.warning is not None and "unstable" in check.warning and "sliding" in check.warning
     # the same gains on a leg as heavy as the nominal are stable, and not flagged
-    calm = check_loop("smc", ConventionalSMC, Nominal(), 0.01, LIMITS, LoopMargins(1.1, 1.1), sliding=gains)
+    calm = check_loop(
+        "smc", ConventionalSMC, Nominal(), 0.01, LIMITS, LoopMargins(1.1, 1.1), options={"sliding": gains}
+    )
     assert calm.stable and calm.warning is None
 
 

@@ -248,6 +248,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     names = args.controllers.split(",") if args.controllers else list(TUNABLE)
     train = [load_scenario(n) for n in args.train.split(",")]
     test = [load_scenario(n) for n in args.test.split(",")] if args.test else []
+    if args.plant is not None:
+        train, test = ([s.replace(plant=args.plant) for s in group] for group in (train, test))
     _check_output_paths(None, args.out, args.json)
     tuning = tune(
         names, train, test, trials=args.trials, seed=args.seed, workers=args.workers, progress=not args.no_progress
@@ -735,6 +737,9 @@ def build_parser() -> argparse.ArgumentParser:
     controllers(p_tune, None, "comma-separated tunable names (default: " + ",".join(TUNABLE) + ")")
     p_tune.add_argument("--train", default="paper", help="comma-separated training scenarios (names or files)")
     p_tune.add_argument("--test", default="roll-pitch", help="comma-separated held-out scenarios ('' for none)")
+    p_tune.add_argument(
+        "--plant", default=None, choices=default_plants.names(), help="run every scenario on this plant"
+    )
     p_tune.add_argument(
         "--trials", type=_count(2), default=32, help="candidates per controller, the default among them"
     )

@@ -10,8 +10,8 @@ and the network's adaptation time), not raw gains, are searched by the same proc
   default on the training scenarios and the search is reproducible from its seed;
 - a candidate is scored by its mean RMS leg error over the *training* scenarios, and is
   feasible only if on every one of them its run completes (it stays in the stroke), at most
-  :data:`HF_LIMIT` of its command's energy is above 10 Hz (no chattering) and it spends at
-  most :data:`SATURATION_LIMIT` of the run at the valve limit;
+  :data:`HF_LIMIT` of its command's energy is above 10 Hz (no chattering); every candidate
+  has the rig's valve limit (its command is clipped at ``u_max``, the same for all);
 - the best feasible candidate is then run on the *held-out* scenarios beside the default.
 
 The tuned gains are written as ``[controller.NAME]`` tables (a scenario's own gains,
@@ -45,12 +45,10 @@ from .parallel import ProgressPool, available_workers
 from .runs import Setup, build, registry
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["KNOBS", "HF_LIMIT", "SATURATION_LIMIT", "Knob", "Trial", "Tuning", "tune", "load_gains", "gains_toml"]
+__all__ = ["KNOBS", "HF_LIMIT", "Knob", "Trial", "Tuning", "tune", "load_gains", "gains_toml"]
 
 #: Most of a command's energy that may lie above 10 Hz (more is chattering).
 HF_LIMIT = 0.05
-#: Most of a run that may be spent at the valve limit.
-SATURATION_LIMIT = 0.05
 
 
 @dataclass(frozen=True)
@@ -149,6 +147,11 @@ class Tuning:
             default = self.trials[name][0]
             knobs = ", ".join(f"{k} = {v:.3g}" for k, v in best.values.items()) or "the default design"
             feasible = sum(t.feasible for t in self.trials[name])
+            if not feasible:
+                lines.append(
+                    f"  {name}: no candidate met the constraints (the default: {default.why}); kept the default"
+                )
+                continue
             lines.append(
                 f"  {name}: {knobs}; training RMS e {_mm(default.score)} -> {_mm(best.score)}"
                 f" ({feasible} of {len(self.trials[name])} candidates feasible"
@@ -183,17 +186,15 @@ def _cell(m: dict[str, Any]) -> str:
     return f"{m['rms_error_m'] * 1e3:.3f} ({m['hf_fraction']:.3f})"
 
 
-def _verdict(ms: list[dict[str, Any]], duration: list[float]) -> tuple[float, bool, str]:
+def _verdict(ms: list[dict[str, Any]]) -> tuple[float, bool, str]:
     """Score and feasibility of one candidate's training runs."""
-    for m, d in zip(ms, duration):
+    for m in ms:
         if m.get("status") != "completed" or m.get("rms_error_m") is None:
             return math.inf, False, f"stopped: {m.get('failure')}"
     score = float(np.mean([m["rms_error_m"] for m in ms]))
-    for m, d in zip(ms, duration):
+    for m in ms:
         if m["hf_fraction"] > HF_LIMIT:
             return score, False, f"chatters ({m['hf_fraction']:.2f} of its command above 10 Hz)"
-        if (m.get("saturation_s") or 0.0) > SATURATION_LIMIT * d:
-            return score, False, f"at the valve limit for {m['saturation_s']:.2f} s"
     return score, True, ""
 
 
@@ -278,7 +279,6 @@ def tune(
     by: dict[tuple[str, int], list[dict[str, Any]]] = {}
     for (name, i, _), m in zip(jobs, results):
         by.setdefault((name, i), []).append(m)
-    durations = [s.duration for s in train]
     all_trials: dict[str, list[Trial]] = {}
     best: dict[str, Trial] = {}
     options: dict[str, dict[str, Any]] = {}
@@ -286,11 +286,11 @@ def tune(
     for name in controllers:
         ts = []
         for i in range(trials):
-            score, ok, why = _verdict(by[(name, i)], durations)
+            score, ok, why = _verdict(by[(name, i)])
             ts.append(Trial(cands[name][i], score, ok, why))
         all_trials[name] = ts
-        feasible = [t for t in ts if t.feasible] or ts  # none feasible: the lowest score, reported as such
-        best[name] = min(feasible, key=lambda t: t.score)
+        feasible = [t for t in ts if t.feasible]
+        best[name] = min(feasible, key=lambda t: t.score) if feasible else ts[0]  # none: the default, said so
         options[name] = _options(name, best[name].values, ref)
     tuning = Tuning(all_trials, best, options, seed=seed)
     if test:

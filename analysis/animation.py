@@ -41,9 +41,11 @@ from scipy.spatial.transform import Rotation
 from stewart_pin import StewartPlatform
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, StewartError, URDFError, WorkspaceError, as_finite_array
+from stewart_pin.model.arm import MountedArm
 from stewart_pin.model.rotations import matrix_to_rpy, rpy_to_matrix
 from stewart_pin.model.urdf_loader import read_floats, read_urdf_text, resolve_mesh_path
 from stewart_pin.simulation.results import SimulationResult
+from stewart_pin.simulation.trajectory import JointMotion
 
 from .metrics import tracking_rms
 from .names import safe_name
@@ -374,8 +376,13 @@ def _stewart_scene(
     magnify: float,
     labels: Mapping[str, str],
     colours: Mapping[str, str],
+    arm: tuple[MountedArm, JointMotion] | None = None,
 ) -> tuple[list[_Instance], np.ndarray, list[dict[str, Any]]]:
-    """Instances to draw, frame times, and per run the page's overlay (label, rod colours, plot series)."""
+    """Instances to draw, frame times, and per run the page's overlay (label, rod colours, plot series).
+
+    With ``arm`` (the arm and its joint motion), each run's platform carries the arm, drawn from
+    its URDF's visuals at its joint positions of each frame (``meshcat/<run>-arm/<link>``).
+    """
     desc = platform.description
     urdf_dir = platform.urdf_path.parent if platform.urdf_path is not None else None
     items = scene_items(desc.text, urdf_dir, desc.file)
@@ -388,6 +395,7 @@ def _stewart_scene(
     instances: list[_Instance] = []
     runs: list[dict[str, Any]] = []
     spacing = stage_spacing(platform)
+    arm_parts = None if arm is None else _arm_parts(arm, tf)
     for i, (name, r) in enumerate(results.items()):
         for label, arr in (("q", r.q), ("q_ref", r.q_ref)):
             as_finite_array(arr, f"{name}.{label}", (len(r.t), 6))
@@ -414,7 +422,17 @@ def _stewart_scene(
         rgb = error_rgb(e)
         rod_hex = [[_hex(tuple(c)) for c in rgb[:, j]] for j in range(6)]
         recolour = {rod_links[j]: (*rgb[0, j], 1.0) for j in range(6)}
-        instances.append(_Instance(name, items, _link_poses(platform.model, links, Qs), offset, recolour=recolour))
+        poses = _link_poses(platform.model, links, Qs)
+        instances.append(_Instance(name, items, poses, offset, recolour=recolour))
+        if arm_parts is not None:
+            arm_items, local = arm_parts
+            body = (
+                poses[desc.platform_link]
+                if desc.platform_link in poses
+                else _link_poses(platform.model, [desc.platform_link], Qs)[desc.platform_link]
+            )
+            arm_poses = {link: body @ T for link, T in local.items()}  # platform frame, then the arm's own
+            instances.append(_Instance(f"{name}-arm", arm_items, arm_poses, offset))
         if ghost:
             Qr = np.array([platform.configuration(qk) for qk in qr])
             ghost_items = [it for it in items if it.link in platform_links]
@@ -435,6 +453,18 @@ def _stewart_scene(
             }
         )
     return instances, tf, runs
+
+
+def _arm_parts(arm: tuple[MountedArm, JointMotion], tf: np.ndarray) -> tuple[list[VisualItem], dict[str, np.ndarray]]:
+    """The arm's visuals and each link's pose in the platform body's frame at every frame time, (n, 4, 4)."""
+    mounted, motion = arm
+    items = scene_items(mounted.urdf.read_text(encoding="utf-8"), mounted.urdf.parent, str(mounted.urdf))
+    links = sorted({it.link for it in items})
+    local = {link: np.empty((len(tf), 4, 4)) for link in links}
+    for k, t in enumerate(tf):
+        for link, T in mounted.link_poses(motion.at(float(t))[0], links).items():
+            local[link][k] = T
+    return items, local
 
 
 def _rounded(x: np.ndarray, digits: int = 4) -> list[list[float]]:
@@ -472,6 +502,7 @@ def stewart_stage(
     ghost: bool = True,
     labels: Mapping[str, str] | None = None,
     transient: float = 1.0,
+    arm: tuple[MountedArm, JointMotion] | None = None,
 ) -> tuple[Any, float]:
     """The animated stage of a page for simulation results (see :func:`export_html`); returns it and ``K``."""
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 240):
@@ -493,7 +524,9 @@ def stewart_stage(
             + ("" if r.meta.get("status") != "failed" else f", stopped at {float(r.t[-1]):.2f} s")
             for n, r in results.items()
         }
-    instances, tf, runs = _stewart_scene(results, platform, fps, ghost, K, dict(labels), controller_colours(results))
+    instances, tf, runs = _stewart_scene(
+        results, platform, fps, ghost, K, dict(labels), controller_colours(results), arm
+    )
     overlay = {
         "duration": float(tf[-1]),
         "fps": float(fps),
@@ -528,6 +561,7 @@ def export_html(
     labels: Mapping[str, str] | None = None,
     transient: float = 1.0,
     title: str | None = None,
+    arm: tuple[MountedArm, JointMotion] | None = None,
 ) -> ExportInfo:
     """Write a self-contained HTML animation with its synchronised plot.
 
@@ -552,6 +586,7 @@ def export_html(
         labels: Run name -> text under its name (default: its RMS leg error after ``transient``).
         transient: Seconds left out of the default labels' RMS [s].
         title: Page title.
+        arm: The arm the platforms carry and its joint motion (a scenario's ``[arm]``), or ``None``.
 
     Raises:
         InputError: Bad shapes, NaN or inf in the trajectory, bad fps or magnify.
@@ -583,7 +618,7 @@ def export_html(
     else:
         results = {"run": source} if isinstance(source, SimulationResult) else dict(source)
         stage, K = stewart_stage(
-            results, platform, fps, magnify=magnify, ghost=ghost, labels=labels, transient=transient
+            results, platform, fps, magnify=magnify, ghost=ghost, labels=labels, transient=transient, arm=arm
         )
         names = tuple(results)
         subtitle = magnification_note(K)
@@ -607,9 +642,11 @@ class LiveViewer:
         platform: As for :func:`export_html`.
     """
 
-    def __init__(self, source: Any, fps: float = 30.0, *, platform: Any = None) -> None:
+    def __init__(
+        self, source: Any, fps: float = 30.0, *, platform: Any = None, arm: tuple[MountedArm, JointMotion] | None = None
+    ) -> None:
         """Nothing starts until ``__enter__``."""
-        self.source, self.fps, self.platform = source, fps, platform
+        self.source, self.fps, self.platform, self.arm = source, fps, platform, arm
         self.visualizer: Any = None
         self.url: str | None = None
 
@@ -621,7 +658,9 @@ class LiveViewer:
             platform = StewartPlatform.from_urdf()
 
         labels = {n: n for n in results}
-        instances, tf, _ = _stewart_scene(results, platform, self.fps, True, 1.0, labels, controller_colours(results))
+        instances, tf, _ = _stewart_scene(
+            results, platform, self.fps, True, 1.0, labels, controller_colours(results), self.arm
+        )
         self.server_proc, zmq_url, self.url = _start_loopback_server()
         try:
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; the CLI says it once

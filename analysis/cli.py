@@ -42,7 +42,7 @@ from .decomposition import closed_loop_check
 from .design import design_text
 from .identify import identify, write_identification
 from .names import safe_name
-from .runs import build, registry, run
+from .runs import Setup, build, registry, run
 from .scenario import Scenario, ScenarioError, load_scenario
 from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs, unused_parameters
 from .tune import KNOBS as TUNABLE
@@ -379,7 +379,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], object, object]:
+def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], Setup]:
 
     scenario = _scenario(args)
     setup = build(scenario)
@@ -414,20 +414,21 @@ def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], obj
     finally:
         if bar is not None:
             bar.close()
-    return results, setup.platform, scenario
+    return results, setup
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
 
     _check_output_paths(None, args.html)  # before any simulation
-    results, platform, scenario = _simulate_for_view(args)
+    results, setup = _simulate_for_view(args)
     info = export_html(
         results,  # type: ignore[arg-type]
         args.html,
         fps=args.fps,
-        platform=platform,
+        platform=setup.platform,
         magnify=args.magnify,
-        transient=scenario.transient,  # type: ignore[attr-defined]
+        transient=setup.scenario.transient,
+        arm=setup.arm,
     )
     print(f"wrote {info.path} ({info.size_bytes / 1e6:.2f} MB, {info.frames} frames, {info.duration:.2f} s)")
     return 0
@@ -435,8 +436,8 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 def _cmd_view(args: argparse.Namespace) -> int:
 
-    results, platform, _ = _simulate_for_view(args)
-    with LiveViewer(results, fps=args.fps, platform=platform) as viewer:
+    results, setup = _simulate_for_view(args)
+    with LiveViewer(results, fps=args.fps, platform=setup.platform, arm=setup.arm) as viewer:
         print(
             f"meshcat viewer at {viewer.url} (loopback only); open it in a browser. "
             f"Stopping after {args.seconds:g} s or Ctrl-C."

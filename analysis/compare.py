@@ -297,7 +297,7 @@ def compare(
             if animation:
                 labels = {n: f"RMS e {default_metrics.get('rms_error_m').format(mm)} mm" for n, mm in m.items()}
                 stage, K = stewart_stage(
-                    results, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient
+                    results, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient, arm=setup.arm
                 )
                 advance("animation", 1)
             if figures is not None:

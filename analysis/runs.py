@@ -7,6 +7,7 @@ reference; ``run(scenario, name)`` simulates one controller on it.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
@@ -19,13 +20,22 @@ from stewart_pin.control.model import LegLimits
 from stewart_pin.control.synthesis import DesignSpec, surface_slope
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
+from stewart_pin.model.arm import MountedArm
 from stewart_pin.rig import BUILTIN_RIGS, Rig, RigSummary
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.identification import identify_nominal
-from stewart_pin.simulation.plants import Disturbance, Plant, RigErrors, SwitchedPlant, default_plants
+from stewart_pin.simulation.plants import ArmPlant, Disturbance, Plant, RigErrors, SwitchedPlant, default_plants
 from stewart_pin.simulation.results import SimulationResult
-from stewart_pin.simulation.trajectory import AXES, PoseReference, SampledReference, SumOfSines, pose_samples
+from stewart_pin.simulation.trajectory import (
+    AXES,
+    JointMotion,
+    PoseReference,
+    SampledReference,
+    SumOfSines,
+    pose_samples,
+)
 
+from .arm import ArmSpec, build_arm
 from .ctc import make_ctc
 from .scenario import RAMP_STEPS, Event, Scenario, ScenarioError, recorded_surge_acceleration
 
@@ -71,6 +81,7 @@ class Setup:
         rig: The machine (every limit comes from it).
         limits: The rig's limits as the controllers get them.
         warnings: Sizing warnings for this scenario (legs faster than the valve allows, ...).
+        arm: The arm the platform carries and its joint motion (a scenario's ``[arm]``), or ``None``.
     """
 
     scenario: Scenario
@@ -82,6 +93,7 @@ class Setup:
     rig: Rig
     limits: LegLimits
     warnings: tuple[str, ...] = ()
+    arm: tuple[MountedArm, JointMotion] | None = None
 
 
 def check_controller_tables(s: Scenario, reg: ControllerRegistry) -> None:
@@ -177,8 +189,18 @@ def _disturbance(s: Scenario) -> Disturbance | None:
 
 
 def _plant(s: Scenario, platform: StewartPlatform, errors: RigErrors, disturbance: Disturbance | None) -> Plant:
-    """The scenario's plant, built by its registered class from the rig."""
+    """The scenario's plant, built by its registered class from the rig (the linear plant with the arm, with ``[arm]``)."""
+    if s.arm is not None:
+        arm, motion = _arm(s.arm, platform.gravity)
+        actuator = s.rig.actuator.with_errors(errors.ksv_error, errors.friction_scale)
+        return ArmPlant(platform, actuator, arm, motion, disturbance)
     return default_plants.get(s.plant).from_rig(s.rig, platform, errors, disturbance)
+
+
+@functools.lru_cache(maxsize=8)
+def _arm(spec: ArmSpec, gravity: float) -> tuple[MountedArm, JointMotion]:
+    """The scenario's arm, loaded once per spec (the plants of a switched run share it)."""
+    return build_arm(spec, gravity)
 
 
 def nominal_plant(s: Scenario, platform: StewartPlatform) -> Plant:
@@ -223,7 +245,8 @@ def build(s: Scenario) -> Setup:
     # what the designer knows: the nominal payload (its modes, its oil columns)
     designer_plant = plant if nominal_platform is platform else nominal_plant(s, nominal_platform)
     limits = leg_limits(rig, nominal_platform, nominal, designer_plant)
-    return Setup(s, platform, actuator, plant, nominal, reference, rig, limits, warnings)
+    arm = None if s.arm is None else _arm(s.arm, platform.gravity)
+    return Setup(s, platform, actuator, plant, nominal, reference, rig, limits, warnings, arm)
 
 
 def _switches(s: Scenario) -> list[tuple[float, dict[str, float]]]:
@@ -287,16 +310,7 @@ def gravity_share(plant: Plant, res: SimulationResult, transient: float) -> floa
     keep = res.t >= transient
     if res.psi is None or not np.any(keep):
         return None
-    q = res.q[keep]
-    t = res.t[keep]
-    G = np.empty_like(q)
-    if isinstance(plant, SwitchedPlant):
-        which = np.array([plant.index(float(tk)) for tk in t])
-        for i in np.unique(which):
-            rows = which == i
-            G[rows] = plant.plants[i].platform.cylinder_space_dynamics_batch(q[rows], np.zeros_like(q[rows])).G
-    else:
-        G = plant.platform.cylinder_space_dynamics_batch(q, np.zeros_like(q)).G
+    G = plant.gravity_load(res.t[keep], res.q[keep])
     psi = res.psi[keep]
     return float(np.sqrt(np.mean(G**2)) / max(float(np.sqrt(np.mean(psi**2))), 1e-300))
 

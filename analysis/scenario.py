@@ -56,6 +56,8 @@ from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
 from stewart_pin.simulation.plants import default_plants
 from stewart_pin.simulation.trajectory import AXES, Sine
 
+from .arm import ROBOTS, ArmError, ArmSpec, arm_urdf
+
 __all__ = [
     "ScenarioError",
     "Motion",
@@ -235,6 +237,7 @@ class Scenario:
     payload_step: PayloadStep | None = None
     washout: Washout | None = None
     events: tuple[Event, ...] = ()
+    arm: ArmSpec | None = None
     rig: Rig = field(default_factory=lambda: BUILTIN_RIGS["reference"])
     controller: dict[str, dict[str, Any]] = field(default_factory=dict)
 
@@ -257,6 +260,11 @@ class Scenario:
             _number(self.payload_mass, "payload_mass", 0.0)
         if self.nominal_payload_mass is not None:
             _number(self.nominal_payload_mass, "nominal_payload_mass", 0.0)
+        if self.arm is not None:
+            if not isinstance(self.arm, ArmSpec):
+                raise ScenarioError("arm", f"expected an ArmSpec ([arm] table), got {self.arm!r}")
+            if self.plant != "linear":
+                raise ScenarioError("arm", f"an arm rides on the linear plant (Eq. 20), not {self.plant!r}")
         if not isinstance(self.events, tuple) or not all(isinstance(e, Event) for e in self.events):
             raise ScenarioError("event", "expected a tuple of Event ([[event]] tables in a file)")
         for i, e in enumerate(self.events):
@@ -333,7 +341,7 @@ class Scenario:
 
 
 # ------------------------------------------------------------------ dict / TOML
-_TABLES = ("motion", "disturbance", "payload_step", "washout", "rig", "controller")
+_TABLES = ("motion", "disturbance", "payload_step", "washout", "rig", "controller", "arm")
 SIMPLE_FIELDS = {f.name: f for f in fields(Scenario) if f.name not in _TABLES + ("events",)}
 #: Keys of a scenario file that describe its rig.
 RIG_KEYS = ("rig", "rig_name", "urdf", "mjcf", "geometry", "actuator", "hydraulics")
@@ -378,6 +386,35 @@ def _sub(cls: type, value: Any, where: str) -> Any:
         else:
             kw[k] = _number(v, f"{where}.{k}")
     return cls(**kw)
+
+
+def _arm(value: Any, base_dir: Path | None) -> ArmSpec:
+    """An ``[arm]`` table (:mod:`~stewart_pin.analysis.arm`): lists of numbers, a robot name or URDF path."""
+    if not isinstance(value, dict):
+        raise ScenarioError("arm", f"expected a table, got {value!r}")
+    names = {f.name for f in fields(ArmSpec)}
+    unknown = set(value) - names
+    if unknown:
+        raise ScenarioError("arm", f"unknown keys {sorted(unknown)}; allowed: {sorted(names)}")
+    kw: dict[str, Any] = {}
+    for k, v in value.items():
+        if k == "robot":
+            if not isinstance(v, str):
+                raise ScenarioError("arm.robot", f"expected a robot name or a URDF path, got {v!r}")
+            try:
+                kw[k] = v if v in ROBOTS else str(arm_urdf(v, base_dir))  # a file: resolved where the scenario is
+            except ArmError as exc:
+                raise ScenarioError("arm.robot", str(exc)) from exc
+        elif k in ("yaw", "ramp_time"):
+            kw[k] = _number(v, f"arm.{k}")
+        else:
+            if not isinstance(v, list):
+                raise ScenarioError(f"arm.{k}", f"expected a list of numbers, got {v!r}")
+            kw[k] = tuple(_number(x, f"arm.{k}[{i}]") for i, x in enumerate(v))
+    try:
+        return ArmSpec(**kw)
+    except ArmError as exc:
+        raise ScenarioError("arm", str(exc)) from exc
 
 
 def rig_of(data: dict[str, Any], base_dir: Path | None = None, where: str = "scenario") -> Rig | None:
@@ -467,6 +504,8 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario", base_dir: 
             kw[k] = _sub(PayloadStep, v, k)
         elif k == "washout":
             kw[k] = _sub(Washout, v, k)
+        elif k == "arm":
+            kw[k] = _arm(v, base_dir)
         elif k == "event":
             if not isinstance(v, list):
                 raise ScenarioError("event", "expected [[event]] tables (a list of them)")
@@ -497,6 +536,10 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
         v = getattr(s, name)
         if v is not None:
             out[name] = dataclasses.asdict(v)
+    if s.arm is not None:
+        out["arm"] = {
+            k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(s.arm).items() if v != ()
+        }
     if s.events:
         out["event"] = [{k: v for k, v in dataclasses.asdict(e).items() if v is not None} for e in s.events]
     if s.rig is not BUILTIN_RIGS["reference"]:
@@ -556,6 +599,18 @@ BUILTIN: dict[str, Scenario] = {
     ),
     "payload-step": Scenario(name="payload-step", motion=_paper_motion(), payload_step=PayloadStep(5.0, 350.0)),
     "washout": Scenario(name="washout", duration=12.0, motion=Motion(0.5, {}), washout=Washout()),
+    "arm": Scenario(
+        name="arm",
+        motion=_paper_motion(),
+        payload_mass=0.0,
+        nominal_payload_mass=0.0,
+        rig=BUILTIN_RIGS["reference"].replace(**{"name": "reference-light", "geometry.platform_mass": 40.0}),
+        arm=ArmSpec(  # a UR10 (33 kg) swinging at 1-1.6 Hz on a 40 kg platform frame: Psi is mostly its reaction
+            robot="ur10",
+            amplitude=(1.2, 0.9, 1.2, 0.8, 0.8, 0.8),
+            frequency=(1.0, 1.2, 1.5, 1.1, 1.6, 1.3),
+        ),
+    ),
     "events": Scenario(
         name="events",
         motion=_paper_motion(),

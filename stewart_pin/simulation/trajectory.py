@@ -26,6 +26,7 @@ __all__ = [
     "AXES",
     "pose_samples",
     "pose_row",
+    "JointMotion",
 ]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -244,3 +245,53 @@ def pose_row(value: object, t: float) -> np.ndarray:
     if arr.shape != (3, 6):
         raise InputError("reference.pose", f"at t = {t:g} s returned shape {arr.shape}, expected three of (6,)")
     return arr
+
+
+@dataclass(frozen=True)
+class JointMotion:
+    """A prescribed joint trajectory: one sine per joint about a home configuration, ramped in.
+
+    ``q_j(t) = home_j + r(t) A_j sin(2 pi f_j t + phi_j)``, ``r`` the quintic ramp of
+    :class:`SumOfSines` over ``ramp_time`` (the arm starts at rest at ``home``).
+
+    Attributes:
+        home: Joint positions about which it moves [rad], one per joint.
+        amplitude: Each joint's amplitude [rad].
+        frequency: Each joint's frequency [Hz] (> 0).
+        phase: Each joint's phase [rad].
+        ramp_time: Ramp-in duration [s].
+    """
+
+    home: tuple[float, ...]
+    amplitude: tuple[float, ...]
+    frequency: tuple[float, ...]
+    phase: tuple[float, ...] = ()
+    ramp_time: float = 1.0
+
+    def __post_init__(self) -> None:
+        """Every field finite, one entry per joint (``phase`` may be left empty: zeros)."""
+        n = len(self.home)
+        if not self.phase:
+            object.__setattr__(self, "phase", (0.0,) * n)
+        for name in ("amplitude", "frequency", "phase"):
+            if len(getattr(self, name)) != n:
+                raise InputError(f"arm.{name}", f"needs one value per joint ({n}), got {len(getattr(self, name))}")
+        for name in ("home", "amplitude", "phase"):
+            for v in getattr(self, name):
+                check_number(self, name, v, unit="rad")
+        for v in self.frequency:
+            check_number(self, "frequency", v, 0.0, low_open=True, unit="Hz")
+        check_number(self, "ramp_time", self.ramp_time, 0.0, unit="s")
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint positions [rad], velocities [rad/s] and accelerations [rad/s^2] at ``t`` [s]."""
+        r, rd, rdd = _ramp(t, self.ramp_time)
+        w = 2 * math.pi * np.asarray(self.frequency)
+        arg = w * t + np.asarray(self.phase)
+        A = np.asarray(self.amplitude)
+        s, c = A * np.sin(arg), A * w * np.cos(arg)
+        return (
+            np.asarray(self.home) + r * s,
+            rd * s + r * c,
+            rdd * s + 2 * rd * c - r * A * w * w * np.sin(arg),
+        )

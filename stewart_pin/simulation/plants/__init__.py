@@ -5,11 +5,13 @@
 - :mod:`.hydraulic`: servo valves and cylinders with chamber pressures, ``hydraulic``;
 - :mod:`.decoupled`: six independent nominal legs, a known system for checks;
 - :mod:`.switched`: plants switched at given times (payload steps, events);
+- :mod:`.arm`: the linear plant with a robot arm on the platform, its joints prescribed;
 - :mod:`.kernels`: the compiled force laws;
 - :mod:`.registry`: plants by name (:data:`default_plants`).
 """
 
 from ...model.hydraulics import HydraulicParameters
+from .arm import ArmPlant
 from .base import RK4_STEP_RADIANS, Disturbance, EndStops, Held, Plant, PoseStatePlant, RigErrors, steps_for_mode
 from .decoupled import DecoupledLegPlant
 from .hydraulic import HydraulicPlant
@@ -31,6 +33,7 @@ __all__ = [
     "HydraulicParameters",
     "DecoupledLegPlant",
     "SwitchedPlant",
+    "ArmPlant",
     "PlantRegistry",
     "default_plants",
 ]

@@ -151,6 +151,15 @@ class Plant(ABC):
         """The plant's fastest natural mode [rad/s] at home, or ``None`` if it does not know it."""
         return None
 
+    def gravity_load(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The static load in leg space [N] at poses ``q`` (n, 6) and times ``t`` (n,): Eq. 19's ``G~(q)``.
+
+        The gravity part of the perturbation of Eq. 22 (a plant that carries more than its
+        platform, such as an arm, adds its weight).
+        """
+        q = np.asarray(q, dtype=float)
+        return self.platform.cylinder_space_dynamics_batch(q, np.zeros_like(q)).G
+
     def unmodelled_mode(self) -> float | None:
         """The slowest mode the nominal model of Eq. 22 leaves out [rad/s] at home, or ``None`` if none.
 

@@ -64,6 +64,16 @@ class SwitchedPlant(Plant):
         modes = [w for w in (p.unmodelled_mode() for p in self.plants) if w is not None]
         return min(modes) if modes else None
 
+    def gravity_load(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Each sample's static load on the plant in force at its time [N], shape (n, 6)."""
+        q = np.asarray(q, dtype=float)
+        which = np.array([self.index(float(tk)) for tk in t], dtype=int)
+        out = np.empty_like(q)
+        for i in np.unique(which):
+            rows = which == i
+            out[rows] = self.plants[i].gravity_load(np.asarray(t)[rows], q[rows])
+        return out
+
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """The first plant's state at rest at ``q0``."""
         return self.plants[0].initial_state(q0)

@@ -39,8 +39,9 @@ DOCUMENTS = (README, ROOT / "docs" / "results.md")
 #: for other machines, whose numpy/BLAS may order sums differently (1e-12 differences that a
 #: well-damped closed loop does not amplify). 2 % is far below what any of the planted controller
 #: bugs moves (20-140 %); the floors keep figures near zero (0.003 of energy above 10 Hz) from
-#: failing on noise. A chattering loop (more than half its command energy above 10 Hz) amplifies
-#: the last bit: reordering one sum moved the chattering SMC's RMS by 2.5 %, so those rows get 10 %.
+#: failing on noise. A chattering loop (more than a tenth of its command energy above 10 Hz) amplifies
+#: the last bit: reordering one sum moved the chattering SMC's RMS by 2.5 %, so those rows get 10 %
+#: (:data:`CHATTERING_HF`).
 TOLERANCE = {
     "rms_error_m": (0.02, 1e-6),
     "peak_error_m": (0.02, 2e-6),
@@ -52,6 +53,9 @@ TOLERANCE = {
     "psi_gravity_share": (0.02, 0.005),
 }
 CHATTERING_RELATIVE = 0.10
+#: A row whose command has more than this share of its energy above 10 Hz counts as chattering (a loop
+#: that chatters even in part, as smc-fan on the arm scenario at 22 %, amplifies the last bit too).
+CHATTERING_HF = 0.1
 
 #: Label -> (registered controller, factory options): a gain variant that has no registered name runs
 #: under a label of its own (none at present: the paper's gains are registered as ``*-paper``).
@@ -135,6 +139,7 @@ def cases() -> list[dict[str, Any]]:
     for rig in ZOO_RIGS:
         for plant in ("linear", "hydraulic"):
             out.append({"id": f"zoo/{rig}/{plant}", "base": f"zoo:{rig}", "set": {"plant": plant}, "labels": ZOO_JOB})
+    out.append({"id": "arm/linear", "base": "arm", "set": {}, "labels": MAIN_JOB})  # the arm rides on the linear plant
     for name in ("heave", "roll-pitch", "payload-step", "washout", "events"):
         for plant in ("linear", "hydraulic"):
             out.append(
@@ -252,7 +257,7 @@ def moved(want: dict[str, Any], got: dict[str, Any]) -> list[str]:
             a = want["cases"][cid]["controllers"][label]
             if m["status"] != a["status"]:
                 off.append(f"{cid} {label} status: {m['status']} (anchor {a['status']})")
-            chattering = (a["hf_fraction"] or 0.0) > 0.5
+            chattering = (a["hf_fraction"] or 0.0) > CHATTERING_HF
             for metric in TOLERANCE:
                 if not within(metric, m[metric], a[metric], chattering):
                     off.append(f"{cid} {label} {metric}: {m[metric]} (anchor {a[metric]})")

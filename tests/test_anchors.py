@@ -77,7 +77,7 @@ def test_the_anchored_main_job_is_the_main_jobs_controllers():
 
 
 def _chattering(case: dict, label: str) -> bool:
-    return (case["controllers"][label]["hf_fraction"] or 0.0) > 0.5
+    return (case["controllers"][label]["hf_fraction"] or 0.0) > anchors.CHATTERING_HF
 
 
 @pytest.mark.parametrize("base", anchors.ABLATION_SCENARIOS)

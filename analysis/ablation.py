@@ -232,7 +232,7 @@ def ablate(
     setups = {p: build(scenario.replace(plant=p)) for p in plants}  # every refusal before any run
     jobs = {p: ablation_runs(setups[p], full) for p in plants}
     n_jobs = sum(len(j) for j in jobs.values())
-    n_workers = min(n_jobs, available_workers()) if workers is None else int(workers)
+    n_workers = min(n_jobs, available_workers()) if workers is None else min(int(workers), n_jobs)
     if n_workers < 1:
         raise InputError("workers", f"must be >= 1, got {workers!r}")
     if progress:

@@ -58,6 +58,8 @@ __all__ = [
     "scene_items",
     "export_html",
     "stewart_stage",
+    "check_frames",
+    "MAX_FRAMES",
     "magnified_poses",
     "auto_magnification",
     "ExportInfo",
@@ -281,7 +283,19 @@ def _quaternions(R: np.ndarray) -> np.ndarray:
     return q
 
 
+#: Most frames a page may have (20 minutes at 30 fps; each frame holds every moving node's pose).
+MAX_FRAMES = 36_000
+
+
+def check_frames(t_end: float, fps: float) -> None:
+    """Refuse, before any drawing (or, from the CLI, any run), a page of more than :data:`MAX_FRAMES` frames."""
+    n = t_end * fps + 1
+    if not math.isfinite(n) or n > MAX_FRAMES:
+        raise InputError("fps", f"{t_end:g} s at {fps:g} fps is {n:.3g} frames; a page may have at most {MAX_FRAMES}")
+
+
 def _frame_times(t_end: float, fps: float) -> np.ndarray:
+    check_frames(t_end, fps)
     n = int(math.floor(t_end * fps + 1e-9)) + 1
     return np.arange(n) / fps
 

@@ -36,12 +36,13 @@ from stewart_pin.simulation.plants import default_plants
 
 from .ablation import FULL as ABLATED
 from .ablation import ablate
-from .animation import LiveViewer, export_html
+from .animation import LiveViewer, check_frames, export_html
 from .compare import DEFAULT_CONTROLLERS, compare, format_table
 from .decomposition import closed_loop_check
 from .design import design_text
 from .identify import identify, write_identification
 from .names import safe_name
+from .parallel import available_workers
 from .runs import Setup, build, registry, run
 from .scenario import Scenario, ScenarioError, load_scenario
 from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs, unused_parameters
@@ -245,7 +246,7 @@ def _cmd_ablation(args: argparse.Namespace, scenario: Scenario) -> int:
 
 def _cmd_tune(args: argparse.Namespace) -> int:
     """``tune``: each controller's design knobs searched on the training scenarios, checked on the held-out ones."""
-    names = args.controllers.split(",") if args.controllers else list(TUNABLE)
+    names = _names(args, list(TUNABLE))
     train = [load_scenario(n) for n in args.train.split(",")]
     test = [load_scenario(n) for n in args.test.split(",")] if args.test else []
     if args.plant is not None:
@@ -269,7 +270,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         scenario = scenario.replace(controller={**scenario.controller, **load_gains(args.gains)})
     if args.ablation is not None:
         return _cmd_ablation(args, scenario)
-    names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
+    names = _names(args, DEFAULT_CONTROLLERS)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / safe_name(scenario.name, "scenario name")
     _check_output_paths(out, args.json)  # before any simulation
     comp = compare(
@@ -298,6 +299,8 @@ def _parse_grid(items: list[str]) -> dict[str, list[object]]:
         if "=" not in item:
             raise InputError("--param", f"expects NAME=V1,V2,..., got {item!r}")
         name, values = item.split("=", 1)
+        if name in grid:
+            raise InputError("--param", f"{name} is given twice; give all its values in one --param {name}=V1,V2,...")
         vals: list[object] = []
         for v in values.split(","):
             try:
@@ -311,7 +314,7 @@ def _parse_grid(items: list[str]) -> dict[str, list[object]]:
 def _cmd_sweep(args: argparse.Namespace) -> int:
 
     base = _scenario(args)
-    names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
+    names = _names(args, DEFAULT_CONTROLLERS)
     if args.robustness:
         grid = dict(ROBUSTNESS_GRID)
     else:
@@ -382,9 +385,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _simulate_for_view(args: argparse.Namespace) -> tuple[dict[str, object], Setup]:
 
     scenario = _scenario(args)
+    check_frames(scenario.duration, args.fps)  # before any run
     setup = build(scenario)
     _say_warnings(setup)
-    names = args.controllers.split(",")
+    names = _names(args, ["smc-fan"])
     for n in names:
         safe_name(n, "controller")
         registry().factory(n)  # unknown names fail before any run
@@ -451,7 +455,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
     if args.plant is not None:
         scenario = scenario.replace(plant=args.plant)
-    names = args.controllers.split(",") if args.controllers else list(DEFAULT_CONTROLLERS)
+    names = _names(args, DEFAULT_CONTROLLERS)
     reg = registry()
     for name in names:
         reg.spec(name)  # an unknown name: before the build
@@ -598,8 +602,12 @@ Errors are one line on stderr with exit status 2 (--debug shows the traceback).
 Run 'stewart-pin COMMAND --help' for a command's options."""
 
 
-def _count(minimum: int) -> object:
-    """Argparse type: an integer >= ``minimum``."""
+#: Most worker processes a command starts: four per core this process may use (more only thrash).
+MAX_WORKERS = 4 * available_workers()
+
+
+def _count(minimum: int, maximum: int | None = None, what: str = "") -> object:
+    """Argparse type: an integer in ``[minimum, maximum]`` (the limit and why named in the refusal)."""
 
     def parse(text: str) -> int:
         try:
@@ -608,9 +616,23 @@ def _count(minimum: int) -> object:
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"at most {maximum}{what}, got {value}")
         return value
 
     return parse
+
+
+def _names(args: argparse.Namespace, default: Sequence[str]) -> list[str]:
+    """``--controllers``: the names given (an empty one refused), else ``default``."""
+    if args.controllers is None:
+        return list(default)
+    names = [n.strip() for n in args.controllers.split(",")]
+    if not all(names):
+        raise InputError(
+            "--controllers", f"an empty name in {args.controllers!r}; give registered names, comma-separated"
+        )
+    return names
 
 
 def _positive(text: str) -> float:
@@ -686,7 +708,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_cmp.add_argument(
         "--workers",
-        type=_count(1),
+        type=_count(1, MAX_WORKERS, " (four per core)"),
         default=None,
         help="processes for the controllers and figures (default: one per controller, at most the cores; 1: serial)",
     )
@@ -721,7 +743,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--monte-carlo", type=_count(0), default=0, help="N uniform draws between each --param's min and max"
     )
     p_sw.add_argument("--seed", type=_count(0), default=0, help="seed of the Monte Carlo draws")
-    p_sw.add_argument("--workers", type=_count(1), default=None, help="local process pool size (default: all cores)")
+    p_sw.add_argument(
+        "--workers",
+        type=_count(1, MAX_WORKERS, " (four per core)"),
+        default=None,
+        help="local process pool size (default: all cores)",
+    )
     p_sw.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
     p_sw.add_argument(
         "--out",
@@ -747,7 +774,12 @@ def build_parser() -> argparse.ArgumentParser:
     p_tune.add_argument("--seed", type=_count(0), default=0, help="seed of the candidates (the result is reproducible)")
     p_tune.add_argument("--out", default="tuned.toml", help="where the tuned [controller.NAME] tables are written")
     p_tune.add_argument("--json", default=None, help="also write every trial to this JSON file")
-    p_tune.add_argument("--workers", type=_count(1), default=None, help="processes (default: the cores available)")
+    p_tune.add_argument(
+        "--workers",
+        type=_count(1, MAX_WORKERS, " (four per core)"),
+        default=None,
+        help="processes (default: the cores available)",
+    )
     no_progress(p_tune)
     p_tune.set_defaults(func=_cmd_tune)
     p_id = sub.add_parser("identify", help="identify the nominal leg model by signal compression")
@@ -786,7 +818,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_urdf.set_defaults(func=_cmd_urdf)
     p_dec = sub.add_parser("decompose", help="check the dynamics identities and the perturbation split")
-    p_dec.add_argument("--samples", type=_count(1), default=50, help="random workspace states")
+    p_dec.add_argument(
+        "--samples", type=_count(1, 10_000, " (each a few ms of checks)"), default=50, help="random workspace states"
+    )
     p_dec.add_argument("--seed", type=_count(0), default=0, help="seed of the random states")
     p_dec.add_argument("--json", default=None, help="also write the results to this JSON file")
     p_dec.add_argument(

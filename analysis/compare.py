@@ -235,7 +235,10 @@ def compare(
     if progress:
         for w in setup.warnings:
             print(f"stewart-pin: warning: {w}", file=sys.stderr)
-    n_workers = min(len(controllers), available_workers()) if workers is None else int(workers)
+    # never more processes than jobs (the controllers, and the two halves of the figures)
+    n_workers = (
+        min(len(controllers), available_workers()) if workers is None else min(int(workers), len(controllers) + 2)
+    )
     if n_workers < 1:
         raise InputError("workers", f"must be >= 1, got {workers!r}")
     warm_up(setup.platform)  # loads every kernel before forking: the workers inherit them

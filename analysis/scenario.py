@@ -52,8 +52,10 @@ import numpy as np
 import tomli_w
 
 from stewart_pin.errors import ParameterError, StewartError
+from stewart_pin.files import FileRefused, read_bounded
 from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
 from stewart_pin.simulation.plants import default_plants
+from stewart_pin.simulation.simulator import MAX_SAMPLES
 from stewart_pin.simulation.trajectory import AXES, Sine
 
 from .arm import ROBOTS, ArmError, ArmSpec, arm_urdf
@@ -87,9 +89,7 @@ class ScenarioError(StewartError, ValueError):
         super().__init__(f"{where}: {problem}")
 
 
-#: Largest run a scenario may ask for [samples]: its series take about 0.8 kB per sample, so 10^6
-#: samples (10^4 s at the 10 ms period) is about 0.8 GB; beyond that a typo, not a study.
-MAX_SAMPLES = 1_000_000
+#: Largest run a scenario may ask for [samples]: the simulator's own limit (about 0.8 kB of series per sample).
 #: Most RK4 steps per control period a scenario may ask for (beyond it, a typo rather than a need).
 MAX_STEPS = 10_000
 #: Control periods a scenario may use [s].
@@ -567,8 +567,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if not p.exists():
         raise ScenarioError(key, f"no such scenario file, and not a built-in ({', '.join(sorted(BUILTIN))})")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        data = tomllib.loads(read_bounded(p, "scenario").decode("utf-8"))
+    except FileRefused as exc:
+        raise ScenarioError(key, exc.reason) from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(key, f"cannot read TOML: {exc}") from exc
     if "name" not in data:  # an empty or truncated file must not quietly become the paper's scenario
         raise ScenarioError(key, 'a scenario file needs a name (name = "...")')

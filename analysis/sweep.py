@@ -32,8 +32,9 @@ from matplotlib.figure import Figure
 from stewart_pin.control import SlidingGains
 from tqdm.auto import tqdm
 
-from stewart_pin.atomic import atomic_write
-from stewart_pin.errors import ParameterError
+from stewart_pin.atomic import atomic_path, atomic_write
+from stewart_pin.errors import InputError, ParameterError
+from stewart_pin.files import read_bounded
 from stewart_pin.simulation.plants import default_plants
 from stewart_pin.simulation.results import optional_module
 
@@ -110,9 +111,24 @@ def _check_controllers(controllers: Iterable[str]) -> list[str]:
     return names
 
 
+#: Most runs a sweep or a Monte-Carlo study may ask for (each a record file and a line of the summary):
+#: 10^5 ten-second runs is a day on two cores; beyond it, split the study.
+MAX_RUNS = 100_000
+
+
+def check_run_count(n: int, what: str) -> None:
+    """Refuse, before any work, a study of more than :data:`MAX_RUNS` runs (naming the count and the limit)."""
+    if n > MAX_RUNS:
+        raise InputError(what, f"asks for {n} runs; a study may have at most {MAX_RUNS} (split it into several)")
+
+
 def sweep_runs(base: Scenario, grid: dict[str, list[Any]], controllers: Iterable[str]) -> list[RunSpec]:
-    """Every combination of the grid's values, for each controller."""
+    """Every combination of the grid's values, for each controller (at most :data:`MAX_RUNS`)."""
     controllers = _check_controllers(controllers)
+    total = len(controllers)
+    for values in grid.values():
+        total *= max(len(values), 1) if isinstance(values, (list, tuple)) else 1
+    check_run_count(total, "--param")
     reg = registry()
     sliding = {c: reg.spec(c).sliding for c in controllers}  # declared with the controller
     names = list(grid)
@@ -148,6 +164,9 @@ def monte_carlo_runs(
 ) -> list[RunSpec]:
     """``samples`` uniform draws of the ranged parameters (seeded), each with its own sensor seed."""
     controllers = _check_controllers(controllers)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise InputError("--monte-carlo", f"a whole number of samples >= 1, got {samples!r}")
+    check_run_count(samples * len(controllers), "--monte-carlo")
     rng = np.random.default_rng(seed)
     draws = [
         {**{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in ranges.items()}, "seed": int(i)} for i in range(samples)
@@ -180,11 +199,17 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
 def _read_record(path: Path, key: str) -> dict[str, Any] | None:
     """A record file read back, or ``None`` if it is not one this sweep wrote for ``key``."""
     try:
-        rec = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        rec = json.loads(read_bounded(path, "record").decode("utf-8"))
+    except (InputError, UnicodeDecodeError, json.JSONDecodeError):
         return None
-    if not isinstance(rec, dict) or rec.get("key") != key or not {"controller", "params", "status"} <= set(rec):
+    if (
+        not isinstance(rec, dict)
+        or rec.get("key") != key
+        or not {"controller", "params", "status", "metrics"} <= set(rec)
+    ):
         return None
+    if not isinstance(rec["params"], dict) or not (rec["metrics"] is None or isinstance(rec["metrics"], dict)):
+        return None  # a record edited into another shape is quarantined like a corrupt one
     return rec
 
 
@@ -261,6 +286,10 @@ def sweep(
     """
     outp = Path(out)
     (outp / "runs").mkdir(parents=True, exist_ok=True)
+    if (outp / "runs").is_symlink():  # the records are written only inside the output folder
+        raise InputError(
+            "--out", f"{outp / 'runs'} is a symbolic link; the sweep writes its records only in a folder of its own"
+        )
     quarantined: list[str] = []
     todo = []
     for s in runs:
@@ -271,6 +300,10 @@ def sweep(
         rec = _read_record(path, s.key)
         if rec is None:
             bad = path.with_name(path.name + ".corrupt")
+            n = 1
+            while bad.exists() or bad.is_symlink():  # every quarantined copy kept: a second one gets its own name
+                bad = path.with_name(f"{path.name}.corrupt.{n}")
+                n += 1
             path.replace(bad)
             quarantined.append(str(bad))
             todo.append(s)
@@ -279,7 +312,11 @@ def sweep(
     own = executor is None and todo
 
     # the pool's workers end with this process, even after a SIGKILL (no orphan left computing)
-    ex = ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent) if own else executor
+    ex = (
+        ProcessPoolExecutor(max_workers=min(workers, len(todo)) if workers else None, initializer=die_with_parent)
+        if own
+        else executor
+    )
     bar = None
     if progress:
         bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc="sweep", disable=None)
@@ -299,7 +336,7 @@ def sweep(
             ex.shutdown(cancel_futures=True)
         if bar is not None:
             bar.close()
-    records = [json.loads((outp / "runs" / f"{s.key}.json").read_text()) for s in runs]
+    records = [json.loads(read_bounded(outp / "runs" / f"{s.key}.json", "record")) for s in runs]
     result = SweepResult(records, len(todo), len(runs) - len(todo), {}, tuple(quarantined))
     if summary:
         result.files = write_summary(result, outp)
@@ -319,7 +356,7 @@ def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
     cols: list[str] = []
     for row in rows:
         cols += [c for c in row if c not in cols]
-    with open(out / "summary.csv", "w", newline="") as fh:
+    with atomic_path(out / "summary.csv", suffix=".csv") as tmp, open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         w.writerows(rows)
@@ -346,6 +383,7 @@ def write_summary(result: SweepResult, out: Path) -> dict[str, str]:
             ax.legend(fontsize=8)
             fig.tight_layout()
             name = f"sweep_{p.replace('.', '_')}.png"
-            fig.savefig(out / name, dpi=110)
+            with atomic_path(out / name, suffix=".png") as tmp:  # never through a link planted at the name
+                fig.savefig(tmp, dpi=110, format="png")
             files[p] = name
     return files

@@ -38,6 +38,7 @@ from tqdm.auto import tqdm
 
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError
+from stewart_pin.files import FileRefused, read_bounded
 
 from .compare import run_job, run_metrics
 from .metrics import default_metrics
@@ -249,7 +250,7 @@ def tune(
     setups = {s.name: build(s) for s in (*train, *test)}
     if len(setups) != len(train) + len(test):
         raise ScenarioError("scenario", "training and held-out scenarios need distinct names")
-    n_workers = available_workers() if workers is None else int(workers)
+    n_workers = min(available_workers() if workers is None else int(workers), trials * len(controllers) * len(train))
     jobs = [(name, i, s) for name in controllers for i in range(trials) for s in train]
     cands = {name: candidates(name, trials, seed) for name in controllers}
     bar = tqdm(total=len(jobs), unit="run", desc="tune", disable=None) if progress else None
@@ -324,8 +325,10 @@ def load_gains(path: str | Path) -> dict[str, dict[str, Any]]:
     """
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        data = tomllib.loads(read_bounded(p, "gains").decode("utf-8"))
+    except FileRefused as exc:
+        raise ScenarioError(str(p), exc.reason) from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(str(p), f"cannot read a gains file: {exc}") from exc
     if set(data) - {"controller"} or not isinstance(data.get("controller", {}), dict):
         raise ScenarioError(str(p), "a gains file holds [controller.NAME] tables only")

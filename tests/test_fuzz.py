@@ -71,8 +71,8 @@ def test_any_scenario_document_is_a_scenario_or_a_scenario_error(doc):
 
 def test_the_scenario_fuzz_reached_both_outcomes():
     # run after the property test in this module: most documents are refused, some must pass
-    if OUTCOMES["ok"] + OUTCOMES["refused"] == 0:
-        pytest.skip("run with the property test above")
+    if OUTCOMES["ok"] + OUTCOMES["refused"] == 0:  # the property test ran in another worker (xdist): run it here
+        test_any_scenario_document_is_a_scenario_or_a_scenario_error()
     assert OUTCOMES["refused"] > 100 and OUTCOMES["ok"] > 0, OUTCOMES
 
 

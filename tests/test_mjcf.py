@@ -71,7 +71,7 @@ def test_unsupported_or_broken_mjcf_is_refused_clearly(pair, tmp_path):
     ]
     bad_xml = tmp_path / "bad.xml"
     bad_xml.write_text("<mujoco><worldbody><body name='a'>")
-    cases.append((bad_xml, "Pinocchio cannot read"))
+    cases.append((bad_xml, "not well-formed XML"))  # refused by the package before Pinocchio sees it
     for f, message in cases:
         with pytest.raises(sp.URDFError, match=message):
             sp.StewartPlatform.from_mjcf(f)

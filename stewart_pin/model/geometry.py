@@ -97,8 +97,10 @@ class StewartGeometry:
         """Validate every field; raise :class:`~stewart_pin.errors.ParameterError` naming field, value and range."""
         for f in fields(self):
             if f.name not in ("payload_mass", "payload_size", "payload_height", "payload_offset_x", "payload_offset_y"):
-                check_number(self, f.name, getattr(self, f.name), 0.0, low_open=True)
-        check_number(self, "payload_mass", self.payload_mass, 0.0, unit="kg")
+                # a mass up to 10,000 t, a length up to 1 km: beyond, a typo, and sums that could overflow
+                high = 1e7 if f.name.endswith("_mass") else 1e3 if not f.name.endswith(("_angle", "_limit")) else None
+                check_number(self, f.name, getattr(self, f.name), 0.0, high, low_open=True)
+        check_number(self, "payload_mass", self.payload_mass, 0.0, 1e7, unit="kg")
         check_number(self, "payload_height", self.payload_height, unit="m")
         for name in ("payload_offset_x", "payload_offset_y"):  # within the plate it sits on
             check_number(

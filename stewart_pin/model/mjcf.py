@@ -23,20 +23,91 @@ so a test can read it back and compare the dynamics with the URDF's.
 
 from __future__ import annotations
 
+import math
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
+import defusedxml
+import defusedxml.ElementTree as DET
 import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from ..errors import URDFError
+from ..errors import UnsafeURDFError, URDFError
+from ..files import FileRefused, read_bounded
 from .geometry import StewartGeometry
 from .rotations import matrix_to_rpy, rpy_to_matrix
-from .urdf_loader import parse_urdf
+from .urdf_loader import FORBIDDEN_DECLARATIONS, check_size, parse_urdf
 
-__all__ = ["mjcf_to_urdf", "urdf_to_mjcf"]
+__all__ = ["mjcf_to_urdf", "urdf_to_mjcf", "check_mjcf"]
+
+#: Names MJCF input may use (they become URDF names and XML attributes): no quotes, no markup.
+_NAME = re.compile(r"^[A-Za-z0-9_.:/-]{1,128}$")
+#: Attributes whose values are names (everything else numeric is checked for finiteness).
+_NAME_ATTRS = {"name", "body1", "body2", "joint1", "joint2", "site1", "site2", "class", "childclass", "material",
+               "mesh", "texture", "joint", "tendon", "site", "body", "target", "file", "type", "angle",
+               "coordinate", "inertiafromgeom", "mode", "limited", "contype", "conaffinity", "rgba",
+               "fitscale", "model", "content_type", "builtin", "mark", "gravcomp", "solref", "solimp",
+               "eulerseq", "meshdir", "texturedir", "autolimits", "balanceinertia", "boundmass",
+               "boundinertia", "settotalmass", "discardvisual", "convexhull", "fusestatic", "inertiagrouprange",
+               "exactmeshinertia", "strippath", "alignfree", "dir", "group", "user"}  # fmt: skip
+#: Elements that Pinocchio's parser would drop or misread, refused by name.
+_UNSUPPORTED = {"include": "an <include> is not followed (inline the included file)",
+                "weld": "a <weld> equality is not supported (only <connect>)",
+                "joint": "a <joint> equality is not supported (only <connect>)",
+                "tendon": "a <tendon> equality is not supported (only <connect>)",
+                "distance": "a <distance> equality is not supported (only <connect>)",
+                "flex": "a <flex> equality is not supported (only <connect>)"}  # fmt: skip
+
+
+def check_mjcf(raw: bytes, file: str) -> None:
+    """Hold MJCF input to the URDF input's rules before Pinocchio's parser sees it.
+
+    Refused: a DOCTYPE or entities, more bodies, elements or nesting than a URDF may have
+    (:func:`~stewart_pin.model.urdf_loader.check_size`), a non-finite number, a negative
+    mass or inertia, a name with characters other than letters, digits and ``_.:/-``, and
+    every element Pinocchio would drop or misread (``<include>``, equalities other than
+    ``<connect>``), each by name.
+
+    Raises:
+        UnsafeURDFError: A DOCTYPE or entity declaration.
+        URDFError: Any other rule broken (naming the element and attribute).
+    """
+    if FORBIDDEN_DECLARATIONS.search(raw):
+        raise UnsafeURDFError(file, "DOCTYPE", "declares a DOCTYPE or entities; refused (entities are never resolved)")
+    try:
+        root = DET.fromstring(raw, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    except defusedxml.DefusedXmlException as exc:
+        raise UnsafeURDFError(file, "DOCTYPE", f"declares a DOCTYPE or entities; refused ({exc})") from exc
+    except (ET.ParseError, ValueError) as exc:
+        raise URDFError(file, "", f"not well-formed XML: {exc}") from exc
+    if root.tag != "mujoco":
+        raise URDFError(file, root.tag, "the root element must be <mujoco>")
+    check_size(root, file)
+    in_equality = {id(c) for eq in root.iter("equality") for c in eq}
+    for el in root.iter():
+        if el.tag == "include" or (id(el) in in_equality and el.tag != "connect"):
+            reason = _UNSUPPORTED.get(el.tag, f"a <{el.tag}> equality is not supported (only <connect>)")
+            raise URDFError(file, f"<{el.tag}>", reason)
+        where = f"<{el.tag} name={el.get('name', '?')!r}>"
+        for key, value in el.attrib.items():
+            if key == "name" or key in ("body1", "body2", "joint1", "joint2"):
+                if not _NAME.match(value):
+                    raise URDFError(file, f"{where} {key}", "letters, digits and _.:/- only (up to 128)")
+                continue
+            if key in _NAME_ATTRS:
+                continue
+            numbers = value.split()
+            try:
+                parsed = [float(v) for v in numbers]
+            except ValueError:
+                continue  # a keyword attribute of MJCF
+            if not all(math.isfinite(v) for v in parsed):
+                raise URDFError(file, f"{where} {key}", f"{value!r} is not finite")
+            if key in ("mass", "diaginertia") and any(v < 0 for v in parsed):
+                raise URDFError(file, f"{where} {key}", f"{value!r}: a mass or inertia is >= 0")
 
 
 def _f(x: float) -> str:
@@ -62,8 +133,10 @@ def mjcf_to_urdf(path: str | Path, spherical_limit: float | None = None) -> str:
     """
     p = Path(path)
     file = str(p)
-    if not p.is_file():
-        raise URDFError(file, "", "no such file")
+    try:
+        check_mjcf(read_bounded(p, "mjcf"), file)
+    except FileRefused as exc:
+        raise URDFError(file, "", exc.reason) from exc
     try:
         model, constraints = pin.buildModelAndLegacyConstraintsFromMJCF(file)[:2]
         visual = pin.buildGeomFromMJCF(model, file, pin.GeometryType.VISUAL)

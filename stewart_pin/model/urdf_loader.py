@@ -21,12 +21,13 @@ import defusedxml.ElementTree as DET
 import numpy as np
 
 from ..errors import UnsafeURDFError, URDFError
+from ..files import FileRefused, read_bounded
 from .rotations import rpy_to_matrix
 from .urdf_writer import LOOP_JOINT_TAG
 
 __all__ = ["LoopClosure", "JointSpec", "LegSpec", "URDFDescription", "parse_urdf", "read_floats", "read_urdf_text"]
 
-_FORBIDDEN = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+FORBIDDEN_DECLARATIONS = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,40 @@ class URDFDescription:
         return np.array([leg.closure.xyz2 for leg in self.legs])
 
 
+#: Largest mass [kg] and inertia entry [kg m^2] a body may have: far beyond any machine (10,000 t), and
+#: far enough below the float range that the dynamics' sums cannot overflow (1e308 passed a check once).
+MAX_MASS = 1e7
+MAX_INERTIA = 1e9
+#: Most links a URDF may have (a 6-UPS platform has 26, a humanoid about 60): beyond it, Pinocchio's
+#: and yourdfpy's parsers take minutes or overflow their stack on a chain.
+MAX_LINKS = 1000
+#: Most XML elements and deepest nesting a robot description may have, checked before any parser
+#: but the package's own sees it.
+MAX_ELEMENTS = 200_000
+MAX_DEPTH = 64
+
+
+def check_size(root: ET.Element, file: str) -> None:
+    """Refuse a description with more than :data:`MAX_LINKS` links, :data:`MAX_ELEMENTS` elements or :data:`MAX_DEPTH` levels.
+
+    Raises:
+        URDFError: Naming the count and the limit.
+    """
+    links = sum(1 for el in root.iter() if el.tag in ("link", "body"))
+    if links > MAX_LINKS:
+        raise URDFError(file, "link", f"{links} links or bodies; at most {MAX_LINKS} are read")
+    count, depth, stack = 0, 0, [(root, 1)]
+    while stack:  # iterative: a deep file cannot overflow this check's own stack
+        el, d = stack.pop()
+        count += 1
+        depth = max(depth, d)
+        if count > MAX_ELEMENTS:
+            raise URDFError(file, "", f"more than {MAX_ELEMENTS} XML elements; refused before parsing")
+        if depth > MAX_DEPTH:
+            raise URDFError(file, el.tag, f"nested more than {MAX_DEPTH} levels deep; refused before parsing")
+        stack.extend((child, d + 1) for child in el)
+
+
 def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
     """Parse URDF text safely.
 
@@ -127,7 +162,7 @@ def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
 
     """
     raw = data.encode("utf-8") if isinstance(data, str) else data
-    if _FORBIDDEN.search(raw):
+    if FORBIDDEN_DECLARATIONS.search(raw):
         raise UnsafeURDFError(file, "DOCTYPE", "declares a DOCTYPE or entities; refused (entities are never resolved)")
     try:
         raw.decode("utf-8")
@@ -141,6 +176,7 @@ def read_urdf_text(data: bytes | str, file: str = "<string>") -> ET.Element:
         raise URDFError(file, "", f"not well-formed XML: {exc}") from exc
     if root.tag != "robot":
         raise URDFError(file, root.tag, "the root element must be <robot>")
+    check_size(root, file)
     return root
 
 
@@ -160,9 +196,9 @@ def _check_inertials(root: ET.Element, file: str) -> None:
             mass = float(mass_el.get("value", "nan")) if mass_el is not None else float("nan")
         except ValueError:
             mass = float("nan")
-        if not (math.isfinite(mass) and mass >= 0.0):
+        if not (math.isfinite(mass) and 0.0 <= mass <= MAX_MASS):
             value = None if mass_el is None else mass_el.get("value")
-            raise URDFError(file, where, f"mass must be a finite number >= 0 [kg], got {value!r}")
+            raise URDFError(file, where, f"mass must be a finite number in [0, {MAX_MASS:g}] [kg], got {value!r}")
         origin = inertial.find("origin")
         if origin is not None:
             for key in ("xyz", "rpy"):
@@ -174,8 +210,10 @@ def _check_inertials(root: ET.Element, file: str) -> None:
             c = {k: float(el.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
         except ValueError as exc:
             raise URDFError(file, where, f"inertia: cannot read numbers ({exc})") from exc
-        if not all(math.isfinite(v) for v in c.values()):
-            raise URDFError(file, where, f"inertia must be finite, got {c}")
+        if not all(math.isfinite(v) and abs(v) <= MAX_INERTIA for v in c.values()):
+            raise URDFError(
+                file, where, f"inertia entries must be finite, at most {MAX_INERTIA:g} kg m^2 in size, got {c}"
+            )
         inertia = np.array(
             [[c["ixx"], c["ixy"], c["ixz"]], [c["ixy"], c["iyy"], c["iyz"]], [c["ixz"], c["iyz"], c["izz"]]]
         )
@@ -353,9 +391,9 @@ def load_urdf_file(path: str | Path) -> URDFDescription:
     """
     p = Path(path)
     try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise URDFError(str(p), "", f"cannot read the file: {exc}") from exc
+        data = read_bounded(p, "urdf")
+    except FileRefused as exc:
+        raise URDFError(str(p), "", exc.reason) from exc
     return parse_urdf(data, str(p))
 
 

@@ -11,6 +11,7 @@ import csv
 import importlib
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_path
-from ..errors import MissingExtraError
+from ..errors import InputError, MissingExtraError
+from ..files import check_readable
 
 __all__ = ["SimulationResult"]
 
@@ -133,13 +135,39 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SimulationResult:
-        """Read a result written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
-            kw: dict[str, Any] = {name: z[name] for name in _SERIES}
-            kw["psi"] = z["psi"] if "psi" in z.files else None
-            kw["final_state"] = z["final_state"] if "final_state" in z.files else None
-            kw["internals"] = {k[len("internal__") :]: z[k] for k in z.files if k.startswith("internal__")}
-            kw["meta"] = json.loads(str(z["meta_json"]))
+        """Read a result written by :meth:`save`.
+
+        Raises:
+            InputError: Not a regular file of at most ``LIMITS["run"]`` bytes, not an ``.npz`` this
+                package wrote (a series missing, metadata that is not JSON), or series whose
+                lengths disagree with ``t`` (one line naming what is wrong).
+        """
+        check_readable(path, "run")
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                missing = [n for n in (*_SERIES, "meta_json") if n not in z.files]
+                if missing:
+                    raise InputError("run", f"{path}: not a run this package wrote (missing {', '.join(missing)})")
+                kw: dict[str, Any] = {name: z[name] for name in _SERIES}
+                kw["psi"] = z["psi"] if "psi" in z.files else None
+                kw["final_state"] = z["final_state"] if "final_state" in z.files else None
+                kw["internals"] = {k[len("internal__") :]: z[k] for k in z.files if k.startswith("internal__")}
+                meta = json.loads(str(z["meta_json"]))
+        except InputError:
+            raise
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:  # JSONDecodeError is a ValueError
+            raise InputError("run", f"{path}: not a run this package wrote ({type(exc).__name__}: {exc})") from None
+        if not isinstance(meta, dict):
+            raise InputError("run", f"{path}: its metadata is not a table")
+        n = len(kw["t"]) if np.ndim(kw["t"]) == 1 else -1
+        for name, arr in (
+            [(k, kw[k]) for k in _SERIES if k != "t"] + [("psi", kw["psi"])] + list(kw["internals"].items())
+        ):
+            if arr is not None and (np.ndim(arr) < 1 or len(arr) != n):
+                raise InputError(
+                    "run", f"{path}: series {name!r} has {len(arr) if np.ndim(arr) else 0} rows, t has {n}"
+                )
+        kw["meta"] = meta
         return cls(**kw)
 
     # ------------------------------------------------------------ pandas / xarray

@@ -247,6 +247,10 @@ class _Stop(Exception):
         self.message, self.cause = message, cause
 
 
+#: Most samples a run may have: its record holds about 0.8 kB per sample, so 10^6 is about 0.8 GB.
+MAX_SAMPLES = 1_000_000
+
+
 def _check_run(
     plant: Plant, controller: Controller, duration: float, dt: float | None, integrator: str, steps: int | None
 ) -> tuple[float, int, int]:
@@ -264,6 +268,12 @@ def _check_run(
         steps = plant.steps_per_sample(dt)
     if not (isinstance(steps, int) and steps >= 1):
         raise InputError("steps_per_sample", f"must be an integer >= 1, got {steps!r}")
+    if duration / dt > MAX_SAMPLES:
+        raise InputError(
+            "duration",
+            f"{duration:g} s at dt = {dt:g} s is {duration / dt:.3g} samples; a run may have at most {MAX_SAMPLES} "
+            "(its record is about 0.8 kB per sample)",
+        )
     n = int(round(duration / dt))
     if n < 1 or abs(n * dt - duration) > 1e-9 * max(1.0, duration):
         raise InputError("duration", f"must be a whole number of control periods dt = {dt} s, got {duration}")

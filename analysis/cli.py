@@ -13,11 +13,13 @@ Subcommands:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import re
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
@@ -29,6 +31,7 @@ from tqdm.auto import tqdm
 from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform, __version__, write_urdf
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, MissingExtraError, ParameterError, SimulationError, StewartError
+from stewart_pin.files import FileRefused, check_readable
 from stewart_pin.model.validation import check_identities, perturbation_budget
 from stewart_pin.model.workspace import platform_summary
 from stewart_pin.rig import BUILTIN_RIGS, Rig
@@ -57,8 +60,12 @@ def _platform_file(args: argparse.Namespace) -> tuple[str, Path] | None:
     given = [(k, Path(v)) for k in ("urdf", "mjcf") if (v := getattr(args, k, None))]
     if len(given) > 1:
         raise InputError("--urdf", "give --urdf or --mjcf, not both")
-    if given and not given[0][1].is_file():
-        raise InputError(f"--{given[0][0]}", f"{given[0][1]}: no such file")
+    if given:
+        kind, path = given[0]
+        try:
+            check_readable(path, kind)  # a regular file of bounded size, before anything parses it
+        except FileRefused as exc:
+            raise InputError(f"--{kind}", f"{path}: {exc.reason}") from None
     return given[0] if given else None
 
 
@@ -82,6 +89,7 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    _check_output_paths(None, args.json)
     p = _platform(args)
 
     s = platform_summary(p)
@@ -120,6 +128,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 def _cmd_decompose(args: argparse.Namespace) -> int:
 
+    _check_output_paths(None, args.json)
     p = _platform(args)
     act = HydraulicActuator()
     nominal = NominalModel.analytic(act.total_dynamics(p.cylinder_space_dynamics(p.home_pose, np.zeros(6))), act)
@@ -176,13 +185,41 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     return 0 if all(c.passed for c in checks) else 1
 
 
+def _try_folder(folder: Path) -> None:
+    """Make ``folder`` (and its missing parents) and a file in it, then undo all of it: can the run write there?
+
+    Trying is the only test that holds for every user (``os.access`` says yes to root on a
+    read-only file system); nothing is left behind, so an error found later leaves no folder.
+    """
+    made = [p for p in (folder.absolute(), *folder.absolute().parents) if not p.exists()]
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=folder, prefix=".stewart-pin-probe.", delete=True)
+        probe.close()
+    except OSError as exc:
+        raise InputError("--out", f"cannot write in {folder}: {exc.strerror}") from None
+    finally:
+        for p in made:  # deepest first
+            with contextlib.suppress(OSError):
+                p.rmdir()
+
+
 def _check_output_paths(folder: Path | None, *files: str | None) -> None:
     """Refuse, before any work, outputs that cannot be written: a folder that is a file, a file in a missing folder."""
-    if folder is not None and folder.exists() and not folder.is_dir():
-        raise InputError("--out", f"{folder} exists and is not a folder")
+    if folder is not None:
+        if folder.exists() and not folder.is_dir():
+            raise InputError("--out", f"{folder} exists and is not a folder")
+        _try_folder(folder)
     for f in files:
-        if f is not None and not Path(f).resolve().parent.is_dir():
+        if f is None:
+            continue
+        p = Path(f)
+        if p.is_dir():
+            raise InputError("output file", f"{f} is a folder; give a file name")
+        if not p.resolve().parent.is_dir():
             raise InputError("output file", f"the folder of {f} does not exist")
+        if not os.access(p.resolve().parent, os.W_OK | os.X_OK):
+            raise InputError("output file", f"the folder of {f} is not writable")
 
 
 def _steps(text: str) -> int | str:
@@ -330,6 +367,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for w in unused_parameters(base, grid):
         print(f"stewart-pin: warning: {w}", file=sys.stderr)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / f"sweep-{base.name}"
+    _check_output_paths(out)
     executor = None
     client = None
     if args.scheduler:
@@ -456,6 +494,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     if args.plant is not None:
         scenario = scenario.replace(plant=args.plant)
     names = _names(args, DEFAULT_CONTROLLERS)
+    _check_output_paths(None, args.json)
     reg = registry()
     for name in names:
         reg.spec(name)  # an unknown name: before the build
@@ -544,6 +583,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         geometry = StewartGeometry(**changes)  # type: ignore[arg-type]
     except ValueError as exc:
         raise InputError("--set", str(exc)) from None
+    _check_output_paths(None, args.out)
     path = write_urdf(args.out, geometry)
     p = StewartPlatform.from_urdf(path)  # the file loads back and checks out
     print(f"wrote {path}: home leg length {geometry.home_leg_length:.4f} m, moving mass {p.total_moving_mass:.1f} kg")
@@ -769,7 +809,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--plant", default=None, choices=default_plants.names(), help="run every scenario on this plant"
     )
     p_tune.add_argument(
-        "--trials", type=_count(2), default=32, help="candidates per controller, the default among them"
+        "--trials", type=_count(2, 4096), default=32, help="candidates per controller, the default among them"
     )
     p_tune.add_argument("--seed", type=_count(0), default=0, help="seed of the candidates (the result is reproducible)")
     p_tune.add_argument("--out", default="tuned.toml", help="where the tuned [controller.NAME] tables are written")

@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 from stewart_pin import StewartPlatform, __version__
 from stewart_pin.atomic import atomic_write, clean_temporaries
 from stewart_pin.errors import InputError, SimulationError
+from stewart_pin.files import read_bounded
 from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
 from stewart_pin.simulation.results import SimulationResult
 
@@ -102,13 +103,25 @@ def run_metrics(r: SimulationResult, s: Scenario, registry: MetricRegistry) -> d
     return {**metrics(r, s.transient, registry=registry), **status}
 
 
-def _previous_files(folder: Path) -> set[str]:
-    """The files the last comparison in ``folder`` wrote (its manifest), to replace exactly those."""
+def _previous_files(folder: Path) -> dict[str, str]:
+    """The files the last comparison in ``folder`` wrote (its manifest): name -> the sha256 it recorded."""
     try:
-        data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-        return {str(n) for n in data.get("files", {}) if "/" not in str(n) and not str(n).startswith(".")}
-    except (OSError, ValueError, AttributeError):
-        return set()
+        data = json.loads(read_bounded(folder / "manifest.json", "record").decode("utf-8"))
+        files = data.get("files", {})
+        return {
+            str(n): str(e.get("sha256", ""))
+            for n, e in files.items()
+            if isinstance(e, dict) and "/" not in str(n) and "\\" not in str(n) and not str(n).startswith(".")
+        }
+    except (InputError, ValueError, AttributeError):
+        return {}
+
+
+def _written_by_us(path: Path, sha256: str) -> bool:
+    """Whether ``path`` is a regular file whose content is what the manifest recorded (an edited manifest deletes nothing)."""
+    if path.is_symlink() or not path.is_file() or not sha256:
+        return False
+    return hashlib.sha256(path.read_bytes()).hexdigest() == sha256
 
 
 def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> None:
@@ -117,8 +130,9 @@ def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> N
     Files the previous comparison in the folder wrote and this one did not (another set of
     controllers) are removed, so the folder holds one comparison; nothing else is touched.
     """
-    for stale in _previous_files(folder) - set(files.values()):
-        (folder / stale).unlink(missing_ok=True)
+    for stale, sha in _previous_files(folder).items():
+        if stale not in set(files.values()) and _written_by_us(folder / stale, sha):
+            (folder / stale).unlink()
 
     entries = {}
     for key, name in files.items():
@@ -280,7 +294,7 @@ def compare(
             outp.mkdir(parents=True, exist_ok=True)
 
             # temporaries a killed earlier comparison left behind (its files' own hidden names)
-            clean_temporaries(outp, _previous_files(outp) | {"manifest.json", "comparison.json", "report.md"})
+            clean_temporaries(outp, set(_previous_files(outp)) | {"manifest.json", "comparison.json", "report.md"})
             if pool is not None:  # the figures in two halves on the workers, while this process writes the rest
                 figures = [
                     pool.submit(_save_figures, results, outp, ("tracking_errors", "reference", "error_envelopes")),
@@ -297,11 +311,13 @@ def compare(
             for name, r in results.items():
                 r.save(outp / f"run-{name}.npz")
             stage, K = None, 1.0
-            if animation:
+            drawn = {n: r for n, r in results.items() if len(r) >= 2}  # a run that failed at once has no motion
+            if animation and drawn:
                 labels = {n: f"RMS e {default_metrics.get('rms_error_m').format(mm)} mm" for n, mm in m.items()}
                 stage, K = stewart_stage(
-                    results, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient, arm=setup.arm
+                    drawn, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient, arm=setup.arm
                 )
+            if animation:
                 advance("animation", 1)
             if figures is not None:
                 files = {}

@@ -229,9 +229,13 @@ FIGURES = {
 def comparison_figures(results: dict[str, SimulationResult], keys: tuple[str, ...] | None = None) -> dict[str, Any]:
     """The comparison's figures as matplotlib ``Figure`` objects, by key (all of :data:`FIGURES`, or ``keys``).
 
-    Figures that do not apply (no estimator among the runs) are left out.
+    Figures that do not apply (no estimator among the runs) are left out, and so are runs that
+    stopped before their second sample (nothing to plot); with none left, there are no figures.
     """
-    figs = {}
+    results = {n: r for n, r in results.items() if len(r) >= 2}
+    figs: dict[str, Any] = {}
+    if not results:
+        return figs
     for key in keys if keys is not None else tuple(FIGURES):
         fig = FIGURES[key](results)
         if fig is not None:

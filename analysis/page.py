@@ -21,6 +21,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -375,12 +376,20 @@ def _stage_parts(stage: Stage) -> tuple[str, str]:
     body = _STAGE_HTML.format(
         duration=f"{stage.duration:.6f}", gradient=gradient, ticks=ticks, leg_options=legs, hidden=hidden
     )
-    js = (
-        _STAGE_JS.replace("__DATA__", _packed(stage.cmds))
-        .replace("__OVERLAY__", _json(ov))
-        .replace("__TRACKS__", _packed_tracks(stage.tracks))
+    js = substitute(
+        _STAGE_JS,
+        {"__DATA__": _packed(stage.cmds), "__OVERLAY__": _json(ov), "__TRACKS__": _packed_tracks(stage.tracks)},
     )
     return body, f"<script>\n{_viewer_script()}\n</script>\n<script>\n{js}\n</script>"
+
+
+def substitute(template: str, values: dict[str, str]) -> str:
+    """``template`` with each placeholder replaced once, in one pass.
+
+    A value that holds a placeholder's text (a run or link named ``__TRACKS__``) is never itself substituted.
+    """
+    pattern = re.compile("|".join(re.escape(k) for k in values))
+    return pattern.sub(lambda m: values[m.group(0)], template)
 
 
 def render_page(title: str, subtitle: str = "", stage: Stage | None = None, after: str = "") -> bytes:

@@ -48,6 +48,8 @@ from .scenario import Scenario, ScenarioError
 
 __all__ = ["KNOBS", "HF_LIMIT", "Knob", "Trial", "Tuning", "tune", "load_gains", "gains_toml"]
 
+#: Most candidates per controller (each a run per training scenario).
+MAX_TRIALS = 4096
 #: Most of a command's energy that may lie above 10 Hz (more is chattering).
 HF_LIMIT = 0.05
 
@@ -245,8 +247,8 @@ def tune(
             raise InputError("--controllers", f"{name!r} has no knobs to tune; tunable: {', '.join(KNOBS)}")
     if not train:
         raise InputError("--train", "at least one training scenario")
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 2:
-        raise InputError("--trials", f"at least 2 (the default and one candidate), got {trials!r}")
+    if isinstance(trials, bool) or not isinstance(trials, int) or not 2 <= trials <= MAX_TRIALS:
+        raise InputError("--trials", f"from 2 (the default and one candidate) to {MAX_TRIALS}, got {trials!r}")
     setups = {s.name: build(s) for s in (*train, *test)}
     if len(setups) != len(train) + len(test):
         raise ScenarioError("scenario", "training and held-out scenarios need distinct names")

@@ -206,7 +206,10 @@ def closed_loop_radius(
     ref = SimpleNamespace(l=l0, ld=np.zeros(6), ldd=np.zeros(6))
     reset = getattr(ctrl, "reset", None)  # optional, as for the simulator
     if callable(reset):
-        reset(0.0, x1.copy())
+        try:
+            reset(0.0, x1.copy())
+        except Exception:  # noqa: BLE001 - as a failing step: the run itself reports it
+            return math.inf
     z = np.empty((samples, 6))
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(samples):
@@ -214,6 +217,8 @@ def closed_loop_radius(
                 u = np.asarray(ctrl.step(k * dt, x1.copy(), ref), dtype=float)
             except ControlError:
                 return math.inf  # the controller refused a state that ran away
+            except Exception:  # noqa: BLE001 - a user's controller that fails: no loop to check (the run will say why)
+                return math.inf
             x1, x2 = x1 + p * x2 + g12 * (b * u), e * x2 + p * (b * u)
             z[k] = np.hypot(x1 - l0, dt * x2)
             if not np.all(np.isfinite(z[k])):

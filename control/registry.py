@@ -179,7 +179,17 @@ class ControllerRegistry:
         Raises:
             UnknownControllerError: No such name (the message lists the known ones).
         """
-        return self.spec(name).factory(nominal, dt, limits=limits, **options)
+        spec = self.spec(name)
+        try:
+            return spec.factory(nominal, dt, limits=limits, **options)
+        except TypeError as exc:
+            if "unexpected keyword argument" not in str(exc):
+                raise
+            unknown = sorted(k for k in options if k not in spec.options)
+            allowed = ", ".join(sorted(spec.options)) or "none"
+            raise GainError(
+                f"{name}.{unknown[0] if unknown else '?'}", options, f"an option of {name}: {allowed}"
+            ) from None
 
     def factory(self, name: str) -> Factory:
         """The factory registered as ``name``."""

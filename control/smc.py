@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ControllerStateError, GainError
+from .errors import CallOrderError, ControllerStateError, GainError
 from .eso import ExtendedStateObserver
 from .estimator import PerturbationEstimator
 from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
@@ -219,6 +219,10 @@ class SMCWithFAN:
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V] for the interval starting at ``t``."""
+        if self._prev is None:
+            raise CallOrderError(
+                f"{type(self).__name__}.step() before reset(): the observer starts at the first measurement"
+            )
         # inputs are checked for shape here and for finiteness through the command:
         # a NaN anywhere reaches u, and then the culprit is named
         y = vector6(lengths, "lengths", check_finite=False)
@@ -396,6 +400,13 @@ class _ObserverSMC(ABC):
         )
         self.observer = self._observer(observer)
         self._report: dict[str, np.ndarray] = {}
+        self._ready = False
+
+    def _check_ready(self) -> None:
+        if not self._ready:
+            raise CallOrderError(
+                f"{type(self).__name__}.step() before reset(): the observer starts at the first measurement"
+            )
 
     @abstractmethod
     def _observer(self, gains: Any) -> Any:
@@ -412,6 +423,7 @@ class _ObserverSMC(ABC):
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Observer at the first measurement."""
         self.observer.reset(vector6(lengths, "lengths"))
+        self._ready = True
 
     def report(self) -> dict[str, np.ndarray]:
         """Estimates of the last step (``psi_hat`` in force units [N])."""
@@ -441,6 +453,7 @@ class SMCWithSPO(_ObserverSMC):
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
+        self._check_ready()
         y = vector6(lengths, "lengths")
         ref = _reference(reference)
         obs, sg, form = self.observer, self.sliding, self.form
@@ -505,6 +518,7 @@ class SMCWithESO(_ObserverSMC):
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
+        self._check_ready()
         y = vector6(lengths, "lengths")
         l_d, ld_d, ldd_d = _reference(reference)
         obs, sg, T = self.observer, self.sliding, self.dt

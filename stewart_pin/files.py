@@ -75,9 +75,9 @@ def _open_regular(path: str | os.PathLike[str], kind: str) -> tuple[int, int]:
                 if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
                 else "not a regular file"
             )
-            raise InputError(kind, f"{p} is {what}; only a regular file is read")
+            raise FileRefused(kind, p, f"is {what}; only a regular file is read")
         if st.st_size > LIMITS[kind]:
-            raise InputError(kind, f"{p} is {st.st_size} bytes; a {kind} file may be at most {LIMITS[kind]} bytes")
+            raise FileRefused(kind, p, f"is {st.st_size} bytes; a {kind} file may be at most {LIMITS[kind]} bytes")
     except BaseException:
         os.close(fd)
         raise

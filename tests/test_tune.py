@@ -63,7 +63,7 @@ def test_held_out_scenarios_have_default_and_tuned_side_by_side(tuned):
 def test_what_cannot_be_tuned_is_refused():
     with pytest.raises(InputError, match="no knobs"):
         tune(["ctc"], [TRAIN])
-    with pytest.raises(InputError, match="at least 2"):
+    with pytest.raises(InputError, match="from 2"):
         tune(["smc"], [TRAIN], trials=1)
 
 

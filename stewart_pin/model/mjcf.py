@@ -106,7 +106,9 @@ def check_mjcf(raw: bytes, file: str) -> None:
                 continue  # a keyword attribute of MJCF
             if not all(math.isfinite(v) for v in parsed):
                 raise URDFError(file, f"{where} {key}", f"{value!r} is not finite")
-            if key in ("mass", "diaginertia") and any(v < 0 for v in parsed):
+            if (key in ("mass", "diaginertia") and any(v < 0 for v in parsed)) or (
+                key == "fullinertia" and any(v < 0 for v in parsed[:3])
+            ):
                 raise URDFError(file, f"{where} {key}", f"{value!r}: a mass or inertia is >= 0")
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ...errors import InputError
 from ...model.actuator import HydraulicActuator
 from ...model.arm import MountedArm
 from ...model.platform import StewartPlatform
@@ -55,7 +56,7 @@ class ArmPlant(LinearPlant):
         """Store the parts and index the platform joint's rows of the tree."""
         super().__init__(platform, actuator, disturbance)
         if len(motion.home) != arm.nq:
-            raise ValueError(f"the arm has {arm.nq} joints, its motion {len(motion.home)}")
+            raise InputError("motion", f"the arm has {arm.nq} joints, its motion {len(motion.home)}")
         self.arm, self.motion = arm, motion
         joint = platform.model.joints[platform.dynamics.platform_joint_id]
         self._ff_q = slice(joint.idx_q, joint.idx_q + 7)

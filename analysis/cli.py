@@ -21,6 +21,7 @@ import re
 import sys
 import tempfile
 from collections.abc import Sequence
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import NoReturn
 
@@ -893,6 +894,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into a reader that stopped (head): not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except KeyboardInterrupt:  # Ctrl-C: what was written stays (every file is written whole or not at all)
+        print("stewart-pin: interrupted (files already written are complete; a sweep resumes where it stopped)",
+              file=sys.stderr)  # fmt: skip
+        return 130
+    except BrokenProcessPool as exc:  # a worker killed from outside (the OOM killer, kill -9)
+        if getattr(args, "debug", False):
+            raise
+        print(f"stewart-pin: error: a worker process died before finishing its job ({exc}); rerun, or use --workers 1",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    except OSError as exc:  # the disk full, a file-size limit, a folder made read-only mid-run: one line
+        if getattr(args, "debug", False):
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"stewart-pin: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -353,3 +353,44 @@ def _plant_and_ref():
     return LinearPlant(platform, sp.HydraulicActuator()), SumOfSines(
         tuple(platform.home_pose), {"z": (Sine(0.02, 0.5),)}, 0.5
     )
+
+
+# ------------------------------------------------------------------ late failures: one line, the right status, nothing half-written
+def _cli(args, **kw):
+    import subprocess
+    import sys
+
+    return subprocess.Popen(
+        [sys.executable, "-m", "stewart_pin", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw
+    )
+
+
+def test_a_file_size_limit_mid_run_is_one_line_with_status_2(tmp_path, short):
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))  # the runs' .npz are larger
+
+    proc = _cli(["compare", "--scenario", str(short), "--controllers", "smc", "--out", str(tmp_path / "o"),
+                 "--no-progress", "--no-animation"], preexec_fn=limit)  # fmt: skip
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 2 and err.strip().count("\n") == 0 and "cannot write" in err, err
+    assert not list((tmp_path / "o").glob(".*.*"))  # no temporary left behind
+
+
+def test_ctrl_c_is_status_130_and_keeps_what_was_written(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "sw"
+    proc = _cli(["sweep", "--scenario", "heave", "--controllers", "smc", "--param", "payload_mass=200,250,300,350",
+                 "--out", str(out), "--workers", "1", "--no-progress"])  # fmt: skip
+    deadline = time.time() + 240
+    while time.time() < deadline and not list((out / "runs").glob("*.json")):
+        time.sleep(0.2)  # until the first record is written
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    for rec in (out / "runs").glob("*.json"):
+        json.loads(rec.read_text())  # every record written is whole

@@ -62,6 +62,13 @@ _UNSUPPORTED = {"include": "an <include> is not followed (inline the included fi
                 "flex": "a <flex> equality is not supported (only <connect>)"}  # fmt: skip
 
 
+def parser_message(exc: BaseException) -> str:
+    """A C++ parser's error in one line: its first line, without the source file names it carries."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    text = next((ln for ln in lines if not re.search(r"\.(cpp|hpp|hxx|h|cc):\d+", ln)), lines[0] if lines else "")
+    return re.sub(r"\S+\.(cpp|hpp|hxx|h|cc)(:\d+)?:?\s*", "", text)[:300] or type(exc).__name__
+
+
 def check_mjcf(raw: bytes, file: str) -> None:
     """Hold MJCF input to the URDF input's rules before Pinocchio's parser sees it.
 
@@ -143,7 +150,7 @@ def mjcf_to_urdf(path: str | Path, spherical_limit: float | None = None) -> str:
         model, constraints = pin.buildModelAndLegacyConstraintsFromMJCF(file)[:2]
         visual = pin.buildGeomFromMJCF(model, file, pin.GeometryType.VISUAL)
     except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError with its own message
-        raise URDFError(file, "", f"Pinocchio cannot read the MJCF: {exc}") from exc
+        raise URDFError(file, "", f"Pinocchio cannot read the MJCF: {parser_message(exc)}") from exc
     limit = StewartGeometry().spherical_limit if spherical_limit is None else float(spherical_limit)
     link = {0: "base"}
     for f in model.frames:

@@ -367,6 +367,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     _say_warnings(build(base))  # the rig's sizing lines, said once for the base scenario
     for w in unused_parameters(base, grid):
         print(f"stewart-pin: warning: {w}", file=sys.stderr)
+    for w in build(base).warnings:  # what the rig cannot do on the base scenario, said before the runs
+        print(f"stewart-pin: warning: base scenario: {w}", file=sys.stderr)
     out = Path(args.out) if args.out else Path("stewart-pin-out") / f"sweep-{base.name}"
     _check_output_paths(out)
     executor = None

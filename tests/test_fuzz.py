@@ -99,6 +99,58 @@ def test_any_mutilated_urdf_loads_or_is_refused_by_the_package(text):
         pass
 
 
+def _mjcf_mutations():
+    import tempfile
+    from pathlib import Path
+
+    from stewart_pin.model.mjcf_writer import write_mjcf
+
+    with tempfile.TemporaryDirectory() as d:
+        text = write_mjcf(Path(d) / "reference.xml").read_text(encoding="utf-8")
+    return st.tuples(
+        st.integers(0, len(text) - 1),
+        st.integers(0, 40),
+        st.sampled_from(
+            [
+                "",
+                "<",
+                ">",
+                '"',
+                "nan",
+                "-1",
+                "1e999",
+                "-5",
+                "&amp;",
+                "<!ENTITY a 'b'>",
+                "<include file='x'/>",
+                "<weld body1='a' body2='b'/>",
+                "<body>",
+                "</body>",
+                "'",
+                "\x00",
+                "é",
+                "0 0",
+            ]
+        ),  # fmt: skip
+    ).map(lambda m: text[: m[0]] + m[2] + text[m[0] + m[1] :])
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_mjcf_mutations())
+def test_any_mutilated_mjcf_loads_or_is_refused_by_the_package(text):
+    """MJCF through the same gate as URDF: every mutant loads or is a StewartError (never a crash or another error)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        path = f"{d}/fuzz.xml"
+        with open(path, "w", encoding="utf-8", errors="surrogatepass") as fh:
+            fh.write(text)
+        try:
+            sp.StewartPlatform.from_mjcf(path)
+        except sp.StewartError:
+            pass
+
+
 @settings(
     max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
 )
@@ -134,6 +186,17 @@ def test_any_mutilated_urdf_loads_or_is_refused_by_the_package(text):
                 "--samples",
                 "1",
                 "--mjcf",
+                "--ablation",
+                "--gains",
+                "/dev/zero",
+                "tune",
+                "--trials",
+                "99999999",
+                "--train",
+                "decompose",
+                "",
+                "--plant",
+                "hydraulic",
             ]
         ),
         max_size=6,
@@ -143,7 +206,7 @@ def test_any_command_line_is_done_or_one_line_with_status_2(argv, capsys, tmp_pa
     from stewart_pin.analysis.cli import main
 
     monkeypatch.chdir(tmp_path)
-    if "compare" in argv or "sweep" in argv or "identify" in argv:
+    if "compare" in argv or "sweep" in argv or "identify" in argv or "tune" in argv or "decompose" in argv:
         argv = [*argv, "--no-progress"]
         if not any(a.startswith("--scenario") for a in argv):
             return  # a full default run is the main job, tested elsewhere; the fuzz is about refusals

@@ -869,7 +869,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_dec.add_argument(
         "--scenario", default="paper", help="the closed-loop run whose recorded Psi is checked (on the linear plant)"
     )
-    controllers(p_dec, "smc-fan", "the controller of the closed-loop run")
+    controllers(p_dec, "smc-fan", "the controller of the closed-loop run (default: smc-fan)")
     p_dec.set_defaults(func=_cmd_decompose)
     return ap
 

@@ -154,12 +154,12 @@ def test_a_real_serial_robot_urdf_is_refused_with_a_clear_reason():
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
-        ('<mass value="8.0"/>', '<mass value="-8.0"/>', "mass must be a finite number >= 0"),
-        ('<mass value="8.0"/>', '<mass value="nan"/>', "mass must be a finite number >= 0"),
-        ('<mass value="8.0"/>', '<mass value="heavy"/>', "mass must be a finite number >= 0"),
+        ('<mass value="8.0"/>', '<mass value="-8.0"/>', "mass must be a finite number in"),
+        ('<mass value="8.0"/>', '<mass value="nan"/>', "mass must be a finite number in"),
+        ('<mass value="8.0"/>', '<mass value="heavy"/>', "mass must be a finite number in"),
         ('izz="0.0025000000000000005"', 'izz="5.0"', "triangle inequality"),
         ('ixy="0" ixz="0" iyy="0.54125"', 'ixy="3" ixz="0" iyy="0.54125"', "not positive semi-definite"),
-        ('izz="0.0025000000000000005"', 'izz="inf"', "inertia must be finite"),
+        ('izz="0.0025000000000000005"', 'izz="inf"', "inertia entries must be finite"),
     ],
 )
 def test_physically_impossible_bodies_are_refused(old, new, message):

@@ -42,7 +42,7 @@ class MountedArm:
         urdf: The arm's URDF (its ``base_link`` is put at ``mount``).
         mount: Position of the arm's base in the platform body's frame [m], shape (3,).
         yaw: Rotation of the arm's base about the platform's z axis [rad].
-        gravity: Gravity [m/s^2] (the platform's).
+        gravity: Gravity [m/s^2] (the platform's: ``StewartPlatform.gravity``).
 
     Attributes:
         urdf: The arm's URDF file.
@@ -55,7 +55,7 @@ class MountedArm:
         InputError: An arm that is not a chain of one-degree-of-freedom joints, a bad mount.
     """
 
-    def __init__(self, urdf: str | Path, mount: np.ndarray, yaw: float = 0.0, gravity: float = 9.81) -> None:
+    def __init__(self, urdf: str | Path, mount: np.ndarray, yaw: float, gravity: float) -> None:
         """Load the arm and put it on the free-flyer root."""
         self.urdf = Path(urdf)
         self.arm = pin.buildModelFromUrdf(str(self.urdf))

@@ -165,3 +165,49 @@ def test_the_arm_is_drawn_and_moves(browser, tmp_path):  # noqa: F811
     assert meshes >= 6  # the UR10's link meshes are in the scene
     assert not errors and not requests
     ctx.close()
+
+
+def test_the_static_load_with_the_arm_is_the_payload_models_gravity(setup):
+    """gravity_load = J^-T S^T g of the tree carrying the still arm as one rigid body (round-off)."""
+    arm, _ = setup.arm
+    still = JointMotion(SPEC.home, (0.0,) * 6, (1.0,) * 6)
+    plant = ArmPlant(setup.platform, None, arm, still)
+    payload = pin.Model(setup.platform.model)
+    payload.appendBodyToJoint(
+        setup.platform.dynamics.platform_joint_id, arm.composite_inertia(np.asarray(SPEC.home)), pin.SE3.Identity()
+    )
+    data = payload.createData()
+    qs = np.array([_state(setup.platform, seed).q for seed in range(3)])
+    G = plant.gravity_load(np.zeros(3), qs)
+    for k, q in enumerate(qs):
+        st = setup.platform.state(q, np.zeros(6))
+        g = pin.rnea(payload, data, st.Q, np.zeros(payload.nv), np.zeros(payload.nv))
+        want = np.linalg.solve(st.S[setup.platform.dynamics.prismatic_rows].T, st.S.T @ g)
+        np.testing.assert_allclose(G[k], want, rtol=0, atol=1e-9 * np.abs(want).max())
+    bare = setup.platform.cylinder_space_dynamics_batch(qs, np.zeros_like(qs)).G
+    assert np.abs(G - bare).max() > 10.0  # the arm's weight is in it (33 kg on six legs)
+
+
+def test_the_arm_is_drawn_where_the_appended_model_puts_it(setup):
+    arm, motion = setup.arm
+    comb = _appended(setup.platform, arm)
+    data = comb.createData()
+    st = _state(setup.platform, 4)
+    qa = motion.at(2.2)[0]
+    pin.framesForwardKinematics(comb, data, np.concatenate([st.Q, qa]))
+    model = setup.platform.model
+    pdata = model.createData()
+    pin.framesForwardKinematics(model, pdata, st.Q)
+    body = pdata.oMf[model.getFrameId(setup.platform.description.platform_link)].homogeneous
+    for link in ("shoulder_link", "forearm_link", "wrist_3_link"):
+        want = data.oMf[comb.getFrameId("arm/" + link)].homogeneous
+        np.testing.assert_allclose(body @ arm.link_poses(qa, [link])[link], want, atol=1e-12)
+
+
+def test_a_fast_arm_gets_the_integrator_steps_it_needs(setup):
+    arm, _ = setup.arm
+    fast = JointMotion(SPEC.home, (0.1,) * 6, (40.0,) * 6)
+    plant = ArmPlant(setup.platform, None, arm, fast)
+    lin = LinearPlant(setup.platform, None)
+    assert plant.steps_per_sample(0.01) == max(lin.steps_per_sample(0.01), 8)  # 20 per period of 40 Hz at 10 ms
+    assert ArmPlant(setup.platform, None, arm, setup.arm[1]).steps_per_sample(0.01) == lin.steps_per_sample(0.01)

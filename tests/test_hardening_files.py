@@ -394,3 +394,24 @@ def test_ctrl_c_is_status_130_and_keeps_what_was_written(tmp_path):
     assert "interrupted" in err and "Traceback" not in err
     for rec in (out / "runs").glob("*.json"):
         json.loads(rec.read_text())  # every record written is whole
+
+
+def test_the_limits_are_the_documented_ones_and_a_file_at_the_limit_is_read_whole(tmp_path):
+    mib = 1024 * 1024
+    assert LIMITS == {
+        "scenario": mib,
+        "gains": mib,
+        "urdf": 16 * mib,
+        "mjcf": 16 * mib,
+        "record": 16 * mib,
+        "run": 2048 * mib,
+    }  # fmt: skip  (docs/failures.md states them)
+    exact = tmp_path / "exact"
+    exact.write_bytes(b"x" * LIMITS["scenario"])
+    assert read_bounded(exact, "scenario") == b"x" * LIMITS["scenario"]  # at the limit: read
+    several = tmp_path / "several"
+    data = bytes(range(256)) * (3 * mib // 256 + 7)  # more than one read's chunk
+    several.write_bytes(data)
+    assert read_bounded(several, "urdf") == data
+    with pytest.raises(InputError, match="kind"):
+        read_bounded(several, "picture")

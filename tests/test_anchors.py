@@ -6,6 +6,9 @@ from __future__ import annotations
 import anchors
 import pytest
 
+#: One worker reruns the figures of record once (``--dist loadgroup`` in pyproject.toml), not each worker.
+pytestmark = pytest.mark.xdist_group("anchors")
+
 
 def test_readme_tables_are_the_anchors():
     rendered = anchors.render(anchors.load())

@@ -360,6 +360,9 @@ def _cli(args, **kw):
     import subprocess
     import sys
 
+    kw.setdefault(
+        "cwd", Path(__file__).resolve().parent
+    )  # not the checkout's root: its stewart_pin/ would shadow the install
     return subprocess.Popen(
         [sys.executable, "-m", "stewart_pin", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw
     )

@@ -55,6 +55,11 @@ def check_number(
     return float(value)
 
 
+#: Largest per-leg quantity accepted (in SI: a force per volt, a damping, a friction): far beyond any
+#: cylinder, and far enough below the float range that the force law's sums cannot overflow.
+PER_LEG_MAX = 1e12
+
+
 def check_per_leg(
     owner: object | str, field: str, value: Any, minimum: float, *, strict: bool, unit: str = ""
 ) -> np.ndarray:
@@ -68,11 +73,13 @@ def check_per_leg(
         arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
     except (TypeError, ValueError) as exc:
         raise ParameterError(_name(owner), field, value, "must be a number or six numbers") from exc
-    bad = ~np.isfinite(arr) | ((arr <= minimum) if strict else (arr < minimum))
+    bad = ~np.isfinite(arr) | ((arr <= minimum) if strict else (arr < minimum)) | (np.abs(arr) > PER_LEG_MAX)
     if np.any(bad):
         rel = ">" if strict else ">="
         u = f" [{unit}]" if unit else ""
-        raise ParameterError(_name(owner), field, value, f"every leg's value must be finite and {rel} {minimum:g}{u}")
+        raise ParameterError(
+            _name(owner), field, value, f"every leg's value must be finite, {rel} {minimum:g} and at most {PER_LEG_MAX:g}{u}"
+        )
     arr.setflags(write=False)
     return arr
 

@@ -418,3 +418,10 @@ def test_the_limits_are_the_documented_ones_and_a_file_at_the_limit_is_read_whol
     assert read_bounded(several, "urdf") == data
     with pytest.raises(InputError, match="kind"):
         read_bounded(several, "picture")
+
+
+@pytest.mark.parametrize(("field", "value"), [("K_sv", 1e308), ("C_A", 1e13), ("coulomb_friction", -1e308),
+                                              ("u_max", 1e308), ("coulomb_velocity", 1e300), ("M_A", float("inf"))])  # fmt: skip
+def test_overflowing_actuator_fields_are_refused_by_name(field, value):
+    with pytest.raises(sp.ParameterError, match=field):
+        sp.HydraulicActuator(**{field: value})

@@ -87,8 +87,8 @@ class HydraulicActuator:
             ("coulomb_friction", 0.0, False),
         ):
             object.__setattr__(self, name, check_per_leg(self, name, getattr(self, name), minimum, strict=strict))
-        for name in ("coulomb_velocity", "u_max"):
-            check_number(self, name, getattr(self, name), 0.0, low_open=True)
+        check_number(self, "coulomb_velocity", self.coulomb_velocity, 0.0, 100.0, low_open=True, unit="m/s")
+        check_number(self, "u_max", self.u_max, 0.0, 1e4, low_open=True, unit="V")
         # writable copies for the compiled friction (numba dispatches read-only arrays slowly)
         object.__setattr__(self, "_b", np.array(self.viscous_friction))
         object.__setattr__(self, "_fc", np.array(self.coulomb_friction))

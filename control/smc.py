@@ -299,21 +299,25 @@ class ConventionalSMC:
         l_d, ld_d, ldd_d = _reference(reference)
         x2 = np.zeros(6) if self._prev is None else (y - self._prev) / self.dt
         self._prev = y.copy()
-        sg, form = self.sliding, self.form
+        sg = self.sliding
         e, ed = y - l_d, x2 - ld_d
         s = ed + sg.c * e
-        u = (form.a * x2 - sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d) / form.b
-        u = clip(u, -self.u_max, self.u_max)
+        u = clip(self._law(x2, ed, s, ldd_d), -self.u_max, self.u_max)
         _finite(t, u=u)
         self._report = {"s": s, "x2": x2}
         return u
+
+    def _law(self, x2: np.ndarray, ed: np.ndarray, s: np.ndarray, ldd_d: np.ndarray) -> np.ndarray:
+        """Eq. 25 with the nominal model: ``(1/b)[a x2 - K sat(s/Phi) - c e' + x1d'']`` [V], before clipping."""
+        sg, form = self.sliding, self.form
+        return (form.a * x2 - sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d) / form.b
 
     def report(self) -> dict[str, np.ndarray]:
         """Sliding variable and velocity estimate of the last step."""
         return self._report
 
 
-class PrintedSMC:
+class PrintedSMC(ConventionalSMC):
     """Eq. 25 exactly as printed (``smc-paper-printed``): ``u = -K sat(s/Phi) - c e' + l_d''``, in volts.
 
     The printed law has neither the nominal model's ``1/b`` nor its ``-f(x) = a x2``
@@ -333,36 +337,13 @@ class PrintedSMC:
     def __init__(
         self, nominal: NominalLegModel, dt: float = 0.01, sliding: SlidingGains | None = None, *, limits: LegLimits
     ) -> None:
-        """Validate."""
-        self.form = state_form(nominal)
-        self.dt = check_dt(dt)
-        self.limits = _limits(limits, "PrintedSMC")
-        self.sliding = sliding if sliding is not None else SlidingGains.tuned()
-        self.u_max = self.limits.u_max
-        self._prev: np.ndarray | None = None
-        self._report: dict[str, np.ndarray] = {}
+        """Validate; the gains are the given ones or the reference tuning, never designed."""
+        super().__init__(nominal, dt, sliding if sliding is not None else SlidingGains.tuned(), limits=limits)
 
-    def reset(self, t: float, lengths: np.ndarray) -> None:
-        """Forget the previous measurement."""
-        self._prev = vector6(lengths, "lengths").copy()
-
-    def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
-        """Six valve commands [V]: Eq. 25 as printed, the velocity by backward difference."""
-        y = vector6(lengths, "lengths")
-        l_d, ld_d, ldd_d = _reference(reference)
-        x2 = np.zeros(6) if self._prev is None else (y - self._prev) / self.dt
-        self._prev = y.copy()
+    def _law(self, x2: np.ndarray, ed: np.ndarray, s: np.ndarray, ldd_d: np.ndarray) -> np.ndarray:
+        """Eq. 25 as printed: ``-K sat(s/Phi) - c e' + x1d''``, in volts as they stand."""
         sg = self.sliding
-        ed = x2 - ld_d
-        s = ed + sg.c * (y - l_d)
-        u = clip(-sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d, -self.u_max, self.u_max)
-        _finite(t, u=u)
-        self._report = {"s": s, "x2": x2}
-        return u
-
-    def report(self) -> dict[str, np.ndarray]:
-        """Sliding variable and velocity estimate of the last step."""
-        return self._report
+        return -sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d
 
 
 class _ObserverSMC(ABC):

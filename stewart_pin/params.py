@@ -78,7 +78,10 @@ def check_per_leg(
         rel = ">" if strict else ">="
         u = f" [{unit}]" if unit else ""
         raise ParameterError(
-            _name(owner), field, value, f"every leg's value must be finite, {rel} {minimum:g} and at most {PER_LEG_MAX:g}{u}"
+            _name(owner),
+            field,
+            value,
+            f"every leg's value must be finite, {rel} {minimum:g} and at most {PER_LEG_MAX:g}{u}",
         )
     arr.setflags(write=False)
     return arr

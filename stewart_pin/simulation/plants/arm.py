@@ -26,7 +26,6 @@ from ...model.platform import StewartPlatform
 from ...model.state import ClosedChainState
 from ..trajectory import JointMotion
 from .base import Disturbance, Held
-from .kernels import linear_leg_forces
 from .linear import LinearPlant
 
 __all__ = ["ArmPlant"]
@@ -90,11 +89,7 @@ class ArmPlant(LinearPlant):
 
     def _acc(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
         st = self.platform.state(x[:6], x[6:12])
-        lengths, ld, jdot_qd = st.leg_kinematics()
-        extra, w = self.external_forces(t, lengths, ld)
-        f = np.empty(6)  # K_sv sat(u) - C_A ld - F_fr(ld) - M_A Jdot qd (Eq. 20); the stroke is checked above
-        linear_leg_forces(valve_force, np.stack((lengths, ld, jdot_qd)), self.stroke, False, self._force_par, f)
-        f = f + extra
+        f, w = self.leg_forces(t, st, valve_force)  # the linear plant's Eq. 20
         M, h = self.task_terms(t, st)
         J = st.S[self._rows]
         rhs = J.T @ f - h + (0.0 if w is None else w)

@@ -114,13 +114,23 @@ class LinearPlant(PoseStatePlant):
         """
         return Held(self.actuator.force(u), self.workspace(previous))
 
-    def _acc(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
-        st = self.platform.state(x[:6], x[6:12])
+    def leg_forces(
+        self, t: float, st: ClosedChainState, valve_force: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Eq. 20's leg forces ``K_sv sat(u) - C_A ld - F_fr(ld) - M_A Jdot qd`` with the end stops [N], and the wrench.
+
+        The stroke is checked here (without end stops, a leg outside it is refused).
+        """
         lengths, ld, bias = st.leg_kinematics()
         extra, w = self.external_forces(t, lengths, ld)
-        f = np.empty(6)  # K_sv sat(u) - C_A ld - F_fr(ld) - M_A Jdot qd (Eq. 20); the stroke is checked above
+        f = np.empty(6)
         linear_leg_forces(valve_force, np.stack((lengths, ld, bias)), self.stroke, False, self._force_par, f)
-        return st.accelerate(f + extra, self._M_A, w), st
+        return f + extra, w
+
+    def _acc(self, t: float, x: np.ndarray, valve_force: np.ndarray) -> tuple[np.ndarray, ClosedChainState]:
+        st = self.platform.state(x[:6], x[6:12])
+        f, w = self.leg_forces(t, st, valve_force)
+        return st.accelerate(f, self._M_A, w), st
 
     def derivative(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``[qd, qdd]`` under the command ``u`` [V] (through a state object)."""

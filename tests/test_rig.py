@@ -280,8 +280,9 @@ def test_the_readme_own_platform_commands_run_as_written(tmp_path):
     hyd = json.loads((tmp_path / "out" / "mine-hydraulic" / "comparison.json").read_text())
     assert mine["rig"]["source"]["file"] == "mine.urdf" and hyd["rig"]["hydraulics"]["bore_diameter"] == 0.125
     assert "static leg force" in out.stdout and "4 runs" not in out.stderr
-    python = section.split("```python\n", 1)[1].split("\n```", 1)[0]
-    exec(compile(python, "README: Your own platform", "exec"), {})  # the snippet runs as written
+    rig_doc = (ROOT / "docs" / "your-rig.md").read_text(encoding="utf-8")  # the section's detail, linked from it
+    python = (section + rig_doc).split("```python\n", 1)[1].split("\n```", 1)[0]
+    exec(compile(python, "README / docs/your-rig.md", "exec"), {})  # the snippet runs as written
 
 
 def test_drawn_sizes_that_do_not_fit_the_geometry_are_refused_or_named():

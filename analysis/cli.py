@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import logging
 import math
 import os
 import re
@@ -31,7 +32,7 @@ from tqdm.auto import tqdm
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform, __version__, write_urdf
 from stewart_pin.atomic import atomic_write
-from stewart_pin.errors import InputError, MissingExtraError, ParameterError, SimulationError, StewartError
+from stewart_pin.errors import InputError, ParameterError, SimulationError, StewartError
 from stewart_pin.files import FileRefused, check_readable
 from stewart_pin.model.validation import check_identities, perturbation_budget
 from stewart_pin.model.workspace import platform_summary
@@ -41,6 +42,7 @@ from stewart_pin.simulation.plants import default_plants
 from .ablation import FULL as ABLATED
 from .ablation import ablate
 from .animation import LiveViewer, check_frames, export_html
+from .cluster import connect as connect_scheduler
 from .compare import DEFAULT_CONTROLLERS, compare, format_table
 from .decomposition import closed_loop_check
 from .design import design_text
@@ -374,14 +376,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     executor = None
     client = None
     if args.scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise MissingExtraError("distributed", "dask") from None
-        try:
-            client = Client(args.scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise InputError("--scheduler", f"cannot reach the Dask scheduler at {args.scheduler}: {exc}") from exc
+        client, notes = connect_scheduler(args.scheduler)
+        # distributed logs its reconnect attempts with tracebacks; the CLI says a lost cluster in one line
+        for name in ["distributed", *logging.root.manager.loggerDict]:  # its loggers set their own levels
+            if name.split(".")[0] == "distributed":
+                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        for w in notes:
+            print(f"stewart-pin: warning: {w}", file=sys.stderr)
         executor = client.get_executor()
     try:
         res = sweep(

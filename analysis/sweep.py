@@ -38,6 +38,8 @@ from stewart_pin.files import read_bounded
 from stewart_pin.simulation.plants import default_plants
 from stewart_pin.simulation.results import optional_module
 
+from .cluster import ClusterError
+from .cluster import result as future_result
 from .metrics import default_metrics, metrics
 from .names import safe_name
 from .parallel import die_with_parent
@@ -324,9 +326,17 @@ def sweep(
         if todo:
             assert ex is not None
             futures = {ex.submit(run_spec, s.to_dict()): s for s in todo}
+            written = 0
             for fut in as_completed(futures):
-                rec = fut.result()
+                try:
+                    rec = future_result(fut, f"{futures[fut].key} ({futures[fut].controller})")
+                except ClusterError as exc:  # what finished is on disk; the same call resumes from it
+                    raise ClusterError(
+                        f"{exc}; {written} of the {len(todo)} runs to compute finished and are kept in "
+                        f"{outp / 'runs'}, run the same sweep again to compute the rest"
+                    ) from exc
                 _write(outp / "runs" / f"{rec['key']}.json", rec)
+                written += 1
                 if on_record is not None:
                     on_record(rec)
                 if bar is not None:

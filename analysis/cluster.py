@@ -20,7 +20,7 @@ from stewart_pin.errors import InputError, MissingExtraError, StewartError
 
 __all__ = ["ClusterError", "connect", "probe", "result", "CONNECT_TIMEOUT"]
 
-#: Wall time [s] the probe and the client's connection may each take before the address is refused.
+#: Wall time [s] the connection and the scheduler's reply may each take before the address is refused.
 CONNECT_TIMEOUT = 10.0
 
 
@@ -39,7 +39,7 @@ def _distributed() -> Any:
 async def _identity(address: str, timeout: float) -> Any:
     from distributed.comm import connect as comm_connect
 
-    comm = await comm_connect(address, timeout=timeout)
+    comm = await comm_connect(address, timeout=timeout)  # retries a refused connection until the timeout
     try:
         await comm.write({"op": "identity", "reply": True})
         return await comm.read()
@@ -48,7 +48,10 @@ async def _identity(address: str, timeout: float) -> Any:
 
 
 def probe(address: str, timeout: float = CONNECT_TIMEOUT) -> dict[str, Any]:
-    """The scheduler's identity at ``address`` (``tcp://host:port``), within ``timeout`` [s] in all.
+    """The scheduler's identity at ``address`` (``tcp://host:port``) within ``2 timeout`` [s] in all.
+
+    A refused or unreachable address fails once the connection's own ``timeout`` is over; a
+    listener that accepts and never answers, once the whole exchange has taken ``2 timeout``.
 
     Raises:
         InputError: Nothing answers there in time, or what answers is not a Dask scheduler.
@@ -58,10 +61,11 @@ def probe(address: str, timeout: float = CONNECT_TIMEOUT) -> dict[str, Any]:
     if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
         raise InputError("timeout", f"must be a finite time > 0 [s], got {timeout!r}")
     try:
-        ident = asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout))
+        # connect() also reads the peer's handshake, without a bound of its own: the whole exchange is bounded here
+        ident = asyncio.run(asyncio.wait_for(_identity(address, timeout), 2 * timeout))
     except (TimeoutError, asyncio.TimeoutError):
         raise InputError(
-            "--scheduler", f"{address} did not answer as a Dask scheduler within {timeout:g} s (is it one?)"
+            "--scheduler", f"{address} did not answer as a Dask scheduler within {2 * timeout:g} s (is it one?)"
         ) from None
     except (OSError, ValueError, TypeError) as exc:  # refused, unreachable, a malformed address
         raise InputError("--scheduler", f"cannot reach the Dask scheduler at {address}: {exc}") from None

@@ -19,7 +19,7 @@ from typing import Any
 from tqdm.auto import tqdm
 
 from stewart_pin import StewartPlatform, __version__
-from stewart_pin.atomic import atomic_write, clean_temporaries
+from stewart_pin.atomic import atomic_write, clean_staging, clean_temporaries, staged_folder
 from stewart_pin.errors import InputError, SimulationError
 from stewart_pin.files import read_bounded
 from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
@@ -124,15 +124,22 @@ def _written_by_us(path: Path, sha256: str) -> bool:
     return hashlib.sha256(path.read_bytes()).hexdigest() == sha256
 
 
-def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> None:
+def remove_stale(folder: Path, previous: dict[str, str], kept: set[str]) -> None:
+    """Remove the files of ``previous`` (name -> sha256, an earlier manifest) not in ``kept``, if still as written."""
+    for stale, sha in previous.items():
+        if stale not in kept and _written_by_us(folder / stale, sha):
+            (folder / stale).unlink()
+
+
+def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario, *, prune: bool = True) -> None:
     """``manifest.json``: every file the comparison wrote, with its size and sha256, the rig and the version.
 
-    Files the previous comparison in the folder wrote and this one did not (another set of
-    controllers) are removed, so the folder holds one comparison; nothing else is touched.
+    With ``prune``, files the previous comparison in the folder wrote and this one did
+    not (another set of controllers) are removed, so the folder holds one comparison; nothing
+    else is touched. (:func:`compare` writes in a staging folder and removes them after the move.)
     """
-    for stale, sha in _previous_files(folder).items():
-        if stale not in set(files.values()) and _written_by_us(folder / stale, sha):
-            (folder / stale).unlink()
+    if prune:
+        remove_stale(folder, _previous_files(folder), set(files.values()))
 
     entries = {}
     for key, name in files.items():
@@ -145,6 +152,61 @@ def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario) -> N
         "files": entries,
     }
     atomic_write(folder / "manifest.json", json.dumps(manifest, indent=1))
+
+
+def _write_outputs(
+    comp: Comparison,
+    setup: Setup,
+    folder: Path,
+    pool: ProgressPool | None,
+    animation: bool,
+    magnify: float | None,
+    advance: Any,
+) -> dict[str, str]:
+    """Every file of a comparison but its manifest, in ``folder``: figures, runs, page, JSON, report.
+
+    With a pool, the figures are drawn in two halves on its workers while this process writes the rest.
+    Returns key -> file name.
+    """
+    scenario, results, m = comp.scenario, comp.results, comp.metrics
+    figures = None
+    if pool is not None:
+        halves = (
+            ("tracking_errors", "reference", "error_envelopes"),
+            ("perturbation", "estimation_errors", "estimation_spectra", "commands"),
+        )
+        figures = [pool.submit(_save_figures, results, folder, keys) for keys in halves]
+    else:
+        files = _save_figures(results, folder)
+        advance("figures", 1)
+    for name, r in results.items():
+        r.save(folder / f"run-{name}.npz")
+    stage, K = None, 1.0
+    drawn = {n: r for n, r in results.items() if len(r) >= 2}  # a run that failed at once has no motion
+    if animation and drawn:
+        labels = {n: f"RMS e {default_metrics.get('rms_error_m').format(mm)} mm" for n, mm in m.items()}
+        stage, K = stewart_stage(
+            drawn, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient, arm=setup.arm
+        )
+    if animation:
+        advance("animation", 1)
+    if figures is not None:
+        files = {}
+        for fut in figures:
+            files.update(fut.result())
+        files = {k: files[k] for k in FIGURES if k in files}  # report order
+        advance("figures", 1)
+    first = next(iter(results.values()))
+    source = (first.meta.get("nominal") or {}).get("source", scenario.nominal)
+    page = html_report(scenario, source, m, files, folder, stage, magnification_note(K), setup.warnings)
+    atomic_write(folder / "report.html", page)
+    files["report_html"] = "report.html"
+    table = format_table(m)
+    comp.files = {**files, "json": "comparison.json", "report": "report.md"}
+    atomic_write(folder / "comparison.json", json.dumps(comp.to_json(), indent=2))
+    atomic_write(folder / "report.md", markdown_report(scenario, source, table, files, setup.warnings))
+    advance("report", 1)
+    return dict(comp.files)
 
 
 def run_job(
@@ -270,7 +332,6 @@ def compare(
         done[job] = k
 
     results: dict[str, SimulationResult] = {}
-    figures: Any = None
     pool = ProgressPool(n_workers) if n_workers > 1 else None
     try:
         if pool is not None:
@@ -292,54 +353,16 @@ def compare(
         if out is not None:
             outp = Path(out)
             outp.mkdir(parents=True, exist_ok=True)
-
-            # temporaries a killed earlier comparison left behind (its files' own hidden names)
-            clean_temporaries(outp, set(_previous_files(outp)) | {"manifest.json", "comparison.json", "report.md"})
-            if pool is not None:  # the figures in two halves on the workers, while this process writes the rest
-                figures = [
-                    pool.submit(_save_figures, results, outp, ("tracking_errors", "reference", "error_envelopes")),
-                    pool.submit(
-                        _save_figures,
-                        results,
-                        outp,
-                        ("perturbation", "estimation_errors", "estimation_spectra", "commands"),
-                    ),
-                ]
-            else:
-                files = _save_figures(results, outp)
-                advance("figures", 1)
-            for name, r in results.items():
-                r.save(outp / f"run-{name}.npz")
-            stage, K = None, 1.0
-            drawn = {n: r for n, r in results.items() if len(r) >= 2}  # a run that failed at once has no motion
-            if animation and drawn:
-                labels = {n: f"RMS e {default_metrics.get('rms_error_m').format(mm)} mm" for n, mm in m.items()}
-                stage, K = stewart_stage(
-                    drawn, setup.platform, magnify=magnify, labels=labels, transient=scenario.transient, arm=setup.arm
-                )
-            if animation:
-                advance("animation", 1)
-            if figures is not None:
-                files = {}
-                for fut in figures:
-                    files.update(fut.result())
-
-                files = {k: files[k] for k in FIGURES if k in files}  # report order
-                advance("figures", 1)
-
-            first = next(iter(results.values()))
-            source = (first.meta.get("nominal") or {}).get("source", scenario.nominal)
-            page = html_report(scenario, source, m, files, outp, stage, magnification_note(K), setup.warnings)
-            atomic_write(outp / "report.html", page)
-            files["report_html"] = "report.html"
-            table = format_table(m)
-            atomic_write(outp / "comparison.json", json.dumps(comp.to_json(), indent=2))
-            atomic_write(outp / "report.md", markdown_report(scenario, source, table, files, setup.warnings))
-            advance("report", 1)
-            comp.files = {**files, "json": "comparison.json", "report": "report.md"}
-            runs = {f"run-{name}": f"run-{name}.npz" for name in results}
-            write_manifest(outp, {**comp.files, **runs}, scenario)
-            comp.files["manifest"] = "manifest.json"
+            # temporaries a killed earlier comparison left behind (its files' own hidden names, its staging folder)
+            previous = _previous_files(outp)
+            clean_temporaries(outp, set(previous) | {"manifest.json", "comparison.json", "report.md"})
+            clean_staging(outp)
+            with staged_folder(outp, last=("manifest.json",)) as stage:  # the whole set lands, or none of it
+                files = _write_outputs(comp, setup, stage, pool, animation, magnify, advance)
+                runs = {f"run-{name}": f"run-{name}.npz" for name in results}
+                write_manifest(stage, {**files, **runs}, scenario, prune=False)
+            remove_stale(outp, previous, set(files.values()) | set(runs.values()) | {"manifest.json"})
+            comp.files = {**files, "manifest": "manifest.json"}
     finally:
         if pool is not None:
             pool.__exit__(None, None, None)

@@ -76,9 +76,9 @@ def talking_listener():
 
 def test_a_listener_that_never_answers_is_refused_within_the_timeout(silent_listener):
     t0 = time.perf_counter()
-    with pytest.raises(InputError, match="did not answer as a Dask scheduler within 1 s"):
+    with pytest.raises(InputError, match="did not answer as a Dask scheduler within 2 s"):
         probe(silent_listener, timeout=1.0)
-    # 1 s of probe; 4 s of slack for a loaded machine's event-loop start (the hang was minutes)
+    # 2 s of probe (twice the timeout), 3 s of slack for a loaded machine (the hang was minutes)
     assert time.perf_counter() - t0 < 5.0
 
 

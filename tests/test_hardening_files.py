@@ -381,6 +381,31 @@ def test_a_file_size_limit_mid_run_is_one_line_with_status_2(tmp_path, short):
     assert not list((tmp_path / "o").glob(".*.*"))  # no temporary left behind
 
 
+def test_a_write_failing_mid_comparison_leaves_the_previous_comparison_whole(tmp_path, short):
+    """A full disk (here a file-size limit) while the new set is written: the old set stays, byte for byte, unmixed."""
+    import hashlib
+    import resource
+
+    out = tmp_path / "o"
+    first = _cli(["compare", "--scenario", str(short), "--controllers", "pid", "--out", str(out), "--no-progress",
+                  "--no-animation"])  # fmt: skip
+    _, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    before = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in out.iterdir()}
+    manifest = json.loads((out / "manifest.json").read_text())["files"]
+    assert {n: e["sha256"] for n, e in manifest.items()} == {n: h for n, h in before.items() if n != "manifest.json"}
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (60_000, 60_000))  # the first figures fit; a run's .npz does not
+
+    second = _cli(["compare", "--scenario", str(short), "--controllers", "smc", "--out", str(out), "--no-progress",
+                   "--no-animation"], preexec_fn=limit)  # fmt: skip
+    _, err = second.communicate(timeout=300)
+    assert second.returncode == 2 and "cannot write" in err, err
+    after = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in out.iterdir()}
+    assert after == before  # no new figure beside the old report, no staging folder, no temporary
+
+
 def test_ctrl_c_is_status_130_and_keeps_what_was_written(tmp_path):
     import signal
     import time
@@ -425,3 +450,38 @@ def test_the_limits_are_the_documented_ones_and_a_file_at_the_limit_is_read_whol
 def test_overflowing_actuator_fields_are_refused_by_name(field, value):
     with pytest.raises(sp.ParameterError, match=field):
         sp.HydraulicActuator(**{field: value})
+
+
+def test_a_staged_folder_moves_in_whole_replaces_planted_links_and_leaves_nothing_on_error(tmp_path, monkeypatch):
+    from stewart_pin.atomic import STAGING_PREFIX, clean_staging, staged_folder
+
+    outside = tmp_path / "outside.txt"
+    outside.write_text("keep")
+    dest = tmp_path / "d"
+    dest.mkdir()
+    (dest / "a.txt").symlink_to(outside)  # planted at an output name
+    (dest / "old.txt").write_text("old")
+    with pytest.raises(RuntimeError), staged_folder(dest) as stage:
+        (stage / "a.txt").write_text("new")
+        raise RuntimeError("the disk filled")
+    assert sorted(p.name for p in dest.iterdir()) == ["a.txt", "old.txt"] and (dest / "a.txt").is_symlink()
+    order = []
+    real_replace = os.replace
+
+    def spy(src, dst):  # noqa: ANN001
+        order.append(Path(dst).name)
+        real_replace(src, dst)
+
+    with staged_folder(dest, last=("manifest.json",)) as stage:
+        for name in ("manifest.json", "a.txt", "z.txt"):
+            (stage / name).write_text(name)
+        monkeypatch.setattr(os, "replace", spy)
+    monkeypatch.undo()
+    assert order == ["a.txt", "z.txt", "manifest.json"]  # the manifest after every file it vouches for
+    assert not (dest / "a.txt").is_symlink() and (dest / "a.txt").read_text() == "a.txt"
+    assert outside.read_text() == "keep"  # the link was replaced, not followed
+    assert not list(dest.glob(f"{STAGING_PREFIX}*"))
+    (dest / f"{STAGING_PREFIX}killed").mkdir()  # what a killed comparison leaves
+    (dest / f"{STAGING_PREFIX}killed" / "x.png").write_bytes(b"x")
+    assert [p.name for p in clean_staging(dest)] == [f"{STAGING_PREFIX}killed"]
+    assert sorted(p.name for p in dest.iterdir()) == ["a.txt", "manifest.json", "old.txt", "z.txt"]

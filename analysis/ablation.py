@@ -33,12 +33,12 @@ from typing import Any
 from stewart_pin.control import FANConfig, SlidingGains
 from tqdm.auto import tqdm
 
-from stewart_pin.atomic import atomic_write
+from stewart_pin.atomic import atomic_write, clean_staging, staged_folder
 from stewart_pin.errors import InputError
 from stewart_pin.kernels import warm_up
 from stewart_pin.simulation.results import SimulationResult
 
-from .compare import run_job, run_metrics, write_manifest
+from .compare import previous_files, remove_stale, run_job, run_metrics, write_manifest
 from .design import designed_options
 from .metrics import default_metrics
 from .parallel import ProgressPool, available_workers
@@ -286,17 +286,21 @@ def ablate(
 
 
 def _write(ab: Ablation, folder: Path) -> dict[str, str]:
-    """Write the ablation's JSON, Markdown and runs into ``folder``; the files written."""
+    """Write the ablation's JSON, Markdown and runs into ``folder``, whole or not at all; the files written."""
     folder.mkdir(parents=True, exist_ok=True)
+    previous = previous_files(folder)
+    clean_staging(folder)
     files: dict[str, str] = {}
-    for plant, runs in ab.results.items():
-        for label, r in runs.items():
-            name = f"run-{plant}-{label}.npz"
-            r.save(folder / name)
-            files[f"run-{plant}-{label}"] = name
-    atomic_write(folder / "ablation.json", json.dumps(ab.to_json(), indent=2))
-    atomic_write(folder / "ablation.md", "# Ablation\n\n```\n" + ab.text() + "\n```\n")
-    files.update(json="ablation.json", report="ablation.md")
-    write_manifest(folder, files, ab.scenario)
+    with staged_folder(folder, last=("manifest.json",)) as stage:
+        for plant, runs in ab.results.items():
+            for label, r in runs.items():
+                name = f"run-{plant}-{label}.npz"
+                r.save(stage / name)
+                files[f"run-{plant}-{label}"] = name
+        atomic_write(stage / "ablation.json", json.dumps(ab.to_json(), indent=2))
+        atomic_write(stage / "ablation.md", "# Ablation\n\n```\n" + ab.text() + "\n```\n")
+        files.update(json="ablation.json", report="ablation.md")
+        write_manifest(stage, files, ab.scenario, prune=False)
+    remove_stale(folder, previous, set(files.values()) | {"manifest.json"})
     files["manifest"] = "manifest.json"
     return files

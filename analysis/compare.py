@@ -46,6 +46,8 @@ __all__ = [
     "run_job",
     "run_metrics",
     "write_manifest",
+    "previous_files",
+    "remove_stale",
 ]
 
 #: The default comparison: the registered controllers that declare a ``default_rank``, in its order.
@@ -103,7 +105,7 @@ def run_metrics(r: SimulationResult, s: Scenario, registry: MetricRegistry) -> d
     return {**metrics(r, s.transient, registry=registry), **status}
 
 
-def _previous_files(folder: Path) -> dict[str, str]:
+def previous_files(folder: Path) -> dict[str, str]:
     """The files the last comparison in ``folder`` wrote (its manifest): name -> the sha256 it recorded."""
     try:
         data = json.loads(read_bounded(folder / "manifest.json", "record").decode("utf-8"))
@@ -139,7 +141,7 @@ def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario, *, p
     else is touched. (:func:`compare` writes in a staging folder and removes them after the move.)
     """
     if prune:
-        remove_stale(folder, _previous_files(folder), set(files.values()))
+        remove_stale(folder, previous_files(folder), set(files.values()))
 
     entries = {}
     for key, name in files.items():
@@ -354,7 +356,7 @@ def compare(
             outp = Path(out)
             outp.mkdir(parents=True, exist_ok=True)
             # temporaries a killed earlier comparison left behind (its files' own hidden names, its staging folder)
-            previous = _previous_files(outp)
+            previous = previous_files(outp)
             clean_temporaries(outp, set(previous) | {"manifest.json", "comparison.json", "report.md"})
             clean_staging(outp)
             with staged_folder(outp, last=("manifest.json",)) as stage:  # the whole set lands, or none of it

@@ -37,6 +37,7 @@ from stewart_pin.files import FileRefused, check_readable
 from stewart_pin.model.validation import check_identities, perturbation_budget
 from stewart_pin.model.workspace import platform_summary
 from stewart_pin.rig import BUILTIN_RIGS, Rig
+from stewart_pin.simulation.batch import MAX_BATCH
 from stewart_pin.simulation.plants import default_plants
 
 from .ablation import FULL as ABLATED
@@ -392,6 +393,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             workers=args.workers,
             progress=not args.no_progress,
             retry_failed=args.retry_failed,
+            batch=args.batch,
         )
     finally:
         if client is not None:
@@ -800,6 +802,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="sweep folder; an interrupted sweep resumes from it (default: stewart-pin-out/sweep-<scenario>)",
     )
     p_sw.add_argument("--retry-failed", action="store_true", help="run again the runs whose record says they failed")
+    p_sw.add_argument(
+        "--batch",
+        type=_count(1, MAX_BATCH),
+        default=None,
+        help="runs per task, stepped in lockstep (1: each run alone; default: up to 32, four tasks per worker)",
+    )
     no_progress(p_sw)
     p_sw.set_defaults(func=_cmd_sweep)
     p_tune = sub.add_parser(

@@ -43,6 +43,8 @@ __all__ = [
     "Setup",
     "build",
     "run",
+    "make_controller",
+    "finish_run",
     "registry",
     "check_reachable",
     "pose_reference",
@@ -382,12 +384,7 @@ def run(
         progress: ``progress(k, n)`` after each sample.
     """
     setup = setup if setup is not None else build(s)
-    reg = controllers if controllers is not None else registry()
-    spec = reg.spec(controller)
-    opts = {**spec.options_from_data(s.controller.get(controller, {})), **(options or {})}
-    if spec.needs_model:
-        opts.update(platform=setup.platform, actuator=setup.actuator)
-    ctrl = reg.create(controller, setup.nominal, s.dt, limits=setup.limits, **opts)
+    ctrl = make_controller(s, controller, setup, controllers, options)
     res = simulate(
         setup.plant,
         ctrl,
@@ -400,6 +397,27 @@ def run(
         steps_per_sample=None if s.steps_per_sample == "auto" else int(s.steps_per_sample),
         progress=progress,
     )
+    return finish_run(res, s, setup, controller)
+
+
+def make_controller(
+    s: Scenario,
+    controller: str,
+    setup: Setup,
+    controllers: ControllerRegistry | None = None,
+    options: dict[str, Any] | None = None,
+) -> Any:
+    """The registered controller ``controller`` as :func:`run` builds it for the scenario (its table, then ``options``)."""
+    reg = controllers if controllers is not None else registry()
+    spec = reg.spec(controller)
+    opts = {**spec.options_from_data(s.controller.get(controller, {})), **(options or {})}
+    if spec.needs_model:
+        opts.update(platform=setup.platform, actuator=setup.actuator)
+    return reg.create(controller, setup.nominal, s.dt, limits=setup.limits, **opts)
+
+
+def finish_run(res: SimulationResult, s: Scenario, setup: Setup, controller: str) -> SimulationResult:
+    """What :func:`run` adds to a completed run's ``meta``: the names, the gravity share of ``Psi``, the rig."""
     res.meta["controller"] = controller
     res.meta["scenario"] = s.name
     res.meta["psi_gravity_share"] = gravity_share(setup.plant, res, s.transient)

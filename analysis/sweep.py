@@ -21,6 +21,7 @@ import csv
 import hashlib
 import itertools
 import json
+import pickle
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -35,15 +36,18 @@ from tqdm.auto import tqdm
 from stewart_pin.atomic import atomic_path, atomic_write
 from stewart_pin.errors import InputError, ParameterError
 from stewart_pin.files import read_bounded
+from stewart_pin.simulation import Sensor
+from stewart_pin.simulation.batch import MAX_BATCH, BatchRun, simulate_batch
 from stewart_pin.simulation.plants import default_plants
 from stewart_pin.simulation.results import optional_module
 
 from .cluster import ClusterError
 from .cluster import result as future_result
+from .design import designed_options
 from .metrics import default_metrics, metrics
 from .names import safe_name
-from .parallel import die_with_parent
-from .runs import registry, run
+from .parallel import available_workers, die_with_parent
+from .runs import build, finish_run, make_controller, registry, run
 from .scenario import SIMPLE_FIELDS, Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
 
 __all__ = [
@@ -187,15 +191,72 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
     s = scenario_from_dict(spec["scenario"], spec["key"])
     record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
     try:
-        options: dict[str, Any] = {}
-        sl = {k.split(".", 1)[1]: v for k, v in spec["params"].items() if k in SLIDING_KEYS}
-        if sl:
-            options["sliding"] = _sliding_gains(sl)
-        res = run(s, spec["controller"], options=options)
+        res = run(s, spec["controller"], options=_spec_options(spec))
         record["metrics"] = metrics(res, s.transient)
     except Exception as exc:  # a diverging run is a result of the sweep, not its end
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}", metrics=None)
     return record
+
+
+def _spec_options(spec: dict[str, Any]) -> dict[str, Any]:
+    """The controller options a spec's parameters set (its sliding gains)."""
+    options: dict[str, Any] = {}
+    sl = {k.split(".", 1)[1]: v for k, v in spec["params"].items() if k in SLIDING_KEYS}
+    if sl:
+        options["sliding"] = _sliding_gains(sl)
+    return options
+
+
+def run_batch(
+    specs: list[dict[str, Any]], *, progress: Callable[[int, int], None] | None = None
+) -> list[dict[str, Any]]:
+    """Execute several runs in one batch (:func:`~stewart_pin.simulation.batch.simulate_batch`): their records.
+
+    Each record equals :func:`run_spec`'s for the same spec (the runs equal their single runs bit for
+    bit, a test checks). What a batch saves besides the lockstep loop: a controller's gains are
+    designed once for all runs that share its nominal model, limits and options (the design
+    checks the sampled loop, about a third of a Monte-Carlo run's time when done per run).
+    """
+    reg = registry()
+    records: list[dict[str, Any]] = []
+    runs: list[BatchRun] = []
+    placed: list[tuple[int, Scenario, Any, str]] = []
+    designed: dict[bytes, dict[str, Any]] = {}
+    for spec in specs:
+        s = scenario_from_dict(spec["scenario"], spec["key"])
+        record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
+        records.append(record)
+        try:
+            setup = build(s)
+            name, options = spec["controller"], _spec_options(spec)
+            if not reg.spec(name).needs_model:
+                key = pickle.dumps((name, setup.nominal, s.dt, setup.limits, s.controller.get(name, {}), options))
+                if key not in designed:
+                    designed[key] = designed_options(setup, [name], reg, {name: options})[name]
+                options = designed[key]
+            ctrl = make_controller(s, name, setup, reg, options)
+            runs.append(BatchRun(setup.plant, ctrl, setup.reference, Sensor(s.sensor_noise, s.sensor_resolution),
+                                 s.seed, setup.nominal))  # fmt: skip
+            placed.append((len(records) - 1, s, setup, name))
+        except Exception as exc:  # as run_spec: a run that cannot be built is a failed record
+            record.update(status="failed", error=f"{type(exc).__name__}: {exc}", metrics=None)
+    if runs:
+        together: dict[tuple[float, float, str | int], list[int]] = {}  # one batch per period, length and steps
+        for j, (_, s, _, _) in enumerate(placed):
+            together.setdefault((s.dt, s.duration, s.steps_per_sample), []).append(j)
+        for (dt, duration, steps), js in together.items():
+            fixed = None if steps == "auto" else int(steps)
+            batch = simulate_batch([runs[j] for j in js], duration, dt=dt, steps_per_sample=fixed, progress=progress)
+            for j, res, err in zip(js, batch.results, batch.errors):
+                at, s, setup, name = placed[j]
+                if err is not None:
+                    records[at].update(status="failed", error=f"{type(err).__name__}: {err}", metrics=None)
+                    continue
+                try:
+                    records[at]["metrics"] = metrics(finish_run(res, s, setup, name), s.transient)
+                except Exception as exc:  # as run_spec
+                    records[at].update(status="failed", error=f"{type(exc).__name__}: {exc}", metrics=None)
+    return records
 
 
 def _read_record(path: Path, key: str) -> dict[str, Any] | None:
@@ -268,6 +329,7 @@ def sweep(
     on_record: Callable[[dict[str, Any]], None] | None = None,
     summary: bool = True,
     retry_failed: bool = False,
+    batch: int | None = None,
 ) -> SweepResult:
     """Run every spec not yet on disk, writing each result as it finishes.
 
@@ -281,6 +343,10 @@ def sweep(
         on_record: Called with each record as it is written.
         summary: Write ``summary.json``, ``summary.csv`` and plots at the end.
         retry_failed: Run again the runs whose record says they failed.
+        batch: Runs per task, stepped in lockstep (:func:`run_batch`); ``1``: each run alone
+            (:func:`run_spec`); ``None``: :func:`default_batch`. A record is written when its task
+            ends, so a killed sweep loses at most the tasks under way. The records do not depend
+            on it (nor on the workers): each run is the same bit for bit, its seed its own.
 
     A record file that cannot be read back (truncated, hand-edited, another run's) is moved
     aside to ``<key>.json.corrupt`` (kept, never deleted) and its run computed again; the
@@ -325,22 +391,34 @@ def sweep(
     try:
         if todo:
             assert ex is not None
-            futures = {ex.submit(run_spec, s.to_dict()): s for s in todo}
+            size = default_batch(len(todo), workers) if batch is None else _check_batch(batch)
+            chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
+            futures = {
+                (
+                    ex.submit(run_spec, c[0].to_dict()) if size == 1 else ex.submit(run_batch, [s.to_dict() for s in c])
+                ): c
+                for c in chunks
+            }
             written = 0
             for fut in as_completed(futures):
+                chunk = futures[fut]
+                what = f"{chunk[0].key} ({chunk[0].controller})" + (
+                    f" and {len(chunk) - 1} more" if len(chunk) > 1 else ""
+                )
                 try:
-                    rec = future_result(fut, f"{futures[fut].key} ({futures[fut].controller})")
+                    out_ = future_result(fut, what)
                 except ClusterError as exc:  # what finished is on disk; the same call resumes from it
                     raise ClusterError(
                         f"{exc}; {written} of the {len(todo)} runs to compute finished and are kept in "
                         f"{outp / 'runs'}, run the same sweep again to compute the rest"
                     ) from exc
-                _write(outp / "runs" / f"{rec['key']}.json", rec)
-                written += 1
-                if on_record is not None:
-                    on_record(rec)
-                if bar is not None:
-                    bar.update(1)
+                for rec in out_ if isinstance(out_, list) else [out_]:
+                    _write(outp / "runs" / f"{rec['key']}.json", rec)
+                    written += 1
+                    if on_record is not None:
+                        on_record(rec)
+                    if bar is not None:
+                        bar.update(1)
     finally:
         if own and ex is not None:
             ex.shutdown(cancel_futures=True)
@@ -351,6 +429,23 @@ def sweep(
     if summary:
         result.files = write_summary(result, outp)
     return result
+
+
+#: Most runs in one task of a sweep: large enough that the lockstep loop pays, small enough that a
+#: killed sweep loses little and the tasks spread evenly over the workers.
+MAX_TASK_BATCH = 32
+
+
+def default_batch(runs: int, workers: int | None = None) -> int:
+    """Runs per task for ``runs`` runs: at least four tasks per worker, at most :data:`MAX_TASK_BATCH` runs each."""
+    w = workers if workers else max(1, available_workers())
+    return max(1, min(MAX_TASK_BATCH, runs // (4 * w)))
+
+
+def _check_batch(batch: object) -> int:
+    if not (isinstance(batch, int) and not isinstance(batch, bool) and 1 <= batch <= MAX_BATCH):
+        raise InputError("batch", f"must be an integer from 1 to {MAX_BATCH}, got {batch!r}")
+    return batch
 
 
 def write_summary(result: SweepResult, out: Path) -> dict[str, str]:

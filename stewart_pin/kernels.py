@@ -21,7 +21,9 @@ from typing import Any
 import numpy as np
 
 from .model.actuator import HydraulicActuator
+from .simulation.batch import batch_derivative
 from .simulation.plants import HydraulicPlant, LinearPlant
+from .simulation.plants.kernels import batch_stage, batch_update
 from .simulation.simulator import rk4
 
 __all__ = ["KERNELS", "needs_compiling", "warm_up", "COMPILE_SECONDS"]
@@ -51,6 +53,11 @@ KERNELS = (
     "stewart_pin.simulation.plants.kernels:pose_rates",
     "stewart_pin.simulation.plants.kernels:linear_forward",
     "stewart_pin.simulation.plants.kernels:hydraulic_forward",
+    "stewart_pin.simulation.plants.kernels:batch_kinematics",
+    "stewart_pin.simulation.plants.kernels:linear_forward_batch",
+    "stewart_pin.simulation.plants.kernels:hydraulic_forward_batch",
+    "stewart_pin.simulation.plants.kernels:batch_stage",
+    "stewart_pin.simulation.plants.kernels:batch_update",
     "stewart_pin.simulation.simulator:rk4_stage",
     "stewart_pin.simulation.simulator:rk4_update",
 )
@@ -86,7 +93,7 @@ def needs_compiling() -> list[str]:
 _GROUPS = (
     ("kinematics", "workspace", "closed-chain state", "reduced dynamics", "forward dynamics",
      "Jacobian rate and friction", "linear plant", "hydraulic plant"),
-    ("linear plant (simulator)", "hydraulic plant (simulator)", "integrator"),
+    ("linear plant (simulator)", "hydraulic plant (simulator)", "integrator", "batched plants"),
 )  # fmt: skip
 
 
@@ -108,6 +115,7 @@ def _steps(platform: Any) -> list[tuple[str, Callable[[], Any]]]:
         ("linear plant", lambda: _state_path(LinearPlant(platform, HydraulicActuator()), x, u)),
         ("hydraulic plant", lambda: _state_path(HydraulicPlant(platform), None, u)),
         ("integrator", _integrator),
+        ("batched plants", lambda: _batched(platform, x, u)),
     ]
 
 
@@ -165,6 +173,18 @@ def _compile_group(platform: Any, group: tuple[str, ...]) -> None:
     steps = dict(_steps(platform))
     for what in group:
         steps[what]()
+
+
+def _batched(platform: Any, x: np.ndarray, u: np.ndarray) -> None:
+    """The batch loop's kernels: both plants' batch forms, then a stage sum and an update over the batch."""
+    linear = [LinearPlant(platform, HydraulicActuator())] * 2
+    batch_derivative(linear, np.tile(x, (2, 1)), np.tile(u, (2, 1)))
+    hydraulic = [HydraulicPlant(platform)] * 2
+    X = np.tile(hydraulic[0].initial_state(platform.home_pose), (2, 1))
+    K = batch_derivative(hydraulic, X, np.tile(u, (2, 1)))
+    idx = np.arange(2, dtype=np.int64)
+    batch_stage(idx, X, 0.5, K, np.empty_like(X))
+    batch_update(idx, X, 0.1, K, K, K, K)
 
 
 def _held(plant: Any, x: np.ndarray | None, u: np.ndarray) -> Any:

@@ -11,6 +11,7 @@ same results:
 - :meth:`Plant.held_leg_motion`: the leg motion at the start of a sample, read off the
   first RK4 stage (default: :meth:`Plant.leg_motion` evaluated again);
 - :meth:`Plant.steps_per_sample`: the integrator's steps for a control period;
+- :meth:`Plant.batch_form`: a compiled kernel for many runs at once (default: none);
 - :meth:`Plant.from_rig` and :meth:`Plant.static_load_problem`: how a plant is built from a
   :class:`~stewart_pin.rig.Rig` and whether the rig can hold the platform at rest on it,
   so that a registered plant reaches every command without code elsewhere.
@@ -149,6 +150,16 @@ class Plant(ABC):
 
     def fastest_mode(self) -> float | None:
         """The plant's fastest natural mode [rad/s] at home, or ``None`` if it does not know it."""
+        return None
+
+    def batch_form(self) -> tuple[Callable[..., None], tuple[np.ndarray, ...]] | None:
+        """The compiled kernel that evaluates this plant's derivative for many runs at once, and this run's constants.
+
+        ``None`` (the default): the plant has no batch form, and
+        :func:`~stewart_pin.simulation.batch.simulate_batch` runs it alone through
+        :func:`~stewart_pin.simulation.simulator.simulate`. A plant that returns one promises that the
+        kernel's result for a run equals :meth:`held_derivative` bit for bit (a test checks the built-in ones).
+        """
         return None
 
     def gravity_load(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:

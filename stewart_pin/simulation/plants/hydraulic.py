@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
@@ -20,7 +20,7 @@ from ...model.hydraulics import HydraulicParameters
 from ...model.platform import StewartPlatform
 from ...model.state import ClosedChainState
 from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors, steps_for_mode
-from .kernels import hydraulic_forward, hydraulic_leg_forces
+from .kernels import hydraulic_forward, hydraulic_forward_batch, hydraulic_leg_forces
 
 if TYPE_CHECKING:  # pragma: no cover
     from ...rig import Rig, RigSummary
@@ -197,6 +197,12 @@ class HydraulicPlant(PoseStatePlant):
     def steps_per_sample(self, dt: float) -> int:
         """RK4 steps per control period from the fastest mode (:func:`~.base.steps_for_mode`): 12 on the reference rig at 10 ms."""
         return steps_for_mode(self.fastest_mode(), dt)
+
+    def batch_form(self) -> tuple[Any, tuple[np.ndarray, ...]] | None:
+        """:func:`~.kernels.hydraulic_forward_batch` and ``(par, force_par, M_A)``; none with end stops, a disturbance or in a subclass."""
+        if type(self) is not HydraulicPlant or self.end_stops is not None or self.disturbance is not None:
+            return None
+        return hydraulic_forward_batch, (self._par, self._force_par, self._M_A)
 
     def hold(self, u: np.ndarray, previous: Held | None = None) -> Held:
         """The spool command ``sat(u) / u_max`` in [-1, 1] of a held command, shape (6,), with a workspace.

@@ -3,7 +3,9 @@
 :func:`linear_leg_forces` is Eq. 20's leg force; :func:`hydraulic_rates` the valve, orifice and
 chamber equations of the hydraulic leg; :func:`linear_forward` and :func:`hydraulic_forward`
 each a plant's whole derivative after Pinocchio's terms (force law, then Eq. 18's solve,
-:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`), in one compiled call.
+:func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`), in one compiled call; their
+``*_batch`` forms and :func:`batch_kinematics`, :func:`batch_stage`, :func:`batch_update` do the
+same for every active run of a batch (:mod:`~stewart_pin.simulation.batch`) in one call.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import numpy as np
 from ...jit import kernel as _jit
 from ...model.actuator import seal_friction
 from ...model.kinematics import first_leg_outside
-from ...model.velocity_map import solve_forward_dynamics
+from ...model.velocity_map import packed_state_kernel, solve_forward_dynamics
 
 __all__ = [
     "linear_leg_forces",
@@ -22,6 +24,11 @@ __all__ = [
     "pose_rates",
     "linear_forward",
     "hydraulic_forward",
+    "batch_kinematics",
+    "linear_forward_batch",
+    "hydraulic_forward_batch",
+    "batch_stage",
+    "batch_update",
 ]
 
 
@@ -207,3 +214,101 @@ def hydraulic_forward(
         return i
     pose_rates(M, h, S, rows, support, f, leg_mass, wrench, x, out)
     return -1
+
+
+# ------------------------------------------------------------------ batch forms: many runs per call
+# Each loops over the active runs ``idx`` of a batch and calls, per run, the same compiled kernel the
+# single-run path calls, on the same numbers: a run's derivative in a batch equals its own bit for bit.
+# ``work`` holds each run's packed tree state (EvaluationWorkspace's layout: Q, Qd, S, Sdot, bias, legs).
+
+
+@_jit
+def batch_kinematics(
+    idx: np.ndarray, X: np.ndarray, floats: np.ndarray, ints: np.ndarray, work: np.ndarray, ok: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """The tree state of each run ``i`` in ``idx`` at ``X[i]`` into ``work[i]``; ``ok[i]`` whether it was finite."""
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        ok[i] = packed_state_kernel(X[i], floats[i], ints[i], work[i])
+
+
+@_jit
+def linear_forward_batch(
+    idx: np.ndarray,
+    M: np.ndarray,
+    h: np.ndarray,
+    work: np.ndarray,
+    nq: int,
+    rows: np.ndarray,
+    support: np.ndarray,
+    valve: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    X: np.ndarray,
+    out: np.ndarray,
+    status: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:func:`linear_forward` for each run ``i`` in ``idx``: ``out[i]``, and ``status[i]`` its return (-1: inside the stroke)."""
+    nv = h.shape[1]
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        w = work[i]
+        S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
+        legs = w[w.shape[0] - 18 :].reshape((3, 6))
+        status[i] = linear_forward(
+            M[i], h[i], S, rows, support, valve[i], legs, stroke[i], par[i], leg_mass[i], wrench, X[i], out[i]
+        )
+
+
+@_jit
+def hydraulic_forward_batch(
+    idx: np.ndarray,
+    M: np.ndarray,
+    h: np.ndarray,
+    work: np.ndarray,
+    nq: int,
+    rows: np.ndarray,
+    support: np.ndarray,
+    cmd: np.ndarray,
+    stroke: np.ndarray,
+    par: np.ndarray,
+    force_par: np.ndarray,
+    leg_mass: np.ndarray,
+    wrench: np.ndarray,
+    X: np.ndarray,
+    out: np.ndarray,
+    status: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:func:`hydraulic_forward` for each run ``i`` in ``idx`` (as :func:`linear_forward_batch`)."""
+    nv = h.shape[1]
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        w = work[i]
+        S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
+        legs = w[w.shape[0] - 18 :].reshape((3, 6))
+        status[i] = hydraulic_forward(
+            M[i], h[i], S, rows, support, cmd[i], legs, stroke[i], par[i], force_par[i], leg_mass[i], wrench, X[i],
+            out[i],
+        )  # fmt: skip
+
+
+@_jit
+def batch_stage(idx: np.ndarray, X: np.ndarray, a: float, K: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """``out[i] = X[i] + a K[i]`` for each run in ``idx``: the single path's ``rk4_stage``, element by element."""
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        for m in range(X.shape[1]):
+            out[i, m] = X[i, m] + a * K[i, m]
+
+
+@_jit
+def batch_update(
+    idx: np.ndarray, X: np.ndarray, h6: float, K1: np.ndarray, K2: np.ndarray, K3: np.ndarray, K4: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """``X[i] += h/6 (k1 + 2 (k2 + k3) + k4)`` in place for each run in ``idx``, in the single path's order."""
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        for m in range(X.shape[1]):
+            X[i, m] = X[i, m] + h6 * (K1[i, m] + 2.0 * (K2[i, m] + K3[i, m]) + K4[i, m])

@@ -6,7 +6,7 @@ rate, ``x = [q, qd]`` (12).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
@@ -15,7 +15,7 @@ from ...model.actuator import HydraulicActuator
 from ...model.platform import StewartPlatform
 from ...model.state import ClosedChainState
 from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors, steps_for_mode
-from .kernels import linear_forward, linear_leg_forces
+from .kernels import linear_forward, linear_forward_batch, linear_leg_forces
 
 if TYPE_CHECKING:  # pragma: no cover
     from ...rig import Rig, RigSummary
@@ -97,6 +97,15 @@ class LinearPlant(PoseStatePlant):
     def steps_per_sample(self, dt: float) -> int:
         """At least :attr:`rk4_steps_per_sample`, more when the damping pole needs them (:func:`~.base.steps_for_mode`)."""
         return steps_for_mode(self.fastest_mode(), dt, minimum=self.rk4_steps_per_sample)
+
+    def batch_form(self) -> tuple[Any, tuple[np.ndarray, ...]] | None:
+        """:func:`~.kernels.linear_forward_batch` and ``(force_par, M_A)``; none with end stops, a disturbance or in a subclass.
+
+        A subclass (the arm plant) changes the dynamics, so it has no batch form unless it declares its own.
+        """
+        if type(self) is not LinearPlant or self.end_stops is not None or self.disturbance is not None:
+            return None
+        return linear_forward_batch, (self._force_par, self._M_A)
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0``: ``[q0, 0]``."""

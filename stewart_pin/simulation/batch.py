@@ -1,0 +1,435 @@
+"""Many runs in lockstep: their states in one array, each step of the integrator one compiled call for all.
+
+:func:`simulate_batch` takes N runs that share a control period, a duration and the integrator's
+steps (a Monte-Carlo study over payload, valve gain and friction; a sweep's runs of one
+controller) and steps them together. Per derivative evaluation it makes one compiled call for
+the kinematics of every run (:func:`~.plants.kernels.batch_kinematics`), Pinocchio's ``crba`` and
+``rnea`` per run (two calls each, as a single run makes), and one compiled call for the force
+laws and Eq. 18's solve of every run (the plant's :meth:`~.plants.Plant.batch_form`); the RK4
+stage sums are one call each over the batch. The controllers are each run's own objects, called
+in turn at every sample (the control layer's code, unchanged).
+
+Each run of a batch equals the same run through :func:`~.simulator.simulate` bit for bit: the
+same compiled kernels on the same numbers, in the same order (a test checks every registered
+controller on both plants, with a run that fails among them). A run that fails (it leaves its
+stroke, its state or its controller's output is not finite, its controller raises) leaves the
+batch at that sample with its partial result, exactly as ``simulate`` would have stopped it;
+the others go on. A run whose plant has no batch form (end stops, a disturbance, switched
+payloads, a robot arm) is run alone through ``simulate``, so any list of runs is accepted.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError, SimulationError, StewartError
+from ..model.kinematics import check_stroke
+from ..model.nominal import NominalModel, perturbation_from_input
+from .plants import Plant
+from .plants.kernels import batch_kinematics, batch_stage, batch_update
+from .results import SimulationResult
+from .simulator import Controller, Sensor, _check_run, _controller_command, _Recorder, _reference_rows, _Stop, simulate
+from .trajectory import LegReference, PoseReference
+
+__all__ = ["BatchRun", "BatchResult", "simulate_batch", "batch_derivative", "MAX_BATCH"]
+
+#: Most runs in one batch: each holds its own Pinocchio data and a record of about 0.8 kB per sample.
+MAX_BATCH = 100_000
+
+
+@dataclass(frozen=True)
+class BatchRun:
+    """One run of a batch: what :func:`~.simulator.simulate` takes for it.
+
+    Attributes:
+        plant: The run's plant (its own platform and payload; runs may share one).
+        controller: The run's own controller object (never shared: it keeps the run's state).
+        reference: The pose reference.
+        sensor: Leg-length sensors (``None``: exact).
+        seed: Seed of this run's sensor noise (the run's own generator: independent of the batch).
+        nominal: If given, ``Psi`` of Eq. 22 with respect to it is recorded.
+        q0: Initial pose at rest (default: the reference at ``t = 0``).
+    """
+
+    plant: Plant
+    controller: Controller
+    reference: PoseReference
+    sensor: Sensor | None = None
+    seed: int = 0
+    nominal: NominalModel | None = None
+    q0: np.ndarray | None = None
+
+
+@dataclass(eq=False)
+class BatchResult:
+    """The runs of a batch, in the order given.
+
+    Attributes:
+        results: Each run's :class:`~.results.SimulationResult` (a failed run's partial one, its
+            ``meta["status"]`` ``"failed"``).
+        errors: Each run's :class:`~stewart_pin.errors.SimulationError` (what ``simulate`` would
+            have raised), or ``None`` for a run that completed.
+        batched: How many runs went through the batched loop (the rest ran alone).
+        wall_time_s: The whole batch's wall time [s].
+    """
+
+    results: list[SimulationResult]
+    errors: list[SimulationError | None]
+    batched: int
+    wall_time_s: float
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    @property
+    def failed(self) -> list[int]:
+        """Indices of the runs that stopped early."""
+        return [i for i, e in enumerate(self.errors) if e is not None]
+
+
+def batch_derivative(plants: Sequence[Plant], X: np.ndarray, commands: np.ndarray) -> np.ndarray:
+    """``dx/dt`` of every plant ``i`` at state ``X[i]`` under the held command ``commands[i]`` [V], in one batch call.
+
+    Row ``i`` equals ``plants[i].held_derivative(0, X[i], plants[i].hold(commands[i]))`` bit for bit.
+    The plants must share one batch form (:meth:`~.plants.Plant.batch_form`) and mechanism layout.
+
+    Raises:
+        InputError: A plant without a batch form, plants that cannot share a batch, shapes that disagree.
+        StewartError: A state outside the stroke or not finite (the first such run's error).
+    """
+    plants = list(plants)
+    groups, alone = _groups(plants, [1] * len(plants))
+    if alone or len(groups) != 1:
+        raise InputError("plants", "must all have one batch form and one mechanism layout (Plant.batch_form)")
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    commands = np.asarray(commands, dtype=float)
+    if X.shape != (len(plants), plants[0].n_states) or commands.shape != (len(plants), 6):
+        raise InputError("X", f"must be ({len(plants)}, {plants[0].n_states}) with commands ({len(plants)}, 6)")
+    bp = _BatchPlant(plants)
+    held = np.array([p.hold(u).value for p, u in zip(plants, commands)])
+    out = np.zeros_like(X)
+    failed = bp._derivative(np.arange(len(plants), dtype=np.int64), X, held, out)
+    if failed:
+        raise failed[0][1]
+    return out
+
+
+def _groups(plants: Sequence[Plant], steps: list[int]) -> tuple[list[list[int]], list[int]]:
+    """The plants the batched loop takes, in groups that share a plant class, a mechanism layout and RK4 steps; the others."""
+    keyed: dict[Any, list[int]] = {}
+    alone = []
+    for i, plant in enumerate(plants):
+        form = plant.batch_form()
+        if form is None:
+            alone.append(i)
+            continue
+        dyn = plant.platform.dynamics  # type: ignore[attr-defined]
+        key = (type(plant), form[0], plant.n_states, steps[i], dyn._nq, dyn._nv, dyn.kernel_rows.tobytes(),
+               dyn.support.tobytes(), tuple(a.shape for a in dyn.kernel_tables), tuple(p.shape for p in form[1]))  # fmt: skip
+        keyed.setdefault(key, []).append(i)
+    return list(keyed.values()), alone
+
+
+def simulate_batch(
+    runs: Sequence[BatchRun],
+    duration: float,
+    *,
+    dt: float | None = None,
+    steps_per_sample: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> BatchResult:
+    """Run every run of ``runs`` for ``duration`` [s] at the control period ``dt`` [s], in lockstep.
+
+    Args:
+        runs: The runs (:class:`BatchRun`).
+        duration: Run length [s] (a whole number of periods).
+        dt: Control period [s] (``None``: what the controllers declare, else 10 ms; all must agree).
+        steps_per_sample: RK4 steps per period (``None``: each run's plant's
+            :meth:`~.plants.Plant.steps_per_sample`, as ``simulate`` takes; runs with different
+            steps step in separate groups).
+        progress: Called as ``progress(k, n)`` after each sample of each group's batched loop.
+
+    Returns:
+        A :class:`BatchResult`; nothing is raised for a run that fails (its error is in ``errors``).
+
+    Raises:
+        InputError: An empty batch, a bad argument, runs that disagree on their period or steps.
+    """
+    if not isinstance(runs, Sequence) or len(runs) == 0:
+        raise InputError("runs", "give at least one BatchRun")
+    if len(runs) > MAX_BATCH:
+        raise InputError("runs", f"{len(runs)} runs; a batch may have at most {MAX_BATCH} (split it)")
+    for i, r in enumerate(runs):
+        if not isinstance(r, BatchRun):
+            raise InputError(f"runs[{i}]", f"must be a BatchRun, got {type(r).__name__}")
+    if len({id(r.controller) for r in runs}) != len(runs):
+        raise InputError(
+            "runs", "two runs share one controller object; give each run its own (it keeps the run's state)"
+        )
+    checked = [_check_run(r.plant, r.controller, duration, dt, "rk4", steps_per_sample) for r in runs]
+    dts = {c[0] for c in checked}
+    if len(dts) != 1:
+        raise InputError("dt", f"the runs' controllers declare different periods {sorted(dts)}; a batch has one")
+    dt, n = checked[0][0], checked[0][2]
+    steps = [c[1] for c in checked]
+    wall0 = _time.perf_counter()
+    results: list[SimulationResult | None] = [None] * len(runs)
+    errors: list[SimulationError | None] = [None] * len(runs)
+    groups, alone = _groups([r.plant for r in runs], steps)
+    for group in groups:
+        _Lockstep([runs[i] for i in group], duration, dt, n, steps[group[0]]).run(progress, results, errors, group)
+    for i in alone:
+        r = runs[i]
+        try:
+            results[i] = simulate(r.plant, r.controller, r.reference, duration, dt=dt, steps_per_sample=steps[i],
+                                  sensor=r.sensor, seed=r.seed, nominal=r.nominal, q0=r.q0)  # fmt: skip
+        except SimulationError as exc:
+            results[i], errors[i] = exc.partial, exc
+    wall = _time.perf_counter() - wall0
+    done = [r for r in results if r is not None]
+    assert len(done) == len(runs)
+    for r in done:
+        r.meta["batch_size"] = len(runs)
+    return BatchResult(done, errors, sum(len(g) for g in groups), wall)
+
+
+class _BatchPlant:
+    """The plants of runs that share one batch form, evaluated together (see the module doc)."""
+
+    def __init__(self, plants: list[Plant]) -> None:
+        N = len(plants)
+        self.plants = plants
+        forms = [p.batch_form() for p in plants]
+        self.kernel = forms[0][0]  # type: ignore[index]
+        self.params = [np.ascontiguousarray(np.stack([f[1][j] for f in forms])) for j in range(len(forms[0][1]))]  # type: ignore[index]
+        dyns = [p.platform.dynamics for p in plants]
+        d0 = dyns[0]
+        self.nq, self.nv = d0._nq, d0._nv
+        self.rows, self.support = d0.kernel_rows, d0.support
+        self.floats = np.ascontiguousarray(np.stack([d.kernel_tables[0] for d in dyns]))
+        self.ints = np.ascontiguousarray(np.stack([d.kernel_tables[1] for d in dyns]))
+        self.stroke = np.ascontiguousarray(np.stack([p.stroke for p in plants]))
+        self.models = [d.model for d in dyns]
+        self.datas = [d._data() for d in dyns]
+        W = self.nq + 14 * self.nv + 18
+        self.work = np.zeros((N, W))
+        nq, nv = self.nq, self.nv
+        # each run's Pinocchio model and data and its views of Q, Qd and the tree bias in ``work``
+        self.args = [
+            (self.models[i], self.datas[i], self.work[i, :nq], self.work[i, nq : nq + nv],
+             self.work[i, nq + 13 * nv : nq + 14 * nv])
+            for i in range(N)
+        ]  # fmt: skip
+        self.M = np.zeros((N, nv, nv))
+        self.h = np.zeros((N, nv))
+        self.ok = np.zeros(N, dtype=np.bool_)
+        self.status = np.full(N, -1, dtype=np.int64)
+        self.wrench = np.zeros(6)
+
+    # -------------------------------------------------------------- one evaluation for the active runs
+    def _derivative(
+        self, idx: np.ndarray, X: np.ndarray, held: np.ndarray, out: np.ndarray
+    ) -> list[tuple[int, StewartError]]:
+        """``out[i]`` for each active run at ``X[i]``; the runs whose evaluation failed, with the error ``simulate`` raises."""
+        ok = self.ok
+        batch_kinematics(idx, X, self.floats, self.ints, self.work, ok)
+        failed: list[tuple[int, StewartError]] = []
+        order = idx.tolist()
+        if not ok[idx].all():
+            for i in [i for i in order if not ok[i]]:
+                try:
+                    self.plants[i].refuse_non_finite(X[i])  # names the entry, as the single path does
+                except StewartError as exc:
+                    failed.append((i, exc))
+            order = [i for i in order if ok[i]]
+        crba, rnea, M, h, args = pin.crba, pin.rnea, self.M, self.h, self.args
+        for i in order:  # Pinocchio's two calls per run, as a single run makes them
+            model, data, Q, Qd, bias = args[i]
+            M[i] = crba(model, data, Q)
+            h[i] = rnea(model, data, Q, Qd, bias)
+        live_idx = np.array(order, dtype=np.int64) if len(order) != len(idx) else idx
+        self.kernel(live_idx, self.M, self.h, self.work, self.nq, self.rows, self.support, held, self.stroke,
+                    *self.params, self.wrench, X, out, self.status)  # fmt: skip
+        outside = live_idx[self.status[live_idx] >= 0]
+        for i in outside.tolist():
+            legs = self.work[i, -18:].reshape(3, 6)
+            try:
+                check_stroke(legs[0], self.stroke[i])  # raises, naming the leg
+            except StewartError as exc:
+                failed.append((i, exc))
+        return failed
+
+
+class _Lockstep(_BatchPlant):
+    """The batched loop over runs whose plants share one batch form (see the module doc)."""
+
+    def __init__(self, runs: list[BatchRun], duration: float, dt: float, n: int, steps: int) -> None:
+        super().__init__([r.plant for r in runs])
+        self.runs, self.duration, self.dt, self.n, self.steps = runs, duration, dt, n, steps
+        ns = self.plants[0].n_states
+        self.K = [np.zeros((len(runs), ns)) for _ in range(4)]
+        self.stage = np.zeros((len(runs), ns))
+
+    def run(
+        self,
+        progress: Callable[[int, int], None] | None,
+        results: list[SimulationResult | None],
+        errors: list[SimulationError | None],
+        where: list[int],
+    ) -> None:
+        """Step every run to the end or to its failure; fill ``results``/``errors`` at the runs' places ``where``."""
+        runs, plants, dt, n, steps = self.runs, self.plants, self.dt, self.n, self.steps
+        N = len(runs)
+        wall0 = _time.perf_counter()
+        sensors = [r.sensor if r.sensor is not None else Sensor() for r in runs]
+        rngs = [np.random.default_rng(r.seed) for r in runs]
+        X = np.zeros((N, plants[0].n_states))
+        recs, refs, ref_errors = [], [], []
+        for i, r in enumerate(runs):
+            q0 = r.reference.pose(0.0)[0] if r.q0 is None else r.q0
+            X[i] = plants[i].initial_state(np.asarray(q0, dtype=float))
+            meta = {
+                "plant": plants[i].name, "controller": type(r.controller).__name__, "integrator": "rk4",
+                "steps_per_sample": steps, "rtol": None, "dt": dt, "duration": self.duration, "seed": r.seed,
+                "sensor_noise": sensors[i].noise, "sensor_resolution": sensors[i].resolution,
+                "nominal": None if r.nominal is None else r.nominal.to_dict(),
+            }  # fmt: skip
+            rec = _Recorder(n, meta, r.nominal is not None)
+            rows, ref_error = _reference_rows(plants[i].platform, r.reference, np.arange(n) * dt)
+            for j, name in enumerate(("q_ref", "l_ref", "ld_ref", "ldd_ref")):
+                rec.arrays[name][: rows.shape[0]] = rows[:, j]
+            recs.append(rec)
+            refs.append(rows)
+            ref_errors.append(ref_error)
+        reports = [getattr(r.controller, "report", None) for r in runs]
+        previous: list[Any] = [None] * N
+        held = np.zeros((N, 6))
+        active = list(range(N))
+        stopped: dict[int, tuple[str, BaseException | None, float, np.ndarray]] = {}
+        h = dt / steps
+        half = 0.5 * h
+        K1, K2, K3, K4 = self.K
+        S = self.stage
+
+        def stop(i: int, message: str, cause: BaseException | None, t: float, state: np.ndarray) -> None:
+            stopped[i] = (message, cause, t, np.array(state))
+
+        for k in range(n):
+            t = k * dt
+            leaving: set[int] = set()
+            for i in active:
+                rec, r, a = recs[i], runs[i], recs[i].arrays
+                try:
+                    try:
+                        if k == refs[i].shape[0] and ref_errors[i] is not None:
+                            raise ref_errors[i]  # type: ignore[misc]
+                        q, qd = plants[i].pose(X[i])
+                        lengths, ld = plants[i].legs(X[i])
+                    except StewartError as exc:
+                        raise _Stop(f"plant or reference failed: {exc}", exc) from exc
+                    measured = sensors[i].measure(lengths, rngs[i])
+                    j = rec.n
+                    rec.t[j] = t
+                    a["q"][j], a["qd"][j], a["l"][j], a["ld"][j], a["l_measured"][j] = q, qd, lengths, ld, measured
+                    row = refs[i][k].copy()
+                    ref = LegReference(row[1], row[2], row[3], row[0])
+                    u = _controller_command(r.controller, t, measured, ref, k == 0)
+                    a["u"][j], a["u_applied"][j] = u, plants[i].applied_command(u)
+                    try:
+                        hd = previous[i] = plants[i].hold(u, previous[i])
+                    except StewartError as exc:
+                        raise _Stop(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
+                    held[i] = hd.value
+                except _Stop as s_:
+                    stop(i, s_.message, s_.cause, t, X[i])
+                    leaving.add(i)
+            active = [i for i in active if i not in leaving]
+            idx = np.array(active, dtype=np.int64)
+            # the first RK4 stage at t_k of every run (the single path's first evaluation, reused by its RK4)
+            first_failed = dict(self._derivative(idx, X, held, K1))
+            for i in active:
+                rec, r = recs[i], runs[i]
+                j = rec.n
+                try:
+                    if r.nominal is not None and rec.psi is not None:  # simulate evaluates before the row is counted
+                        if i in first_failed:
+                            exc = first_failed[i]
+                            raise _Stop(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc)
+                        legs = self.work[i, -18:].reshape(3, 6)
+                        S_i = self.work[i, self.nq + self.nv : self.nq + 7 * self.nv].reshape(self.nv, 6)
+                        ldd_k = plants[i].platform.dynamics.leg_acceleration(S_i, legs, K1[i, 6:12])
+                        rec.psi[j] = perturbation_from_input(
+                            r.nominal, rec.arrays["u_applied"][j], legs[1].copy(), ldd_k
+                        )
+                    if callable(reports[i]):
+                        try:
+                            rec.record_internals(j, dict(reports[i]()))  # type: ignore[misc]
+                        except Exception as exc:  # as the single path: the run so far is kept
+                            raise _Stop(f"controller report failed: {type(exc).__name__}: {exc}", exc) from exc
+                except _Stop as s_:
+                    stop(i, s_.message, s_.cause, t, X[i])
+                    leaving.add(i)
+                    continue
+                rec.n += 1
+                if i in first_failed:  # without a nominal model simulate counts the row, then fails in the interval
+                    exc = first_failed[i]
+                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X[i])
+                    leaving.add(i)
+            active = [i for i in active if i not in leaving]
+            idx = np.array(active, dtype=np.int64)
+            X0 = X.copy()  # the state at t_k: a run that fails inside the interval ends with it, as in simulate
+            Xk = X  # updated in place, step by step, on the active rows
+            for s_ in range(steps):
+                if idx.shape[0] == 0:
+                    break
+                if s_ > 0:
+                    for i, exc in self._derivative(idx, Xk, held, K1):
+                        stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                        idx = idx[idx != i]
+                batch_stage(idx, Xk, half, K1, S)
+                for i, exc in self._derivative(idx, S, held, K2):
+                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                    idx = idx[idx != i]
+                batch_stage(idx, Xk, half, K2, S)
+                for i, exc in self._derivative(idx, S, held, K3):
+                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                    idx = idx[idx != i]
+                batch_stage(idx, Xk, h, K3, S)
+                for i, exc in self._derivative(idx, S, held, K4):
+                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                    idx = idx[idx != i]
+                batch_update(idx, Xk, h / 6.0, K1, K2, K3, K4)
+            live = set(idx.tolist())
+            still = []
+            for i in active:
+                if i not in live:
+                    continue
+                if not (math.isfinite(X[i].sum()) or bool(np.isfinite(X[i]).all())):
+                    stop(i, "the plant state became non-finite", None, t, X[i])
+                    continue
+                still.append(i)
+            active = still
+            if progress is not None:
+                progress(k + 1, n)
+            if not active:
+                break
+        wall = (_time.perf_counter() - wall0) / N
+        for i in range(N):
+            if i in stopped:
+                message, cause, t, state = stopped[i]
+                res = recs[i].result("failed", message, state)
+                res.meta["wall_time_s"] = wall
+                err = SimulationError(message, t, state=np.array(state), partial=res)
+                err.__cause__ = cause
+                results[where[i]], errors[where[i]] = res, err
+            else:
+                res = recs[i].result("completed", "", X[i])
+                res.meta["wall_time_s"] = wall
+                results[where[i]] = res

@@ -352,6 +352,8 @@ def sweep(
     aside to ``<key>.json.corrupt`` (kept, never deleted) and its run computed again; the
     result's ``quarantined`` lists them.
     """
+    if batch is not None:
+        _check_batch(batch)  # before anything is made
     outp = Path(out)
     (outp / "runs").mkdir(parents=True, exist_ok=True)
     if (outp / "runs").is_symlink():  # the records are written only inside the output folder

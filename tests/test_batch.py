@@ -1,0 +1,222 @@
+"""Batched runs equal their single runs bit for bit; failures leave the batch with their partial result.
+
+Bit for bit, not within a tolerance: the batch calls the same compiled kernels and Pinocchio
+functions on the same numbers in the same order as :func:`simulate`, so any difference is a bug
+(a chattering loop would turn a 1e-16 difference into millimetres within seconds, hiding nothing).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from stewart_pin.analysis.runs import build, make_controller, registry
+from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.analysis.sweep import default_batch, monte_carlo_runs, run_batch, run_spec, sweep
+
+from stewart_pin.errors import InputError, SimulationError, StrokeLimitError
+from stewart_pin.simulation import Sensor, simulate
+from stewart_pin.simulation.batch import MAX_BATCH, BatchRun, batch_derivative, simulate_batch
+from stewart_pin.simulation.plants import EndStops, HydraulicPlant, LinearPlant
+
+SERIES = ("t", "q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")
+
+
+def _same(a, b) -> None:
+    """Two results equal bit for bit: every series, Psi, every internal, the status, message and final state."""
+    assert len(a) == len(b)
+    for name in SERIES:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    if b.psi is None:
+        assert a.psi is None
+    else:
+        np.testing.assert_array_equal(a.psi, b.psi)
+    assert set(a.internals) == set(b.internals)
+    for name in b.internals:
+        np.testing.assert_array_equal(a.internals[name], b.internals[name], err_msg=name)
+    for key in ("status", "message", "samples", "steps_per_sample", "seed", "dt", "duration"):
+        assert a.meta[key] == b.meta[key], key
+    np.testing.assert_array_equal(a.final_state, b.final_state)
+
+
+class FullOpen:
+    """Every valve fully open from ``after`` s on: the legs run into their stroke limits."""
+
+    def __init__(self, after: float) -> None:
+        self.after = after
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        return np.full(6, 10.0 if t >= self.after else 0.0)
+
+
+class Raises:
+    """A controller that fails at its 30th sample."""
+
+    def __init__(self) -> None:
+        self.k = 0
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        self.k += 1
+        if self.k == 30:
+            raise RuntimeError("a controller's own bug")
+        return np.zeros(6)
+
+
+def _single(run: BatchRun, duration: float, dt: float):  # noqa: ANN202
+    try:
+        return simulate(run.plant, run.controller, run.reference, duration, dt=dt, sensor=run.sensor,
+                        seed=run.seed, nominal=run.nominal, q0=run.q0)  # fmt: skip
+    except SimulationError as exc:
+        return exc.partial
+
+
+def _runs(plant: str, names: list[str], duration: float, noise: float = 2e-6) -> tuple[list, list, float]:
+    """Two sets of the same runs (fresh controllers each): one per registered name on its own payload and seed."""
+    base = BUILTIN["paper"].replace(duration=duration, transient=0.5, plant=plant, sensor_noise=noise)
+    a, b = [], []
+    for i, name in enumerate(names):
+        s = base.replace(payload_mass=120.0 + 23.0 * i, ksv_error=0.02 * (i % 5) - 0.04, seed=7 + i)
+        setup = build(s)
+        for out in (a, b):
+            c = make_controller(s, name, setup)
+            out.append(BatchRun(setup.plant, c, setup.reference, Sensor(s.sensor_noise), s.seed, setup.nominal))
+    return a, b, base.dt
+
+
+@pytest.mark.parametrize("plant, duration", [("linear", 1.2), ("hydraulic", 2.5)])  # long enough to reach a stop
+def test_every_registered_controller_in_a_batch_equals_its_single_run_with_failures_among_them(plant, duration):
+    names = registry().names()
+    batch_runs, single_runs, dt = _runs(plant, names, duration)
+    setup = build(BUILTIN["paper"].replace(plant=plant, duration=duration, transient=0.5))
+    for extra in (FullOpen(0.3), Raises()):  # a run that leaves its stroke, one whose controller raises
+        batch_runs.append(BatchRun(setup.plant, extra, setup.reference, None, 0, setup.nominal))
+        single_runs.append(BatchRun(setup.plant, type(extra)(*([0.3] if isinstance(extra, FullOpen) else [])),
+                                    setup.reference, None, 0, setup.nominal))  # fmt: skip
+    res = simulate_batch(batch_runs, duration, dt=dt)
+    assert res.batched == len(batch_runs)  # none ran alone: the lockstep loop itself is what is checked
+    for r, one, err in zip(res.results, single_runs, res.errors):
+        _same(r, _single(one, duration, dt))
+        assert (err is None) == (r.meta["status"] == "completed")
+    assert res.failed == [len(names), len(names) + 1]
+    assert isinstance(res.errors[len(names)].__cause__, StrokeLimitError)
+    assert "a controller's own bug" in res.errors[len(names) + 1].args[0]
+    assert res.errors[len(names)].partial is res.results[len(names)]
+
+
+def test_a_run_without_a_nominal_model_that_fails_in_its_first_stage_counts_its_row_as_simulate_does():
+    setup = build(BUILTIN["paper"].replace(duration=1.0, transient=0.5))
+    outside = setup.platform.home_pose.copy()
+    outside[2] += 0.5  # far above the stroke: the first derivative refuses it
+    mk = lambda: [BatchRun(setup.plant, FullOpen(0.0), setup.reference, q0=outside),  # noqa: E731
+                  BatchRun(setup.plant, FullOpen(0.2), setup.reference),
+                  BatchRun(setup.plant, FullOpen(0.2), setup.reference, nominal=setup.nominal, q0=outside)]  # fmt: skip
+    res = simulate_batch(mk(), 1.0)
+    for r, one in zip(res.results, mk()):
+        _same(r, _single(one, 1.0, 0.01))
+    assert res.failed == [0, 1, 2]
+    assert [len(r) for r in res.results][::2] == [1, 0]  # without a nominal model the row is counted, with one not
+
+
+def test_runs_without_a_batch_form_run_alone_and_still_equal_simulate():
+    setup = build(BUILTIN["paper"].replace(duration=0.6, transient=0.2))
+    stops = LinearPlant(setup.platform, setup.actuator, end_stops=EndStops())
+    wind = LinearPlant(setup.platform, setup.actuator, disturbance=lambda t: np.array([0, 0, 50.0 * t, 0, 0, 0]))
+    assert stops.batch_form() is None and wind.batch_form() is None and setup.plant.batch_form() is not None
+    runs = [BatchRun(p, FullOpen(0.2), setup.reference, None, 0, setup.nominal) for p in (stops, wind, setup.plant)]
+    again = [BatchRun(p, FullOpen(0.2), setup.reference, None, 0, setup.nominal) for p in (stops, wind, setup.plant)]
+    res = simulate_batch(runs, 0.6)
+    assert res.batched == 1
+    for r, one in zip(res.results, again):
+        _same(r, _single(one, 0.6, 0.01))
+
+
+def test_runs_whose_plants_need_different_steps_step_in_groups_each_equal_to_its_single_run():
+    light = build(BUILTIN["paper"].replace(plant="hydraulic", payload_mass=0.0, duration=0.5, transient=0.2))
+    heavy = build(BUILTIN["paper"].replace(plant="hydraulic", payload_mass=400.0, duration=0.5, transient=0.2))
+    steps = (light.plant.steps_per_sample(0.01), heavy.plant.steps_per_sample(0.01))
+    mk = lambda st: BatchRun(st.plant, make_controller(st.scenario, "smc", st), st.reference, None, 0, st.nominal)  # noqa: E731
+    res = simulate_batch([mk(light), mk(heavy), mk(light)], 0.5)
+    for r, st in zip(res.results, (light, heavy, light)):
+        _same(r, _single(mk(st), 0.5, 0.01))
+    assert [r.meta["steps_per_sample"] for r in res.results] == [steps[0], steps[1], steps[0]]
+
+
+@pytest.mark.parametrize("cls", [LinearPlant, HydraulicPlant])
+def test_the_batch_derivative_equals_each_plants_held_derivative_bit_for_bit(cls, platform):
+    rng = np.random.default_rng(5)
+    plants = [cls(platform) for _ in range(5)]
+    home = plants[0].initial_state(platform.home_pose)
+    X = np.tile(home, (5, 1))
+    X[:, :6] += rng.normal(0.0, [0.02, 0.02, 0.02, 0.03, 0.03, 0.03], (5, 6))
+    X[:, 6:12] = rng.normal(0.0, 0.1, (5, 6))
+    U = rng.uniform(-10, 10, (5, 6))
+    out = batch_derivative(plants, X, U)
+    for i, p in enumerate(plants):
+        np.testing.assert_array_equal(out[i], p.held_derivative(0.0, X[i].copy(), p.hold(U[i])))
+
+
+def test_the_batch_derivative_refuses_what_it_cannot_batch(platform):
+    p = LinearPlant(platform)
+    with pytest.raises(InputError, match="batch form"):
+        batch_derivative([p, LinearPlant(platform, end_stops=EndStops())], np.zeros((2, 12)), np.zeros((2, 6)))
+    with pytest.raises(InputError, match=r"\(2, 12\)"):
+        batch_derivative([p, p], np.zeros((3, 12)), np.zeros((2, 6)))
+    x = p.initial_state(platform.home_pose)
+    far = x.copy()
+    far[2] += 1.0
+    with pytest.raises(StrokeLimitError):
+        batch_derivative([p, p], np.stack([x, far]), np.zeros((2, 6)))
+
+
+def test_bad_batches_are_refused_before_any_run(platform):
+    setup = build(BUILTIN["paper"].replace(duration=0.2, transient=0.1))
+    c = FullOpen(1.0)
+    ok = BatchRun(setup.plant, c, setup.reference)
+    with pytest.raises(InputError, match="at least one"):
+        simulate_batch([], 0.2)
+    with pytest.raises(InputError, match="share one controller"):
+        simulate_batch([ok, BatchRun(setup.plant, c, setup.reference)], 0.2)
+    with pytest.raises(InputError, match=r"runs\[1\]"):
+        simulate_batch([ok, "a run"], 0.2)  # type: ignore[list-item]
+    with pytest.raises(InputError, match="duration"):
+        simulate_batch([ok], 0.205)
+    with pytest.raises(InputError, match=str(MAX_BATCH)):
+        simulate_batch([ok] * (MAX_BATCH + 1), 0.2)
+
+
+MC = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2), "friction_scale": (0.5, 2.0)}
+
+
+@pytest.mark.slow
+def test_a_batch_of_sweep_specs_writes_the_records_run_spec_writes():
+    base = BUILTIN["paper"].replace(duration=1.5, transient=0.5)
+    specs = [s.to_dict() for s in monte_carlo_runs(base, MC, ["smc-fan", "pid", "ctc"], 3, 11)]
+    specs.append({**specs[0], "key": "bad-0", "scenario": {**specs[0]["scenario"], "payload_mass": 1e6}})
+    batched = run_batch(specs)
+    alone = [run_spec(s) for s in specs]
+    assert [json.dumps(r, sort_keys=True) for r in batched] == [json.dumps(r, sort_keys=True) for r in alone]
+    assert batched[-1]["status"] == "failed" and batched[0]["status"] == "completed"
+
+
+@pytest.mark.slow
+def test_a_sweeps_records_do_not_depend_on_its_batch_size_or_workers(tmp_path):
+    base = BUILTIN["heave"].replace(duration=1.0, transient=0.3)
+    runs = monte_carlo_runs(base, MC, ["smc"], 8, 3)
+    seeds = [r.scenario["seed"] for r in runs]
+    assert len(set(seeds)) == len(seeds)  # every run its own seed
+    got = {}
+    for batch, workers in ((1, 1), (3, 1), (8, 2), (None, 2)):
+        res = sweep(runs, tmp_path / f"b{batch}-w{workers}", batch=batch, workers=workers, summary=False)
+        got[(batch, workers)] = [json.dumps(r, sort_keys=True) for r in res.records]
+    first = next(iter(got.values()))
+    assert all(v == first for v in got.values())
+
+
+def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_32_runs():
+    assert default_batch(10_000, 2) == 32
+    assert default_batch(64, 2) == 8
+    assert default_batch(3, 2) == 1
+    with pytest.raises(InputError, match="batch"):
+        sweep([], "unused", batch=0)

@@ -48,6 +48,7 @@ from .compare import DEFAULT_CONTROLLERS, compare, format_table
 from .decomposition import closed_loop_check
 from .design import design_text
 from .identify import identify, write_identification
+from .montecarlo import sensitivity, study, write_study
 from .names import safe_name
 from .parallel import available_workers
 from .runs import Setup, build, registry, run
@@ -411,6 +412,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         vals = " ".join(f"{r['params'].get(k, float('nan')):>14.4g}" for k in grid)
         tail = "   failed" if m is None else f" {m['rms_error_m'] * 1e3:>11.3f} {m['chattering_tv']:>11.2f}"
         print(f"{r['controller']:<{w}} {vals}{tail}")
+    if args.monte_carlo:  # the statistics with their intervals, and how far the integrator moves them
+        again = sensitivity(res.records, args.sensitivity) if args.sensitivity else []
+        st = study(res.records, sensitivity_records=again, seed=args.seed)
+        files = write_study(st, out)
+        print(st.text())
+        print(f"wrote {out}/: " + ", ".join(files.values()))
     failed = [r for r in res.records if r.get("status") != "completed"]
     for r in failed:
         print(
@@ -789,6 +796,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--monte-carlo", type=_count(0), default=0, help="N uniform draws between each --param's min and max"
     )
     p_sw.add_argument("--seed", type=_count(0), default=0, help="seed of the Monte Carlo draws")
+    p_sw.add_argument(
+        "--sensitivity",
+        type=_count(0, 1000),
+        default=4,
+        help="with --monte-carlo: runs per controller repeated at twice the RK4 steps (0: none; default 4)",
+    )
     p_sw.add_argument(
         "--workers",
         type=_count(1, MAX_WORKERS, " (four per core)"),

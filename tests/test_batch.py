@@ -7,7 +7,6 @@ functions on the same numbers in the same order as :func:`simulate`, so any diff
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np

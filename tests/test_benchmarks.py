@@ -21,6 +21,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         "bench_animation.py",
         "bench_sweep.py",
         "bench_main_job.py",
+        "bench_batch.py",
     ],
 )
 def test_benchmark_runs_in_quick_mode(script):

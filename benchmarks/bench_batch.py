@@ -1,0 +1,123 @@
+"""Monte-Carlo runs batched against the same runs one at a time, in one process, interleaved.
+
+Usage:
+    python benchmarks/bench_batch.py [--quick] [--runs N] [--repeats R] [--plant linear|hydraulic]
+        [--controller NAME] [--scaling N1,N2,...] [--sweep N]
+
+Prints, for Monte-Carlo runs of the paper scenario (payload, ``K_sv`` error and friction drawn
+per run, as ``sweep --monte-carlo`` draws them):
+
+- the CPU time per run of ``run_spec`` (each run alone, its gains designed per run) and of
+  ``run_batch`` (the runs in lockstep, the gains designed once), each the median of ``R``
+  repeats, the two interleaved so that the machine's drift hits both; their ratio;
+- the run's floor: its derivative evaluations times Pinocchio's ``crba`` + ``rnea`` measured
+  here, and the batch's time as a multiple of it;
+- with ``--scaling``, the batch's cost per run at each batch size (it should be flat);
+- with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers, and
+  the projection to 10,000 runs.
+
+Every figure is CPU time of this process (``time.process_time``), so other processes on the
+machine do not count; the machine's own speed still drifts, which the interleaving is for.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import tempfile
+import time
+
+import numpy as np
+import pinocchio as pin
+from stewart_pin.analysis.runs import build
+from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.analysis.sweep import monte_carlo_runs, run_batch, run_spec, sweep
+
+import stewart_pin as sp
+
+RANGES = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2), "friction_scale": (0.5, 2.0)}
+
+
+def _specs(plant: str, controller: str, n: int, duration: float, seed: int) -> list[dict]:
+    base = BUILTIN["paper"].replace(duration=duration, transient=min(1.0, duration / 2), plant=plant)
+    return [r.to_dict() for r in monte_carlo_runs(base, RANGES, [controller], n, seed)]  # type: ignore[arg-type]
+
+
+def _cpu(fn) -> float:  # noqa: ANN001
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
+
+
+def kernel_floor(plant: str, duration: float) -> tuple[float, int]:
+    """Pinocchio's ``crba`` + ``rnea`` per evaluation [s] (median of 5 x 2000), and a run's evaluations."""
+    platform = sp.StewartPlatform.from_urdf()
+    d = platform.dynamics
+    work = d.workspace()
+    x = np.r_[platform.home_pose, np.full(6, 0.01)]
+    work.kinematics(x)
+    model, data = d.model, d._data()
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(2000):
+            pin.crba(model, data, work.Q)
+            pin.rnea(model, data, work.Q, work.Qd, work.bias)
+        times.append((time.perf_counter() - t0) / 2000)
+    s = BUILTIN["paper"].replace(plant=plant, duration=duration, transient=min(1.0, duration / 2))
+    steps = build(s).plant.steps_per_sample(s.dt)
+    return statistics.median(times), round(duration / s.dt) * steps * 4
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="2 s runs, 8 per repeat, 2 repeats")
+    ap.add_argument("--runs", type=int, default=32)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--plant", default="linear")
+    ap.add_argument("--controller", default="smc-fan")
+    ap.add_argument("--scaling", default="", help="batch sizes to time, comma-separated")
+    ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
+    args = ap.parse_args(argv)
+    duration = 2.0 if args.quick else 10.0
+    n = 8 if args.quick else args.runs
+    repeats = 2 if args.quick else args.repeats
+    warm = _specs(args.plant, args.controller, 2, duration, 99)
+    run_spec(warm[0])
+    run_batch(warm)
+    single, batched = [], []
+    for r in range(repeats):  # interleaved: a drift of the machine's speed hits both
+        specs = _specs(args.plant, args.controller, n, duration, r)
+        single.append(_cpu(lambda specs=specs: [run_spec(s) for s in specs]) / n)
+        batched.append(_cpu(lambda specs=specs: run_batch(specs)) / n)
+    s_med, b_med = statistics.median(single), statistics.median(batched)
+    per_eval, evals = kernel_floor(args.plant, duration)
+    floor = per_eval * evals
+    print(f"{n} Monte-Carlo runs of {duration:g} s, {args.controller} on the {args.plant} plant, "
+          f"CPU per run, median of {repeats} interleaved repeats:")  # fmt: skip
+    print(f"  one at a time (run_spec): {s_med * 1e3:7.1f} ms  {[round(x * 1e3, 1) for x in single]}")
+    print(f"  batched (run_batch):      {b_med * 1e3:7.1f} ms  {[round(x * 1e3, 1) for x in batched]}")
+    print(f"  ratio one at a time / batched: {s_med / b_med:.2f}")
+    print(f"  floor: {evals} evaluations x {per_eval * 1e6:.2f} us (crba + rnea) = {floor * 1e3:.1f} ms; "
+          f"batched at {b_med / floor:.2f}x it, one at a time at {s_med / floor:.2f}x")  # fmt: skip
+    if args.scaling:
+        print("  batch size -> CPU per run:")
+        for size in [int(v) for v in args.scaling.split(",")]:
+            specs = _specs(args.plant, args.controller, size, duration, 1000 + size)
+            print(f"    N = {size:5d}: {_cpu(lambda specs=specs: run_batch(specs)) / size * 1e3:7.1f} ms")
+    if args.sweep:
+        base = BUILTIN["paper"].replace(duration=duration, transient=min(1.0, duration / 2), plant=args.plant)
+        runs = monte_carlo_runs(base, RANGES, [args.controller], args.sweep, 5)  # type: ignore[arg-type]
+        every = len(os.sched_getaffinity(0))
+        for workers in sorted({1, every}):
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                sweep(runs, d, workers=workers, summary=False)
+                wall = time.perf_counter() - t0
+            print(f"  sweep of {args.sweep} runs on {workers} worker(s): {wall:.1f} s wall, "
+                  f"{wall / args.sweep * 1e3:.0f} ms per run; 10,000 runs would take {wall / args.sweep * 1e4 / 60:.1f} min")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,113 @@
+"""Monte-Carlo statistics: intervals that cover at their stated rate, failure rates, the integrator's sensitivity."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from stewart_pin.analysis.montecarlo import QUANTILES, mean_interval, sensitivity, study, write_study
+from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.analysis.sweep import monte_carlo_runs, run_batch
+
+from stewart_pin.errors import InputError
+
+
+def _records(values: dict[str, list[float | None]]) -> list[dict]:
+    """Records as a sweep writes them: ``None`` is a failed run."""
+    out = []
+    for c, vals in values.items():
+        for i, v in enumerate(vals):
+            ok = v is not None
+            out.append({"key": f"{c}-{i}", "controller": c, "status": "completed" if ok else "failed",
+                        "metrics": {"rms_error_m": v, "chattering_tv": 2 * v} if ok else None})  # fmt: skip
+    return out
+
+
+def test_the_mean_interval_covers_a_known_mean_at_its_stated_rate():
+    """400 samples of 40 draws from an exponential (skewed, mean 1): the 95 % interval must cover 1 in about 95 %.
+
+    The tolerance: with 400 trials the coverage's own standard deviation is 1.1 %; BCa on skewed
+    data of 40 draws is known to undercover by one to two points. 90-99 % fails a method that is
+    wrong (a percentile interval of the wrong level, a standard-error interval at 68 %: 60-70 %).
+    """
+    rng = np.random.default_rng(12)
+    hits = sum(mean_interval(rng.exponential(1.0, 40), 0.95, seed=k).covers(1.0) for k in range(400))
+    assert 0.90 <= hits / 400 <= 0.99, hits
+
+
+def test_a_lower_level_gives_a_narrower_interval_and_a_seed_the_same_interval():
+    x = np.random.default_rng(3).normal(5.0, 2.0, 60)
+    wide, narrow = mean_interval(x, 0.99, seed=1), mean_interval(x, 0.80, seed=1)
+    assert wide.high - wide.low > narrow.high - narrow.low > 0
+    assert mean_interval(x, 0.95, seed=4) == mean_interval(x, 0.95, seed=4)
+    assert wide.value == pytest.approx(5.0, abs=3 * 2.0 / np.sqrt(60))
+
+
+def test_a_study_counts_failures_with_a_wilson_interval_and_leaves_them_out_of_the_metrics():
+    vals = list(np.random.default_rng(0).lognormal(0.0, 0.3, 30))
+    st = study(_records({"a": vals + [None] * 10, "b": vals}), ["rms_error_m", "chattering_tv"])
+    assert st.runs == {"a": 40, "b": 30} and st.failed == {"a": 10, "b": 0}
+    fr = st.failure_rate["a"]
+    z = 1.959964  # Wilson's interval for 10 of 40, written out
+    centre, half = (0.25 + z**2 / 80) / (1 + z**2 / 40), z * np.sqrt(0.25 * 0.75 / 40 + z**2 / 6400) / (1 + z**2 / 40)
+    assert (
+        fr.value == 0.25
+        and fr.low == pytest.approx(centre - half, abs=1e-6)
+        and fr.high == pytest.approx(centre + half, abs=1e-6)
+    )
+    assert st.failure_rate["b"].low == 0.0 and 0.0 < st.failure_rate["b"].high < 0.15
+    m = st.metrics["a"]["rms_error_m"]
+    assert m.n == 30 and m.mean.value == pytest.approx(np.mean(vals)) and m.std == pytest.approx(np.std(vals, ddof=1))
+    assert set(m.quantiles) == set(QUANTILES)
+    q = m.quantiles
+    assert q[0.05].value < q[0.5].value < q[0.95].value
+    assert all(v.low <= v.value <= v.high for v in [m.mean, *q.values()])
+    assert st.metrics["a"]["chattering_tv"].mean.value == pytest.approx(2 * m.mean.value)
+
+
+def test_a_metric_without_spread_has_a_point_interval_and_bad_input_is_refused():
+    st = study(_records({"a": [1.0, 1.0, 1.0]}), ["rms_error_m"])
+    m = st.metrics["a"]["rms_error_m"].mean
+    assert (m.value, m.low, m.high) == (1.0, 1.0, 1.0)
+    with pytest.raises(InputError, match="level"):
+        study(_records({"a": [1.0]}), level=1.5)
+    with pytest.raises(InputError, match="at least one"):
+        study([])
+    with pytest.raises(InputError, match="finite"):
+        mean_interval([1.0, float("nan")])
+
+
+def test_the_study_is_written_as_json_markdown_a_figure_and_a_dataframe(tmp_path):
+    st = study(_records({"a": list(np.linspace(1e-3, 2e-3, 20)), "b": [None, 3e-3, 4e-3]}), ["rms_error_m"])
+    files = write_study(st, tmp_path)
+    assert files == {"json": "monte_carlo.json", "report": "monte_carlo.md", "figure": "monte_carlo.png"}
+    data = json.loads((tmp_path / "monte_carlo.json").read_text())
+    assert data["failed"] == {"a": 0, "b": 1} and set(data["metrics"]["a"]["rms_error_m"]["quantiles"]) == {
+        "p5",
+        "p50",
+        "p95",
+    }
+    assert "1/3 failed" not in (tmp_path / "monte_carlo.md").read_text()  # the figure's label, not the text's
+    assert "b: 3 runs, 1 failed" in (tmp_path / "monte_carlo.md").read_text()
+    pytest.importorskip("pandas")
+    df = st.to_dataframe()
+    assert df.loc[("a", "rms_error_m"), "mean"] == pytest.approx(1.5e-3)
+    assert df.loc[("a", "rms_error_m"), "mean_low"] < 1.5e-3 < df.loc[("a", "rms_error_m"), "mean_high"]
+
+
+@pytest.mark.slow
+def test_the_sensitivity_repeats_runs_at_twice_the_steps_and_a_smooth_loop_barely_moves():
+    base = BUILTIN["paper"].replace(duration=1.5, transient=0.5)
+    MC = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2)}
+    recs = run_batch([s.to_dict() for s in monte_carlo_runs(base, MC, ["pid"], 5, 2)])
+    again = sensitivity(recs, 3)
+    assert [r["key"] for r in again] == [r["key"] for r in recs[:3]]
+    assert {r["scenario"]["steps_per_sample"] for r in again} == {6}  # the linear plant's 3, doubled
+    st = study(recs, ["rms_error_m"], sensitivity_records=again)
+    med, worst = st.metrics["pid"]["rms_error_m"].sensitivity
+    assert st.sensitivity_runs == {"pid": 3}
+    # pid on the linear plant is smooth: the RK4 error is far below 0.1 % (a chattering loop moves by 10-30 %)
+    assert 0.0 <= med <= worst < 1e-3
+    with pytest.raises(InputError, match="sensitivity"):
+        sensitivity(recs, -1)

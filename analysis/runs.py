@@ -210,8 +210,16 @@ def nominal_plant(s: Scenario, platform: StewartPlatform) -> Plant:
     return _plant(s, platform, RigErrors(), None)
 
 
-def build(s: Scenario) -> Setup:
+def build(s: Scenario, *, nominals: dict[Any, NominalModel] | None = None) -> Setup:
     """Platform, actuator, plant, nominal model and reference of a scenario.
+
+    Args:
+        s: The scenario.
+        nominals: A cache of identified nominal models shared by the builds of a batch: the
+            identification (an open-loop test on the nominal machine, the longest part of a
+            hydraulic build) depends only on the plant, the rig and the nominal payload, so runs
+            that differ in their true payload, valve error or friction share it. Deterministic,
+            so a cached model equals the one identified again bit for bit.
 
     Raises:
         ScenarioError: The motion leaves the workspace.
@@ -240,9 +248,17 @@ def build(s: Scenario) -> Setup:
         )
         nominal = NominalModel.analytic(home, rig.actuator)  # the designer's actuator: nominal K_sv, nominal friction
     else:  # identified on the nominal machine: no errors, no disturbance
-        nominal = identify_nominal(
-            nominal_plant(s, nominal_platform), rig.actuator.K_sv, N=512, legs=(0,), u_max=rig.u_max
-        ).nominal
+        key = (s.plant, rig.fingerprint(), s.nominal_payload, s.arm)
+        cached = None if nominals is None else nominals.get(key)
+        nominal = (
+            cached
+            if cached is not None
+            else identify_nominal(
+                nominal_plant(s, nominal_platform), rig.actuator.K_sv, N=512, legs=(0,), u_max=rig.u_max
+            ).nominal
+        )
+        if nominals is not None:
+            nominals[key] = nominal
     warnings = _warnings(s, plant_class, summary, platform, reference)
     # what the designer knows: the nominal payload (its modes, its oil columns)
     designer_plant = plant if nominal_platform is platform else nominal_plant(s, nominal_platform)

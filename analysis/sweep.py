@@ -215,19 +215,22 @@ def run_batch(
     Each record equals :func:`run_spec`'s for the same spec (the runs equal their single runs bit for
     bit, a test checks). What a batch saves besides the lockstep loop: a controller's gains are
     designed once for all runs that share its nominal model, limits and options (the design
-    checks the sampled loop, about a third of a Monte-Carlo run's time when done per run).
+    checks the sampled loop, about a third of a linear Monte-Carlo run's time when done per run),
+    and an identified nominal model once per nominal machine (``build``'s ``nominals``; more than
+    a hydraulic run's own time when done per run).
     """
     reg = registry()
     records: list[dict[str, Any]] = []
     runs: list[BatchRun] = []
     placed: list[tuple[int, Scenario, Any, str]] = []
     designed: dict[bytes, dict[str, Any]] = {}
+    nominals: dict[Any, Any] = {}  # identified once per nominal machine in the batch
     for spec in specs:
         s = scenario_from_dict(spec["scenario"], spec["key"])
         record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
         records.append(record)
         try:
-            setup = build(s)
+            setup = build(s, nominals=nominals)
             name, options = spec["controller"], _spec_options(spec)
             if not reg.spec(name).needs_model:
                 key = pickle.dumps((name, setup.nominal, s.dt, setup.limits, s.controller.get(name, {}), options))

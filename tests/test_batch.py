@@ -189,9 +189,13 @@ MC = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2), "friction_scale"
 
 
 @pytest.mark.slow
-def test_a_batch_of_sweep_specs_writes_the_records_run_spec_writes():
-    base = BUILTIN["paper"].replace(duration=1.5, transient=0.5)
-    specs = [s.to_dict() for s in monte_carlo_runs(base, MC, ["smc-fan", "pid", "ctc"], 3, 11)]
+@pytest.mark.parametrize(
+    "plant, names, n", [("linear", ["smc-fan", "pid", "ctc"], 3), ("hydraulic", ["smc", "smc-fan"], 2)]
+)
+def test_a_batch_of_sweep_specs_writes_the_records_run_spec_writes(plant, names, n):
+    """The hydraulic runs share one identified nominal model in the batch, and still equal their own builds'."""
+    base = BUILTIN["paper"].replace(duration=1.5, transient=0.5, plant=plant)
+    specs = [s.to_dict() for s in monte_carlo_runs(base, MC, names, n, 11)]
     specs.append({**specs[0], "key": "bad-0", "scenario": {**specs[0]["scenario"], "payload_mass": 1e6}})
     batched = run_batch(specs)
     alone = [run_spec(s) for s in specs]

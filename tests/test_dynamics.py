@@ -100,6 +100,18 @@ def test_batched_dynamics_equal_single_calls(platform, workspace_states):
         np.testing.assert_array_equal(cb.C[i], c.C)
 
 
+def test_the_static_leg_forces_equal_the_full_reductions_gravity_bit_for_bit(platform, workspace_states):
+    """``static_leg_forces_batch`` skips M and C; G~ does not depend on them, so it must be the same bits."""
+    q = workspace_states[0][:50]
+    np.testing.assert_array_equal(
+        platform.dynamics.static_leg_forces_batch(q), platform.cylinder_space_dynamics_batch(q, np.zeros_like(q)).G
+    )
+    heavier = sp.StewartPlatform.from_geometry(sp.StewartGeometry(payload_mass=400.0))
+    assert not np.allclose(
+        heavier.dynamics.static_leg_forces_batch(q[:3]), platform.dynamics.static_leg_forces_batch(q[:3])
+    )
+
+
 def _rk4(platform, q, qd, dt, steps, force=lambda q, qd: np.zeros(6)):
     def f(x):
         return np.concatenate([x[6:], platform.forward_dynamics(x[:6], x[6:], force(x[:6], x[6:]))])

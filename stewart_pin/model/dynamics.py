@@ -388,6 +388,29 @@ class ClosedChainDynamics:
             G[i], cond[i] = cs.G, cs.condition_number
         return CylinderSpaceDynamics(out[0], out[1], G, out[2], out[3], out[4], cond)  # type: ignore[arg-type]
 
+    def static_leg_forces_batch(self, q: np.ndarray) -> np.ndarray:
+        """Eq. 19's ``G~`` at N poses at rest (shape (N, 6)) [N]: what ``cylinder_space_dynamics_batch(q, 0).G`` gives.
+
+        The same reduction on the same gravity vector, bit for bit (a test checks), without the
+        mass and Coriolis matrices ``G~`` does not depend on: about a sixth of the time.
+
+        Raises:
+            SingularityError: At the first pose whose ``J`` is too ill-conditioned.
+        """
+        qq, vv, _ = self._state_args(q, np.zeros_like(np.asarray(q, dtype=float)))
+        model, data, nv = self.model, self._data(), self._nv
+        zero = np.zeros((nv, nv))
+        mats, vecs = np.empty((8, 6, 6)), np.empty((2, 6))
+        G = np.empty((qq.shape[0], 6))
+        for i in range(qq.shape[0]):
+            Q, _, S, Sdot = self._tree_arrays(qq[i], vv[i])
+            g = pin.computeGeneralizedGravity(model, data, Q)
+            cond = reduce_dynamics(zero, zero, g, S, Sdot, self.kernel_rows, True, mats, vecs)
+            if not cond <= self.kinematics.condition_limit:
+                raise SingularityError(cond, self.kinematics.condition_limit)
+            G[i] = vecs[1]
+        return G
+
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> np.ndarray:
         """Pose acceleration under leg forces: solve Eq. 18 for ``qdd``.
 

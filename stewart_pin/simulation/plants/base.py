@@ -168,8 +168,7 @@ class Plant(ABC):
         The gravity part of the perturbation of Eq. 22 (a plant that carries more than its
         platform, such as an arm, adds its weight).
         """
-        q = np.asarray(q, dtype=float)
-        return self.platform.cylinder_space_dynamics_batch(q, np.zeros_like(q)).G
+        return self.platform.dynamics.static_leg_forces_batch(np.asarray(q, dtype=float))
 
     def unmodelled_mode(self) -> float | None:
         """The slowest mode the nominal model of Eq. 22 leaves out [rad/s] at home, or ``None`` if none.

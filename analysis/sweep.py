@@ -33,9 +33,11 @@ from matplotlib.figure import Figure
 from stewart_pin.control import SlidingGains
 from tqdm.auto import tqdm
 
+from stewart_pin import StewartPlatform
 from stewart_pin.atomic import atomic_path, atomic_write
 from stewart_pin.errors import InputError, ParameterError
 from stewart_pin.files import read_bounded
+from stewart_pin.kernels import warm_up
 from stewart_pin.simulation import Sensor
 from stewart_pin.simulation.batch import MAX_BATCH, BatchRun, simulate_batch
 from stewart_pin.simulation.plants import default_plants
@@ -383,6 +385,8 @@ def sweep(
         elif retry_failed and rec.get("status") != "completed":
             todo.append(s)
     own = executor is None and todo
+    if own:  # every kernel loaded here, before the pool forks: the workers inherit them instead of each loading them
+        warm_up(StewartPlatform.from_urdf())
 
     # the pool's workers end with this process, even after a SIGKILL (no orphan left computing)
     ex = (

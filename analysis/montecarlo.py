@@ -33,7 +33,17 @@ from .runs import build
 from .scenario import scenario_from_dict
 from .sweep import run_batch
 
-__all__ = ["Interval", "MetricStatistics", "Study", "study", "sensitivity", "write_study", "QUANTILES"]
+__all__ = [
+    "Interval",
+    "MetricStatistics",
+    "Study",
+    "study",
+    "sensitivity",
+    "write_study",
+    "study_figure",
+    "mean_interval",
+    "QUANTILES",
+]
 
 #: The percentiles reported for every metric.
 QUANTILES = (0.05, 0.5, 0.95)
@@ -273,28 +283,39 @@ def write_study(st: Study, out: str | Path, metric: str = "rms_error_m") -> dict
     atomic_write(folder / "monte_carlo.json", json.dumps(st.to_json(), indent=1))
     atomic_write(folder / "monte_carlo.md", "# Monte-Carlo statistics\n\n```\n" + st.text() + "\n```\n")
     files = {"json": "monte_carlo.json", "report": "monte_carlo.md"}
-    have = [c for c in st.metrics if metric in st.metrics[c]]
-    if have:
-        scale = default_metrics.get(metric).scale if metric in default_metrics else 1.0
-        fig = Figure(figsize=(max(4.0, 1.2 * len(have) + 2), 4))
-        ax = fig.subplots()
-        for i, c in enumerate(have):
-            m = st.metrics[c][metric]
-            q = {p: m.quantiles[p] for p in QUANTILES}
-            ax.plot([i, i], [q[0.05].value * scale, q[0.95].value * scale], color="0.6", lw=6, solid_capstyle="butt",
-                    label="5-95 % of runs" if i == 0 else None)  # fmt: skip
-            ax.errorbar([i], [m.mean.value * scale], yerr=[[(m.mean.value - m.mean.low) * scale],
-                        [(m.mean.high - m.mean.value) * scale]], fmt="o", color="k", capsize=4,
-                        label=f"mean, {round(st.level * 100)} % interval" if i == 0 else None)  # fmt: skip
-            ax.plot([i], [q[0.5].value * scale], "_", color="C3", ms=16, mew=2, label="median" if i == 0 else None)
-        ax.set_xlim(-0.6, len(have) - 0.4)
-        ax.set_xticks(range(len(have)), [f"{c}\n{st.failed[c]}/{st.runs[c]} failed" for c in have], fontsize=8)
-        unit = "mm" if scale == 1e3 else (default_metrics.get(metric).unit if metric in default_metrics else "")
-        ax.set_ylabel(f"{metric} [{unit}]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.subplots_adjust(left=0.14, right=0.98, top=0.95, bottom=0.2)
+    fig = study_figure(st, metric)
+    if fig is not None:
         with atomic_path(folder / "monte_carlo.png", suffix=".png") as tmp:
             fig.savefig(tmp, dpi=100, format="png")
         files["figure"] = "monte_carlo.png"
     return files
+
+
+def study_figure(st: Study, metric: str = "rms_error_m") -> Figure | None:
+    """``metric``'s spread per controller: the 5-95 % band of the runs, the median, the mean with its interval.
+
+    ``None`` if no controller has the metric. Values in the table's unit (mm for lengths).
+    """
+    have = [c for c in st.metrics if metric in st.metrics[c]]
+    if not have:
+        return None
+    scale = default_metrics.get(metric).scale if metric in default_metrics else 1.0
+    fig = Figure(figsize=(max(4.0, 1.2 * len(have) + 2), 4))
+    ax = fig.subplots()
+    for i, c in enumerate(have):
+        m = st.metrics[c][metric]
+        lo, mid, hi = (m.quantiles[p].value * scale for p in QUANTILES)
+        ax.plot([i, i], [lo, hi], color="0.6", lw=6, solid_capstyle="butt", label="5-95 % of runs" if i == 0 else None)
+        mean = m.mean.value * scale
+        err = [[mean - m.mean.low * scale], [m.mean.high * scale - mean]]
+        ax.errorbar([i], [mean], yerr=err, fmt="o", color="k", capsize=4,
+                    label=f"mean, {round(st.level * 100)} % interval" if i == 0 else None)  # fmt: skip
+        ax.plot([i], [mid], "_", color="C3", ms=16, mew=2, label="median" if i == 0 else None)
+    ax.set_xlim(-0.6, len(have) - 0.4)
+    ax.set_xticks(range(len(have)), [f"{c}\n{st.failed[c]}/{st.runs[c]} failed" for c in have], fontsize=8)
+    unit = "mm" if scale == 1e3 else (default_metrics.get(metric).unit if metric in default_metrics else "")
+    ax.set_ylabel(f"{metric} [{unit}]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.subplots_adjust(left=0.14, right=0.98, top=0.95, bottom=0.2)
+    return fig

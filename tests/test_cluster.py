@@ -76,10 +76,25 @@ def talking_listener():
 
 def test_a_listener_that_never_answers_is_refused_within_the_timeout(silent_listener):
     t0 = time.perf_counter()
-    with pytest.raises(InputError, match="did not answer as a Dask scheduler within 2 s"):
-        probe(silent_listener, timeout=1.0)
-    # 2 s of probe (twice the timeout), 3 s of slack for a loaded machine (the hang was minutes)
-    assert time.perf_counter() - t0 < 5.0
+    with pytest.raises(InputError, match="did not answer as a Dask scheduler within 3 s"):
+        probe(silent_listener, timeout=1.5)
+    # the whole exchange is bounded at twice the timeout: it waited that long, and not much longer
+    # (3 s of slack for a loaded machine; the hang was minutes)
+    assert 2.9 <= time.perf_counter() - t0 < 6.0
+
+
+def test_the_documented_waits_are_the_codes():
+    """docs/failures.md states the waits; they are CONNECT_TIMEOUT and twice it."""
+    from pathlib import Path
+
+    from stewart_pin.analysis.cluster import CONNECT_TIMEOUT
+
+    text = " ".join((Path(__file__).resolve().parents[1] / "docs" / "failures.md").read_text().split())
+    assert CONNECT_TIMEOUT == 10.0
+    assert (
+        f"fails after {CONNECT_TIMEOUT:g} s" in text
+        and f"never answers (a web server, a database) after {2 * CONNECT_TIMEOUT:g} s" in text
+    )
 
 
 def test_a_listener_speaking_another_protocol_is_refused(talking_listener):

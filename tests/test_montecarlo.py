@@ -111,3 +111,60 @@ def test_the_sensitivity_repeats_runs_at_twice_the_steps_and_a_smooth_loop_barel
     assert 0.0 <= med <= worst < 1e-3
     with pytest.raises(InputError, match="sensitivity"):
         sensitivity(recs, -1)
+
+
+def test_the_intervals_are_scipys_bca_bootstrap_with_the_stated_resamples_and_seed():
+    from scipy import stats as sps
+    from stewart_pin.analysis.montecarlo import RESAMPLES
+
+    x = np.random.default_rng(8).gamma(2.0, 1.0, 30)
+    ref = sps.bootstrap((x,), lambda v, axis=-1: np.mean(v, axis=axis), n_resamples=RESAMPLES, confidence_level=0.9,
+                        method="BCa", rng=np.random.default_rng(5), vectorized=True).confidence_interval  # fmt: skip
+    got = mean_interval(x, 0.9, seed=5)
+    assert RESAMPLES == 2000 and (got.low, got.high) == (ref.low, ref.high) and got.value == np.mean(x)
+
+
+def test_the_sensitivity_is_the_median_and_largest_relative_change_over_the_repeated_runs():
+    base = _records({"a": [1.0, 2.0, 4.0, 8.0]})
+    again = _records({"a": [1.1, 2.0, 3.0]})  # +10 %, 0 %, -25 %; the fourth run not repeated
+    st = study(base, ["rms_error_m"], sensitivity_records=again)
+    assert st.sensitivity_runs == {"a": 3}
+    med, worst = st.metrics["a"]["rms_error_m"].sensitivity
+    assert med == pytest.approx(0.1) and worst == pytest.approx(0.25)
+    assert study(base, ["rms_error_m"]).metrics["a"]["rms_error_m"].sensitivity is None
+    single = study(_records({"a": [2.0]}), ["rms_error_m"]).metrics["a"]["rms_error_m"]
+    assert single.std == 0.0 and single.n == 1
+
+
+def test_the_text_json_and_figure_say_the_studys_numbers():
+    vals = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3]
+    st = study(_records({"a": vals + [None]}), ["rms_error_m"], sensitivity_records=_records({"a": [1.02e-3]}))
+    m = st.metrics["a"]["rms_error_m"]
+    fr = st.failure_rate["a"]
+    lines = st.text().splitlines()
+    assert lines[0].startswith("Monte-Carlo statistics (95 % bootstrap intervals")
+    assert lines[1] == f"a: 6 runs, 1 failed ({100 / 6:.1f} %, interval {fr.low * 100:.1f}-{fr.high * 100:.1f} %)"
+    assert lines[2].split()[:3] == ["rms_error_m", "mean", f"{m.mean.value * 1e3:.4g}"]
+    assert f"median {m.quantiles[0.5].value * 1e3:.4g} p95 {m.quantiles[0.95].value * 1e3:.4g} mm" in lines[2]
+    assert lines[2].endswith("sensitivity 2 % (max 2 %)")
+    data = st.to_json()
+    q = data["metrics"]["a"]["rms_error_m"]["quantiles"]
+    assert q["p5"]["value"] == m.quantiles[0.05].value and q["p95"]["high"] == m.quantiles[0.95].high
+    assert data["metrics"]["a"]["rms_error_m"]["sensitivity"] == {
+        "median": pytest.approx(0.02),
+        "max": pytest.approx(0.02),
+    }
+    assert data["failure_rate"]["a"]["value"] == pytest.approx(1 / 6)
+    from stewart_pin.analysis.montecarlo import study_figure
+
+    ax = study_figure(st).axes[0]
+    band, *_ = [ln for ln in ax.lines if ln.get_linewidth() == 6]
+    np.testing.assert_allclose(band.get_ydata(), [m.quantiles[0.05].value * 1e3, m.quantiles[0.95].value * 1e3])
+    median = [ln for ln in ax.lines if ln.get_marker() == "_" and ln.get_markersize() == 16][0]
+    assert median.get_ydata()[0] == pytest.approx(m.quantiles[0.5].value * 1e3)
+    mean = [ln for ln in ax.lines if ln.get_marker() == "o"][0]
+    assert mean.get_ydata()[0] == pytest.approx(m.mean.value * 1e3)
+    caps = sorted(y for ln in ax.lines if ln.get_marker() == "_" and ln.get_markersize() != 16 for y in ln.get_ydata())
+    assert caps == pytest.approx([m.mean.low * 1e3, m.mean.high * 1e3])
+    assert ax.get_ylabel() == "rms_error_m [mm]" and ax.get_xticklabels()[0].get_text() == "a\n1/6 failed"
+    assert study_figure(st, "no_such_metric") is None

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
+from stewart_pin.errors import URDFError
 from stewart_pin.model.mjcf_writer import write_mjcf
 
 
@@ -84,3 +85,21 @@ def test_the_cli_takes_mjcf(pair, capsys):
     assert "reference.xml" in capsys.readouterr().out
     assert main(["--mjcf", "/nonexistent.xml", "info"]) == 2
     assert main(["info", "--mjcf", str(pair[2]), "--urdf", str(pair[2])]) == 2
+
+
+def test_both_layouts_read_back_to_the_same_dynamics_and_a_misplaced_top_level_body_is_refused(tmp_path):
+    top = sp.StewartPlatform.from_mjcf(write_mjcf(tmp_path / "top.xml"))
+    nested = sp.StewartPlatform.from_mjcf(write_mjcf(tmp_path / "nested.xml", free_body_at_top=False))
+    q, qd = top.home_pose + 0.01, np.full(6, 0.1)
+    a, b = top.cylinder_space_dynamics(q, qd), nested.cylinder_space_dynamics(q, qd)
+    np.testing.assert_array_equal(a.M, b.M)  # the same tree once nested: the same numbers
+    np.testing.assert_array_equal(a.G, b.G)
+    text = (tmp_path / "top.xml").read_text()
+    moved = tmp_path / "moved.xml"
+    moved.write_text(text.replace('<body name="base">', '<body name="base" pos="0 0 0.1">', 1))
+    with pytest.raises(URDFError, match="at the world's origin"):
+        sp.StewartPlatform.from_mjcf(moved)
+    bound = tmp_path / "bound.xml"
+    bound.write_text(text.replace('<freejoint name="platform_joint"/>', "", 1))
+    with pytest.raises(URDFError, match="must be free"):
+        sp.StewartPlatform.from_mjcf(bound)

@@ -7,9 +7,10 @@ package's closed-chain URDF dialect, which then goes through the same checks as 
 URDF (six ``revolute x, revolute y, prismatic z`` legs, one closure per leg, joint
 centroids at the frame origins). What is supported:
 
-- one root body fixed to the world (the base) holding the six legs and the platform,
-  the platform on a ``<freejoint>`` (Pinocchio reads a free joint inside the root body;
-  MuJoCo wants a free body at the top level, see the README);
+- one root body fixed to the world (the base) holding the six legs, and the platform on a
+  ``<freejoint>``, either beside the base at the top level of ``<worldbody>`` (MuJoCo's layout:
+  MuJoCo allows a free joint only there) or inside the base (Pinocchio's parser reads one tree
+  from the world, so MuJoCo's layout is nested in the base first, :func:`nest_free_bodies`);
 - the model assembled at ``qpos0``: the rods at their home lengths, the platform at its
   home pose (MuJoCo computes each connect's second anchor there, and so does Pinocchio);
 - each leg: hinge about x, hinge about y, slide along z, the connect's anchor at the rod
@@ -18,13 +19,15 @@ centroids at the frame origins). What is supported:
 - angles in radians (``<compiler angle="radian"/>``).
 
 Writing (:func:`~stewart_pin.model.mjcf_writer.write_mjcf`): the package's URDF of a geometry as MJCF, assembled at home,
-so a test can read it back and compare the dynamics with the URDF's.
+in MuJoCo's layout by default (MuJoCo loads it, and so does this reader; ``tests/test_mujoco.py``
+checks MuJoCo's static equilibrium against Eq. 19's ``G~``), or nested.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -128,6 +131,44 @@ def _vec(v: Any) -> str:
 
 
 # ------------------------------------------------------------------ reading
+def nest_free_bodies(raw: bytes, folder: Path, file: str) -> bytes | None:
+    """MuJoCo's layout (the platform's free body beside the base in ``<worldbody>``) nested in the base, or ``None``.
+
+    Pinocchio's MJCF parser reads one tree from the world; MuJoCo allows a free joint only on a
+    child of ``<worldbody>``. A file with the base first (no joint, at the world's origin) and
+    each further top-level body on a ``<freejoint>`` is the same mechanism with those bodies in the
+    base: this returns that text (the compiler's ``meshdir``/``assetdir`` made absolute from the
+    file's ``folder``, for the copy elsewhere). ``None``: the file has one top-level body.
+
+    Raises:
+        URDFError: Several top-level bodies that are not the base and free bodies.
+    """
+    root = DET.fromstring(raw, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    world = root.find("worldbody")
+    bodies = [] if world is None else world.findall("body")
+    if len(bodies) < 2:
+        return None
+    base, *free = bodies
+    moved = (base.get("pos"), base.get("quat"), base.get("euler"), base.get("axisangle"), base.get("xyaxes"))
+    at_origin = all(v is None for v in moved[2:]) and (
+        moved[0] is None or np.allclose([float(x) for x in moved[0].split()], 0.0)
+    ) and (moved[1] is None or np.allclose([float(x) for x in moved[1].split()], [1.0, 0.0, 0.0, 0.0]))  # fmt: skip
+    if base.find("joint") is not None or base.find("freejoint") is not None or not at_origin:
+        raise URDFError(file, f"<body name={base.get('name')!r}>", "with several top-level bodies the first must be "
+                        "the base, without a joint, at the world's origin")  # fmt: skip
+    for b in free:
+        if b.find("freejoint") is None and not any(j.get("type") == "free" for j in b.findall("joint")):
+            raise URDFError(file, f"<body name={b.get('name')!r}>", "a top-level body beside the base must be free")
+        world.remove(b)  # type: ignore[union-attr]
+        base.append(b)
+    compiler = root.find("compiler")
+    if compiler is not None:
+        for key in ("meshdir", "assetdir", "texturedir"):
+            if compiler.get(key) is not None and not Path(compiler.get(key)).is_absolute():  # type: ignore[arg-type]
+                compiler.set(key, str(folder / compiler.get(key)))  # type: ignore[operator]
+    return ET.tostring(root)
+
+
 def mjcf_to_urdf(path: str | Path, spherical_limit: float | None = None) -> str:
     """The closed-chain URDF text of a 6-UPS platform described in MJCF.
 
@@ -143,12 +184,19 @@ def mjcf_to_urdf(path: str | Path, spherical_limit: float | None = None) -> str:
     p = Path(path)
     file = str(p)
     try:
-        check_mjcf(read_bounded(p, "mjcf"), file)
+        raw = read_bounded(p, "mjcf")
+        check_mjcf(raw, file)
     except FileRefused as exc:
         raise URDFError(file, "", exc.reason) from exc
+    nested = nest_free_bodies(raw, p.resolve().parent, file)
     try:
-        model, constraints = pin.buildModelAndLegacyConstraintsFromMJCF(file)[:2]
-        visual = pin.buildGeomFromMJCF(model, file, pin.GeometryType.VISUAL)
+        with tempfile.TemporaryDirectory() as d:
+            source = file
+            if nested is not None:  # MuJoCo's layout, nested for Pinocchio's parser (one tree from the world)
+                source = str(Path(d) / p.name)
+                Path(source).write_bytes(nested)
+            model, constraints = pin.buildModelAndLegacyConstraintsFromMJCF(source)[:2]
+            visual = pin.buildGeomFromMJCF(model, source, pin.GeometryType.VISUAL)
     except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError with its own message
         raise URDFError(file, "", f"Pinocchio cannot read the MJCF: {parser_message(exc)}") from exc
     limit = StewartGeometry().spherical_limit if spherical_limit is None else float(spherical_limit)
@@ -262,13 +310,20 @@ def _visuals(geometry_model: Any, joint: int, model: Any) -> list[str]:
 
 # ------------------------------------------------------------------ writing
 def urdf_to_mjcf(
-    urdf_text: str, home_lengths: np.ndarray, home_pose: np.ndarray, name: str = "stewart_platform"
+    urdf_text: str,
+    home_lengths: np.ndarray,
+    home_pose: np.ndarray,
+    name: str = "stewart_platform",
+    free_body_at_top: bool = True,
 ) -> str:
     """MJCF of a platform in the package's URDF dialect, assembled at home (rods at ``home_lengths`` [m]).
 
     The legs' hinge angles are zero at home by the dialect's construction (each universal-joint
     frame has its z axis along the home leg direction); the platform's free body sits at
-    ``home_pose`` ([m, rad], zero rotation supported).
+    ``home_pose`` ([m, rad], zero rotation supported). With ``free_body_at_top`` (the default)
+    the platform's body is a child of ``<worldbody>``, beside the base (the base is at the world's
+    origin, so its pose is the same), as MuJoCo requires of a free joint; without it the
+    platform is nested in the base, as the URDF's tree is (Pinocchio reads both).
     """
     desc = parse_urdf(urdf_text, "<mjcf export>")
     root = ET.fromstring(urdf_text)
@@ -326,7 +381,12 @@ def urdf_to_mjcf(
             )
         return out
 
+    top: list[str] = []  # the free body's lines, written at the world's level
+
     def body(joint: ET.Element | None, link_name: str, depth: int) -> list[str]:
+        if free_body_at_top and joint is not None and joint.get("type") == "floating" and depth != 2:
+            top.extend(body(joint, link_name, 2))
+            return []
         pad = "  " * depth
         link = links[link_name]
         if joint is None:
@@ -364,7 +424,14 @@ def urdf_to_mjcf(
         raise URDFError("<mjcf export>", "world", "one fixed joint from the world to the base is expected")
     base = world_children[0].find("child").get("link")  # type: ignore[union-attr]
     out = [f'<mujoco model="{name}">', '  <compiler angle="radian" autolimits="true"/>', "  <worldbody>"]
+    base_origin = world_children[0].find("origin")
+    if base_origin is not None and not (
+        np.allclose([float(x) for x in base_origin.get("xyz", "0 0 0").split()], 0.0)
+        and np.allclose([float(x) for x in base_origin.get("rpy", "0 0 0").split()], 0.0)
+    ):
+        raise URDFError("<mjcf export>", "world", "the base must be at the world's origin")
     out += body(None, base, 2)  # type: ignore[arg-type]
+    out += top
     out += ["  </worldbody>", "  <equality>"]
     for leg in desc.legs:
         c = leg.closure

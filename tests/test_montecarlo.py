@@ -168,3 +168,21 @@ def test_the_text_json_and_figure_say_the_studys_numbers():
     assert caps == pytest.approx([m.mean.low * 1e3, m.mean.high * 1e3])
     assert ax.get_ylabel() == "rms_error_m [mm]" and ax.get_xticklabels()[0].get_text() == "a\n1/6 failed"
     assert study_figure(st, "no_such_metric") is None
+
+
+def test_the_defaults_and_edges_of_the_intervals_and_the_tables_sensitivity_columns():
+    x = np.random.default_rng(1).normal(0.0, 1.0, 25)
+    assert mean_interval(x) == mean_interval(x, 0.95, seed=0)  # the stated defaults
+    one = mean_interval([2.0])
+    assert (one.value, one.low, one.high) == (2.0, 2.0, 2.0)  # one value: accepted, a point interval
+    with pytest.raises(InputError):
+        mean_interval(np.ones((2, 2)))
+    base = _records({"a": [1.0, 2.0, 4.0]})
+    st = study(base, ["rms_error_m"], sensitivity_records=_records({"a": [1.1, 2.0, 3.0]}))
+    d = st.to_json()["metrics"]["a"]["rms_error_m"]["sensitivity"]
+    assert d == {"median": pytest.approx(0.1), "max": pytest.approx(0.25)}
+    assert st.text().splitlines()[2].endswith("sensitivity 10 % (max 25 %)")
+    pytest.importorskip("pandas")
+    row = st.to_dataframe().loc[("a", "rms_error_m")]
+    assert row["sensitivity_median"] == pytest.approx(0.1) and row["sensitivity_max"] == pytest.approx(0.25)
+    assert row["p50"] == st.metrics["a"]["rms_error_m"].quantiles[0.5].value and row["n"] == 3

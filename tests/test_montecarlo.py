@@ -186,3 +186,14 @@ def test_the_defaults_and_edges_of_the_intervals_and_the_tables_sensitivity_colu
     row = st.to_dataframe().loc[("a", "rms_error_m")]
     assert row["sensitivity_median"] == pytest.approx(0.1) and row["sensitivity_max"] == pytest.approx(0.25)
     assert row["p50"] == st.metrics["a"]["rms_error_m"].quantiles[0.5].value and row["n"] == 3
+
+
+def test_the_text_carries_the_interval_the_std_needs_two_runs_and_zero_repeats_is_no_work():
+    vals = [1e-3, 2e-3, 4e-3]
+    st = study(_records({"a": vals}), ["rms_error_m"])
+    m = st.metrics["a"]["rms_error_m"]
+    assert f"[{m.mean.low * 1e3:.4g}, {m.mean.high * 1e3:.4g}]" in st.text().splitlines()[2]
+    assert study(_records({"a": vals}), ["rms_error_m"], seed=0) == st  # the default seed is 0
+    two = study(_records({"a": [1.0, 3.0]}), ["rms_error_m"]).metrics["a"]["rms_error_m"]
+    assert two.std == pytest.approx(np.sqrt(2.0))  # ddof = 1 from two runs on
+    assert sensitivity(_records({"a": vals}), 0) == []

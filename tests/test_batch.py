@@ -223,3 +223,15 @@ def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_32_runs():
     assert default_batch(3, 2) == 1
     with pytest.raises(InputError, match="batch"):
         sweep([], "unused", batch=0)
+
+
+def test_a_batch_of_one_with_the_default_seed_and_noise_equals_simulate_and_reports_its_progress():
+    setup = build(BUILTIN["paper"].replace(duration=0.3, transient=0.1))
+    sensor = Sensor(noise=1e-5)
+    seen = []
+    mk = lambda: make_controller(setup.scenario, "smc", setup)  # noqa: E731
+    res = simulate_batch([BatchRun(setup.plant, mk(), setup.reference, sensor)], 0.3,
+                         progress=lambda k, n: seen.append((k, n)))  # fmt: skip
+    _same(res.results[0], simulate(setup.plant, mk(), setup.reference, 0.3, sensor=sensor))  # simulate's seed 0
+    assert seen == [(k, 30) for k in range(1, 31)]
+    assert res.batched == 1 and res.errors == [None] and res.results[0].meta["batch_size"] == 1

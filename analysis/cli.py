@@ -21,7 +21,7 @@ import os
 import re
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import NoReturn
@@ -659,7 +659,7 @@ Run 'stewart-pin COMMAND --help' for a command's options."""
 MAX_WORKERS = 4 * available_workers()
 
 
-def _count(minimum: int, maximum: int | None = None, what: str = "") -> object:
+def _count(minimum: int, maximum: int | None = None, what: str = "") -> Callable[[str], int]:
     """Argparse type: an integer in ``[minimum, maximum]`` (the limit and why named in the refusal)."""
 
     def parse(text: str) -> int:

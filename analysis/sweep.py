@@ -402,7 +402,7 @@ def sweep(
             assert ex is not None
             size = default_batch(len(todo), workers) if batch is None else _check_batch(batch)
             chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
-            futures = {
+            futures: dict[Any, list[RunSpec]] = {
                 (
                     ex.submit(run_spec, c[0].to_dict()) if size == 1 else ex.submit(run_batch, [s.to_dict() for s in c])
                 ): c

@@ -397,13 +397,13 @@ class ClosedChainDynamics:
         Raises:
             SingularityError: At the first pose whose ``J`` is too ill-conditioned.
         """
-        qq, vv, _ = self._state_args(q, np.zeros_like(np.asarray(q, dtype=float)))
+        qq, _, _ = self._state_args(q, None)
         model, data, nv = self.model, self._data(), self._nv
-        zero = np.zeros((nv, nv))
+        zero, rest = np.zeros((nv, nv)), np.zeros(6)
         mats, vecs = np.empty((8, 6, 6)), np.empty((2, 6))
         G = np.empty((qq.shape[0], 6))
         for i in range(qq.shape[0]):
-            Q, _, S, Sdot = self._tree_arrays(qq[i], vv[i])
+            Q, _, S, Sdot = self._tree_arrays(qq[i], rest)
             g = pin.computeGeneralizedGravity(model, data, Q)
             cond = reduce_dynamics(zero, zero, g, S, Sdot, self.kernel_rows, True, mats, vecs)
             if not cond <= self.kinematics.condition_limit:

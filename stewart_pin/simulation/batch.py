@@ -193,10 +193,10 @@ def simulate_batch(
         except SimulationError as exc:
             results[i], errors[i] = exc.partial, exc
     wall = _time.perf_counter() - wall0
-    done = [r for r in results if r is not None]
+    done = [res for res in results if res is not None]
     assert len(done) == len(runs)
-    for r in done:
-        r.meta["batch_size"] = len(runs)
+    for res in done:
+        res.meta["batch_size"] = len(runs)
     return BatchResult(done, errors, sum(len(g) for g in groups), wall)
 
 
@@ -215,7 +215,7 @@ class _BatchPlant:
         self.rows, self.support = d0.kernel_rows, d0.support
         self.floats = np.ascontiguousarray(np.stack([d.kernel_tables[0] for d in dyns]))
         self.ints = np.ascontiguousarray(np.stack([d.kernel_tables[1] for d in dyns]))
-        self.stroke = np.ascontiguousarray(np.stack([p.stroke for p in plants]))
+        self.stroke = np.ascontiguousarray(np.stack([p.stroke for p in plants]))  # type: ignore[attr-defined]
         self.models = [d.model for d in dyns]
         self.datas = [d._data() for d in dyns]
         W = self.nq + 14 * self.nv + 18
@@ -324,6 +324,11 @@ class _Lockstep(_BatchPlant):
         for k in range(n):
             t = k * dt
             leaving: set[int] = set()
+
+            def during(err: BaseException, t: float = t) -> str:
+                """The message simulate() gives a plant failure inside the interval from ``t``."""
+                return f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {err}"
+
             for i in active:
                 rec, r, a = recs[i], runs[i], recs[i].arrays
                 try:
@@ -347,8 +352,8 @@ class _Lockstep(_BatchPlant):
                     except StewartError as exc:
                         raise _Stop(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
                     held[i] = hd.value
-                except _Stop as s_:
-                    stop(i, s_.message, s_.cause, t, X[i])
+                except _Stop as halt:
+                    stop(i, halt.message, halt.cause, t, X[i])
                     leaving.add(i)
             active = [i for i in active if i not in leaving]
             idx = np.array(active, dtype=np.int64)
@@ -360,8 +365,7 @@ class _Lockstep(_BatchPlant):
                 try:
                     if r.nominal is not None and rec.psi is not None:  # simulate evaluates before the row is counted
                         if i in first_failed:
-                            exc = first_failed[i]
-                            raise _Stop(f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc)
+                            raise _Stop(during(first_failed[i]), first_failed[i])
                         legs = self.work[i, -18:].reshape(3, 6)
                         S_i = self.work[i, self.nq + self.nv : self.nq + 7 * self.nv].reshape(self.nv, 6)
                         ldd_k = plants[i].platform.dynamics.leg_acceleration(S_i, legs, K1[i, 6:12])
@@ -373,37 +377,36 @@ class _Lockstep(_BatchPlant):
                             rec.record_internals(j, dict(reports[i]()))  # type: ignore[misc]
                         except Exception as exc:  # as the single path: the run so far is kept
                             raise _Stop(f"controller report failed: {type(exc).__name__}: {exc}", exc) from exc
-                except _Stop as s_:
-                    stop(i, s_.message, s_.cause, t, X[i])
+                except _Stop as halt:
+                    stop(i, halt.message, halt.cause, t, X[i])
                     leaving.add(i)
                     continue
                 rec.n += 1
                 if i in first_failed:  # without a nominal model simulate counts the row, then fails in the interval
-                    exc = first_failed[i]
-                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X[i])
+                    stop(i, during(first_failed[i]), first_failed[i], t, X[i])
                     leaving.add(i)
             active = [i for i in active if i not in leaving]
             idx = np.array(active, dtype=np.int64)
             X0 = X.copy()  # the state at t_k: a run that fails inside the interval ends with it, as in simulate
             Xk = X  # updated in place, step by step, on the active rows
-            for s_ in range(steps):
+            for step in range(steps):
                 if idx.shape[0] == 0:
                     break
-                if s_ > 0:
-                    for i, exc in self._derivative(idx, Xk, held, K1):
-                        stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                if step > 0:
+                    for i, err in self._derivative(idx, Xk, held, K1):
+                        stop(i, during(err), err, t, X0[i])
                         idx = idx[idx != i]
                 batch_stage(idx, Xk, half, K1, S)
-                for i, exc in self._derivative(idx, S, held, K2):
-                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                for i, err in self._derivative(idx, S, held, K2):
+                    stop(i, during(err), err, t, X0[i])
                     idx = idx[idx != i]
                 batch_stage(idx, Xk, half, K2, S)
-                for i, exc in self._derivative(idx, S, held, K3):
-                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                for i, err in self._derivative(idx, S, held, K3):
+                    stop(i, during(err), err, t, X0[i])
                     idx = idx[idx != i]
                 batch_stage(idx, Xk, h, K3, S)
-                for i, exc in self._derivative(idx, S, held, K4):
-                    stop(i, f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {exc}", exc, t, X0[i])
+                for i, err in self._derivative(idx, S, held, K4):
+                    stop(i, during(err), err, t, X0[i])
                     idx = idx[idx != i]
                 batch_update(idx, Xk, h / 6.0, K1, K2, K3, K4)
             live = set(idx.tolist())

@@ -35,7 +35,17 @@ from ..model.nominal import NominalModel, perturbation_from_input
 from .plants import Plant
 from .plants.kernels import batch_kinematics, batch_stage, batch_update
 from .results import SimulationResult
-from .simulator import Controller, Sensor, _check_run, _controller_command, _Recorder, _reference_rows, _Stop, simulate
+from .simulator import (
+    Controller,
+    Sensor,
+    _check_run,
+    _controller_command,
+    _Recorder,
+    _reference_rows,
+    _Stop,
+    run_meta,
+    simulate,
+)
 from .trajectory import LegReference, PoseReference
 
 __all__ = ["BatchRun", "BatchResult", "simulate_batch", "batch_derivative", "MAX_BATCH"]
@@ -295,12 +305,9 @@ class _Lockstep(_BatchPlant):
         for i, r in enumerate(runs):
             q0 = r.reference.pose(0.0)[0] if r.q0 is None else r.q0
             X[i] = plants[i].initial_state(np.asarray(q0, dtype=float))
-            meta = {
-                "plant": plants[i].name, "controller": type(r.controller).__name__, "integrator": "rk4",
-                "steps_per_sample": steps, "rtol": None, "dt": dt, "duration": self.duration, "seed": r.seed,
-                "sensor_noise": sensors[i].noise, "sensor_resolution": sensors[i].resolution,
-                "nominal": None if r.nominal is None else r.nominal.to_dict(),
-            }  # fmt: skip
+            meta = run_meta(
+                plants[i], r.controller, "rk4", steps, None, dt, self.duration, r.seed, sensors[i], r.nominal
+            )
             rec = _Recorder(n, meta, r.nominal is not None)
             rows, ref_error = _reference_rows(plants[i].platform, r.reference, np.arange(n) * dt)
             for j, name in enumerate(("q_ref", "l_ref", "ld_ref", "ldd_ref")):
@@ -392,22 +399,16 @@ class _Lockstep(_BatchPlant):
             for step in range(steps):
                 if idx.shape[0] == 0:
                     break
-                if step > 0:
-                    for i, err in self._derivative(idx, Xk, held, K1):
+                # the stages: k1 at x (reused at the first step), then k2, k3, k4 at x + a k_prev
+                stages = ((None, 0.0, K1), (K1, half, K2), (K2, half, K3), (K3, h, K4))
+                for prev, coef, K in stages[1:] if step == 0 else stages:
+                    at = Xk
+                    if prev is not None:
+                        batch_stage(idx, Xk, coef, prev, S)
+                        at = S
+                    for i, err in self._derivative(idx, at, held, K):
                         stop(i, during(err), err, t, X0[i])
                         idx = idx[idx != i]
-                batch_stage(idx, Xk, half, K1, S)
-                for i, err in self._derivative(idx, S, held, K2):
-                    stop(i, during(err), err, t, X0[i])
-                    idx = idx[idx != i]
-                batch_stage(idx, Xk, half, K2, S)
-                for i, err in self._derivative(idx, S, held, K3):
-                    stop(i, during(err), err, t, X0[i])
-                    idx = idx[idx != i]
-                batch_stage(idx, Xk, h, K3, S)
-                for i, err in self._derivative(idx, S, held, K4):
-                    stop(i, during(err), err, t, X0[i])
-                    idx = idx[idx != i]
                 batch_update(idx, Xk, h / 6.0, K1, K2, K3, K4)
             live = set(idx.tolist())
             still = []

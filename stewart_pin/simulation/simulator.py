@@ -309,6 +309,34 @@ def _controller_command(
     return u.astype(float, copy=False)  # the plant makes its own arrays from it within this sample
 
 
+def run_meta(
+    plant: Plant,
+    controller: Controller,
+    integrator: str,
+    steps: int,
+    rtol: float | None,
+    dt: float,
+    duration: float,
+    seed: int,
+    sensor: Sensor,
+    nominal: NominalModel | None,
+) -> dict[str, Any]:
+    """A run's settings as its result's ``meta`` records them (the status and timings are added at its end)."""
+    return {
+        "plant": plant.name,
+        "controller": type(controller).__name__,
+        "integrator": integrator,
+        "steps_per_sample": steps if integrator == "rk4" else None,
+        "rtol": rtol if integrator == "scipy" else None,
+        "dt": dt,
+        "duration": duration,
+        "seed": seed,
+        "sensor_noise": sensor.noise,
+        "sensor_resolution": sensor.resolution,
+        "nominal": None if nominal is None else nominal.to_dict(),
+    }
+
+
 def simulate(
     plant: Plant,
     controller: Controller,
@@ -364,19 +392,7 @@ def simulate(
     if q0 is None:
         q0 = reference.pose(0.0)[0]
     x = plant.initial_state(np.asarray(q0, dtype=float))
-    meta = {
-        "plant": plant.name,
-        "controller": type(controller).__name__,
-        "integrator": integrator,
-        "steps_per_sample": steps_per_sample if integrator == "rk4" else None,
-        "rtol": rtol if integrator == "scipy" else None,
-        "dt": dt,
-        "duration": duration,
-        "seed": seed,
-        "sensor_noise": sensor.noise,
-        "sensor_resolution": sensor.resolution,
-        "nominal": None if nominal is None else nominal.to_dict(),
-    }
+    meta = run_meta(plant, controller, integrator, steps_per_sample, rtol, dt, duration, seed, sensor, nominal)
     rec = _Recorder(n, meta, nominal is not None)
     previous = None  # the last sample's plant.hold, whose arrays the plant may reuse
     report = getattr(controller, "report", None)

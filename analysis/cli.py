@@ -45,6 +45,7 @@ from .ablation import ablate
 from .animation import LiveViewer, check_frames, export_html
 from .cluster import connect as connect_scheduler
 from .compare import DEFAULT_CONTROLLERS, compare, format_table
+from .crosscheck import DEFAULT_SUBSTEPS, crosscheck
 from .decomposition import closed_loop_check
 from .design import design_text
 from .identify import identify, write_identification
@@ -520,6 +521,31 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_crosscheck(args: argparse.Namespace) -> int:
+    """``crosscheck``: the scenario's run on the package and on MuJoCo, and their difference."""
+    scenario = _scenario(args)
+    if args.duration is not None:  # the metrics' transient kept inside a shorter run
+        scenario = scenario.replace(duration=args.duration, transient=min(scenario.transient, args.duration / 2))
+    if scenario.plant != "linear":
+        print(f"stewart-pin: note: crosscheck runs the linear plant (scenario {scenario.name!r} names "
+              f"{scenario.plant!r}): MuJoCo models the rigid body, Eq. 20's force law is shared", file=sys.stderr)  # fmt: skip
+        scenario = scenario.replace(plant="linear")
+    _check_output_paths(None, args.json)
+    registry().spec(args.controller)  # an unknown name: before the build
+    setup = build(scenario)
+    _say_warnings(setup)
+    check = crosscheck(scenario, args.controller, loop=args.loop, substeps=args.substeps, setup=setup)
+    data = {**check.to_dict(), "tolerance_m": args.tolerance, "agrees": check.length_difference <= args.tolerance}
+    if args.json:
+        atomic_write(args.json, json.dumps(data, indent=2))
+    print(check.text())
+    if not data["agrees"]:
+        print(f"stewart-pin: the engines differ by more than --tolerance {args.tolerance:g} m", file=sys.stderr)
+        return 1
+    print(f"  agrees within --tolerance {args.tolerance:g} m")
+    return 0
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
@@ -867,6 +893,34 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_design.add_argument("--json", default=None, help="also write the gains and checks to this JSON file")
     p_design.set_defaults(func=_cmd_design)
+    p_cc = sub.add_parser(
+        "crosscheck", help="run a scenario on MuJoCo from the package's MJCF and report the difference (mujoco extra)"
+    )
+    p_cc.add_argument("--engine", choices=("mujoco",), default="mujoco", help="the other engine")
+    p_cc.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (run on its linear plant)")
+    p_cc.add_argument("--controller", default="pid", metavar="NAME", help="a registered controller (a smooth one)")
+    p_cc.add_argument(
+        "--loop",
+        choices=("closed", "open"),
+        default="closed",
+        help="closed: each engine's controller reads its own legs; open: MuJoCo replays the package's commands",
+    )
+    p_cc.add_argument("--duration", type=_positive, default=None, help="run length [s] (default: the scenario's)")
+    p_cc.add_argument(
+        "--substeps", type=_count(1, 10_000), default=DEFAULT_SUBSTEPS, help="MuJoCo's RK4 steps per control period"
+    )
+    p_cc.add_argument(
+        "--steps-per-sample",
+        type=_steps,
+        default=None,
+        metavar="N|auto",
+        help="the package's RK4 steps per control period (default: the scenario's)",
+    )
+    p_cc.add_argument(
+        "--tolerance", type=_positive, default=1e-5, help="largest leg-length difference that agrees [m]"
+    )
+    p_cc.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p_cc.set_defaults(func=_cmd_crosscheck)
     p_info = sub.add_parser("info", help="model summary and sizing")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)

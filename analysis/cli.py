@@ -916,9 +916,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N|auto",
         help="the package's RK4 steps per control period (default: the scenario's)",
     )
-    p_cc.add_argument(
-        "--tolerance", type=_positive, default=1e-5, help="largest leg-length difference that agrees [m]"
-    )
+    p_cc.add_argument("--tolerance", type=_positive, default=1e-5, help="largest leg-length difference that agrees [m]")
     p_cc.add_argument("--json", default=None, help="also write the figures to this JSON file")
     p_cc.set_defaults(func=_cmd_crosscheck)
     p_info = sub.add_parser("info", help="model summary and sizing")

@@ -164,8 +164,10 @@ def mujoco_model_text(setup: Setup) -> str:
     """MJCF of the run's true platform (its payload included), in MuJoCo's layout, assembled at home."""
     rig, platform = setup.rig, setup.platform
     if rig.geometry is not None:
-        g = rig.geometry if setup.scenario.payload_mass is None else replace(
-            rig.geometry, payload_mass=setup.scenario.payload_mass
+        g = (
+            rig.geometry
+            if setup.scenario.payload_mass is None
+            else replace(rig.geometry, payload_mass=setup.scenario.payload_mass)
         )
         text = generate_urdf(g)
     elif rig.urdf is not None:
@@ -189,9 +191,7 @@ class _Engine:
         self.mujoco, self.m, self.d = mujoco, m, mujoco.MjData(m)
         self.slide_q = np.array([m.joint(f"leg{i + 1}_prismatic").qposadr[0] for i in range(6)])
         self.slide_v = np.array([m.joint(f"leg{i + 1}_prismatic").dofadr[0] for i in range(6)])
-        self.leg_q = np.array(
-            [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
-        )
+        self.leg_q = np.array([m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE])
         self.free_q = int(m.joint("platform_joint").qposadr[0])
         self.body = int(m.body("platform").id)
         self.home_lengths = setup.platform.leg_lengths(setup.platform.home_pose)
@@ -308,7 +308,10 @@ def crosscheck(
                 if k == 0 and callable(getattr(ctrl, "reset", None)):
                     ctrl.reset(t, measured.copy())
                 ref = LegReference(
-                    package.l_ref[k].copy(), package.ld_ref[k].copy(), package.ldd_ref[k].copy(), package.q_ref[k].copy()
+                    package.l_ref[k].copy(),
+                    package.ld_ref[k].copy(),
+                    package.ldd_ref[k].copy(),
+                    package.q_ref[k].copy(),
                 )
                 u = np.asarray(ctrl.step(t, measured, ref), dtype=float)
             else:

@@ -48,6 +48,7 @@ from .compare import DEFAULT_CONTROLLERS, compare, format_table
 from .crosscheck import DEFAULT_SUBSTEPS, crosscheck
 from .decomposition import closed_loop_check
 from .design import design_text
+from .fmu import build_fmu
 from .identify import identify, write_identification
 from .montecarlo import sensitivity, study, write_study
 from .names import safe_name
@@ -546,6 +547,24 @@ def _cmd_crosscheck(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_fmu(args: argparse.Namespace) -> int:
+    """``fmu``: the scenario's plant as a co-simulation FMU."""
+    scenario = _scenario(args)
+    if args.plant is not None:
+        scenario = scenario.replace(plant=args.plant)
+    out = Path(args.out)
+    if out.suffix != ".fmu":
+        raise InputError("--out", f"an FMU's file name ends in .fmu, got {out.name!r}")
+    _check_output_paths(None, str(out))
+    path = build_fmu(scenario, out)
+    print(
+        f"wrote {path} ({path.stat().st_size // 1024} KiB): the {scenario.plant} plant of rig {scenario.rig.name!r}, "
+        "FMI 2.0 co-simulation; inputs u1..u6 [V], outputs l1..l6 [m], ld1..ld6 [m/s], x y z [m], roll pitch yaw "
+        "[rad]; parameters x0..yaw0 (start pose, default home)"
+    )
+    return 0
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
@@ -919,6 +938,18 @@ def build_parser() -> argparse.ArgumentParser:
     p_cc.add_argument("--tolerance", type=_positive, default=1e-5, help="largest leg-length difference that agrees [m]")
     p_cc.add_argument("--json", default=None, help="also write the figures to this JSON file")
     p_cc.set_defaults(func=_cmd_crosscheck)
+    p_fmu = sub.add_parser("fmu", help="write the rig's plant as a co-simulation FMU (FMI 2.0; the fmu extra)")
+    p_fmu.add_argument("--out", required=True, help="FMU file to write, *.fmu (replaced atomically)")
+    p_fmu.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant, payload and errors)")
+    p_fmu.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+    p_fmu.add_argument(
+        "--steps-per-sample",
+        type=_steps,
+        default=None,
+        metavar="N|auto",
+        help="RK4 steps per communication step (default: the scenario's; 'auto': from the plant's fastest mode)",
+    )
+    p_fmu.set_defaults(func=_cmd_fmu)
     p_info = sub.add_parser("info", help="model summary and sizing")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)

@@ -19,6 +19,7 @@ the run, MuJoCo's largest constraint violation [m] and the ``solref``/``solimp``
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -270,8 +271,6 @@ def crosscheck(
         CrossCheckError: MuJoCo is not installed, or the scenario's plant is not the linear one.
         InputError: A bad ``loop`` or ``substeps``.
     """
-    import time
-
     if loop not in ("closed", "open"):
         raise InputError("loop", f"must be 'closed' or 'open', got {loop!r}")
     if not (isinstance(substeps, int) and 1 <= substeps <= 10_000):

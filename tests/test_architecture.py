@@ -33,7 +33,18 @@ LAYERS = {"stewart_pin": "stewart_pin", "control": "stewart_pin.control", "analy
 
 #: Imports a function may make: optional extras (absent from a plain install), and the viewer
 #: server, a script run in its own interpreter whose imports are its main's.
-OPTIONAL_EXTRAS = {"distributed", "dask", "pandas", "xarray", "control", "playwright", "mujoco", "optuna", "fmpy"}
+OPTIONAL_EXTRAS = {
+    "distributed",
+    "dask",
+    "pandas",
+    "xarray",
+    "control",
+    "playwright",
+    "mujoco",
+    "optuna",
+    "fmpy",
+    "pythonfmu",
+}
 SCRIPT_FILES = {"analysis/viewer_server.py"}
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
+import tempfile
 from dataclasses import dataclass, field, replace
 from html import escape
 from pathlib import Path
@@ -20,12 +21,13 @@ from tqdm.auto import tqdm
 
 from stewart_pin import StewartPlatform, __version__
 from stewart_pin.atomic import atomic_write, clean_staging, clean_temporaries, staged_folder
-from stewart_pin.errors import InputError, SimulationError
+from stewart_pin.display import html_table
+from stewart_pin.errors import InputError, SimulationError, StewartError
 from stewart_pin.files import read_bounded
 from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
 from stewart_pin.simulation.results import SimulationResult
 
-from .animation import check_magnify, magnification_note, stewart_stage
+from .animation import check_magnify, export_html, magnification_note, stewart_stage
 from .design import designed_options, loop_checks
 from .figures import FIGURES, write_figures
 from .metrics import MetricRegistry, default_metrics, metrics
@@ -71,6 +73,7 @@ class Comparison:
     metrics: dict[str, dict[str, Any]]
     files: dict[str, str] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    _pages: dict[float, str] = field(default_factory=dict, init=False, repr=False)
 
     def __repr__(self) -> str:
         """One line per controller: its RMS error and status (not the runs' arrays)."""
@@ -81,9 +84,32 @@ class Comparison:
         )
         return f"Comparison(scenario {self.scenario.name!r} on rig {self.scenario.rig.name!r}: {rows})"
 
+    def animation_page(self, fps: float = 30.0) -> str:
+        """The runs' animated platforms and synchronised plot as one self-contained HTML page (made once per ``fps``)."""
+        if fps not in self._pages:
+            drawn = {n: r for n, r in self.results.items() if len(r) >= 2}
+            if not drawn:
+                raise InputError("animation", "no run has two samples to animate")
+            s = self.scenario
+            platform = s.rig.platform(None if s.rig.has_own_payload else s.payload_mass)
+            with tempfile.TemporaryDirectory(prefix="stewart-pin-page-") as tmp:
+                page = Path(tmp) / "animation.html"
+                export_html(drawn, page, fps, platform=platform, transient=s.transient, title=f"stewart-pin: {s.name}")
+                self._pages[fps] = page.read_text(encoding="utf-8")
+        return self._pages[fps]
+
     def _repr_html_(self) -> str:
-        """The comparison's table, for a notebook."""
-        return "<pre>" + escape(format_table(self.metrics)) + "</pre>"
+        """A notebook's view: the comparison's table, its warnings, and the animation inline (an ``iframe``)."""
+        rows, notes = table_cells(self.metrics)
+        header = [h for h, _ in table_columns()]
+        caption = f"scenario {self.scenario.name!r} on rig {self.scenario.rig.name!r}"
+        out = html_table(caption, header, rows, [*notes, *(f"warning: {w}" for w in self.warnings)])
+        try:
+            page = self.animation_page()
+        except StewartError as exc:  # nothing to draw: the table alone, and why
+            return out + f"<p>no animation: {escape(str(exc))}</p>"
+        frame = escape(page, quote=True)
+        return out + f'<iframe srcdoc="{frame}" style="width:100%;height:620px;border:0" title="animation"></iframe>'
 
     def to_json(self) -> dict[str, Any]:
         """``{"scenario", "rig" (name, file and sha256, parameters), "warnings", "controllers": {name: metrics}}``."""

@@ -5,8 +5,10 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 from stewart_pin.analysis import compare, load_scenario
 from stewart_pin.analysis.cli import main
+from test_animation import _chromium, browser  # noqa: F401  (the module's browser fixture)
 
 import stewart_pin as sp
 
@@ -18,7 +20,9 @@ def test_reprs_are_one_line_and_say_what_the_object_is():
     assert repr(summary) == summary.text() and summary._repr_html_().startswith("<pre>rig mine")
     c = compare(load_scenario("paper").replace(duration=1.5, transient=0.5), ["smc", "pid"], workers=1)
     assert repr(c).startswith("Comparison(scenario 'paper' on rig 'reference': smc ") and len(repr(c)) < 200
-    assert "<pre>controller" in c._repr_html_()
+    html = c._repr_html_()
+    assert html.count("<tr>") == 3 and "<th>controller</th>" in html  # a header row and one per controller
+    assert '<iframe srcdoc="' in html and "stewartReady" in html  # the animation, inline
     r = c.results["pid"]
     assert repr(r) == "SimulationResult(pid on the linear plant: 150 samples, 0-1.49 s, completed)"
 
@@ -42,7 +46,6 @@ def test_progress_bars_stay_off_a_log_and_the_wrote_line_names_the_runs(tmp_path
 
 
 def test_the_urdf_command_lists_its_fields_with_units_and_takes_no_platform(capsys, tmp_path):
-    import pytest
 
     with pytest.raises(SystemExit):
         main(["urdf", "--help"])
@@ -51,3 +54,43 @@ def test_the_urdf_command_lists_its_fields_with_units_and_takes_no_platform(caps
     assert "base_radius [m] = 1" in out and "base_pair_angle [rad] = 0.3491" in out and "payload_mass [kg] = 250" in out
     assert main(["--urdf", "x.urdf", "urdf", "--out", str(tmp_path / "y.urdf")]) == 2
     assert "reads none" in capsys.readouterr().err and not (tmp_path / "y.urdf").exists()
+
+
+def test_notebook_views_are_tables_and_the_comparisons_animation_plays_inline(browser, tmp_path):  # noqa: F811
+    """A page laid out as a notebook shows outputs (one div per cell): the tables read, the iframe animates."""
+    _chromium()
+    c = compare(load_scenario("paper").replace(duration=2.0, transient=0.5), ["smc", "pid"], workers=1)
+    p = sp.StewartPlatform.from_urdf()
+    cells = [
+        p._repr_html_(),
+        c.results["pid"]._repr_html_(),
+        c._repr_html_(),
+        sp.Rig(name="mine").summary()._repr_html_(),
+    ]
+    page = tmp_path / "notebook.html"
+    page.write_text(
+        "<!doctype html><html><body>" + "".join(f'<div class="output">{x}</div>' for x in cells) + "</body></html>"
+    )
+    ctx = browser.new_context(viewport={"width": 900, "height": 1400})
+    pg = ctx.new_page()
+    errors: list[str] = []
+    pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.goto(page.as_uri())
+    frame = pg.frame_locator("iframe").locator("canvas").first
+    frame.wait_for(timeout=60000)
+    inner = pg.frames[1]
+    inner.wait_for_function("window.stewartReady === true", timeout=60000)
+    where = "window.stewartSeek({}); window.stewartWorldPosition('/meshcat/pid/platform')"
+    early, late = inner.evaluate(where.format(0.2)), inner.evaluate(where.format(1.8))
+    tables = pg.locator("table")
+    assert tables.count() == 3  # the platform, the run, the comparison
+    assert "length at home [m]" in tables.nth(0).inner_text()
+    assert "RMS e [mm]" in tables.nth(1).inner_text() and tables.nth(1).locator("tbody tr").count() == 6
+    assert tables.nth(2).locator("tbody tr").count() == 2
+    assert "rig mine" in pg.locator("pre").inner_text()
+    box = pg.locator("iframe").bounding_box()
+    assert box is not None and box["height"] > 500 and box["width"] > 800
+    ctx.close()
+    assert errors == [], errors
+    assert max(abs(a - b) for a, b in zip(early, late)) > 1e-3  # the inline animation moves the platform

@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 import yourdfpy
 
+from ..display import html_table
 from ..errors import URDFError
 from ..params import check_number
 from .dynamics import ClosedChainDynamics, CylinderSpaceDynamics, TaskSpaceDynamics, TreeState
@@ -155,6 +156,14 @@ class StewartPlatform:
         lo, hi = self.stroke_limits[0]
         name = self.urdf_path.name if self.urdf_path is not None else self.description.file
         return f"StewartPlatform({name}: moving mass {self.total_moving_mass:.1f} kg, stroke [{lo:.3f}, {hi:.3f}] m)"
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the one line, and per leg its length at home and its stroke [m]."""
+        home = self.leg_lengths(self.home_pose)
+        rows = [[i + 1, f"{home[i]:.4f}", f"{lo:.4f}", f"{hi:.4f}"] for i, (lo, hi) in enumerate(self.stroke_limits)]
+        z = self.home_pose[2]
+        notes = [f"home pose at z = {z:.4f} m; gravity {self.gravity:g} m/s^2"]
+        return html_table(repr(self), ["leg", "length at home [m]", "stroke min [m]", "stroke max [m]"], rows, notes)
 
     @property
     def total_moving_mass(self) -> float:

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_path
+from ..display import html_table
 from ..errors import InputError, MissingExtraError
 from ..files import check_readable
 
@@ -106,6 +107,20 @@ class SimulationResult:
             f"SimulationResult({m.get('controller', '?')} on the {m.get('plant', '?')} plant: "
             f"{len(self)} samples, {span}, {status})"
         )
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the one line, and per leg the RMS and largest error [mm], RMS command [V], final length [m]."""
+        e, rows = self.leg_error, []
+        for i in range(6):
+            if len(self):
+                rms = float(np.sqrt(np.mean(e[:, i] ** 2))) * 1e3
+                peak = float(np.abs(e[:, i]).max()) * 1e3
+                u_rms = float(np.sqrt(np.mean(self.u[:, i] ** 2)))
+                rows.append([i + 1, f"{rms:.3f}", f"{peak:.3f}", f"{u_rms:.3f}", f"{self.l[-1, i]:.4f}"])
+            else:
+                rows.append([i + 1, "-", "-", "-", "-"])
+        header = ["leg", "RMS e [mm]", "max |e| [mm]", "RMS u [V]", "final l [m]"]
+        return html_table(repr(self), header, rows, ["e = l - l_d over the whole run (no transient removed)"])
 
     @property
     def completed(self) -> bool:

@@ -54,6 +54,10 @@ class ComputedTorqueController:
         self._q: np.ndarray | None = None
         self._prev_l: np.ndarray | None = None
 
+    def __repr__(self) -> str:
+        """One line: period and error bandwidth."""
+        return f"ComputedTorqueController(T = {self.dt:g} s, omega = {self.kd / 2:.4g} rad/s, on {self.platform!r})"
+
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Pose of the first measurement."""
         self._q = self.platform.forward_kinematics(vector6(lengths, "lengths"))

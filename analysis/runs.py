@@ -97,6 +97,14 @@ class Setup:
     warnings: tuple[str, ...] = ()
     arm: tuple[MountedArm, JointMotion] | None = None
 
+    def __repr__(self) -> str:
+        """One line: the scenario, the plant, the nominal model's source and the warnings' count."""
+        source = getattr(self.nominal, "source", None) or "nominal"
+        return (
+            f"Setup(scenario {self.scenario.name!r} on rig {self.rig.name!r}: {type(self.plant).__name__}, "
+            f"{source} nominal model, {len(self.warnings)} sizing warning(s))"
+        )
+
 
 def check_controller_tables(s: Scenario, reg: ControllerRegistry) -> None:
     """Refuse a scenario's ``[controller.NAME]`` table for an unknown controller or with options it refuses."""

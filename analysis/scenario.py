@@ -325,6 +325,17 @@ class Scenario:
                         f"{1 / self.dt:g} Hz (Nyquist {nyquist:g} Hz); keep motions below {0.5 * nyquist:g} Hz",
                     )
 
+    def __repr__(self) -> str:
+        """One line: name, length, period, plant, rig and what moves (not every field)."""
+        axes = ",".join(self.motion.axes) or "no motion"
+        extra = [k for k, on in (("washout", self.washout is not None), ("arm", self.arm is not None),
+                                 ("disturbance", self.disturbance is not None), ("events", bool(self.events))) if on]  # fmt: skip
+        payload = "the rig's payload" if self.payload_mass is None else f"payload {self.payload_mass:g} kg"
+        return (
+            f"Scenario({self.name!r}: {self.duration:g} s at T = {self.dt:g} s, {self.plant} plant, rig "
+            f"{self.rig.name!r}, {payload}, motion on {axes}" + "".join(f", {e}" for e in extra) + ")"
+        )
+
     @property
     def true_payload(self) -> float | None:
         """The payload the plant carries [kg]: ``payload_mass``, else the rig's (``None``: a URDF rig's own)."""

@@ -49,6 +49,11 @@ class LegPID:
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
+    def __repr__(self) -> str:
+        """One line: period and tuning."""
+        g = self.gains
+        return f"LegPID(T = {self.dt:g} s, omega = {g.omega:.4g} rad/s, derivative filter {g.derivative_filter:.4g} s)"
+
     def __init__(
         self, nominal: NominalLegModel, dt: float = 0.01, gains: PIDGains | None = None, *, limits: LegLimits
     ) -> None:

@@ -39,6 +39,13 @@ from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, stat
 from .observer import SlidingPerturbationObserver
 from .synthesis import designed, reaching_gains
 
+
+def _sliding_repr(ctrl: Any) -> str:
+    """One line of a sliding controller: its class, period and sliding gains (not the arrays it holds)."""
+    g = ctrl.sliding
+    return f"{type(ctrl).__name__}(T = {ctrl.dt:g} s, c = {g.c:.4g} 1/s, K = {g.K:.4g} m/s^2, Phi = {g.Phi:.4g} m/s)"
+
+
 __all__ = [
     "SMCWithFAN",
     "ConventionalSMC",
@@ -141,6 +148,10 @@ class SMCWithFAN:
             difference, with the network's ``Psi_a^`` subtracted (no observer-error
             compensation): the ablation ``smc-fan-differenced``.
     """
+
+    def __repr__(self) -> str:
+        """One line: class, period and sliding gains."""
+        return _sliding_repr(self)
 
     def __init__(
         self,
@@ -273,6 +284,10 @@ class ConventionalSMC:
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
+    def __repr__(self) -> str:
+        """One line: class, period and sliding gains."""
+        return _sliding_repr(self)
+
     def __init__(
         self, nominal: NominalLegModel, dt: float = 0.01, sliding: SlidingGains | None = None, *, limits: LegLimits
     ) -> None:
@@ -356,6 +371,10 @@ class _ObserverSMC(ABC):
         sliding: Surface and reaching law (default: :meth:`SlidingGains.tuned`).
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
+
+    def __repr__(self) -> str:
+        """One line: class, period and sliding gains."""
+        return _sliding_repr(self)
 
     def __init__(
         self,

@@ -157,6 +157,16 @@ class Rig:
         return dataclasses.replace(self, **direct)
 
     # ------------------------------------------------------------ plain data
+    def __repr__(self) -> str:
+        """One line: its name, where the platform comes from, the valve and the supply."""
+        f = self.file
+        source = f.name if f is not None else repr(self.geometry)
+        K = np.broadcast_to(np.asarray(self.actuator.K_sv, dtype=float), (6,))
+        return (
+            f"Rig({self.name!r}: {source}, K_sv {K.mean():.4g} N/V, u_max {self.u_max:.4g} V, "
+            f"supply {self.hydraulics.supply_pressure / 1e5:.4g} bar)"
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """Plain data (TOML/JSON-ready): ``name``, ``urdf`` or ``[geometry]``, ``[actuator]``, ``[hydraulics]``."""
         out: dict[str, Any] = {"name": self.name}

@@ -94,3 +94,18 @@ def test_notebook_views_are_tables_and_the_comparisons_animation_plays_inline(br
     ctx.close()
     assert errors == [], errors
     assert max(abs(a - b) for a, b in zip(early, late)) > 1e-3  # the inline animation moves the platform
+
+
+def test_every_public_object_has_a_repr_under_500_characters_without_an_address():
+    from stewart_pin.analysis.runs import build, make_controller
+
+    from stewart_pin.simulation.plants import HydraulicParameters
+
+    s = load_scenario("paper")
+    setup = build(s)
+    objects = [s, s.rig, setup, setup.nominal, setup.actuator, setup.plant, setup.reference, setup.limits,
+               sp.StewartGeometry(), HydraulicParameters(), setup.platform, s.rig.summary()]  # fmt: skip
+    objects += [make_controller(s, name, setup) for name in ("smc", "smc-fan", "smc-eso", "smc-spo", "pid", "ctc")]
+    for obj in objects:
+        text = repr(obj)
+        assert len(text) < 500 and " object at 0x" not in text, text[:200]

@@ -67,6 +67,14 @@ class StewartGeometry:
 
     """
 
+    def __repr__(self) -> str:
+        """The sizes that set the mechanism, at 4 significant digits (the fields are listed in the docstring)."""
+        return (
+            f"StewartGeometry(radii {self.base_radius:.4g}/{self.platform_radius:.4g} m, home height "
+            f"{self.home_height:.4g} m, stroke [{self.stroke_min:.4g}, {self.stroke_max:.4g}] m, platform "
+            f"{self.platform_mass:.4g} kg, payload {self.payload_mass:.4g} kg)"
+        )
+
     base_radius: float = 1.0
     platform_radius: float = 0.6
     base_pair_angle: float = math.radians(20.0)

@@ -91,6 +91,10 @@ class Plant(ABC):
     platform: StewartPlatform
     n_states: int
 
+    def __repr__(self) -> str:
+        """One line: the plant's class, its registered name, its platform and state length."""
+        return f"{type(self).__name__}({self.name or '?'} plant, {self.n_states} states, on {self.platform!r})"
+
     # ------------------------------------------------------------ required
     @abstractmethod
     def initial_state(self, q0: np.ndarray) -> np.ndarray:

@@ -53,6 +53,12 @@ TOLERANCE = {
     "psi_gravity_share": (0.02, 0.005),
 }
 CHATTERING_RELATIVE = 0.10
+#: In a chattering row, the figures that are not averages of the whole run: the peak error (one
+#: extreme sample of a chaotic trajectory) and the share of command energy above 10 Hz (how much of
+#: the run chatters). Between two 2-core AMD EPYC machines of the same kind, running the same code
+#: and wheels, they moved by 13.5 % (the differenced ablation row's peak) and 14 % (smc-fan's
+#: share on the arm scenario) while the RMS and the command variation stayed within 10 %.
+CHATTERING_EXTREMES = {"peak_error_m": 0.25, "hf_fraction": 0.25}
 #: A row whose command has more than this share of its energy above 10 Hz counts as chattering (a loop
 #: that chatters even in part, as smc-fan on the arm scenario at 22 %, amplifies the last bit too).
 CHATTERING_HF = 0.1
@@ -274,7 +280,7 @@ def within(metric: str, got: float | None, want: float | None, chattering: bool)
         return got is None and want is None
     rel, floor = TOLERANCE[metric]
     if chattering:
-        rel = max(rel, CHATTERING_RELATIVE)
+        rel = max(rel, CHATTERING_EXTREMES.get(metric, CHATTERING_RELATIVE))
     return abs(got - want) <= max(rel * abs(want), floor)
 
 
@@ -443,7 +449,7 @@ def _ablation_table(a: dict[str, Any]) -> str:
                     _f(st["chattering_tv_ratio"], 1, ".3g") + " x",
                 ]
             lines.append(f"| {base if i == 0 else ''} | {part} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n\n" + _ablation_summary(a)
+    return "\n".join(lines)
 
 
 def _ablation_summary(a: dict[str, Any]) -> str:
@@ -480,6 +486,7 @@ def _ablation_summary(a: dict[str, Any]) -> str:
 
 TABLES = {
     "ablation": _ablation_table,
+    "ablation_summary": _ablation_summary,
     "main": _main_table,
     "estimation": _estimation_table,
     "builtin": _builtin_table,

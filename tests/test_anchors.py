@@ -32,6 +32,9 @@ def test_tolerance_rules():
     assert anchors.within("rms_error_m", 1.0e-3, 1.019e-3, False)
     assert not anchors.within("rms_error_m", 1.0e-3, 1.03e-3, False)
     assert anchors.within("rms_error_m", 1.0e-3, 1.09e-3, True)  # a chattering row
+    assert not anchors.within("rms_error_m", 1.0e-3, 1.15e-3, True)  # its RMS, an average, held to 10 %
+    assert anchors.within("peak_error_m", 0.054, 0.063, True)  # its peak, one extreme sample: 25 %
+    assert not anchors.within("peak_error_m", 0.054, 0.063, False)  # not in a smooth row
     assert anchors.within("hf_fraction", 0.003, 0.004, False)  # the floor near zero
     assert not anchors.within("psi_nrmse", None, 0.2, False) and anchors.within("psi_nrmse", None, None, False)
 

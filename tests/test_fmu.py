@@ -114,3 +114,15 @@ def test_the_command_writes_an_fmu_and_refuses_another_suffix(tmp_path, capsys):
     assert zipfile.is_zipfile(tmp_path / "p.fmu")
     assert main(["fmu", "--out", str(tmp_path / "p.zip")]) == 2
     assert "ends in .fmu" in capsys.readouterr().err
+
+
+def test_the_docs_fmu_snippet_runs_on_the_fmu_the_command_writes(tmp_path, monkeypatch):
+    text = (Path(__file__).resolve().parents[1] / "docs" / "interop.md").read_text(encoding="utf-8")
+    section = text[text.index("## An FMU for Simulink") :]
+    snippet = section.split("```python\n", 1)[1].split("\n```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    assert main(["fmu", "--out", "plant.fmu", "--plant", "hydraulic"]) == 0
+    env: dict = {}
+    exec(compile(snippet, "docs/interop.md", "exec"), env)
+    result, res = env["result"], env["res"]
+    assert len(result) == len(res.t) and np.abs(result["l1"] - res.l[:, 0]).max() < 1e-9

@@ -197,7 +197,7 @@ def test_every_option_of_every_command_has_help_and_its_default():
 
 def test_the_python_control_and_pandas_snippet_runs(tmp_path):
     text = (ROOT / "docs" / "interop.md").read_text(encoding="utf-8")
-    start = text.index("# Working with python-control and pandas")
+    start = text.index("## python-control, scipy, pandas, xarray")
     snippet = text[start:].split("```python\n", 1)[1].split("\n```", 1)[0]
     (tmp_path / "snippet.py").write_text(snippet)
     # as a user runs it: from their own folder, where `import control` is python-control

@@ -85,3 +85,15 @@ def test_wheel_in_a_fresh_venv(tmp_path):
     name, origin = out.stdout.split()
     text = Path(origin).read_text()
     assert "stewart_pin" not in text and "python-control" in text.lower()
+
+
+def test_the_readme_is_a_front_door_under_250_lines_with_both_commands_first():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "README.md").read_text(encoding="utf-8")
+    assert len(text.splitlines()) < 250
+    first = text.index("## ")
+    assert text[first:].startswith("## Set-up: the two commands")  # the commands before anything else
+    assert "pip install . && stewart-pin compare" in text and 'pip install ".[test]" && pytest -n auto' in text
+    assert (root / "CHANGELOG.md").is_file() and "CHANGELOG.md" in text

@@ -21,7 +21,7 @@ from stewart_pin.analysis.runs import build, run
 from stewart_pin.analysis.scenario import BUILTIN
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
@@ -34,6 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     js.read_text(encoding="utf-8")
     base = time.perf_counter() - t0
     print(f"HTML export of {duration:.0f} s of the paper run (median of {repeats}; one core)")
+    out: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as d:
         export_html(every["smc-fan"], Path(d) / "warm.html", platform=setup.platform)  # imports, caches
         cases = [
@@ -53,6 +54,9 @@ def main(argv: list[str] | None = None) -> None:
                 f"  {what}, {fps} fps: {info.frames} frames, {info.size_bytes / 1e6:.2f} MB, {wall:.3f} s "
                 f"(ratio to reading the viewer script {wall / base:.0f}){target}"
             )
+            out[f"{what}_{fps}fps_s"] = wall
+            out[f"{what}_{fps}fps_MB"] = info.size_bytes / 1e6
+    return out
 
 
 if __name__ == "__main__":

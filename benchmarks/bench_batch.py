@@ -70,7 +70,7 @@ def kernel_floor(plant: str, duration: float) -> tuple[float, int]:
     return statistics.median(times), round(duration / s.dt) * steps * 4
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="2 s runs, 8 per repeat, 2 repeats")
     ap.add_argument("--runs", type=int, default=32)
@@ -101,6 +101,12 @@ def main(argv: list[str] | None = None) -> None:
     print(f"  ratio one at a time / batched: {s_med / b_med:.2f}")
     print(f"  floor: {evals} evaluations x {per_eval * 1e6:.2f} us (crba + rnea) = {floor * 1e3:.1f} ms; "
           f"batched at {b_med / floor:.2f}x it, one at a time at {s_med / floor:.2f}x")  # fmt: skip
+    out = {
+        f"{args.plant}_one_at_a_time_ms_per_run": s_med * 1e3,
+        f"{args.plant}_batched_ms_per_run": b_med * 1e3,
+        f"{args.plant}_batch_gain": s_med / b_med,
+        f"{args.plant}_batched_ratio_to_floor": b_med / floor,
+    }
     if args.scaling:
         print("  batch size -> CPU per run:")
         for size in [int(v) for v in args.scaling.split(",")]:
@@ -117,6 +123,7 @@ def main(argv: list[str] | None = None) -> None:
                 wall = time.perf_counter() - t0
             print(f"  sweep of {args.sweep} runs on {workers} worker(s): {wall:.1f} s wall, "
                   f"{wall / args.sweep * 1e3:.0f} ms per run; 10,000 runs would take {wall / args.sweep * 1e4 / 60:.1f} min")  # fmt: skip
+    return out
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ class Ref:
     ldd = np.zeros(6)
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
@@ -45,11 +45,14 @@ def main(argv: list[str] | None = None) -> None:
     limits = leg_limits(rig, rig.platform())
     print(f"control step, all six legs (median of {repeats} runs of {number}; one core)")
     print(f"  numpy 6-vector subtraction (unit)      {unit * 1e6:7.2f} us")
+    out = {"numpy_6_vector_subtraction_us": unit * 1e6}
     for name in ("smc", "pid", "smc-spo", "smc-fan-paper", "smc-fan", "smc-eso", "smc-eso-fan"):
         c = default_registry.create(name, Nominal(), 0.01, limits=limits)
         c.reset(0.0, y)
         t = median_time(lambda c=c: c.step(0.0, y, Ref), number, repeats)
         print(f"  {name:<13} step                     {t * 1e6:7.2f} us   ratio to unit {t / unit:6.1f}")
+        out[f"{name}_step_us"] = t * 1e6
+    return out
 
 
 if __name__ == "__main__":

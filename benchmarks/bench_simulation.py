@@ -65,7 +65,7 @@ def _evaluation_costs(plant) -> tuple[float, float]:  # noqa: ANN001
     return fast, slow
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
@@ -79,12 +79,14 @@ def main(argv: list[str] | None = None) -> None:
     floor = _kernel_floor(p)
     print(f"{duration:.0f} s of the paper motion, PD at 100 Hz (median of {repeats}; one core)")
     print(f"  kernel floor: the five Pinocchio kernels at one state, measured now: {floor * 1e6:.1f} us")
+    out = {"kernel_floor_us": floor * 1e6}
     for name, plant, _ in cases:
         fast, slow = _evaluation_costs(plant)
         print(
             f"  {name:<9} one derivative evaluation: {fast * 1e6:.1f} us on the sample workspace, "
             f"{slow * 1e6:.1f} us through a state object (ratio {slow / fast:.2f})"
         )
+        out[f"{name}_evaluation_us"] = fast * 1e6
     linear_wall = None
     for name, plant, gains in cases:
         reference = simulate(plant, PD(*gains), ref, duration, steps_per_sample=100)
@@ -109,6 +111,9 @@ def main(argv: list[str] | None = None) -> None:
             if label == "rk4 default":
                 evals = len(res) * steps * 4
                 ratio = wall / (evals * floor)
+                out[f"{name}_run_s"] = wall
+                out[f"{name}_run_ratio_to_floor"] = ratio
+                out[f"{name}_run_error_m"] = err
                 target = 2.5 if name == "linear" else None
                 line = f"    ratio to (evaluations x floor) {ratio:.2f} ({evals} evaluations)"
                 if target is not None:
@@ -117,6 +122,7 @@ def main(argv: list[str] | None = None) -> None:
                 elif linear_wall is not None:
                     line += f"; ratio to the linear plant {wall / linear_wall:.2f}, target <= 2"
                 print(line)
+    return out
 
 
 if __name__ == "__main__":

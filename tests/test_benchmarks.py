@@ -22,6 +22,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         "bench_sweep.py",
         "bench_main_job.py",
         "bench_batch.py",
+        "bench_vs_mujoco.py",
     ],
 )
 def test_benchmark_runs_in_quick_mode(script):
@@ -37,3 +38,17 @@ def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     assert "pair 1:" in out.stdout and "median ratio over 1 pairs" in out.stdout, out.stdout
+
+
+def test_the_documents_performance_figures_are_the_records_rendered():
+    """docs/performance.md and the README's main-job sentence hold what benchmarks/records.py renders, nothing typed."""
+    sys.path.insert(0, str(BENCH))
+    import records
+
+    rendered = records.render(records.load())
+    held = {}
+    for doc in records.DOCUMENTS:
+        held.update(records.blocks(doc.read_text(encoding="utf-8")))
+    assert set(held) == set(rendered)
+    for name, text in rendered.items():
+        assert held[name] == text.strip("\n"), f"{name}: run python benchmarks/records.py --render"

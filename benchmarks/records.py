@@ -1,0 +1,158 @@
+"""The performance figures of record: each benchmark's figures as its script returned them, with the machine.
+
+Usage:
+    python benchmarks/records.py --run [NAME ...]   # run benchmarks, store their figures, rewrite the docs
+    python benchmarks/records.py --render           # only rewrite docs/performance.md from records.json
+
+``benchmarks/records.json`` holds, per benchmark, the command, the figures its ``main()`` returned
+(the same numbers it prints), the machine (CPU model, cores) and the date. ``docs/performance.md``
+shows them between ``<!-- records:NAME -->`` markers, rendered here; ``tests/test_benchmarks.py``
+checks that the document holds exactly what this renders, so no figure there is typed by hand.
+Figures are timings of a shared machine: each benchmark also prints a baseline measured in the
+same run, and the ratios travel between machines better than the seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import importlib
+import json
+import os
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+RECORDS = HERE / "records.json"
+DOC = HERE.parent / "docs" / "performance.md"
+README = HERE.parent / "README.md"
+#: The documents that hold record blocks (the README its main-job sentence).
+DOCUMENTS = (DOC, README)
+
+#: name -> (script, arguments, what it measures). The order is the document's.
+BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
+    "main_job": ("bench_main_job", [], "`stewart-pin compare` from a fresh kernel cache, warm, and with one worker"),
+    "kinematics": ("bench_kinematics", [], "leg lengths and Jacobian, one pose and a batch, against Pinocchio"),
+    "dynamics": ("bench_dynamics", [], "Eq. 18-19 against the Pinocchio kernels they need"),
+    "simulation": ("bench_simulation", [], "10 s of the paper motion on both plants, against the kernel floor"),
+    "control": ("bench_control", [], "one control step of each controller, against a numpy subtraction"),
+    "animation": ("bench_animation", [], "the offline HTML page of 10 s, one and six platforms"),
+    "batch_linear": ("bench_batch", [], "Monte-Carlo runs of smc-fan one at a time and in a batch, linear plant"),
+    "batch_hydraulic": ("bench_batch", ["--plant", "hydraulic", "--runs", "8"], "the same, hydraulic plant"),
+    "vs_mujoco": ("bench_vs_mujoco", [], "MuJoCo (compiled PD and force law) against the package, same accuracy"),
+}
+
+
+def machine() -> dict[str, Any]:
+    """The CPU model and the cores this process may use."""
+    cpu = "unknown"
+    try:
+        cpu = next(
+            line.split(":", 1)[1].strip()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("model name")
+        )
+    except (OSError, StopIteration):
+        pass
+    return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()}
+
+
+def load() -> dict[str, Any]:
+    return json.loads(RECORDS.read_text(encoding="utf-8")) if RECORDS.exists() else {}
+
+
+def run(names: list[str]) -> dict[str, Any]:
+    """Run the named benchmarks (all without names) and store their figures."""
+    sys.path.insert(0, str(HERE))
+    records = load()
+    for name in names or list(BENCHMARKS):
+        script, args, _ = BENCHMARKS[name]
+        figures = importlib.import_module(script).main(args)
+        records[name] = {
+            "command": " ".join(["python", f"benchmarks/{script}.py", *args]),
+            "figures": {k: float(v) for k, v in figures.items()},
+            "machine": machine(),
+            "date": datetime.date.today().isoformat(),
+        }
+        RECORDS.write_text(json.dumps(records, indent=2) + "\n", encoding="utf-8")  # each one kept as it ends
+    return records
+
+
+def _value(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def render(records: dict[str, Any]) -> dict[str, str]:
+    """Block name -> its Markdown: one table per recorded benchmark."""
+    out = {}
+    for name, (_, _, what) in BENCHMARKS.items():
+        r = records.get(name)
+        if r is None:
+            out[name] = f"Not recorded yet (`python benchmarks/records.py --run {name}`)."
+            continue
+        m = r["machine"]
+        lines = [
+            f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}.",
+            "",
+            "| figure | value |",
+            "|---|---|",
+        ]
+        lines += [f"| {k} | {_value(v)} |" for k, v in r["figures"].items()]
+        out[name] = "\n".join(lines)
+    out["readme_main_job"] = _main_job_sentence(records.get("main_job"))
+    return out
+
+
+def _main_job_sentence(r: dict[str, Any] | None) -> str:
+    """The README's sentence on the main job's time, from its record."""
+    if r is None:
+        return "Its time is not recorded yet (`python benchmarks/records.py --run main_job`)."
+    f, m = r["figures"], r["machine"]
+    return (
+        f"It takes {f['warm_s']:.1f} s ({f['serial_s']:.1f} s with `--workers 1`) on a {m['cores']}-core "
+        f"{m['cpu']} machine, and {f['cold_s']:.0f} s on the first run after installing, which compiles the "
+        f"numerical kernels once and says so (`python benchmarks/records.py --run main_job`, {r['date']})."
+    )
+
+
+def blocks(text: str) -> dict[str, str]:
+    """Block name -> what the document holds between its markers."""
+    return {
+        m.group(1): m.group(2).strip("\n")
+        for m in re.finditer(r"<!-- records:(\w+) -->\n(.*?)<!-- /records:\1 -->", text, flags=re.S)
+    }
+
+
+def write(records: dict[str, Any]) -> None:
+    """Rewrite every block in the documents that hold it; a block none holds is an error."""
+    held: set[str] = set()
+    rendered = render(records)
+    for doc in DOCUMENTS:
+        text = doc.read_text(encoding="utf-8")
+        for name, table in rendered.items():
+            pattern = re.compile(rf"(<!-- records:{name} -->\n).*?(<!-- /records:{name} -->)", flags=re.S)
+            if pattern.search(text):
+                held.add(name)
+                text = pattern.sub(lambda m, t=table: m.group(1) + t + "\n" + m.group(2), text)
+        doc.write_text(text, encoding="utf-8")
+    missing = sorted(set(rendered) - held)
+    if missing:
+        raise SystemExit(f"no document has a <!-- records:NAME --> block for {missing}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--run", nargs="*", metavar="NAME", help=f"run these benchmarks (default all: {', '.join(BENCHMARKS)})")
+    ap.add_argument("--render", action="store_true", help="only rewrite the document from records.json")
+    args = ap.parse_args(argv)
+    if args.run is None and not args.render:
+        ap.error("give --run [NAME ...] or --render")
+    records = run(args.run) if args.run is not None else load()
+    write(records)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -24,10 +24,10 @@ import mujoco
 import numpy as np
 from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
-
 from stewart_pin.analysis.crosscheck import _Engine
 from stewart_pin.analysis.runs import build
 from stewart_pin.analysis.scenario import load_scenario
+
 from stewart_pin.simulation import simulate
 from stewart_pin.simulation.batch import BatchRun, simulate_batch
 

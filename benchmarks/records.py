@@ -28,8 +28,8 @@ HERE = Path(__file__).resolve().parent
 RECORDS = HERE / "records.json"
 DOC = HERE.parent / "docs" / "performance.md"
 README = HERE.parent / "README.md"
-#: The documents that hold record blocks (the README its main-job sentence).
-DOCUMENTS = (DOC, README)
+#: The documents that hold record blocks (the README its main-job sentence, interop.md the engines').
+DOCUMENTS = (DOC, README, HERE.parent / "docs" / "interop.md")
 
 #: name -> (script, arguments, what it measures). The order is the document's.
 BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
@@ -42,6 +42,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "batch_linear": ("bench_batch", [], "Monte-Carlo runs of smc-fan one at a time and in a batch, linear plant"),
     "batch_hydraulic": ("bench_batch", ["--plant", "hydraulic", "--runs", "8"], "the same, hydraulic plant"),
     "vs_mujoco": ("bench_vs_mujoco", [], "MuJoCo (compiled PD and force law) against the package, same accuracy"),
+    "engines": ("study_engines", [], "MuJoCo's legs against the package's, and the FMU's against simulate() [m]"),
 }
 
 
@@ -144,7 +145,9 @@ def write(records: dict[str, Any]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run", nargs="*", metavar="NAME", help=f"run these benchmarks (default all: {', '.join(BENCHMARKS)})")
+    ap.add_argument(
+        "--run", nargs="*", metavar="NAME", help=f"run these benchmarks (default all: {', '.join(BENCHMARKS)})"
+    )
     ap.add_argument("--render", action="store_true", help="only rewrite the document from records.json")
     args = ap.parse_args(argv)
     if args.run is None and not args.render:

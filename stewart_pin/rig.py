@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import html
 import json
 import math
 from dataclasses import dataclass, field
@@ -23,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .display import html_table
 from .errors import ParameterError
 from .model.actuator import HydraulicActuator
 from .model.geometry import StewartGeometry
@@ -401,8 +401,18 @@ class RigSummary:
         return self.text()
 
     def _repr_html_(self) -> str:
-        """Its text, for a notebook."""
-        return "<pre>" + html.escape(self.text()) + "</pre>"
+        """A notebook's view: per leg its static load, valve-limited speeds and force limit; the warnings under it."""
+        rows = [
+            [i + 1, f"{self.static_leg_force[i]:.0f}", f"{self.valve_speed_extend[i]:.3f}",
+             f"{self.valve_speed_retract[i]:.3f}", f"{self.linear_force_limit[i]:.0f}"]
+            for i in range(6)
+        ]  # fmt: skip
+        header = ["leg", "static force [N]", "extend [m/s]", "retract [m/s]", "K_sv u_max [N]"]
+        caption = (
+            f"rig {self.name}: moving mass {self.moving_mass:.1f} kg, stall force {self.stall_push:.0f} N pushing, "
+            f"{self.stall_pull:.0f} N pulling (margin {self.force_margin:.2f} x the static load)"
+        )
+        return html_table(caption, header, rows, [f"WARNING: {w}" for w in self.warnings])
 
     def text(self) -> str:
         """A few lines for a terminal."""

@@ -23,6 +23,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         "bench_main_job.py",
         "bench_batch.py",
         "bench_vs_mujoco.py",
+        "study_engines.py",
     ],
 )
 def test_benchmark_runs_in_quick_mode(script):

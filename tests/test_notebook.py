@@ -17,7 +17,9 @@ def test_reprs_are_one_line_and_say_what_the_object_is():
     p = sp.StewartPlatform.from_urdf()
     assert repr(p) == "StewartPlatform(stewart_platform.urdf: moving mass 541.0 kg, stroke [1.120, 1.620] m)"
     summary = sp.Rig(name="mine").summary()
-    assert repr(summary) == summary.text() and summary._repr_html_().startswith("<pre>rig mine")
+    assert (
+        repr(summary) == summary.text() and "<caption" in summary._repr_html_() and "rig mine" in summary._repr_html_()
+    )
     c = compare(load_scenario("paper").replace(duration=1.5, transient=0.5), ["smc", "pid"], workers=1)
     assert repr(c).startswith("Comparison(scenario 'paper' on rig 'reference': smc ") and len(repr(c)) < 200
     html = c._repr_html_()
@@ -84,11 +86,11 @@ def test_notebook_views_are_tables_and_the_comparisons_animation_plays_inline(br
     where = "window.stewartSeek({}); window.stewartWorldPosition('/meshcat/pid/platform')"
     early, late = inner.evaluate(where.format(0.2)), inner.evaluate(where.format(1.8))
     tables = pg.locator("table")
-    assert tables.count() == 3  # the platform, the run, the comparison
+    assert tables.count() == 4  # the platform, the run, the comparison, the rig's sizing
     assert "length at home [m]" in tables.nth(0).inner_text()
     assert "RMS e [mm]" in tables.nth(1).inner_text() and tables.nth(1).locator("tbody tr").count() == 6
     assert tables.nth(2).locator("tbody tr").count() == 2
-    assert "rig mine" in pg.locator("pre").inner_text()
+    assert "rig mine" in tables.nth(3).inner_text() and tables.nth(3).locator("tbody tr").count() == 6
     box = pg.locator("iframe").bounding_box()
     assert box is not None and box["height"] > 500 and box["width"] > 800
     ctx.close()

@@ -1,0 +1,185 @@
+"""Known answers for every metric of ``analysis/metrics.py``, on hand-built results (no simulation).
+
+Each test builds a ``SimulationResult`` whose error, command and estimate are chosen so the
+metric's value is known in closed form, and asserts it to rounding (1e-12 relative): these are
+exact identities, a wrong window, normalisation, sign or mean shows at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from stewart_pin.analysis.metrics import (
+    convergence_time,
+    default_metrics,
+    estimation_metrics,
+    high_frequency_fraction,
+    metrics,
+    rms,
+    total_variation_rate,
+    tracking_rms,
+)
+
+from stewart_pin import NominalModel
+from stewart_pin.model.nominal import interval_mean_perturbation
+from stewart_pin.simulation.results import SimulationResult
+
+DT = 0.01
+
+
+def _result(n: int = 400, seed: int = 0, **arrays: np.ndarray) -> SimulationResult:
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * DT
+    base = {name: rng.normal(size=(n, 6)) * 1e-3 + 1.3 for name in ("l", "l_ref", "l_measured")}
+    base |= {name: rng.normal(size=(n, 6)) * 1e-2 for name in ("ld", "ld_ref", "ldd_ref", "u", "u_applied")}
+    base |= {"q": rng.normal(size=(n, 6)) * 1e-3, "q_ref": rng.normal(size=(n, 6)) * 1e-3, "qd": np.zeros((n, 6))}
+    base.update(arrays)
+    psi = arrays.get("psi")
+    base.pop("psi", None)
+    internals = arrays.get("internals", {})
+    base.pop("internals", None)
+    meta = {"dt": DT, "status": "completed", "u_max": 10.0}
+    return SimulationResult(t=t, psi=psi, internals=internals, meta=meta, **base)  # type: ignore[arg-type]
+
+
+def test_rms_over_an_axis_and_over_everything():
+    x = np.array([[3.0, 1.0], [4.0, 1.0]])
+    np.testing.assert_allclose(rms(x), [np.sqrt(12.5), 1.0], rtol=1e-15)
+    assert rms(x, None) == pytest.approx(np.sqrt((9 + 1 + 16 + 1) / 4), rel=1e-15)
+    np.testing.assert_allclose(rms(x, 1), [np.sqrt(5.0), np.sqrt(8.5)], rtol=1e-15)
+
+
+def test_total_variation_of_a_ramp_is_its_slope_and_of_a_constant_zero():
+    n = 101
+    u = np.outer(np.arange(n) * DT, [2.0, -3.0, 0.0, 1.0, 1.0, 1.0])  # slopes 2, -3, 0, 1 [V/s]
+    np.testing.assert_allclose(total_variation_rate(u, DT), [2.0, 3.0, 0.0, 1.0, 1.0, 1.0], rtol=1e-12)
+    zigzag = np.tile([[0.0], [1.0]], (50, 6))  # 99 jumps of 1 over 0.99 s
+    np.testing.assert_allclose(total_variation_rate(zigzag, DT), 100.0, rtol=1e-12)
+
+
+def test_energy_above_10_hz_of_tones_on_exact_bins():
+    n = 200  # 2 s: 0.5 Hz bins, every tone below on a bin
+    t = np.arange(n) * DT
+    low, high = 3.0 * np.sin(2 * np.pi * 2.0 * t), 1.0 * np.sin(2 * np.pi * 20.0 * t)
+    u = np.column_stack([low + high, low, high + 5.0, np.zeros(n), low + high, low + high])
+    f = high_frequency_fraction(u, DT)
+    assert f[0] == pytest.approx(1.0 / 10.0, rel=1e-12)  # energy ratio 1 : 9
+    assert f[1] == pytest.approx(0.0, abs=1e-20) and f[2] == pytest.approx(1.0, rel=1e-12)  # the mean is removed
+    assert f[3] == 0.0  # no energy at all: 0, not NaN
+    assert high_frequency_fraction(u, DT, cutoff=1.0)[1] == pytest.approx(1.0, rel=1e-12)
+    assert high_frequency_fraction(u, DT, cutoff=25.0)[0] == pytest.approx(0.0, abs=1e-20)
+    edge = np.column_stack([np.sin(2 * np.pi * 10.0 * t)] * 6)  # a tone at the cutoff is not above it
+    assert high_frequency_fraction(edge, DT)[0] == pytest.approx(0.0, abs=1e-20)
+
+
+def test_convergence_is_the_first_sample_after_the_window_has_left_the_last_large_error():
+    t = np.arange(300) * DT
+    err = np.zeros((300, 6))
+    err[:100] = 1.0  # large up to 0.99 s, zero from 1.00 s
+    # the 0.1 s window ending at sample k spans k-9..k: its RMS is sqrt(m/10) with m large samples;
+    # below 0.2 once m <= 0, i.e. from the window ending at sample 109 (t = 1.09 s)
+    assert convergence_time(t, err, 0.2, window=0.1) == pytest.approx(1.09, abs=1e-12)
+    # threshold 0.5: the window ending at sample k holds m = 109 - k large samples; sqrt(m/10) <= 0.5
+    # for m <= 2, so the last window above it ends at 106 and the error has settled from t = 1.07 s
+    assert convergence_time(t, err, 0.5, window=0.1) == pytest.approx(1.07, abs=1e-12)
+    assert convergence_time(t, np.zeros((300, 6)), 0.1) == 0.0  # never above: the first sample
+    assert convergence_time(t, np.ones((300, 6)), 0.1) is None  # never settles
+    late = np.zeros((300, 6))
+    late[-1] = 1.0  # large at the very last sample: not settled within the run
+    assert convergence_time(t, late, 0.1, window=0.1) is None
+
+
+def test_the_tracking_rms_and_peak_ignore_the_transient_exactly():
+    n = 400
+    e = np.zeros((n, 6))
+    e[:100] = 1.0  # a huge error before the transient (t < 1 s)
+    e[100:, 0], e[100:, 1] = 2e-3, -4e-3
+    ref = np.full((n, 6), 1.3)
+    res = _result(n, l=ref + e, l_ref=ref)
+    assert tracking_rms(res, 1.0) == pytest.approx((2e-3 + 4e-3) / 6, rel=1e-12)  # mean over legs of each RMS
+    m = metrics(res, 1.0)
+    assert m["rms_error_m"] == pytest.approx((2e-3 + 4e-3) / 6, rel=1e-12)
+    assert m["peak_error_m"] == pytest.approx(4e-3, rel=1e-12)
+    np.testing.assert_allclose(m["per_leg"]["rms_error_m"], [2e-3, 4e-3, 0, 0, 0, 0], rtol=1e-12, atol=1e-18)
+    assert tracking_rms(res, 0.0) > 0.4  # with the transient the huge error dominates
+
+
+def test_command_metrics_take_the_transient_and_saturation_counts_samples_at_the_limit():
+    n = 400
+    u = np.zeros((n, 6))
+    u[:100] = np.arange(100)[:, None] % 2 * 10.0  # chattering before the transient only
+    u[100:] = np.outer(np.arange(300) * DT, np.ones(6))  # a 1 V/s ramp after it
+    applied = np.clip(u, -10.0, 10.0)
+    applied[150:155, 2] = -10.0  # five samples at the limit on one leg
+    m = metrics(_result(n, u=u, u_applied=applied), 1.0)
+    assert m["chattering_tv"] == pytest.approx(1.0, rel=1e-12)
+    assert m["saturation_s"] == pytest.approx((50 + 5) * DT, rel=1e-12)  # the 50 samples at +10 V before 1 s too
+    assert m["peak_command_v"] == pytest.approx(10.0, rel=1e-12)
+    assert m["per_leg"]["chattering_tv"] == pytest.approx([1.0] * 6, rel=1e-12)
+
+
+def test_pose_errors_are_the_rms_of_the_translation_and_rotation_norms_after_the_transient():
+    n = 400
+    q_ref = np.zeros((n, 6))
+    q = q_ref.copy()
+    q[:100] = 1.0
+    q[100:, 0], q[100:, 1] = 3e-3, 4e-3  # |translation| 5 mm
+    q[100:, 5] = 0.02
+    m = metrics(_result(n, q=q, q_ref=q_ref), 1.0)
+    assert m["rms_pose_error"]["translation_m"] == pytest.approx(5e-3, rel=1e-12)
+    assert m["rms_pose_error"]["rotation_rad"] == pytest.approx(0.02, rel=1e-12)
+
+
+def test_estimation_metrics_are_the_error_against_the_interval_mean_over_its_rms():
+    n = 400
+    rng = np.random.default_rng(3)
+    nominal = NominalModel(np.full(6, 280.0), np.full(6, 4500.0), np.full(6, 2000.0), "analytic")
+    res = _result(n)
+    bar = interval_mean_perturbation(nominal, res.u_applied, res.l, res.ld, DT)  # (n - 1, 6)
+    noise = rng.normal(size=(n - 1, 6))
+    scale = np.array([0.1, 0.2, 0.3, 0.1, 0.1, 0.1])[None, :] * rms(bar)[None, :]
+    psi_hat = np.zeros((n, 6))
+    psi_hat[1:] = bar + scale * noise / rms(noise)[None, :]  # each leg's error: exactly its share of RMS(bar)
+    psi = psi_hat * 0.5  # the raw sample: psi_hat - psi = psi / 1
+    res.psi = psi
+    res.internals["psi_hat"] = psi_hat
+    res.meta["nominal"] = nominal.to_dict()
+    m = estimation_metrics(res, 0.0)
+    assert m is not None
+    err = psi_hat[1:] - bar
+    assert m["psi_nrmse"] == pytest.approx(float(rms(err, None) / rms(bar, None)), rel=1e-12)
+    np.testing.assert_allclose(m["per_leg"]["psi_nrmse"], [0.1, 0.2, 0.3, 0.1, 0.1, 0.1], rtol=1e-12)
+    skill = rms(err) / np.std(bar, axis=0)
+    assert m["psi_skill"] == pytest.approx(float(skill.mean()), rel=1e-12)
+    assert m["psi_nrmse_raw"] == pytest.approx(1.0, rel=1e-12)  # |psi_hat - psi| = |psi|
+    # after a transient: only the intervals that end at or after it count
+    late = estimation_metrics(res, 2.0)
+    keep = res.t[1:] >= 2.0
+    assert late["psi_nrmse"] == pytest.approx(float(rms(err[keep], None) / rms(bar[keep], None)), rel=1e-12)
+    assert late["psi_nrmse"] != pytest.approx(m["psi_nrmse"], rel=1e-6)
+
+
+def test_estimation_metrics_are_none_without_an_estimate_a_record_or_a_nominal_model():
+    res = _result(50)
+    assert estimation_metrics(res, 0.0) is None  # no psi_hat
+    res.internals["psi_hat"] = np.zeros((50, 6))
+    assert estimation_metrics(res, 0.0) is None  # no recorded psi
+    res.psi = np.ones((50, 6))
+    assert estimation_metrics(res, 0.0) is None  # no nominal model
+    res.meta["nominal"] = NominalModel(np.ones(6), np.ones(6), np.ones(6)).to_dict()
+    assert estimation_metrics(res, 0.0) is not None
+    assert estimation_metrics(res, 0.49) is None  # fewer than two intervals after the transient
+    m = metrics(res, 0.0)
+    assert m["psi_convergence_s"] is None or m["psi_convergence_s"] >= 0.0
+
+
+def test_observer_errors_are_their_rms_after_the_transient_and_a_users_metric_is_added():
+    n = 400
+    x1 = np.zeros((n, 6))
+    x1[:100] = 9.0
+    x1[100:] = 2e-4
+    res = _result(n, internals={"x1_err": x1, "x2_err": -x1})
+    m = metrics(res, 1.0)
+    assert m["x1_err_rms_m"] == pytest.approx(2e-4, rel=1e-12) and m["x2_err_rms"] == pytest.approx(2e-4, rel=1e-12)
+    reg = default_metrics  # the declared set: every key the table shows is computed
+    assert {k for k in reg.keys()} <= set(m)

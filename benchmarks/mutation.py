@@ -3,7 +3,8 @@
 Usage: python benchmarks/mutation.py [--files control/smc.py stewart_pin/model/velocity_map.py:216-395 ...]
                                      [--tests "tests/test_control_parts.py ..."] [--anchors]
                                      [--sample N] [--seed S] [--workers W] [--json fates.json]
-                                     [--survivors-of fates.json]
+                                     [--survivors-of fates.json] [--record NAME]
+       python benchmarks/mutation.py --render
 
 Each mutant changes one operator or constant of the source (``+`` <-> ``-``, ``*`` <-> ``/``,
 comparisons turned over, a unary minus dropped, a number doubled or zero made one). The files
@@ -16,7 +17,9 @@ the paper case (``tests/anchors.py``). A failing test, an error or a hang past `
 the mutant. Before the mutants, every file is run unchanged through the same path and must
 survive (the harness itself is checked). Prints the kill rate per file and the survivors;
 ``--json`` keeps every fate, and ``--survivors-of`` reruns only an earlier run's survivors (for
-example again with ``--anchors``). ``docs/testing.md`` gives the figures and discusses each survivor.
+example again with ``--anchors``). ``--record NAME`` keeps the run in ``benchmarks/mutation/NAME.json``
+and rewrites the table of ``docs/testing.md`` from every record (a test checks the table is what
+the records render); the document discusses each survivor.
 """
 
 from __future__ import annotations
@@ -262,12 +265,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
     ap.add_argument("--json", type=Path, default=None, help="write every mutant's fate to this file")
     ap.add_argument(
+        "--record",
+        metavar="NAME",
+        default=None,
+        help="also keep the run as benchmarks/mutation/NAME.json, from which docs/testing.md's table is rendered",
+    )
+    ap.add_argument("--render", action="store_true", help="only rewrite docs/testing.md's table from the records")
+    ap.add_argument(
         "--survivors-of",
         type=Path,
         default=None,
         help="run only the mutants that survived in this earlier --json (e.g. again, with --anchors)",
     )
     args = ap.parse_args(argv)
+    if args.render:
+        write_table()
+        return 0
     rng = random.Random(args.seed)
     tests = args.tests.split()
     chosen: list[Mutant] = []
@@ -307,7 +320,52 @@ def main(argv: list[str] | None = None) -> int:
             for m in chosen
         ]
         args.json.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    if args.record is not None:
+        RECORDS.mkdir(exist_ok=True)
+        record = {
+            "command": "python benchmarks/mutation.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+            "date": time.strftime("%Y-%m-%d"),
+            "tests": tests,
+            "rows": [{"file": m.file, "line": m.line, "what": m.what, "fate": fate[m]} for m in chosen],
+        }
+        (RECORDS / f"{args.record}.json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+        write_table()
     return 0
+
+
+# ------------------------------------------------------------------ the table of docs/testing.md
+RECORDS = ROOT / "benchmarks" / "mutation"
+TESTING = ROOT / "docs" / "testing.md"
+
+
+def render_table() -> str:
+    """Markdown of every recorded run (benchmarks/mutation/*.json): per module its kill rate and survivors."""
+    lines = [
+        "| run | module | mutants | killed | rate | survivors (line: mutation) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for path in sorted(RECORDS.glob("*.json")):
+        rec = json.loads(path.read_text(encoding="utf-8"))
+        files = list(dict.fromkeys(r["file"] for r in rec["rows"]))
+        for f in files:
+            mine = [r for r in rec["rows"] if r["file"] == f]
+            k = sum(r["fate"] != "survived" for r in mine)
+            alive = "; ".join(f"{r['line']}: {r['what']}" for r in mine if r["fate"] == "survived") or "none"
+            lines.append(
+                f"| `{path.stem}` ({rec['date']}) | `{f}` | {len(mine)} | {k} | {k / max(len(mine), 1):.0%} | {alive} |"
+            )
+    return "\n".join(lines)
+
+
+def write_table() -> None:
+    """Rewrite docs/testing.md's ``<!-- mutation:table -->`` block."""
+    import re
+
+    text = TESTING.read_text(encoding="utf-8")
+    pattern = re.compile(r"(<!-- mutation:table -->\n).*?(<!-- /mutation:table -->)", flags=re.S)
+    if not pattern.search(text):
+        raise SystemExit("docs/testing.md has no <!-- mutation:table --> block")
+    TESTING.write_text(pattern.sub(lambda m: m.group(1) + render_table() + "\n" + m.group(2), text), encoding="utf-8")
 
 
 if __name__ == "__main__":

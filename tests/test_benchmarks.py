@@ -53,3 +53,12 @@ def test_the_documents_performance_figures_are_the_records_rendered():
     assert set(held) == set(rendered)
     for name, text in rendered.items():
         assert held[name] == text.strip("\n"), f"{name}: run python benchmarks/records.py --render"
+
+
+def test_the_mutation_table_of_docs_testing_is_the_records_rendered():
+    sys.path.insert(0, str(BENCH))
+    import mutation
+    import records
+
+    held = records.blocks(mutation.TESTING.read_text(encoding="utf-8").replace("mutation:", "records:"))
+    assert held["table"] == mutation.render_table(), "run python benchmarks/mutation.py --render"

@@ -197,3 +197,21 @@ def test_the_text_carries_the_interval_the_std_needs_two_runs_and_zero_repeats_i
     two = study(_records({"a": [1.0, 3.0]}), ["rms_error_m"]).metrics["a"]["rms_error_m"]
     assert two.std == pytest.approx(np.sqrt(2.0))  # ddof = 1 from two runs on
     assert sensitivity(_records({"a": vals}), 0) == []
+
+
+def test_each_monte_carlo_run_has_its_own_seed_and_draws_that_depend_only_on_the_study_seed():
+    from stewart_pin.analysis.scenario import load_scenario
+    from stewart_pin.analysis.sweep import monte_carlo_runs
+
+    base = load_scenario("paper").replace(duration=1.0, transient=0.5)
+    ranges = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2)}
+    a = monte_carlo_runs(base, ranges, ["smc", "pid"], 6, seed=3)
+    seeds = [r.params["seed"] for r in a if r.controller == "smc"]
+    assert len(set(seeds)) == 6  # no sensor seed reused across the runs
+    assert [r.params["seed"] for r in a if r.controller == "pid"] == seeds  # the same draws per controller
+    draws = [r.params["payload_mass"] for r in a if r.controller == "smc"]
+    assert len(set(draws)) == 6 and all(100.0 <= d <= 400.0 for d in draws)
+    again = monte_carlo_runs(base, ranges, ["pid"], 6, seed=3)
+    assert [r.params["payload_mass"] for r in again] == draws  # reproducible, whatever the controllers
+    other = monte_carlo_runs(base, ranges, ["pid"], 6, seed=4)
+    assert [r.params["payload_mass"] for r in other] != draws

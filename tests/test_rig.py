@@ -296,3 +296,16 @@ def test_drawn_sizes_that_do_not_fit_the_geometry_are_refused_or_named():
     assert line.value == 1.15 and line.suggested >= 1.2 and "base_radius" in str(line)
     fixed = Rig(name="wide", geometry=sp.StewartGeometry(base_radius=1.2, base_plate_radius=line.suggested))
     assert not [p for p in fixed.summary().problems if p.field.startswith("geometry.")]
+
+
+def test_the_default_payload_is_the_geometrys_payload_not_another_mass():
+    from stewart_pin.analysis.scenario import load_scenario
+
+    g = sp.StewartGeometry(payload_mass=123.0, platform_mass=77.0, rod_mass=9.0)
+    rig = Rig(name="odd", geometry=g)
+    assert rig.payload_mass == 123.0
+    s = load_scenario("paper").replace(rig=rig)
+    assert s.true_payload == 123.0 and s.nominal_payload == 123.0
+    assert s.replace(payload_mass=300.0).true_payload == 300.0
+    p = rig.platform()
+    assert p.total_moving_mass == pytest.approx(sp.StewartPlatform.from_geometry(g).total_moving_mass, rel=1e-12)

@@ -1,0 +1,112 @@
+"""Known answers for the hydraulic plant's valve, orifice and chamber equations (``hydraulic_rates``).
+
+The law, written out here independently of the kernel (``docs/physics.md``, the hydraulic plant):
+a critically lapped four-way valve, orifice flow ``Q = K x sqrt(dp)`` per edge (smoothed near
+``dp = 0`` over ``p_smooth``), chambers of volume ``V_0 + A (stroke travelled)``, pressure rates
+``beta / V (Q -+ A ld -+ leak)``, leakage ``C_l (p_A - p_B)`` from A to B, and a second-order spool
+``x'' = w_v^2 (cmd - x) - 2 zeta w_v x'`` held at its end stops. Each assert is an identity to
+rounding (1e-12 relative): a flipped flow sign, a volume from the wrong end of the stroke, a leak
+the wrong way or a spool gain off by a factor fails it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from stewart_pin.model.hydraulics import HydraulicParameters
+from stewart_pin.simulation.plants.kernels import hydraulic_rates
+
+HP = HydraulicParameters()
+AA, AB = HP.area_cap, HP.area_rod
+STROKE = np.tile([1.12, 1.62], (6, 1))
+
+
+def _par(**changes: float) -> np.ndarray:
+    hp = HydraulicParameters(**changes) if changes else HP
+    wv = 2 * math.pi * hp.valve_frequency
+    return np.array([hp.supply_pressure, hp.return_pressure, hp.bulk_modulus, hp.area_cap, hp.area_rod,
+                     hp.dead_volume, hp.flow_gain, wv, hp.valve_damping, hp.leakage, hp.smoothing_pressure])  # fmt: skip
+
+
+def _rates(xv, pA, pB, lengths=1.37, ld=0.0, xvd=0.0, cmd=0.0, par=None):  # noqa: ANN001, ANN202
+    out = np.empty((5, 6))
+    v = lambda a: np.broadcast_to(np.asarray(a, dtype=float), (6,)).copy()  # noqa: E731
+    hydraulic_rates(v(xv), v(xvd), v(pA), v(pB), v(lengths), v(ld), v(cmd), STROKE, _par() if par is None else par, out)
+    return out
+
+
+def _orifice(x: float, dp: float) -> float:
+    """``K x dp / (dp^2 + p_smooth^2)^(1/4)``: ``K x sqrt(|dp|) sign(dp)`` away from ``dp = 0``."""
+    return HP.flow_gain * x * dp / (dp * dp + HP.smoothing_pressure**2) ** 0.25
+
+
+def test_an_open_spool_fills_the_cap_side_from_supply_and_drains_the_rod_side_to_return():
+    pA, pB, x, length = 80e5, 60e5, 0.4, 1.30
+    out = _rates(x, pA, pB, lengths=length)
+    VA = HP.dead_volume + AA * (length - 1.12)  # the cap chamber grows with the leg
+    VB = HP.dead_volume + AB * (1.62 - length)
+    QA = _orifice(x, HP.supply_pressure - pA)
+    QB = -_orifice(x, pB - HP.return_pressure)
+    leak = HP.leakage * (pA - pB)
+    assert QA > 0 and QB < 0  # into A from supply, out of B to return
+    assert out[2, 0] == pytest.approx(HP.bulk_modulus / VA * (QA - leak), rel=1e-12)
+    assert out[3, 0] == pytest.approx(HP.bulk_modulus / VB * (QB + leak), rel=1e-12)
+    assert out[2, 0] > 0 and out[3, 0] < 0
+    assert out[4, 0] == pytest.approx(AA * pA - AB * pB, rel=1e-12)  # the cylinder force
+    # far from dp = 0 the smoothing is small: the square-root law to (p_smooth / dp)^2 / 4
+    dp = HP.supply_pressure - pA
+    rel = (HP.smoothing_pressure / dp) ** 2 / 4
+    assert QA == pytest.approx(HP.flow_gain * x * math.sqrt(dp), rel=2 * rel)
+
+
+def test_a_closing_spool_reverses_the_edges():
+    pA, pB, x = 80e5, 60e5, -0.3
+    out = _rates(x, pA, pB)
+    QA = _orifice(x, pA - HP.return_pressure)  # A drains to return (x < 0: negative flow)
+    QB = -_orifice(x, HP.supply_pressure - pB)  # B fills from supply
+    assert QA < 0 and QB > 0
+    V = HP.dead_volume + AA * (1.37 - 1.12), HP.dead_volume + AB * (1.62 - 1.37)
+    leak = HP.leakage * (pA - pB)
+    assert out[2, 0] == pytest.approx(HP.bulk_modulus / V[0] * (QA - leak), rel=1e-12)
+    assert out[3, 0] == pytest.approx(HP.bulk_modulus / V[1] * (QB + leak), rel=1e-12)
+
+
+def test_the_piston_motion_compresses_one_chamber_and_expands_the_other():
+    ld, length = 0.1, 1.5
+    closed = _rates(0.0, 70e5, 70e5, lengths=length, ld=ld, par=_par(leakage=0.0))
+    VA = HP.dead_volume + AA * (length - 1.12)
+    VB = HP.dead_volume + AB * (1.62 - length)
+    assert closed[2, 0] == pytest.approx(-HP.bulk_modulus / VA * AA * ld, rel=1e-12)  # extending: A expands
+    assert closed[3, 0] == pytest.approx(HP.bulk_modulus / VB * AB * ld, rel=1e-12)  # B is compressed
+
+
+def test_leakage_flows_from_the_higher_pressure_chamber():
+    pA, pB = 90e5, 30e5
+    out = _rates(0.0, pA, pB, par=_par(leakage=1e-12))
+    VA, VB = HP.dead_volume + AA * 0.25, HP.dead_volume + AB * 0.25
+    q = 1e-12 * (pA - pB)
+    assert out[2, 0] == pytest.approx(-HP.bulk_modulus / VA * q, rel=1e-12)
+    assert out[3, 0] == pytest.approx(HP.bulk_modulus / VB * q, rel=1e-12)
+
+
+def test_the_spool_is_a_second_order_filter_held_at_its_end_stops():
+    wv, zeta = 2 * math.pi * HP.valve_frequency, HP.valve_damping
+    out = _rates(0.2, 70e5, 70e5, xvd=3.0, cmd=0.7)
+    assert out[0, 0] == pytest.approx(3.0, rel=1e-15)
+    assert out[1, 0] == pytest.approx(wv * wv * (0.7 - 0.2) - 2 * zeta * wv * 3.0, rel=1e-12)
+    stop = _rates(1.0, 70e5, 70e5, xvd=2.0, cmd=1.0 + 0.5)  # at the stop, moving out, pushed out
+    assert stop[0, 0] == 0.0 and stop[1, 0] == 0.0
+    back = _rates(1.0, 70e5, 70e5, xvd=2.0, cmd=0.0)  # at the stop, pulled back: it may leave it
+    assert back[0, 0] == 0.0 and back[1, 0] < 0.0
+    beyond = _rates(1.2, 70e5, 70e5)  # a spool past its stop opens the valve fully, no more
+    assert beyond[2, 0] == pytest.approx(_rates(1.0, 70e5, 70e5)[2, 0], rel=1e-15)
+
+
+def test_the_flow_gain_gives_the_rated_flow_at_the_rated_drop():
+    """``K = Q_n / sqrt(dp_n / 2)``: a fully open edge passes ``Q_n`` at half the rated drop across it."""
+    assert HP.flow_gain * math.sqrt(HP.rated_drop / 2) == pytest.approx(HP.rated_flow, rel=1e-15)
+    assert AA == pytest.approx(math.pi * HP.bore_diameter**2 / 4, rel=1e-15)
+    assert AB == pytest.approx(math.pi * (HP.bore_diameter**2 - HP.rod_diameter**2) / 4, rel=1e-15)

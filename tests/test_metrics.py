@@ -183,3 +183,80 @@ def test_observer_errors_are_their_rms_after_the_transient_and_a_users_metric_is
     assert m["x1_err_rms_m"] == pytest.approx(2e-4, rel=1e-12) and m["x2_err_rms"] == pytest.approx(2e-4, rel=1e-12)
     reg = default_metrics  # the declared set: every key the table shows is computed
     assert {k for k in reg.keys()} <= set(m)
+
+
+def test_convergence_details_the_default_window_a_late_start_and_the_first_sample():
+    t = 5.0 + np.arange(300) * DT  # a run that does not start at zero: the step is t[1] - t[0]
+    err = np.zeros((300, 6))
+    err[:100] = 1.0
+    # the default window is 0.5 s (50 samples): settled once the window ending at k holds no large sample
+    assert convergence_time(t, err, 1e-9) == pytest.approx(t[149], abs=1e-12)
+    assert convergence_time(t, err, 1e-9, window=0.1) == pytest.approx(t[109], abs=1e-12)
+    first = np.zeros((300, 6))
+    first[0] = 1.0  # only the first sample is large; the windows are shorter at the start (k + 1 samples):
+    # RMS sqrt(1 / (k + 1)) > 0.5 up to k = 2, settled from t[3]
+    assert convergence_time(t, first, 0.5, window=0.1) == pytest.approx(t[3], abs=1e-12)
+    assert convergence_time(t, err, 1e-9, window=0.001) == pytest.approx(t[100], abs=1e-12)  # a window of one sample
+    assert convergence_time(t[:1], err[:1] * 0.0, 0.1) == pytest.approx(5.0)  # one sample, nothing to settle
+
+
+def test_small_signals_and_the_per_leg_peaks():
+    n = 200
+    t = np.arange(n) * DT
+    tiny = 1e-4 * (np.sin(2 * np.pi * 2.0 * t) + np.sin(2 * np.pi * 20.0 * t))  # total energy far below 1
+    assert high_frequency_fraction(np.column_stack([tiny] * 6), DT)[0] == pytest.approx(0.5, rel=1e-9)
+    ref = np.full((n, 6), 1.3)
+    e = np.zeros((n, 6))
+    e[150, 2], e[180, 4] = 5e-3, -7e-3
+    m = metrics(_result(n, l=ref + e, l_ref=ref), 1.0)
+    np.testing.assert_allclose(m["per_leg"]["peak_error_m"], [0, 0, 5e-3, 0, 7e-3, 0], atol=1e-15)
+
+
+def test_pose_errors_are_measured_from_the_reference_not_from_zero():
+    n = 400
+    q_ref = np.tile([0.1, -0.2, 1.2, 0.01, 0.02, 0.03], (n, 1))
+    q = q_ref.copy()
+    q[100:, 2] += 4e-3
+    m = metrics(_result(n, q=q, q_ref=q_ref), 1.0)
+    assert m["rms_pose_error"]["translation_m"] == pytest.approx(4e-3, rel=1e-9)
+    assert m["rms_pose_error"]["rotation_rad"] == pytest.approx(0.0, abs=1e-15)
+
+
+def _estimating(n: int, step_until: int | None = None):  # noqa: ANN202
+    """A result whose estimate is the interval mean plus a known error (a step, or none)."""
+    nominal = NominalModel(np.full(6, 280.0), np.full(6, 4500.0), np.full(6, 2000.0), "analytic")
+    res = _result(n)
+    bar = interval_mean_perturbation(nominal, res.u_applied, res.l, res.ld, DT)
+    psi_hat = np.zeros((n, 6))
+    psi_hat[1:] = bar
+    if step_until is not None:
+        psi_hat[1 : step_until + 1] += 1e6 * rms(bar, None)  # far above 20 % of RMS(bar) until then
+    res.psi, res.internals["psi_hat"], res.meta["nominal"] = psi_hat.copy(), psi_hat, nominal.to_dict()
+    return res
+
+
+def test_the_estimate_settles_when_its_windowed_error_falls_below_a_fifth_of_the_perturbation():
+    res = _estimating(400, step_until=100)  # intervals 0..99 (ending at t = 0.01 .. 1.00 s) wrong
+    m = estimation_metrics(res, 0.0)
+    # the 0.5 s window (50 intervals) ending at interval j holds a wrong one up to j = 148: settled at interval 149
+    assert m["psi_convergence_s"] == pytest.approx(res.t[1:][149], abs=1e-12)
+    assert estimation_metrics(_estimating(400), 0.0)["psi_nrmse"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_fewest_samples_that_still_give_estimation_metrics():
+    assert estimation_metrics(_estimating(3), 0.0) is not None  # three samples: two intervals
+    assert estimation_metrics(_estimating(2), 0.0) is None
+    res = _estimating(10)
+    assert estimation_metrics(res, res.t[-2] - 1e-9) is not None  # the last two intervals after the transient
+    assert estimation_metrics(res, res.t[-1] - 1e-9) is None  # one interval is not enough
+
+
+def test_a_metrics_cell_is_its_value_scaled_to_the_tables_unit():
+    from stewart_pin.analysis.metrics import Metric
+
+    assert default_metrics.get("rms_error_m").format({"rms_error_m": 1.2345e-3}) == "1.234"  # metres shown as mm
+    assert default_metrics.get("peak_error_m").format({"peak_error_m": 2e-3}) == "2.000"
+    assert default_metrics.get("chattering_tv").format({"chattering_tv": 0.5}) == "0.50"
+    assert default_metrics.get("rms_error_m").format({"rms_error_m": None}) == "-"
+    mine = Metric("mine", "mine", "", "a user's, with the default layout")
+    assert mine.format({"mine": 0.5}) == "0.500" and mine.width >= len("mine")

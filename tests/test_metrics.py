@@ -260,3 +260,25 @@ def test_a_metrics_cell_is_its_value_scaled_to_the_tables_unit():
     assert default_metrics.get("rms_error_m").format({"rms_error_m": None}) == "-"
     mine = Metric("mine", "mine", "", "a user's, with the default layout")
     assert mine.format({"mine": 0.5}) == "0.500" and mine.width >= len("mine")
+
+
+def test_convergence_of_a_two_sample_run_and_of_an_error_at_the_second_last_sample():
+    t = np.array([0.0, 0.01])
+    err = np.array([[1.0] * 6, [0.0] * 6])
+    assert convergence_time(t, err, 0.1, window=0.02) is None  # two-sample window: sqrt(1/2) at the end
+    assert convergence_time(t, err, 0.1, window=0.01) == pytest.approx(0.01)  # one-sample window
+    t = np.arange(100) * DT
+    err = np.zeros((100, 6))
+    err[98] = 1.0  # large at the second-last sample only: settled at the last one
+    assert convergence_time(t, err, 0.1, window=0.01) == pytest.approx(t[99], abs=1e-12)
+
+
+def test_the_settling_threshold_is_a_fifth_of_the_perturbations_rms():
+    res = _estimating(400)
+    bar = res.internals["psi_hat"][1:].copy()
+    ref = float(rms(bar, None))
+    res.internals["psi_hat"][1:101] += 0.3 * ref  # 0.3 of RMS(bar) on every leg until interval 99
+    m = estimation_metrics(res, 0.0)
+    # the 50-interval window ending at j holds m = 149 - j wrong ones: 0.3 sqrt(m / 50) > 0.2 for m >= 23,
+    # so the last window above a fifth ends at j = 126 and the estimate has settled at interval 127
+    assert m["psi_convergence_s"] == pytest.approx(res.t[1:][127], abs=1e-12)

@@ -110,3 +110,21 @@ def test_the_flow_gain_gives_the_rated_flow_at_the_rated_drop():
     assert HP.flow_gain * math.sqrt(HP.rated_drop / 2) == pytest.approx(HP.rated_flow, rel=1e-15)
     assert AA == pytest.approx(math.pi * HP.bore_diameter**2 / 4, rel=1e-15)
     assert AB == pytest.approx(math.pi * (HP.bore_diameter**2 - HP.rod_diameter**2) / 4, rel=1e-15)
+
+
+def test_the_spools_negative_end_stop_and_a_gentle_push_against_a_stop():
+    wv, zeta = 2 * math.pi * HP.valve_frequency, HP.valve_damping
+    stop = _rates(-1.0, 70e5, 70e5, xvd=-2.0, cmd=-1.5)  # at the closing stop, moving and pushed further
+    assert stop[0, 0] == 0.0 and stop[1, 0] == 0.0
+    back = _rates(-1.0, 70e5, 70e5, xvd=-2.0, cmd=0.0)  # pulled back: free to leave
+    assert back[0, 0] == 0.0 and back[1, 0] > 0.0
+    free = _rates(-1.0, 70e5, 70e5, xvd=2.0, cmd=-1.5)  # at the stop but already moving away: not held
+    assert free[0, 0] == 2.0
+    beyond = _rates(-1.3, 70e5, 70e5)
+    assert beyond[2, 0] == pytest.approx(_rates(-1.0, 70e5, 70e5)[2, 0], rel=1e-15)
+    assert _rates(-0.5, 70e5, 70e5)[2, 0] != pytest.approx(beyond[2, 0], rel=1e-3)  # the clamp is at -1, not beyond
+    # a push against the stop of less than 1 m/s^2: still held (the test is on the sign, not a size)
+    xvd = 1e-6
+    cmd = 1.0 + (0.5 + 2 * zeta * wv * xvd) / wv**2
+    gentle = _rates(1.0, 70e5, 70e5, xvd=xvd, cmd=cmd)
+    assert gentle[0, 0] == 0.0 and gentle[1, 0] == 0.0

@@ -311,7 +311,7 @@ def _builtin_metrics() -> MetricRegistry:
                1.0, ".2f", 12, cell=_convergence_cell),
         Metric("peak_command_v", "peak u [V]", "V", "largest |u|", 1.0, ".2f", 10),
         Metric("psi_gravity_share", "Psi grav", "", "RMS of the static load G~(q) over RMS of Psi: how much of the perturbation is gravity",
-               1.0, ".2f", 8, True),
+               1.0, ".2f", 8, True, (0.02, 0.005)),
         Metric("saturation_s", None, "s", "time at the valve limit"),
         Metric("x1_err_rms_m", None, "m", "RMS of the observer's position error, where reported"),
         Metric("x2_err_rms", None, "m/s", "RMS of the observer's velocity error, where reported"),

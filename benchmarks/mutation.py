@@ -31,6 +31,7 @@ import importlib.util
 import json
 import os
 import random
+import shlex
 import signal
 import sys
 import tempfile
@@ -323,7 +324,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.record is not None:
         RECORDS.mkdir(exist_ok=True)
         record = {
-            "command": "python benchmarks/mutation.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+            "command": shlex.join(["python", "benchmarks/mutation.py", *(argv if argv is not None else sys.argv[1:])]),
             "date": time.strftime("%Y-%m-%d"),
             "tests": tests,
             "rows": [{"file": m.file, "line": m.line, "what": m.what, "fate": fate[m]} for m in chosen],

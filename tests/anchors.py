@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from stewart_pin.analysis.metrics import default_metrics
 
 ROOT = Path(__file__).resolve().parents[1]
 ANCHORS = Path(__file__).resolve().parent / "anchors.json"
@@ -42,16 +43,7 @@ DOCUMENTS = (README, ROOT / "docs" / "results.md")
 #: failing on noise. A chattering loop (more than a tenth of its command energy above 10 Hz) amplifies
 #: the last bit: reordering one sum moved the chattering SMC's RMS by 2.5 %, so those rows get 10 %
 #: (:data:`CHATTERING_HF`).
-TOLERANCE = {
-    "rms_error_m": (0.02, 1e-6),
-    "peak_error_m": (0.02, 2e-6),
-    "chattering_tv": (0.02, 0.05),
-    "hf_fraction": (0.02, 0.002),
-    "psi_nrmse": (0.02, 0.003),
-    "psi_skill": (0.02, 0.005),
-    "psi_nrmse_raw": (0.02, 0.003),
-    "psi_gravity_share": (0.02, 0.005),
-}
+TOLERANCE = default_metrics.tolerances()  # declared with each metric (analysis/metrics.py)
 CHATTERING_RELATIVE = 0.10
 #: In a chattering row, the figures that are not averages of the whole run: the peak error (one
 #: extreme sample of a chaotic trajectory) and the share of command energy above 10 Hz (how much of

@@ -128,3 +128,11 @@ def test_the_spools_negative_end_stop_and_a_gentle_push_against_a_stop():
     cmd = 1.0 + (0.5 + 2 * zeta * wv * xvd) / wv**2
     gentle = _rates(1.0, 70e5, 70e5, xvd=xvd, cmd=cmd)
     assert gentle[0, 0] == 0.0 and gentle[1, 0] == 0.0
+
+
+def test_a_spool_between_its_stops_moves_freely_either_way():
+    wv, zeta = 2 * math.pi * HP.valve_frequency, HP.valve_damping
+    for xv, xvd in ((0.2, -3.0), (-0.5, -0.5), (0.9, 0.5), (-1.0, 0.5)):  # the last leaves the closing stop
+        out = _rates(xv, 70e5, 70e5, xvd=xvd, cmd=0.1)
+        assert out[0, 0] == xvd
+        assert out[1, 0] == pytest.approx(wv * wv * (0.1 - xv) - 2 * zeta * wv * xvd, rel=1e-12)

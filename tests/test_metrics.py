@@ -282,3 +282,31 @@ def test_the_settling_threshold_is_a_fifth_of_the_perturbations_rms():
     # the 50-interval window ending at j holds m = 149 - j wrong ones: 0.3 sqrt(m / 50) > 0.2 for m >= 23,
     # so the last window above a fifth ends at j = 126 and the estimate has settled at interval 127
     assert m["psi_convergence_s"] == pytest.approx(res.t[1:][127], abs=1e-12)
+
+
+def test_each_columns_scale_is_its_headers_unit():
+    """A cell shows the value in the unit its header names: millimetres for ``[mm]``, else the SI value."""
+    for m in default_metrics.columns():
+        assert m.scale == (1e3 if "[mm]" in m.header else 1.0), m.key
+
+
+def test_the_rerun_tolerances_are_the_ones_docs_testing_states():
+    """2 % relative for every anchored figure; the floors near zero as ``docs/testing.md`` gives them."""
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).resolve().parents[1] / "docs" / "testing.md").read_text(encoding="utf-8").split())
+    tol = default_metrics.tolerances()
+    assert set(tol) == {"rms_error_m", "peak_error_m", "chattering_tv", "hf_fraction", "psi_nrmse", "psi_skill",
+                        "psi_nrmse_raw", "psi_gravity_share"}  # fmt: skip
+    assert {rel for rel, _ in tol.values()} == {0.02} and "2 % relative" in text
+    stated = {
+        "rms_error_m": f"{tol['rms_error_m'][1] * 1e6:g} um of RMS error",
+        "peak_error_m": f"{tol['peak_error_m'][1] * 1e6:g} um of peak",
+        "chattering_tv": f"{tol['chattering_tv'][1]:g} V/s of command variation",
+        "hf_fraction": f"{tol['hf_fraction'][1]:g} of command energy above 10 Hz",
+    }
+    for key, phrase in stated.items():
+        assert phrase in text, (key, phrase)
+    scores = [tol[k][1] for k in ("psi_nrmse", "psi_skill", "psi_nrmse_raw", "psi_gravity_share")]
+    assert f"{min(scores):g}-{max(scores):g} of the estimation scores" in text
+    assert tol["psi_nrmse"][1] == tol["psi_nrmse_raw"][1] == min(scores)  # the two NRMSEs alike, the skill looser

@@ -310,3 +310,13 @@ def test_the_rerun_tolerances_are_the_ones_docs_testing_states():
     scores = [tol[k][1] for k in ("psi_nrmse", "psi_skill", "psi_nrmse_raw", "psi_gravity_share")]
     assert f"{min(scores):g}-{max(scores):g} of the estimation scores" in text
     assert tol["psi_nrmse"][1] == tol["psi_nrmse_raw"][1] == min(scores)  # the two NRMSEs alike, the skill looser
+
+
+def test_the_table_is_as_narrow_as_its_headers_and_every_cell_fits():
+    """Each column is its header's width (one more at most), and a typical cell fits in it."""
+    typical = {"rms_error_m": 0.0123, "peak_error_m": 0.0456, "chattering_tv": 661.23, "hf_fraction": 0.984,
+               "psi_nrmse": 0.22, "psi_skill": 1.03, "psi_nrmse_raw": 0.23, "psi_convergence_s": 1.5,
+               "peak_command_v": 10.0, "psi_gravity_share": 0.98}  # fmt: skip
+    for m in default_metrics.columns():
+        assert len(m.header) <= m.width <= len(m.header) + 1, m.key
+        assert len(m.format(typical)) <= m.width, m.key

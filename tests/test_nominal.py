@@ -126,3 +126,37 @@ def test_nominal_validation():
         sp.NominalModel(M_TL=-1.0, C_TL=1.0, K_sv=1.0)
     with pytest.raises(ValueError, match="K_sv"):
         sp.NominalModel(M_TL=1.0, C_TL=1.0, K_sv=[1.0, 2.0, 3.0, 4.0, 5.0, np.nan])
+
+
+def test_the_acceleration_form_and_the_per_leg_parts_of_a_nominal_model():
+    n = sp.NominalModel([100.0, 200, 300, 400, 500, 600], [10.0, 20, 30, 40, 50, 60], [1.0, 2, 3, 4, 5, 6])
+    a, b = n.acceleration_form()
+    np.testing.assert_allclose(a, 0.1, rtol=1e-15)  # C_TL / M_TL
+    np.testing.assert_allclose(b, 0.01, rtol=1e-15)  # K_sv / M_TL
+    assert n._leg(0) == (100.0, 10.0, 1.0) and n._leg(5) == (600.0, 60.0, 6.0)
+    for bad in (-1, 6, True, 1.0):
+        with pytest.raises(sp.InputError, match="leg"):
+            n._leg(bad)
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.01, 0.05])
+def test_the_zoh_model_steps_exactly_as_the_continuous_leg_at_the_samples(dt):
+    """``K / (M s^2 + C s)`` under a held unit step: ``l(t) = K/C (t - (1 - e^{-a t}) / a)``, ``a = C / M``."""
+    from scipy import signal
+
+    M, C, K = 280.0, 4500.0, 2000.0
+    n = sp.NominalModel(M, C, K)
+    tf = n.to_lti(leg=2, dt=dt)
+    assert tf.dt == dt and len(tf.num) == 2  # the ZOH's leading zero coefficient removed
+    k = np.arange(40)
+    _, (y,) = signal.dstep(tf, n=len(k))
+    a, t = C / M, k * dt
+    exact = K / C * (t - (1 - np.exp(-a * t)) / a)
+    np.testing.assert_allclose(y[:, 0], exact, rtol=1e-9, atol=1e-15)
+    cont = n.to_lti(leg=1)
+    np.testing.assert_allclose(cont.num, [K / M], rtol=1e-15)  # scipy normalises by the leading M
+    np.testing.assert_allclose(cont.den, [1.0, C / M, 0.0], rtol=1e-15)
+    assert len(n.to_lti()) == 6 and len(n.to_lti(dt=dt)) == 6
+    for bad in (0.0, -0.01, float("nan"), True):
+        with pytest.raises(sp.InputError, match="dt"):
+            n.to_lti(leg=0, dt=bad)

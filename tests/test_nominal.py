@@ -160,3 +160,29 @@ def test_the_zoh_model_steps_exactly_as_the_continuous_leg_at_the_samples(dt):
     for bad in (0.0, -0.01, float("nan"), True):
         with pytest.raises(sp.InputError, match="dt"):
             n.to_lti(leg=0, dt=bad)
+
+
+def test_the_zoh_model_is_built_without_a_coefficient_warning_and_python_control_gets_six_legs():
+    import warnings
+
+    n = sp.NominalModel(280.0, 4500.0, 2000.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # scipy warns of a leading zero numerator coefficient
+        tf = n.to_lti(leg=0, dt=0.01)
+    assert len(tf.num) == 2
+    assert len(n.to_control()) == 6 and len(n.to_control(dt=0.01)) == 6
+
+
+def test_python_control_is_found_from_inside_a_checkout(monkeypatch):
+    """With the checkout's root first on ``sys.path``, ``import control`` meets this package's ``control/``."""
+    import sys
+    from pathlib import Path
+
+    from stewart_pin.model.nominal import python_control
+
+    root = str(Path(__file__).resolve().parents[1])
+    monkeypatch.setattr(sys, "path", [root, *sys.path])
+    monkeypatch.delitem(sys.modules, "control", raising=False)
+    module = python_control()
+    assert hasattr(module, "tf") and not module.__name__.startswith("stewart_pin")
+    assert sys.path[0] == root  # the search's own path is put back

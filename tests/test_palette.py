@@ -38,6 +38,7 @@ def test_the_colour_bar_stops_and_hex():
     assert [e for e, _ in stops] == pytest.approx([1e-4, 10**-3.5, 1e-3, 10**-2.5, 1e-2], rel=1e-12)
     assert stops[0][1] == "#00d91a" and stops[2][1] == "#ffd91a" and stops[-1][1] == "#ff001a"
     assert len(error_scale_stops(3)) == 3
+    assert error_scale_stops() == stops  # the page's colour bar: five stops, one per half decade
     assert to_hex((1.0, 0.5, 0.0)) == "#ff8000" and to_hex((2.0, -1.0, 0.25, 0.9)) == "#ff0040"
 
 

@@ -91,7 +91,7 @@ class Comparison:
             if not drawn:
                 raise InputError("animation", "no run has two samples to animate")
             s = self.scenario
-            platform = s.rig.platform(None if s.rig.has_own_payload else s.payload_mass)
+            platform = s.rig.platform(s.payload_mass)  # as build() makes it (a file rig's scenario has none)
             with tempfile.TemporaryDirectory(prefix="stewart-pin-page-") as tmp:
                 page = Path(tmp) / "animation.html"
                 export_html(drawn, page, fps, platform=platform, transient=s.transient, title=f"stewart-pin: {s.name}")

@@ -18,7 +18,6 @@ the run, MuJoCo's largest constraint violation [m] and the ``solref``/``solimp``
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -28,7 +27,7 @@ import numpy as np
 
 from stewart_pin.errors import InputError, StewartError
 from stewart_pin.model.mjcf import mjcf_to_urdf, urdf_to_mjcf
-from stewart_pin.model.rotations import rpy_to_matrix
+from stewart_pin.model.rotations import matrix_to_rpy, rpy_to_matrix
 from stewart_pin.model.urdf_writer import generate_urdf
 from stewart_pin.simulation import Sensor
 from stewart_pin.simulation.results import SimulationResult
@@ -198,8 +197,8 @@ class _Engine:
         self.home_lengths = setup.platform.leg_lengths(setup.platform.home_pose)
         act = setup.actuator
         m.dof_armature[self.slide_v] = np.broadcast_to(act.M_A, (6,))
-        self.C_A = np.broadcast_to(np.asarray(act.C_A, dtype=float), (6,))
-        self.b = np.broadcast_to(np.asarray(act.viscous_friction, dtype=float), (6,))
+        #: ``C_A`` plus the seals' viscous friction [N s/m], (6,): the force law's velocity term.
+        self.damping = np.broadcast_to(np.asarray(act.C_A, dtype=float), (6,)) + np.asarray(act.viscous_friction)
         self.fc = np.broadcast_to(np.asarray(act.coulomb_friction, dtype=float), (6,))
         self.vs = float(act.coulomb_velocity)
         self.valve = np.zeros(6)
@@ -207,7 +206,7 @@ class _Engine:
     def forces(self, m: Any, d: Any) -> None:
         """Eq. 20's leg forces at this RK4 stage's leg rates (MuJoCo's control callback)."""
         ld = d.qvel[self.slide_v]
-        d.qfrc_applied[self.slide_v] = self.valve - (self.C_A + self.b) * ld - self.fc * np.tanh(ld / self.vs)
+        d.qfrc_applied[self.slide_v] = self.valve - self.damping * ld - self.fc * np.tanh(ld / self.vs)
 
     def assemble(self, q0: np.ndarray) -> None:
         """Platform at pose ``q0`` at rest, the legs' joints solved so that every loop closes (Gauss-Newton)."""
@@ -236,11 +235,7 @@ class _Engine:
 
     def pose(self) -> np.ndarray:
         """The platform's position [m] and roll-pitch-yaw [rad] (``R = Rz Ry Rx``)."""
-        R = self.d.xmat[self.body].reshape(3, 3)
-        roll = math.atan2(R[2, 1], R[2, 2])
-        pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        return np.concatenate([self.d.xpos[self.body], [roll, pitch, yaw]])
+        return np.concatenate([self.d.xpos[self.body], matrix_to_rpy(self.d.xmat[self.body].reshape(3, 3))])
 
     def violation(self) -> float:
         """The largest equality-constraint violation [m]."""

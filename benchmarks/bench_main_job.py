@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import shutil
 import statistics
 import subprocess
@@ -22,6 +21,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import machine  # noqa: E402
 
 
 def _run(cache: Path, out: Path, *extra: str) -> float:
@@ -46,16 +48,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         cold = _run(cache, root / "cold")
         warm = statistics.median(_run(cache, root / f"warm{i}") for i in range(repeats))
         serial = statistics.median(_run(cache, root / f"serial{i}", "--workers", "1") for i in range(repeats))
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(
-            line.split(":", 1)[1].strip()
-            for line in Path("/proc/cpuinfo").read_text().splitlines()
-            if line.startswith("model name")
-        )
-    except (OSError, StopIteration):
-        pass
-    print(f"stewart-pin compare (the main job), {os.cpu_count()} cores, {cpu}; median of {repeats}")
+    m = machine()
+    print(f"stewart-pin compare (the main job), {m['cores']} cores, {m['cpu']}; median of {repeats}")
     print(f"  cold (empty kernel cache)      {cold:6.2f} s   target <= 20 s   {'ok' if cold <= 20 else 'NOT MET'}")
     print(f"  warm                           {warm:6.2f} s   target <=  5 s   {'ok' if warm <= 5 else 'NOT MET'}")
     print(f"  warm, --workers 1 (baseline)   {serial:6.2f} s   ratio serial / pool {serial / warm:.2f}")

@@ -73,7 +73,7 @@ class _MuJoCoLoop:
         self.setup, self.substeps, self.bias = setup, substeps, bias
         d, act = engine.d, setup.actuator
         K = np.ascontiguousarray(np.broadcast_to(np.asarray(act.K_sv, dtype=float), (6,)))
-        damp = np.ascontiguousarray(engine.C_A + engine.b)
+        damp = np.ascontiguousarray(engine.damping)
         fc = np.ascontiguousarray(engine.fc)
         vs, u_max = engine.vs, float(act.u_max)
         slides = engine.slide_v.astype(np.int64)

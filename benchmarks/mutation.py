@@ -360,14 +360,7 @@ def render_table() -> str:
 
 def write_table() -> None:
     """Rewrite docs/testing.md's ``<!-- mutation:table -->`` block."""
-    import re
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from _blocks import write_blocks
 
-    text = TESTING.read_text(encoding="utf-8")
-    pattern = re.compile(r"(<!-- mutation:table -->\n).*?(<!-- /mutation:table -->)", flags=re.S)
-    if not pattern.search(text):
-        raise SystemExit("docs/testing.md has no <!-- mutation:table --> block")
-    TESTING.write_text(pattern.sub(lambda m: m.group(1) + render_table() + "\n" + m.group(2), text), encoding="utf-8")
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    write_blocks([TESTING], "mutation", {"table": render_table()})

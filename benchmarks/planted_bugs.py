@@ -12,7 +12,6 @@ the studies and the page are meant to catch, one per area.
 from __future__ import annotations
 
 import argparse
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -91,12 +90,10 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(plant(*bug))
         print(rows[-1], flush=True)
     if args.write:
-        doc = ROOT / "docs" / "testing.md"
-        text = doc.read_text(encoding="utf-8")
-        table = "\n".join(rows)
-        text = re.sub(r"(<!-- planted:table -->\n).*?(<!-- /planted:table -->)", lambda m: m.group(1) + table + "\n" + m.group(2),
-                      text, flags=re.S)  # fmt: skip
-        doc.write_text(text, encoding="utf-8")
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from _blocks import write_blocks
+
+        write_blocks([ROOT / "docs" / "testing.md"], "planted", {"table": "\n".join(rows)})
     return 0 if all(r.endswith("| fails |") for r in rows[2:]) else 1
 
 

@@ -18,13 +18,15 @@ import argparse
 import datetime
 import importlib
 import json
-import os
-import re
 import sys
 from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _blocks import write_blocks  # noqa: E402
+from _timing import machine  # noqa: E402
+
 RECORDS = HERE / "records.json"
 DOC = HERE.parent / "docs" / "performance.md"
 README = HERE.parent / "README.md"
@@ -46,27 +48,12 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
 }
 
 
-def machine() -> dict[str, Any]:
-    """The CPU model and the cores this process may use."""
-    cpu = "unknown"
-    try:
-        cpu = next(
-            line.split(":", 1)[1].strip()
-            for line in Path("/proc/cpuinfo").read_text().splitlines()
-            if line.startswith("model name")
-        )
-    except (OSError, StopIteration):
-        pass
-    return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()}
-
-
 def load() -> dict[str, Any]:
     return json.loads(RECORDS.read_text(encoding="utf-8")) if RECORDS.exists() else {}
 
 
 def run(names: list[str]) -> dict[str, Any]:
     """Run the named benchmarks (all without names) and store their figures."""
-    sys.path.insert(0, str(HERE))
     records = load()
     for name in names or list(BENCHMARKS):
         script, args, _ = BENCHMARKS[name]
@@ -118,29 +105,9 @@ def _main_job_sentence(r: dict[str, Any] | None) -> str:
     )
 
 
-def blocks(text: str) -> dict[str, str]:
-    """Block name -> what the document holds between its markers."""
-    return {
-        m.group(1): m.group(2).strip("\n")
-        for m in re.finditer(r"<!-- records:(\w+) -->\n(.*?)<!-- /records:\1 -->", text, flags=re.S)
-    }
-
-
 def write(records: dict[str, Any]) -> None:
     """Rewrite every block in the documents that hold it; a block none holds is an error."""
-    held: set[str] = set()
-    rendered = render(records)
-    for doc in DOCUMENTS:
-        text = doc.read_text(encoding="utf-8")
-        for name, table in rendered.items():
-            pattern = re.compile(rf"(<!-- records:{name} -->\n).*?(<!-- /records:{name} -->)", flags=re.S)
-            if pattern.search(text):
-                held.add(name)
-                text = pattern.sub(lambda m, t=table: m.group(1) + t + "\n" + m.group(2), text)
-        doc.write_text(text, encoding="utf-8")
-    missing = sorted(set(rendered) - held)
-    if missing:
-        raise SystemExit(f"no document has a <!-- records:NAME --> block for {missing}")
+    write_blocks(DOCUMENTS, "records", render(records))
 
 
 def main(argv: list[str] | None = None) -> int:

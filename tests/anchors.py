@@ -20,7 +20,6 @@ import argparse
 import functools
 import json
 import os
-import re
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -30,6 +29,9 @@ import numpy as np
 from stewart_pin.analysis.metrics import default_metrics
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from _blocks import blocks, write_blocks  # noqa: E402  (the documents' generated blocks, one writer)
+
 ANCHORS = Path(__file__).resolve().parent / "anchors.json"
 README = ROOT / "README.md"
 #: The documents the tables are written into (each table in at least one).
@@ -492,11 +494,8 @@ def render(a: dict[str, Any]) -> dict[str, str]:
 
 
 def readme_blocks(text: str) -> dict[str, str]:
-    """Table name -> what the README holds between its markers."""
-    return {
-        m.group(1): m.group(2).strip("\n")
-        for m in re.finditer(r"<!-- anchors:(\w+) -->\n(.*?)<!-- /anchors:\1 -->", text, flags=re.S)
-    }
+    """Table name -> what the document holds between its markers."""
+    return blocks(text, "anchors")
 
 
 def document_blocks() -> dict[Path, dict[str, str]]:
@@ -506,19 +505,7 @@ def document_blocks() -> dict[Path, dict[str, str]]:
 
 def write_readme(a: dict[str, Any]) -> None:
     """Rewrite every table in the documents that hold it; a table none holds is an error."""
-    tables = render(a)
-    held: set[str] = set()
-    for doc in DOCUMENTS:
-        text = doc.read_text(encoding="utf-8")
-        for name, table in tables.items():
-            pattern = re.compile(rf"(<!-- anchors:{name} -->\n).*?(<!-- /anchors:{name} -->)", flags=re.S)
-            if pattern.search(text):
-                held.add(name)
-                text = pattern.sub(lambda m, t=table: m.group(1) + t + "\n" + m.group(2), text)
-        doc.write_text(text, encoding="utf-8")
-    missing = sorted(set(tables) - held)
-    if missing:
-        raise SystemExit(f"no document has a <!-- anchors:NAME --> block for {missing}")
+    write_blocks(DOCUMENTS, "anchors", render(a))
 
 
 def load() -> dict[str, Any]:

@@ -47,9 +47,11 @@ def test_the_documents_performance_figures_are_the_records_rendered():
     import records
 
     rendered = records.render(records.load())
+    from _blocks import blocks
+
     held = {}
     for doc in records.DOCUMENTS:
-        held.update(records.blocks(doc.read_text(encoding="utf-8")))
+        held.update(blocks(doc.read_text(encoding="utf-8"), "records"))
     assert set(held) == set(rendered)
     for name, text in rendered.items():
         assert held[name] == text.strip("\n"), f"{name}: run python benchmarks/records.py --render"
@@ -58,7 +60,7 @@ def test_the_documents_performance_figures_are_the_records_rendered():
 def test_the_mutation_table_of_docs_testing_is_the_records_rendered():
     sys.path.insert(0, str(BENCH))
     import mutation
-    import records
+    from _blocks import blocks
 
-    held = records.blocks(mutation.TESTING.read_text(encoding="utf-8").replace("mutation:", "records:"))
+    held = blocks(mutation.TESTING.read_text(encoding="utf-8"), "mutation")
     assert held["table"] == mutation.render_table(), "run python benchmarks/mutation.py --render"

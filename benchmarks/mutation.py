@@ -364,3 +364,7 @@ def write_table() -> None:
     from _blocks import write_blocks
 
     write_blocks([TESTING], "mutation", {"table": render_table()})
+
+
+if __name__ == "__main__":
+    sys.exit(main())

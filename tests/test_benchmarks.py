@@ -64,3 +64,13 @@ def test_the_mutation_table_of_docs_testing_is_the_records_rendered():
 
     held = blocks(mutation.TESTING.read_text(encoding="utf-8"), "mutation")
     assert held["table"] == mutation.render_table(), "run python benchmarks/mutation.py --render"
+
+
+@pytest.mark.parametrize(
+    "script", sorted(p.name for p in BENCH.glob("*.py") if not p.name.startswith("_")) + ["../tests/anchors.py"]
+)
+def test_every_script_named_in_the_documents_answers_on_its_command_line(script):
+    """``--help`` prints its usage: a script whose entry point went missing would do nothing, silently, and exit 0."""
+    out = subprocess.run([sys.executable, str(BENCH / script), "--help"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "usage:" in out.stdout.lower(), f"{script} --help printed nothing: is its __main__ entry point there?"

@@ -1,0 +1,90 @@
+"""The rig zoo on the hydraulic plant at two control periods, with the designed gains and with gains capped by the oil column.
+
+The zoo's hydraulic rows miss the targets of the rig-zoo table (``docs/results.md``): smc-fan
+at 2-116 % of the leg motion, smc-eso chattering on the shaker and the cockpit. This study
+measures what a faster servo period and a cap of the sliding surface and reaching law by the
+slowest oil column (``w_u``, :meth:`Plant.unmodelled_mode`) change:
+
+- ``designed``: the package's design at the scenario's period (as ``compare`` runs it);
+- ``capped``: ``c = min(0.2 / T, 0.1 w_u)``, ``K / Phi = min(1 / T, 0.3 w_u)``, ``K`` as designed;
+
+each at the scenario's 10 ms and at 2 ms. It prints, per rig and controller, the RMS leg error,
+its share of the RMS leg motion, the command's energy above 10 Hz and ``psi_skill``.
+``--quick``: the cockpit only, 4 s runs. Nothing here changes a default; it is a measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+from stewart_pin.analysis import load_scenario
+from stewart_pin.analysis.compare import compare
+from stewart_pin.analysis.runs import build
+from stewart_pin.control.gains import SlidingGains
+
+ZOO = Path(__file__).resolve().parents[1] / "tests" / "zoo"
+CONTROLLERS = ("smc", "smc-fan", "smc-eso", "pid")
+
+
+def capped_gains(setup, dt: float) -> SlidingGains:
+    """The sliding gains with ``c`` and the reaching bandwidth ``K / Phi`` capped by the slowest oil column."""
+    wu = setup.limits.unmodelled_mode or np.inf
+    b = float(np.mean(np.asarray(setup.nominal.K_sv) / np.asarray(setup.nominal.M_TL)))
+    K = 0.35 * b * setup.limits.u_max
+    return SlidingGains(c=min(0.2 / dt, 0.1 * wu), K=K, Phi=max(K * dt, K / (0.3 * wu)))
+
+
+def rows(rig: str, dt: float, gains: str, duration: float) -> list[dict]:
+    s = load_scenario(ZOO / f"{rig}.toml").replace(plant="hydraulic", dt=dt, duration=duration)
+    setup = build(s)
+    opts = {}
+    if gains == "capped":
+        sg = capped_gains(setup, dt)
+        opts = {n: {"sliding": sg} for n in CONTROLLERS if n.startswith("smc")}
+    c = compare(s, list(CONTROLLERS), options=opts, workers=1, setup=setup)
+    out = []
+    for n in CONTROLLERS:
+        m, r = c.metrics[n], c.results[n]
+        ref = r.l_ref[r.t >= s.transient]
+        motion = float(np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
+        e = m.get("rms_error_m")
+        out.append(
+            {
+                "rig": rig, "dt": dt, "gains": gains, "controller": n, "status": m.get("status", "completed"),
+                "rms_mm": None if e is None else 1e3 * e,
+                "share": None if e is None else e / motion,
+                "hf": m.get("hf_fraction"), "skill": m.get("psi_skill"),
+            }
+        )  # fmt: skip
+    return out
+
+
+def _f(v, fmt: str) -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="the cockpit only, 4 s runs")
+    args = ap.parse_args(argv)
+    rigs = ("cockpit",) if args.quick else ("bench", "reference", "shaker", "cockpit")
+    duration = 4.0 if args.quick else 10.0
+    print(f"{'rig':<10} {'T [s]':>6} {'gains':<9} {'controller':<8} {'RMS e [mm]':>10} {'of motion':>9} "
+          f"{'u > 10 Hz':>9} {'skill':>6}  status")  # fmt: skip
+    out = []
+    for rig in rigs:
+        for dt in (0.01, 0.002):
+            for gains in ("designed", "capped"):
+                for r in rows(rig, dt, gains, duration):
+                    out.append(r)
+                    print(f"{rig:<10} {dt:>6g} {gains:<9} {r['controller']:<8} {_f(r['rms_mm'], '.3f'):>10} "
+                          f"{_f(r['share'] and 100 * r['share'], '.2f'):>8}% {_f(r['hf'], '.3f'):>9} "
+                          f"{_f(r['skill'], '.2f'):>6}  {r['status']}", flush=True)  # fmt: skip
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(0 if main() else 1)

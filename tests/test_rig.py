@@ -14,6 +14,7 @@ from stewart_pin.analysis.runs import build
 from stewart_pin.analysis.scenario import BUILTIN, ScenarioError, load_scenario, scenario_to_toml
 
 import stewart_pin as sp
+from stewart_pin.errors import ParameterError
 from stewart_pin.rig import BUILTIN_RIGS, Rig, rig_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -309,3 +310,111 @@ def test_the_default_payload_is_the_geometrys_payload_not_another_mass():
     assert s.replace(payload_mass=300.0).true_payload == 300.0
     p = rig.platform()
     assert p.total_moving_mass == pytest.approx(sp.StewartPlatform.from_geometry(g).total_moving_mass, rel=1e-12)
+
+
+# ------------------------------------------------------------------ known answers of the sizing arithmetic
+def _summary(extend, retract, rated_flow=1e-3, G=None):
+    from stewart_pin.rig import RigSummary
+
+    G = np.full(6, 1000.0) if G is None else np.asarray(G, dtype=float)
+    return RigSummary(
+        name="t", moving_mass=100.0, static_leg_force=G, valve_speed_extend=np.asarray(extend, dtype=float),
+        valve_speed_retract=np.asarray(retract, dtype=float), stall_push=4000.0, stall_pull=2000.0,
+        linear_force_limit=np.full(6, 3000.0), rated_flow=rated_flow,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("needed", "suggested"),
+    [(1.234, 1.3), (1.31e-3, 1.4e-3), (0.099, 0.1), (250.0, 260.0), (1.0, 1.1), (0.0, 0.0)],
+)
+def test_a_suggested_value_is_rounded_up_to_two_digits_with_one_percent_to_spare(needed, suggested):
+    from stewart_pin.rig import SizingProblem
+
+    p = SizingProblem("hydraulics.rated_flow", 1.0, needed, "m^3/s", "because")
+    assert p.suggested == pytest.approx(suggested, rel=1e-12)
+    assert p.suggested >= needed  # it suffices
+    assert p.to_dict() == {"field": "hydraulics.rated_flow", "value": 1.0, "needed": p.suggested,
+                           "unit": "m^3/s", "reason": "because"}  # fmt: skip
+    assert str(p) == f"hydraulics.rated_flow = 1 m^3/s: at least {p.suggested:.2g} needed because"
+
+
+def test_speed_problems_name_the_leg_and_direction_that_need_the_most_flow():
+    s = _summary(extend=[0.2] * 6, retract=[0.1] * 6)
+    v = np.zeros((3, 6))
+    v[1, 2] = 0.3  # leg 3 extends at 1.5x its valve-limited speed
+    v[2, 4] = -0.12  # leg 5 retracts at 1.2x
+    (p,) = s.speed_problems(v)
+    assert p.field == "hydraulics.rated_flow" and p.needed == pytest.approx(1.5e-3, rel=1e-12)
+    assert "leg 3 to extend at 0.300 m/s" in p.reason and "(the valve gives 0.200 m/s)" in p.reason
+    v[2, 4] = -0.2  # now leg 5's retraction needs 2x
+    (p,) = s.speed_problems(v)
+    assert p.needed == pytest.approx(2e-3, rel=1e-12) and "leg 5 to retract at 0.200 m/s" in p.reason
+    assert s.speed_warnings(v) == [str(p)]
+    # exactly the valve's speed suffices; a leg the valve cannot move at all is not divided by zero
+    assert s.speed_problems(np.array([[0.2] * 6, [-0.1] * 6])) == []
+    stuck = _summary(extend=[0.0] + [0.2] * 5, retract=[0.1] * 6)
+    assert stuck.speed_problems(np.full((2, 6), 0.1)) == []
+
+
+def test_force_margin_and_the_summary_as_data():
+    s = _summary(extend=[0.2] * 6, retract=[0.1] * 6, G=[500.0, 800.0, 1000.0, 900.0, 700.0, 600.0])
+    assert s.force_margin == pytest.approx(4.0, rel=1e-12)  # 4000 N stall over the 1000 N leg
+    d = s.to_dict()
+    assert d["force_margin"] == s.force_margin and d["stall_pull_N"] == 2000.0 and d["warnings"] == []
+    assert d["static_leg_force_N"][2] == 1000.0 and d["moving_mass_kg"] == 100.0
+    assert "margin 4.00 x" in s.text() and "500 .. 1000 N" in s.text()
+    assert _summary([0.2] * 6, [0.1] * 6, G=np.zeros(6)).force_margin == pytest.approx(4000.0 / 1e-9)
+
+
+def test_the_reference_rigs_stall_forces_are_the_areas_times_the_pressures():
+    rig = BUILTIN_RIGS["reference"]
+    h, s = rig.hydraulics, rig.summary()
+    assert s.stall_pull == pytest.approx(h.area_rod * h.supply_pressure - h.area_cap * h.return_pressure, rel=1e-12)
+    assert s.rated_flow == h.rated_flow and s.problems == ()
+    np.testing.assert_allclose(s.linear_force_limit, np.asarray(rig.actuator.K_sv) * rig.u_max)
+
+
+def test_a_rig_that_cannot_hold_its_load_names_the_supply_pressure_or_ksv_that_would():
+    weak = BUILTIN_RIGS["reference"].replace(**{"hydraulics.supply_pressure": 50e5, "hydraulics.bore_diameter": 0.014,
+                                                "hydraulics.rod_diameter": 0.008})  # fmt: skip
+    problems = {p.field: p for p in weak.summary().problems}
+    p = problems["hydraulics.supply_pressure"]
+    G = weak.summary().static_leg_force
+    h = weak.hydraulics
+    need = max((G.max() + h.area_rod * h.return_pressure) / h.area_cap, (-G.min() + h.area_cap * h.return_pressure) / h.area_rod)
+    assert p.needed == pytest.approx(need, rel=1e-12) and p.unit == "Pa"
+    fixed = weak.replace(**{"hydraulics.supply_pressure": p.suggested})
+    assert "hydraulics.supply_pressure" not in {q.field for q in fixed.summary().problems}
+
+
+def test_replace_changes_one_sub_field_and_refuses_unknown_ones():
+    r = BUILTIN_RIGS["reference"].replace(**{"actuator.K_sv": 2500.0, "geometry.payload_mass": 100.0, "name": "x"})
+    assert r.name == "x" and r.payload_mass == 100.0 and np.all(np.asarray(r.actuator.K_sv) == 2500.0)
+    assert r.hydraulics == BUILTIN_RIGS["reference"].hydraulics
+    with pytest.raises(ParameterError, match="geometry"):
+        BUILTIN_RIGS["reference"].replace(**{"plant.K": 1.0})
+    with pytest.raises(ParameterError, match="actuator.K_sw"):
+        BUILTIN_RIGS["reference"].replace(**{"actuator.K_sw": 1.0})
+
+
+def test_plain_data_refusals_and_the_fingerprint():
+    ref = BUILTIN_RIGS["reference"]
+    for data, field in (
+        ({"gravity": -1.0}, "gravity"), ({"gravity": True}, "gravity"), ({"gravity": float("inf")}, "gravity"),
+        ({"colour": "red"}, "colour"), ({"actuator": 3.0}, "actuator"), ({"actuator": {"K_sv": True}}, "K_sv"),
+        ({"actuator": {"K_sv": "big"}}, "K_sv"), ({"urdf": 3}, "urdf"), ({"hydraulics": {"bore": 0.1}}, "bore"),
+    ):  # fmt: skip
+        with pytest.raises(ParameterError) as info:
+            rig_from_dict(data)
+        assert info.value.field == field, data
+    with pytest.raises(ParameterError):
+        rig_from_dict([1])  # type: ignore[arg-type]
+    assert rig_from_dict({"gravity": 0.0}).gravity == 0.0 and "gravity" in rig_from_dict({"gravity": 1.62}).to_dict()
+    assert "gravity" not in ref.to_dict()  # the standard gravity is the default, not written
+    same = rig_from_dict(ref.to_dict() | {"name": "other"})
+    assert same.fingerprint() == ref.fingerprint()  # a name is not the machine
+    assert ref.replace(**{"actuator.K_sv": 2001.0}).fingerprint() != ref.fingerprint()
+    per_leg = ref.replace(**{"actuator.K_sv": np.array([2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2100.0])})
+    assert per_leg.to_dict()["actuator"]["K_sv"] == [2000.0] * 5 + [2100.0]
+    assert ref.to_dict()["actuator"]["K_sv"] == 2000.0  # six equal values written as one

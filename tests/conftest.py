@@ -63,3 +63,25 @@ def pytest_runtest_makereport(item, call):  # noqa: ANN001, ANN201
         report.outcome = "failed"
         reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
         report.longrepr = f"skipped under CI (CI={os.environ.get('CI')!r}), which counts as a failure: {reason}"
+
+
+#: Test time by tier, summed over the workers [s] (what the log reports under the summary).
+_TIER_SECONDS: dict[str, list[float]] = {"quick": [], "rest": []}
+
+
+def pytest_runtest_logreport(report):  # noqa: ANN001, ANN201
+    """Add each test's time (setup, call and teardown) to its tier's sum."""
+    tier = "quick" if "quick" in report.keywords else "rest"
+    if report.when == "call":
+        _TIER_SECONDS[tier].append(report.duration)
+    elif _TIER_SECONDS[tier]:
+        _TIER_SECONDS[tier][-1] += report.duration
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ANN001, ANN201
+    """One line per tier: its tests and their summed time (on n workers the wall time is about 1/n of it)."""
+    if not any(_TIER_SECONDS.values()):
+        return
+    for tier, label in (("quick", "quick tier (pytest -m quick)"), ("rest", "the rest of the suite")):
+        t = _TIER_SECONDS[tier]
+        terminalreporter.write_line(f"{label}: {len(t)} tests, {sum(t):.1f} s of test time summed over the workers")

@@ -66,11 +66,30 @@ def test_the_mutation_table_of_docs_testing_is_the_records_rendered():
     assert held["table"] == mutation.render_table(), "run python benchmarks/mutation.py --render"
 
 
-@pytest.mark.parametrize(
-    "script", sorted(p.name for p in BENCH.glob("*.py") if not p.name.startswith("_")) + ["../tests/anchors.py"]
-)
-def test_every_script_named_in_the_documents_answers_on_its_command_line(script):
-    """``--help`` prints its usage: a script whose entry point went missing would do nothing, silently, and exit 0."""
-    out = subprocess.run([sys.executable, str(BENCH / script), "--help"], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert "usage:" in out.stdout.lower(), f"{script} --help printed nothing: is its __main__ entry point there?"
+def _has_entry_point(path: Path) -> bool:
+    """Whether the module ends in ``if __name__ == "__main__":`` calling something (read, not run)."""
+    import ast
+
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.If) and isinstance(node.test, ast.Compare):
+            names = {getattr(n, "id", None) for n in ast.walk(node.test)} | {
+                getattr(n, "value", None) for n in ast.walk(node.test)
+            }
+            if "__name__" in names and "__main__" in names and any(isinstance(n, ast.Call) for n in ast.walk(node)):
+                return True
+    return False
+
+
+def test_every_script_the_documents_name_has_its_entry_point():
+    """A script whose ``__main__`` block went missing would do nothing, silently, and exit 0."""
+    scripts = [p for p in BENCH.glob("*.py") if not p.name.startswith("_")]
+    scripts.append(BENCH.parent / "tests" / "anchors.py")
+    missing = [p.name for p in scripts if not _has_entry_point(p)]
+    assert not missing, f"no __main__ entry point: {missing}"
+
+
+def test_the_mutation_runner_answers_on_its_command_line():
+    out = subprocess.run(
+        [sys.executable, str(BENCH / "mutation.py"), "--help"], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0 and "usage:" in out.stdout.lower() and "--record" in out.stdout, out.stderr

@@ -382,7 +382,10 @@ def test_a_rig_that_cannot_hold_its_load_names_the_supply_pressure_or_ksv_that_w
     p = problems["hydraulics.supply_pressure"]
     G = weak.summary().static_leg_force
     h = weak.hydraulics
-    need = max((G.max() + h.area_rod * h.return_pressure) / h.area_cap, (-G.min() + h.area_cap * h.return_pressure) / h.area_rod)
+    need = max(
+        (G.max() + h.area_rod * h.return_pressure) / h.area_cap,
+        (-G.min() + h.area_cap * h.return_pressure) / h.area_rod,
+    )
     assert p.needed == pytest.approx(need, rel=1e-12) and p.unit == "Pa"
     fixed = weak.replace(**{"hydraulics.supply_pressure": p.suggested})
     assert "hydraulics.supply_pressure" not in {q.field for q in fixed.summary().problems}

@@ -144,8 +144,14 @@ def test_unknown_keys_are_named_with_what_is_allowed():
 
 def test_motion_table_axes_and_sines():
     s = scenario_from_dict(
-        {"name": "t", "motion": {"ramp_time": 0.5, "z": [{"amplitude": 0.05, "frequency": 0.5}],
-                                 "roll": [{"amplitude": 0.1, "frequency": 0.3, "phase": 1.0}]}}  # fmt: skip
+        {
+            "name": "t",
+            "motion": {
+                "ramp_time": 0.5,
+                "z": [{"amplitude": 0.05, "frequency": 0.5}],
+                "roll": [{"amplitude": 0.1, "frequency": 0.3, "phase": 1.0}],
+            },
+        }  # fmt: skip
     )
     assert s.motion.ramp_time == 0.5
     assert s.motion.axes == {"z": (Sine(0.05, 0.5, 0.0),), "roll": (Sine(0.1, 0.3, 1.0),)}

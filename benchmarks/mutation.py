@@ -17,7 +17,8 @@ the paper case (``tests/anchors.py``). A failing test, an error or a hang past `
 the mutant. Before the mutants, every file is run unchanged through the same path and must
 survive (the harness itself is checked). Prints the kill rate per file and the survivors;
 ``--json`` keeps every fate, and ``--survivors-of`` reruns only an earlier run's survivors (for
-example again with ``--anchors``). ``--record NAME`` keeps the run in ``benchmarks/mutation/NAME.json``
+example again with ``--anchors``, or after new tests; with ``--record`` the record then holds the
+earlier run's whole population, its survivors' fates those of the rerun). ``--record NAME`` keeps the run in ``benchmarks/mutation/NAME.json``
 and rewrites the table of ``docs/testing.md`` from every record (a test checks the table is what
 the records render); the document discusses each survivor.
 """
@@ -329,6 +330,19 @@ def main(argv: list[str] | None = None) -> int:
             "tests": tests,
             "rows": [{"file": m.file, "line": m.line, "what": m.what, "fate": fate[m]} for m in chosen],
         }
+        if args.survivors_of is not None:  # the whole earlier population: its killed as they were, its survivors rerun
+            again = {(m.file, m.index): fate[m] for m in chosen}
+            earlier = json.loads(args.survivors_of.read_text())
+            record["rows"] = [
+                {
+                    "file": r["file"],
+                    "line": r["line"],
+                    "what": r["what"],
+                    "fate": again.get((r["file"], r["index"]), r["fate"]),
+                }
+                for r in earlier
+            ]
+            record["rerun_of"] = args.survivors_of.name
         (RECORDS / f"{args.record}.json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
         write_table()
     return 0

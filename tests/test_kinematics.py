@@ -235,3 +235,177 @@ def test_property_forward_kinematics_of_hostile_lengths_is_a_pose_or_the_package
         return
     assert np.all(np.isfinite(q))
     np.testing.assert_allclose(platform.leg_lengths(q), lengths, atol=1e-12)
+
+
+# ------------------------------------------------------------------ the compiled parts against numpy, on any joints
+def _generic_kinematics(seed: int = 7) -> sp.model.kinematics.StewartKinematics:
+    """A platform with joints off every plane and axis (base and platform joints at z != 0)."""
+    from stewart_pin.model.kinematics import StewartKinematics
+
+    rng = np.random.default_rng(seed)
+    ang = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    b = np.column_stack([np.cos(ang), np.sin(ang), rng.uniform(0.05, 0.2, 6)]) + rng.uniform(-0.05, 0.05, (6, 3))
+    a = 0.6 * np.column_stack([np.cos(ang + 0.4), np.sin(ang + 0.4), rng.uniform(-0.2, -0.05, 6)])
+    frames = np.repeat(np.eye(3)[None], 6, axis=0)
+    stroke = np.tile([0.5, 3.0], (6, 1))
+    ujl = np.tile([[-1.5, 1.5], [-1.5, 1.5]], (6, 1, 1))
+    return StewartKinematics(b, a, frames, stroke, ujl, np.full(6, 1.5))
+
+
+def _lengths_and_jacobian_by_numpy(kin, q):
+    from scipy.spatial.transform import Rotation
+    from stewart_pin.model.rotations import rpy_rate_map
+
+    R = Rotation.from_euler("xyz", q[3:]).as_matrix()  # extrinsic x, y, z: R = Rz(yaw) Ry(pitch) Rx(roll)
+    E = rpy_rate_map(q[3:])
+    ra = kin.platform_joints @ R.T
+    d = q[:3] + ra - kin.base_joints
+    lengths = np.linalg.norm(d, axis=1)
+    u = d / lengths[:, None]
+    J = np.hstack([u, np.cross(ra, u) @ E])
+    return lengths, J
+
+
+def test_the_compiled_pose_kernel_equals_numpy_on_joints_off_every_plane():
+    from stewart_pin.model.kinematics import pose_kernel
+
+    kin = _generic_kinematics()
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q = np.concatenate([rng.uniform(-0.1, 0.1, 3) + [0, 0, 1.2], rng.uniform(-0.3, 0.3, 3)])
+        lengths, J = np.empty(6), np.empty((6, 6))
+        assert pose_kernel(q, np.array(kin.base_joints), np.array(kin.platform_joints), True, lengths, J)
+        l_np, J_np = _lengths_and_jacobian_by_numpy(kin, q)
+        np.testing.assert_allclose(lengths, l_np, rtol=0, atol=1e-14)  # a few ulps of 1.2 m
+        np.testing.assert_allclose(J, J_np, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(kin.leg_lengths(q), l_np, rtol=0, atol=1e-14)
+
+
+def test_the_pose_kernel_refuses_a_pose_beyond_1e6_and_non_finite():
+    from stewart_pin.model.kinematics import pose_kernel
+
+    kin = _generic_kinematics()
+    args = (np.array(kin.base_joints), np.array(kin.platform_joints), False, np.empty(6), np.empty((6, 6)))
+    q = np.array([0.0, 0.0, 1.2, 0.0, 0.0, 0.0])
+    assert pose_kernel(q, *args)
+    for bad in (1.5e6, -1.5e6, np.nan, np.inf):
+        qq = q.copy()
+        qq[0] = bad
+        assert not pose_kernel(qq, *args), bad
+    qq = q.copy()
+    qq[0] = 1e6  # the edge itself is a number the kernel takes
+    assert pose_kernel(qq, *args)
+    with pytest.raises(sp.InputError, match="beyond 1e6"):
+        kin.leg_lengths(np.array([1.5e6, 0.0, 1.2, 0.0, 0.0, 0.0]))
+
+
+def test_inverse_and_condition_against_numpy_with_pivoting_and_singular():
+    from stewart_pin.model.kinematics import StewartKinematics, inverse_and_condition
+
+    rng = np.random.default_rng(11)
+    for k in range(30):
+        J = rng.normal(size=(6, 6))
+        if k % 3 == 0:
+            J[np.arange(6), np.arange(6)] = 0.0  # every pivot must come from another row
+        if k % 3 == 1:
+            J = J[rng.permutation(6)] * rng.uniform(0.1, 10.0, 6)[:, None]
+        Jinv = np.full((6, 6), np.nan)
+        cond = inverse_and_condition(J, Jinv)
+        np.testing.assert_allclose(Jinv, np.linalg.inv(J), rtol=1e-9, atol=1e-9 * np.abs(np.linalg.inv(J)).max())
+        assert cond == pytest.approx(np.linalg.cond(J, 1), rel=1e-9)
+    # a 1-norm that is one column's sum, not the first or the largest entry
+    J = np.eye(6)
+    J[:, 3] = [0.5, 0.5, 0.5, 2.0, 0.5, 0.5]
+    Jinv = np.empty((6, 6))
+    assert inverse_and_condition(J, Jinv) == pytest.approx(np.linalg.cond(J, 1), rel=1e-12)
+    singular = rng.normal(size=(6, 6))
+    singular[4] = singular[1]
+    singular[5] = 0.0
+    assert inverse_and_condition(singular, np.empty((6, 6))) == np.inf
+    batch = rng.normal(size=(4, 6, 6))
+    np.testing.assert_allclose(StewartKinematics.condition_number(batch), np.linalg.cond(batch, 1), rtol=1e-9)
+    assert StewartKinematics.condition_number(batch[0]).shape == ()
+
+
+def test_first_leg_outside_with_a_margin_on_both_sides():
+    from stewart_pin.model.kinematics import check_stroke, first_leg_outside
+
+    stroke = np.tile([1.0, 2.0], (6, 1))
+    inside = np.full(6, 1.5)
+    assert first_leg_outside(inside, stroke, 0.0) == -1
+    low, high = inside.copy(), inside.copy()
+    low[2], high[4] = 0.995, 2.005
+    assert first_leg_outside(low, stroke, 0.0) == 2 and first_leg_outside(high, stroke, 0.0) == 4
+    assert first_leg_outside(low, stroke, 0.01) == -1 and first_leg_outside(high, stroke, 0.01) == -1
+    assert first_leg_outside(low, stroke, 0.004) == 2 and first_leg_outside(high, stroke, 0.004) == 4
+    nan = inside.copy()
+    nan[1] = np.nan
+    assert first_leg_outside(nan, stroke, 1.0) == 1  # NaN is outside whatever the margin
+    check_stroke(low, stroke, 0.01)
+    with pytest.raises(sp.StrokeLimitError) as info:
+        check_stroke(high, stroke, 0.004)
+    assert (info.value.leg, info.value.length, info.value.lower, info.value.upper) == (5, 2.005, 1.0, 2.0)
+
+
+def test_workspace_mask_of_one_pose_is_a_boolean():
+    kin = _generic_kinematics()
+    q = np.array([0.0, 0.0, 1.2, 0.0, 0.0, 0.0])
+    m = kin.workspace_mask(q)
+    assert m.shape == () and bool(m) is True
+    assert bool(kin.workspace_mask(q + [0, 0, 5.0, 0, 0, 0])) is False  # legs past their 3 m stroke
+    np.testing.assert_array_equal(kin.workspace_mask(np.stack([q, q + [0, 0, 5.0, 0, 0, 0]])), [True, False])
+
+
+def test_joint_limit_errors_name_the_leg_and_its_limit(platform):
+    from stewart_pin.model.kinematics import StewartKinematics
+
+    kin = platform.kinematics
+    q = platform.home_pose
+    ang = kin.ujoint_angles(q)
+    # limits set just inside leg 4's home angles: the error names leg 4 and the larger magnitude bound
+    ujl = np.array(kin.ujoint_limits)
+    ujl[3, 0] = [ang[3, 0] + 0.01, ang[3, 0] + 0.3]
+    tight = StewartKinematics(kin.base_joints, kin.platform_joints, kin.ujoint_frames, kin.stroke, ujl,
+                              kin.spherical_limits)  # fmt: skip
+    with pytest.raises(sp.JointLimitError) as info:
+        tight.check_pose(q)
+    e = info.value
+    assert e.leg == 4 and e.joint == "universal joint x"
+    assert e.angle == pytest.approx(ang[3, 0]) and e.limit == pytest.approx(max(-ujl[3, 0, 0], ujl[3, 0, 1]))
+    sph = kin.spherical_angles(q)
+    lim = np.array(kin.spherical_limits)
+    lim[2] = sph[2] * 0.9
+    tight = StewartKinematics(kin.base_joints, kin.platform_joints, kin.ujoint_frames, kin.stroke,
+                              kin.ujoint_limits, lim)  # fmt: skip
+    with pytest.raises(sp.JointLimitError) as info:
+        tight.check_pose(q)
+    assert info.value.leg == 3 and info.value.joint == "spherical joint" and info.value.limit == lim[2]
+
+
+def test_home_guess_has_the_asked_leg_length_on_a_symmetric_platform(platform):
+    kin = platform.kinematics
+    for length in (kin.stroke[0, 0] + 0.01, float(kin.stroke[0].mean()), kin.stroke[0, 1] - 0.01):
+        g = kin.home_guess(length)
+        assert g[[0, 1, 3, 4, 5]].tolist() == [0.0] * 5
+        np.testing.assert_allclose(kin.leg_lengths(g), length, rtol=0, atol=1e-12)
+    # on joints off every plane the guess's mean height solves each leg's own height, averaged
+    gen = _generic_kinematics()
+    d = gen.platform_joints - gen.base_joints
+    h_each = np.sqrt(1.3**2 - np.sum(d[:, :2] ** 2, axis=1)) - d[:, 2]
+    assert gen.home_guess(1.3)[2] == pytest.approx(h_each.mean(), rel=1e-14)
+
+
+def test_forward_kinematics_reports_its_iterations_and_a_non_finite_guess(platform):
+    kin = platform.kinematics
+    q = platform.home_pose + np.array([0.05, -0.04, 0.03, 0.05, -0.04, 0.06])
+    lengths = kin.leg_lengths(q)
+    with pytest.raises(sp.ForwardKinematicsError) as info:
+        kin.forward_kinematics(lengths, guess=np.array([0.0, 0.0, 1.2, 0.0, 0.0, 2e6]))
+    assert info.value.iterations == 0 and info.value.residual == np.inf
+    for n in (1, 2):
+        with pytest.raises(sp.ForwardKinematicsError) as info:
+            kin.forward_kinematics(lengths, max_iterations=n)
+        assert info.value.iterations == n and 0 < info.value.residual < 0.1
+    # Newton's quadratic convergence: from home, four iterations reach the 1e-13 m tolerance
+    np.testing.assert_allclose(kin.forward_kinematics(lengths, max_iterations=4), q, atol=1e-11)
+    np.testing.assert_allclose(kin.leg_lengths(kin.forward_kinematics(lengths)), lengths, rtol=0, atol=1e-13)

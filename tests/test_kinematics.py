@@ -409,3 +409,100 @@ def test_forward_kinematics_reports_its_iterations_and_a_non_finite_guess(platfo
     # Newton's quadratic convergence: from home, four iterations reach the 1e-13 m tolerance
     np.testing.assert_allclose(kin.forward_kinematics(lengths, max_iterations=4), q, atol=1e-11)
     np.testing.assert_allclose(kin.leg_lengths(kin.forward_kinematics(lengths)), lengths, rtol=0, atol=1e-13)
+
+
+def test_inverse_and_condition_on_exact_entries_a_permutation_and_a_small_norm():
+    from stewart_pin.model.kinematics import inverse_and_condition
+
+    for J in (
+        np.eye(6)[[1, 0, 2, 3, 4, 5]],  # the first pivot is in the next row only
+        np.tril(np.ones((6, 6))),  # elimination factors exactly 1.0
+        0.1 * np.eye(6),  # column sums below 1: the 1-norms start from zero
+        np.diag([0.2, 0.3, 0.25, 0.1, 0.4, 0.5]) + np.triu(np.full((6, 6), 0.01), 1),
+    ):
+        Jinv = np.empty((6, 6))
+        cond = inverse_and_condition(J, Jinv)
+        np.testing.assert_allclose(Jinv, np.linalg.inv(J), rtol=1e-12, atol=1e-12)
+        assert cond == pytest.approx(np.linalg.cond(J, 1), rel=1e-12)
+    assert inverse_and_condition(0.1 * np.eye(6), np.empty((6, 6))) == pytest.approx(1.0, rel=1e-14)
+
+
+def test_a_condition_limit_must_exceed_one():
+    from stewart_pin.model.kinematics import StewartKinematics
+
+    kin = _generic_kinematics()
+    parts = (kin.base_joints, kin.platform_joints, kin.ujoint_frames, kin.stroke, kin.ujoint_limits,
+             kin.spherical_limits)  # fmt: skip
+    assert StewartKinematics(*parts, condition_limit=1.5).condition_limit == 1.5
+    assert StewartKinematics(*parts).condition_limit == 1e6  # the documented default
+    with pytest.raises(sp.ParameterError, match="condition_limit"):
+        StewartKinematics(*parts, condition_limit=1.0)
+
+
+def test_the_workspace_mask_applies_the_spherical_limit():
+    from stewart_pin.model.kinematics import StewartKinematics
+
+    kin = _generic_kinematics()
+    q = np.array([0.0, 0.0, 1.2, 0.0, 0.0, 0.0])
+    sph = kin.spherical_angles(q)
+    lim = np.full(6, 1.5)
+    lim[1] = 0.95 * sph[1]
+    tight = StewartKinematics(kin.base_joints, kin.platform_joints, kin.ujoint_frames, kin.stroke,
+                              kin.ujoint_limits, lim)  # fmt: skip
+    assert bool(kin.workspace_mask(q)) and not bool(tight.workspace_mask(q))
+
+
+def test_a_universal_joint_error_reports_the_larger_magnitude_bound(platform):
+    from stewart_pin.model.kinematics import StewartKinematics
+
+    kin = platform.kinematics
+    q = platform.home_pose
+    ang = kin.ujoint_angles(q)
+    ujl = np.array(kin.ujoint_limits)
+    ujl[0, 1] = [-1.0, ang[0, 1] - 0.01]  # the angle is past the upper bound; the lower one is larger in size
+    tight = StewartKinematics(kin.base_joints, kin.platform_joints, kin.ujoint_frames, kin.stroke, ujl,
+                              kin.spherical_limits)  # fmt: skip
+    with pytest.raises(sp.JointLimitError) as info:
+        tight.check_pose(q)
+    assert info.value.leg == 1 and info.value.joint == "universal joint y" and info.value.limit == 1.0
+
+
+def _newton_iterations(kin, lengths, guess, tol=1e-13):
+    """Plain Newton with full steps (numpy), counting the iterations to ``tol``."""
+    q = guess.copy()
+    for it in range(100):
+        res = kin.leg_lengths(q) - lengths
+        if np.max(np.abs(res)) <= tol:
+            return it
+        q = q - np.linalg.solve(kin.leg_jacobian(q), res)
+    raise AssertionError("plain Newton did not converge")
+
+
+def test_forward_kinematics_takes_exactly_the_iterations_newton_needs(platform):
+    kin = platform.kinematics
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        q = platform.home_pose + rng.uniform(-1, 1, 6) * [0.05, 0.05, 0.04, 0.06, 0.06, 0.08]
+        lengths = kin.leg_lengths(q)
+        guess = kin.home_guess(float(np.mean(lengths)))
+        n = _newton_iterations(kin, lengths, guess)
+        assert n >= 2
+        kin.forward_kinematics(lengths, max_iterations=n)
+        with pytest.raises(sp.ForwardKinematicsError) as info:
+            kin.forward_kinematics(lengths, max_iterations=n - 1)
+        assert info.value.iterations == n - 1
+
+
+def test_forward_kinematics_never_accepts_a_step_that_raises_the_residual(platform):
+    """From a far guess the full Newton step overshoots; the halved step taken must lower the residual."""
+    kin = platform.kinematics
+    target = platform.home_pose + np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.5])
+    lengths = kin.leg_lengths(target)
+    guess = platform.home_pose + np.array([0.0, 0.0, 0.0, 0.2, 0.0, -0.9])
+    res0 = float(np.max(np.abs(kin.leg_lengths(guess) - lengths)))
+    full = guess - np.linalg.solve(kin.leg_jacobian(guess), kin.leg_lengths(guess) - lengths)
+    assert float(np.max(np.abs(kin.leg_lengths(full) - lengths))) > res0  # the full step overshoots here
+    with pytest.raises(sp.ForwardKinematicsError) as info:
+        kin.forward_kinematics(lengths, guess=guess, max_iterations=1)
+    assert info.value.residual < res0
+    np.testing.assert_allclose(kin.forward_kinematics(lengths, guess=guess), target, atol=1e-10)

@@ -254,6 +254,7 @@ def _generic_kinematics(seed: int = 7) -> sp.model.kinematics.StewartKinematics:
 
 def _lengths_and_jacobian_by_numpy(kin, q):
     from scipy.spatial.transform import Rotation
+
     from stewart_pin.model.rotations import rpy_rate_map
 
     R = Rotation.from_euler("xyz", q[3:]).as_matrix()  # extrinsic x, y, z: R = Rz(yaw) Ry(pitch) Rx(roll)

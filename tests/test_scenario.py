@@ -303,3 +303,73 @@ def test_the_built_in_scenarios():
     paper = BUILTIN["paper"].motion
     assert paper.axes["pitch"] == (Sine(math.radians(5.0), 0.3),) and paper.axes["z"] == (Sine(0.05, 0.5),)
     assert "paper" in repr(BUILTIN["paper"]) and "10 s at T = 0.01 s" in repr(BUILTIN["paper"])
+
+
+def test_the_documented_limits_and_defaults_of_each_table():
+    # steps per sample: at most 10,000 (beyond it a typo, not a need); a ramp in 20 equal steps
+    from stewart_pin.analysis.scenario import RAMP_STEPS
+
+    assert scenario_from_dict({"name": "t", "steps_per_sample": 10_000}).steps_per_sample == 10_000
+    refused("steps_per_sample", steps_per_sample=10_001)
+    assert RAMP_STEPS == 20
+    assert Disturbance() == Disturbance("z", 0.0, 1.0, 0.0)
+    assert (Washout().frequency, Washout().damping, Washout().tilt_frequency, Washout().scale) == (0.4, 1.0, 0.3, 0.5)
+    e = Event(ksv_error=0.1)
+    assert (e.time, e.ramp) == (0.0, 0.0) and e.payload_mass is None and e.friction_scale is None
+
+
+def test_refusals_say_the_figures():
+    e = refused("event[0]", event=[{"time": 8.0, "ramp": 2.5, "ksv_error": 0.1}])
+    assert "ends at 10.5 s, after the run's 10 s" in str(e)
+    e = refused("duration", dt=1e-4, duration=(MAX_SAMPLES + 10) * 1e-4)
+    assert "about 0.8 GB" in str(e)
+
+
+def test_a_whole_number_of_periods_to_a_relative_1e9():
+    # 100 s at 10 ms: 5e-9 s off is rounding (under 1e-9 of the run), 1.5e-7 s off is not
+    assert scenario_from_dict({"name": "t", "duration": 100.0 + 5e-9}).duration == 100.0 + 5e-9
+    refused("duration", duration=100.0 + 1.5e-7)
+
+
+def test_arm_tables():
+    refused("arm", arm=3)
+    e = refused("arm", arm={"robots": "ur10"})
+    assert "robots" in str(e) and "allowed" in str(e)
+    refused("arm.robot", arm={"robot": 3})
+    refused("arm.amplitude", arm={"robot": "ur10", "amplitude": 1.0})
+    refused("arm.amplitude[1]", arm={"robot": "ur10", "amplitude": [1.0, "x"]})
+    refused("arm.yaw", arm={"robot": "ur10", "yaw": "north"})
+
+
+def test_the_built_in_scenarios_are_the_documented_ones():
+    """The built-ins as written out here: every anchored figure is computed on them, so a change is a decision, not a slip."""
+    deg = math.radians
+    paper = Motion(1.0, {"x": (Sine(0.03, 0.4),), "y": (Sine(0.02, 0.3, 1.0),), "z": (Sine(0.05, 0.5),),
+                         "roll": (Sine(deg(3.0), 0.6, 0.5),), "pitch": (Sine(deg(5.0), 0.3),),
+                         "yaw": (Sine(deg(4.0), 0.25, 2.0),)})  # fmt: skip
+    assert BUILTIN["paper"].motion == paper and BUILTIN["payload-step"].motion == paper
+    assert BUILTIN["events"].motion == paper and BUILTIN["arm"].motion == paper
+    assert BUILTIN["heave"].motion == Motion(1.0, {"z": (Sine(0.08, 0.5),)})
+    assert BUILTIN["roll-pitch"].motion == Motion(
+        1.0, {"roll": (Sine(deg(8.0), 0.4),), "pitch": (Sine(deg(8.0), 0.3, 1.5),)}
+    )
+    assert BUILTIN["washout"].motion == Motion(0.5, {})
+    assert BUILTIN["events"].events == (
+        Event(time=2.0, friction_scale=3.0),
+        Event(time=3.0, ramp=4.0, ksv_error=-0.25),
+        Event(time=7.5, ramp=1.0, payload_offset_x=0.3, payload_offset_y=-0.15),
+    )
+    arm = BUILTIN["arm"]
+    assert arm.payload_mass == 0.0 and arm.nominal_payload_mass == 0.0 and arm.rig.name == "reference-light"
+    assert arm.rig.geometry.platform_mass == 40.0
+    assert arm.arm.robot == "ur10"
+    assert arm.arm.amplitude == (1.2, 0.9, 1.2, 0.8, 0.8, 0.8)
+    assert arm.arm.frequency == (1.0, 1.2, 1.5, 1.1, 1.6, 1.3)
+
+
+def test_the_recorded_surge_profile_between_its_points():
+    import numpy as np
+
+    # each pulse is amp (1 - cos(2 pi x)) / 2 over its width: a quarter of the way in, half its amplitude
+    t = np.array([1.75, 6.5, 9.25])
+    np.testing.assert_allclose(recorded_surge_acceleration(t), [1.5, -2.0, 0.5], atol=1e-12)

@@ -421,3 +421,66 @@ def test_plain_data_refusals_and_the_fingerprint():
     per_leg = ref.replace(**{"actuator.K_sv": np.array([2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2100.0])})
     assert per_leg.to_dict()["actuator"]["K_sv"] == [2000.0] * 5 + [2100.0]
     assert ref.to_dict()["actuator"]["K_sv"] == 2000.0  # six equal values written as one
+
+
+def test_a_rig_takes_one_platform_and_says_which_it_was_given_twice(tmp_path):
+    f = tmp_path / "p.urdf"
+    f.write_text("<robot/>", encoding="utf-8")
+    with pytest.raises(ParameterError) as info:
+        Rig(geometry=sp.StewartGeometry(), urdf=f)
+    assert info.value.field == "urdf" and "give one platform, not ['geometry', 'urdf']" in str(info.value)
+    with pytest.raises(ParameterError, match="actuator.K_sv.x"):
+        BUILTIN_RIGS["reference"].replace(**{"actuator.K_sv.x": 1.0})  # one dot splits a key, once
+
+
+def test_the_rigs_one_line_and_its_notebook_table():
+    ref = BUILTIN_RIGS["reference"]
+    assert (
+        repr(ref)
+        == "Rig('reference': StewartGeometry("
+        + repr(ref.geometry)[len("StewartGeometry(") :]
+        + ", K_sv 2000 N/V, u_max 10 V, supply 210 bar)"
+    )
+    html = ref.summary()._repr_html_()
+    for leg in range(1, 7):
+        assert f"<td>{leg}</td>" in html
+    assert "<td>7</td>" not in html and "<td>0</td>" not in html
+
+
+def test_the_static_load_problems_name_the_leg_and_a_direction_the_valve_cannot_move():
+    # a rod nearly as thick as the bore: the annulus cannot pull against 10 bar of return pressure
+    thin = BUILTIN_RIGS["reference"].replace(**{
+        "hydraulics.bore_diameter": 0.05, "hydraulics.rod_diameter": 0.0495,
+        "hydraulics.supply_pressure": 50e5, "hydraulics.return_pressure": 10e5,
+    })  # fmt: skip
+    s = thin.summary()
+    h, G = thin.hydraulics, s.static_leg_force
+    assert s.stall_pull < 0 and np.all(s.valve_speed_extend > 0)
+    assert np.all(s.valve_speed_retract == 0.0)  # the annulus cannot even hold the platform up: no retraction speed
+    # each stall force must hold the load: A_A p - A_B p_r >= max G and A_B p - A_A p_r >= -min G
+    need = max((G.max() + h.area_rod * h.return_pressure) / h.area_cap,
+               (-G.min() + h.area_cap * h.return_pressure) / h.area_rod)  # fmt: skip
+    (p,) = [q for q in s.problems if q.field == "hydraulics.supply_pressure"]
+    assert p.needed == pytest.approx(need, rel=1e-12)
+    assert need > (G.max() + h.area_rod * h.return_pressure) / h.area_cap  # the pulling side sets it here
+    worst = 1 + int(np.argmax(np.maximum(G / s.stall_push, -G / s.stall_pull)))  # legs are numbered from 1
+    assert f"leg {worst}'s static load of {G[worst - 1]:.0f} N" in p.reason
+    below = thin.replace(**{"hydraulics.supply_pressure": min(0.98 * need, 350e5)})
+    assert "hydraulics.supply_pressure" in {q.field for q in below.summary().problems}  # the least that will do
+    # a load the stall force cannot hold leaves that direction no speed, not a made-up one
+    heavy = BUILTIN_RIGS["reference"].replace(**{"hydraulics.supply_pressure": 50e5, "hydraulics.bore_diameter": 0.014,
+                                                 "hydraulics.rod_diameter": 0.008})  # fmt: skip
+    hs = heavy.summary()
+    assert hs.stall_push < hs.static_leg_force.min() and np.all(hs.valve_speed_extend == 0.0)
+    weak = BUILTIN_RIGS["reference"].replace(**{"actuator.K_sv": 50.0})
+    (k,) = [q for q in weak.summary().problems if q.field == "actuator.K_sv"]
+    worst = 1 + int(np.argmax(np.abs(G) / (50.0 * 10.0)))
+    assert f"leg {worst}'s static load" in k.reason and k.needed == pytest.approx(G.max() / 10.0, rel=1e-9)
+
+
+def test_a_retraction_problem_quotes_the_retracting_speed():
+    s = _summary(extend=[0.2] * 6, retract=[0.1] * 6)
+    v = np.zeros((2, 6))
+    v[1, 0] = -0.15
+    (p,) = s.speed_problems(v)
+    assert "leg 1 to retract at 0.150 m/s" in p.reason and "(the valve gives 0.100 m/s)" in p.reason

@@ -37,9 +37,9 @@ def capped_gains(setup, dt: float) -> SlidingGains:
     return SlidingGains(c=min(0.2 / dt, 0.1 * wu), K=K, Phi=max(K * dt, K / (0.3 * wu)))
 
 
-def rows(rig: str, dt: float, gains: str, duration: float) -> list[dict]:
+def rows(rig: str, dt: float, gains: str, duration: float, setup=None) -> list[dict]:
     s = load_scenario(ZOO / f"{rig}.toml").replace(plant="hydraulic", dt=dt, duration=duration)
-    setup = build(s)
+    setup = setup if setup is not None else build(s)
     opts = {}
     if gains == "capped":
         sg = capped_gains(setup, dt)
@@ -77,8 +77,9 @@ def main(argv: list[str] | None = None) -> list[dict]:
     out = []
     for rig in rigs:
         for dt in (0.01, 0.002):
+            setup = build(load_scenario(ZOO / f"{rig}.toml").replace(plant="hydraulic", dt=dt, duration=duration))
             for gains in ("designed", "capped"):
-                for r in rows(rig, dt, gains, duration):
+                for r in rows(rig, dt, gains, duration, setup):
                     out.append(r)
                     print(f"{rig:<10} {dt:>6g} {gains:<9} {r['controller']:<8} {_f(r['rms_mm'], '.3f'):>10} "
                           f"{_f(r['share'] and 100 * r['share'], '.2f'):>8}% {_f(r['hf'], '.3f'):>9} "

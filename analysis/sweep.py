@@ -91,12 +91,12 @@ RIG_PARTS = ("geometry", "actuator", "hydraulics")
 
 def _spec(base: Scenario, controller: str, params: dict[str, Any]) -> RunSpec:
 
-    rig = {k: v for k, v in params.items() if k.split(".", 1)[0] in RIG_PARTS}
+    rig = {k: v for k, v in params.items() if k.partition(".")[0] in RIG_PARTS}
     scen = {k: v for k, v in params.items() if not k.startswith("sliding.") and k not in rig}
     unknown = set(scen) - set(SIMPLE_FIELDS)
     if unknown:
         raise ScenarioError("sweep", f"unknown parameters {sorted(unknown)}")
-    sliding = {k.split(".", 1)[1]: v for k, v in params.items() if k in SLIDING_KEYS}
+    sliding = {k.partition(".")[2]: v for k, v in params.items() if k in SLIDING_KEYS}
     if sliding:  # a gain the controller would refuse fails here, before any run
         _sliding_gains(sliding)
     variant = scenario_from_dict({**scenario_to_dict(base), **scen}, "sweep")
@@ -163,7 +163,7 @@ def unused_parameters(base: Scenario, names: Iterable[str]) -> list[str]:
     return [
         f"{name} is swept but the {base.plant} plant does not use it: its runs differ only in their seeds"
         for name in names
-        if name.split(".", 1)[0] in RIG_PARTS and not plant.uses_field(name)
+        if name.partition(".")[0] in RIG_PARTS and not plant.uses_field(name)
     ]
 
 
@@ -203,7 +203,7 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
 def _spec_options(spec: dict[str, Any]) -> dict[str, Any]:
     """The controller options a spec's parameters set (its sliding gains)."""
     options: dict[str, Any] = {}
-    sl = {k.split(".", 1)[1]: v for k, v in spec["params"].items() if k in SLIDING_KEYS}
+    sl = {k.partition(".")[2]: v for k, v in spec["params"].items() if k in SLIDING_KEYS}
     if sl:
         options["sliding"] = _sliding_gains(sl)
     return options

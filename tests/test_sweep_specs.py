@@ -124,3 +124,17 @@ def test_a_record_is_read_back_only_if_it_is_this_runs(tmp_path):
 
 def test_the_robustness_grid():
     assert ROBUSTNESS_GRID == {"payload_mass": [0.0, 250.0, 350.0], "ksv_error": [-0.2, 0.0, 0.2]}
+
+
+def test_a_value_that_is_not_a_list_is_refused_as_such_not_counted_as_runs():
+    many = list(range(60_000))  # 60,000 runs: within the limit, so the grid's own error is the one raised
+    with pytest.raises(ScenarioError, match="non-empty list"):
+        sweep_runs(BASE, {"payload_mass": 3.0, "seed": many}, ["smc"])
+    with pytest.raises(ScenarioError, match="non-empty list"):
+        sweep_runs(BASE, {"payload_mass": [], "seed": many}, ["smc"])
+
+
+def test_one_monte_carlo_sample_and_the_default_study_seed():
+    (one,) = monte_carlo_runs(BASE, {"ksv_error": (-0.1, 0.1)}, ["smc"], 1)
+    assert one.params["seed"] == 0
+    assert one.params["ksv_error"] == np.random.default_rng(0).uniform(-0.1, 0.1)  # the study seed defaults to 0

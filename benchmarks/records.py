@@ -30,8 +30,9 @@ from _timing import machine  # noqa: E402
 RECORDS = HERE / "records.json"
 DOC = HERE.parent / "docs" / "performance.md"
 README = HERE.parent / "README.md"
-#: The documents that hold record blocks (the README its main-job sentence, interop.md the engines').
-DOCUMENTS = (DOC, README, HERE.parent / "docs" / "interop.md")
+#: The documents that hold record blocks (the README its main-job sentence, interop.md the engines',
+#: results.md the hydraulic zoo study's).
+DOCUMENTS = (DOC, README, HERE.parent / "docs" / "interop.md", HERE.parent / "docs" / "results.md")
 
 #: name -> (script, arguments, what it measures). The order is the document's.
 BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
@@ -45,6 +46,11 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "batch_hydraulic": ("bench_batch", ["--plant", "hydraulic", "--runs", "8"], "the same, hydraulic plant"),
     "vs_mujoco": ("bench_vs_mujoco", [], "MuJoCo (compiled PD and force law) against the package, same accuracy"),
     "engines": ("study_engines", [], "MuJoCo's legs against the package's, and the FMU's against simulate() [m]"),
+    "hydraulic_zoo": (
+        "study_hydraulic_zoo",
+        [],
+        "the rig zoo on the hydraulic plant at 10 ms and 2 ms, designed and capped gains",
+    ),
 }
 
 
@@ -81,6 +87,9 @@ def render(records: dict[str, Any]) -> dict[str, str]:
             out[name] = f"Not recorded yet (`python benchmarks/records.py --run {name}`)."
             continue
         m = r["machine"]
+        if name == "hydraulic_zoo":
+            out[name] = _zoo_periods(r, what)
+            continue
         lines = [
             f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}.",
             "",
@@ -91,6 +100,33 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         out[name] = "\n".join(lines)
     out["readme_main_job"] = _main_job_sentence(records.get("main_job"))
     return out
+
+
+def _zoo_periods(r: dict[str, Any], what: str) -> str:
+    """The hydraulic zoo study as one row per rig: smc-fan's share of the leg motion per period and gains,
+    the command's energy above 10 Hz in brackets where it is over 5 %, and smc-eso's runs that fail."""
+    f, m = r["figures"], r["machine"]
+    cols = [("0.01", "designed"), ("0.002", "designed"), ("0.002", "capped")]
+    lines = [
+        f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}. smc-fan's RMS leg error as a share"
+        " of the RMS leg motion (its command's energy above 10 Hz in brackets where over 5 %); smc-eso's runs:",
+        "",
+        "| rig | " + " | ".join(f"{float(T) * 1e3:g} ms, {g}" for T, g in cols) + " | smc-eso completes at 2 ms |",
+        "|---" * (len(cols) + 2) + "|",
+    ]
+    for rig in ("bench", "reference", "shaker", "cockpit"):
+        cells = []
+        for T, g in cols:
+            share, hf = f.get(f"{rig}/{T}/{g}/smc-fan/share"), f.get(f"{rig}/{T}/{g}/smc-fan/hf")
+            if share is None:
+                cells.append("-")
+                continue
+            cells.append(f"{100 * share:.3g} %" + (f" ({100 * hf:.0f} %)" if hf is not None and hf > 0.05 else ""))
+        eso = [g for g in ("designed", "capped") if f.get(f"{rig}/0.002/{g}/smc-eso/completed") == 1.0]
+        stable = [g for g in eso if (f.get(f"{rig}/0.002/{g}/smc-eso/hf") or 1.0) <= 0.05]
+        cells.append(", ".join(stable) + " (no chattering)" if stable else "chatters or fails with both")
+        lines.append(f"| {rig} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _main_job_sentence(r: dict[str, Any] | None) -> str:

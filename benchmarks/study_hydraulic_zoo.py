@@ -66,7 +66,19 @@ def _f(v, fmt: str) -> str:
     return "-" if v is None else format(v, fmt)
 
 
-def main(argv: list[str] | None = None) -> list[dict]:
+def figures(rows_: list[dict]) -> dict[str, float]:
+    """The record's figures: per rig, period, gains and controller, the error's share of the motion and
+    the command's energy above 10 Hz (``nan`` where a run gave none), keyed ``rig/T/gains/controller/what``."""
+    out: dict[str, float] = {}
+    for r in rows_:
+        key = f"{r['rig']}/{r['dt']:g}/{r['gains']}/{r['controller']}"
+        out[f"{key}/share"] = float("nan") if r["share"] is None else float(r["share"])
+        out[f"{key}/hf"] = float("nan") if r["hf"] is None else float(r["hf"])
+        out[f"{key}/completed"] = float(r["status"] == "completed")
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="the cockpit only, 4 s runs")
     args = ap.parse_args(argv)
@@ -84,7 +96,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
                     print(f"{rig:<10} {dt:>6g} {gains:<9} {r['controller']:<8} {_f(r['rms_mm'], '.3f'):>10} "
                           f"{_f(r['share'] and 100 * r['share'], '.2f'):>8}% {_f(r['hf'], '.3f'):>9} "
                           f"{_f(r['skill'], '.2f'):>6}  {r['status']}", flush=True)  # fmt: skip
-    return out
+    return figures(out)
 
 
 if __name__ == "__main__":

@@ -111,7 +111,7 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
         f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}. smc-fan's RMS leg error as a share"
         " of the RMS leg motion (its command's energy above 10 Hz in brackets where over 5 %); smc-eso's runs:",
         "",
-        "| rig | " + " | ".join(f"{float(T) * 1e3:g} ms, {g}" for T, g in cols) + " | smc-eso completes at 2 ms |",
+        "| rig | " + " | ".join(f"{float(T) * 1e3:g} ms, {g}" for T, g in cols) + " | smc-eso at 2 ms |",
         "|---" * (len(cols) + 2) + "|",
     ]
     for rig in ("bench", "reference", "shaker", "cockpit"):
@@ -124,7 +124,9 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
             cells.append(f"{100 * share:.3g} %" + (f" ({100 * hf:.0f} %)" if hf is not None and hf > 0.05 else ""))
         eso = [g for g in ("designed", "capped") if f.get(f"{rig}/0.002/{g}/smc-eso/completed") == 1.0]
         stable = [g for g in eso if (f.get(f"{rig}/0.002/{g}/smc-eso/hf") or 1.0) <= 0.05]
-        cells.append(", ".join(stable) + " (no chattering)" if stable else "chatters or fails with both")
+        cells.append(
+            "stable, no chattering: " + " and ".join(stable) if stable else "chatters or fails, designed and capped"
+        )
         lines.append(f"| {rig} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

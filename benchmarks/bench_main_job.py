@@ -26,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _timing import machine  # noqa: E402
 
 
-def _run(cache: Path, out: Path, *extra: str) -> float:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+def _run(cache: Path | None, out: Path, *extra: str) -> float:
+    env = dict(os.environ) if cache is None else dict(os.environ, NUMBA_CACHE_DIR=str(cache))
     exe = shutil.which("stewart-pin") or sys.executable
     cmd = [exe] if exe.endswith("stewart-pin") else [exe, "-m", "stewart_pin"]
     t0 = time.perf_counter()
@@ -44,13 +44,16 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     repeats = 1 if args.quick else 3
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        cache = root / "numba-cache"
+        # --quick proves the script runs: it uses the installed kernel cache (compiling a cold one is
+        # tests/test_kernels.py's), so its "cold" figure is not one
+        cache = None if args.quick else root / "numba-cache"
         cold = _run(cache, root / "cold")
         warm = statistics.median(_run(cache, root / f"warm{i}") for i in range(repeats))
         serial = statistics.median(_run(cache, root / f"serial{i}", "--workers", "1") for i in range(repeats))
     m = machine()
     print(f"stewart-pin compare (the main job), {m['cores']} cores, {m['cpu']}; median of {repeats}")
-    print(f"  cold (empty kernel cache)      {cold:6.2f} s   target <= 20 s   {'ok' if cold <= 20 else 'NOT MET'}")
+    what = ("first (installed cache)" if args.quick else "cold (empty kernel cache)").ljust(30)
+    print(f"  {what} {cold:6.2f} s   target <= 20 s   {'ok' if cold <= 20 else 'NOT MET'}")
     print(f"  warm                           {warm:6.2f} s   target <=  5 s   {'ok' if warm <= 5 else 'NOT MET'}")
     print(f"  warm, --workers 1 (baseline)   {serial:6.2f} s   ratio serial / pool {serial / warm:.2f}")
     return {"cold_s": cold, "warm_s": warm, "serial_s": serial}

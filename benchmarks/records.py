@@ -123,7 +123,7 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
                 continue
             cells.append(f"{100 * share:.3g} %" + (f" ({100 * hf:.0f} %)" if hf is not None and hf > 0.05 else ""))
         eso = [g for g in ("designed", "capped") if f.get(f"{rig}/0.002/{g}/smc-eso/completed") == 1.0]
-        stable = [g for g in eso if (f.get(f"{rig}/0.002/{g}/smc-eso/hf") or 1.0) <= 0.05]
+        stable = [g for g in eso if f.get(f"{rig}/0.002/{g}/smc-eso/hf", 1.0) <= 0.05]
         cells.append(
             "stable, no chattering: " + " and ".join(stable) if stable else "chatters or fails, designed and capped"
         )

@@ -24,25 +24,26 @@ from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.runs import build
 from stewart_pin.control.gains import SlidingGains
+from stewart_pin.control.model import state_form
+from stewart_pin.control.synthesis import reaching_gains
 
 ZOO = Path(__file__).resolve().parents[1] / "tests" / "zoo"
 CONTROLLERS = ("smc", "smc-fan", "smc-eso", "pid")
 
 
-def capped_gains(setup, dt: float) -> SlidingGains:
-    """The sliding gains with ``c`` and the reaching bandwidth ``K / Phi`` capped by the slowest oil column."""
-    wu = setup.limits.unmodelled_mode or np.inf
-    b = float(np.mean(np.asarray(setup.nominal.K_sv) / np.asarray(setup.nominal.M_TL)))
-    K = 0.35 * b * setup.limits.u_max
-    return SlidingGains(c=min(0.2 / dt, 0.1 * wu), K=K, Phi=max(K * dt, K / (0.3 * wu)))
+def capped_gains(setup) -> SlidingGains:
+    """The designed sliding gains with ``c`` and the reaching bandwidth ``K / Phi`` capped by the slowest oil column."""
+    dt, wu = setup.scenario.dt, setup.limits.unmodelled_mode or np.inf
+    designed = reaching_gains(None, setup.nominal, state_form(setup.nominal), dt, setup.limits)  # c and K as designed
+    K = designed.K
+    return SlidingGains(c=min(designed.c, 0.1 * wu), K=K, Phi=max(K * dt, K / (0.3 * wu)))
 
 
-def rows(rig: str, dt: float, gains: str, duration: float, setup=None) -> list[dict]:
-    s = load_scenario(ZOO / f"{rig}.toml").replace(plant="hydraulic", dt=dt, duration=duration)
-    setup = setup if setup is not None else build(s)
+def rows(rig: str, setup, gains: str) -> list[dict]:
+    s, dt = setup.scenario, setup.scenario.dt
     opts = {}
     if gains == "capped":
-        sg = capped_gains(setup, dt)
+        sg = capped_gains(setup)
         opts = {n: {"sliding": sg} for n in CONTROLLERS if n.startswith("smc")}
     c = compare(s, list(CONTROLLERS), options=opts, workers=1, setup=setup)
     out = []
@@ -91,7 +92,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         for dt in (0.01, 0.002):
             setup = build(load_scenario(ZOO / f"{rig}.toml").replace(plant="hydraulic", dt=dt, duration=duration))
             for gains in ("designed", "capped"):
-                for r in rows(rig, dt, gains, duration, setup):
+                for r in rows(rig, setup, gains):
                     out.append(r)
                     print(f"{rig:<10} {dt:>6g} {gains:<9} {r['controller']:<8} {_f(r['rms_mm'], '.3f'):>10} "
                           f"{_f(r['share'] and 100 * r['share'], '.2f'):>8}% {_f(r['hf'], '.3f'):>9} "

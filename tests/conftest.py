@@ -65,23 +65,23 @@ def pytest_runtest_makereport(item, call):  # noqa: ANN001, ANN201
         report.longrepr = f"skipped under CI (CI={os.environ.get('CI')!r}), which counts as a failure: {reason}"
 
 
-#: Test time by tier, summed over the workers [s] (what the log reports under the summary).
-_TIER_SECONDS: dict[str, list[float]] = {"quick": [], "rest": []}
+#: Per tier, the tests run and their time (setup, call and teardown) summed over the workers [s].
+_TIER_TESTS: dict[str, int] = {"quick": 0, "rest": 0}
+_TIER_SECONDS: dict[str, float] = {"quick": 0.0, "rest": 0.0}
 
 
 def pytest_runtest_logreport(report):  # noqa: ANN001, ANN201
-    """Add each test's time (setup, call and teardown) to its tier's sum."""
+    """Add each phase's time to its test's tier, and count the test once (at its call)."""
     tier = "quick" if "quick" in report.keywords else "rest"
-    if report.when == "call":
-        _TIER_SECONDS[tier].append(report.duration)
-    elif _TIER_SECONDS[tier]:
-        _TIER_SECONDS[tier][-1] += report.duration
+    _TIER_SECONDS[tier] += report.duration
+    _TIER_TESTS[tier] += report.when == "call"
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ANN001, ANN201
     """One line per tier: its tests and their summed time (on n workers the wall time is about 1/n of it)."""
-    if not any(_TIER_SECONDS.values()):
+    if not any(_TIER_TESTS.values()):
         return
     for tier, label in (("quick", "quick tier (pytest -m quick)"), ("rest", "the rest of the suite")):
-        t = _TIER_SECONDS[tier]
-        terminalreporter.write_line(f"{label}: {len(t)} tests, {sum(t):.1f} s of test time summed over the workers")
+        terminalreporter.write_line(
+            f"{label}: {_TIER_TESTS[tier]} tests, {_TIER_SECONDS[tier]:.1f} s of test time summed over the workers"
+        )

@@ -70,9 +70,9 @@ class ExtendedStateObserver:
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths, at rest, with no perturbation estimate."""
         self.x1 = np.array(lengths, dtype=float)
-        self.x2 = np.zeros(6)
-        self.x3 = np.zeros(6)
-        self.psi_a = np.zeros(6)  # the (filtered) estimate the control law uses
+        self.x2 = np.zeros(self.x1.shape)
+        self.x3 = np.zeros(self.x1.shape)
+        self.psi_a = np.zeros(self.x1.shape)  # the (filtered) estimate the control law uses
 
     def advance(self, y: np.ndarray, u: np.ndarray, known: np.ndarray | float = 0.0) -> np.ndarray:
         """One step with the measurement ``y`` [m] at ``t_k`` and the command ``u`` [V] held over the sample.

@@ -60,10 +60,10 @@ class PerturbationEstimator:
         self.learning = bool(learning)
 
     def reset(self, lengths: np.ndarray) -> None:
-        """Observer at the measured lengths, weights at zero."""
+        """Observer at the measured lengths, weights at zero (lengths (rows, 6): ``rows`` runs at once)."""
         self.observer.reset(lengths)
-        self.network.reset()
-        self.psi_a = np.zeros(6)
+        self.network.reset(None if np.ndim(lengths) == 1 else len(lengths))
+        self.psi_a = np.zeros(np.shape(lengths))
 
     def estimate(self, y: np.ndarray) -> np.ndarray:
         """``Psi_a^`` [m/s^2] at the current estimated state; also sets ``x1_err``."""
@@ -71,7 +71,7 @@ class PerturbationEstimator:
         self._innovation = obs.innovation(y)
         self.x1_err = self._innovation[0]
         if not self.learning:  # the network off: nothing estimated, nothing learnt
-            self.psi_a = np.zeros(6)
+            self.psi_a = np.zeros(np.shape(y))
             return self.psi_a
         z = self.network.normalise(obs.x1, obs.x2)
         self._phibar = self.network.basis(z)
@@ -109,7 +109,7 @@ class PerturbationEstimator:
         (the control law at ``t_k`` used the one before the adaptation).
         """
         if not self.learning:
-            return np.zeros(6)
+            return np.zeros(self.psi_a.shape)
         return self.network.output(self._phibar)
 
     @property

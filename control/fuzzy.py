@@ -208,32 +208,36 @@ class FuzzyAdaptiveNetwork:
             None if rate is None else np.broadcast_to(np.asarray(rate, dtype=float), (legs,)).copy()
         )
 
-    def reset(self) -> None:
-        """Weights back to zero."""
-        self.theta[:] = 0.0
+    def reset(self, rows: int | None = None) -> None:
+        """Weights back to zero: shape (legs, n^2), or (rows, legs, n^2) for ``rows`` runs at once."""
+        shape = (self.legs, self.config.rules) if rows is None else (rows, self.legs, self.config.rules)
+        if self.theta.shape == shape:
+            self.theta[:] = 0.0
+        else:
+            self.theta = np.zeros(shape)
 
     def normalise(self, position: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-        """Inputs scaled to [-1, 1] and clipped, shape (legs, 2)."""
-        z = np.empty((self.legs, 2))
-        z[:, 0] = position
-        z[:, 1] = velocity
+        """Inputs scaled to [-1, 1] and clipped, shape (legs, 2) (or (rows, legs, 2) for (rows, legs) inputs)."""
+        z = np.empty(np.shape(position) + (2,))
+        z[..., 0] = position
+        z[..., 1] = velocity
         z = (z - self._offset) * self._inv_scale
         return clip(z, -1.0, 1.0, out=z)
 
     def memberships(self, z: np.ndarray) -> np.ndarray:
         """Layer 1: ``mu[leg, input, set]``, shape (legs, 2, n)."""
         cfg = self.config
-        return bell(z[:, :, None], self._c, cfg.width, cfg.slope)
+        return bell(z[..., None], self._c, cfg.width, cfg.slope)
 
     def basis(self, z: np.ndarray) -> np.ndarray:
         """Layers 2-3: normalised firing strengths ``phibar``, shape (legs, n^2) (Eq. 7-8)."""
         mu = self.memberships(z)
-        phi = (mu[:, 0, :, None] * mu[:, 1, None, :]).reshape(self.legs, -1)
-        return phi / phi.sum(axis=1, keepdims=True)
+        phi = (mu[..., 0, :, None] * mu[..., 1, None, :]).reshape(mu.shape[:-2] + (-1,))
+        return phi / phi.sum(axis=-1, keepdims=True)
 
     def output(self, phibar: np.ndarray) -> np.ndarray:
         """Layers 4-5: ``theta^T phibar`` per leg, shape (legs,) (Eq. 9)."""
-        return np.einsum("lr,lr->l", self.theta, phibar)
+        return np.einsum("...r,...r->...", self.theta, phibar)
 
     def shift(self, phibar: np.ndarray, delta: np.ndarray) -> np.ndarray:
         """Move the output at ``phibar`` by ``delta`` per leg (a normalised gradient step), with projection.
@@ -246,7 +250,7 @@ class FuzzyAdaptiveNetwork:
         """
         before = self.output(phibar)
         th = self.theta
-        th += (delta / np.einsum("lr,lr->l", phibar, phibar))[:, None] * phibar
+        th += (delta / np.einsum("...r,...r->...", phibar, phibar))[..., None] * phibar
         clip(th, -self.config.theta_max, self.config.theta_max, out=th)
         return self.output(phibar) - before
 
@@ -271,5 +275,5 @@ class FuzzyAdaptiveNetwork:
         th = self.theta
         if cfg.leakage:
             th *= 1.0 - dt * cfg.leakage
-        th += drive[:, None] * phibar
+        th += drive[..., None] * phibar
         clip(th, -cfg.theta_max, cfg.theta_max, out=th)

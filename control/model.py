@@ -128,13 +128,14 @@ def state_form(model: NominalLegModel) -> StateForm:
     return StateForm(vals["C_TL"] / vals["M_TL"], vals["K_sv"] / vals["M_TL"], vals["M_TL"])
 
 
-def vector6(value: Any, name: str, check_finite: bool = True) -> np.ndarray:
-    """A float array of shape (6,) (finite unless ``check_finite`` is false), or :class:`ControlInputError`."""
-    if type(value) is np.ndarray and value.shape == (6,) and value.dtype == np.float64 and not check_finite:
+def vector6(value: Any, name: str, check_finite: bool = True, rows: int | None = None) -> np.ndarray:
+    """A float array of shape (6,) (or ``(rows, 6)``), finite unless ``check_finite`` is false, or :class:`ControlInputError`."""
+    shape = (6,) if rows is None else (rows, 6)
+    if type(value) is np.ndarray and value.shape == shape and value.dtype == np.float64 and not check_finite:
         return value
     arr = np.asarray(value, dtype=float)
-    if arr.shape != (6,):
-        raise ControlInputError(f"{name}: expected shape (6,), got {arr.shape}")
+    if arr.shape != shape:
+        raise ControlInputError(f"{name}: expected shape {shape}, got {arr.shape}")
     if check_finite and not np.isfinite(arr).all():
         raise ControlInputError(f"{name}: contains NaN or inf")
     return arr

@@ -85,7 +85,7 @@ class SlidingStateObserver:
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths with zero velocity."""
         self.x1 = np.array(lengths, dtype=float)
-        self.x2 = np.zeros(6)
+        self.x2 = np.zeros(self.x1.shape)
 
     def innovation(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``x~1`` [m], ``sat(x~1/eps)`` and the observer's own ``x1^'`` [m/s] for measurement ``y``."""
@@ -146,8 +146,8 @@ class SlidingPerturbationObserver:
     def reset(self, lengths: np.ndarray) -> None:
         """Start at the measured lengths, at rest, with no perturbation estimate."""
         self.x1 = np.array(lengths, dtype=float)
-        self.x2 = np.zeros(6)
-        self.x3 = np.zeros(6)
+        self.x2 = np.zeros(self.x1.shape)
+        self.x3 = np.zeros(self.x1.shape)
 
     def position_rate(self, x1_err: np.ndarray) -> np.ndarray:
         """``x1^'`` [m/s]."""

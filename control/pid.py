@@ -14,9 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ControllerStateError, GainError
+from .batching import Batchable
+from .errors import GainError
 from .gains import check_dt
-from .model import LegLimits, LegReferenceLike, NominalLegModel, check_positive, clip, state_form, vector6
+from .model import LegLimits, LegReferenceLike, NominalLegModel, check_positive, clip, state_form
 from .synthesis import designed
 
 __all__ = ["PIDGains", "LegPID"]
@@ -39,7 +40,7 @@ class PIDGains:
         check_positive(self, "omega", "derivative_filter")
 
 
-class LegPID:
+class LegPID(Batchable):
     """PID with feed-forward of the reference velocity and acceleration.
 
     Args:
@@ -70,16 +71,16 @@ class LegPID:
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Zero the integral and the derivative filter."""
-        self._integral = np.zeros(6)
+        self._integral = np.zeros(np.shape(lengths))
         self._prev = None
-        self._ed = np.zeros(6)
+        self._ed = np.zeros(np.shape(lengths))
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
-        y = vector6(lengths, "lengths")
-        l_d = vector6(reference.l, "reference.l")
-        ld_d = vector6(reference.ld, "reference.ld")
-        ldd_d = vector6(reference.ldd, "reference.ldd")
+        y = self._vector(lengths, "lengths")
+        l_d = self._vector(reference.l, "reference.l")
+        ld_d = self._vector(reference.ld, "reference.ld")
+        ldd_d = self._vector(reference.ldd, "reference.ldd")
         w, tf, dt = self.gains.omega, self.gains.derivative_filter, self.dt
         e = l_d - y
         if self._prev is not None:
@@ -91,6 +92,5 @@ class LegPID:
         u = v / self.form.b
         sat_u = clip(u, -self.u_max, self.u_max)
         self._integral = self._integral + np.where(sat_u == u, e * dt, 0.0)
-        if not np.all(np.isfinite(sat_u)):
-            raise ControllerStateError(t, "u")
+        self._check(t, y, (l_d, ld_d, ldd_d), u=sat_u)
         return sat_u

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from .batching import Batchable, row_failures
 from .errors import CallOrderError, ControllerStateError, GainError
 from .eso import ExtendedStateObserver
 from .estimator import PerturbationEstimator
@@ -111,11 +112,15 @@ def _finite(t: float, **arrays: np.ndarray) -> None:
             raise ControllerStateError(t, name)
 
 
-def _reference(ref: LegReferenceLike, check: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _reference(
+    ref: LegReferenceLike, check: bool = True, rows: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(l, ld, ldd)`` of the reference, each (6,) (or (rows, 6) for a batched form, checked for shape only)."""
+    check = check and rows is None
     return (
-        vector6(ref.l, "reference.l", check),
-        vector6(ref.ld, "reference.ld", check),
-        vector6(ref.ldd, "reference.ldd", check),
+        vector6(ref.l, "reference.l", check, rows),
+        vector6(ref.ld, "reference.ld", check, rows),
+        vector6(ref.ldd, "reference.ldd", check, rows),
     )
 
 
@@ -127,7 +132,7 @@ def _diagnose(t: float, lengths: np.ndarray, ref: LegReferenceLike, **state: np.
     raise ControllerStateError(t, "u")
 
 
-class SMCWithFAN:
+class SMCWithFAN(Batchable):
     """The paper's controller: SMC with the observer-based FAN perturbation estimator (``smc-fan``).
 
     Args:
@@ -212,7 +217,7 @@ class SMCWithFAN:
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Observer at the first measurement, weights at zero."""
-        y = vector6(lengths, "lengths")
+        y = self._vector(lengths, "lengths")
         self.estimator.reset(y)
         self._prev = y.copy()
 
@@ -236,8 +241,8 @@ class SMCWithFAN:
             )
         # inputs are checked for shape here and for finiteness through the command:
         # a NaN anywhere reaches u, and then the culprit is named
-        y = vector6(lengths, "lengths", check_finite=False)
-        ref = _reference(reference, check=False)
+        y = self._vector(lengths, "lengths", check_finite=False)
+        ref = _reference(reference, False, self.rows)
         est = self.estimator
         obs = est.observer
         psi_a = est.estimate(y)
@@ -245,11 +250,14 @@ class SMCWithFAN:
         if self.velocity == "observer":
             u, s_hat = self.control_law(est.x1_err, x2_err, psi_a, ref)
         else:  # Eq. 25 on the measurement, less the network's estimate
-            x2_d = np.zeros(6) if self._prev is None else (y - self._prev) * (1.0 / self.dt)
+            x2_d = (y - self._prev) * (1.0 / self.dt)
             self._prev = y.copy()
             u, s_hat = sliding_command(self.form.a, self._inv_b, self.sliding, y, x2_d, x2_d, 0.0, psi_a, ref)
         # before clipping, which would hide an inf; a NaN weight reaches u through Psi_a^
-        if not math.isfinite(u.sum()):
+        if self.rows is not None:  # a batched form: the rows a single run would stop, with its error
+            checks = [("theta", est.network.theta), ("x1_hat", obs.x1), ("x2_hat", obs.x2), ("u", u)]
+            self.row_errors = row_failures(t, y, ref, checks, trigger=u)
+        elif not math.isfinite(u.sum()):
             _diagnose(t, lengths, reference, theta=est.network.theta, x1_hat=obs.x1, x2_hat=obs.x2)
         u = clip(u, -self.u_max, self.u_max)
         # the arrays below are replaced, never mutated, by the next step: no copies needed
@@ -274,7 +282,7 @@ class SMCWithFAN:
         return out
 
 
-class ConventionalSMC:
+class ConventionalSMC(Batchable):
     """Conventional SMC of Eq. 25 with the same nominal model (``smc``).
 
     Args:
@@ -306,19 +314,19 @@ class ConventionalSMC:
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Forget the previous measurement."""
-        self._prev = vector6(lengths, "lengths").copy()
+        self._prev = self._vector(lengths, "lengths").copy()
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
-        y = vector6(lengths, "lengths")
-        l_d, ld_d, ldd_d = _reference(reference)
+        y = self._vector(lengths, "lengths")
+        ref = l_d, ld_d, ldd_d = _reference(reference, rows=self.rows)
         x2 = np.zeros(6) if self._prev is None else (y - self._prev) / self.dt
         self._prev = y.copy()
         sg = self.sliding
         e, ed = y - l_d, x2 - ld_d
         s = ed + sg.c * e
         u = clip(self._law(x2, ed, s, ldd_d), -self.u_max, self.u_max)
-        _finite(t, u=u)
+        self._check(t, y, ref, u=u)
         self._report = {"s": s, "x2": x2}
         return u
 
@@ -361,7 +369,7 @@ class PrintedSMC(ConventionalSMC):
         return -sg.K * sat(s / sg.Phi) - sg.c * ed + ldd_d
 
 
-class _ObserverSMC(ABC):
+class _ObserverSMC(Batchable, ABC):
     """What the observer-based sliding controllers share: nominal form, period, sliding gains, limit, report.
 
     Args:
@@ -422,7 +430,7 @@ class _ObserverSMC(ABC):
 
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Observer at the first measurement."""
-        self.observer.reset(vector6(lengths, "lengths"))
+        self.observer.reset(self._vector(lengths, "lengths"))
         self._ready = True
 
     def report(self) -> dict[str, np.ndarray]:
@@ -454,8 +462,8 @@ class SMCWithSPO(_ObserverSMC):
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
         self._check_ready()
-        y = vector6(lengths, "lengths")
-        ref = _reference(reference)
+        y = self._vector(lengths, "lengths")
+        ref = _reference(reference, rows=self.rows)
         obs, sg, form = self.observer, self.sliding, self.form
         L1, L2, _ = obs.L
         x1_err = obs.x1 - y
@@ -464,7 +472,7 @@ class SMCWithSPO(_ObserverSMC):
             form.a, 1.0 / form.b, sg, obs.x1, obs.x2, obs.position_rate(x1_err), comp, obs.x3, ref
         )
         u = clip(u, -self.u_max, self.u_max)
-        _finite(t, u=u, x3_hat=obs.x3)
+        self._check(t, y, ref, u=u, x3_hat=obs.x3)
         obs.advance(y, u)
         # the estimate at t_k is the observer's after it has taken in y_k (its x3 update does not involve u_k)
         self._report = {
@@ -519,8 +527,8 @@ class SMCWithESO(_ObserverSMC):
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
         self._check_ready()
-        y = vector6(lengths, "lengths")
-        l_d, ld_d, ldd_d = _reference(reference)
+        y = self._vector(lengths, "lengths")
+        ref = l_d, ld_d, ldd_d = _reference(reference, rows=self.rows)
         obs, sg, T = self.observer, self.sliding, self.dt
         c = sg.c
         nu = y - obs.x1
@@ -535,7 +543,7 @@ class SMCWithESO(_ObserverSMC):
         x2_free = obs._e * obs.x2 + obs._p * psi_a + l2 * nu
         u = (target - (x2_free - ld_next + c * (x1_free - l_next))) / self._gain_u
         u = clip(u, -self.u_max, self.u_max)
-        _finite(t, u=u, psi_a_hat=psi_a)
+        self._check(t, y, ref, u=u, psi_a_hat=psi_a)
         obs.advance(y, u, learned)
         # the estimate at t_k is the observer's after it has taken in y_k (its x3 update does not involve u_k)
         # (the law uses the low-passed psi_a when ESOGains.filter_hz > 0; the estimate reported is x3 itself)
@@ -600,7 +608,7 @@ class SMCWithESOFAN(SMCWithESO):
     def reset(self, t: float, lengths: np.ndarray) -> None:
         """Observer at the first measurement, weights at zero."""
         super().reset(t, lengths)
-        self.network.reset()
+        self.network.reset(self.rows)
 
     def _learned(self) -> np.ndarray:
         net, obs = self.network, self.observer

@@ -7,6 +7,7 @@ functions on the same numbers in the same order as :func:`simulate`, so any diff
 
 from __future__ import annotations
 
+import collections
 import json
 
 import numpy as np
@@ -14,6 +15,7 @@ import pytest
 from stewart_pin.analysis.runs import build, make_controller, registry
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.analysis.sweep import default_batch, monte_carlo_runs, run_batch, run_spec, sweep
+from stewart_pin.control.batching import Batchable
 
 from stewart_pin.errors import InputError, SimulationError, StrokeLimitError
 from stewart_pin.simulation import Sensor, simulate
@@ -235,3 +237,71 @@ def test_a_batch_of_one_with_the_default_seed_and_noise_equals_simulate_and_repo
     _same(res.results[0], simulate(setup.plant, mk(), setup.reference, 0.3, sensor=sensor))  # simulate's seed 0
     assert seen == [(k, 30) for k in range(1, 31)]
     assert res.batched == 1 and res.errors == [None] and res.results[0].meta["batch_size"] == 1
+
+
+def _alike(plant: str, name: str, n: int, duration: float) -> tuple[list, list, float]:
+    """``n`` Monte-Carlo runs of one controller, their controllers alike (one nominal model, one design), twice."""
+    base = BUILTIN["paper"].replace(duration=duration, transient=0.5, plant=plant, sensor_noise=2e-6)
+    a, b, nominals = [], [], {}
+    for spec in monte_carlo_runs(base, MC, [name], n, 5):
+        s = base.replace(**{k: spec.scenario[k] for k in (*MC, "seed")})
+        setup = build(s, nominals=nominals)
+        for out in (a, b):
+            out.append(BatchRun(setup.plant, make_controller(s, name, setup), setup.reference,
+                                Sensor(s.sensor_noise), s.seed, setup.nominal))  # fmt: skip
+    return a, b, base.dt
+
+
+BATCHABLE = [n for n in registry().names() if n != "ctc"]
+
+
+@pytest.mark.parametrize(
+    "plant, name, duration",
+    [("linear", n, 1.2) for n in BATCHABLE] + [("hydraulic", n, 1.0) for n in ("smc-fan", "smc-eso", "pid")],
+)
+def test_alike_controllers_step_as_one_batched_form_and_each_run_still_equals_its_single_run(plant, name, duration):
+    batch_runs, single_runs, dt = _alike(plant, name, 3, duration)
+    res = simulate_batch(batch_runs, duration, dt=dt)
+    # the runs whose plants take the same RK4 steps (a lockstep group) share one batched controller
+    steps = collections.Counter(r.plant.steps_per_sample(dt) for r in batch_runs)
+    assert res.vectorised == sum(c for c in steps.values() if c > 1) >= 2
+    for r, one in zip(res.results, single_runs):
+        _same(r, _single(one, duration, dt))
+    assert len({r.l[-1].tobytes() for r in res.results}) == 3  # the runs differ (payload, K_sv, friction, noise)
+
+
+class Blows(Batchable):
+    """A batchable controller: a sinusoidal valve command, its state NaN once leg 1 reads above ``limit``."""
+
+    dt = 0.01
+
+    def __init__(self, limit: float) -> None:
+        self.limit = limit
+
+    def reset(self, t, lengths):  # noqa: ANN001, ANN201
+        self.x = np.zeros(np.shape(lengths))
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        y = self._vector(lengths, "lengths")
+        self.x = np.where(y[..., :1] > self.limit, np.nan, self.x)
+        u = 0.5 * np.sin(20 * t) + self.x
+        self._check(t, y, (y, y, y), x=self.x, u=u)
+        return u
+
+
+def test_a_run_whose_batched_controller_fails_stops_with_its_single_runs_error_and_the_others_go_on():
+    base = BUILTIN["paper"].replace(duration=0.6, transient=0.1)
+    setups = [build(base.replace(payload_mass=m)) for m in (100.0, 400.0, 100.0)]  # the light ones rise 1.5 mm
+    l1 = setups[0].platform.leg_lengths(setups[0].reference.pose(0.0)[0])[0]
+    mk = lambda: [BatchRun(s.plant, Blows(l1 + 1e-3), s.reference) for s in setups]  # noqa: E731
+    shared, own = simulate_batch(mk(), 0.6), simulate_batch(mk(), 0.6, share_controllers=False)
+    assert shared.vectorised == 3 and own.vectorised == 0
+    singles = [_single(r, 0.6, 0.01) for r in mk()]
+    for a, b, c in zip(shared.results, own.results, singles):
+        _same(a, c)
+        _same(b, c)
+    assert [str(e) for e in shared.errors] == [str(e) for e in own.errors]
+    assert shared.failed, "the limit was never crossed: the test checks nothing"
+    assert len(shared.failed) < 3 and all(
+        "controller state x is not finite" in str(shared.errors[i]) for i in shared.failed
+    )

@@ -6,8 +6,13 @@ controller) and steps them together. Per derivative evaluation it makes one comp
 the kinematics of every run (:func:`~.plants.kernels.batch_kinematics`), Pinocchio's ``crba`` and
 ``rnea`` per run (two calls each, as a single run makes), and one compiled call for the force
 laws and Eq. 18's solve of every run (the plant's :meth:`~.plants.Plant.batch_form`); the RK4
-stage sums are one call each over the batch. The controllers are each run's own objects, called
-in turn at every sample (the control layer's code, unchanged).
+stage sums are one call each over the batch. Runs whose controllers are alike (one class and one
+``batch_key()``: a Monte-Carlo study's runs of one controller, which share their gains and
+nominal model) are stepped through one batched form of it (``batched(n)``: the same code on
+(n, 6) arrays, one call per sample for all of them); any other controller (a user's, or one
+that cannot be batched) is the run's own object, called in turn. A run stepped through a shared
+batched form leaves its own controller object as it was given: its commands and internals are
+in its result.
 
 Each run of a batch equals the same run through :func:`~.simulator.simulate` bit for bit: the
 same compiled kernels on the same numbers, in the same order (a test checks every registered
@@ -20,6 +25,8 @@ payloads, a robot arm) is run alone through ``simulate``, so any list of runs is
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 import time as _time
 from collections.abc import Callable, Sequence
@@ -39,7 +46,9 @@ from .simulator import (
     Controller,
     Sensor,
     _check_run,
+    _checked_command,
     _controller_command,
+    _controller_failed,
     _Recorder,
     _reference_rows,
     _Stop,
@@ -60,7 +69,9 @@ class BatchRun:
 
     Attributes:
         plant: The run's plant (its own platform and payload; runs may share one).
-        controller: The run's own controller object (never shared: it keeps the run's state).
+        controller: The run's own controller object (never shared: it keeps the run's state;
+            alike controllers of several runs are stepped through one batched form of it,
+            leaving this object as given).
         reference: The pose reference.
         sensor: Leg-length sensors (``None``: exact).
         seed: Seed of this run's sensor noise (the run's own generator: independent of the batch).
@@ -88,12 +99,16 @@ class BatchResult:
             have raised), or ``None`` for a run that completed.
         batched: How many runs went through the batched loop (the rest ran alone).
         wall_time_s: The whole batch's wall time [s].
+        vectorised: How many of the batched runs were stepped through a shared batched
+            controller (their controllers alike: see the module doc); the others each stepped
+            their own.
     """
 
     results: list[SimulationResult]
     errors: list[SimulationError | None]
     batched: int
     wall_time_s: float
+    vectorised: int = 0
 
     def __len__(self) -> int:
         return len(self.results)
@@ -154,6 +169,7 @@ def simulate_batch(
     dt: float | None = None,
     steps_per_sample: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    share_controllers: bool = True,
 ) -> BatchResult:
     """Run every run of ``runs`` for ``duration`` [s] at the control period ``dt`` [s], in lockstep.
 
@@ -165,6 +181,9 @@ def simulate_batch(
             :meth:`~.plants.Plant.steps_per_sample`, as ``simulate`` takes; runs with different
             steps step in separate groups).
         progress: Called as ``progress(k, n)`` after each sample of each group's batched loop.
+        share_controllers: ``True``: runs whose controllers are alike are stepped through one
+            batched form of them (their own objects left as given); ``False``: every run steps
+            its own controller object (slower; for controllers whose final state is wanted).
 
     Returns:
         A :class:`BatchResult`; nothing is raised for a run that fails (its error is in ``errors``).
@@ -193,8 +212,11 @@ def simulate_batch(
     results: list[SimulationResult | None] = [None] * len(runs)
     errors: list[SimulationError | None] = [None] * len(runs)
     groups, alone = _groups([r.plant for r in runs], steps)
+    vectorised = 0
     for group in groups:
-        _Lockstep([runs[i] for i in group], duration, dt, n, steps[group[0]]).run(progress, results, errors, group)
+        lockstep = _Lockstep([runs[i] for i in group], duration, dt, n, steps[group[0]], share_controllers)
+        lockstep.run(progress, results, errors, group)
+        vectorised += lockstep.vectorised
     for i in alone:
         r = runs[i]
         try:
@@ -207,7 +229,95 @@ def simulate_batch(
     assert len(done) == len(runs)
     for res in done:
         res.meta["batch_size"] = len(runs)
-    return BatchResult(done, errors, sum(len(g) for g in groups), wall)
+    return BatchResult(done, errors, sum(len(g) for g in groups), wall, vectorised)
+
+
+def _shared_controllers(runs: list[BatchRun]) -> list[_SharedController]:
+    """The runs whose controllers are alike (one class, one ``batch_key()``), two or more, each set as one batched form."""
+    keyed: dict[Any, list[int]] = {}
+    for i, r in enumerate(runs):
+        key_of, batched = getattr(r.controller, "batch_key", None), getattr(r.controller, "batched", None)
+        if not (callable(key_of) and callable(batched)):
+            continue
+        try:
+            key = key_of()
+        except Exception:  # a key that cannot be made: the run steps its own controller
+            key = None
+        if key is not None:
+            keyed.setdefault((type(r.controller), key), []).append(i)
+    out = []
+    for where in keyed.values():
+        if len(where) < 2:
+            continue
+        try:
+            out.append(_SharedController(where, runs[where[0]].controller))
+        except Exception:  # a batched form that cannot be built: each run steps its own controller
+            continue
+    return out
+
+
+class _SharedController:
+    """Runs of one lockstep group whose controllers are alike, stepped through one batched form.
+
+    The batched form (the controller's ``batched(n)``) takes the runs' measurements and references
+    as (n, 6) arrays; row ``r`` of its command and report is run ``where[r]``'s, equal to what the
+    run's own controller would compute. A row its controller fails (``row_errors``) stops that run
+    with the error its own controller would have raised; the others go on.
+    """
+
+    def __init__(self, where: list[int], template: Controller) -> None:
+        self.where = where
+        self.row = {i: r for r, i in enumerate(where)}
+        self.ctrl = template.batched(len(where))  # type: ignore[attr-defined]
+        self.Y = np.zeros((len(where), 6))
+        self.R = np.zeros((4, len(where), 6))  # the reference rows: q, l, ld, ldd
+        self.has_report = callable(getattr(self.ctrl, "report", None))
+        self._report: dict[str, np.ndarray] | None = None
+        self._quiet = False  # a row has failed: its non-finite state may warn, which is that run's, not the others'
+
+    def take(self, i: int, measured: np.ndarray, reference_row: np.ndarray) -> None:
+        """Run ``i``'s measurement [m] and reference row (q, l, ld, ldd) at this sample."""
+        r = self.row[i]
+        self.Y[r] = measured
+        self.R[:, r] = reference_row
+
+    def step(self, t: float, first: bool, live: list[int]) -> list[tuple[int, np.ndarray | _Stop]]:
+        """One step of the batched form (reset before the first); each live run's command, or its stop."""
+        if not live:
+            return []
+        ctrl, R = self.ctrl, self.R
+        self._report = None
+        with np.errstate(all="ignore") if self._quiet else contextlib.nullcontext():
+            if first and callable(getattr(ctrl, "reset", None)):
+                try:
+                    ctrl.reset(t, self.Y.copy())
+                except Exception as exc:  # as a run's own reset failing: each run stops with it
+                    halt = _Stop(f"controller reset failed: {type(exc).__name__}: {exc}", exc)
+                    return [(i, halt) for i in live]
+            try:
+                U = ctrl.step(t, self.Y, LegReference(R[1], R[2], R[3], R[0]))
+            except Exception as exc:  # not one run's failure: the batched form's own, each run stops with it
+                halt = _controller_failed(exc)
+                return [(i, halt) for i in live]
+        errors = getattr(ctrl, "row_errors", {})
+        out: list[tuple[int, np.ndarray | _Stop]] = []
+        for i in live:
+            r = self.row[i]
+            try:
+                if r in errors:
+                    raise _controller_failed(errors[r])
+                out.append((i, _checked_command(U[r])))
+            except _Stop as halt:
+                self._quiet = True
+                out.append((i, halt))
+        return out
+
+    def report_row(self, i: int) -> dict[str, np.ndarray]:
+        """Run ``i``'s row of the batched form's report of the last step."""
+        if self._report is None:
+            self._report = dict(self.ctrl.report())
+        r = self.row[i]
+        return {name: value[r] for name, value in self._report.items()}
 
 
 class _BatchPlant:
@@ -280,8 +390,9 @@ class _BatchPlant:
 class _Lockstep(_BatchPlant):
     """The batched loop over runs whose plants share one batch form (see the module doc)."""
 
-    def __init__(self, runs: list[BatchRun], duration: float, dt: float, n: int, steps: int) -> None:
+    def __init__(self, runs: list[BatchRun], duration: float, dt: float, n: int, steps: int, share: bool) -> None:
         super().__init__([r.plant for r in runs])
+        self.share = share
         self.runs, self.duration, self.dt, self.n, self.steps = runs, duration, dt, n, steps
         ns = self.plants[0].n_states
         self.K = [np.zeros((len(runs), ns)) for _ in range(4)]
@@ -316,6 +427,11 @@ class _Lockstep(_BatchPlant):
             refs.append(rows)
             ref_errors.append(ref_error)
         reports = [getattr(r.controller, "report", None) for r in runs]
+        shared = _shared_controllers(runs) if self.share else []
+        members = {i: cg for cg in shared for i in cg.where}
+        for i, cg in members.items():
+            reports[i] = functools.partial(cg.report_row, i) if cg.has_report else None
+        self.vectorised = len(members)
         previous: list[Any] = [None] * N
         held = np.zeros((N, 6))
         active = list(range(N))
@@ -336,6 +452,8 @@ class _Lockstep(_BatchPlant):
                 """The message simulate() gives a plant failure inside the interval from ``t``."""
                 return f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {err}"
 
+            commands: dict[int, np.ndarray] = {}
+            now = set(active)
             for i in active:
                 rec, r, a = recs[i], runs[i], recs[i].arrays
                 try:
@@ -351,8 +469,26 @@ class _Lockstep(_BatchPlant):
                     rec.t[j] = t
                     a["q"][j], a["qd"][j], a["l"][j], a["ld"][j], a["l_measured"][j] = q, qd, lengths, ld, measured
                     row = refs[i][k].copy()
-                    ref = LegReference(row[1], row[2], row[3], row[0])
-                    u = _controller_command(r.controller, t, measured, ref, k == 0)
+                    if i in members:  # stepped below with the other runs of its batched controller
+                        members[i].take(i, measured, row)
+                        continue
+                    commands[i] = _controller_command(r.controller, t, measured, LegReference(row[1], row[2], row[3], row[0]), k == 0)  # fmt: skip
+                except _Stop as halt:
+                    stop(i, halt.message, halt.cause, t, X[i])
+                    leaving.add(i)
+            for cg in shared:  # each batched controller: one step for its runs
+                for i, outcome in cg.step(t, k == 0, [i for i in cg.where if i in now and i not in leaving]):
+                    if isinstance(outcome, _Stop):
+                        stop(i, outcome.message, outcome.cause, t, X[i])
+                        leaving.add(i)
+                    else:
+                        commands[i] = outcome
+            for i in active:
+                if i in leaving:
+                    continue
+                a, u = recs[i].arrays, commands[i]
+                j = recs[i].n
+                try:
                     a["u"][j], a["u_applied"][j] = u, plants[i].applied_command(u)
                     try:
                         hd = previous[i] = plants[i].hold(u, previous[i])

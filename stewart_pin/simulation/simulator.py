@@ -297,7 +297,21 @@ def _controller_command(
     try:
         u = controller.step(t, measured, ref)
     except Exception as exc:  # a controller's own error (any library) stops the run, keeping the partial result
-        raise _Stop(f"controller failed: {type(exc).__name__}: {exc}", exc) from exc
+        raise _controller_failed(exc) from exc
+    return _checked_command(u)
+
+
+def _controller_failed(exc: BaseException) -> _Stop:
+    """The stop for a controller's own error in its step."""
+    return _Stop(f"controller failed: {type(exc).__name__}: {exc}", exc)
+
+
+def _checked_command(u: Any) -> np.ndarray:
+    """A controller's output as six finite commands [V].
+
+    Raises:
+        _Stop: Anything but six finite numbers.
+    """
     try:
         u = np.asarray(u, dtype=float) if not isinstance(u, np.ndarray) else u
     except (TypeError, ValueError) as exc:

@@ -1,0 +1,133 @@
+"""A controller's batched form equals its single-run form row by row, bit for bit, failures included.
+
+Bit for bit: the batched form runs the same elementwise operations on the same numbers, so a
+difference in the last bit is a bug (a chattering loop would grow it to millimetres).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from stewart_pin.analysis.runs import build, make_controller, registry
+from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.control import ControlInputError, ControllerStateError
+from stewart_pin.control.batching import Batchable, row_failures
+
+from stewart_pin.simulation.trajectory import LegReference
+
+ROWS = 4
+SAMPLES = 60
+
+
+@pytest.fixture(scope="module")
+def setup():  # noqa: ANN201
+    return build(BUILTIN["paper"].replace(duration=1.0, transient=0.5))
+
+
+def _inputs(setup, rows: int, samples: int):  # noqa: ANN001, ANN202
+    """Each row its own leg motion and reference: lengths (samples, rows, 6) and the reference's three arrays."""
+    l0 = setup.platform.leg_lengths(setup.reference.pose(0.0)[0])
+    t = np.arange(samples)[:, None, None] * 0.01
+    phase = np.arange(rows)[None, :, None] * 0.7 + np.arange(6)[None, None, :] * 0.3
+    amp = 0.004 * (1 + np.arange(rows))[None, :, None]
+    ref_l = l0 + amp * np.sin(3.0 * t + phase)
+    ref_ld = amp * 3.0 * np.cos(3.0 * t + phase)
+    ref_ldd = -amp * 9.0 * np.sin(3.0 * t + phase)
+    lengths = ref_l + 0.0005 * np.cos(7.0 * t + 2 * phase)  # a tracking error of its own per row
+    return lengths, ref_l, ref_ld, ref_ldd
+
+
+BATCHED = [n for n in registry().names() if n != "ctc"]
+
+
+def test_every_registered_controller_but_ctc_has_a_batched_form(setup):
+    for name in registry().names():
+        c = make_controller(setup.scenario, name, setup)
+        assert isinstance(c, Batchable) == (name != "ctc"), name  # ctc inverts the exact model per pose
+        if name != "ctc":
+            assert c.batch_key() == make_controller(setup.scenario, name, setup).batch_key(), name
+
+
+@pytest.mark.parametrize("name", BATCHED)
+def test_the_batched_form_equals_the_single_runs_row_by_row_bit_for_bit(setup, name):
+    singles = [make_controller(setup.scenario, name, setup) for _ in range(ROWS)]
+    twin = singles[0].batched(ROWS)
+    lengths, ref_l, ref_ld, ref_ldd = _inputs(setup, ROWS, SAMPLES)
+    for k in range(SAMPLES):
+        t = 0.01 * k
+        if k == 0:
+            twin.reset(t, lengths[0].copy())
+            for r, c in enumerate(singles):
+                c.reset(t, lengths[0, r].copy())
+        u = twin.step(t, lengths[k], LegReference(ref_l[k], ref_ld[k], ref_ldd[k], np.zeros((len(ref_l[k]), 6))))
+        assert u.shape == (ROWS, 6)
+        assert twin.row_errors == {}
+        rep = twin.report() if hasattr(twin, "report") else {}
+        for r, c in enumerate(singles):
+            ur = c.step(t, lengths[k, r], LegReference(ref_l[k, r], ref_ld[k, r], ref_ldd[k, r], np.zeros(6)))
+            np.testing.assert_array_equal(u[r], ur, err_msg=f"{name} row {r} sample {k}")
+            one = c.report() if hasattr(c, "report") else {}
+            assert set(one) == set(rep)
+            for key in one:
+                np.testing.assert_array_equal(rep[key][r], one[key], err_msg=f"{name} {key} row {r} sample {k}")
+    assert np.ptp(u, axis=0).max() > 0  # the rows really differ
+
+
+@pytest.mark.parametrize("name", ["smc-fan", "smc", "smc-spo", "smc-eso", "smc-eso-fan", "pid"])
+def test_a_row_that_fails_carries_the_single_runs_error_and_the_others_go_on(setup, name):
+    singles = [make_controller(setup.scenario, name, setup) for _ in range(3)]
+    twin = singles[0].batched(3)
+    lengths, ref_l, ref_ld, ref_ldd = _inputs(setup, 3, 12)
+    lengths[8, 1, 2] = np.nan  # row 1's sensor gives NaN at sample 8
+    for k in range(12):
+        t = 0.01 * k
+        if k == 0:
+            twin.reset(t, lengths[0].copy())
+            for r, c in enumerate(singles):
+                c.reset(t, lengths[0, r].copy())
+        u = twin.step(t, lengths[k], LegReference(ref_l[k], ref_ld[k], ref_ldd[k], np.zeros((len(ref_l[k]), 6))))
+        for r, c in enumerate(singles):
+            if r == 1 and k >= 8:
+                continue
+            ref = LegReference(ref_l[k, r], ref_ld[k, r], ref_ldd[k, r], np.zeros(6))
+            if r == 1 and k == 8:
+                with pytest.raises(Exception) as single:
+                    c.step(t, lengths[k, r], ref)
+                assert set(twin.row_errors) == {1}
+                got = twin.row_errors[1]
+                assert type(got) is type(single.value) and str(got) == str(single.value)
+                continue
+            np.testing.assert_array_equal(u[r], c.step(t, lengths[k, r], ref))
+        if k < 8:
+            assert twin.row_errors == {}
+
+
+def test_row_failures_name_the_input_first_then_the_state_in_order():
+    lengths = np.zeros((3, 6))
+    ref = (np.zeros((3, 6)), np.zeros((3, 6)), np.zeros((3, 6)))
+    state = np.zeros((3, 6))
+    u = np.zeros((3, 6))
+    assert row_failures(0.1, lengths, ref, [("x", state), ("u", u)]) == {}
+    lengths[0, 1] = np.inf
+    ref[1][2, 0] = np.nan
+    state[2, 3] = np.nan
+    u[1, 0] = np.nan
+    out = row_failures(0.1, lengths, ref, [("x", state), ("u", u)])
+    assert sorted(out) == [0, 1, 2]
+    assert isinstance(out[0], ControlInputError) and "lengths" in str(out[0])
+    assert isinstance(out[1], ControllerStateError) and out[1].what == "u"
+    assert isinstance(out[2], ControlInputError) and "reference.ld" in str(out[2])  # before the state x
+    # with a trigger, only its non-finite rows fail, named by the first non-finite check
+    out = row_failures(0.2, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("x", state), ("u", u)], trigger=u)
+    assert sorted(out) == [1] and out[1].what == "u"
+
+
+def test_a_batched_form_refuses_a_bad_row_count_and_has_no_key_of_its_own(setup):
+    c = make_controller(setup.scenario, "smc-fan", setup)
+    for bad in (0, -1, 2.0, "3"):
+        with pytest.raises(ControlInputError, match="rows"):
+            c.batched(bad)  # type: ignore[arg-type]
+    twin = c.batched(2)
+    assert twin.batch_key() is None and c.rows is None and twin.rows == 2
+    with pytest.raises(ControlInputError, match=r"\(2, 6\)"):
+        twin.reset(0.0, np.zeros(6))

@@ -30,14 +30,14 @@ LEG_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
 
 def _title(ax, text, colour):  # noqa: ANN001, ANN202
     """A panel title in the controller's colour (the same as in the animation and the other figures)."""
-    ax.set_title(text, fontsize=10, color=colour)
+    ax.set_title(text, fontsize=10, color=colour, y=1.0)
 
 
 def _legs(ax, t, y, scale, ylabel, title):  # noqa: ANN001, ANN202
     for i in range(y.shape[1]):
         ax.plot(t, y[:, i] * scale, lw=0.9, color=LEG_COLOURS[i % 6], label=f"leg {i + 1}")
     ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=10, y=1.0)
     ax.grid(alpha=0.3)
 
 
@@ -92,7 +92,7 @@ def error_envelope_figure(results: dict[str, SimulationResult]) -> Any:
         )
     ax.set_xlabel("t [s]")
     ax.set_ylabel("max_i |e_i| [mm]")
-    ax.set_title("Worst leg error per controller", fontsize=10)
+    ax.set_title("Worst leg error per controller", fontsize=10, y=1.0)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8, ncol=min(len(results), 6))
     return fig
@@ -167,7 +167,7 @@ def perturbation_figure(results: dict[str, SimulationResult]) -> Any:
                 color=colours[name],
                 label=f"{name} estimate (Fig. 14)",
             )
-        ax.set_title(f"leg {i + 1}", fontsize=9)
+        ax.set_title(f"leg {i + 1}", fontsize=9, y=1.0)
         ax.set_ylabel("Psi [N]")
         ax.grid(alpha=0.3)
     axs[0, 0].legend(fontsize=7)
@@ -195,7 +195,7 @@ def estimation_spectra_figure(results: dict[str, SimulationResult]) -> Any:
         ax.loglog(f[1:], P[1:], lw=0.9, color=colours[name], label=name)
     ax.set_xlabel("f [Hz]")
     ax.set_ylabel("error PSD [N^2/Hz]")
-    ax.set_title("Spectrum of Psi^_k - Psi_bar_k-1, mean over legs", fontsize=10)
+    ax.set_title("Spectrum of Psi^_k - Psi_bar_k-1, mean over legs", fontsize=10, y=1.0)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     return fig

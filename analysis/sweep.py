@@ -210,7 +210,10 @@ def _spec_options(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def run_batch(
-    specs: list[dict[str, Any]], *, progress: Callable[[int, int], None] | None = None
+    specs: list[dict[str, Any]],
+    *,
+    progress: Callable[[int, int], None] | None = None,
+    share_controllers: bool = True,
 ) -> list[dict[str, Any]]:
     """Execute several runs in one batch (:func:`~stewart_pin.simulation.batch.simulate_batch`): their records.
 
@@ -219,7 +222,9 @@ def run_batch(
     designed once for all runs that share its nominal model, limits and options (the design
     checks the sampled loop, about a third of a linear Monte-Carlo run's time when done per run),
     and an identified nominal model once per nominal machine (``build``'s ``nominals``; more than
-    a hydraulic run's own time when done per run).
+    a hydraulic run's own time when done per run). The runs of one controller with one design
+    then have alike controllers, stepped through one batched form of it (``share_controllers``
+    ``False``: each run steps its own, as :func:`run_spec` does; the records are the same).
     """
     reg = registry()
     records: list[dict[str, Any]] = []
@@ -251,7 +256,8 @@ def run_batch(
             together.setdefault((s.dt, s.duration, s.steps_per_sample), []).append(j)
         for (dt, duration, steps), js in together.items():
             fixed = None if steps == "auto" else int(steps)
-            batch = simulate_batch([runs[j] for j in js], duration, dt=dt, steps_per_sample=fixed, progress=progress)
+            batch = simulate_batch([runs[j] for j in js], duration, dt=dt, steps_per_sample=fixed, progress=progress,
+                                   share_controllers=share_controllers)  # fmt: skip
             for j, res, err in zip(js, batch.results, batch.errors):
                 at, s, setup, name = placed[j]
                 if err is not None:

@@ -2,19 +2,22 @@
 
 Usage:
     python benchmarks/bench_batch.py [--quick] [--runs N] [--repeats R] [--plant linear|hydraulic]
-        [--controller NAME] [--scaling N1,N2,...] [--sweep N]
+        [--controller NAME] [--scaling N1,N2,...] [--sweep N [--dask]]
 
 Prints, for Monte-Carlo runs of the paper scenario (payload, ``K_sv`` error and friction drawn
 per run, as ``sweep --monte-carlo`` draws them):
 
-- the CPU time per run of ``run_spec`` (each run alone, its gains designed per run) and of
-  ``run_batch`` (the runs in lockstep, the gains designed once), each the median of ``R``
-  repeats, the two interleaved so that the machine's drift hits both; their ratio;
+- the CPU time per run of ``run_spec`` (each run alone, its gains designed per run), of
+  ``run_batch`` with each run stepping its own controller object, and of ``run_batch`` as it
+  runs (the runs in lockstep, the gains designed once, the alike controllers stepped as one
+  batched form), each the median of ``R`` repeats, the three interleaved so that the machine's
+  drift hits all; their ratios;
 - the run's floor: its derivative evaluations times Pinocchio's ``crba`` + ``rnea`` measured
   here, and the batch's time as a multiple of it;
 - with ``--scaling``, the batch's cost per run at each batch size (it should be flat);
-- with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers, and
-  the projection to 10,000 runs.
+- with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers (and
+  with ``--dask`` on a Dask cluster of as many workers on loopback), and the projection to
+  10,000 runs.
 
 Every figure is CPU time of this process (``time.process_time``), so other processes on the
 machine do not count; the machine's own speed still drifts, which the interleaving is for.
@@ -70,6 +73,18 @@ def kernel_floor(plant: str, duration: float) -> tuple[float, int]:
     return statistics.median(times), round(duration / s.dt) * steps * 4
 
 
+def _dask_sweep(runs: list, workers: int) -> float:  # type: ignore[type-arg]
+    """Wall time [s] of the sweep on a local Dask cluster of ``workers`` single-threaded processes."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster:
+        with Client(cluster) as client, tempfile.TemporaryDirectory() as d:
+            executor = client.get_executor()
+            t0 = time.perf_counter()
+            sweep(runs, d, executor=executor, summary=False)
+            return time.perf_counter() - t0
+
+
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="2 s runs, 8 per repeat, 2 repeats")
@@ -79,6 +94,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--controller", default="smc-fan")
     ap.add_argument("--scaling", default="", help="batch sizes to time, comma-separated")
     ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
+    ap.add_argument("--dask", action="store_true", help="with --sweep: also on a Dask cluster on loopback")
     args = ap.parse_args(argv)
     duration = 2.0 if args.quick else 10.0
     n = 8 if args.quick else args.runs
@@ -86,32 +102,39 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     warm = _specs(args.plant, args.controller, 2, duration, 99)
     run_spec(warm[0])
     run_batch(warm)
-    single, batched = [], []
-    for r in range(repeats):  # interleaved: a drift of the machine's speed hits both
+    single, own, batched = [], [], []
+    for r in range(repeats):  # interleaved: a drift of the machine's speed hits all three
         specs = _specs(args.plant, args.controller, n, duration, r)
         single.append(_cpu(lambda specs=specs: [run_spec(s) for s in specs]) / n)
+        own.append(_cpu(lambda specs=specs: run_batch(specs, share_controllers=False)) / n)
         batched.append(_cpu(lambda specs=specs: run_batch(specs)) / n)
-    s_med, b_med = statistics.median(single), statistics.median(batched)
+    s_med, o_med, b_med = statistics.median(single), statistics.median(own), statistics.median(batched)
     per_eval, evals = kernel_floor(args.plant, duration)
     floor = per_eval * evals
     print(f"{n} Monte-Carlo runs of {duration:g} s, {args.controller} on the {args.plant} plant, "
           f"CPU per run, median of {repeats} interleaved repeats:")  # fmt: skip
     print(f"  one at a time (run_spec): {s_med * 1e3:7.1f} ms  {[round(x * 1e3, 1) for x in single]}")
+    print(f"  batched, own controllers: {o_med * 1e3:7.1f} ms  {[round(x * 1e3, 1) for x in own]}")
     print(f"  batched (run_batch):      {b_med * 1e3:7.1f} ms  {[round(x * 1e3, 1) for x in batched]}")
-    print(f"  ratio one at a time / batched: {s_med / b_med:.2f}")
+    print(f"  ratio one at a time / batched: {s_med / b_med:.2f}; "
+          f"own controllers / one batched controller: {o_med / b_med:.2f}")  # fmt: skip
     print(f"  floor: {evals} evaluations x {per_eval * 1e6:.2f} us (crba + rnea) = {floor * 1e3:.1f} ms; "
           f"batched at {b_med / floor:.2f}x it, one at a time at {s_med / floor:.2f}x")  # fmt: skip
     out = {
         f"{args.plant}_one_at_a_time_ms_per_run": s_med * 1e3,
         f"{args.plant}_batched_ms_per_run": b_med * 1e3,
         f"{args.plant}_batch_gain": s_med / b_med,
+        f"{args.plant}_batched_own_controllers_ms_per_run": o_med * 1e3,
+        f"{args.plant}_shared_controller_gain": o_med / b_med,
         f"{args.plant}_batched_ratio_to_floor": b_med / floor,
     }
     if args.scaling:
         print("  batch size -> CPU per run:")
         for size in [int(v) for v in args.scaling.split(",")]:
             specs = _specs(args.plant, args.controller, size, duration, 1000 + size)
-            print(f"    N = {size:5d}: {_cpu(lambda specs=specs: run_batch(specs)) / size * 1e3:7.1f} ms")
+            per = _cpu(lambda specs=specs: run_batch(specs)) / size
+            out[f"{args.plant}_ms_per_run_at_N{size}"] = per * 1e3
+            print(f"    N = {size:5d}: {per * 1e3:7.1f} ms")
     if args.sweep:
         base = BUILTIN["paper"].replace(duration=duration, transient=min(1.0, duration / 2), plant=args.plant)
         runs = monte_carlo_runs(base, RANGES, [args.controller], args.sweep, 5)  # type: ignore[arg-type]
@@ -121,7 +144,13 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
                 t0 = time.perf_counter()
                 sweep(runs, d, workers=workers, summary=False)
                 wall = time.perf_counter() - t0
+            out[f"{args.plant}_sweep_ms_per_run_{workers}_workers"] = wall / args.sweep * 1e3
             print(f"  sweep of {args.sweep} runs on {workers} worker(s): {wall:.1f} s wall, "
+                  f"{wall / args.sweep * 1e3:.0f} ms per run; 10,000 runs would take {wall / args.sweep * 1e4 / 60:.1f} min")  # fmt: skip
+        if args.dask:
+            wall = _dask_sweep(runs, every)
+            out[f"{args.plant}_sweep_ms_per_run_dask_{every}_workers"] = wall / args.sweep * 1e3
+            print(f"  sweep of {args.sweep} runs on a {every}-worker Dask cluster (loopback): {wall:.1f} s wall, "
                   f"{wall / args.sweep * 1e3:.0f} ms per run; 10,000 runs would take {wall / args.sweep * 1e4 / 60:.1f} min")  # fmt: skip
     return out
 

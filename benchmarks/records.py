@@ -42,6 +42,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "simulation": ("bench_simulation", [], "10 s of the paper motion on both plants, against the kernel floor"),
     "control": ("bench_control", [], "one control step of each controller, against a numpy subtraction"),
     "animation": ("bench_animation", [], "the offline HTML page of 10 s, one and six platforms"),
+    "figures": ("bench_figures", [], "the main job's PNG figures, each drawn and saved, against its six runs"),
     "batch_linear": ("bench_batch", [], "Monte-Carlo runs of smc-fan one at a time and in a batch, linear plant"),
     "batch_hydraulic": ("bench_batch", ["--plant", "hydraulic", "--runs", "8"], "the same, hydraulic plant"),
     "vs_mujoco": ("bench_vs_mujoco", [], "MuJoCo (compiled PD and force law) against the package, same accuracy"),

@@ -22,6 +22,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         "bench_sweep.py",
         "bench_main_job.py",
         "bench_batch.py",
+        "bench_figures.py",
         "bench_vs_mujoco.py",
         "study_engines.py",
     ],

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
+from stewart_pin.model.velocity_map import tree_state_kernel
 
 
 def _everything(platform: sp.StewartPlatform, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> dict[str, np.ndarray]:
@@ -118,3 +119,41 @@ def test_model_api_matches_the_pinocchio_terms_it_reduces(platform):
     st = platform.state(platform.home_pose + [0.02, -0.01, 0.03, 0.02, -0.03, 0.05], np.full(6, 0.2))
     M = pin.crba(platform.model, platform.model.createData(), np.array(st.Q))
     np.testing.assert_allclose(st.task_space().M, st.S.T @ M @ st.S, rtol=1e-14, atol=1e-12)
+
+
+def _tree_state(dyn, q, qd, axis1):  # noqa: ANN001, ANN202
+    """``S`` and ``Sdot`` of the compiled tree-state kernel at ``q``, ``qd`` with the first u-joint axes ``axis1``."""
+    b, a, _, frames_T, q_leg, rows_leg, ff_q, ff_v = dyn._kernel_args
+    nq, nv = dyn._nq, dyn._nv
+    Q, Qd, S, Sdot, bias, legs = (
+        np.zeros(nq),
+        np.zeros(nv),
+        np.zeros((nv, 6)),
+        np.zeros((nv, 6)),
+        np.zeros(nv),
+        np.zeros((3, 6)),
+    )
+    ok = tree_state_kernel(q, qd, True, b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v, Q, Qd, S, Sdot, bias, legs)
+    assert ok
+    return S, Sdot
+
+
+def test_the_tree_velocity_maps_rate_is_its_derivative_with_universal_joint_axes_tilted_off_every_plane(platform):
+    """``Sdot`` against a central difference of ``S`` along ``qd``, with each leg's first u-joint axis tilted.
+
+    The reference platform's first axes are horizontal (``w1_z = 0``), so a wrong sign on a
+    ``w1_z`` term of ``Sdot`` cannot show there; here each axis has all three components.
+    Tolerance: the central difference's truncation error, ``h^2 |S'''| ~ 1e-10`` at ``h = 1e-5``.
+    """
+    dyn = platform.dynamics
+    rng = np.random.default_rng(3)
+    axis1 = np.array(dyn._kernel_args[2]) + rng.uniform(0.15, 0.4, size=(6, 3)) * rng.choice([-1.0, 1.0], size=(6, 3))
+    axis1 /= np.linalg.norm(axis1, axis=1, keepdims=True)
+    assert np.abs(axis1).min() > 0.02  # off every plane
+    q = platform.home_pose + np.array([0.02, -0.03, 0.04, 0.05, -0.04, 0.06])
+    qd = np.array([0.1, -0.2, 0.15, 0.3, -0.25, 0.2])
+    S, Sdot = _tree_state(dyn, q, qd, axis1)
+    h = 1e-5
+    fd = (_tree_state(dyn, q + h * qd, qd, axis1)[0] - _tree_state(dyn, q - h * qd, qd, axis1)[0]) / (2 * h)
+    np.testing.assert_allclose(Sdot, fd, atol=1e-8 * np.abs(Sdot).max(), rtol=1e-6)
+    assert np.abs(Sdot).max() > 0.1  # a motion that moves the map

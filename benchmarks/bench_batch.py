@@ -85,23 +85,8 @@ def _dask_sweep(runs: list, workers: int) -> float:  # type: ignore[type-arg]
             return time.perf_counter() - t0
 
 
-def main(argv: list[str] | None = None) -> dict[str, float]:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="2 s runs, 8 per repeat, 2 repeats")
-    ap.add_argument("--runs", type=int, default=32)
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--plant", default="linear")
-    ap.add_argument("--controller", default="smc-fan")
-    ap.add_argument("--scaling", default="", help="batch sizes to time, comma-separated")
-    ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
-    ap.add_argument("--dask", action="store_true", help="with --sweep: also on a Dask cluster on loopback")
-    args = ap.parse_args(argv)
-    duration = 2.0 if args.quick else 10.0
-    n = 8 if args.quick else args.runs
-    repeats = 2 if args.quick else args.repeats
-    warm = _specs(args.plant, args.controller, 2, duration, 99)
-    run_spec(warm[0])
-    run_batch(warm)
+def _pairs(args: argparse.Namespace, n: int, duration: float, repeats: int) -> dict[str, float]:
+    """One at a time, batched with each run's own controller, batched as it runs: interleaved, printed."""
     single, own, batched = [], [], []
     for r in range(repeats):  # interleaved: a drift of the machine's speed hits all three
         specs = _specs(args.plant, args.controller, n, duration, r)
@@ -120,7 +105,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
           f"own controllers / one batched controller: {o_med / b_med:.2f}")  # fmt: skip
     print(f"  floor: {evals} evaluations x {per_eval * 1e6:.2f} us (crba + rnea) = {floor * 1e3:.1f} ms; "
           f"batched at {b_med / floor:.2f}x it, one at a time at {s_med / floor:.2f}x")  # fmt: skip
-    out = {
+    return {
         f"{args.plant}_one_at_a_time_ms_per_run": s_med * 1e3,
         f"{args.plant}_batched_ms_per_run": b_med * 1e3,
         f"{args.plant}_batch_gain": s_med / b_med,
@@ -128,6 +113,30 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         f"{args.plant}_shared_controller_gain": o_med / b_med,
         f"{args.plant}_batched_ratio_to_floor": b_med / floor,
     }
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="2 s runs, 8 per repeat, 2 repeats")
+    ap.add_argument("--runs", type=int, default=32)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--plant", default="linear")
+    ap.add_argument("--controller", default="smc-fan")
+    ap.add_argument("--scaling", default="", help="batch sizes to time, comma-separated")
+    ap.add_argument("--duration", type=float, default=None, help="run length [s] (default 10, --quick 2)")
+    ap.add_argument("--skip-pairs", action="store_true", help="only the scaling and sweep figures")
+    ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
+    ap.add_argument("--dask", action="store_true", help="with --sweep: also on a Dask cluster on loopback")
+    args = ap.parse_args(argv)
+    duration = args.duration if args.duration is not None else (2.0 if args.quick else 10.0)
+    n = 8 if args.quick else args.runs
+    repeats = 2 if args.quick else args.repeats
+    warm = _specs(args.plant, args.controller, 2, duration, 99)
+    run_spec(warm[0])
+    run_batch(warm)
+    out: dict[str, float] = {}
+    if not args.skip_pairs:
+        out.update(_pairs(args, n, duration, repeats))
     if args.scaling:
         print("  batch size -> CPU per run:")
         for size in [int(v) for v in args.scaling.split(",")]:

@@ -56,10 +56,13 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
           f"{m['cores']} cores, {m['cpu']}")  # fmt: skip
     for key, v in per.items():
         print(f"  {key:20s} {statistics.median(v) * 1e3:7.0f} ms")
-    print(f"  all figures          {med * 1e3:7.0f} ms")
+    print(
+        f"  all figures          {med * 1e3:7.0f} ms  (spread of the repeats {(max(totals) - min(totals)) * 1e3:.0f} ms)"
+    )
     print(f"  the six runs (baseline, same process) {runs * 1e3:7.0f} ms; figures / runs {med / runs:.2f}")
     out = {f"{k}_ms": statistics.median(v) * 1e3 for k, v in per.items()}
-    out.update(figures_ms=med * 1e3, runs_ms=runs * 1e3, figures_over_runs=med / runs)
+    spread = max(totals) - min(totals)
+    out.update(figures_ms=med * 1e3, figures_spread_ms=spread * 1e3, runs_ms=runs * 1e3, figures_over_runs=med / runs)
     return out
 
 

@@ -45,6 +45,11 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "figures": ("bench_figures", [], "the main job's PNG figures, each drawn and saved, against its six runs"),
     "batch_linear": ("bench_batch", [], "Monte-Carlo runs of smc-fan one at a time and in a batch, linear plant"),
     "batch_hydraulic": ("bench_batch", ["--plant", "hydraulic", "--runs", "8"], "the same, hydraulic plant"),
+    "batch_scaling": (
+        "bench_batch",
+        ["--skip-pairs", "--duration", "2", "--scaling", "64,256,1024,4096", "--sweep", "512", "--dask"],
+        "2 s linear runs: the cost per run at each batch size; a sweep on 1 and 2 workers and on Dask",
+    ),
     "vs_mujoco": ("bench_vs_mujoco", [], "MuJoCo (compiled PD and force law) against the package, same accuracy"),
     "engines": ("study_engines", [], "MuJoCo's legs against the package's, and the FMU's against simulate() [m]"),
     "hydraulic_zoo": (

@@ -359,10 +359,10 @@ class _BatchPlant:
     ) -> list[tuple[int, StewartError]]:
         """``out[i]`` for each active run at ``X[i]``; the runs whose evaluation failed, with the error ``simulate`` raises."""
         ok = self.ok
-        batch_kinematics(idx, X, self.floats, self.ints, self.work, ok)
+        bad = batch_kinematics(idx, X, self.floats, self.ints, self.work, ok)
         failed: list[tuple[int, StewartError]] = []
         order = idx.tolist()
-        if not ok[idx].all():
+        if bad:
             for i in [i for i in order if not ok[i]]:
                 try:
                     self.plants[i].refuse_non_finite(X[i])  # names the entry, as the single path does
@@ -375,10 +375,9 @@ class _BatchPlant:
             M[i] = crba(model, data, Q)
             h[i] = rnea(model, data, Q, Qd, bias)
         live_idx = np.array(order, dtype=np.int64) if len(order) != len(idx) else idx
-        self.kernel(live_idx, self.M, self.h, self.work, self.nq, self.rows, self.support, held, self.stroke,
-                    *self.params, self.wrench, X, out, self.status)  # fmt: skip
-        outside = live_idx[self.status[live_idx] >= 0]
-        for i in outside.tolist():
+        outside = self.kernel(live_idx, self.M, self.h, self.work, self.nq, self.rows, self.support, held, self.stroke,
+                              *self.params, self.wrench, X, out, self.status)  # fmt: skip
+        for i in live_idx[self.status[live_idx] >= 0].tolist() if outside else ():
             legs = self.work[i, -18:].reshape(3, 6)
             try:
                 check_stroke(legs[0], self.stroke[i])  # raises, naming the leg

@@ -225,11 +225,19 @@ def hydraulic_forward(
 @_jit
 def batch_kinematics(
     idx: np.ndarray, X: np.ndarray, floats: np.ndarray, ints: np.ndarray, work: np.ndarray, ok: np.ndarray
-) -> None:  # pragma: no cover - compiled
-    """The tree state of each run ``i`` in ``idx`` at ``X[i]`` into ``work[i]``; ``ok[i]`` whether it was finite."""
+) -> int:  # pragma: no cover - compiled
+    """The tree state of each run ``i`` in ``idx`` at ``X[i]`` into ``work[i]``; ``ok[i]`` whether it was finite.
+
+    Returns:
+        How many runs were not finite (0: no ``ok`` to read).
+    """
+    bad = 0
     for j in range(idx.shape[0]):
         i = idx[j]
         ok[i] = packed_state_kernel(X[i], floats[i], ints[i], work[i])
+        if not ok[i]:
+            bad += 1
+    return bad
 
 
 @_jit
@@ -249,9 +257,14 @@ def linear_forward_batch(
     X: np.ndarray,
     out: np.ndarray,
     status: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """:func:`linear_forward` for each run ``i`` in ``idx``: ``out[i]``, and ``status[i]`` its return (-1: inside the stroke)."""
+) -> int:  # pragma: no cover - compiled
+    """:func:`linear_forward` for each run ``i`` in ``idx``: ``out[i]``, and ``status[i]`` its return (-1: inside the stroke).
+
+    Returns:
+        How many runs are outside their stroke (0: no ``status`` to read).
+    """
     nv = h.shape[1]
+    outside = 0
     for j in range(idx.shape[0]):
         i = idx[j]
         w = work[i]
@@ -260,6 +273,9 @@ def linear_forward_batch(
         status[i] = linear_forward(
             M[i], h[i], S, rows, support, valve[i], legs, stroke[i], par[i], leg_mass[i], wrench, X[i], out[i]
         )
+        if status[i] >= 0:
+            outside += 1
+    return outside
 
 
 @_jit
@@ -280,9 +296,10 @@ def hydraulic_forward_batch(
     X: np.ndarray,
     out: np.ndarray,
     status: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """:func:`hydraulic_forward` for each run ``i`` in ``idx`` (as :func:`linear_forward_batch`)."""
+) -> int:  # pragma: no cover - compiled
+    """:func:`hydraulic_forward` for each run ``i`` in ``idx`` (as :func:`linear_forward_batch`, its return too)."""
     nv = h.shape[1]
+    outside = 0
     for j in range(idx.shape[0]):
         i = idx[j]
         w = work[i]
@@ -292,6 +309,9 @@ def hydraulic_forward_batch(
             M[i], h[i], S, rows, support, cmd[i], legs, stroke[i], par[i], force_par[i], leg_mass[i], wrench, X[i],
             out[i],
         )  # fmt: skip
+        if status[i] >= 0:
+            outside += 1
+    return outside
 
 
 @_jit

@@ -7,9 +7,9 @@ the cylinders' moving mass as the slides' armature, tight loop closures). The co
 same leg-space PD with feed-forward on both sides (velocity by differencing the measurement): on
 MuJoCo it is compiled (numba) and so is Eq. 20's force law, a native control callback MuJoCo
 calls at every RK4 stage; per sample one Python call runs the controller and one
-``mj_step(nstep=substeps)``. On the package the controller is a Python object and the runs go
-through ``simulate_batch`` (CPU per run of a batch of ``--runs``), and one ``simulate()`` as the
-baseline. Accuracy: each engine's largest leg-length error against itself at 100 steps per
+``mj_step(nstep=substeps)``. On the package the controller is a Python object (for a batch,
+one object stepping every run's (N, 6) arrays) and the runs go through ``simulate_batch`` (CPU
+per run of a batch of ``--runs``), and one ``simulate()`` as the baseline. Accuracy: each engine's largest leg-length error against itself at 100 steps per
 sample is printed; MuJoCo's substeps are chosen as the fewest (of 2, 3, 4, 5, 10) that reach the
 package's own error at its default steps, so both are compared at the same accuracy.
 """
@@ -27,6 +27,7 @@ from numba.extending import intrinsic
 from stewart_pin.analysis.crosscheck import _Engine
 from stewart_pin.analysis.runs import build
 from stewart_pin.analysis.scenario import load_scenario
+from stewart_pin.control.batching import Batchable
 
 from stewart_pin.simulation import simulate
 from stewart_pin.simulation.batch import BatchRun, simulate_batch
@@ -34,14 +35,17 @@ from stewart_pin.simulation.batch import BatchRun, simulate_batch
 KP, KD = 100.0, 5.0  # [V/m], [V s/m]: bench_simulation's PD on the linear plant, smooth (no chattering)
 
 
-class PD:
-    """``u = KP (l_d - l) + KD (ld_d - ld) + bias``, ``ld`` by differencing the measurement."""
+class PD(Batchable):
+    """``u = KP (l_d - l) + KD (ld_d - ld) + bias``, ``ld`` by differencing the measurement.
+
+    Batchable (the control layer's batched form): a batch's PDs are one object on (N, 6) arrays.
+    """
 
     def __init__(self, bias: np.ndarray, dt: float) -> None:
         self.bias, self.dt, self.prev = bias, dt, None
 
     def step(self, t, lengths, ref):  # noqa: ANN001, ANN201
-        ld = np.zeros(6) if self.prev is None else (lengths - self.prev) / self.dt
+        ld = np.zeros(np.shape(lengths)) if self.prev is None else (lengths - self.prev) / self.dt
         self.prev = lengths.copy()
         return KP * (ref.l - lengths) + KD * (ref.ld - ld) + self.bias
 

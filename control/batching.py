@@ -42,7 +42,7 @@ def row_failures(
     lengths: np.ndarray,
     reference: tuple[np.ndarray, np.ndarray, np.ndarray],
     checks: Sequence[tuple[str, np.ndarray]],
-    trigger: np.ndarray | None = None,
+    trigger: str | None = None,
 ) -> dict[int, Exception]:
     """The rows of a batched step that their single-run step would have failed, each with its error.
 
@@ -52,21 +52,24 @@ def row_failures(
         reference: ``(l, ld, ldd)``, each (N, 6).
         checks: ``(name, array)`` in the order the single-run step checks them; each array has
             N rows (any shape after the first axis).
-        trigger: The array whose non-finite rows fail (``None``: a row fails when its input or
-            any of ``checks`` is not finite in it).
+        trigger: The name of the one of ``checks`` whose non-finite rows fail (``None``: a row
+            fails when its input or any of ``checks`` is not finite in it).
 
     Returns:
         Row -> the error the single run raises for it: a bad input named first (``lengths``,
         then ``reference.l``, ``.ld``, ``.ldd``), else the first state or command in ``checks``
         that is not finite (:class:`ControllerStateError`). Empty when every row is finite.
     """
-    n = lengths.shape[0]
+
+    def bad_rows(arr: np.ndarray) -> np.ndarray:
+        return ~np.isfinite(arr).all(axis=tuple(range(1, arr.ndim)))
+
     if trigger is not None:
-        bad = ~np.isfinite(trigger.reshape(n, -1)).all(axis=1)
+        bad = bad_rows(dict(checks)[trigger])
     else:
-        bad = ~np.isfinite(lengths).all(axis=1)
+        bad = bad_rows(lengths)
         for arr in (*reference, *(a for _, a in checks)):
-            bad |= ~np.isfinite(arr.reshape(n, -1)).all(axis=1)
+            bad |= bad_rows(arr)
     if not bad.any():
         return {}
     out: dict[int, Exception] = {}
@@ -75,10 +78,9 @@ def row_failures(
             vector6(lengths[r], "lengths")
             for name, arr in zip(("reference.l", "reference.ld", "reference.ldd"), reference):
                 vector6(arr[r], name)
-            for name, arr in checks:
+            for name, arr in checks:  # the trigger among them: a flagged row always names one
                 if not np.isfinite(arr[r]).all():
                     raise ControllerStateError(t, name)
-            raise ControllerStateError(t, checks[-1][0])  # the trigger alone: named as the command
         except Exception as exc:  # the error the single run raises, kept for the run's record
             out[r] = exc
     return out

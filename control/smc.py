@@ -256,7 +256,7 @@ class SMCWithFAN(Batchable):
         # before clipping, which would hide an inf; a NaN weight reaches u through Psi_a^
         if self.rows is not None:  # a batched form: the rows a single run would stop, with its error
             checks = [("theta", est.network.theta), ("x1_hat", obs.x1), ("x2_hat", obs.x2), ("u", u)]
-            self.row_errors = row_failures(t, y, ref, checks, trigger=u)
+            self.row_errors = row_failures(t, y, ref, checks, trigger="u")
         elif not math.isfinite(u.sum()):
             _diagnose(t, lengths, reference, theta=est.network.theta, x1_hat=obs.x1, x2_hat=obs.x2)
         u = clip(u, -self.u_max, self.u_max)

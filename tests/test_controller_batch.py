@@ -118,8 +118,13 @@ def test_row_failures_name_the_input_first_then_the_state_in_order():
     assert isinstance(out[1], ControllerStateError) and out[1].what == "u"
     assert isinstance(out[2], ControlInputError) and "reference.ld" in str(out[2])  # before the state x
     # with a trigger, only its non-finite rows fail, named by the first non-finite check
-    out = row_failures(0.2, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("x", state), ("u", u)], trigger=u)
+    out = row_failures(0.2, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("x", state), ("u", u)], trigger="u")
     assert sorted(out) == [1] and out[1].what == "u"
+    # a state of more than two axes (the FAN's weights, rows x legs x rules) fails by its row
+    theta = np.zeros((3, 6, 9))
+    theta[2, 5, 8] = np.inf
+    out = row_failures(0.3, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("theta", theta), ("u", np.zeros((3, 6)))])
+    assert sorted(out) == [2] and out[2].what == "theta"
 
 
 def test_a_batched_form_refuses_a_bad_row_count_and_has_no_key_of_its_own(setup):
@@ -129,5 +134,6 @@ def test_a_batched_form_refuses_a_bad_row_count_and_has_no_key_of_its_own(setup)
             c.batched(bad)  # type: ignore[arg-type]
     twin = c.batched(2)
     assert twin.batch_key() is None and c.rows is None and twin.rows == 2
+    assert c.batched(1).rows == 1  # a batch of one run is a batch
     with pytest.raises(ControlInputError, match=r"\(2, 6\)"):
         twin.reset(0.0, np.zeros(6))

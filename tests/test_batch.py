@@ -305,3 +305,38 @@ def test_a_run_whose_batched_controller_fails_stops_with_its_single_runs_error_a
     assert len(shared.failed) < 3 and all(
         "controller state x is not finite" in str(shared.errors[i]) for i in shared.failed
     )
+
+
+class Breaks(Batchable):
+    """A batchable controller whose ``reset``, ``step`` or ``report`` raises at sample ``at`` (0.1 V on every valve till then)."""
+
+    dt = 0.01
+
+    def __init__(self, where: str, at: int) -> None:
+        self.where, self.at, self.k = where, at, 0
+
+    def reset(self, t, lengths):  # noqa: ANN001, ANN201
+        if self.where == "reset":
+            raise RuntimeError("reset broke")
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        self.k += 1
+        if self.where == "step" and self.k > self.at:
+            raise RuntimeError("step broke")
+        return np.full(np.shape(lengths), 0.1)
+
+    def report(self):  # noqa: ANN201
+        if self.where == "report" and self.k > self.at:
+            raise RuntimeError("report broke")
+        return {"k": np.full((self.rows or 1, 6), float(self.k))[0 if self.rows is None else slice(None)]}
+
+
+@pytest.mark.parametrize("where", ["reset", "step", "report"])
+def test_a_shared_controller_that_raises_stops_each_of_its_runs_as_its_own_would(where):
+    setup = build(BUILTIN["paper"].replace(duration=0.3, transient=0.1))
+    mk = lambda: [BatchRun(setup.plant, Breaks(where, 12), setup.reference, seed=i) for i in range(3)]  # noqa: E731
+    res = simulate_batch(mk(), 0.3)
+    assert res.vectorised == 3 and res.failed == [0, 1, 2]
+    for r, one in zip(res.results, mk()):
+        _same(r, _single(one, 0.3, 0.01))
+    assert all(f"{where} broke" in str(e) for e in res.errors)

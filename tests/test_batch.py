@@ -323,18 +323,20 @@ class Breaks(Batchable):
         self.k += 1
         if self.where == "step" and self.k > self.at:
             raise RuntimeError("step broke")
+        self.q = np.array(reference.q)  # reported: each run's pose reference reaches it
         return np.full(np.shape(lengths), 0.1)
 
     def report(self):  # noqa: ANN201
         if self.where == "report" and self.k > self.at:
             raise RuntimeError("report broke")
-        return {"k": np.full((self.rows or 1, 6), float(self.k))[0 if self.rows is None else slice(None)]}
+        return {"k": np.full(self.q.shape, float(self.k)), "q_ref": self.q}
 
 
 @pytest.mark.parametrize("where", ["reset", "step", "report"])
 def test_a_shared_controller_that_raises_stops_each_of_its_runs_as_its_own_would(where):
     setup = build(BUILTIN["paper"].replace(duration=0.3, transient=0.1))
     mk = lambda: [BatchRun(setup.plant, Breaks(where, 12), setup.reference, seed=i) for i in range(3)]  # noqa: E731
+    # (the record's internals include each run's q reference as the controller saw it)
     res = simulate_batch(mk(), 0.3)
     assert res.vectorised == 3 and res.failed == [0, 1, 2]
     for r, one in zip(res.results, mk()):

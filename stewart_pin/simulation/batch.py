@@ -412,6 +412,9 @@ class _Lockstep(_BatchPlant):
         rngs = [np.random.default_rng(r.seed) for r in runs]
         X = np.zeros((N, plants[0].n_states))
         recs, refs, ref_errors = [], [], []
+        # the leg-space reference depends on the pose reference and the geometry only (not the masses):
+        # runs that share both (a Monte-Carlo study's) share its rows, computed once
+        leg_refs: dict[tuple[int, bytes, bytes], tuple[np.ndarray, StewartError | None]] = {}
         for i, r in enumerate(runs):
             q0 = r.reference.pose(0.0)[0] if r.q0 is None else r.q0
             X[i] = plants[i].initial_state(np.asarray(q0, dtype=float))
@@ -419,7 +422,10 @@ class _Lockstep(_BatchPlant):
                 plants[i], r.controller, "rk4", steps, None, dt, self.duration, r.seed, sensors[i], r.nominal
             )
             rec = _Recorder(n, meta, r.nominal is not None)
-            rows, ref_error = _reference_rows(plants[i].platform, r.reference, np.arange(n) * dt)
+            key = (id(r.reference), self.floats[i].tobytes(), self.ints[i].tobytes())
+            if key not in leg_refs:
+                leg_refs[key] = _reference_rows(plants[i].platform, r.reference, np.arange(n) * dt)
+            rows, ref_error = leg_refs[key]
             for j, name in enumerate(("q_ref", "l_ref", "ld_ref", "ldd_ref")):
                 rec.arrays[name][: rows.shape[0]] = rows[:, j]
             recs.append(rec)

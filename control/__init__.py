@@ -10,6 +10,7 @@ if __name__ != "stewart_pin.control":  # pragma: no cover - guard against a wron
         "the top-level name 'control' belongs to python-control"
     )
 
+from .batching import Batchable
 from .errors import (
     CallOrderError,
     ControlError,
@@ -64,4 +65,5 @@ __all__ = [
     "SMCWithSPO",
     "SMCWithESO",
     "SMCWithESOFAN",
+    "Batchable",
 ]

@@ -2,7 +2,8 @@
 
 All act per leg on the nominal model ``xdd = -a xd + b u + Psi_a`` (Eq. 22 in
 state form) and satisfy the simulator's controller interface structurally:
-``reset(t, lengths)``, ``step(t, lengths, reference) -> u`` [V], ``report()``.
+``reset(t, lengths)``, ``step(t, lengths, reference) -> u`` [V], ``report()``. Each also has a
+batched form, the same code stepping N runs on (N, 6) arrays (:mod:`.batching`).
 
 SMC with perturbation estimator (Eq. 14-17, corrected; ``docs/physics.md``, "Controller equations as corrected"):
 with ``e^ = x1^ - x1d`` and ``s^ = e^' + c e^`` (``e^'`` the observer's own

@@ -23,7 +23,7 @@ The margin is the same check on a leg that is not the nominal: its moving mass `
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
@@ -34,7 +34,7 @@ from .errors import ControlError, GainError
 from .model import LegLimits, NominalLegModel, state_form
 from .sampling import zoh_coefficients
 
-__all__ = ["LoopMargins", "LoopCheck", "closed_loop_radius", "check_loop"]
+__all__ = ["LoopMargins", "LoopCheck", "closed_loop_radius", "closed_loop_radii", "check_loop"]
 
 #: Offset of the initial error, as a fraction of the half stroke: inside every boundary layer.
 OFFSET = 1e-4
@@ -195,7 +195,21 @@ def closed_loop_radius(
     Returns:
         The spectral radius (``inf`` if the response overflows).
     """
-    ctrl = factory(nominal, dt, limits=limits, **options)
+    return _radius_of(
+        factory(nominal, dt, limits=limits, **options), nominal, dt, limits, mass_factor, ksv_factor, samples
+    )
+
+
+def _radius_of(
+    ctrl: Any,
+    nominal: NominalLegModel,
+    dt: float,
+    limits: LegLimits,
+    mass_factor: float,
+    ksv_factor: float,
+    samples: int,
+) -> float:
+    """:func:`closed_loop_radius` of a controller already built."""
     form = state_form(nominal)
     a = form.a / mass_factor
     b = form.b * ksv_factor / mass_factor
@@ -224,6 +238,78 @@ def closed_loop_radius(
             if not np.all(np.isfinite(z[k])):
                 return math.inf
     return _decay_rate(z)
+
+
+def closed_loop_radii(
+    factory: Callable[..., Any],
+    nominal: NominalLegModel,
+    dt: float,
+    limits: LegLimits,
+    cases: Sequence[tuple[float, float]],
+    *,
+    samples: int = 300,
+    **options: Any,
+) -> list[float]:
+    """:func:`closed_loop_radius` at each ``(mass factor, K_sv factor)`` of ``cases``, equal to it case by case.
+
+    A controller with a batched form (:mod:`.batching`) runs every case at once, one row per
+    case (the same numbers row by row as one case alone, so the same radius bit for bit);
+    any other, or one whose batched form fails as a whole, case by case.
+    """
+    cases = [(float(m), float(k)) for m, k in cases]
+    if not cases:
+        return []
+    ctrl = factory(nominal, dt, limits=limits, **options)
+    batched = getattr(ctrl, "batched", None)
+    if len(cases) > 1 and callable(batched) and getattr(ctrl, "rows", 0) is None:
+        radii = _radii_at_once(ctrl.batched(len(cases)), nominal, dt, limits, cases, samples)
+        if radii is not None:
+            return radii
+    first = _radius_of(ctrl, nominal, dt, limits, *cases[0], samples)  # the controller built is the first case's
+    return [first] + [
+        closed_loop_radius(factory, nominal, dt, limits, mass_factor=m, ksv_factor=k, samples=samples, **options)
+        for m, k in cases[1:]
+    ]
+
+
+def _radii_at_once(
+    ctrl: Any, nominal: NominalLegModel, dt: float, limits: LegLimits, cases: list[tuple[float, float]], samples: int
+) -> list[float] | None:
+    """The batched form's closed loop, one row per case; ``None`` if the form fails as a whole."""
+    n = len(cases)
+    form = state_form(nominal)
+    mass = np.array([m for m, _ in cases])[:, None]
+    ksv = np.array([k for _, k in cases])[:, None]
+    a = form.a / mass
+    b = form.b * ksv / mass
+    e, p, _, g12 = zoh_coefficients(a, dt)
+    l0 = np.full((n, 6), limits.stroke_centre)
+    x1 = l0 + OFFSET * limits.stroke_half
+    x2 = np.zeros((n, 6))
+    ref = SimpleNamespace(l=l0, ld=np.zeros((n, 6)), ldd=np.zeros((n, 6)))
+    out = [math.nan] * n
+    reset = getattr(ctrl, "reset", None)
+    if callable(reset):
+        try:
+            reset(0.0, x1.copy())
+        except Exception:  # noqa: BLE001 - the form itself: case by case instead
+            return None
+    z = np.empty((samples, n, 6))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(samples):
+            try:
+                u = np.asarray(ctrl.step(k * dt, x1.copy(), ref), dtype=float)
+            except Exception:  # noqa: BLE001 - the form itself: case by case instead
+                return None
+            for r, exc in getattr(ctrl, "row_errors", {}).items():
+                if math.isnan(out[r]) and isinstance(exc, ControlError):
+                    out[r] = math.inf  # that case's controller refused a state that ran away
+            x1, x2 = x1 + p * x2 + g12 * (b * u), e * x2 + p * (b * u)
+            z[k] = np.hypot(x1 - l0, dt * x2)
+            for r in np.flatnonzero(~np.isfinite(z[k]).all(axis=1)).tolist():
+                if math.isnan(out[r]):
+                    out[r] = math.inf
+    return [_decay_rate(z[:, r]) if math.isnan(v) else v for r, v in enumerate(out)]
 
 
 def check_loop(
@@ -259,15 +345,14 @@ def check_loop(
     margins = margins if margins is not None else LoopMargins()
     cases = ((1.0, 1.0), *margins.corners())
 
-    def radius(m: float, k: float) -> float:
-        return closed_loop_radius(
-            factory, nominal, dt, limits, mass_factor=m, ksv_factor=k, samples=margins.samples, **options
-        )
-
-    radii = [radius(m, k) for m, k in cases]
-    worst = int(np.argmax(radii))
     factors = sorted(set(limits.modal_mass_factors)) if modes else [1.0]
-    modal = [radius(m, 1.0) if m != 1.0 else radii[0] for m in factors]
+    extra = [(m, 1.0) for m in factors if m != 1.0]
+    # every case in one batched loop where the controller has a batched form
+    every = closed_loop_radii(factory, nominal, dt, limits, [*cases, *extra], samples=margins.samples, **options)
+    radii = every[: len(cases)]
+    worst = int(np.argmax(radii))
+    at = dict(zip(extra, every[len(cases) :]))
+    modal = [at[(m, 1.0)] if m != 1.0 else radii[0] for m in factors]
     named = dict(gains) if gains is not None else {k: str(v) for k, v in options.items()}
     k = int(np.argmax(modal))
     return LoopCheck(name, radii[0], radii[worst], cases[worst], named, margins, modal[k], factors[k])

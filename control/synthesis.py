@@ -38,7 +38,7 @@ import numpy as np
 
 from .errors import GainError
 from .gains import ESOGains, SlidingGains, SPOGains
-from .loop_check import closed_loop_radius
+from .loop_check import closed_loop_radii
 from .model import LegLimits, StateForm, check_positive
 
 __all__ = ["DesignSpec", "surface_slope", "reaching_gains", "observer_bandwidth", "loop_bandwidth", "designed"]
@@ -136,11 +136,11 @@ def reaching_gains(
 
         def worst(ratio: float) -> float:
             sliding = SlidingGains(c=c, K=K, Phi=K * dt / ratio)
+            cases = [(m, 1.0) for m in modes]  # every mode in one batched loop (closed_loop_radii)
             return max(
-                closed_loop_radius(
-                    factory, nominal, dt, limits, mass_factor=m, samples=SEARCH_SAMPLES, sliding=sliding, **options
+                closed_loop_radii(
+                    factory, nominal, dt, limits, cases, samples=SEARCH_SAMPLES, sliding=sliding, **options
                 )
-                for m in modes
             )
 
         # the largest ratio that meets the target, scanning down; if none does, the largest within

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stewart_pin.analysis.design import designed_options
 from stewart_pin.analysis.runs import build, make_controller, registry
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.control import ControlInputError, ControllerStateError
 from stewart_pin.control.batching import Batchable, row_failures
+from stewart_pin.control.loop_check import closed_loop_radii, closed_loop_radius
 
 from stewart_pin.simulation.trajectory import LegReference
 
@@ -137,3 +139,51 @@ def test_a_batched_form_refuses_a_bad_row_count_and_has_no_key_of_its_own(setup)
     assert c.batched(1).rows == 1  # a batch of one run is a batch
     with pytest.raises(ControlInputError, match=r"\(2, 6\)"):
         twin.reset(0.0, np.zeros(6))
+
+
+@pytest.mark.parametrize("name", BATCHED)  # ctc's factory needs the exact model: its check is not this one
+def test_the_loop_checks_cases_at_once_equal_each_case_alone(setup, name):
+    """The sampled-data check runs its cases (nominal leg, margin corners, modes) as one batched loop: the same radii bit for bit."""
+    reg = registry()
+    spec = reg.spec(name)
+    opts = designed_options(setup, [name], reg, None)[name]
+    cases = [(1.0, 1.0), (1 / 1.5, 1 / 1.3), (1 / 1.5, 1.3), (1.5, 1 / 1.3), (1.5, 1.3), (3.0, 1.0)]
+    args = (spec.factory, setup.nominal, setup.scenario.dt, setup.limits)
+    together = closed_loop_radii(*args, cases, samples=120, **opts)
+    alone = [closed_loop_radius(*args, mass_factor=m, ksv_factor=k, samples=120, **opts) for m, k in cases]
+    assert together == alone
+    assert all(np.isfinite(r) and r > 0 for r in alone[:5]), alone
+
+
+class _Hold(Batchable):
+    """A proportional leg controller; with ``broken`` its batched form raises (a form that fails as a whole)."""
+
+    def __init__(self, nominal, dt, *, limits, broken=False):  # noqa: ANN001
+        self.centre, self.broken = limits.stroke_centre, broken
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        if self.broken and self.rows is not None:
+            raise RuntimeError("this batched form is broken")
+        return 50.0 * (self.centre - np.asarray(lengths))
+
+
+class _Plain:
+    """The same law without a batched form (a user's controller)."""
+
+    def __init__(self, nominal, dt, *, limits):  # noqa: ANN001
+        self.centre = limits.stroke_centre
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        return 50.0 * (self.centre - np.asarray(lengths))
+
+
+@pytest.mark.parametrize("factory, options", [(_Hold, {}), (_Hold, {"broken": True}), (_Plain, {})])
+def test_the_loop_checks_cases_fall_back_to_one_at_a_time_and_agree(setup, factory, options):
+    cases = [(1.0, 1.0), (0.5, 2.0), (2.0, 0.5)]
+    args = (factory, setup.nominal, setup.scenario.dt, setup.limits)
+    together = closed_loop_radii(*args, cases, samples=100, **options)
+    assert together == [
+        closed_loop_radius(*args, mass_factor=m, ksv_factor=k, samples=100, **options) for m, k in cases
+    ]
+    assert len(set(together)) == 3 and all(0 < r < 1 for r in together), together  # three different, stable loops
+    assert closed_loop_radii(*args, [], **options) == []

@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
+from scipy import signal
 from stewart_pin.control import ControllerRegistry, default_registry
 from stewart_pin.control.model import LegLimits
 from stewart_pin.control.synthesis import DesignSpec, surface_slope
@@ -143,8 +144,6 @@ def pose_reference(s: Scenario, home: np.ndarray, gravity: float) -> PoseReferen
     """The scenario's pose reference about ``home``."""
     if s.washout is None:
         return SumOfSines(tuple(home), dict(s.motion.axes), s.motion.ramp_time)
-
-    from scipy import signal  # here: only the washout motion needs it (about 0.5 s to import)
 
     w = s.washout
     t = np.arange(0.0, s.duration + 0.5, 0.005)

@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     print(
         f"  all figures          {med * 1e3:7.0f} ms  (spread of the repeats {(max(totals) - min(totals)) * 1e3:.0f} ms)"
     )
-    print(f"  the six runs (baseline, same process) {runs * 1e3:7.0f} ms; figures / runs {med / runs:.2f}")
+    print(f"  the six runs (baseline, same process) {runs * 1e3:7.0f} ms; ratio figures / runs {med / runs:.2f}")
     out = {f"{k}_ms": statistics.median(v) * 1e3 for k, v in per.items()}
     spread = max(totals) - min(totals)
     out.update(figures_ms=med * 1e3, figures_spread_ms=spread * 1e3, runs_ms=runs * 1e3, figures_over_runs=med / runs)

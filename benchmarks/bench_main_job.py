@@ -1,13 +1,15 @@
 """The main job, `stewart-pin compare`, timed as a user runs it: cold (first run) and warm.
 
-Usage: python benchmarks/bench_main_job.py [--quick]
+Usage: python benchmarks/bench_main_job.py [--quick] [--against PYTHON]
 
 Cold: a fresh, empty numba cache directory (``NUMBA_CACHE_DIR``), as on the first
 run after ``pip install .``; the kernels compile. Warm: the same cache, already
 filled. Each run is a separate ``stewart-pin compare`` process writing to a
 temporary folder. The baseline, measured in the same run, is the warm job with
 ``--workers 1`` (everything in one process): the ratio shows what the process
-pool buys on this machine. Targets: cold <= 20 s, warm <= 5 s.
+pool buys on this machine. Targets: cold <= 20 s, warm <= 5 s. ``--against PYTHON`` times
+instead the warm job of this installation and of another (an earlier version in a virtual
+environment of its own), interleaved, and their ratio.
 """
 
 from __future__ import annotations
@@ -26,10 +28,13 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _timing import machine  # noqa: E402
 
 
-def _run(cache: Path | None, out: Path, *extra: str) -> float:
+def _run(cache: Path | None, out: Path, *extra: str, python: str | None = None) -> float:
     env = dict(os.environ) if cache is None else dict(os.environ, NUMBA_CACHE_DIR=str(cache))
-    exe = shutil.which("stewart-pin") or sys.executable
-    cmd = [exe] if exe.endswith("stewart-pin") else [exe, "-m", "stewart_pin"]
+    if python is not None:  # another installation's interpreter (--against)
+        cmd = [python, "-m", "stewart_pin"]
+    else:
+        exe = shutil.which("stewart-pin") or sys.executable
+        cmd = [exe] if exe.endswith("stewart-pin") else [exe, "-m", "stewart_pin"]
     t0 = time.perf_counter()
     subprocess.run(
         [*cmd, "compare", "--out", str(out), "--no-progress", *extra], env=env, check=True, capture_output=True
@@ -40,7 +45,15 @@ def _run(cache: Path | None, out: Path, *extra: str) -> float:
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="one warm run each, to prove the script runs")
+    ap.add_argument(
+        "--against",
+        metavar="PYTHON",
+        default=None,
+        help="also time the warm job of another installation (its interpreter, e.g. an earlier version's venv), interleaved",
+    )
     args = ap.parse_args(argv)
+    if args.against is not None:
+        return _against(args.against, 1 if args.quick else 5)
     repeats = 1 if args.quick else 3
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
@@ -57,6 +70,25 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     print(f"  warm                           {warm:6.2f} s   target <=  5 s   {'ok' if warm <= 5 else 'NOT MET'}")
     print(f"  warm, --workers 1 (baseline)   {serial:6.2f} s   ratio serial / pool {serial / warm:.2f}")
     return {"cold_s": cold, "warm_s": warm, "serial_s": serial}
+
+
+def _against(python: str, repeats: int) -> dict[str, float]:
+    """This installation's warm main job and another's, interleaved (each warm: a first run of each is not timed)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        _run(None, root / "first-this")
+        _run(None, root / "first-other", python=python)
+        this, other = [], []
+        for i in range(repeats):
+            this.append(_run(None, root / f"this{i}"))
+            other.append(_run(None, root / f"other{i}", python=python))
+    m = machine()
+    a, b = statistics.median(this), statistics.median(other)
+    print(f"stewart-pin compare, warm, interleaved, median of {repeats}; {m['cores']} cores, {m['cpu']}")
+    print(f"  this installation   {a:6.2f} s  {[round(x, 2) for x in this]}")
+    print(f"  {python}: {b:6.2f} s  {[round(x, 2) for x in other]}")
+    print(f"  ratio this / other  {a / b:.2f}")
+    return {"warm_s": a, "other_warm_s": b, "ratio": a / b}
 
 
 if __name__ == "__main__":

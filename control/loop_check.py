@@ -17,7 +17,10 @@ has grown a hundredfold). A response that grows is unstable; one at
 
 The margin is the same check on a leg that is not the nominal: its moving mass ``M_TL``
 (payload) and its spool constant ``K_sv`` off by declared factors, both ways (four corners):
-``a = C_TL / M_TL`` and ``b = K_sv / M_TL`` move as the true machine's would.
+``a = C_TL / M_TL`` and ``b = K_sv / M_TL`` move as the true machine's would. A controller with
+a batched form (:mod:`.batching`) runs all its cases as one loop, one row per case
+(:func:`closed_loop_radii`: the same radii bit for bit as one case at a time, in about a third
+of the time for five cases).
 """
 
 from __future__ import annotations

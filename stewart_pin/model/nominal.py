@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import signal
 
 from ..errors import InputError, MissingExtraError, as_finite_array
 from ..params import check_per_leg
@@ -101,8 +102,6 @@ class NominalModel:
         Returns:
             ``scipy.signal.TransferFunction`` [m/V] (or a list of six).
         """
-        from scipy import signal  # here: only this method needs it (about 0.5 s to import)
-
         if leg is None:
             return [self.to_lti(i, dt) for i in range(6)]
         M, C, K = self._leg(leg)

@@ -37,7 +37,11 @@ def _run(cache: Path | None, out: Path, *extra: str, python: str | None = None) 
         cmd = [exe] if exe.endswith("stewart-pin") else [exe, "-m", "stewart_pin"]
     t0 = time.perf_counter()
     subprocess.run(
-        [*cmd, "compare", "--out", str(out), "--no-progress", *extra], env=env, check=True, capture_output=True
+        [*cmd, "compare", "--out", str(out), "--no-progress", *extra],
+        env=env,
+        check=True,
+        capture_output=True,
+        cwd=out.parent,  # not a source tree: ``python -m`` puts its working folder first on the path
     )
     return time.perf_counter() - t0
 

@@ -19,6 +19,13 @@ A batched step never raises for one run's sake: the rows whose single-run step w
 raised (a non-finite input, state or command) are in :attr:`Batchable.row_errors` after the
 step, each with the very error the single run raises (same type, same message); the other rows
 are computed as usual.
+
+A controller of one's own joins by subclassing :class:`Batchable`: shape its state from the
+first measurement (``np.zeros(np.shape(lengths))``, not ``np.zeros(6)``), index with ``...``,
+reduce over the last axis, read its inputs through ``self._vector`` and end its step with
+``self._check(t, lengths, (l, ld, ldd), u=u, ...)`` (which raises for a single run and records
+the failing rows of a batch). Then check its batched form against its single runs, as
+``tests/test_controller_batch.py`` does for the registered ones.
 """
 
 from __future__ import annotations
@@ -104,9 +111,8 @@ class Batchable:
             return None
         buffer = io.BytesIO()
         pickler = pickle.Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL)
-        pickler.fast = (
-            True  # no memo: an object shared by two attributes is written twice, so equal states give equal bytes
-        )
+        # no memo: an object shared by two attributes is written twice, so equal states give equal bytes
+        pickler.fast = True
         try:
             pickler.dump((type(self), self.__dict__))
         except Exception:  # a state that does not pickle (a user's callback, a cycle): this controller runs alone
@@ -115,7 +121,7 @@ class Batchable:
 
     def batched(self, rows: int) -> Any:
         """A twin of this controller that steps ``rows`` runs at once (reset it on (rows, 6) lengths)."""
-        if not (isinstance(rows, int) and rows >= 1):
+        if isinstance(rows, bool) or not (isinstance(rows, int) and rows >= 1):
             raise ControlInputError(f"rows: the batch's number of runs, an int >= 1; got {rows!r}")
         twin = copy.deepcopy(self)
         twin.rows = rows

@@ -304,9 +304,9 @@ def _radii_at_once(
                 u = np.asarray(ctrl.step(k * dt, x1.copy(), ref), dtype=float)
             except Exception:  # noqa: BLE001 - the form itself: case by case instead
                 return None
-            for r, exc in getattr(ctrl, "row_errors", {}).items():
-                if math.isnan(out[r]) and isinstance(exc, ControlError):
-                    out[r] = math.inf  # that case's controller refused a state that ran away
+            for r in getattr(ctrl, "row_errors", {}):
+                if math.isnan(out[r]):
+                    out[r] = math.inf  # that case's controller refused a state that ran away (as one alone would)
             x1, x2 = x1 + p * x2 + g12 * (b * u), e * x2 + p * (b * u)
             z[k] = np.hypot(x1 - l0, dt * x2)
             for r in np.flatnonzero(~np.isfinite(z[k]).all(axis=1)).tolist():

@@ -131,7 +131,7 @@ def test_row_failures_name_the_input_first_then_the_state_in_order():
 
 def test_a_batched_form_refuses_a_bad_row_count_and_has_no_key_of_its_own(setup):
     c = make_controller(setup.scenario, "smc-fan", setup)
-    for bad in (0, -1, 2.0, "3"):
+    for bad in (0, -1, 2.0, "3", True):
         with pytest.raises(ControlInputError, match="rows"):
             c.batched(bad)  # type: ignore[arg-type]
     twin = c.batched(2)
@@ -187,3 +187,28 @@ def test_the_loop_checks_cases_fall_back_to_one_at_a_time_and_agree(setup, facto
     ]
     assert len(set(together)) == 3 and all(0 < r < 1 for r in together), together  # three different, stable loops
     assert closed_loop_radii(*args, [], **options) == []
+
+
+class _Refuses(Batchable):
+    """``_Hold``'s law, refusing (a non-finite state) once an error passes 1 cm: a case whose loop runs away fails alone."""
+
+    def __init__(self, nominal, dt, *, limits):  # noqa: ANN001
+        self.centre = limits.stroke_centre
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        y = self._vector(lengths, "lengths")
+        e = y - self.centre
+        gone = np.where(np.abs(e) > 1e-2, np.nan, 0.0)
+        u = -50.0 * e
+        ref = (self._vector(reference.l, "reference.l"), self._vector(reference.ld, "reference.ld"),
+               self._vector(reference.ldd, "reference.ldd"))  # fmt: skip
+        self._check(t, y, ref, gone=gone, u=u)
+        return u
+
+
+def test_a_case_whose_controller_refuses_is_unbounded_in_the_batched_loop_check_as_alone(setup):
+    cases = [(1.0, 1.0), (1.0, 100.0), (0.5, 2.0)]  # a hundred times the valve gain: the proportional loop runs away
+    args = (_Refuses, setup.nominal, setup.scenario.dt, setup.limits)
+    together = closed_loop_radii(*args, cases, samples=100)
+    assert together == [closed_loop_radius(*args, mass_factor=m, ksv_factor=k, samples=100) for m, k in cases]
+    assert together[1] == np.inf and all(0 < r < 1 for r in (together[0], together[2])), together

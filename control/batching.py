@@ -41,7 +41,7 @@ import numpy as np
 from .errors import ControlInputError, ControllerStateError
 from .model import vector6
 
-__all__ = ["Batchable", "row_failures"]
+__all__ = ["Batchable", "check_finite", "row_failures"]
 
 
 def row_failures(
@@ -93,6 +93,13 @@ def row_failures(
     return out
 
 
+def check_finite(t: float, **arrays: np.ndarray) -> None:
+    """Raise :class:`ControllerStateError` naming the first of ``arrays`` (in order) that is not finite."""
+    for name, arr in arrays.items():
+        if not np.all(np.isfinite(arr)):
+            raise ControllerStateError(t, name)
+
+
 class Batchable:
     """What makes a controller of this layer steppable over N runs at once (see the module doc).
 
@@ -137,8 +144,6 @@ class Batchable:
     def _check(self, t: float, lengths: np.ndarray, reference: tuple[np.ndarray, ...], **state: np.ndarray) -> None:
         """After the command: a single run raises on the first non-finite array; a batch records its failing rows."""
         if self.rows is None:
-            for name, arr in state.items():
-                if not np.all(np.isfinite(arr)):
-                    raise ControllerStateError(t, name)
+            check_finite(t, **state)
             return
         self.row_errors = row_failures(t, lengths, reference, list(state.items()))  # type: ignore[arg-type]

@@ -203,6 +203,25 @@ def closed_loop_radius(
     )
 
 
+def _sampled_leg(
+    nominal: NominalLegModel, dt: float, limits: LegLimits, mass_factor: Any, ksv_factor: Any
+) -> tuple[Any, ...]:
+    """The check's sampled leg and start: ``(e, p, g12, b, l0, x1, x2, reference)``.
+
+    ``mass_factor`` and ``ksv_factor`` are numbers (arrays (6,)) or columns (n, 1) (arrays (n, 6),
+    one row per case).
+    """
+    form = state_form(nominal)
+    a = form.a / mass_factor
+    b = form.b * ksv_factor / mass_factor
+    e, p, _, g12 = zoh_coefficients(a, dt)
+    shape = np.broadcast_shapes(np.shape(mass_factor), (6,))
+    l0 = np.full(shape, limits.stroke_centre)
+    x1 = l0 + OFFSET * limits.stroke_half
+    ref = SimpleNamespace(l=l0, ld=np.zeros(shape), ldd=np.zeros(shape))
+    return e, p, g12, b, l0, x1, np.zeros(shape), ref
+
+
 def _radius_of(
     ctrl: Any,
     nominal: NominalLegModel,
@@ -213,14 +232,7 @@ def _radius_of(
     samples: int,
 ) -> float:
     """:func:`closed_loop_radius` of a controller already built."""
-    form = state_form(nominal)
-    a = form.a / mass_factor
-    b = form.b * ksv_factor / mass_factor
-    e, p, _, g12 = zoh_coefficients(a, dt)
-    l0 = np.full(6, limits.stroke_centre)
-    x1 = l0 + OFFSET * limits.stroke_half
-    x2 = np.zeros(6)
-    ref = SimpleNamespace(l=l0, ld=np.zeros(6), ldd=np.zeros(6))
+    e, p, g12, b, l0, x1, x2, ref = _sampled_leg(nominal, dt, limits, mass_factor, ksv_factor)
     reset = getattr(ctrl, "reset", None)  # optional, as for the simulator
     if callable(reset):
         try:
@@ -280,16 +292,9 @@ def _radii_at_once(
 ) -> list[float] | None:
     """The batched form's closed loop, one row per case; ``None`` if the form fails as a whole."""
     n = len(cases)
-    form = state_form(nominal)
     mass = np.array([m for m, _ in cases])[:, None]
     ksv = np.array([k for _, k in cases])[:, None]
-    a = form.a / mass
-    b = form.b * ksv / mass
-    e, p, _, g12 = zoh_coefficients(a, dt)
-    l0 = np.full((n, 6), limits.stroke_centre)
-    x1 = l0 + OFFSET * limits.stroke_half
-    x2 = np.zeros((n, 6))
-    ref = SimpleNamespace(l=l0, ld=np.zeros((n, 6)), ldd=np.zeros((n, 6)))
+    e, p, g12, b, l0, x1, x2, ref = _sampled_leg(nominal, dt, limits, mass, ksv)
     out = [math.nan] * n
     reset = getattr(ctrl, "reset", None)
     if callable(reset):

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from .batching import Batchable, row_failures
+from .batching import Batchable, check_finite, row_failures
 from .errors import CallOrderError, ControllerStateError, GainError
 from .eso import ExtendedStateObserver
 from .estimator import PerturbationEstimator
@@ -107,12 +107,6 @@ def _limits(limits: Any, owner: str) -> LegLimits:
     return limits
 
 
-def _finite(t: float, **arrays: np.ndarray) -> None:
-    for name, arr in arrays.items():
-        if not np.all(np.isfinite(arr)):
-            raise ControllerStateError(t, name)
-
-
 def _reference(
     ref: LegReferenceLike, check: bool = True, rows: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -129,7 +123,7 @@ def _diagnose(t: float, lengths: np.ndarray, ref: LegReferenceLike, **state: np.
     """Called when the command is not finite: name the bad input, else the bad state."""
     vector6(lengths, "lengths")
     _reference(ref)
-    _finite(t, **state)
+    check_finite(t, **state)
     raise ControllerStateError(t, "u")
 
 

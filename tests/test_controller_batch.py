@@ -39,6 +39,21 @@ def _inputs(setup, rows: int, samples: int):  # noqa: ANN001, ANN202
     return lengths, ref_l, ref_ld, ref_ldd
 
 
+def _step_twin(twin, singles, k, lengths, ref_l, ref_ld, ref_ldd):  # noqa: ANN001, ANN202
+    """Sample ``k`` of the batched form (it and the single controllers reset first at 0): ``(t, u)``."""
+    t = 0.01 * k
+    if k == 0:
+        twin.reset(t, lengths[0].copy())
+        for r, c in enumerate(singles):
+            c.reset(t, lengths[0, r].copy())
+    return t, twin.step(t, lengths[k], LegReference(ref_l[k], ref_ld[k], ref_ldd[k], np.zeros(ref_l[k].shape)))
+
+
+def _row_reference(k, r, ref_l, ref_ld, ref_ldd):  # noqa: ANN001, ANN202
+    """Row ``r``'s reference at sample ``k``, as its single controller gets it."""
+    return LegReference(ref_l[k, r], ref_ld[k, r], ref_ldd[k, r], np.zeros(6))
+
+
 BATCHED = [n for n in registry().names() if n != "ctc"]
 
 
@@ -56,17 +71,12 @@ def test_the_batched_form_equals_the_single_runs_row_by_row_bit_for_bit(setup, n
     twin = singles[0].batched(ROWS)
     lengths, ref_l, ref_ld, ref_ldd = _inputs(setup, ROWS, SAMPLES)
     for k in range(SAMPLES):
-        t = 0.01 * k
-        if k == 0:
-            twin.reset(t, lengths[0].copy())
-            for r, c in enumerate(singles):
-                c.reset(t, lengths[0, r].copy())
-        u = twin.step(t, lengths[k], LegReference(ref_l[k], ref_ld[k], ref_ldd[k], np.zeros((len(ref_l[k]), 6))))
+        t, u = _step_twin(twin, singles, k, lengths, ref_l, ref_ld, ref_ldd)
         assert u.shape == (ROWS, 6)
         assert twin.row_errors == {}
         rep = twin.report() if hasattr(twin, "report") else {}
         for r, c in enumerate(singles):
-            ur = c.step(t, lengths[k, r], LegReference(ref_l[k, r], ref_ld[k, r], ref_ldd[k, r], np.zeros(6)))
+            ur = c.step(t, lengths[k, r], _row_reference(k, r, ref_l, ref_ld, ref_ldd))
             np.testing.assert_array_equal(u[r], ur, err_msg=f"{name} row {r} sample {k}")
             one = c.report() if hasattr(c, "report") else {}
             assert set(one) == set(rep)
@@ -82,16 +92,11 @@ def test_a_row_that_fails_carries_the_single_runs_error_and_the_others_go_on(set
     lengths, ref_l, ref_ld, ref_ldd = _inputs(setup, 3, 12)
     lengths[8, 1, 2] = np.nan  # row 1's sensor gives NaN at sample 8
     for k in range(12):
-        t = 0.01 * k
-        if k == 0:
-            twin.reset(t, lengths[0].copy())
-            for r, c in enumerate(singles):
-                c.reset(t, lengths[0, r].copy())
-        u = twin.step(t, lengths[k], LegReference(ref_l[k], ref_ld[k], ref_ldd[k], np.zeros((len(ref_l[k]), 6))))
+        t, u = _step_twin(twin, singles, k, lengths, ref_l, ref_ld, ref_ldd)
         for r, c in enumerate(singles):
             if r == 1 and k >= 8:
                 continue
-            ref = LegReference(ref_l[k, r], ref_ld[k, r], ref_ldd[k, r], np.zeros(6))
+            ref = _row_reference(k, r, ref_l, ref_ld, ref_ldd)
             if r == 1 and k == 8:
                 with pytest.raises(Exception) as single:
                     c.step(t, lengths[k, r], ref)

@@ -56,7 +56,10 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
         "none (the nominal model is the plant's)" if lim.unmodelled_mode is None else f"{lim.unmodelled_mode:.4g} rad/s"
     )
     modes = ", ".join(f"{m:.3g}" for m in lim.modal_mass_factors)
+    a = float(np.mean(np.asarray(setup.nominal.C_TL) / np.asarray(setup.nominal.M_TL)))
     return [
+        f"nominal leg: a = {a:.4g} 1/s, b = {b:.4g} m/(s^2 V) ({setup.nominal.source})"
+        + ("" if lim.unmodelled_mode is None else "; a at most w_u, the velocity gain b / a as found"),
         f"c   = {spec.surface_per_sample} / T = {spec.surface_per_sample / dt:.4g} 1/s   (T = {dt:g} s)",
         f"K   = {spec.reaching_share} b u_max = {spec.reaching_share * b * lim.u_max:.4g} m/s^2"
         f"   (b = {b:.4g} m/(s^2 V), u_max = {lim.u_max:g} V)",

@@ -270,6 +270,8 @@ def build(s: Scenario, *, nominals: dict[Any, NominalModel] | None = None) -> Se
     warnings = _warnings(s, plant_class, summary, platform, reference)
     # what the designer knows: the nominal payload (its modes, its oil columns)
     designer_plant = plant if nominal_platform is platform else nominal_plant(s, nominal_platform)
+    # a leg answers no faster than its slowest oil column (NominalModel.with_pole_at_most)
+    nominal = nominal.with_pole_at_most(designer_plant.unmodelled_mode())
     limits = leg_limits(rig, nominal_platform, nominal, designer_plant)
     arm = None if s.arm is None else _arm(s.arm, platform.gravity)
     return Setup(s, platform, actuator, plant, nominal, reference, rig, limits, warnings, arm)

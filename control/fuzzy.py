@@ -147,9 +147,9 @@ class FANConfig:
 
         The paper's ``gamma = 0.95`` gives a time constant that scales with the nominal
         ``a = C_TL / M_TL`` (``tau = (L2 + a L1) / (gamma (w1 + w2 L1) |phi|^2)``): 0.40 s on the
-        reference platform's linear plant (``a`` = 16 1/s) and 5.2 s on its hydraulic plant
-        (identified ``a`` = 438 1/s). The default 0.05 s (five samples at 10 ms) gives
-        ``gamma`` = 7.6 and 99 there; of 0.4, 0.2, 0.1 and 0.05 s it estimated and tracked
+        reference platform's linear plant (``a`` = 16 1/s) and 2.9 s on its hydraulic plant
+        (``a`` = 236 1/s, the identified pole capped at the slowest oil column). The default
+        0.05 s (five samples at 10 ms) gives ``gamma`` = 7.6 and 55 there; of 0.4, 0.2, 0.1 and 0.05 s it estimated and tracked
         best on both plants (``benchmarks/study_estimation.py``). ``FANConfig()`` is ``designed()``.
         """
         return cls(adaptation_time=adaptation_time)

@@ -4,6 +4,7 @@ reproduces them within the tolerance stated in ``tests/anchors.py``."""
 from __future__ import annotations
 
 import anchors
+import numpy as np
 import pytest
 
 #: One worker reruns the figures of record once (``--dist loadgroup`` in pyproject.toml), not each worker.
@@ -107,5 +108,9 @@ def test_the_ablation_says_what_the_readme_says(rerun):
         assert lin[("no-network", "full")]["chattering_tv_ratio"] < 1.5  # the network removes none of it
         assert lin[("no-network", "full")]["rms_error_m_ratio"] > 3  # but most of the remaining error
         assert lin[("smc", "differenced")]["rms_error_m_ratio"] < 1  # and without the observer it hurts
-        assert hyd[("smc", "no-network")]["rms_error_m_ratio"] > 2  # hydraulic: the observer's share
-        assert hyd[("no-network", "full")]["rms_error_m_ratio"] < 1.2  # and the network's is small
+        # hydraulic: "almost all of the gain is the observer's" (docs/results.md), as a share of the whole
+        # factor on a log scale (the factors multiply); the network's own step is small
+        observer = hyd[("smc", "no-network")]["rms_error_m_ratio"]
+        whole = observer * hyd[("no-network", "full")]["rms_error_m_ratio"]
+        assert observer > 1.5 and np.log(observer) / np.log(whole) > 0.8
+        assert hyd[("no-network", "full")]["rms_error_m_ratio"] < 1.2

@@ -157,6 +157,32 @@ def test_a_motion_too_fast_for_the_period_is_a_warning_naming_dt():
     assert not [w for w in paper.warnings if w.startswith("dt = ")]
 
 
+@pytest.mark.slow
+def test_on_the_hydraulic_plant_the_nominal_legs_pole_is_at_most_the_slowest_oil_column():
+    """The cockpit's fit puts the pole at 429 1/s, its heave mode's oil column at 166 rad/s (docs/physics.md)."""
+    s = load_scenario(Path(__file__).parent / "zoo" / "cockpit.toml").replace(
+        plant="hydraulic", duration=0.5, transient=0.2
+    )
+    fits: dict = {}
+    setup = build(s, nominals=fits)
+    (fit,) = fits.values()  # the identified model, as the cache keeps it
+    w_u = setup.plant.unmodelled_mode()
+    a_fit, _ = fit.acceleration_form()
+    a, b = setup.nominal.acceleration_form()
+    assert a_fit.min() > 2 * w_u  # the case the cap is for
+    np.testing.assert_allclose(a, w_u, rtol=1e-12)
+    np.testing.assert_allclose(b / a, np.asarray(fit.K_sv) / np.asarray(fit.C_TL), rtol=1e-12)
+    assert "pole capped" in setup.nominal.source
+    # the modal masses the design reads are over the raised M_TL
+    M = setup.platform.cylinder_space_dynamics(setup.platform.home_pose, np.zeros(6)).M + np.diag(
+        np.broadcast_to(setup.rig.actuator.M_A, (6,))
+    )
+    heaviest = np.linalg.eigvalsh(M).max() / np.mean(setup.nominal.M_TL)
+    assert max(setup.limits.modal_mass_factors) == pytest.approx(heaviest, rel=1e-5)
+    linear = build(s.replace(plant="linear"))
+    assert linear.nominal.source == "analytic"  # no oil column: no cap
+
+
 # ------------------------------------------------------------------ the check's parts, one by one
 def test_a_valve_gain_error_scales_the_legs_b_only():
     form = state_form(Nominal())

@@ -186,3 +186,25 @@ def test_python_control_is_found_from_inside_a_checkout(monkeypatch):
     module = python_control()
     assert hasattr(module, "tf") and not module.__name__.startswith("stewart_pin")
     assert sys.path[0] == root  # the search's own path is put back
+
+
+def test_a_pole_above_the_cap_moves_to_it_with_the_velocity_gain_kept():
+    m = sp.NominalModel([10.0, 20.0, 30.0, 40.0, 50.0, 60.0], [4000.0] * 6, [2000.0] * 6, source="identified")
+    capped = m.with_pole_at_most(150.0)
+    a_before, _ = m.acceleration_form()
+    a, b = capped.acceleration_form()
+    # legs faster than 150 1/s (a = 400, 200) are slowed to exactly it, the others (133, 100, 80, 67) kept
+    np.testing.assert_allclose(a, np.minimum(a_before, 150.0), rtol=1e-15)
+    np.testing.assert_array_equal(np.asarray(capped.M_TL)[2:], np.asarray(m.M_TL)[2:])
+    np.testing.assert_allclose(b / a, np.asarray(m.K_sv) / np.asarray(m.C_TL), rtol=1e-15)  # m/s per V as found
+    np.testing.assert_array_equal(capped.C_TL, m.C_TL)
+    np.testing.assert_array_equal(capped.K_sv, m.K_sv)
+    assert capped.source == "identified, pole capped at 150 rad/s"
+    assert m.with_pole_at_most(None) is m and m.with_pole_at_most(400.0) is m  # nothing to cap: the same model
+
+
+@pytest.mark.parametrize("w", [0.0, -1.0, float("nan"), float("inf"), True, "150"])
+def test_a_bad_pole_cap_is_refused_by_name(w):
+    m = sp.NominalModel(10.0, 4000.0, 2000.0)
+    with pytest.raises(sp.InputError, match="w"):
+        m.with_pole_at_most(w)

@@ -82,6 +82,31 @@ class NominalModel:
         """A nominal model from fitted values (for example, signal-compression identification)."""
         return cls(M_TL, C_TL, K_sv, source="identified")
 
+    def with_pole_at_most(self, w: float | None) -> NominalModel:
+        """The same leg with its pole ``a = C_TL / M_TL`` at most ``w`` [rad/s], its velocity gain kept.
+
+        A leg whose velocity follows the valve through an oil column of natural frequency ``w``
+        cannot answer a command faster than about ``1 / w``, but an open-loop fit of the first-order
+        velocity response (:func:`~stewart_pin.simulation.identification.identify_nominal`) can put
+        its pole far above it (the spool and the first pressure transient). Where it does, ``M_TL``
+        is raised to ``C_TL / w``: the pole moves to ``w``, ``C_TL`` and ``K_sv`` stay, so the
+        steady velocity per volt ``K_sv / C_TL`` is the identified one (``docs/physics.md``,
+        "The nominal leg on the hydraulic plant"). Legs already slower are unchanged; ``w = None``
+        (a plant with no mode the nominal model leaves out) returns this model.
+
+        Raises:
+            InputError: ``w`` is not ``None`` or a finite number > 0.
+        """
+        if w is None:
+            return self
+        if isinstance(w, bool) or not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+            raise InputError("w", f"must be None or a finite number > 0 [rad/s], got {w!r}")
+        C = np.asarray(self.C_TL, dtype=float)
+        M = np.maximum(np.asarray(self.M_TL, dtype=float), C / float(w))
+        if np.array_equal(M, self.M_TL):
+            return self
+        return NominalModel(M, C, self.K_sv, source=f"{self.source}, pole capped at {float(w):.4g} rad/s")
+
     def acceleration_form(self) -> tuple[np.ndarray, np.ndarray]:
         """``(a, b)`` of the observer's model ``xdd = -a xd + b u + Psi_a``: ``a = C_TL/M_TL``, ``b = K_sv/M_TL``."""
         return np.asarray(self.C_TL) / self.M_TL, np.asarray(self.K_sv) / self.M_TL

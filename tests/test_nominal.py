@@ -201,6 +201,8 @@ def test_a_pole_above_the_cap_moves_to_it_with_the_velocity_gain_kept():
     np.testing.assert_array_equal(capped.K_sv, m.K_sv)
     assert capped.source == "identified, pole capped at 150 rad/s"
     assert m.with_pole_at_most(None) is m and m.with_pole_at_most(400.0) is m  # nothing to cap: the same model
+    slow = m.with_pole_at_most(0.5)  # any positive cap, however low (a leg taken as a near-integrator)
+    np.testing.assert_allclose(slow.acceleration_form()[0], 0.5, rtol=1e-15)
 
 
 @pytest.mark.parametrize("w", [0.0, -1.0, float("nan"), float("inf"), True, "150"])

@@ -65,8 +65,9 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
         f"   (b = {b:.4g} m/(s^2 V), u_max = {lim.u_max:g} V)",
         f"Phi = K T / r, r the largest of {spec.reaching_ratio:g}, 0.8 x, ... with the sampled loop's spectral"
         f" radius <= {spec.radius_target} in each rigid-body mode (M_TL x {modes})",
-        f"observer bandwidth = min({spec.observer_per_sample} / T, {spec.observer_per_mode} w_u); slowest unmodelled"
-        f" mode w_u: {wu}",
+        f"observer bandwidth = min({spec.observer_per_sample} / T, {spec.observer_per_mode} w_u), the ESO's lowered"
+        f" by 0.8 x until its sampled loop's spectral radius <= {spec.radius_target} in each rigid-body mode;"
+        f" slowest unmodelled mode w_u: {wu}",
         f"pid omega = min({spec.pid_per_sample} / T, {spec.loop_per_mode} w_u); ctc omega ="
         f" min({spec.surface_per_sample} / T, {spec.loop_per_mode} w_u)",
     ]

@@ -161,11 +161,11 @@ class ESOGains:
 
     The defaults were measured on the reference platform at 10 ms
     (``benchmarks/study_estimation.py``): on the linear plant the loop chatters
-    from about 100 rad/s; on the hydraulic plant (identified nominal, ``a T``
-    about 4.4) estimation keeps improving up to 160 rad/s. The margin is narrow
-    off the nominal payload: on the paper motion at half amplitude with 350 kg
-    (nominal 250 kg) the loop chatters at 60 and at 130 rad/s, and at 80 rad/s
-    with any estimate filter of 15-25 Hz, so the filter is off by default.
+    from about 100 rad/s; on the hydraulic plant (``a T`` about 2.4) estimation
+    keeps improving up to 130 rad/s on the paper motion. The margin is narrow off
+    the nominal payload: on the paper motion at half amplitude with 350 kg
+    (nominal 250 kg) the loop chatters at 130 rad/s, and at 80 rad/s with a
+    15 Hz estimate filter, so the filter is off by default.
 
     The third pole (the perturbation state's) is at ``perturbation_bandwidth`` when
     given (:func:`~stewart_pin.control.eso.error_poles`); by default it is at half the bandwidth on a lightly damped leg (``a T < 1``)
@@ -174,8 +174,8 @@ class ESOGains:
     0.16) all three poles at 80 rad/s leave the loop near its margin (the roll-pitch cue:
     7 % of the command's energy above 10 Hz and ``psi_nrmse`` 0.54) and turn 10 um RMS of
     leg-length noise into 11 % above 10 Hz; with the third pole at 40 rad/s, 0.2 % and
-    0.8 %, for about 45 % more tracking error. On the hydraulic plant (``a T`` = 4.4) the
-    same slower pole makes the estimate lag (``psi_nrmse`` 0.12 against 0.09 on the
+    0.8 %, for about 45 % more tracking error. On the hydraulic plant (``a T`` = 2.4) the
+    same slower pole makes the estimate lag (``psi_nrmse`` 0.13 against 0.09 on the
     paper motion), so it stays with the others there.
 
     Attributes:

@@ -39,7 +39,7 @@ from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
 from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains, check_dt
 from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
-from .synthesis import designed, reaching_gains
+from .synthesis import designed, observer_in_modes, reaching_gains
 
 
 def _sliding_repr(ctrl: Any) -> str:
@@ -393,7 +393,7 @@ class _ObserverSMC(Batchable, ABC):
         self.dt = check_dt(dt)
         self.limits = _limits(limits, type(self).__name__)
         self.u_max = self.limits.u_max
-        observer = observer if observer is not None else self._designed_observer()
+        observer = observer if observer is not None else self._designed_observer(nominal)
         self.sliding = (
             sliding
             if sliding is not None
@@ -416,8 +416,8 @@ class _ObserverSMC(Batchable, ABC):
         """Build the subclass's observer from its gains."""
 
     @abstractmethod
-    def _designed_observer(self) -> Any:
-        """The observer gains designed for this rig and period (:mod:`~stewart_pin.control.synthesis`)."""
+    def _designed_observer(self, nominal: NominalLegModel) -> Any:
+        """The observer gains designed for this rig, period and nominal leg (:mod:`~stewart_pin.control.synthesis`)."""
 
     def _design_options(self) -> dict[str, Any]:
         """Options beyond the observer the sampled-loop search builds this controller with."""
@@ -451,7 +451,7 @@ class SMCWithSPO(_ObserverSMC):
     def _observer(self, gains: SPOGains) -> SlidingPerturbationObserver:
         return SlidingPerturbationObserver(gains, self.form, self.dt)
 
-    def _designed_observer(self) -> SPOGains:
+    def _designed_observer(self, nominal: NominalLegModel) -> SPOGains:
         return designed("spo", self.dt, self.limits)["observer"]
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
@@ -504,8 +504,11 @@ class SMCWithESO(_ObserverSMC):
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
-    def _designed_observer(self) -> ESOGains:
-        return designed("eso", self.dt, self.limits)["observer"]
+    def _designed_observer(self, nominal: NominalLegModel) -> ESOGains:
+        # the largest bandwidth whose loop is stable in every rigid-body mode (synthesis.observer_in_modes)
+        return observer_in_modes(
+            type(self), nominal, self.dt, self.limits, lambda w: ESOGains(bandwidth=w), **self._design_options()
+        )
 
     def _observer(self, gains: ESOGains) -> ExtendedStateObserver:
         obs = ExtendedStateObserver(gains, self.form, self.dt)

@@ -19,7 +19,9 @@ nominal model leaves out, ``w_u``). The rules (``docs/physics.md``, "Gains desig
   in every rigid-body mode of the rig (a larger layer where a light mode would otherwise ring);
 - observers: the extended-state and the perturbation observer's error poles at
   ``min(observer_per_sample / T, observer_per_mode * w_u)`` (80 rad/s at 10 ms, lowered on a
-  rig whose oil columns are slow); the sliding state observer is the paper's;
+  rig whose oil columns are slow); the extended-state observer's lowered further, by the same
+  steps as the reaching ratio, until its controller's sampled loop meets ``radius_target`` in
+  every rigid-body mode (:func:`observer_in_modes`); the sliding state observer is the paper's;
 - ``pid``'s triple pole and ``ctc``'s error bandwidth at ``pid_per_sample / T`` and
   ``surface_per_sample / T``, each at most ``loop_per_mode * w_u``;
 - the network's learning rate from its adaptation time, as before
@@ -41,7 +43,15 @@ from .gains import ESOGains, SlidingGains, SPOGains
 from .loop_check import closed_loop_radii
 from .model import LegLimits, StateForm, check_positive
 
-__all__ = ["DesignSpec", "surface_slope", "reaching_gains", "observer_bandwidth", "loop_bandwidth", "designed"]
+__all__ = [
+    "DesignSpec",
+    "surface_slope",
+    "reaching_gains",
+    "observer_bandwidth",
+    "observer_in_modes",
+    "loop_bandwidth",
+    "designed",
+]
 
 #: Factor by which the reaching ratio ``K T / Phi`` is lowered at each step of the search.
 RATIO_STEP = 0.8
@@ -157,6 +167,51 @@ def reaching_gains(
             best = min(w for _, w in tried)
             r = next(ratio for ratio, w in tried if w <= best + 0.005)
     return SlidingGains(c=c, K=K, Phi=K * dt / r)
+
+
+def observer_in_modes(
+    factory: Callable[..., Any],
+    nominal: Any,
+    dt: float,
+    limits: LegLimits,
+    make: Callable[[float], Any],
+    spec: DesignSpec = DesignSpec(),
+    **options: Any,
+) -> Any:
+    """An observer's gains at the largest bandwidth of ``w0``, ``0.8 w0``, ... whose loop is stable in every mode.
+
+    ``w0`` is :func:`observer_bandwidth`. A leg-by-leg law that brings its predicted surface to
+    its target in one sample (smc-eso) over-corrects in a light rigid-body mode, whose ``b`` is
+    the nominal's over the modal mass factor; a faster observer makes that worse. So, as the
+    boundary layer's ratio in :func:`reaching_gains`, the bandwidth is lowered by
+    ``RATIO_STEP`` until the controller's sampled loop (its sliding gains designed anew for each
+    bandwidth) has a spectral radius of at most ``radius_target`` in every mode, down to
+    ``RATIO_FLOOR`` of ``w0``; if none does, the one with the smallest worst radius.
+
+    Args:
+        factory: The controller's class, built as ``factory(nominal, dt, limits=limits,
+            observer=make(w), **options)``.
+        nominal: Its nominal model.
+        dt: Control period [s].
+        limits: The rig's limits (``modal_mass_factors``).
+        make: The observer's gains at a bandwidth [rad/s] (for example ``ESOGains(bandwidth=w)``).
+        spec: The specifications.
+        **options: The controller's other options.
+    """
+    w0 = observer_bandwidth(dt, limits, spec)
+    cases = [(m, 1.0) for m in sorted(set(limits.modal_mass_factors))]
+    tried = []
+    w = w0
+    while w >= RATIO_FLOOR * w0:
+        gains = make(w)
+        worst = max(
+            closed_loop_radii(factory, nominal, dt, limits, cases, samples=SEARCH_SAMPLES, observer=gains, **options)
+        )
+        if worst <= spec.radius_target:
+            return gains
+        tried.append((worst, -w, gains))
+        w *= RATIO_STEP
+    return min(tried, key=lambda t: (t[0], t[1]))[2]
 
 
 def designed(name: str, dt: float, limits: LegLimits, spec: DesignSpec = DesignSpec()) -> dict[str, Any]:

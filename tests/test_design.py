@@ -17,12 +17,19 @@ from stewart_pin.analysis.cli import main
 from stewart_pin.analysis.design import design_text, loop_checks
 from stewart_pin.analysis.runs import build, registry
 from stewart_pin.analysis.scenario import BUILTIN
-from stewart_pin.control import ConventionalSMC, SlidingGains
+from stewart_pin.control import ConventionalSMC, ESOGains, SlidingGains, SMCWithESO
 from stewart_pin.control.errors import GainError
-from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop, closed_loop_radius
+from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop, closed_loop_radii, closed_loop_radius
 from stewart_pin.control.model import LegLimits, state_form
 from stewart_pin.control.sampling import zoh_coefficients
-from stewart_pin.control.synthesis import DesignSpec, designed, observer_bandwidth, reaching_gains, surface_slope
+from stewart_pin.control.synthesis import (
+    DesignSpec,
+    designed,
+    observer_bandwidth,
+    observer_in_modes,
+    reaching_gains,
+    surface_slope,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -248,3 +255,39 @@ def test_pid_ctc_and_spo_bandwidths_follow_the_period_and_the_unmodelled_mode():
     assert designed("eso", 0.005, LIMITS)["observer"].bandwidth == pytest.approx(160.0)
     with pytest.raises(GainError):
         designed("lqr", 0.01, LIMITS)
+
+
+def test_the_esos_bandwidth_is_lowered_until_its_loop_is_stable_in_every_mode():
+    """The shaker's light mode (0.236 of the nominal mass) at 5 ms: 160 rad/s rings, 128 does not."""
+    light = dataclasses.replace(LIMITS, modal_mass_factors=(0.236, 0.363, 0.609, 2.28))
+    cases = [(m, 1.0) for m in light.modal_mass_factors]
+
+    def worst(w, dt):
+        return max(closed_loop_radii(SMCWithESO, Nominal(), dt, light, cases, observer=ESOGains(bandwidth=w)))
+
+    assert worst(160.0, 0.005) > 1.0  # 0.8 / T: unstable in the light mode
+    assert worst(128.0, 0.005) <= 0.99  # one step down (x 0.8) meets the target
+    got = observer_in_modes(SMCWithESO, Nominal(), 0.005, light, lambda w: ESOGains(bandwidth=w))
+    assert got.bandwidth == pytest.approx(128.0, rel=1e-12)
+    assert SMCWithESO(Nominal(), 0.005, limits=light).observer.gains.bandwidth == pytest.approx(128.0, rel=1e-12)
+    # where the first bandwidth already meets it, it is kept (the reference rig at 10 ms: 80 rad/s)
+    assert worst(80.0, 0.01) <= 0.99
+    assert observer_in_modes(SMCWithESO, Nominal(), 0.01, light, lambda w: ESOGains(bandwidth=w)).bandwidth == 80.0
+
+
+def test_where_no_bandwidth_meets_the_target_the_most_stable_is_taken():
+    light = dataclasses.replace(LIMITS, modal_mass_factors=(0.236, 1.0))
+    cases = [(m, 1.0) for m in light.modal_mass_factors]
+    spec = DesignSpec(radius_target=0.5)  # no bandwidth reaches it
+    got = observer_in_modes(SMCWithESO, Nominal(), 0.005, light, lambda w: ESOGains(bandwidth=w), spec)
+    w0, ws = 160.0, []
+    w = w0
+    while w >= 0.05 * w0:
+        ws.append(w)
+        w *= 0.8
+    radii = {
+        w: max(closed_loop_radii(SMCWithESO, Nominal(), 0.005, light, cases, observer=ESOGains(bandwidth=w)))
+        for w in ws
+    }
+    best = min(radii.values())
+    assert radii[got.bandwidth] == best and got.bandwidth == max(w for w, r in radii.items() if r == best)

@@ -1,7 +1,8 @@
 """The rig zoo on the hydraulic plant at two control periods, with the designed gains and with gains capped by the oil column.
 
-The zoo's hydraulic rows miss the targets of the rig-zoo table (``docs/results.md``): smc-fan
-at 2-116 % of the leg motion, smc-eso chattering on the shaker and the cockpit. This study
+The zoo's hydraulic rows miss some targets of the rig-zoo table (``docs/results.md``): smc-fan
+at 1.7-34 % of the leg motion (at most 1 % wanted), not half smc's error on the shaker and the
+cockpit. This study
 measures what a faster servo period and a cap of the sliding surface and reaching law by the
 slowest oil column (``w_u``, :meth:`Plant.unmodelled_mode`) change:
 

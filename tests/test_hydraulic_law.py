@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from stewart_pin.model.hydraulics import HydraulicParameters
+from stewart_pin.simulation.plants import RK4_STEP_RADIANS, HydraulicPlant
 from stewart_pin.simulation.plants.kernels import hydraulic_rates
 
 HP = HydraulicParameters()
@@ -136,3 +137,51 @@ def test_a_spool_between_its_stops_moves_freely_either_way():
         out = _rates(xv, 70e5, 70e5, xvd=xvd, cmd=0.1)
         assert out[0, 0] == xvd
         assert out[1, 0] == pytest.approx(wv * wv * (0.1 - xv) - 2 * zeta * wv * xvd, rel=1e-12)
+
+
+# ------------------------------------------------------------------ the plant's oil columns and its start
+@pytest.fixture(scope="module")
+def plant(platform):
+    return HydraulicPlant(platform, HydraulicParameters(dead_volume=6e-4, leakage=0.0))
+
+
+def test_the_oil_columns_are_the_legs_stiffness_against_the_cylinder_space_inertia(plant):
+    """Written out: V_A from the bottom of the stroke, V_B from its top, k = beta (A_A^2/V_A + A_B^2/V_B)."""
+    p = plant.platform
+    hp = plant.hydraulics
+    q = p.home_pose + np.array([0.03, -0.02, 0.05, 0.02, -0.01, 0.03])  # off home: six different leg lengths
+    lengths = p.leg_lengths(q)
+    lo, hi = p.stroke_limits[:, 0], p.stroke_limits[:, 1]
+    k = hp.bulk_modulus * (
+        AA**2 / (hp.dead_volume + AA * (lengths - lo)) + AB**2 / (hp.dead_volume + AB * (hi - lengths))
+    )
+    M = p.cylinder_space_dynamics(q, np.zeros(6)).M + np.diag(np.broadcast_to(plant.actuator.M_A, (6,)))
+    w = plant.oil_column_frequencies(q)
+    assert np.all(np.diff(w) >= 0)
+    for wi in w:  # each is a root of det(K - w^2 M) = 0: K - w^2 M singular
+        s = np.linalg.svd(np.diag(k) - wi**2 * M, compute_uv=False)
+        assert s.min() < 1e-9 * s.max()
+    # and there are six of them: the sum of w^2 is the trace of M^-1 K
+    np.testing.assert_allclose(np.sum(w**2), np.trace(np.linalg.solve(M, np.diag(k))), rtol=1e-10)
+    assert plant.unmodelled_mode() == pytest.approx(plant.oil_column_frequencies().min(), rel=1e-15)
+    assert plant.fastest_mode() == pytest.approx(max(plant.oil_column_frequencies().max(), 2 * math.pi * 100.0))
+
+
+def test_the_step_count_follows_the_fastest_mode(plant):
+    for dt in (0.01, 0.002):
+        n = plant.steps_per_sample(dt)
+        assert plant.fastest_mode() * dt / n <= RK4_STEP_RADIANS < plant.fastest_mode() * dt / (n - 1)
+
+
+def test_the_start_holds_the_static_load_about_the_null_pressures(plant):
+    """At rest: A_A p_A - A_B p_B = G~ and p_A + p_B = p_s + p_r (equal drops on both edges at null)."""
+    p, hp = plant.platform, plant.hydraulics
+    q0 = p.home_pose + np.array([0.0, 0.0, 0.04, 0.0, 0.02, 0.0])
+    x0 = plant.initial_state(q0)
+    np.testing.assert_array_equal(x0[:6], q0)
+    np.testing.assert_array_equal(x0[6:24], 0.0)  # at rest, spools centred
+    pA, pB = x0[24:30], x0[30:36]
+    G = p.cylinder_space_dynamics(q0, np.zeros(6)).G
+    np.testing.assert_allclose(AA * pA - AB * pB, G, rtol=1e-12, atol=1e-9 * np.abs(G).max())
+    np.testing.assert_allclose(pA + pB, hp.supply_pressure + hp.return_pressure, rtol=1e-14)
+    np.testing.assert_allclose(plant.cylinder_force(x0), G, rtol=1e-12, atol=1e-9 * np.abs(G).max())

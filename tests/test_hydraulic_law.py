@@ -12,12 +12,14 @@ the wrong way or a spool gain off by a factor fails it.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from stewart_pin.model.hydraulics import HydraulicParameters
-from stewart_pin.simulation.plants import RK4_STEP_RADIANS, HydraulicPlant
+from stewart_pin.rig import Rig
+from stewart_pin.simulation.plants import RK4_STEP_RADIANS, HydraulicPlant, RigErrors
 from stewart_pin.simulation.plants.kernels import hydraulic_rates
 
 HP = HydraulicParameters()
@@ -185,3 +187,32 @@ def test_the_start_holds_the_static_load_about_the_null_pressures(plant):
     np.testing.assert_allclose(AA * pA - AB * pB, G, rtol=1e-12, atol=1e-9 * np.abs(G).max())
     np.testing.assert_allclose(pA + pB, hp.supply_pressure + hp.return_pressure, rtol=1e-14)
     np.testing.assert_allclose(plant.cylinder_force(x0), G, rtol=1e-12, atol=1e-9 * np.abs(G).max())
+
+
+@pytest.mark.parametrize("error", [-0.2, 0.0, 1.0])
+def test_a_valve_gain_error_is_a_flow_error_and_the_linear_force_terms_are_dropped(platform, error):
+    rig = Rig()
+    plant = HydraulicPlant.from_rig(rig, platform, RigErrors(ksv_error=error, friction_scale=2.0))
+    assert plant.hydraulics.rated_flow == pytest.approx(rig.hydraulics.rated_flow * (1 + error), rel=1e-15)
+    assert plant.hydraulics.supply_pressure == rig.hydraulics.supply_pressure
+    # the actuator keeps the nominal K_sv (the flow carries the error), no C_A, the friction scaled
+    np.testing.assert_array_equal(plant.actuator.K_sv, rig.actuator.K_sv)
+    assert np.all(np.asarray(plant.actuator.C_A) == 0.0)
+    np.testing.assert_allclose(plant.actuator.viscous_friction, 2.0 * np.asarray(rig.actuator.viscous_friction))
+
+
+def _summary(G, push=5000.0, pull=3000.0):
+    return SimpleNamespace(static_leg_force=np.asarray(G, dtype=float), stall_push=push, stall_pull=pull)
+
+
+def test_a_leg_that_cannot_hold_its_load_is_refused_naming_the_pressure_either_way():
+    rig = Rig()
+    assert HydraulicPlant.static_load_problem(rig, _summary([4999.0, 0, 0, 0, 0, -2999.0])) is None
+    field, why = HydraulicPlant.static_load_problem(rig, _summary([5200.0, 0, 0, 0, 0, 0]))
+    assert field == "hydraulics.supply_pressure"
+    assert why.startswith("210 bar on a 100 mm bore gives 5000 N; the static leg load at home is 5200 N")
+    field, why = HydraulicPlant.static_load_problem(rig, _summary([1000.0, 0, 0, 0, 0, -3100.0]))
+    assert field == "hydraulics.supply_pressure"
+    assert why.startswith(
+        "210 bar on a 100 mm bore and 56 mm rod pulls at most 3000 N; a leg's static load at home pulls 3100 N"
+    )

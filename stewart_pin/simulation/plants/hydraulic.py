@@ -140,10 +140,17 @@ class HydraulicPlant(PoseStatePlant):
         if G.max() < summary.stall_push and -G.min() < summary.stall_pull:
             return None
         h = rig.hydraulics
+        if G.max() >= summary.stall_push:
+            return (
+                "hydraulics.supply_pressure",
+                f"{h.supply_pressure / 1e5:g} bar on a {h.bore_diameter * 1e3:g} mm bore gives {summary.stall_push:.0f} N; "
+                f"the static leg load at home is {G.max():.0f} N (raise the pressure or the bore)",
+            )
         return (
             "hydraulics.supply_pressure",
-            f"{h.supply_pressure / 1e5:g} bar on a {h.bore_diameter * 1e3:g} mm bore gives {summary.stall_push:.0f} N; "
-            f"the static leg load at home is {G.max():.0f} N (raise the pressure or the bore)",
+            f"{h.supply_pressure / 1e5:g} bar on a {h.bore_diameter * 1e3:g} mm bore and {h.rod_diameter * 1e3:g} mm rod "
+            f"pulls at most {summary.stall_pull:.0f} N; a leg's static load at home pulls {-G.min():.0f} N "
+            "(raise the pressure or the annulus: a wider bore or a thinner rod)",
         )
 
     def applied_command(self, u: np.ndarray) -> np.ndarray:

@@ -333,9 +333,10 @@ def test_hydraulic_plant_comparison_with_an_identified_nominal_model():
     s = BUILTIN["heave"].replace(name="heave-hydraulic", plant="hydraulic", duration=4.0)
     c = compare(s, ["smc-fan", "pid"])
     nominal = c.results["smc-fan"].meta["nominal"]
-    assert nominal["source"] == "identified"
-    # a valve-controlled cylinder looks like a strongly damped mass: C/M of hundreds per second
-    assert nominal["C_TL"][0] / nominal["M_TL"][0] > 100
+    assert nominal["source"].startswith("identified, pole capped at")
+    # a valve-controlled cylinder looks like a strongly damped mass: C/M of hundreds per second,
+    # at most the slowest oil column (236 rad/s on the reference rig; docs/physics.md)
+    assert 100 < nominal["C_TL"][0] / nominal["M_TL"][0] <= 236.5
     for name in ("smc-fan", "pid"):
         assert c.metrics[name]["status"] == "completed" and c.metrics[name]["rms_error_m"] < 0.01
 

@@ -31,7 +31,7 @@ RECORDS = HERE / "records.json"
 DOC = HERE.parent / "docs" / "performance.md"
 README = HERE.parent / "README.md"
 #: The documents that hold record blocks (the README its main-job sentence, interop.md the engines',
-#: results.md the hydraulic zoo study's).
+#: results.md the hydraulic zoo study's and the sensor-noise table).
 DOCUMENTS = (DOC, README, HERE.parent / "docs" / "interop.md", HERE.parent / "docs" / "results.md")
 
 #: name -> (script, arguments, what it measures). The order is the document's.
@@ -57,6 +57,21 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         [],
         "the rig zoo on the hydraulic plant at 10 ms and 2 ms, designed and capped gains",
     ),
+    "noise": (
+        "study_estimation",
+        ["--noise"],
+        "sensor noise and quantisation on the paper motion, both plants, the estimators' variants",
+    ),
+}
+#: The sensor-noise table's controllers, as the study names them, and as the table does.
+NOISE_ROWS = {
+    "smc-eso": "smc-eso",
+    "smc-eso w3 80": "smc-eso, all three poles at 80 rad/s",
+    "smc-eso w3 40": "smc-eso, `ESOGains(perturbation_bandwidth=40)`",
+    "smc-eso 15 Hz": "smc-eso, `ESOGains(filter_hz=15)`",
+    "smc-eso-fan": "smc-eso-fan",
+    "smc-fan-paper": "smc-fan-paper",
+    "smc-fan": "smc-fan",
 }
 
 
@@ -96,6 +111,9 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if name == "hydraulic_zoo":
             out[name] = _zoo_periods(r, what)
             continue
+        if name == "noise":
+            out[name] = _noise_table(r, what)
+            continue
         lines = [
             f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}.",
             "",
@@ -134,6 +152,39 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
             "stable, no chattering: " + " and ".join(stable) if stable else "chatters or fails, designed and capped"
         )
         lines.append(f"| {rig} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _noise_table(r: dict[str, Any], what: str) -> str:
+    """The sensor-noise study as a table: per plant and sensor, each controller's tracking, chattering and estimate
+    (a command's energy above 10 Hz over 5 %, chattering, in bold)."""
+    f, m = r["figures"], r["machine"]
+    lines = [
+        f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}:",
+        "",
+        "| plant | sensor | controller | RMS e [mm] | u > 10 Hz | Psi NRMSE | Psi skill |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    keys = [k.split("/") for k in f if k.endswith("/rms_error_m")]
+    plants = list(dict.fromkeys(k[0] for k in keys))
+    for plant in plants:
+        sensors = list(dict.fromkeys((k[1], k[2]) for k in keys if k[0] == plant))
+        for j, (noise, quant) in enumerate(sensors):
+            sensor = f"{noise} um RMS" if float(noise) > 0 else f"{quant} um quantisation"
+            labels = [k[3] for k in keys if k[0] == plant and (k[1], k[2]) == (noise, quant)]
+            for i, label in enumerate(labels):
+                at = f"{plant}/{noise}/{quant}/{label}/"
+                hf = f[at + "hf_fraction"]
+                cells = [
+                    plant if i == 0 and j == 0 else "",
+                    sensor if i == 0 else "",
+                    NOISE_ROWS.get(label, label),
+                    f"{1e3 * f[at + 'rms_error_m']:.3f}",
+                    f"**{hf:.3f}**" if hf > 0.05 else f"{hf:.3f}",
+                    f"{f[at + 'psi_nrmse']:.3f}" if at + "psi_nrmse" in f else "-",
+                    f"{f[at + 'psi_skill']:.3f}" if at + "psi_skill" in f else "-",
+                ]
+                lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

@@ -1,6 +1,6 @@
 """Perturbation estimation on both plants, judged by the interval-mean target: the table of the README.
 
-Usage: python benchmarks/study_estimation.py [--quick]
+Usage: python benchmarks/study_estimation.py [--quick] [--noise]
 
 For each scenario it runs smc-fan-paper (the paper's learning rate) and smc-fan (the
 rate designed per leg), smc-spo-paper (lambda 20, the continuous design) and smc-spo
@@ -11,7 +11,9 @@ tracking, chattering and the three estimation metrics (``psi_nrmse`` and
 ``psi_skill`` against ``Psi_bar``, ``psi_nrmse_raw`` against the raw sample),
 with the best per-leg constant as a reference line. Then the sensor-noise study:
 1 um and 10 um RMS noise and a 1 um quantisation, on both plants. ``--quick``
-runs 2 s of one scenario, to prove the script runs.
+runs 2 s of one scenario, to prove the script runs; ``--noise`` runs only the sensor-noise study,
+whose figures ``main`` returns (``benchmarks/records.py --run noise`` keeps them and renders the
+sensor-noise table of ``docs/results.md``).
 """
 
 from __future__ import annotations
@@ -39,7 +41,15 @@ RUNS = {
     "smc-eso 130": ("smc-eso", {"observer": ESOGains(bandwidth=130.0)}),
     "smc-eso 15 Hz": ("smc-eso", {"observer": ESOGains(filter_hz=15.0)}),
     "smc-eso w3 40": ("smc-eso", {"observer": ESOGains(perturbation_bandwidth=40.0)}),
+    "smc-eso w3 80": ("smc-eso", {"observer": ESOGains(perturbation_bandwidth=80.0)}),
 }
+#: The sensor-noise study's sensors: (RMS noise [m], quantisation [m]).
+SENSORS = ((1e-6, 0.0), (1e-5, 0.0), (0.0, 1e-6))
+#: Its controllers: the ESO at its default, with all three poles at 80 rad/s, with the perturbation pole
+#: at 40 rad/s, with a 15 Hz estimate filter; the ESO with the network; smc-fan, the paper's and designed.
+NOISE_LABELS = ("smc-eso", "smc-eso w3 80", "smc-eso w3 40", "smc-eso 15 Hz", "smc-eso-fan", "smc-fan-paper", "smc-fan")
+#: The metrics it keeps.
+NOISE_METRICS = ("rms_error_m", "hf_fraction", "psi_nrmse", "psi_skill")
 
 
 def _scaled(s: Scenario, factor: float, name: str) -> Scenario:
@@ -93,36 +103,50 @@ def _compare(s: Scenario, labels: list[str]) -> dict:
     return out
 
 
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true")
-    args = ap.parse_args(argv)
-    head = f"  {'controller':<16} {'RMS e mm':>8} {'TV V/s':>9} {'u>10Hz':>7} {'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9}"
-    for s in scenarios(args.quick):
-        print(f"{s.name} ({s.plant} plant, payload {s.true_payload:g} kg, nominal for {s.nominal_payload:g} kg)")
-        print(head)
-        runs = _compare(s, list(RUNS))
-        for label, (m, _) in runs.items():
-            print(_row(label, m))
-        nrmse, raw = _constant_reference(runs["smc-eso"][1])
-        print(f"  {'constant':<16} {'':>8} {'':>9} {'':>7} {nrmse:9.3f} {1.0:9.3f} {raw:9.3f}")
+def noise_study(quick: bool) -> dict[str, float]:
+    """The sensor-noise study, printed; its figures as ``plant/noise_um/quantisation_um/label/metric -> value``."""
     print(
-        "sensor noise (smc-eso: default, a 15 Hz estimate filter, the perturbation pole at 40 rad/s;"
-        " smc-eso-fan; smc-fan paper and designed): RMS noise/quantisation"
+        "sensor noise (smc-eso: default, all three poles at 80 rad/s, the perturbation pole at 40 rad/s, a 15 Hz"
+        " estimate filter; smc-eso-fan; smc-fan paper and designed): RMS noise/quantisation"
     )
-    print(head)
-    plants = ("linear",) if args.quick else ("linear", "hydraulic")
+    print(HEAD)
+    figures: dict[str, float] = {}
+    plants = ("linear",) if quick else ("linear", "hydraulic")
     for plant in plants:
-        for noise, res_q in ((1e-6, 0.0), (1e-5, 0.0), (0.0, 1e-6)):
+        for noise, res_q in SENSORS:
             s = BUILTIN["paper"].replace(
                 name=f"noise-{plant}", plant=plant, sensor_noise=noise, sensor_resolution=res_q
             )
-            if args.quick:
+            if quick:
                 s = s.replace(duration=2.0)
             print(f" {plant} plant, {noise * 1e6:g} um RMS noise, {res_q * 1e6:g} um quantisation")
-            for label in ("smc-eso", "smc-eso 15 Hz", "smc-eso w3 40", "smc-eso-fan", "smc-fan-paper", "smc-fan"):
+            for label in NOISE_LABELS:
                 m = _compare(s, [label])[label][0]
                 print(_row(f"{label} {noise * 1e6:g}/{res_q * 1e6:g}um", m))
+                for metric in NOISE_METRICS:
+                    if m.get(metric) is not None:
+                        figures[f"{plant}/{noise * 1e6:g}/{res_q * 1e6:g}/{label}/{metric}"] = float(m[metric])
+    return figures
+
+
+HEAD = f"  {'controller':<16} {'RMS e mm':>8} {'TV V/s':>9} {'u>10Hz':>7} {'Psi NRMSE':>9} {'Psi skill':>9} {'raw NRMSE':>9}"
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--noise", action="store_true", help="only the sensor-noise study")
+    args = ap.parse_args(argv)
+    if not args.noise:
+        for s in scenarios(args.quick):
+            print(f"{s.name} ({s.plant} plant, payload {s.true_payload:g} kg, nominal for {s.nominal_payload:g} kg)")
+            print(HEAD)
+            runs = _compare(s, [label for label in RUNS if label != "smc-eso w3 80"])
+            for label, (m, _) in runs.items():
+                print(_row(label, m))
+            nrmse, raw = _constant_reference(runs["smc-eso"][1])
+            print(f"  {'constant':<16} {'':>8} {'':>9} {'':>7} {nrmse:9.3f} {1.0:9.3f} {raw:9.3f}")
+    return noise_study(args.quick)
 
 
 if __name__ == "__main__":

@@ -198,10 +198,12 @@ class SimulationError(StewartError, RuntimeError):
         time: Simulation time at which it stopped [s].
         state: The last finite state, or ``None``.
         partial: Whatever the simulator computed up to the failure.
+        message: What went wrong, without the time the text starts with.
 
     """
 
     def __init__(self, message: str, time: float, state: Any = None, partial: Any = None) -> None:
+        self.message = message
         self.time = time
         self.state = state
         self.partial = partial

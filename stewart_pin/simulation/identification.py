@@ -37,7 +37,7 @@ from .plants import Plant
 from .simulator import simulate
 from .trajectory import LegReference
 
-__all__ = ["tsp", "compress", "IdentificationResult", "identify_nominal"]
+__all__ = ["tsp", "compress", "multisine", "IdentificationResult", "identify_nominal"]
 
 
 def tsp(N: int, m: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -72,6 +72,24 @@ def compress(y: np.ndarray, H: np.ndarray) -> np.ndarray:
     Circular convolution with the inverse filter ``1/H = conj(H)/|H|^2`` by FFT.
     """
     return np.real(np.fft.ifft(np.fft.fft(y) / H))
+
+
+def multisine(N: int, band: np.ndarray, seed: int = 0) -> np.ndarray:
+    """One period of the held-out validation signal: unit cosines at the band's FFT bins, seeded phases, peak 1.
+
+    Args:
+        N: Period [samples].
+        band: Which of the ``N`` FFT bins (``numpy.fft.fftfreq`` order) are in the fit band, shape (N,) of bool;
+            the bins above ``N / 2`` (the negative frequencies) are ignored.
+        seed: Seed of the phases (uniform in ``[0, 2 pi)``).
+
+    Returns:
+        The signal, shape (N,).
+    """
+    bins = np.arange(1, N // 2)[np.asarray(band, dtype=bool)[1 : N // 2]]
+    phases = np.random.default_rng(seed).uniform(0, 2 * np.pi, len(bins))
+    v = np.sum(np.cos(2 * np.pi * np.outer(bins, np.arange(N)) / N + phases[:, None]), axis=0)
+    return v / np.max(np.abs(v))
 
 
 def zoh_model(M: float, C: float, K: float, w: np.ndarray, dt: float) -> np.ndarray:
@@ -153,7 +171,7 @@ def _response(
     except SimulationError as exc:
         raise SimulationError(
             f"while identifying the nominal model (leg {leg + 1}, excitation {amplitude:.3g} V, position loop "
-            f"{gain:.3g} V/m): {exc}",
+            f"{gain:.3g} V/m): {exc.message}",
             exc.time,
             exc.state,
             exc.partial,
@@ -208,12 +226,7 @@ def identify_nominal(
     freqs = np.fft.fftfreq(N, dt)
     sel = (freqs >= band[0]) & (freqs <= band[1])
     w = 2 * np.pi * freqs[sel]
-    rng = np.random.default_rng(seed)
-    ms_freqs = np.arange(1, N // 2)[sel[1 : N // 2]]
-    phases = rng.uniform(0, 2 * np.pi, len(ms_freqs))
-    n = np.arange(N)
-    multisine = np.sum(np.cos(2 * np.pi * np.outer(ms_freqs, n) / N + phases[:, None]), axis=0)
-    multisine /= np.max(np.abs(multisine))
+    validation = multisine(N, sel, seed)
     M = np.zeros(6)
     C = np.zeros(6)
     frf = np.zeros((6, int(sel.sum())), dtype=complex)
@@ -230,7 +243,7 @@ def identify_nominal(
         Gfit = zoh_model(M[i], C[i], K[i], w, dt)
         fit_err[i] = float(np.sqrt(np.mean(np.abs(G - Gfit) ** 2) / np.mean(np.abs(G) ** 2)))
         # held-out multisine: predict l from the measured u through the fitted model
-        u2, y2 = _response(plant, q0, i, multisine, amplitude, gain, dt)
+        u2, y2 = _response(plant, q0, i, validation, amplitude, gain, dt)
         U2, Y2 = np.fft.fft(u2), np.fft.fft(y2)
         Yp = np.zeros(N, dtype=complex)
         Yp[sel] = Gfit * U2[sel]

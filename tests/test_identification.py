@@ -1,0 +1,125 @@
+"""Known answers for the nominal model's identification (``stewart_pin.simulation.identification``).
+
+On the decoupled plant (six legs that obey ``M ldd + C ld = K_sv u`` exactly) the fitted ZOH model is
+the plant itself, so what the identification returns can be held to round-off: the fit, its error,
+the band it was fitted over, the shapes, the defaults it scales from the rig and the progress it
+reports. The signals it uses (the time-stretched pulse, the held-out multisine) are checked by their
+defining formulas.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import InputError, SimulationError
+from stewart_pin.simulation.identification import identify_nominal, multisine, tsp, zoh_model
+from stewart_pin.simulation.plants import DecoupledLegPlant
+
+
+@pytest.fixture(scope="module")
+def exact(platform):
+    """The identification of a known decoupled plant, two legs excited, with its progress calls."""
+    calls = []
+    plant = DecoupledLegPlant(platform, M=300.0, C=4500.0, K_sv=2000.0)
+    r = identify_nominal(plant, 2000.0, N=512, legs=(0, 3), progress=lambda k, n: calls.append((k, n)))
+    return r, calls
+
+
+def test_the_exact_plant_is_recovered_to_round_off(exact):
+    r, _ = exact
+    # the ZOH model is the plant: the fit lands on it to 5e-10 (M) and 5e-8 (C) here; 1e-6 leaves room
+    # for another machine's floating-point order, and catches any change of the model or the fit
+    np.testing.assert_allclose(r.nominal.M_TL, 300.0, rtol=1e-6)
+    np.testing.assert_allclose(r.nominal.C_TL, 4500.0, rtol=1e-6)
+    np.testing.assert_array_equal(r.nominal.K_sv, 2000.0)
+    assert r.fit_error.max() < 1e-6 and r.validation_nrmse.max() < 1e-6
+
+
+def test_the_fit_error_is_the_relative_rms_of_the_response_against_the_fitted_model(exact):
+    r, _ = exact
+    w = 2 * np.pi * r.frequencies
+    for i in (0, 3):
+        model = zoh_model(float(r.nominal.M_TL[i]), float(r.nominal.C_TL[i]), 2000.0, w, r.meta["dt"])
+        want = np.sqrt(np.mean(np.abs(r.frf[i] - model) ** 2) / np.mean(np.abs(r.frf[i]) ** 2))
+        assert r.fit_error[i] == pytest.approx(want, rel=1e-9)
+
+
+def test_the_band_the_shapes_and_the_legs_not_excited(exact):
+    r, _ = exact
+    freqs = np.fft.fftfreq(512, 0.01)
+    band = freqs[(freqs >= 1.0) & (freqs <= 10.0)]
+    np.testing.assert_array_equal(r.frequencies, band)  # exactly the FFT bins from 1 to 10 Hz
+    assert r.frf.shape == (6, band.size) and r.impulse.shape == (6, 512)
+    assert r.fit_error.shape == (6,) and r.validation_nrmse.shape == (6,)
+    for i in (1, 2, 4, 5):  # not excited: the first excited leg's figures
+        assert r.nominal.M_TL[i] == r.nominal.M_TL[0] and r.nominal.C_TL[i] == r.nominal.C_TL[0]
+        assert r.fit_error[i] == r.fit_error[0] and r.validation_nrmse[i] == r.validation_nrmse[0]
+    assert np.all(r.frf[1] == 0) and np.all(r.frf[3] != 0)
+
+
+def test_progress_counts_two_experiments_per_leg(exact):
+    _, calls = exact
+    assert calls == [(2, 4), (4, 4)]
+
+
+def test_the_defaults_scale_with_the_rigs_stroke_and_valve(exact, platform):
+    r, _ = exact
+    # the reference stroke (0.5 m) and valve (10 V): 30 % of the valve, 20 V/m
+    assert r.meta["amplitude"] == pytest.approx(3.0, rel=1e-15) and r.meta["gain"] == pytest.approx(20.0, rel=1e-15)
+    assert r.meta["band_hz"] == [1.0, 10.0] and r.meta["N"] == 512 and r.meta["legs"] == [0, 3]
+    plant = DecoupledLegPlant(platform, M=300.0, C=4500.0, K_sv=2000.0, u_max=5.0)
+    half = identify_nominal(plant, 2000.0, N=512, legs=(0,), u_max=5.0)
+    assert half.meta["amplitude"] == pytest.approx(1.5, rel=1e-15)  # 30 % of a 5 V valve
+    assert half.meta["gain"] == pytest.approx(10.0, rel=1e-15)  # 20 V/m scaled by 5 V / 10 V
+
+
+def test_a_light_weakly_damped_leg_is_identified_not_refused(platform):
+    """Masses and dampings below 1 (a 0.5 kg leg) are positive parameters like any other."""
+    r = identify_nominal(DecoupledLegPlant(platform, M=0.5, C=0.8, K_sv=0.02), 0.02, N=512, legs=(0,))
+    assert r.nominal.M_TL[0] == pytest.approx(0.5, rel=0.01) and r.nominal.C_TL[0] == pytest.approx(0.8, rel=0.01)
+
+
+def test_a_leg_that_leaves_its_stroke_while_identifying_says_so_once(platform):
+    plant = DecoupledLegPlant(platform, M=30.0, C=100.0, K_sv=2000.0)  # too lively for the default excitation
+    with pytest.raises(SimulationError) as err:
+        identify_nominal(plant, 2000.0, N=512, legs=(3,))
+    text = str(err.value)
+    assert text.startswith(
+        "t = 1 s: while identifying the nominal model (leg 4, excitation 3 V, position loop 20 V/m): "
+    )
+    assert text.count("t = ") == 1 and "outside the stroke" in text
+
+
+@pytest.mark.parametrize("N, m", [(32, None), (100, None), (256, 0), (256, 128)])
+def test_a_bad_pulse_is_refused(N, m):
+    with pytest.raises(InputError):
+        tsp(N, m)
+
+
+@pytest.mark.parametrize("m", [None, 32])
+def test_the_pulse_is_the_optimised_tsp_centred_in_its_period(m):
+    N = 256
+    v, H = tsp(N, m)
+    m = N // 4 if m is None else m
+    k = np.arange(N // 2 + 1)
+    half = np.exp(1j * 4 * np.pi * m * k**2 / N**2) * np.exp(-2j * np.pi * k * (N // 2 - m) / N)
+    scale = 1.0 / np.max(np.abs(np.real(np.fft.ifft(np.concatenate([half, np.conj(half[-2:0:-1])])))))
+    np.testing.assert_allclose(H[: N // 2 + 1], half * scale, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(H[N // 2 + 1 :], np.conj(H[1 : N // 2][::-1]), rtol=1e-12)  # a real signal
+    assert np.max(np.abs(v)) == pytest.approx(1.0, rel=1e-15)
+    np.testing.assert_allclose(np.fft.fft(v), H, atol=1e-9 * np.abs(H).max())
+
+
+def test_the_validation_multisine_has_the_bands_bins_only_each_at_one_amplitude():
+    N = 256
+    freqs = np.fft.fftfreq(N, 0.01)
+    band = (freqs >= 1.0) & (freqs <= 10.0)
+    v = multisine(N, band, seed=3)
+    assert np.max(np.abs(v)) == pytest.approx(1.0, rel=1e-15)
+    V = np.abs(np.fft.fft(v))
+    inside = band | np.roll(band[::-1], 1)  # and the mirrored bins of the negative frequencies
+    np.testing.assert_allclose(V[inside], V[inside][0], rtol=1e-9)
+    assert V[~inside].max() < 1e-9 * V[inside][0]
+    np.testing.assert_array_equal(multisine(N, band, seed=3), v)
+    assert not np.allclose(multisine(N, band, seed=4), v)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from stewart_pin import StewartGeometry, StewartPlatform
 from stewart_pin.errors import InputError, SimulationError
 from stewart_pin.simulation.identification import identify_nominal, multisine, tsp, zoh_model
 from stewart_pin.simulation.plants import DecoupledLegPlant
@@ -68,10 +69,34 @@ def test_the_defaults_scale_with_the_rigs_stroke_and_valve(exact, platform):
     # the reference stroke (0.5 m) and valve (10 V): 30 % of the valve, 20 V/m
     assert r.meta["amplitude"] == pytest.approx(3.0, rel=1e-15) and r.meta["gain"] == pytest.approx(20.0, rel=1e-15)
     assert r.meta["band_hz"] == [1.0, 10.0] and r.meta["N"] == 512 and r.meta["legs"] == [0, 3]
+    assert r.meta["seed"] == 0
     plant = DecoupledLegPlant(platform, M=300.0, C=4500.0, K_sv=2000.0, u_max=5.0)
     half = identify_nominal(plant, 2000.0, N=512, legs=(0,), u_max=5.0)
     assert half.meta["amplitude"] == pytest.approx(1.5, rel=1e-15)  # 30 % of a 5 V valve
     assert half.meta["gain"] == pytest.approx(10.0, rel=1e-15)  # 20 V/m scaled by 5 V / 10 V
+
+
+@pytest.mark.parametrize(
+    "stroke, amplitude, gain",
+    [
+        ((1.245, 1.495), 1.5, 40.0),  # a 0.25 m stroke: half the excitation, twice the loop gain
+        ((0.97, 1.77), 3.0, 12.5),  # a 0.8 m stroke: the excitation not raised above 30 %, the gain / 1.6
+    ],
+)
+def test_the_excitation_and_the_loop_follow_the_stroke(stroke, amplitude, gain):
+    p = StewartPlatform.from_geometry(StewartGeometry(stroke_min=stroke[0], stroke_max=stroke[1]))
+    r = identify_nominal(DecoupledLegPlant(p, M=300.0, C=4500.0, K_sv=2000.0), 2000.0, N=512, legs=(0,))
+    assert r.meta["amplitude"] == pytest.approx(amplitude, rel=1e-12)
+    assert r.meta["gain"] == pytest.approx(gain, rel=1e-12)
+    np.testing.assert_allclose(r.nominal.M_TL, 300.0, rtol=1e-6)  # and the fit is as exact
+
+
+@pytest.mark.slow
+def test_the_default_experiment_excites_every_leg_over_1024_samples(platform):
+    r = identify_nominal(DecoupledLegPlant(platform, M=300.0, C=4500.0, K_sv=2000.0), 2000.0)
+    assert r.meta["N"] == 1024 and r.meta["legs"] == [0, 1, 2, 3, 4, 5] and r.meta["seed"] == 0
+    assert r.impulse.shape == (6, 1024) and np.all(r.frf != 0)  # every leg measured
+    np.testing.assert_allclose(r.nominal.M_TL, 300.0, rtol=1e-6)
 
 
 def test_a_light_weakly_damped_leg_is_identified_not_refused(platform):
@@ -91,10 +116,14 @@ def test_a_leg_that_leaves_its_stroke_while_identifying_says_so_once(platform):
     assert text.count("t = ") == 1 and "outside the stroke" in text
 
 
-@pytest.mark.parametrize("N, m", [(32, None), (100, None), (256, 0), (256, 128)])
+@pytest.mark.parametrize("N, m", [(32, None), (100, None), (96, None), (256, 0), (256, 128)])
 def test_a_bad_pulse_is_refused(N, m):
     with pytest.raises(InputError):
         tsp(N, m)
+
+
+def test_the_smallest_pulse_and_stretch_are_taken():
+    assert tsp(64)[0].shape == (64,) and tsp(256, 1)[0].shape == (256,) and tsp(256, 127)[0].shape == (256,)
 
 
 @pytest.mark.parametrize("m", [None, 32])
@@ -123,3 +152,8 @@ def test_the_validation_multisine_has_the_bands_bins_only_each_at_one_amplitude(
     assert V[~inside].max() < 1e-9 * V[inside][0]
     np.testing.assert_array_equal(multisine(N, band, seed=3), v)
     assert not np.allclose(multisine(N, band, seed=4), v)
+    # each cosine's phase is the seeded draw, uniform in [0, 2 pi): the FFT's angle at its bin
+    bins = np.flatnonzero(band[: N // 2])
+    want = np.random.default_rng(3).uniform(0, 2 * np.pi, bins.size)
+    got = np.angle(np.fft.fft(v)[bins]) % (2 * np.pi)
+    np.testing.assert_allclose(np.exp(1j * got), np.exp(1j * want), atol=1e-9)

@@ -412,7 +412,9 @@ def test_identification_recovers_a_known_linear_plant(platform):
 @pytest.mark.slow
 def test_identification_on_the_full_plant_reports_its_prediction_error(platform, actuator):
     r = identify_nominal(LinearPlant(platform, actuator), 2000.0, N=512, legs=(0,))
-    assert np.all(np.isfinite(r.validation_nrmse)) and 0 < r.validation_nrmse[0] < 1
+    # about 22 % on this plant (docs/results.md, "Identification"): the bounds catch a wrong norm or
+    # exponent in the validation error, not a change of the plant
+    assert np.all(np.isfinite(r.validation_nrmse)) and 0.1 < r.validation_nrmse[0] < 0.5
     # the legs are coupled through the platform and the seals have Coulomb friction, so a
     # second-order model does not fit exactly: the error is what it is, and it is reported
     assert 50.0 < r.nominal.M_TL[0] < 1000.0

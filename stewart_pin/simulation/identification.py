@@ -74,7 +74,7 @@ def compress(y: np.ndarray, H: np.ndarray) -> np.ndarray:
     return np.real(np.fft.ifft(np.fft.fft(y) / H))
 
 
-def multisine(N: int, band: np.ndarray, seed: int = 0) -> np.ndarray:
+def multisine(N: int, band: np.ndarray, seed: int) -> np.ndarray:
     """One period of the held-out validation signal: unit cosines at the band's FFT bins, seeded phases, peak 1.
 
     Args:
@@ -147,7 +147,7 @@ class IdentificationResult:
         impulse: Compressed impulse responses of ``l`` [m], shape (6, N).
         fit_error: Relative RMS error of the fitted model over the band, shape (6,).
         validation_nrmse: Held-out multisine: RMS(predicted - measured) / RMS(measured), shape (6,).
-        meta: Settings (N, dt, gain, amplitude, band).
+        meta: Settings (N, dt, gain, amplitude, band, legs, the multisine's seed).
     """
 
     nominal: NominalModel
@@ -261,5 +261,13 @@ def identify_nominal(
             M[i], C[i], fit_err[i], val[i] = M[first], C[first], fit_err[first], val[first]
     if not (np.all(M > 0) and np.all(C > 0)):
         raise InputError("plant", f"identification gave non-positive parameters M = {M}, C = {C}; widen the band")
-    meta = {"N": N, "dt": dt, "gain": gain, "amplitude": amplitude, "band_hz": list(band), "legs": list(legs)}
+    meta = {
+        "N": N,
+        "dt": dt,
+        "gain": gain,
+        "amplitude": amplitude,
+        "band_hz": list(band),
+        "legs": list(legs),
+        "seed": seed,
+    }
     return IdentificationResult(NominalModel.identified(M, C, K), freqs[sel], frf, impulse, fit_err, val, meta)

@@ -149,8 +149,9 @@ class FANConfig:
         ``a = C_TL / M_TL`` (``tau = (L2 + a L1) / (gamma (w1 + w2 L1) |phi|^2)``): 0.40 s on the
         reference platform's linear plant (``a`` = 16 1/s) and 2.9 s on its hydraulic plant
         (``a`` = 236 1/s, the identified pole capped at the slowest oil column). The default
-        0.05 s (five samples at 10 ms) gives ``gamma`` = 7.6 and 55 there; of 0.4, 0.2, 0.1 and 0.05 s it estimated and tracked
-        best on both plants (``benchmarks/study_estimation.py``). ``FANConfig()`` is ``designed()``.
+        0.05 s (five samples at 10 ms) gives ``gamma`` = 7.6 and 55 there; of 0.4, 0.2, 0.1 and
+        0.05 s it estimated and tracked best on both plants (``benchmarks/study_estimation.py``).
+        ``FANConfig()`` is ``designed()``.
         """
         return cls(adaptation_time=adaptation_time)
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
+from stewart_pin.errors import StrokeLimitError
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.identification import compress, identify_nominal, tsp
 from stewart_pin.simulation.plants import (
@@ -345,6 +346,38 @@ def test_end_stops_clamp_instead(platform, actuator):
     res = simulate(LinearPlant(platform, actuator, end_stops=EndStops()), Push(), hold, 2.0)
     assert res.completed
     assert res.l[:, 0].max() < platform.stroke_limits[0, 1] + 0.02  # a stiff stop, a few mm of penetration
+
+
+def test_an_end_stop_is_a_spring_damper_past_either_limit_and_nothing_inside():
+    """Written out: past the bottom by d, +k d - c ld; past the top by d, -k d - c ld; inside, nothing."""
+    stops = EndStops(stiffness=3.0e6, damping=5.0e4)
+    stroke = np.tile([1.12, 1.62], (6, 1))
+    lengths = np.array([1.11, 1.12, 1.37, 1.62, 1.63, 1.10])
+    ld = np.array([-0.2, -0.3, 0.4, 0.1, 0.3, 0.5])
+    f = stops.force(lengths, ld, stroke)
+    want = np.array(
+        [3.0e6 * 0.01 + 5.0e4 * 0.2, 0.0, 0.0, 0.0, -3.0e6 * 0.01 - 5.0e4 * 0.3, 3.0e6 * 0.02 - 5.0e4 * 0.5]
+    )
+    np.testing.assert_allclose(f, want, rtol=1e-9)  # 1e-9: the penetrations are differences of lengths near 1 m
+
+
+def test_a_plant_with_end_stops_adds_them_and_one_without_checks_the_stroke(platform, actuator):
+    stops = EndStops()
+    with_stops = LinearPlant(platform, actuator, end_stops=stops)
+    plain = LinearPlant(platform, actuator)
+    lengths = np.full(6, 1.37)
+    lengths[2] = 1.63  # leg 3 past the top
+    ld = np.full(6, 0.1)
+    f = np.arange(6.0)
+    np.testing.assert_array_equal(with_stops.with_end_stops(f, lengths, ld), f + stops.force(lengths, ld, plain.stroke))
+    assert plain.with_end_stops(f, lengths, ld) is f
+    extra, wrench = with_stops.external_forces(0.0, lengths, ld)
+    np.testing.assert_array_equal(extra, stops.force(lengths, ld, plain.stroke))
+    assert wrench is None
+    with pytest.raises(StrokeLimitError, match="leg 3: length 1.63 m is outside the stroke"):
+        plain.external_forces(0.0, lengths, ld)
+    inside = np.full(6, 1.37)
+    assert plain.external_forces(0.0, inside, ld) == (0.0, None)
 
 
 @pytest.mark.parametrize("bad", [np.zeros(5), np.array([0, 0, np.nan, 0, 0, 0])])

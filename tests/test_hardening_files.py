@@ -287,7 +287,11 @@ def test_tampered_records_are_quarantined_each_copy_kept(tmp_path, short):
         res = sweep(runs, tmp_path, workers=1, summary=False)
         assert len(res.quarantined) == 1
     kept = sorted(p.name for p in (tmp_path / "runs").glob("*.corrupt*"))
-    assert len(kept) == 2  # the second corruption did not overwrite the first's copy
+    # the second corruption did not overwrite the first's copy: it is numbered from 1
+    assert kept == [f"{runs[0].key}.json.corrupt", f"{runs[0].key}.json.corrupt.1"]
+    record.write_text("{again", encoding="utf-8")
+    sweep(runs, tmp_path, workers=1, summary=False)
+    assert f"{runs[0].key}.json.corrupt.2" in {p.name for p in (tmp_path / "runs").glob("*.corrupt*")}
 
 
 def test_an_edited_manifest_deletes_no_file_the_comparison_did_not_write(tmp_path):

@@ -39,7 +39,7 @@ from .fuzzy import FANConfig, FuzzyAdaptiveNetwork
 from .gains import ESOGains, ObserverGains, SlidingGains, SPOGains, check_dt
 from .model import LegLimits, LegReferenceLike, NominalLegModel, clip, sat, state_form, vector6
 from .observer import SlidingPerturbationObserver
-from .synthesis import designed, observer_in_modes, reaching_gains
+from .synthesis import design_in_modes, designed, reaching_gains
 
 
 def _sliding_repr(ctrl: Any) -> str:
@@ -393,14 +393,18 @@ class _ObserverSMC(Batchable, ABC):
         self.dt = check_dt(dt)
         self.limits = _limits(limits, type(self).__name__)
         self.u_max = self.limits.u_max
-        observer = observer if observer is not None else self._designed_observer(nominal)
-        self.sliding = (
-            sliding
-            if sliding is not None
-            else reaching_gains(
-                type(self), nominal, self.form, self.dt, self.limits, observer=observer, **self._design_options()
+        found = None  # the sliding gains a design search already made for the designed observer
+        if observer is None:
+            observer, found = self._designed_observer(nominal)
+        if sliding is None:
+            sliding = (
+                found
+                if found is not None
+                else reaching_gains(
+                    type(self), nominal, self.form, self.dt, self.limits, observer=observer, **self._design_options()
+                )
             )
-        )
+        self.sliding = sliding
         self.observer = self._observer(observer)
         self._report: dict[str, np.ndarray] = {}
         self._ready = False
@@ -416,8 +420,12 @@ class _ObserverSMC(Batchable, ABC):
         """Build the subclass's observer from its gains."""
 
     @abstractmethod
-    def _designed_observer(self, nominal: NominalLegModel) -> Any:
-        """The observer gains designed for this rig, period and nominal leg (:mod:`~stewart_pin.control.synthesis`)."""
+    def _designed_observer(self, nominal: NominalLegModel) -> tuple[Any, SlidingGains | None]:
+        """The observer gains designed for this rig, period and nominal leg, and their sliding gains.
+
+        The sliding gains are those a design search already made for the observer found
+        (:func:`~stewart_pin.control.synthesis.design_in_modes`), else ``None``.
+        """
 
     def _design_options(self) -> dict[str, Any]:
         """Options beyond the observer the sampled-loop search builds this controller with."""
@@ -451,8 +459,8 @@ class SMCWithSPO(_ObserverSMC):
     def _observer(self, gains: SPOGains) -> SlidingPerturbationObserver:
         return SlidingPerturbationObserver(gains, self.form, self.dt)
 
-    def _designed_observer(self, nominal: NominalLegModel) -> SPOGains:
-        return designed("spo", self.dt, self.limits)["observer"]
+    def _designed_observer(self, nominal: NominalLegModel) -> tuple[SPOGains, None]:
+        return designed("spo", self.dt, self.limits)["observer"], None
 
     def step(self, t: float, lengths: np.ndarray, reference: LegReferenceLike) -> np.ndarray:
         """Six valve commands [V]."""
@@ -504,9 +512,9 @@ class SMCWithESO(_ObserverSMC):
         limits: The rig's limits (the valve command limit ``u_max`` [V]).
     """
 
-    def _designed_observer(self, nominal: NominalLegModel) -> ESOGains:
-        # the largest bandwidth whose loop is stable in every rigid-body mode (synthesis.observer_in_modes)
-        return observer_in_modes(
+    def _designed_observer(self, nominal: NominalLegModel) -> tuple[ESOGains, SlidingGains]:
+        # the largest bandwidth whose loop is stable in every rigid-body mode (synthesis.design_in_modes)
+        return design_in_modes(
             type(self), nominal, self.dt, self.limits, lambda w: ESOGains(bandwidth=w), **self._design_options()
         )
 

@@ -49,6 +49,7 @@ __all__ = [
     "reaching_gains",
     "observer_bandwidth",
     "observer_in_modes",
+    "design_in_modes",
     "loop_bandwidth",
     "designed",
 ]
@@ -198,20 +199,41 @@ def observer_in_modes(
         spec: The specifications.
         **options: The controller's other options.
     """
+    return design_in_modes(factory, nominal, dt, limits, make, spec, **options)[0]
+
+
+def design_in_modes(
+    factory: Callable[..., Any],
+    nominal: Any,
+    dt: float,
+    limits: LegLimits,
+    make: Callable[[float], Any],
+    spec: DesignSpec = DesignSpec(),
+    **options: Any,
+) -> tuple[Any, SlidingGains]:
+    """:func:`observer_in_modes` with the sliding gains the controller designed for the gains found.
+
+    The controller built at each bandwidth designs its own sliding gains (:func:`reaching_gains`);
+    they are returned beside the observer's, so the controller that takes both needs no search again.
+    """
     w0 = observer_bandwidth(dt, limits, spec)
     cases = [(m, 1.0) for m in sorted(set(limits.modal_mass_factors))]
     tried = []
     w = w0
     while w >= RATIO_FLOOR * w0:
         gains = make(w)
+        sliding = factory(nominal, dt, limits=limits, observer=gains, **options).sliding
         worst = max(
-            closed_loop_radii(factory, nominal, dt, limits, cases, samples=SEARCH_SAMPLES, observer=gains, **options)
+            closed_loop_radii(
+                factory, nominal, dt, limits, cases, samples=SEARCH_SAMPLES, observer=gains, sliding=sliding, **options
+            )
         )
         if worst <= spec.radius_target:
-            return gains
-        tried.append((worst, -w, gains))
+            return gains, sliding
+        tried.append((worst, -w, gains, sliding))
         w *= RATIO_STEP
-    return min(tried, key=lambda t: (t[0], t[1]))[2]
+    best = min(tried, key=lambda t: (t[0], t[1]))
+    return best[2], best[3]
 
 
 def designed(name: str, dt: float, limits: LegLimits, spec: DesignSpec = DesignSpec()) -> dict[str, Any]:

@@ -51,12 +51,12 @@ def controller_gains(ctrl: Any) -> dict[str, str]:
 def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
     """The design rules, with this rig's numbers (``docs/physics.md``, "Gains designed from the rig")."""
     dt, lim = setup.scenario.dt, setup.limits
-    b = float(np.mean(np.asarray(setup.nominal.K_sv) / np.asarray(setup.nominal.M_TL)))
+    a_legs, b_legs = setup.nominal.acceleration_form()
+    a, b = float(np.mean(a_legs)), float(np.mean(b_legs))
     wu = (
         "none (the nominal model is the plant's)" if lim.unmodelled_mode is None else f"{lim.unmodelled_mode:.4g} rad/s"
     )
     modes = ", ".join(f"{m:.3g}" for m in lim.modal_mass_factors)
-    a = float(np.mean(np.asarray(setup.nominal.C_TL) / np.asarray(setup.nominal.M_TL)))
     return [
         f"nominal leg: a = {a:.4g} 1/s, b = {b:.4g} m/(s^2 V) ({setup.nominal.source})"
         + ("" if lim.unmodelled_mode is None else "; a at most w_u, the velocity gain b / a as found"),

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+import pickle
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any
@@ -218,16 +219,18 @@ def nominal_plant(s: Scenario, platform: StewartPlatform) -> Plant:
     return _plant(s, platform, RigErrors(), None)
 
 
-def build(s: Scenario, *, nominals: dict[Any, NominalModel] | None = None) -> Setup:
+def build(s: Scenario, *, nominals: dict[Any, Any] | None = None) -> Setup:
     """Platform, actuator, plant, nominal model and reference of a scenario.
 
     Args:
         s: The scenario.
-        nominals: A cache of identified nominal models shared by the builds of a batch: the
-            identification (an open-loop test on the nominal machine, the longest part of a
-            hydraulic build) depends only on the plant, the rig and the nominal payload, so runs
-            that differ in their true payload, valve error or friction share it. Deterministic,
-            so a cached model equals the one identified again bit for bit.
+        nominals: A cache shared by the builds of a batch, of identified nominal models and of
+            the nominal machine's platform: the identification (an open-loop test on the nominal
+            machine, the longest part of a hydraulic build) depends only on the plant, the rig
+            and the nominal payload, and the platform (a URDF written and parsed, most of a linear
+            build) only on the rig and the payload, so runs that differ in their true payload,
+            valve error or friction share them. Deterministic, so a cached model equals the one
+            identified again bit for bit, and a platform the one built again.
 
     Raises:
         ScenarioError: The motion leaves the workspace.
@@ -241,14 +244,29 @@ def build(s: Scenario, *, nominals: dict[Any, NominalModel] | None = None) -> Se
     problem = plant_class.static_load_problem(rig, summary)
     if problem is not None:
         raise ScenarioError(*problem)
-    reference = pose_reference(s, platform.home_pose, platform.gravity)
-    check_reachable(s, platform, reference)
+    # the motion and its check depend on the scenario's motion, the geometry and gravity only: once per batch
+    motion = pickle.dumps((s.motion, s.washout, s.duration, s.dt, platform.home_pose.tobytes(), platform.gravity))
+    at = ("reference", rig.fingerprint(), motion)
+    reference = nominals.get(at) if nominals is not None else None
+    if reference is None:
+        reference = pose_reference(s, platform.home_pose, platform.gravity)
+        check_reachable(s, platform, reference)
+        if nominals is not None:
+            nominals[at] = reference
     disturbance = _disturbance(s)
     plant = _plant(s, platform, errors, disturbance)
     switches = _switches(s)
     if switches:
         plant = _switched(s, plant, switches, disturbance)
-    nominal_platform = platform if s.nominal_payload == s.true_payload else rig.platform(s.nominal_payload)
+    if s.nominal_payload == s.true_payload:
+        nominal_platform = platform
+    else:  # the nominal machine's platform: one per rig and payload in a batch
+        at = ("platform", rig.fingerprint(), s.nominal_payload)
+        nominal_platform = nominals.get(at) if nominals is not None else None  # type: ignore[assignment]
+        if nominal_platform is None:
+            nominal_platform = rig.platform(s.nominal_payload)
+            if nominals is not None:
+                nominals[at] = nominal_platform  # type: ignore[assignment]
     mode = s.nominal if s.nominal != "auto" else plant_class.nominal_by_default
     if mode == "analytic":
         home = rig.actuator.total_dynamics(

@@ -36,6 +36,7 @@ from .terms import CylinderSpaceDynamics, TaskSpaceDynamics, TreeState
 from .urdf_loader import URDFDescription
 from .velocity_map import (
     inertia_support,
+    leg_acceleration_kernel,
     packed_state_kernel,
     reduce_dynamics,
     solve_forward_dynamics,
@@ -310,7 +311,9 @@ class ClosedChainDynamics:
 
     def leg_acceleration(self, S: np.ndarray, legs: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """``ldd = J qdd + Jdot qd`` [m/s^2] from a tree state's ``S`` and leg rows ``[l, J qd, Jdot qd]``."""
-        return S[self.kernel_rows] @ qdd + legs[2]
+        out = np.empty(6)
+        leg_acceleration_kernel(S, self.kernel_rows, legs[2], np.ascontiguousarray(qdd, dtype=np.float64), out)
+        return out
 
     def inverse(self, st: ClosedChainState, qdd: np.ndarray) -> np.ndarray:
         """Leg forces for ``qdd`` at a state (see :meth:`ClosedChainState.inverse_dynamics`)."""

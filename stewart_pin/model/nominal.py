@@ -39,6 +39,7 @@ __all__ = [
     "PerturbationDecomposition",
     "decompose_perturbation",
     "perturbation_from_input",
+    "perturbation_rows",
     "interval_mean_perturbation",
 ]
 
@@ -218,7 +219,18 @@ def perturbation_from_input(
         ldd: Leg accelerations [m/s^2].
 
     """
-    return nominal.K_sv * u_applied - nominal.M_TL * ldd - nominal.C_TL * ld  # type: ignore[operator]
+    return perturbation_rows(nominal.K_sv, nominal.M_TL, nominal.C_TL, u_applied, ld, ldd)  # type: ignore[arg-type]
+
+
+def perturbation_rows(
+    K_sv: np.ndarray, M_TL: np.ndarray, C_TL: np.ndarray, u_applied: np.ndarray, ld: np.ndarray, ldd: np.ndarray
+) -> np.ndarray:
+    """:func:`perturbation_from_input` on the nominal model's parameters as arrays: rows of several models at once.
+
+    ``K_sv`` [N/V], ``M_TL`` [kg], ``C_TL`` [N s/m] each broadcast against the (N, 6) signals
+    (one row per run of a batch, each its own nominal model), element by element the same arithmetic.
+    """
+    return K_sv * u_applied - M_TL * ldd - C_TL * ld
 
 
 def interval_mean_perturbation(

@@ -38,7 +38,14 @@ from ..jit import kernel as _jit
 from .kinematics import inverse_and_condition, leg_vector
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
-__all__ = ["tree_state_kernel", "packed_state_kernel", "reduce_dynamics", "solve_forward_dynamics", "inertia_support"]
+__all__ = [
+    "tree_state_kernel",
+    "packed_state_kernel",
+    "leg_acceleration_kernel",
+    "reduce_dynamics",
+    "solve_forward_dynamics",
+    "inertia_support",
+]
 
 
 @_jit
@@ -269,6 +276,23 @@ def packed_state_kernel(
         bias,
         legs,
     )
+
+
+@_jit
+def leg_acceleration_kernel(
+    S: np.ndarray, rows: np.ndarray, jdot_qd: np.ndarray, qdd: np.ndarray, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """``out = J qdd + Jdot qd`` [m/s^2] with ``J = S[rows]`` (the legs' prismatic rows of ``S``), in place.
+
+    Summed in one fixed order (``j = 0..5``), so a single run and a batch of runs get the same
+    numbers bit for bit.
+    """
+    for i in range(6):
+        acc = 0.0
+        r = rows[i]
+        for j in range(6):
+            acc += S[r, j] * qdd[j]
+        out[i] = acc + jdot_qd[i]
 
 
 @_jit

@@ -26,7 +26,6 @@ payloads, a robot arm) is run alone through ``simulate``, so any list of runs is
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
 import time as _time
 from collections.abc import Callable, Sequence
@@ -35,12 +34,13 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numba import typed
 
 from ..errors import InputError, SimulationError, StewartError
 from ..model.kinematics import check_stroke
-from ..model.nominal import NominalModel, perturbation_from_input
+from ..model.nominal import NominalModel, perturbation_rows
 from .plants import Plant
-from .plants.kernels import batch_kinematics, batch_stage, batch_update
+from .plants.kernels import batch_kinematics, batch_leg_acceleration, batch_stage, batch_update
 from .results import SimulationResult
 from .simulator import (
     Controller,
@@ -272,52 +272,72 @@ class _SharedController:
         self.Y = np.zeros((len(where), 6))
         self.R = np.zeros((4, len(where), 6))  # the reference rows: q, l, ld, ldd
         self.has_report = callable(getattr(self.ctrl, "report", None))
-        self._report: dict[str, np.ndarray] | None = None
+        self.internals: dict[str, np.ndarray] = {}  # each reported name's rows of every run, (n, samples, ...)
         self._quiet = False  # a row has failed: its non-finite state may warn, which is that run's, not the others'
 
-    def take(self, i: int, measured: np.ndarray, reference_row: np.ndarray) -> None:
-        """Run ``i``'s measurement [m] and reference row (q, l, ld, ldd) at this sample."""
-        r = self.row[i]
-        self.Y[r] = measured
-        self.R[:, r] = reference_row
+    def rows(self, live: list[int]) -> np.ndarray:
+        """The batched form's rows of the runs ``live``."""
+        return np.array([self.row[i] for i in live], dtype=np.int64)
 
-    def step(self, t: float, first: bool, live: list[int]) -> list[tuple[int, np.ndarray | _Stop]]:
-        """One step of the batched form (reset before the first); each live run's command, or its stop."""
+    def step(self, t: float, first: bool, live: list[int]) -> tuple[list[int], np.ndarray, list[tuple[int, _Stop]]]:
+        """One step of the batched form (reset before the first): the runs it commands, their commands, the others' stops."""
         if not live:
-            return []
+            return [], np.zeros((0, 6)), []
         ctrl, R = self.ctrl, self.R
-        self._report = None
         with np.errstate(all="ignore") if self._quiet else contextlib.nullcontext():
             if first and callable(getattr(ctrl, "reset", None)):
                 try:
                     ctrl.reset(t, self.Y.copy())
                 except Exception as exc:  # as a run's own reset failing: each run stops with it
                     halt = _Stop(f"controller reset failed: {type(exc).__name__}: {exc}", exc)
-                    return [(i, halt) for i in live]
+                    return [], np.zeros((0, 6)), [(i, halt) for i in live]
             try:
                 U = ctrl.step(t, self.Y, LegReference(R[1], R[2], R[3], R[0]))
             except Exception as exc:  # not one run's failure: the batched form's own, each run stops with it
                 halt = _controller_failed(exc)
-                return [(i, halt) for i in live]
+                return [], np.zeros((0, 6)), [(i, halt) for i in live]
         errors = getattr(ctrl, "row_errors", {})
-        out: list[tuple[int, np.ndarray | _Stop]] = []
-        for i in live:
+        if not errors and type(U) is np.ndarray and U.dtype == np.float64 and U.shape == (len(self.where), 6):
+            block = U[self.rows(live)]
+            if math.isfinite(block.sum()):  # every row six finite numbers: what _checked_command passes
+                return live, block, []
+        ok: list[int] = []
+        commands: list[np.ndarray] = []
+        stops: list[tuple[int, _Stop]] = []
+        for i in live:  # row by row, each run's own check and message
             r = self.row[i]
             try:
                 if r in errors:
                     raise _controller_failed(errors[r])
-                out.append((i, _checked_command(U[r])))
+                commands.append(_checked_command(U[r]))
+                ok.append(i)
             except _Stop as halt:
                 self._quiet = True
-                out.append((i, halt))
-        return out
+                stops.append((i, halt))
+        return ok, np.array(commands).reshape(-1, 6), stops
 
-    def report_row(self, i: int) -> dict[str, np.ndarray]:
-        """Run ``i``'s row of the batched form's report of the last step."""
-        if self._report is None:
-            self._report = dict(self.ctrl.report())
-        r = self.row[i]
-        return {name: value[r] for name, value in self._report.items()}
+    def record_report(self, k: int, live: list[int], recs: list[_Recorder], n: int) -> None:
+        """Sample ``k`` of the batched form's report into the records of the runs ``live`` (views of one array per name).
+
+        Raises:
+            InputError: A reported value that is not one row per run, or whose shape changed.
+        """
+        reported = dict(self.ctrl.report())
+        rows = self.rows(live)
+        size = len(self.where)
+        for name, value in reported.items():
+            if type(value) is not np.ndarray or value.dtype != np.float64:
+                value = np.asarray(value, dtype=float)
+            if value.ndim == 0 or value.shape[0] != size:
+                raise InputError(f"report[{name!r}]", f"has shape {value.shape}, not one row for each of {size} runs")
+            arr = self.internals.get(name)
+            if arr is None:
+                arr = self.internals[name] = np.full((size, n, *value.shape[1:]), np.nan)
+                for i, r in zip(live, rows.tolist()):  # each live run's record: its row, a view
+                    recs[i].internals[name] = arr[r]
+            if value.shape[1:] != arr.shape[2:]:
+                raise InputError(f"report[{name!r}]", f"has shape {value.shape[1:]}, earlier samples {arr.shape[2:]}")
+            arr[rows, k] = value[rows]
 
 
 class _BatchPlant:
@@ -337,7 +357,11 @@ class _BatchPlant:
         self.ints = np.ascontiguousarray(np.stack([d.kernel_tables[1] for d in dyns]))
         self.stroke = np.ascontiguousarray(np.stack([p.stroke for p in plants]))  # type: ignore[attr-defined]
         self.models = [d.model for d in dyns]
-        self.datas = [d._data() for d in dyns]
+        # each run its own Pinocchio data (runs may share a platform), and views of the mass matrix and the
+        # bias Pinocchio writes into it: the kernel reads them where they are, nothing is copied out
+        self.datas = [d.model.createData() for d in dyns]
+        self.M = typed.List([data.M for data in self.datas])
+        self.h = typed.List([data.tau for data in self.datas])
         W = self.nq + 14 * self.nv + 18
         self.work = np.zeros((N, W))
         nq, nv = self.nq, self.nv
@@ -347,19 +371,20 @@ class _BatchPlant:
              self.work[i, nq + 13 * nv : nq + 14 * nv])
             for i in range(N)
         ]  # fmt: skip
-        self.M = np.zeros((N, nv, nv))
-        self.h = np.zeros((N, nv))
         self.ok = np.zeros(N, dtype=np.bool_)
         self.status = np.full(N, -1, dtype=np.int64)
         self.wrench = np.zeros(6)
 
     # -------------------------------------------------------------- one evaluation for the active runs
     def _derivative(
-        self, idx: np.ndarray, X: np.ndarray, held: np.ndarray, out: np.ndarray
+        self, idx: np.ndarray, X: np.ndarray, held: np.ndarray, out: np.ndarray, kinematics: bool = True
     ) -> list[tuple[int, StewartError]]:
-        """``out[i]`` for each active run at ``X[i]``; the runs whose evaluation failed, with the error ``simulate`` raises."""
+        """``out[i]`` for each active run at ``X[i]``; the runs whose evaluation failed, with the error ``simulate`` raises.
+
+        ``kinematics`` false: the tree states in ``work`` are already those of ``X[idx]`` (all finite).
+        """
         ok = self.ok
-        bad = batch_kinematics(idx, X, self.floats, self.ints, self.work, ok)
+        bad = batch_kinematics(idx, X, self.floats, self.ints, self.work, ok) if kinematics else 0
         failed: list[tuple[int, StewartError]] = []
         order = idx.tolist()
         if bad:
@@ -369,11 +394,11 @@ class _BatchPlant:
                 except StewartError as exc:
                     failed.append((i, exc))
             order = [i for i in order if ok[i]]
-        crba, rnea, M, h, args = pin.crba, pin.rnea, self.M, self.h, self.args
-        for i in order:  # Pinocchio's two calls per run, as a single run makes them
+        crba, rnea, args = pin.crba, pin.rnea, self.args
+        for i in order:  # Pinocchio's two calls per run, as a single run makes them (into the run's data: M, tau)
             model, data, Q, Qd, bias = args[i]
-            M[i] = crba(model, data, Q)
-            h[i] = rnea(model, data, Q, Qd, bias)
+            crba(model, data, Q)
+            rnea(model, data, Q, Qd, bias)
         live_idx = np.array(order, dtype=np.int64) if len(order) != len(idx) else idx
         outside = self.kernel(live_idx, self.M, self.h, self.work, self.nq, self.rows, self.support, held, self.stroke,
                               *self.params, self.wrench, X, out, self.status)  # fmt: skip
@@ -404,14 +429,27 @@ class _Lockstep(_BatchPlant):
         errors: list[SimulationError | None],
         where: list[int],
     ) -> None:
-        """Step every run to the end or to its failure; fill ``results``/``errors`` at the runs' places ``where``."""
+        """Step every run to the end or to its failure; fill ``results``/``errors`` at the runs' places ``where``.
+
+        Per sample, everything that is the same arithmetic for every run is one array operation
+        over the batch: the kinematics the sensors read (reused by the first RK4 stage), the
+        records, the shared controllers' commands, the held commands
+        (:meth:`~.plants.Plant.batch_hold_form`), ``Psi`` and the reports; what may differ per
+        run (a noisy sensor's generator, a run's own controller, a failure's message) is the run's own.
+        """
         runs, plants, dt, n, steps = self.runs, self.plants, self.dt, self.n, self.steps
         N = len(runs)
         wall0 = _time.perf_counter()
         sensors = [r.sensor if r.sensor is not None else Sensor() for r in runs]
+        exact = [s.noise == 0 and s.resolution == 0 for s in sensors]
         rngs = [np.random.default_rng(r.seed) for r in runs]
         X = np.zeros((N, plants[0].n_states))
-        recs, refs, ref_errors = [], [], []
+        # every run's record: a view of one array per recorded quantity
+        store = {name: np.full((N, n, 6), np.nan) for name in _Recorder.NAMES}
+        T, PSI = np.full((N, n), np.nan), np.full((N, n, 6), np.nan)
+        recs, refs = [], []
+        ref_fails: dict[int, list[int]] = {}  # sample -> the runs whose reference fails there
+        ref_errors: list[StewartError | None] = []
         # the leg-space reference depends on the pose reference and the geometry only (not the masses):
         # runs that share both (a Monte-Carlo study's) share its rows, computed once
         leg_refs: dict[tuple[int, bytes, bytes], tuple[np.ndarray, StewartError | None]] = {}
@@ -421,30 +459,38 @@ class _Lockstep(_BatchPlant):
             meta = run_meta(
                 plants[i], r.controller, "rk4", steps, None, dt, self.duration, r.seed, sensors[i], r.nominal
             )
-            rec = _Recorder(n, meta, r.nominal is not None)
+            rec = _Recorder(n, meta, r.nominal is not None, ({k: a[i] for k, a in store.items()}, T[i], PSI[i]))
             key = (id(r.reference), self.floats[i].tobytes(), self.ints[i].tobytes())
             if key not in leg_refs:
                 leg_refs[key] = _reference_rows(plants[i].platform, r.reference, np.arange(n) * dt)
             rows, ref_error = leg_refs[key]
             for j, name in enumerate(("q_ref", "l_ref", "ld_ref", "ldd_ref")):
                 rec.arrays[name][: rows.shape[0]] = rows[:, j]
+            if ref_error is not None:
+                ref_fails.setdefault(rows.shape[0], []).append(i)
             recs.append(rec)
             refs.append(rows)
             ref_errors.append(ref_error)
         reports = [getattr(r.controller, "report", None) for r in runs]
         shared = _shared_controllers(runs) if self.share else []
         members = {i: cg for cg in shared for i in cg.where}
-        for i, cg in members.items():
-            reports[i] = functools.partial(cg.report_row, i) if cg.has_report else None
         self.vectorised = len(members)
-        previous: list[Any] = [None] * N
-        held = np.zeros((N, 6))
+        own = [i for i in range(N) if i not in members]
+        hold_rows = type(plants[0]).batch_hold_form(plants)
+        # each run's nominal K_sv, M_TL, C_TL as rows (N, 6) (zeros without a nominal model: no Psi recorded)
+        nom = np.zeros((3, N, 6))
+        for i, r in enumerate(runs):
+            if r.nominal is not None:
+                for j, v in enumerate((r.nominal.K_sv, r.nominal.M_TL, r.nominal.C_TL)):
+                    nom[j, i] = np.broadcast_to(np.asarray(v, dtype=float), (6,))
+        U, held, LDD = np.zeros((N, 6)), np.zeros((N, 6)), np.zeros((N, 6))
         active = list(range(N))
         stopped: dict[int, tuple[str, BaseException | None, float, np.ndarray]] = {}
         h = dt / steps
         half = 0.5 * h
         K1, K2, K3, K4 = self.K
         S = self.stage
+        nq, nv = self.nq, self.nv
 
         def stop(i: int, message: str, cause: BaseException | None, t: float, state: np.ndarray) -> None:
             stopped[i] = (message, cause, t, np.array(state))
@@ -457,84 +503,120 @@ class _Lockstep(_BatchPlant):
                 """The message simulate() gives a plant failure inside the interval from ``t``."""
                 return f"plant failed during [{t:.4f}, {t + dt:.4f}] s: {err}"
 
-            commands: dict[int, np.ndarray] = {}
-            now = set(active)
-            for i in active:
-                rec, r, a = recs[i], runs[i], recs[i].arrays
+            # the state: its kinematics for every run at once (the legs the sensors read, the first stage's tree state)
+            for i in ref_fails.get(k, ()):
+                exc = ref_errors[i]
+                stop(i, f"plant or reference failed: {exc}", exc, t, X[i])
+                leaving.add(i)
+            idx = np.array(active, dtype=np.int64)
+            if batch_kinematics(idx, X, self.floats, self.ints, self.work, self.ok):
+                for i in active:
+                    if not self.ok[i] and i not in leaving:
+                        try:
+                            plants[i].legs(X[i])  # refuses the non-finite state, naming the entry
+                        except StewartError as exc:
+                            stop(i, f"plant or reference failed: {exc}", exc, t, X[i])
+                        else:  # pragma: no cover - the kinematics fail only on a non-finite state
+                            stop(i, "plant or reference failed: the state's kinematics failed", None, t, X[i])
+                        leaving.add(i)
+            live = [i for i in active if i not in leaving] if leaving else active
+            li = np.array(live, dtype=np.int64)
+            Xl, legs = X[li], self.work[li, -18:-6]
+            lengths = legs[:, :6]
+            T[li, k] = t
+            store["q"][li, k], store["qd"][li, k] = Xl[:, :6], Xl[:, 6:12]
+            store["l"][li, k], store["ld"][li, k] = lengths, legs[:, 6:]
+            measured = lengths.copy()
+            for j, i in enumerate(live):
+                if not exact[i]:
+                    measured[j] = sensors[i].measure(lengths[j], rngs[i])
+            store["l_measured"][li, k] = measured
+            # the commands: each shared controller's in one step, each own controller's in turn
+            at = dict(zip(live, range(len(live)))) if own or shared else {}
+            for i in own:
+                if i not in at:
+                    continue
+                row = refs[i][k]
+                ref = LegReference(row[1].copy(), row[2].copy(), row[3].copy(), row[0].copy())
                 try:
-                    try:
-                        if k == refs[i].shape[0] and ref_errors[i] is not None:
-                            raise ref_errors[i]  # type: ignore[misc]
-                        q, qd = plants[i].pose(X[i])
-                        lengths, ld = plants[i].legs(X[i])
-                    except StewartError as exc:
-                        raise _Stop(f"plant or reference failed: {exc}", exc) from exc
-                    measured = sensors[i].measure(lengths, rngs[i])
-                    j = rec.n
-                    rec.t[j] = t
-                    a["q"][j], a["qd"][j], a["l"][j], a["ld"][j], a["l_measured"][j] = q, qd, lengths, ld, measured
-                    row = refs[i][k].copy()
-                    if i in members:  # stepped below with the other runs of its batched controller
-                        members[i].take(i, measured, row)
-                        continue
-                    commands[i] = _controller_command(r.controller, t, measured, LegReference(row[1], row[2], row[3], row[0]), k == 0)  # fmt: skip
+                    U[i] = _controller_command(runs[i].controller, t, measured[at[i]].copy(), ref, k == 0)
                 except _Stop as halt:
                     stop(i, halt.message, halt.cause, t, X[i])
                     leaving.add(i)
-            for cg in shared:  # each batched controller: one step for its runs
-                for i, outcome in cg.step(t, k == 0, [i for i in cg.where if i in now and i not in leaving]):
-                    if isinstance(outcome, _Stop):
-                        stop(i, outcome.message, outcome.cause, t, X[i])
+            for cg in shared:
+                mine = [i for i in cg.where if i in at]
+                if not mine:
+                    continue
+                rows = cg.rows(mine)
+                cg.Y[rows] = measured[[at[i] for i in mine]]
+                first_ref = refs[mine[0]]
+                if all(refs[i] is first_ref for i in mine):  # one reference (a Monte-Carlo study's): one copy
+                    cg.R[:, rows] = first_ref[k][:, None, :]
+                else:
+                    for i, r in zip(mine, rows.tolist()):
+                        cg.R[:, r] = refs[i][k]
+                ok, block, stops = cg.step(t, k == 0, mine)
+                if ok:
+                    U[ok] = block
+                for i, halt in stops:
+                    stop(i, halt.message, halt.cause, t, X[i])
+                    leaving.add(i)
+            active = [i for i in live if i not in leaving] if leaving else live
+            idx = np.array(active, dtype=np.int64)
+            # what the valve sees and what the plant holds over the sample, for every run at once
+            store["u"][idx, k] = U[idx]
+            try:
+                applied, held_rows = hold_rows(idx, U)
+            except StewartError:  # one run's plant refuses its command: each run's own, naming the failure
+                applied, held_rows = self._hold_each(idx, U, X, t, stop, leaving)
+            store["u_applied"][idx, k] = applied
+            held[idx] = held_rows
+            if leaving:
+                active = [i for i in active if i not in leaving]
+                idx = np.array(active, dtype=np.int64)
+            # the first RK4 stage at t_k of every run (the single path's first evaluation, reused by its RK4)
+            first_failed = dict(self._derivative(idx, X, held, K1, kinematics=False))
+            with_psi = [i for i in active if recs[i].psi is not None]
+            for i in with_psi:
+                if i in first_failed:  # simulate evaluates before the row is counted
+                    stop(i, during(first_failed[i]), first_failed[i], t, X[i])
+                    leaving.add(i)
+            psi_idx = np.array([i for i in with_psi if i not in leaving], dtype=np.int64)
+            if psi_idx.shape[0]:
+                batch_leg_acceleration(psi_idx, self.work, nq, nv, self.rows, K1, LDD)
+                PSI[psi_idx, k] = perturbation_rows(
+                    nom[0, psi_idx], nom[1, psi_idx], nom[2, psi_idx],
+                    store["u_applied"][psi_idx, k], self.work[psi_idx, -12:-6], LDD[psi_idx],
+                )  # fmt: skip
+            for cg in shared:
+                mine = [i for i in cg.where if i in active and i not in leaving]
+                if not cg.has_report or not mine:
+                    continue
+                try:
+                    cg.record_report(k, mine, recs, n)
+                except Exception as exc:  # as the single path: the run so far is kept
+                    halt = _Stop(f"controller report failed: {type(exc).__name__}: {exc}", exc)
+                    for i in mine:
+                        stop(i, halt.message, halt.cause, t, X[i])
                         leaving.add(i)
-                    else:
-                        commands[i] = outcome
+            for i in own:
+                if i in leaving or not callable(reports[i]) or i not in at:
+                    continue
+                try:
+                    recs[i].record_internals(k, dict(reports[i]()))  # type: ignore[misc]
+                except Exception as exc:  # as the single path: the run so far is kept
+                    stop(i, f"controller report failed: {type(exc).__name__}: {exc}", exc, t, X[i])
+                    leaving.add(i)
             for i in active:
                 if i in leaving:
                     continue
-                a, u = recs[i].arrays, commands[i]
-                j = recs[i].n
-                try:
-                    a["u"][j], a["u_applied"][j] = u, plants[i].applied_command(u)
-                    try:
-                        hd = previous[i] = plants[i].hold(u, previous[i])
-                    except StewartError as exc:
-                        raise _Stop(f"plant failed to hold the command at {t:.4f} s: {exc}", exc) from exc
-                    held[i] = hd.value
-                except _Stop as halt:
-                    stop(i, halt.message, halt.cause, t, X[i])
-                    leaving.add(i)
-            active = [i for i in active if i not in leaving]
-            idx = np.array(active, dtype=np.int64)
-            # the first RK4 stage at t_k of every run (the single path's first evaluation, reused by its RK4)
-            first_failed = dict(self._derivative(idx, X, held, K1))
-            for i in active:
-                rec, r = recs[i], runs[i]
-                j = rec.n
-                try:
-                    if r.nominal is not None and rec.psi is not None:  # simulate evaluates before the row is counted
-                        if i in first_failed:
-                            raise _Stop(during(first_failed[i]), first_failed[i])
-                        legs = self.work[i, -18:].reshape(3, 6)
-                        S_i = self.work[i, self.nq + self.nv : self.nq + 7 * self.nv].reshape(self.nv, 6)
-                        ldd_k = plants[i].platform.dynamics.leg_acceleration(S_i, legs, K1[i, 6:12])
-                        rec.psi[j] = perturbation_from_input(
-                            r.nominal, rec.arrays["u_applied"][j], legs[1].copy(), ldd_k
-                        )
-                    if callable(reports[i]):
-                        try:
-                            rec.record_internals(j, dict(reports[i]()))  # type: ignore[misc]
-                        except Exception as exc:  # as the single path: the run so far is kept
-                            raise _Stop(f"controller report failed: {type(exc).__name__}: {exc}", exc) from exc
-                except _Stop as halt:
-                    stop(i, halt.message, halt.cause, t, X[i])
-                    leaving.add(i)
-                    continue
-                rec.n += 1
+                recs[i].n += 1
                 if i in first_failed:  # without a nominal model simulate counts the row, then fails in the interval
                     stop(i, during(first_failed[i]), first_failed[i], t, X[i])
                     leaving.add(i)
-            active = [i for i in active if i not in leaving]
-            idx = np.array(active, dtype=np.int64)
+            if leaving:
+                active = [i for i in active if i not in leaving]
+                idx = np.array(active, dtype=np.int64)
             X0 = X.copy()  # the state at t_k: a run that fails inside the interval ends with it, as in simulate
             Xk = X  # updated in place, step by step, on the active rows
             for step in range(steps):
@@ -543,24 +625,18 @@ class _Lockstep(_BatchPlant):
                 # the stages: k1 at x (reused at the first step), then k2, k3, k4 at x + a k_prev
                 stages = ((None, 0.0, K1), (K1, half, K2), (K2, half, K3), (K3, h, K4))
                 for prev, coef, K in stages[1:] if step == 0 else stages:
-                    at = Xk
+                    at_x = Xk
                     if prev is not None:
                         batch_stage(idx, Xk, coef, prev, S)
-                        at = S
-                    for i, err in self._derivative(idx, at, held, K):
+                        at_x = S
+                    for i, err in self._derivative(idx, at_x, held, K):
                         stop(i, during(err), err, t, X0[i])
                         idx = idx[idx != i]
                 batch_update(idx, Xk, h / 6.0, K1, K2, K3, K4)
-            live = set(idx.tolist())
-            still = []
-            for i in active:
-                if i not in live:
-                    continue
-                if not (math.isfinite(X[i].sum()) or bool(np.isfinite(X[i]).all())):
-                    stop(i, "the plant state became non-finite", None, t, X[i])
-                    continue
-                still.append(i)
-            active = still
+            finite = np.isfinite(X[idx]).all(axis=1)
+            for i in idx[~finite].tolist():
+                stop(i, "the plant state became non-finite", None, t, X[i])
+            active = idx[finite].tolist()
             if progress is not None:
                 progress(k + 1, n)
             if not active:
@@ -578,3 +654,24 @@ class _Lockstep(_BatchPlant):
                 res = recs[i].result("completed", "", X[i])
                 res.meta["wall_time_s"] = wall
                 results[where[i]] = res
+
+    def _hold_each(
+        self,
+        idx: np.ndarray,
+        U: np.ndarray,
+        X: np.ndarray,
+        t: float,
+        stop: Callable[[int, str, BaseException | None, float, np.ndarray], None],
+        leaving: set[int],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each run's own ``applied_command`` and ``hold`` (a plant refused one): its stop names the failure."""
+        applied, held = np.full((idx.shape[0], 6), np.nan), np.zeros((idx.shape[0], 6))
+        for j, i in enumerate(idx.tolist()):
+            applied[j] = self.plants[i].applied_command(U[i])
+            try:
+                held[j] = self.plants[i].hold(U[i]).value
+            except StewartError as exc:
+                message = f"plant failed to hold the command at {t:.4f} s: {exc}"
+                stop(i, message, exc, t, X[i])
+                leaving.add(i)
+        return applied, held

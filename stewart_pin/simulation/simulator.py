@@ -198,16 +198,26 @@ def _all_finite(a: np.ndarray) -> bool:
 class _Recorder:
     """Collects rows; builds a :class:`SimulationResult` at the end or at a failure."""
 
-    def __init__(self, n: int, meta: dict[str, Any], with_psi: bool) -> None:
+    #: The recorded (n, 6) arrays, in the order of :class:`SimulationResult`'s fields.
+    NAMES = ("q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")
+
+    def __init__(
+        self,
+        n: int,
+        meta: dict[str, Any],
+        with_psi: bool,
+        store: tuple[dict[str, np.ndarray], np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        """``store``: the arrays to record into (views of a batch's, NaN-filled; ``psi``'s used if ``with_psi``)."""
         self.n = 0
         self.meta = meta
-        shape = (n, 6)
-        self.arrays = {
-            k: np.full(shape, np.nan)
-            for k in ("q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")
-        }
-        self.t = np.full(n, np.nan)
-        self.psi = np.full(shape, np.nan) if with_psi else None
+        if store is None:
+            self.arrays = {k: np.full((n, 6), np.nan) for k in self.NAMES}
+            self.t = np.full(n, np.nan)
+            self.psi = np.full((n, 6), np.nan) if with_psi else None
+        else:
+            self.arrays, self.t, psi = store
+            self.psi = psi if with_psi else None
         self.internals: dict[str, np.ndarray] = {}
 
     def record_internals(self, i: int, reported: dict[str, Any]) -> None:

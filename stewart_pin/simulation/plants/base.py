@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
@@ -165,6 +165,25 @@ class Plant(ABC):
         kernel's result for a run equals :meth:`held_derivative` bit for bit (a test checks the built-in ones).
         """
         return None
+
+    @classmethod
+    def batch_hold_form(
+        cls, plants: Sequence[Plant]
+    ) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """For plants of one batch: a function of ``(idx, U)`` giving the applied commands and held values of rows ``idx``.
+
+        Row ``j`` of each (len(idx), 6) result equals ``plants[idx[j]].applied_command(U[idx[j]])``
+        [V] and ``plants[idx[j]].hold(U[idx[j]]).value`` bit for bit. The default calls each plant's
+        own methods; a plant class with a batch form may do it in a few array operations.
+        """
+
+        def each(idx: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            pairs = [(plants[i].applied_command(U[i]), plants[i].hold(U[i]).value) for i in idx.tolist()]
+            if not pairs:
+                return np.zeros((0, 6)), np.zeros((0, 6))
+            return np.array([a for a, _ in pairs]), np.array([h for _, h in pairs])
+
+        return each
 
     def gravity_load(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The static load in leg space [N] at poses ``q`` (n, 6) and times ``t`` (n,): Eq. 19's ``G~(q)``.

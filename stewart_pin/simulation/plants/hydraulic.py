@@ -9,6 +9,7 @@ stroke-dependent volumes, internal leakage, and the cylinder force ``A_A p_A - A
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
@@ -19,7 +20,7 @@ from ...model.actuator import HydraulicActuator
 from ...model.hydraulics import HydraulicParameters
 from ...model.platform import StewartPlatform
 from ...model.state import ClosedChainState
-from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors, steps_for_mode
+from .base import NO_WRENCH, Disturbance, EndStops, Held, Plant, PoseStatePlant, RigErrors, steps_for_mode
 from .kernels import hydraulic_forward, hydraulic_forward_batch, hydraulic_leg_forces
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -156,6 +157,24 @@ class HydraulicPlant(PoseStatePlant):
     def applied_command(self, u: np.ndarray) -> np.ndarray:
         """``u`` clipped at ``+-u_max`` (the spool's full opening)."""
         return self.actuator.saturate(u)
+
+    @classmethod
+    def batch_hold_form(
+        cls, plants: Sequence[Plant]
+    ) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """``sat(u)`` and the spool command ``sat(u) / u_max`` of many runs at once (the same operations as :meth:`hold`, row by row).
+
+        A subclass's plants (which may change :meth:`hold`) get the default: each plant's own calls.
+        """
+        if any(type(p) is not HydraulicPlant for p in plants):
+            return super().batch_hold_form(plants)
+        u_max = np.array([[float(p.actuator.u_max)] for p in plants])
+
+        def rows(idx: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            A = np.minimum(np.maximum(U[idx], -u_max[idx]), u_max[idx])
+            return A, A / u_max[idx]
+
+        return rows
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0`` with spools centred and the pressures that hold the static load.

@@ -15,7 +15,7 @@ import numpy as np
 from ...jit import kernel as _jit
 from ...model.actuator import seal_friction
 from ...model.kinematics import first_leg_outside
-from ...model.velocity_map import packed_state_kernel, solve_forward_dynamics
+from ...model.velocity_map import leg_acceleration_kernel, packed_state_kernel, solve_forward_dynamics
 
 __all__ = [
     "linear_leg_forces",
@@ -25,6 +25,7 @@ __all__ = [
     "linear_forward",
     "hydraulic_forward",
     "batch_kinematics",
+    "batch_leg_acceleration",
     "linear_forward_batch",
     "hydraulic_forward_batch",
     "batch_stage",
@@ -241,6 +242,20 @@ def batch_kinematics(
 
 
 @_jit
+def batch_leg_acceleration(
+    idx: np.ndarray, work: np.ndarray, nq: int, nv: int, rows: np.ndarray, xdot: np.ndarray, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """``out[i] = J qdd + Jdot qd`` [m/s^2] of each run ``i`` in ``idx``, ``qdd = xdot[i, 6:12]``, on its tree state in ``work[i]``.
+
+    The same kernel as the single run's (:func:`~stewart_pin.model.velocity_map.leg_acceleration_kernel`).
+    """
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        S = work[i, nq + nv : nq + 7 * nv].reshape(nv, 6)
+        leg_acceleration_kernel(S, rows, work[i, -6:], xdot[i, 6:12], out[i])
+
+
+@_jit
 def linear_forward_batch(
     idx: np.ndarray,
     M: np.ndarray,
@@ -260,13 +275,16 @@ def linear_forward_batch(
 ) -> int:  # pragma: no cover - compiled
     """:func:`linear_forward` for each run ``i`` in ``idx``: ``out[i]``, and ``status[i]`` its return (-1: inside the stroke).
 
+    ``M[i]`` and ``h[i]`` are run ``i``'s tree mass matrix and bias (rows of arrays, or views of
+    each run's own Pinocchio ``Data``: a typed list).
+
     Returns:
         How many runs are outside their stroke (0: no ``status`` to read).
     """
-    nv = h.shape[1]
     outside = 0
     for j in range(idx.shape[0]):
         i = idx[j]
+        nv = h[i].shape[0]
         w = work[i]
         S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
         legs = w[w.shape[0] - 18 :].reshape((3, 6))
@@ -297,11 +315,11 @@ def hydraulic_forward_batch(
     out: np.ndarray,
     status: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`hydraulic_forward` for each run ``i`` in ``idx`` (as :func:`linear_forward_batch`, its return too)."""
-    nv = h.shape[1]
+    """:func:`hydraulic_forward` for each run ``i`` in ``idx`` (as :func:`linear_forward_batch`, ``M``, ``h`` and its return too)."""
     outside = 0
     for j in range(idx.shape[0]):
         i = idx[j]
+        nv = h[i].shape[0]
         w = work[i]
         S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
         legs = w[w.shape[0] - 18 :].reshape((3, 6))

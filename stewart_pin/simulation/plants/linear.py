@@ -6,6 +6,7 @@ rate, ``x = [q, qd]`` (12).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -14,7 +15,7 @@ import scipy.linalg
 from ...model.actuator import HydraulicActuator
 from ...model.platform import StewartPlatform
 from ...model.state import ClosedChainState
-from .base import NO_WRENCH, Disturbance, EndStops, Held, PoseStatePlant, RigErrors, steps_for_mode
+from .base import NO_WRENCH, Disturbance, EndStops, Held, Plant, PoseStatePlant, RigErrors, steps_for_mode
 from .kernels import linear_forward, linear_forward_batch, linear_leg_forces
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -106,6 +107,25 @@ class LinearPlant(PoseStatePlant):
         if type(self) is not LinearPlant or self.end_stops is not None or self.disturbance is not None:
             return None
         return linear_forward_batch, (self._force_par, self._M_A)
+
+    @classmethod
+    def batch_hold_form(
+        cls, plants: Sequence[Plant]
+    ) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """``sat(u)`` and the valve force ``K_sv sat(u)`` of many runs at once (the same operations as :meth:`hold`, row by row).
+
+        A subclass's plants (which may change :meth:`hold`) get the default: each plant's own calls.
+        """
+        if any(type(p) is not LinearPlant for p in plants):
+            return super().batch_hold_form(plants)
+        u_max = np.array([[float(p.actuator.u_max)] for p in plants])
+        K_sv = np.array([np.broadcast_to(np.asarray(p.actuator.K_sv, dtype=float), (6,)) for p in plants])
+
+        def rows(idx: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            A = np.minimum(np.maximum(U[idx], -u_max[idx]), u_max[idx])
+            return A, K_sv[idx] * A
+
+        return rows
 
     def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """Rest at ``q0``: ``[q0, 0]``."""

@@ -23,7 +23,7 @@ import numpy as np
 from .model.actuator import HydraulicActuator
 from .simulation.batch import batch_derivative
 from .simulation.plants import HydraulicPlant, LinearPlant
-from .simulation.plants.kernels import batch_stage, batch_update
+from .simulation.plants.kernels import batch_leg_acceleration, batch_stage, batch_update
 from .simulation.simulator import rk4
 
 __all__ = ["KERNELS", "needs_compiling", "warm_up", "COMPILE_SECONDS"]
@@ -43,6 +43,7 @@ KERNELS = (
     "stewart_pin.model.kinematics:first_leg_outside",
     "stewart_pin.model.velocity_map:tree_state_kernel",
     "stewart_pin.model.velocity_map:packed_state_kernel",
+    "stewart_pin.model.velocity_map:leg_acceleration_kernel",
     "stewart_pin.model.velocity_map:reduce_dynamics",
     "stewart_pin.model.velocity_map:solve_forward_dynamics",
     "stewart_pin.model.actuator:seal_friction",
@@ -54,6 +55,7 @@ KERNELS = (
     "stewart_pin.simulation.plants.kernels:linear_forward",
     "stewart_pin.simulation.plants.kernels:hydraulic_forward",
     "stewart_pin.simulation.plants.kernels:batch_kinematics",
+    "stewart_pin.simulation.plants.kernels:batch_leg_acceleration",
     "stewart_pin.simulation.plants.kernels:linear_forward_batch",
     "stewart_pin.simulation.plants.kernels:hydraulic_forward_batch",
     "stewart_pin.simulation.plants.kernels:batch_stage",
@@ -176,7 +178,7 @@ def _compile_group(platform: Any, group: tuple[str, ...]) -> None:
 
 
 def _batched(platform: Any, x: np.ndarray, u: np.ndarray) -> None:
-    """The batch loop's kernels: both plants' batch forms, then a stage sum and an update over the batch."""
+    """The batch loop's kernels: both plants' batch forms, a stage sum and an update over the batch, the leg accelerations."""
     linear = [LinearPlant(platform, HydraulicActuator())] * 2
     batch_derivative(linear, np.tile(x, (2, 1)), np.tile(u, (2, 1)))
     hydraulic = [HydraulicPlant(platform)] * 2
@@ -185,6 +187,12 @@ def _batched(platform: Any, x: np.ndarray, u: np.ndarray) -> None:
     idx = np.arange(2, dtype=np.int64)
     batch_stage(idx, X, 0.5, K, np.empty_like(X))
     batch_update(idx, X, 0.1, K, K, K, K)
+    d = platform.dynamics
+    work = np.zeros((2, d._nq + 14 * d._nv + 18))  # the leg accelerations of Psi: batched, then one run's
+    batch_leg_acceleration(idx, work, d._nq, d._nv, d.kernel_rows, K, np.empty((2, 6)))
+    d.leg_acceleration(
+        work[0, d._nq + d._nv : d._nq + 7 * d._nv].reshape(d._nv, 6), work[0, -18:].reshape(3, 6), K[0, 6:12]
+    )
 
 
 def _held(plant: Any, x: np.ndarray | None, u: np.ndarray) -> Any:

@@ -17,10 +17,13 @@ from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.analysis.sweep import default_batch, monte_carlo_runs, run_batch, run_spec, sweep
 from stewart_pin.control.batching import Batchable
 
+from stewart_pin import HydraulicActuator, NominalModel
 from stewart_pin.errors import InputError, SimulationError, StrokeLimitError
+from stewart_pin.model.nominal import perturbation_from_input, perturbation_rows
 from stewart_pin.simulation import Sensor, simulate
-from stewart_pin.simulation.batch import MAX_BATCH, BatchRun, batch_derivative, simulate_batch
+from stewart_pin.simulation.batch import MAX_BATCH, BatchRun, _BatchPlant, batch_derivative, simulate_batch
 from stewart_pin.simulation.plants import EndStops, HydraulicPlant, LinearPlant
+from stewart_pin.simulation.plants.kernels import batch_kinematics, batch_leg_acceleration
 
 SERIES = ("t", "q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")
 
@@ -342,3 +345,55 @@ def test_a_shared_controller_that_raises_stops_each_of_its_runs_as_its_own_would
     for r, one in zip(res.results, mk()):
         _same(r, _single(one, 0.3, 0.01))
     assert all(f"{where} broke" in str(e) for e in res.errors)
+
+
+class _ClippedPlant(LinearPlant):
+    """A subclass that changes what it holds: the batch must use its own ``hold``, not LinearPlant's arithmetic."""
+
+    def hold(self, u, previous=None):  # noqa: ANN001, ANN201
+        held = super().hold(u, previous)
+        return held._replace(value=0.5 * held.value)
+
+
+@pytest.mark.parametrize("cls", [LinearPlant, HydraulicPlant, _ClippedPlant])
+def test_the_batch_hold_form_equals_each_plants_applied_command_and_hold_bit_for_bit(cls, platform):
+    # runs with their own valve gain and limit, commands inside and past saturation: row by row, the
+    # same numbers as the plant's own two calls (any rounding difference would grow in a chattering loop)
+    actuators = [HydraulicActuator(K_sv=k, u_max=m) for k, m in ((2000.0, 10.0), (1700.0, 4.0), (2300.0, 7.5))]
+    plants = [cls(platform, actuator=a) if cls is HydraulicPlant else cls(platform, a) for a in actuators]
+    U = np.array(
+        [[12.0, -3.0, 0.1, -11.0, 9.99, 0.0], [5.0, -5.0, 3.9, -4.1, 0.0, 1e-9], [-8.0, 7.5, -7.5, 7.6, 2.0, -2.0]]
+    )
+    idx = np.array([2, 0], dtype=np.int64)
+    applied, held = type(plants[0]).batch_hold_form(plants)(idx, U)
+    assert applied.shape == held.shape == (2, 6)
+    for j, i in enumerate(idx):
+        np.testing.assert_array_equal(applied[j], plants[i].applied_command(U[i]))
+        np.testing.assert_array_equal(held[j], plants[i].hold(U[i]).value)
+    assert np.abs(applied).max() <= 10.0  # saturated at each run's own limit
+    np.testing.assert_array_equal(applied[0], np.clip(U[2], -7.5, 7.5))
+
+
+def test_the_batch_leg_acceleration_and_psi_rows_equal_the_single_runs_bit_for_bit(platform):
+    # the leg accelerations J qdd + Jdot qd and Psi of Eq. 22, one row per run, against the single path's
+    # functions on each row, and J qdd + Jdot qd against the dense product to rounding
+    d = platform.dynamics
+    rng = np.random.default_rng(3)
+    plants = [LinearPlant(platform, HydraulicActuator()) for _ in range(3)]
+    X = np.array([np.r_[platform.home_pose + rng.normal(0, 0.01, 6), rng.normal(0, 0.05, 6)] for _ in range(3)])
+    K = np.zeros_like(X)
+    K[:, 6:12] = rng.normal(0, 1.0, (3, 6))
+    bp = _BatchPlant(plants)
+    idx = np.arange(3, dtype=np.int64)
+    assert batch_kinematics(idx, X, bp.floats, bp.ints, bp.work, bp.ok) == 0
+    out = np.zeros((3, 6))
+    batch_leg_acceleration(idx, bp.work, d._nq, d._nv, d.kernel_rows, K, out)
+    nominal = NominalModel(M_TL=np.array([90.0, 95, 100, 105, 110, 115]), C_TL=np.full(6, 1500.0), K_sv=2000.0)
+    psi = perturbation_rows(nominal.K_sv, nominal.M_TL, nominal.C_TL, X[:, :6], bp.work[:, -12:-6], out)
+    for i in range(3):
+        work = d.workspace()
+        assert work.kinematics(X[i])
+        ldd = work.leg_acceleration(K[i, 6:12])
+        np.testing.assert_array_equal(out[i], ldd)
+        np.testing.assert_allclose(ldd, work.S[d.kernel_rows] @ K[i, 6:12] + work.legs[2], rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(psi[i], perturbation_from_input(nominal, X[i, :6], work.legs[1], ldd))

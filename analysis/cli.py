@@ -30,11 +30,10 @@ import numpy as np
 from stewart_pin.control import ControlError
 from tqdm.auto import tqdm
 
-from stewart_pin import HydraulicActuator, NominalModel, StewartGeometry, StewartPlatform, __version__, write_urdf
+from stewart_pin import StewartGeometry, StewartPlatform, __version__, write_urdf
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, ParameterError, SimulationError, StewartError
 from stewart_pin.files import FileRefused, check_readable
-from stewart_pin.model.validation import check_identities, perturbation_budget
 from stewart_pin.model.workspace import platform_summary
 from stewart_pin.rig import BUILTIN_RIGS, Rig
 from stewart_pin.simulation.batch import MAX_BATCH
@@ -46,7 +45,7 @@ from .animation import LiveViewer, check_frames, export_html
 from .cluster import connect as connect_scheduler
 from .compare import DEFAULT_CONTROLLERS, compare, format_table
 from .crosscheck import DEFAULT_SUBSTEPS, crosscheck
-from .decomposition import closed_loop_check
+from .decomposition import identity_report
 from .design import design_text
 from .fmu import build_fmu
 from .identify import identify, write_identification
@@ -137,16 +136,10 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
 
     _check_output_paths(None, args.json)
     p = _platform(args)
-    act = HydraulicActuator()
-    nominal = NominalModel.analytic(act.total_dynamics(p.cylinder_space_dynamics(p.home_pose, np.zeros(6))), act)
     scenario = _scenario(args)
     if scenario.plant != "linear":
         print(f"stewart-pin: the closed-loop check runs scenario {scenario.name!r} on the linear plant (Eq. 20)")
-        scenario = scenario.replace(plant="linear")
-    checks = check_identities(p, act, nominal, n=args.samples, seed=args.seed)
-    loop, _ = closed_loop_check(scenario, args.controllers or "smc-fan")
-    checks.append(loop)
-    budget = perturbation_budget(p, act, nominal)
+    checks, budget, nominal = identity_report(p, scenario, args.controllers or "smc-fan", args.samples, args.seed)
     print(f"identities over {args.samples} random workspace states (seed {args.seed}) and one closed-loop run:")
     for kind, title in (
         ("evidence", "evidence (independent computations)"),

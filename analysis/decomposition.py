@@ -12,14 +12,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
 from stewart_pin.errors import InputError
-from stewart_pin.model.validation import IdentityCheck, independent_perturbation
+from stewart_pin.model.validation import IdentityCheck, check_identities, independent_perturbation, perturbation_budget
 from stewart_pin.simulation.results import SimulationResult
 
 from .runs import Setup, build, run
 from .scenario import Scenario
 
-__all__ = ["RECORDED_TOLERANCE", "closed_loop_check"]
+__all__ = ["RECORDED_TOLERANCE", "closed_loop_check", "identity_report"]
 
 #: Relative tolerance of the recorded ``Psi`` against the independent one: two solves of the same
 #: closed-chain dynamics by different factorisations agree to round-off (5e-15 measured on the
@@ -55,3 +56,23 @@ def closed_loop_check(
     name = "recorded Psi of a closed loop = constraintDynamics + Eq. 20"
     reason = f"round-off; {controller} on {scenario.name!r}, {len(res)} samples"
     return IdentityCheck(name, worst, RECORDED_TOLERANCE, reason, "evidence"), res
+
+
+def identity_report(
+    platform: StewartPlatform, scenario: Scenario, controller: str = "smc-fan", samples: int = 50, seed: int = 0
+) -> tuple[list[IdentityCheck], dict[str, float], NominalModel]:
+    """What ``stewart-pin decompose`` reports: the identities, the perturbation's parts and the nominal model they use.
+
+    The identities (:func:`~stewart_pin.model.validation.check_identities`) over ``samples``
+    random workspace states drawn with ``seed``, then :func:`closed_loop_check` of ``controller``
+    on ``scenario`` (on the linear plant); the parts of ``Psi`` over the standard motion
+    (:func:`~stewart_pin.model.validation.perturbation_budget`); both against the analytic nominal
+    model of the default actuator at the platform's home pose.
+    """
+    act = HydraulicActuator()
+    home = act.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6)))
+    nominal = NominalModel.analytic(home, act)
+    checks = check_identities(platform, act, nominal, n=samples, seed=seed)
+    loop, _ = closed_loop_check(scenario.replace(plant="linear"), controller)
+    checks.append(loop)
+    return checks, perturbation_budget(platform, act, nominal), nominal

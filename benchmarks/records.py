@@ -57,11 +57,42 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         [],
         "the rig zoo on the hydraulic plant at 10 ms and 2 ms, designed and capped gains",
     ),
+    "identities": (
+        "study_identities",
+        [],
+        "The model identities, as `stewart-pin decompose` checks them on the reference rig",
+    ),
     "noise": (
         "study_estimation",
         ["--noise"],
         "sensor noise and quantisation on the paper motion, both plants, the estimators' variants",
     ),
+}
+#: The identities table's rows: the study's key -> what it checks, and whether it is evidence or a definition.
+IDENTITY_ROWS = {
+    "constraint_dynamics": (
+        "reduced forward dynamics = `pinocchio.constraintDynamics` (six 3-D loop constraints)",
+        "evidence",
+    ),
+    "jacobian": ("`J` = central finite differences", "evidence"),
+    "jacobian_dot": ("`Jdot` = central finite differences", "evidence"),
+    "skew_task": ("`Mdot_P - 2 C_P` skew (finite-difference `Mdot`)", "evidence"),
+    "skew_cylinder": ("`Mdot~ - 2 C~` skew", "evidence"),
+    "closed_loop_psi": (
+        "a closed-loop run's recorded `Psi` = `constraintDynamics` with Eq. 20 written out (1000 samples)",
+        "evidence",
+    ),
+    "eq19": ("Eq. 19 `M~ ldd + C~ ld + G~ = f`", "definition"),
+    "eq22": ("Eq. 22 decomposition identity", "definition"),
+}
+#: The perturbation's parts in the sentence under the identities, as the budget names them and as the sentence does.
+BUDGET_PARTS = {
+    "gravity": "gravity",
+    "friction": "friction",
+    "coupling": "inertial coupling between legs",
+    "damping": "damping mismatch",
+    "inertia": "own-leg inertia variation",
+    "coriolis": "Coriolis",
 }
 #: The sensor-noise table's controllers, as the study names them, and as the table does.
 NOISE_ROWS = {
@@ -114,6 +145,9 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if name == "noise":
             out[name] = _noise_table(r, what)
             continue
+        if name == "identities":
+            out[name] = _identities_table(r, what)
+            continue
         lines = [
             f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}.",
             "",
@@ -152,6 +186,28 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
             "stable, no chattering: " + " and ".join(stable) if stable else "chatters or fails, designed and capped"
         )
         lines.append(f"| {rig} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _identities_table(r: dict[str, Any], what: str) -> str:
+    """The identities (worst relative residual against its tolerance) and the perturbation's parts, from the study."""
+    f, m = r["figures"], r["machine"]
+    lines = [
+        f"{what} ({f['samples']:.0f} random workspace states, seed {f['seed']:.0f}, and the closed-loop run of smc-fan"
+        f" on the paper scenario; `decompose` exits non-zero if one fails its tolerance): `{r['command']}`,"
+        f" {r['date']}, {m['cores']} cores, {m['cpu']}.",
+        "",
+        "| identity | kind | worst | tolerance |",
+        "|---|---|---|---|",
+    ]
+    for key, (text, kind) in IDENTITY_ROWS.items():
+        lines.append(f"| {text} | {kind} | {f[f'identity/{key}/worst']:.2g} | {f[f'identity/{key}/tolerance']:.0e} |")
+    parts = ", ".join(f"{label} {f[f'budget/{key}']:.2g}" for key, label in BUDGET_PARTS.items())
+    lines += [
+        "",
+        "Over a standard motion cue the perturbation is mostly the static load: RMS of each part relative to the"
+        f" nominal force `M_TL ldd + C_TL ld` ({f['budget/nominal_rms_N']:.0f} N RMS) is {parts}.",
+    ]
     return "\n".join(lines)
 
 

@@ -31,8 +31,14 @@ RECORDS = HERE / "records.json"
 DOC = HERE.parent / "docs" / "performance.md"
 README = HERE.parent / "README.md"
 #: The documents that hold record blocks (the README its main-job sentence, interop.md the engines',
-#: results.md the hydraulic zoo study's and the sensor-noise table).
-DOCUMENTS = (DOC, README, HERE.parent / "docs" / "interop.md", HERE.parent / "docs" / "results.md")
+#: results.md the hydraulic zoo study's, the sensor-noise table and the identities, physics.md the designed gains).
+DOCUMENTS = (
+    DOC,
+    README,
+    HERE.parent / "docs" / "interop.md",
+    HERE.parent / "docs" / "results.md",
+    HERE.parent / "docs" / "physics.md",
+)
 
 #: name -> (script, arguments, what it measures). The order is the document's.
 BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
@@ -62,6 +68,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         [],
         "The model identities, as `stewart-pin decompose` checks them on the reference rig",
     ),
+    "design": ("study_design", [], "The designed gains on the reference rig at 10 ms"),
     "noise": (
         "study_estimation",
         ["--noise"],
@@ -85,6 +92,29 @@ IDENTITY_ROWS = {
     "eq19": ("Eq. 19 `M~ ldd + C~ ld + G~ = f`", "definition"),
     "eq22": ("Eq. 22 decomposition identity", "definition"),
 }
+#: The gain table's rows: the gain, its rule, and its figures' keys with their unit (``r`` rows: the smc-fan and smc ratios).
+DESIGN_ROWS = (
+    ("surface slope `c`", "`0.2 / T`", "c", "1/s"),
+    ("reaching gain `K`", "`0.35 b u_max` (mean `b` over the legs)", "K", "m/s^2"),
+    (
+        "boundary layer `Phi`",
+        "`K T / r`, `r` the largest of 1, 0.8, 0.64, ... whose sampled loop has a spectral radius of at most 0.99"
+        " in every rigid-body mode",
+        "r",
+        "",
+    ),
+    (
+        "ESO bandwidth",
+        "`min(0.8 / T, 0.35 w_u)`, lowered by 0.8, 0.64, ... until its sampled loop has a spectral radius of at"
+        " most 0.99 in every rigid-body mode",
+        "eso_bandwidth",
+        "rad/s",
+    ),
+    ("SPO `lambda`", "`min(0.2 / T, 0.35 w_u)`", "spo_lambda", "1/s"),
+    ("`pid`'s triple pole", "`min(0.12 / T, 0.1 w_u)`", "pid_omega", "rad/s"),
+    ("`ctc`'s bandwidth", "`min(0.2 / T, 0.1 w_u)`", "ctc_omega", "rad/s"),
+    ("FAN learning rate", "the adaptation time, as above", "fan_time", "s"),
+)
 #: The perturbation's parts in the sentence under the identities, as the budget names them and as the sentence does.
 BUDGET_PARTS = {
     "gravity": "gravity",
@@ -145,6 +175,9 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if name == "noise":
             out[name] = _noise_table(r, what)
             continue
+        if name == "design":
+            out[name] = _design_table(r, what)
+            continue
         if name == "identities":
             out[name] = _identities_table(r, what)
             continue
@@ -186,6 +219,28 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
             "stable, no chattering: " + " and ".join(stable) if stable else "chatters or fails, designed and capped"
         )
         lines.append(f"| {rig} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _design_table(r: dict[str, Any], what: str) -> str:
+    """Each default gain's rule and its value on the reference rig at 10 ms, per plant (``stewart-pin design``)."""
+    f, m = r["figures"], r["machine"]
+    lines = [
+        f"{what} (`stewart-pin design`, the paper scenario on each plant): `{r['command']}`, {r['date']},"
+        f" {m['cores']} cores, {m['cpu']}.",
+        "",
+        "| gain | rule | linear plant | hydraulic plant |",
+        "|---|---|---|---|",
+    ]
+    for gain, rule, key, unit in DESIGN_ROWS:
+        cells = []
+        for plant in ("linear", "hydraulic"):
+            if key == "r":
+                fan, smc = f[f"{plant}/r_smc_fan"], f[f"{plant}/r_smc"]
+                cells.append(f"`r` = {fan:.3g}" + ("" if smc == fan else f", conventional SMC's {smc:.2g}"))
+            else:
+                cells.append(f"{f[f'{plant}/{key}']:.3g} {unit}")
+        lines.append(f"| {gain} | {rule} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

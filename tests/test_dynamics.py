@@ -337,3 +337,72 @@ def test_the_definitions_are_marked_as_such():
     kinds = {c.name.split(":")[0]: c.kind for c in check_identities(p, act, nominal, n=2)}
     assert kinds["Eq. 19"] == kinds["Eq. 22"] == "definition"
     assert sum(k == "evidence" for k in kinds.values()) == 5
+
+
+def test_the_home_pose_points_every_leg_along_its_joint_frames_z_axis(platform):
+    # the definition of home (docs/physics.md): level, centred, and each leg along its universal joint's
+    # z axis; not the mid-stroke guess, which is another pose on this rig (so a home that fell back to
+    # it would fail here). 1e-12: the least-squares height of six identical legs, to rounding.
+    d = platform.dynamics
+    kin = d.kinematics
+    home = platform.home_pose
+    np.testing.assert_array_equal(home[[0, 1, 3, 4, 5]], np.zeros(5))
+    for k in range(6):
+        leg = kin.platform_joints[k] + [0.0, 0.0, home[2]] - kin.base_joints[k]
+        z = kin.ujoint_frames[k][:, 2]
+        assert np.linalg.norm(np.cross(leg, z)) < 1e-12 * np.linalg.norm(leg)
+        assert leg @ z > 0  # along the axis, not against it
+    guess = kin.home_guess(float(np.mean(kin.stroke)))
+    assert abs(guess[2] - home[2]) > 1e-6
+
+
+def test_a_states_arrays_have_their_documented_shapes_and_the_tree_state_its_batch_axis(platform):
+    d = platform.dynamics
+    nq, nv = d.model.nq, d.model.nv
+    q, qd = platform.home_pose + 0.01, np.full(6, 0.02)
+    a = d.state(q, qd).arrays
+    assert (a.Q.shape, a.Qd.shape, a.S.shape, a.Sdot.shape, a.tree_bias.shape, a.legs.shape) == (
+        (nq,), (nv,), (nv, 6), (nv, 6), (nv,), (3, 6)
+    )  # fmt: skip
+    ts = d.tree_state(np.stack([q, q]), np.stack([qd, qd]))
+    assert (ts.Q.shape, ts.S.shape, ts.Sdot.shape, ts.Qd.shape) == ((2, nq), (2, nv, 6), (2, nv, 6), (2, nv))
+    bare = d.tree_state(q)
+    assert bare.S.shape == (1, nv, 6) and bare.Sdot is None and bare.Qd is None
+    np.testing.assert_array_equal(bare.S[0], a.S)  # the velocity map depends on the pose alone
+
+
+def test_the_batched_cylinder_space_terms_equal_each_poses_own(platform):
+    # cylinder_space_dynamics_batch is the per-pose call in a loop: every term of every pose, exactly
+    rng = np.random.default_rng(11)
+    q = platform.home_pose + rng.normal(0.0, 0.01, (3, 6))
+    qd = rng.normal(0.0, 0.05, (3, 6))
+    batch = platform.dynamics.cylinder_space_dynamics_batch(q, qd)
+    for i in range(3):
+        one = platform.dynamics.cylinder_space_dynamics(q[i], qd[i])
+        for name in ("M", "C", "G", "J", "Jinv", "Jinv_dot"):
+            np.testing.assert_array_equal(getattr(batch, name)[i], getattr(one, name), err_msg=name)
+        assert np.asarray(batch.condition_number)[i] == one.condition_number
+
+
+def test_the_evaluation_workspace_reads_the_states_own_kinematics_and_terms(platform):
+    # the simulator's path (a workspace filled by the packed kernel) against the state object's:
+    # the leg rows l, J qd, Jdot qd, the velocity map and the leg accelerations, exactly
+    d = platform.dynamics
+    q, qd, qdd = platform.home_pose + 0.01, np.full(6, 0.03), np.linspace(-1.0, 1.0, 6)
+    x = np.r_[q, qd, 7.0, 8.0]  # a plant's state may carry more than the pose and its rate
+    st = d.state(q, qd)
+    a = st.arrays
+    rows = d.workspace().leg_rows(d, x)
+    np.testing.assert_array_equal(rows, a.legs)
+    assert rows.shape == (3, 6)
+    assert d.workspace().leg_rows(d, np.r_[np.nan, x[1:]]) is None
+    work = d.workspace()
+    assert work.kinematics(x)
+    np.testing.assert_array_equal(work.legs, a.legs)
+    np.testing.assert_array_equal(work.S, a.S)
+    np.testing.assert_array_equal(work.Q, a.Q)
+    np.testing.assert_array_equal(work.leg_acceleration(qdd), st.leg_acceleration(qdd))
+    np.testing.assert_allclose(st.leg_acceleration(qdd), st.J @ qdd + st.Jdot @ qd, rtol=0, atol=1e-12)
+    lengths, ld, _ = st.leg_kinematics()
+    np.testing.assert_allclose(lengths, platform.leg_lengths(q), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(ld, st.J @ qd, rtol=0, atol=1e-14)

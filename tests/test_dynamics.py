@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from stewart_pin.analysis.scenario import load_scenario
 
 import stewart_pin as sp
 from stewart_pin.model.validation import constraint_dynamics
@@ -339,10 +342,14 @@ def test_the_definitions_are_marked_as_such():
     assert sum(k == "evidence" for k in kinds.values()) == 5
 
 
-def test_the_home_pose_points_every_leg_along_its_joint_frames_z_axis(platform):
+@pytest.mark.parametrize("rig", ["reference", "bench"])
+def test_the_home_pose_points_every_leg_along_its_joint_frames_z_axis(platform, rig):
     # the definition of home (docs/physics.md): level, centred, and each leg along its universal joint's
-    # z axis; not the mid-stroke guess, which is another pose on this rig (so a home that fell back to
-    # it would fail here). 1e-12: the least-squares height of six identical legs, to rounding.
+    # z axis; not the mid-stroke guess, which is another pose on these rigs (so a home that fell back to
+    # it would fail here). 1e-12: the least-squares height of six identical legs, to rounding. The
+    # bench hexapod's home is below 1 m, the reference's above.
+    if rig == "bench":
+        platform = load_scenario(Path(__file__).parent / "zoo" / "bench.toml").rig.platform()
     d = platform.dynamics
     kin = d.kinematics
     home = platform.home_pose

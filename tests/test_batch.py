@@ -23,7 +23,7 @@ from stewart_pin.model.nominal import perturbation_from_input, perturbation_rows
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.batch import MAX_BATCH, BatchRun, _BatchPlant, batch_derivative, simulate_batch
 from stewart_pin.simulation.plants import EndStops, HydraulicPlant, LinearPlant
-from stewart_pin.simulation.plants.kernels import batch_kinematics, batch_leg_acceleration
+from stewart_pin.simulation.plants.kernels import batch_kinematics, batch_leg_acceleration, linear_forward_batch
 
 SERIES = ("t", "q", "qd", "l", "ld", "l_measured", "q_ref", "l_ref", "ld_ref", "ldd_ref", "u", "u_applied")
 
@@ -397,3 +397,31 @@ def test_the_batch_leg_acceleration_and_psi_rows_equal_the_single_runs_bit_for_b
         np.testing.assert_array_equal(out[i], ldd)
         np.testing.assert_allclose(ldd, work.S[d.kernel_rows] @ K[i, 6:12] + work.legs[2], rtol=0, atol=1e-12)
         np.testing.assert_array_equal(psi[i], perturbation_from_input(nominal, X[i, :6], work.legs[1], ldd))
+
+
+class _Refusing(LinearPlant):
+    """A plant of its own batch form that refuses to hold a saturating command (a user's plant may refuse one)."""
+
+    def batch_form(self):  # noqa: ANN201
+        return linear_forward_batch, (self._force_par, self._M_A)
+
+    def hold(self, u, previous=None):  # noqa: ANN001, ANN201
+        if np.abs(u).max() >= self.actuator.u_max:
+            raise InputError("u", f"{np.abs(u).max():.1f} V saturates the valve")
+        return super().hold(u, previous)
+
+
+def test_a_plant_that_refuses_to_hold_a_command_stops_its_run_as_simulate_does_and_the_others_go_on():
+    # the batch's held commands come from the plant class's batch hold form: when one plant refuses,
+    # each run's own hold says which, with simulate's message; the runs it accepts go on
+    setup = build(BUILTIN["paper"].replace(duration=0.6, transient=0.2))
+    refusing = _Refusing(setup.platform, setup.actuator)
+    mk = lambda: [BatchRun(refusing, FullOpen(0.3), setup.reference, nominal=setup.nominal),  # noqa: E731
+                  BatchRun(refusing, FullOpen(10.0), setup.reference, nominal=setup.nominal)]  # fmt: skip
+    res = simulate_batch(mk(), 0.6)
+    assert res.batched == 2
+    for r, one in zip(res.results, mk()):
+        _same(r, _single(one, 0.6, 0.01))
+    assert res.failed == [0]
+    assert "plant failed to hold the command at 0.3000 s: " in res.errors[0].args[0]
+    assert "saturates the valve" in res.errors[0].args[0] and len(res.results[0]) == 30

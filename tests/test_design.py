@@ -31,6 +31,8 @@ from stewart_pin.control.synthesis import (
     surface_slope,
 )
 
+from stewart_pin.model.nominal import NominalModel
+
 
 @dataclasses.dataclass(frozen=True)
 class Nominal:
@@ -172,7 +174,7 @@ def test_on_the_hydraulic_plant_the_nominal_legs_pole_is_at_most_the_slowest_oil
     )
     fits: dict = {}
     setup = build(s, nominals=fits)
-    (fit,) = fits.values()  # the identified model, as the cache keeps it
+    (fit,) = [v for v in fits.values() if isinstance(v, NominalModel)]  # the identified model, as the cache keeps it
     w_u = setup.plant.unmodelled_mode()
     a_fit, _ = fit.acceleration_form()
     a, b = setup.nominal.acceleration_form()

@@ -246,13 +246,13 @@ def build(s: Scenario, *, nominals: dict[Any, Any] | None = None) -> Setup:
         raise ScenarioError(*problem)
     # the motion and its check depend on the scenario's motion, the geometry and gravity only: once per batch
     motion = pickle.dumps((s.motion, s.washout, s.duration, s.dt, platform.home_pose.tobytes(), platform.gravity))
-    at = ("reference", rig.fingerprint(), motion)
-    reference = nominals.get(at) if nominals is not None else None
+    reference_key = ("reference", rig.fingerprint(), motion)
+    reference = nominals.get(reference_key) if nominals is not None else None
     if reference is None:
         reference = pose_reference(s, platform.home_pose, platform.gravity)
         check_reachable(s, platform, reference)
         if nominals is not None:
-            nominals[at] = reference
+            nominals[reference_key] = reference
     disturbance = _disturbance(s)
     plant = _plant(s, platform, errors, disturbance)
     switches = _switches(s)
@@ -261,12 +261,11 @@ def build(s: Scenario, *, nominals: dict[Any, Any] | None = None) -> Setup:
     if s.nominal_payload == s.true_payload:
         nominal_platform = platform
     else:  # the nominal machine's platform: one per rig and payload in a batch
-        at = ("platform", rig.fingerprint(), s.nominal_payload)
-        nominal_platform = nominals.get(at) if nominals is not None else None  # type: ignore[assignment]
-        if nominal_platform is None:
-            nominal_platform = rig.platform(s.nominal_payload)
-            if nominals is not None:
-                nominals[at] = nominal_platform  # type: ignore[assignment]
+        platform_key = ("platform", rig.fingerprint(), s.nominal_payload)
+        cached_platform = nominals.get(platform_key) if nominals is not None else None
+        nominal_platform = cached_platform if cached_platform is not None else rig.platform(s.nominal_payload)
+        if nominals is not None:
+            nominals[platform_key] = nominal_platform
     mode = s.nominal if s.nominal != "auto" else plant_class.nominal_by_default
     if mode == "analytic":
         home = rig.actuator.total_dynamics(

@@ -558,8 +558,8 @@ class _Lockstep(_BatchPlant):
                 ok, block, stops = cg.step(t, k == 0, mine)
                 if ok:
                     U[ok] = block
-                for i, halt in stops:
-                    stop(i, halt.message, halt.cause, t, X[i])
+                for i, why in stops:
+                    stop(i, why.message, why.cause, t, X[i])
                     leaving.add(i)
             active = [i for i in live if i not in leaving] if leaving else live
             idx = np.array(active, dtype=np.int64)
@@ -595,9 +595,9 @@ class _Lockstep(_BatchPlant):
                 try:
                     cg.record_report(k, mine, recs, n)
                 except Exception as exc:  # as the single path: the run so far is kept
-                    halt = _Stop(f"controller report failed: {type(exc).__name__}: {exc}", exc)
+                    failure = f"controller report failed: {type(exc).__name__}: {exc}"
                     for i in mine:
-                        stop(i, halt.message, halt.cause, t, X[i])
+                        stop(i, failure, exc, t, X[i])
                         leaving.add(i)
             for i in own:
                 if i in leaving or not callable(reports[i]) or i not in at:

@@ -166,9 +166,10 @@ class HydraulicPlant(PoseStatePlant):
 
         A subclass's plants (which may change :meth:`hold`) get the default: each plant's own calls.
         """
-        if any(type(p) is not HydraulicPlant for p in plants):
+        own = [p for p in plants if type(p) is HydraulicPlant and isinstance(p, HydraulicPlant)]
+        if len(own) != len(plants):
             return super().batch_hold_form(plants)
-        u_max = np.array([[float(p.actuator.u_max)] for p in plants])
+        u_max = np.array([[float(p.actuator.u_max)] for p in own])
 
         def rows(idx: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             A = np.minimum(np.maximum(U[idx], -u_max[idx]), u_max[idx])

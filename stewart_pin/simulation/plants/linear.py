@@ -116,10 +116,11 @@ class LinearPlant(PoseStatePlant):
 
         A subclass's plants (which may change :meth:`hold`) get the default: each plant's own calls.
         """
-        if any(type(p) is not LinearPlant for p in plants):
+        own = [p for p in plants if type(p) is LinearPlant and isinstance(p, LinearPlant)]
+        if len(own) != len(plants):
             return super().batch_hold_form(plants)
-        u_max = np.array([[float(p.actuator.u_max)] for p in plants])
-        K_sv = np.array([np.broadcast_to(np.asarray(p.actuator.K_sv, dtype=float), (6,)) for p in plants])
+        u_max = np.array([[float(p.actuator.u_max)] for p in own])
+        K_sv = np.array([np.broadcast_to(np.asarray(p.actuator.K_sv, dtype=np.float64), (6,)) for p in own])
 
         def rows(idx: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             A = np.minimum(np.maximum(U[idx], -u_max[idx]), u_max[idx])

@@ -5,7 +5,8 @@ chamber equations of the hydraulic leg; :func:`linear_forward` and :func:`hydrau
 each a plant's whole derivative after Pinocchio's terms (force law, then Eq. 18's solve,
 :func:`~stewart_pin.model.velocity_map.solve_forward_dynamics`), in one compiled call; their
 ``*_batch`` forms and :func:`batch_kinematics`, :func:`batch_stage`, :func:`batch_update` do the
-same for every active run of a batch (:mod:`~stewart_pin.simulation.batch`) in one call.
+same for every active run of a batch (:mod:`~stewart_pin.simulation.batch`) in one call, and
+:func:`batch_leg_acceleration` the leg accelerations its recorded ``Psi`` needs.
 """
 
 from __future__ import annotations

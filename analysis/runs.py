@@ -224,13 +224,15 @@ def build(s: Scenario, *, nominals: dict[Any, Any] | None = None) -> Setup:
 
     Args:
         s: The scenario.
-        nominals: A cache shared by the builds of a batch, of identified nominal models and of
-            the nominal machine's platform: the identification (an open-loop test on the nominal
-            machine, the longest part of a hydraulic build) depends only on the plant, the rig
-            and the nominal payload, and the platform (a URDF written and parsed, most of a linear
-            build) only on the rig and the payload, so runs that differ in their true payload,
-            valve error or friction share them. Deterministic, so a cached model equals the one
-            identified again bit for bit, and a platform the one built again.
+        nominals: A cache shared by the builds of a batch, of identified nominal models, the
+            nominal machine's platform and the reference: the identification (an open-loop test
+            on the nominal machine, the longest part of a hydraulic build) depends only on the
+            plant, the rig and the nominal payload, the platform (a URDF written and parsed, most
+            of a linear build) only on the rig and the payload, and the reference with its
+            workspace check only on the motion, the geometry and gravity, so runs that differ in
+            their true payload, valve error or friction share them. Deterministic, so a cached
+            model equals the one identified again bit for bit, and a platform or a reference the
+            one built again.
 
     Raises:
         ScenarioError: The motion leaves the workspace.

@@ -17,7 +17,7 @@ from stewart_pin.control.synthesis import DesignSpec
 
 from .runs import Setup, check_controller_tables
 
-__all__ = ["controller_gains", "gain_origins", "designed_options", "loop_checks", "design_text"]
+__all__ = ["controller_gains", "gain_origins", "designed_options", "designed_controller", "loop_checks", "design_text"]
 
 
 def controller_gains(ctrl: Any) -> dict[str, str]:
@@ -127,6 +127,15 @@ def loop_checks(
     return out
 
 
+def designed_controller(setup: Setup, name: str, reg: ControllerRegistry) -> Any:
+    """Controller ``name`` as the rig's design builds it: the scenario's options over the defaults derived from ``setup``."""
+    spec = reg.spec(name)
+    opts = spec.options_from_data(setup.scenario.controller.get(name, {}))
+    if spec.needs_model:
+        opts.update(platform=setup.platform, actuator=setup.actuator)
+    return reg.create(name, setup.nominal, setup.scenario.dt, limits=setup.limits, **opts)
+
+
 def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> tuple[str, list[dict[str, Any]]]:
     """The printout of ``stewart-pin design`` and its JSON-ready data."""
     lines = [f"gains designed for rig {setup.rig.name!r}, plant {setup.scenario.plant}, T = {setup.scenario.dt:g} s:"]
@@ -134,11 +143,7 @@ def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> 
     checks = {c.controller: c for c in loop_checks(setup, names, reg)}
     data = []
     for name in names:
-        spec = reg.spec(name)
-        opts = spec.options_from_data(setup.scenario.controller.get(name, {}))
-        if spec.needs_model:
-            opts.update(platform=setup.platform, actuator=setup.actuator)
-        gains = controller_gains(reg.create(name, setup.nominal, setup.scenario.dt, limits=setup.limits, **opts))
+        gains = controller_gains(designed_controller(setup, name, reg))
         lines.append(f"{name}:")
         lines += [f"  {k:<9} {v}" for k, v in gains.items()]
         c = checks.get(name)

@@ -156,6 +156,12 @@ def run(names: list[str]) -> dict[str, Any]:
     return records
 
 
+def _source(r: dict[str, Any]) -> str:
+    """Where a record's figures come from: its command, date and machine."""
+    m = r["machine"]
+    return f"`{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}"
+
+
 def _value(x: float) -> str:
     return f"{x:.3g}"
 
@@ -168,7 +174,6 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if r is None:
             out[name] = f"Not recorded yet (`python benchmarks/records.py --run {name}`)."
             continue
-        m = r["machine"]
         if name == "hydraulic_zoo":
             out[name] = _zoo_periods(r, what)
             continue
@@ -182,7 +187,7 @@ def render(records: dict[str, Any]) -> dict[str, str]:
             out[name] = _identities_table(r, what)
             continue
         lines = [
-            f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}.",
+            f"{what}: {_source(r)}.",
             "",
             "| figure | value |",
             "|---|---|",
@@ -196,10 +201,10 @@ def render(records: dict[str, Any]) -> dict[str, str]:
 def _zoo_periods(r: dict[str, Any], what: str) -> str:
     """The hydraulic zoo study as one row per rig: smc-fan's share of the leg motion per period and gains,
     the command's energy above 10 Hz in brackets where it is over 5 %, and smc-eso's runs that fail."""
-    f, m = r["figures"], r["machine"]
+    f = r["figures"]
     cols = [("0.01", "designed"), ("0.002", "designed"), ("0.002", "capped")]
     lines = [
-        f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}. smc-fan's RMS leg error as a share"
+        f"{what}: {_source(r)}. smc-fan's RMS leg error as a share"
         " of the RMS leg motion (its command's energy above 10 Hz in brackets where over 5 %); smc-eso's runs:",
         "",
         "| rig | " + " | ".join(f"{float(T) * 1e3:g} ms, {g}" for T, g in cols) + " | smc-eso at 2 ms |",
@@ -224,10 +229,9 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
 
 def _design_table(r: dict[str, Any], what: str) -> str:
     """Each default gain's rule and its value on the reference rig at 10 ms, per plant (``stewart-pin design``)."""
-    f, m = r["figures"], r["machine"]
+    f = r["figures"]
     lines = [
-        f"{what} (`stewart-pin design`, the paper scenario on each plant): `{r['command']}`, {r['date']},"
-        f" {m['cores']} cores, {m['cpu']}.",
+        f"{what} (`stewart-pin design`, the paper scenario on each plant): {_source(r)}.",
         "",
         "| gain | rule | linear plant | hydraulic plant |",
         "|---|---|---|---|",
@@ -246,11 +250,10 @@ def _design_table(r: dict[str, Any], what: str) -> str:
 
 def _identities_table(r: dict[str, Any], what: str) -> str:
     """The identities (worst relative residual against its tolerance) and the perturbation's parts, from the study."""
-    f, m = r["figures"], r["machine"]
+    f = r["figures"]
     lines = [
         f"{what} ({f['samples']:.0f} random workspace states, seed {f['seed']:.0f}, and the closed-loop run of smc-fan"
-        f" on the paper scenario; `decompose` exits non-zero if one fails its tolerance): `{r['command']}`,"
-        f" {r['date']}, {m['cores']} cores, {m['cpu']}.",
+        f" on the paper scenario; `decompose` exits non-zero if one fails its tolerance): {_source(r)}.",
         "",
         "| identity | kind | worst | tolerance |",
         "|---|---|---|---|",
@@ -269,9 +272,9 @@ def _identities_table(r: dict[str, Any], what: str) -> str:
 def _noise_table(r: dict[str, Any], what: str) -> str:
     """The sensor-noise study as a table: per plant and sensor, each controller's tracking, chattering and estimate
     (a command's energy above 10 Hz over 5 %, chattering, in bold)."""
-    f, m = r["figures"], r["machine"]
+    f = r["figures"]
     lines = [
-        f"{what}: `{r['command']}`, {r['date']}, {m['cores']} cores, {m['cpu']}:",
+        f"{what}: {_source(r)}:",
         "",
         "| plant | sensor | controller | RMS e [mm] | u > 10 Hz | Psi NRMSE | Psi skill |",
         "|---|---|---|---|---|---|---|",

@@ -198,6 +198,15 @@ def _hex(rgba: tuple[float, ...]) -> int:
     return (r << 16) | (g << 8) | b
 
 
+def _hex_rows(rgb: np.ndarray) -> list[list[int]]:
+    """:func:`_hex` of every colour of ``rgb`` (n, m, 3), one list per column ``j`` (each leg's colours over the frames).
+
+    ``np.rint`` rounds half to even, as ``round`` does: the same integers as :func:`_hex`.
+    """
+    c = np.rint(255.0 * np.clip(rgb[..., :3], 0.0, 1.0)).astype(np.int64)
+    return ((c[..., 0] << 16) | (c[..., 1] << 8) | c[..., 2]).T.tolist()
+
+
 class _Instance:
     """One robot drawn in the page: its visuals, link poses per frame, an offset."""
 
@@ -277,9 +286,9 @@ class _PathText(str):
 def _quaternions(R: np.ndarray) -> np.ndarray:
     """Unit quaternions ``[x, y, z, w]`` of rotation matrices, shape (n, 4) (sign-continuous)."""
     q = Rotation.from_matrix(R).as_quat()
-    for k in range(1, len(q)):
-        if np.dot(q[k], q[k - 1]) < 0:
-            q[k] = -q[k]
+    # q[k] is flipped when it points away from q[k-1] as already flipped: the signs multiply up
+    turn = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0)
+    q[1:] *= np.cumprod(turn)[:, None]
     return q
 
 
@@ -427,14 +436,14 @@ def _stewart_scene(
         qr[own:] = qr[own - 1]
         shown = magnified_poses(q, qr, magnify)
         try:
-            Qs = np.array([platform.configuration(qk) for qk in shown])
+            Qs = platform.dynamics.tree_state(shown).Q
         except StewartError as exc:
             raise InputError("magnify", f"{magnify:g} draws {name} where its legs cannot reach ({exc})") from exc
         offset = np.array([0.0, spacing * (i - (len(results) - 1) / 2), 0.0])  # centred on the origin
         e = _interp(r.t, r.l - r.l_ref, tf)  # the true leg error, never magnified
         e[own:] = e[own - 1]
         rgb = error_rgb(e)
-        rod_hex = [[_hex(tuple(c)) for c in rgb[:, j]] for j in range(6)]
+        rod_hex = _hex_rows(rgb)
         recolour = {rod_links[j]: (*rgb[0, j], 1.0) for j in range(6)}
         poses = _link_poses(platform.model, links, Qs)
         instances.append(_Instance(name, items, poses, offset, recolour=recolour))
@@ -448,7 +457,7 @@ def _stewart_scene(
             arm_poses = {link: body @ T for link, T in local.items()}  # platform frame, then the arm's own
             instances.append(_Instance(f"{name}-arm", arm_items, arm_poses, offset))
         if ghost:
-            Qr = np.array([platform.configuration(qk) for qk in qr])
+            Qr = platform.dynamics.tree_state(qr).Q
             ghost_items = [it for it in items if it.link in platform_links]
             poses = _link_poses(platform.model, sorted(platform_links), Qr)
             instances.append(_Instance(f"{name}-reference", ghost_items, poses, offset, opacity=0.25))

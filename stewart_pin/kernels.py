@@ -122,7 +122,11 @@ def _steps(platform: Any) -> list[tuple[str, Callable[[], Any]]]:
 
 
 def warm_up(
-    platform: Any, progress: Callable[[int, int, str], None] | None = None, *, processes: int | None = None
+    platform: Any,
+    progress: Callable[[int, int, str], None] | None = None,
+    *,
+    processes: int | None = None,
+    batch: bool = True,
 ) -> None:
     """Compile (or load from the cache) every kernel a simulation on ``platform`` calls.
 
@@ -137,13 +141,21 @@ def warm_up(
             when the halves compile in parallel).
         processes: Compile in this many processes on a cold cache (``None``: 2 if this
             process may use two cores, else 1; 1: here, step by step).
+        batch: Also the batch loop's (:func:`~stewart_pin.simulation.batch.simulate_batch`). Its
+            kernels are cached like the others, but the typed lists that hand it each run's
+            Pinocchio data compile in every process (about 2 s that no cache keeps), so a
+            command that runs no batch leaves them out (``False``), unless the cache is cold:
+            then every kernel is compiled and cached either way.
 
     """
+    cold = bool(needs_compiling())
     steps = _steps(platform)
+    if not (batch or cold):
+        steps = [step for step in steps if step[0] != "batched plants"]
     names = [what for what, _ in steps]
     if processes is None:
         processes = 2 if len(os.sched_getaffinity(0)) >= 2 else 1
-    done_in_parallel = processes > 1 and bool(needs_compiling()) and _compile_in_processes(platform, progress, names)
+    done_in_parallel = processes > 1 and cold and _compile_in_processes(platform, progress, names)
     for k, (what, fn) in enumerate(steps, 1):
         fn()  # a load from the cache if the halves compiled
         if progress is not None and not done_in_parallel:

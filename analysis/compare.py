@@ -182,6 +182,15 @@ def write_manifest(folder: Path, files: dict[str, str], scenario: Scenario, *, p
     atomic_write(folder / "manifest.json", json.dumps(manifest, indent=1))
 
 
+#: The figures in three parts of about equal drawing time (``benchmarks/bench_figures.py``): two
+#: drawn on the pool's workers, the third by the parent once it has written the page's stage.
+FIGURE_PARTS = (
+    ("tracking_errors", "reference"),
+    ("commands", "perturbation"),
+    ("error_envelopes", "estimation_errors", "estimation_spectra"),
+)
+
+
 def _write_outputs(
     comp: Comparison,
     setup: Setup,
@@ -193,17 +202,14 @@ def _write_outputs(
 ) -> dict[str, str]:
     """Every file of a comparison but its manifest, in ``folder``: figures, runs, page, JSON, report.
 
-    With a pool, the figures are drawn in two halves on its workers while this process writes the rest.
+    With a pool, the figures are drawn in three parts of about equal time: two on its workers,
+    while this process writes the runs and the page's stage, and the third here after that.
     Returns key -> file name.
     """
     scenario, results, m = comp.scenario, comp.results, comp.metrics
     figures = None
     if pool is not None:
-        halves = (
-            ("tracking_errors", "reference", "error_envelopes"),
-            ("perturbation", "estimation_errors", "estimation_spectra", "commands"),
-        )
-        figures = [pool.submit(_save_figures, results, folder, keys) for keys in halves]
+        figures = [pool.submit(_save_figures, results, folder, keys) for keys in FIGURE_PARTS[:2]]
     else:
         files = _save_figures(results, folder)
         advance("figures", 1)
@@ -219,7 +225,7 @@ def _write_outputs(
     if animation:
         advance("animation", 1)
     if figures is not None:
-        files = {}
+        files = _save_figures(results, folder, FIGURE_PARTS[2])
         for fut in figures:
             files.update(fut.result())
         files = {k: files[k] for k in FIGURES if k in files}  # report order
@@ -306,8 +312,8 @@ def compare(
     """Run several controllers on one scenario and compare them.
 
     The controllers run in parallel on a process pool (their results equal the
-    serial ones bit for bit); with ``out``, the figures are drawn in a worker
-    while the parent writes the runs and the animation.
+    serial ones bit for bit); with ``out``, two parts of the figures are drawn on the pool's
+    workers while this process writes the runs and the animation, and the third here after.
 
     Args:
         scenario: The scenario.
@@ -339,7 +345,7 @@ def compare(
     if progress:
         for w in setup.warnings:
             print(f"stewart-pin: warning: {w}", file=sys.stderr)
-    # never more processes than jobs (the controllers, and the two halves of the figures)
+    # never more processes than jobs (the controllers, and the two parts of the figures on the workers)
     n_workers = (
         min(len(controllers), available_workers()) if workers is None else min(int(workers), len(controllers) + 2)
     )

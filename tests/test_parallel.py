@@ -7,7 +7,8 @@ import os
 import matplotlib
 import numpy as np
 import pytest
-from stewart_pin.analysis.compare import compare
+from stewart_pin.analysis.compare import FIGURE_PARTS, compare
+from stewart_pin.analysis.figures import FIGURES
 from stewart_pin.analysis.scenario import BUILTIN
 
 FIGURE_KEYS = [
@@ -37,6 +38,14 @@ def test_a_parallel_comparison_equals_the_serial_one_bit_for_bit(tmp_path):
         assert serial.metrics[name] == parallel.metrics[name]
     # the figures drawn by the workers are all there, in report order
     assert [k for k in parallel.files if k in FIGURE_KEYS] == FIGURE_KEYS
+
+
+@pytest.mark.quick
+def test_the_figure_parts_share_out_every_figure_once():
+    """The pool path draws the figures in parts: a figure left out of them would be missing from its report."""
+    drawn = [key for part in FIGURE_PARTS for key in part]
+    assert sorted(drawn) == sorted(FIGURES)
+    assert len(drawn) == len(set(drawn))
 
 
 def test_workers_must_be_positive():

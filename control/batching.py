@@ -68,15 +68,18 @@ def row_failures(
         that is not finite (:class:`ControllerStateError`). Empty when every row is finite.
     """
 
-    def bad_rows(arr: np.ndarray) -> np.ndarray:
-        return ~np.isfinite(arr).all(axis=tuple(range(1, arr.ndim)))
+    def row_sums(arr: np.ndarray) -> np.ndarray:
+        return arr.reshape(arr.shape[0], -1).sum(axis=1)
 
+    # a row whose sums are all finite is finite (a NaN or an infinity never sums to a finite
+    # value); a sum that overflows flags a finite row, which the exact check below then clears
     if trigger is not None:
-        bad = bad_rows(dict(checks)[trigger])
+        total = row_sums(dict(checks)[trigger])
     else:
-        bad = bad_rows(lengths)
+        total = row_sums(lengths)
         for arr in (*reference, *(a for _, a in checks)):
-            bad |= bad_rows(arr)
+            total = total + row_sums(arr)
+    bad = ~np.isfinite(total)
     if not bad.any():
         return {}
     out: dict[int, Exception] = {}

@@ -132,6 +132,14 @@ def test_row_failures_name_the_input_first_then_the_state_in_order():
     theta[2, 5, 8] = np.inf
     out = row_failures(0.3, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("theta", theta), ("u", np.zeros((3, 6)))])
     assert sorted(out) == [2] and out[2].what == "theta"
+    # rows are screened by their sums: finite values whose sum overflows fail nothing, an
+    # infinity beside its negative (a NaN sum) and a lone infinity fail their rows
+    big = np.zeros((3, 6))
+    big[0] = 1e308
+    big[1, :2] = (np.inf, -np.inf)
+    big[2, 5] = -np.inf
+    out = row_failures(0.4, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("x", big), ("u", np.zeros((3, 6)))])
+    assert sorted(out) == [1, 2] and out[1].what == out[2].what == "x"
 
 
 def test_a_batched_form_refuses_a_bad_row_count_and_has_no_key_of_its_own(setup):

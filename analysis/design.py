@@ -136,6 +136,17 @@ def designed_controller(setup: Setup, name: str, reg: ControllerRegistry) -> Any
     return reg.create(name, setup.nominal, setup.scenario.dt, limits=setup.limits, **opts)
 
 
+def _modal_note(radius: float) -> str:
+    """What the printout adds when a sliding controller's modes miss the boundary layer's target."""
+    target = DesignSpec().radius_target
+    if radius <= target:
+        return ""
+    return (
+        f"  (above the {target:g} the boundary layer is designed for: no layer lowers it, the slowest mode is"
+        " the controller's own; reported, not warned: see LoopCheck.modal_radius)"
+    )
+
+
 def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> tuple[str, list[dict[str, Any]]]:
     """The printout of ``stewart-pin design`` and its JSON-ready data."""
     lines = [f"gains designed for rig {setup.rig.name!r}, plant {setup.scenario.plant}, T = {setup.scenario.dt:g} s:"]
@@ -155,6 +166,9 @@ def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> 
                 f" (M_TL x{c.worst_case[0]:.3g}, K_sv x{c.worst_case[1]:.3g})"
                 + ("" if c.warning is None else "  <- WARNING")
             )
-            lines.append(f"  in the rig's rigid-body modes: at most {c.modal_radius:.3f} (M_TL x{c.modal_case:.3g})")
+            lines.append(
+                f"  in the rig's rigid-body modes: at most {c.modal_radius:.3f} (M_TL x{c.modal_case:.3g})"
+                + (_modal_note(c.modal_radius) if "sliding" in reg.spec(name).options else "")
+            )
         data.append({"controller": name, "gains": gains, "loop": None if c is None else c.to_dict()})
     return "\n".join(lines), data

@@ -141,6 +141,17 @@ def test_the_design_printout_names_each_rule_and_gain(capsys):
     assert "smc-eso:" in out and "bandwidth = 80 rad/s" in out and "sampled loop: spectral radius" in out
 
 
+def test_the_printout_says_where_a_sliding_controllers_modes_miss_the_layers_target():
+    """The header says the boundary layer keeps every mode at 0.99; smc-fan's heaviest mode on the
+    reference rig is set by its network, not the layer (1.004), and its line says so, smc's does not."""
+    setup = build(BUILTIN["paper"].replace(duration=1.0, transient=0.5))
+    text, data = design_text(setup, ["smc", "smc-fan"], registry())
+    modal = {d["controller"]: d["loop"]["modal_radius"] for d in data}
+    assert modal["smc"] < 0.99 < modal["smc-fan"]
+    lines = [line for line in text.splitlines() if "rigid-body modes: at most" in line]
+    assert "above the 0.99" not in lines[0] and "above the 0.99" in lines[1]
+
+
 @pytest.mark.parametrize(
     "make",
     [

@@ -240,7 +240,7 @@ def ablate(
             for w in s.warnings:
                 print(f"stewart-pin: warning: {p} plant: {w}", file=sys.stderr)
     for s in setups.values():
-        warm_up(s.platform, batch=False)  # loaded before forking: the workers inherit the kernels
+        warm_up(s.platform)  # loaded before forking: the workers inherit the kernels
     reg = registry()
     n = round(scenario.duration / scenario.dt)
     bar = tqdm(total=n * n_jobs, unit="sample", desc="ablation", disable=None) if progress else None

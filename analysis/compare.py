@@ -351,7 +351,7 @@ def compare(
     )
     if n_workers < 1:
         raise InputError("workers", f"must be >= 1, got {workers!r}")
-    warm_up(setup.platform, batch=False)  # loads every kernel before forking: the workers inherit them
+    warm_up(setup.platform)  # loads every kernel before forking: the workers inherit them
     n = round(scenario.duration / scenario.dt)
     phases = (2 if out is not None else 0) + (1 if out is not None and animation else 0)
     bar = None

@@ -25,9 +25,14 @@ from pathlib import Path
 from typing import Any
 
 import numba
+import numpy as np
+from numba import types
 from numba.core.caching import CacheImpl, UserProvidedCacheLocator
+from numba.extending import intrinsic
 
-__all__ = ["kernel", "cache_dir", "PACKAGE_ROOT"]
+from .errors import InputError
+
+__all__ = ["kernel", "cache_dir", "PACKAGE_ROOT", "float_pointer", "data_address"]
 
 #: The package's own folder (``stewart_pin/``): only kernels defined under it are cached here.
 PACKAGE_ROOT = Path(__file__).resolve().parent
@@ -68,3 +73,38 @@ if _PackageCacheLocator not in CacheImpl._locator_classes:  # numba's documented
 
 #: The decorator of every compiled kernel: ``@kernel`` over a function numba can compile.
 kernel = numba.njit(cache=True, fastmath=False, nogil=True)
+
+
+@intrinsic
+def float_pointer(typingctx: Any, address: Any) -> Any:
+    """Inside a kernel: the address of a float64 buffer (an integer) as a pointer, for ``numba.carray``.
+
+    How a compiled loop reads arrays it is handed by address (:func:`data_address`) rather than
+    as arguments: each run of a batch keeps its own Pinocchio ``Data``, whose mass matrix and
+    bias the kernel reads where Pinocchio wrote them. The owner must outlive the call.
+    """
+    if not isinstance(address, types.Integer):
+        return None
+    signature = types.CPointer(types.float64)(address)
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        return builder.inttoptr(args[0], context.get_value_type(sig.return_type))
+
+    return signature, codegen
+
+
+def data_address(array: np.ndarray, shape: tuple[int, ...], order: str) -> int:
+    """The address of ``array``'s float64 buffer, checked to be ``shape`` and contiguous in ``order`` ("C" or "F").
+
+    A kernel reads it back with ``numba.carray(float_pointer(address), shape)`` (C order; the
+    transpose of the reversed shape for F order), so a buffer laid out otherwise is refused
+    here rather than read wrong.
+    """
+    flags = array.flags
+    contiguous = flags.c_contiguous if order == "C" else flags.f_contiguous
+    if array.dtype != np.float64 or array.shape != shape or not contiguous:
+        raise InputError(
+            "array read by address",
+            f"must be float64, {order}-contiguous and of shape {shape}; got {array.dtype}, shape {array.shape}",
+        )
+    return int(array.ctypes.data)

@@ -122,11 +122,7 @@ def _steps(platform: Any) -> list[tuple[str, Callable[[], Any]]]:
 
 
 def warm_up(
-    platform: Any,
-    progress: Callable[[int, int, str], None] | None = None,
-    *,
-    processes: int | None = None,
-    batch: bool = True,
+    platform: Any, progress: Callable[[int, int, str], None] | None = None, *, processes: int | None = None
 ) -> None:
     """Compile (or load from the cache) every kernel a simulation on ``platform`` calls.
 
@@ -141,17 +137,10 @@ def warm_up(
             when the halves compile in parallel).
         processes: Compile in this many processes on a cold cache (``None``: 2 if this
             process may use two cores, else 1; 1: here, step by step).
-        batch: Also the batch loop's (:func:`~stewart_pin.simulation.batch.simulate_batch`). Its
-            kernels are cached like the others, but the typed lists that hand it each run's
-            Pinocchio data compile in every process (about 2 s that no cache keeps), so a
-            command that runs no batch leaves them out (``False``), unless the cache is cold:
-            then every kernel is compiled and cached either way.
 
     """
     cold = bool(needs_compiling())
     steps = _steps(platform)
-    if not (batch or cold):
-        steps = [step for step in steps if step[0] != "batched plants"]
     names = [what for what, _ in steps]
     if processes is None:
         processes = 2 if len(os.sched_getaffinity(0)) >= 2 else 1

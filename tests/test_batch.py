@@ -19,6 +19,7 @@ from stewart_pin.control.batching import Batchable
 
 from stewart_pin import HydraulicActuator, NominalModel
 from stewart_pin.errors import InputError, SimulationError, StrokeLimitError
+from stewart_pin.jit import data_address
 from stewart_pin.model.nominal import perturbation_from_input, perturbation_rows
 from stewart_pin.simulation import Sensor, simulate
 from stewart_pin.simulation.batch import MAX_BATCH, BatchRun, _BatchPlant, batch_derivative, simulate_batch
@@ -425,3 +426,22 @@ def test_a_plant_that_refuses_to_hold_a_command_stops_its_run_as_simulate_does_a
     assert res.failed == [0]
     assert "plant failed to hold the command at 0.3000 s: " in res.errors[0].args[0]
     assert "saturates the valve" in res.errors[0].args[0] and len(res.results[0]) == 30
+
+
+@pytest.mark.quick
+def test_the_batch_reads_each_runs_pinocchio_buffers_by_address_and_refuses_another_layout(platform):
+    """The force kernels read each run's mass matrix and bias where Pinocchio wrote them (by address):
+    the address is the buffer's own, and an array laid out otherwise is refused, not read wrong."""
+    d = platform.dynamics
+    data = d.model.createData()
+    nv = d._nv
+    assert data_address(data.M, (nv, nv), "F") == data.M.ctypes.data  # the same buffer at every access
+    assert data_address(data.M, (nv, nv), "F") == data.M.ctypes.data
+    for bad, shape, order in (
+        (np.zeros((nv, nv)), (nv, nv), "F"),  # C order where F is read
+        (np.zeros((nv, nv), order="F")[:-1], (nv - 1, nv), "F"),  # a strided view
+        (np.zeros(nv, dtype=np.float32), (nv,), "C"),
+        (np.zeros(nv + 1), (nv,), "C"),
+    ):
+        with pytest.raises(InputError, match="read by address"):
+            data_address(bad, shape, order)

@@ -17,7 +17,6 @@ import numba.core.registry
 import pytest
 
 import stewart_pin
-import stewart_pin.kernels as kernels
 from stewart_pin.kernels import KERNELS
 
 
@@ -108,15 +107,3 @@ def test_a_cold_warm_up_compiles_every_kernel_in_either_way(tmp_path, processes)
     assert missing == "[]", missing
     k, n = (int(v) for v in last.strip("()").split(","))  # the progress reached its end
     assert k == n
-
-
-@pytest.mark.quick
-@pytest.mark.parametrize(("batch", "cold", "expected"), [(True, False, 1), (False, False, 0), (False, True, 1)])
-def test_a_warm_up_without_the_batch_skips_its_typed_lists_unless_the_cache_is_cold(monkeypatch, batch, cold, expected):
-    """The batch step builds numba typed lists, which compile in every process (no cache keeps them):
-    a command that runs no batch leaves it out, but a cold cache still gets every kernel compiled."""
-    calls = []
-    monkeypatch.setattr(kernels, "_batched", lambda *a: calls.append(a))
-    monkeypatch.setattr(kernels, "needs_compiling", lambda: ["x:y"] if cold else [])
-    kernels.warm_up(stewart_pin.StewartPlatform.from_urdf(), processes=1, batch=batch)
-    assert len(calls) == expected

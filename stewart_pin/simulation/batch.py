@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numba import typed
 
 from ..errors import InputError, SimulationError, StewartError
+from ..jit import data_address
 from ..model.kinematics import check_stroke
 from ..model.nominal import NominalModel, perturbation_rows
 from .plants import Plant
@@ -357,14 +357,15 @@ class _BatchPlant:
         self.ints = np.ascontiguousarray(np.stack([d.kernel_tables[1] for d in dyns]))
         self.stroke = np.ascontiguousarray(np.stack([p.stroke for p in plants]))  # type: ignore[attr-defined]
         self.models = [d.model for d in dyns]
-        # each run its own Pinocchio data (runs may share a platform), and views of the mass matrix and the
-        # bias Pinocchio writes into it: the kernel reads them where they are, nothing is copied out
+        # each run its own Pinocchio data (runs may share a platform), and the addresses of the mass matrix
+        # and the bias Pinocchio writes into it: the kernel reads them where they are, nothing is copied
+        # out (``self.datas`` keeps them alive as long as the addresses are used)
         self.datas = [d.model.createData() for d in dyns]
-        self.M = typed.List([data.M for data in self.datas])
-        self.h = typed.List([data.tau for data in self.datas])
-        W = self.nq + 14 * self.nv + 18
-        self.work = np.zeros((N, W))
         nq, nv = self.nq, self.nv
+        self.M = np.array([data_address(data.M, (nv, nv), "F") for data in self.datas], dtype=np.int64)
+        self.h = np.array([data_address(data.tau, (nv,), "C") for data in self.datas], dtype=np.int64)
+        W = nq + 14 * nv + 18
+        self.work = np.zeros((N, W))
         # each run's Pinocchio model and data and its views of Q, Qd and the tree bias in ``work``
         self.args = [
             (self.models[i], self.datas[i], self.work[i, :nq], self.work[i, nq : nq + nv],
@@ -400,7 +401,7 @@ class _BatchPlant:
             crba(model, data, Q)
             rnea(model, data, Q, Qd, bias)
         live_idx = np.array(order, dtype=np.int64) if len(order) != len(idx) else idx
-        outside = self.kernel(live_idx, self.M, self.h, self.work, self.nq, self.rows, self.support, held, self.stroke,
+        outside = self.kernel(live_idx, self.M, self.h, self.work, self.nq, self.nv, self.rows, self.support, held, self.stroke,
                               *self.params, self.wrench, X, out, self.status)  # fmt: skip
         for i in live_idx[self.status[live_idx] >= 0].tolist() if outside else ():
             legs = self.work[i, -18:].reshape(3, 6)

@@ -11,8 +11,10 @@ same for every active run of a batch (:mod:`~stewart_pin.simulation.batch`) in o
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
+from ...jit import float_pointer
 from ...jit import kernel as _jit
 from ...model.actuator import seal_friction
 from ...model.kinematics import first_leg_outside
@@ -263,6 +265,7 @@ def linear_forward_batch(
     h: np.ndarray,
     work: np.ndarray,
     nq: int,
+    nv: int,
     rows: np.ndarray,
     support: np.ndarray,
     valve: np.ndarray,
@@ -276,8 +279,9 @@ def linear_forward_batch(
 ) -> int:  # pragma: no cover - compiled
     """:func:`linear_forward` for each run ``i`` in ``idx``: ``out[i]``, and ``status[i]`` its return (-1: inside the stroke).
 
-    ``M[i]`` and ``h[i]`` are run ``i``'s tree mass matrix and bias (rows of arrays, or views of
-    each run's own Pinocchio ``Data``: a typed list).
+    ``M[i]`` and ``h[i]`` are the addresses of run ``i``'s tree mass matrix (``nv`` x ``nv``,
+    column-major) and bias (``nv``) in its own Pinocchio ``Data``
+    (:func:`~stewart_pin.jit.data_address`), read in place.
 
     Returns:
         How many runs are outside their stroke (0: no ``status`` to read).
@@ -285,12 +289,13 @@ def linear_forward_batch(
     outside = 0
     for j in range(idx.shape[0]):
         i = idx[j]
-        nv = h[i].shape[0]
         w = work[i]
+        Mi = numba.carray(float_pointer(M[i]), (nv, nv)).T  # column-major, as Pinocchio keeps it
+        hi = numba.carray(float_pointer(h[i]), (nv,))
         S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
         legs = w[w.shape[0] - 18 :].reshape((3, 6))
         status[i] = linear_forward(
-            M[i], h[i], S, rows, support, valve[i], legs, stroke[i], par[i], leg_mass[i], wrench, X[i], out[i]
+            Mi, hi, S, rows, support, valve[i], legs, stroke[i], par[i], leg_mass[i], wrench, X[i], out[i]
         )
         if status[i] >= 0:
             outside += 1
@@ -304,6 +309,7 @@ def hydraulic_forward_batch(
     h: np.ndarray,
     work: np.ndarray,
     nq: int,
+    nv: int,
     rows: np.ndarray,
     support: np.ndarray,
     cmd: np.ndarray,
@@ -320,12 +326,13 @@ def hydraulic_forward_batch(
     outside = 0
     for j in range(idx.shape[0]):
         i = idx[j]
-        nv = h[i].shape[0]
         w = work[i]
+        Mi = numba.carray(float_pointer(M[i]), (nv, nv)).T  # column-major, as Pinocchio keeps it
+        hi = numba.carray(float_pointer(h[i]), (nv,))
         S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
         legs = w[w.shape[0] - 18 :].reshape((3, 6))
         status[i] = hydraulic_forward(
-            M[i], h[i], S, rows, support, cmd[i], legs, stroke[i], par[i], force_par[i], leg_mass[i], wrench, X[i],
+            Mi, hi, S, rows, support, cmd[i], legs, stroke[i], par[i], force_par[i], leg_mass[i], wrench, X[i],
             out[i],
         )  # fmt: skip
         if status[i] >= 0:

@@ -162,8 +162,7 @@ def _decay_rate(z: np.ndarray) -> float:
             first = last // 2
             rates.append(float((w[last] / w[first]) ** (1.0 / (WINDOW * max(last - first, 1)))))
             continue
-        above = np.nonzero(w >= FLOOR * w[0])[0]
-        last = int(above[-1]) if above.size else 0
+        last = int(np.nonzero(w >= FLOOR * w[0])[0][-1])  # never empty: the first window is above
         first = last // 2
         if last - first < 1 or w[first] == 0.0:
             rates.append(0.0)  # at round-off within two windows: faster than anything measurable

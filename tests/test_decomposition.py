@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from stewart_pin.analysis.decomposition import closed_loop_check
+from stewart_pin.analysis.decomposition import closed_loop_check, identity_report
 from stewart_pin.analysis.runs import build
 from stewart_pin.analysis.scenario import BUILTIN
+
+from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
+from stewart_pin.model.validation import check_identities
 
 
 def test_the_recorded_psi_of_a_closed_loop_run_is_the_independent_one():
@@ -33,3 +36,21 @@ def test_the_check_refuses_what_it_cannot_compute_independently():
         closed_loop_check(BUILTIN["paper"].replace(plant="hydraulic"))
     with pytest.raises(InputError, match="disturbance"):
         closed_loop_check(BUILTIN["paper"].replace(disturbance=Disturbance("z", 100.0)))
+
+
+def test_the_report_of_decompose_is_the_identities_the_loop_check_and_the_budget_on_the_analytic_nominal():
+    """``identity_report`` (what ``decompose`` prints): every identity over the drawn states, the closed-loop
+    check last, the perturbation's parts, all against the analytic nominal model at the home pose."""
+    platform = StewartPlatform.from_urdf()
+    checks, budget, nominal = identity_report(
+        platform, BUILTIN["paper"].replace(duration=1.0, transient=0.5), samples=3
+    )
+    act = HydraulicActuator()
+    home = act.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose, [0.0] * 6))
+    expected = NominalModel.analytic(home, act)
+    for field in ("M_TL", "C_TL", "K_sv"):
+        assert (getattr(nominal, field) == getattr(expected, field)).all(), field
+    names = [c.name for c in check_identities(platform, act, expected, n=3, seed=0)]
+    assert [c.name for c in checks[:-1]] == names and checks[-1].name.startswith("recorded Psi of a closed loop")
+    assert all(c.passed for c in checks), [c for c in checks if not c.passed]
+    assert budget and all(v == v for v in budget.values())  # the parts, each a number

@@ -290,8 +290,9 @@ def linear_forward_batch(
     for j in range(idx.shape[0]):
         i = idx[j]
         w = work[i]
-        Mi = numba.carray(float_pointer(M[i]), (nv, nv)).T  # column-major, as Pinocchio keeps it
-        hi = numba.carray(float_pointer(h[i]), (nv,))
+        # column-major, as Pinocchio keeps it (mypy sees the intrinsic's typing function, not the call)
+        Mi = numba.carray(float_pointer(M[i]), (nv, nv)).T  # type: ignore[call-arg]
+        hi = numba.carray(float_pointer(h[i]), (nv,))  # type: ignore[call-arg]
         S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
         legs = w[w.shape[0] - 18 :].reshape((3, 6))
         status[i] = linear_forward(
@@ -327,8 +328,9 @@ def hydraulic_forward_batch(
     for j in range(idx.shape[0]):
         i = idx[j]
         w = work[i]
-        Mi = numba.carray(float_pointer(M[i]), (nv, nv)).T  # column-major, as Pinocchio keeps it
-        hi = numba.carray(float_pointer(h[i]), (nv,))
+        # column-major, as Pinocchio keeps it (mypy sees the intrinsic's typing function, not the call)
+        Mi = numba.carray(float_pointer(M[i]), (nv, nv)).T  # type: ignore[call-arg]
+        hi = numba.carray(float_pointer(h[i]), (nv,))  # type: ignore[call-arg]
         S = w[nq + nv : nq + 7 * nv].reshape((nv, 6))
         legs = w[w.shape[0] - 18 :].reshape((3, 6))
         status[i] = hydraulic_forward(

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import stewart_pin as sp
+from stewart_pin.model.rotations import rpy_to_matrix
 from stewart_pin.model.velocity_map import tree_state_kernel
 
 
@@ -157,3 +158,31 @@ def test_the_tree_velocity_maps_rate_is_its_derivative_with_universal_joint_axes
     fd = (_tree_state(dyn, q + h * qd, qd, axis1)[0] - _tree_state(dyn, q - h * qd, qd, axis1)[0]) / (2 * h)
     np.testing.assert_allclose(Sdot, fd, atol=1e-8 * np.abs(Sdot).max(), rtol=1e-6)
     assert np.abs(Sdot).max() > 0.1  # a motion that moves the map
+
+
+def test_the_tree_configuration_reads_each_legs_u_joint_angles_in_any_joint_frame(platform):
+    """The u-joint angles of ``Q`` rebuild the leg's direction in its joint frame, for frames turned off every axis.
+
+    With ``ul = F^T u`` (``u`` the leg's unit vector, ``F`` the joint's frame) the angles are
+    ``t1 = atan2(-ul_y, ul_z)``, ``t2 = asin(ul_x)``, so ``(sin t2, -sin t1 cos t2, cos t1 cos t2) = ul``.
+    The reference platform's frames have no z component in their first row, so a wrong term there
+    cannot show on it; random frames have all nine. Tolerance: round-off of unit vectors (1e-12).
+    """
+    dyn = platform.dynamics
+    b, a, axis1, _, q_leg, rows_leg, ff_q, ff_v = dyn._kernel_args
+    rng = np.random.default_rng(11)
+    frames_T = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0].T for _ in range(6)])
+    assert np.abs(frames_T).min() > 0.01  # every entry away from zero
+    q = platform.home_pose + np.array([0.02, -0.03, 0.04, 0.05, -0.04, 0.06])
+    Q, Qd, S, Sdot = np.zeros(dyn._nq), np.zeros(dyn._nv), np.zeros((dyn._nv, 6)), np.zeros((0, 0))
+    ok = tree_state_kernel(q, np.zeros(6), False, b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v, Q, Qd, S, Sdot,
+                           np.zeros(dyn._nv), np.zeros((3, 6)))  # fmt: skip
+    assert ok
+    R = rpy_to_matrix(q[3:])
+    for k in range(6):
+        d = q[:3] + R @ a[k] - b[k]
+        ul = frames_T[k] @ (d / np.linalg.norm(d))
+        t1, t2 = Q[q_leg[k, 0]], Q[q_leg[k, 1]]
+        rebuilt = [np.sin(t2), -np.sin(t1) * np.cos(t2), np.cos(t1) * np.cos(t2)]
+        np.testing.assert_allclose(rebuilt, ul, rtol=0, atol=1e-12, err_msg=f"leg {k + 1}")
+        assert Q[q_leg[k, 2]] == pytest.approx(np.linalg.norm(d), rel=1e-14)

@@ -15,6 +15,10 @@ cache of this package's kernels (and of no other code) in the user's cache folde
 Inside it, one folder per source folder (hashed from its path, as numba does), so two
 checkouts never share an entry. Deleting the folder is always safe: the kernels then
 compile again on their next call.
+
+It also holds the one low-level helper compiled code needs to read a buffer it is handed by
+address (:func:`data_address` outside a kernel, :func:`float_pointer` inside): the batch's
+force law reads each run's Pinocchio mass matrix and bias where Pinocchio wrote them.
 """
 
 from __future__ import annotations

@@ -73,12 +73,14 @@ def row_failures(
 
     # a row whose sums are all finite is finite (a NaN or an infinity never sums to a finite
     # value); a sum that overflows flags a finite row, which the exact check below then clears
-    if trigger is not None:
-        total = row_sums(dict(checks)[trigger])
-    else:
-        total = row_sums(lengths)
-        for arr in (*reference, *(a for _, a in checks)):
-            total = total + row_sums(arr)
+    # (numpy's warnings of such sums are no news: the rows are named below)
+    with np.errstate(over="ignore", invalid="ignore"):
+        if trigger is not None:
+            total = row_sums(dict(checks)[trigger])
+        else:
+            total = row_sums(lengths)
+            for arr in (*reference, *(a for _, a in checks)):
+                total = total + row_sums(arr)
     bad = ~np.isfinite(total)
     if not bad.any():
         return {}

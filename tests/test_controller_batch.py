@@ -6,6 +6,8 @@ difference in the last bit is a bug (a chattering loop would grow it to millimet
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from stewart_pin.analysis.design import designed_options
@@ -138,7 +140,9 @@ def test_row_failures_name_the_input_first_then_the_state_in_order():
     big[0] = 1e308
     big[1, :2] = (np.inf, -np.inf)
     big[2, 5] = -np.inf
-    out = row_failures(0.4, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("x", big), ("u", np.zeros((3, 6)))])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the screen's own overflow is no warning of the user's
+        out = row_failures(0.4, np.zeros((3, 6)), (np.zeros((3, 6)),) * 3, [("x", big), ("u", np.zeros((3, 6)))])
     assert sorted(out) == [1, 2] and out[1].what == out[2].what == "x"
 
 

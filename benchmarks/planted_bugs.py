@@ -17,8 +17,10 @@ between ``<!-- planted:controllers -->`` markers.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -160,14 +162,23 @@ def _moved(lines: list[str]) -> str:
     return "; ".join(out[:SHOWN]) + more
 
 
-def plant_control(what: str, f: str, old: str, new: str, tests: list[str]) -> str:
-    """One row of the controllers' table: the bug, its unit tests' outcome and the figures of record that moved."""
+@contextlib.contextmanager
+def _planted(f: str, old: str, new: str) -> Iterator[None]:
+    """``old`` replaced by ``new`` in file ``f`` (which must hold it exactly once), put back with ``git checkout`` after."""
     p = ROOT / f
     text = p.read_text(encoding="utf-8")
     if text.count(old) != 1:
         raise SystemExit(f"{f}: the text to change is not there exactly once: {old!r}")
     p.write_text(text.replace(old, new), encoding="utf-8")
     try:
+        yield
+    finally:
+        subprocess.run(["git", "checkout", "--", f], cwd=ROOT, check=True)
+
+
+def plant_control(what: str, f: str, old: str, new: str, tests: list[str]) -> str:
+    """One row of the controllers' table: the bug, its unit tests' outcome and the figures of record that moved."""
+    with _planted(f, old, new):
         r = subprocess.run(
             [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *tests],
             cwd=ROOT, capture_output=True, text=True, timeout=900,
@@ -176,26 +187,17 @@ def plant_control(what: str, f: str, old: str, new: str, tests: list[str]) -> st
             [sys.executable, "tests/anchors.py", "--check", "paper/linear"],
             cwd=ROOT, capture_output=True, text=True, timeout=1800,
         )  # fmt: skip
-    finally:
-        subprocess.run(["git", "checkout", "--", f], cwd=ROOT, check=True)
     named = ", ".join(f"`{t}`" for t in tests)
     return f"| {what} | {named} | {'fails' if r.returncode else '**passes**'} | {_moved(a.stdout.splitlines())} |"
 
 
 def plant(what: str, f: str, old: str, new: str, test: str) -> str:
     """One table row: the bug, its file, the test and whether the test failed with it."""
-    p = ROOT / f
-    text = p.read_text(encoding="utf-8")
-    if text.count(old) != 1:
-        raise SystemExit(f"{f}: the text to change is not there exactly once: {old!r}")
-    p.write_text(text.replace(old, new), encoding="utf-8")
-    try:
+    with _planted(f, old, new):
         r = subprocess.run(
             [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", test],
             cwd=ROOT, capture_output=True, text=True, timeout=600,
         )  # fmt: skip
-    finally:
-        subprocess.run(["git", "checkout", "--", f], cwd=ROOT, check=True)
     name = test.split("::", 1)[1]
     return f"| {what} | `{f}` | `{test.split('::')[0]}::{name}` | {'fails' if r.returncode else '**passes**'} |"
 

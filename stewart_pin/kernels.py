@@ -139,12 +139,11 @@ def warm_up(
             process may use two cores, else 1; 1: here, step by step).
 
     """
-    cold = bool(needs_compiling())
     steps = _steps(platform)
     names = [what for what, _ in steps]
     if processes is None:
         processes = 2 if len(os.sched_getaffinity(0)) >= 2 else 1
-    done_in_parallel = processes > 1 and cold and _compile_in_processes(platform, progress, names)
+    done_in_parallel = processes > 1 and bool(needs_compiling()) and _compile_in_processes(platform, progress, names)
     for k, (what, fn) in enumerate(steps, 1):
         fn()  # a load from the cache if the halves compiled
         if progress is not None and not done_in_parallel:

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from stewart_pin.analysis.montecarlo import QUANTILES, mean_interval, sensitivity, study, write_study
+from stewart_pin.analysis.montecarlo import QUANTILES, mean_interval, sensitivity, study, study_figure, write_study
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.analysis.sweep import monte_carlo_runs, run_batch
 
@@ -215,3 +215,45 @@ def test_each_monte_carlo_run_has_its_own_seed_and_draws_that_depend_only_on_the
     assert [r.params["payload_mass"] for r in again] == draws  # reproducible, whatever the controllers
     other = monte_carlo_runs(base, ranges, ["pid"], 6, seed=4)
     assert [r.params["payload_mass"] for r in other] != draws
+
+
+def test_two_or_three_runs_get_a_real_interval_and_a_metric_of_no_registry_is_shown_unscaled():
+    """The edges the statistics' mutants found: an interval needs two distinct values, not four.
+
+    Two runs of spread 1 (``ptp == 1``) and three runs have a bootstrap interval around their mean
+    (only one run, or runs that all agree, give the point interval); a metric the registry does not
+    know is written and drawn as it is (scale 1, no unit), not as a length in mm.
+    """
+    for vals in ([0.0, 1.0], [1.0, 2.0, 4.0]):
+        iv = mean_interval(vals)
+        assert iv.low < iv.value < iv.high, vals
+    recs = [{"key": f"a-{i}", "controller": "a", "status": "completed", "metrics": {"settle": v}}
+            for i, v in enumerate([2.0, 3.0, 5.0, 7.0])]  # fmt: skip
+    st = study(recs, ["settle"])
+    m = st.metrics["a"]["settle"]
+    assert st.text().splitlines()[2].split()[:3] == ["settle", "mean", f"{m.mean.value:.4g}"]
+    ax = study_figure(st, "settle").axes[0]
+    mean = [ln for ln in ax.lines if ln.get_marker() == "o"][0]
+    assert mean.get_ydata()[0] == pytest.approx(m.mean.value)  # unscaled
+    assert ax.get_ylabel() == "settle []"
+
+
+def test_the_figure_labels_each_mark_once_and_centres_the_controllers():
+    """The legend names the band, the mean with the study's level and the median once each, and
+    the controllers sit at 0, 1, ... with equal margins (a mark at an edge would be cut)."""
+    vals = [1e-3, 2e-3, 3e-3, 5e-3, 8e-3]
+    st = study(_records({"a": vals, "b": vals[::-1], "c": vals}), ["rms_error_m"], level=0.9)
+    ax = study_figure(st).axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert sorted(labels) == ["5-95 % of runs", "mean, 90 % interval", "median"]
+    lo, hi = ax.get_xlim()
+    assert lo < 0 < 2 < hi and lo + hi == pytest.approx(2.0)  # symmetric about the middle controller
+    assert [t.get_text().split("\n")[0] for t in ax.get_xticklabels()] == ["a", "b", "c"]
+
+
+def test_a_studys_default_seed_is_zero_on_runs_whose_resamples_differ_by_seed():
+    """With seven distinct values the bootstrap's percentiles move with the seed, so the default is visible."""
+    vals = [1e-3, 2e-3, 3.5e-3, 4e-3, 6e-3, 9e-3, 1.3e-2]
+    base = study(_records({"a": vals}), ["rms_error_m"])
+    assert study(_records({"a": vals}), ["rms_error_m"], seed=0) == base
+    assert study(_records({"a": vals}), ["rms_error_m"], seed=1) != base

@@ -34,7 +34,7 @@ from .metrics import MetricRegistry, default_metrics, metrics
 from .names import safe_name
 from .parallel import ProgressPool, available_workers, report_progress
 from .report import html_report, markdown_report
-from .runs import Setup, build, check_controller_tables, registry, run
+from .runs import Setup, build, check_controller_tables, registry, run, run_together
 from .scenario import Scenario, scenario_to_dict
 from .table import format_table, table_cells, table_columns
 
@@ -46,6 +46,7 @@ __all__ = [
     "table_columns",
     "DEFAULT_CONTROLLERS",
     "run_job",
+    "run_jobs",
     "run_metrics",
     "write_manifest",
     "previous_files",
@@ -271,6 +272,36 @@ def run_job(
         return res
 
 
+def run_jobs(
+    scenario: Scenario,
+    names: tuple[str, ...],
+    setup: Setup,
+    reg: Any,
+    options: dict[str, Any] | None,
+    report: bool,
+    cb: Any = None,
+) -> dict[str, SimulationResult]:
+    """Several controllers' runs in one batch (:func:`~.runs.run_together`): each the result :func:`run_job` gives.
+
+    Progress goes to ``cb(name, k)`` if given, else (``report``) to the pool's queue, every 2 % of the run.
+    """
+    progress = None
+    if cb is not None or report:
+        step = max(1, round(scenario.duration / scenario.dt) // 50)
+        tell = cb if cb is not None else report_progress
+
+        def progress(k: int, n: int) -> None:
+            if cb is not None or k % step == 0 or k == n:
+                for name in names:
+                    tell(name, k)
+
+    opts = {name: (options or {}).get(name) for name in names}
+    results, errors = run_together(scenario, names, setup=setup, controllers=reg, options=opts, progress=progress)
+    for name in errors:  # a controller that fails is a result: keep what it did
+        results[name].meta["controller"] = name
+    return results
+
+
 def _save_figures(
     results: dict[str, SimulationResult], out: Path, keys: tuple[str, ...] | None = None
 ) -> dict[str, str]:
@@ -311,8 +342,8 @@ def compare(
 ) -> Comparison:
     """Run several controllers on one scenario and compare them.
 
-    The controllers run in parallel on a process pool (their results equal the
-    serial ones bit for bit); with ``out``, two parts of the figures are drawn on the pool's
+    The controllers run in batches (:func:`~.runs.run_together`), one per worker of a process
+    pool, the controllers dealt round (every result equals its single run's bit for bit); with ``out``, two parts of the figures are drawn on the pool's
     workers while this process writes the runs and the animation, and the third here after.
 
     Args:
@@ -330,6 +361,8 @@ def compare(
             run's error shows at about 5 cm; see :func:`~stewart_pin.analysis.animation.auto_magnification`).
     """
     check_magnify(magnify)
+    if len(controllers) == 0:
+        raise InputError("controllers", "give at least one controller to compare")
     reg = registry()
     check_controller_tables(scenario, reg)
     for name in controllers:
@@ -368,20 +401,15 @@ def compare(
     results: dict[str, SimulationResult] = {}
     pool = ProgressPool(n_workers) if n_workers > 1 else None
     try:
-        if pool is not None:
-            futures = {
-                name: pool.submit(run_job, scenario, name, setup, reg, (options or {}).get(name), progress)
-                for name in controllers
-            }
-            pool.wait(futures.values(), advance)
-            results = {name: f.result() for name, f in futures.items()}
+        names = tuple(dict.fromkeys(controllers))
+        if pool is not None:  # one batch per worker, the controllers dealt round
+            parts = [names[i::n_workers] for i in range(min(n_workers, len(names)))]
+            futures = [pool.submit(run_jobs, scenario, part, setup, reg, options, progress) for part in parts]
+            pool.wait(futures, advance)
+            done_runs = {name: r for f in futures for name, r in f.result().items()}
         else:
-            for name in controllers:
-
-                def cb(k: int, n_: int, name: str = name) -> None:
-                    advance(name, k)
-
-                results[name] = run_job(scenario, name, setup, reg, (options or {}).get(name), False, cb)
+            done_runs = run_jobs(scenario, names, setup, reg, options, False, advance)
+        results = {name: done_runs[name] for name in names}  # the order asked for
         m = {name: run_metrics(r, scenario, default_metrics) for name, r in results.items()}
         comp = Comparison(scenario, results, m, warnings=setup.warnings)
         if out is not None:

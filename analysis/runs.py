@@ -2,7 +2,8 @@
 
 ``build(scenario)`` makes the true platform (with the scenario's payload), the
 plant, the controllers' nominal model (for the nominal payload) and the pose
-reference; ``run(scenario, name)`` simulates one controller on it.
+reference; ``run(scenario, name)`` simulates one controller on it, ``run_together(scenario,
+names)`` several in one batch (each run equal to its own ``run`` bit for bit).
 """
 
 from __future__ import annotations
@@ -21,9 +22,11 @@ from stewart_pin.control.model import LegLimits
 from stewart_pin.control.synthesis import DesignSpec, surface_slope
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
+from stewart_pin.errors import InputError, SimulationError
 from stewart_pin.model.arm import MountedArm
 from stewart_pin.rig import BUILTIN_RIGS, Rig, RigSummary
 from stewart_pin.simulation import Sensor, simulate
+from stewart_pin.simulation.batch import BatchRun, simulate_batch
 from stewart_pin.simulation.identification import identify_nominal
 from stewart_pin.simulation.plants import ArmPlant, Disturbance, Plant, RigErrors, SwitchedPlant, default_plants
 from stewart_pin.simulation.results import SimulationResult
@@ -44,6 +47,7 @@ __all__ = [
     "Setup",
     "build",
     "run",
+    "run_together",
     "make_controller",
     "finish_run",
     "registry",
@@ -443,6 +447,60 @@ def run(
         progress=progress,
     )
     return finish_run(res, s, setup, controller)
+
+
+def run_together(
+    s: Scenario,
+    names: list[str] | tuple[str, ...],
+    *,
+    setup: Setup | None = None,
+    controllers: ControllerRegistry | None = None,
+    options: dict[str, dict[str, Any] | None] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[dict[str, SimulationResult], dict[str, SimulationError]]:
+    """Simulate several registered controllers on a scenario in one batch (:func:`~stewart_pin.simulation.batch.simulate_batch`).
+
+    Each run equals :func:`run`'s of the same controller bit for bit (a test checks); the batch
+    steps them in lockstep, so their plant's evaluations share one compiled loop.
+
+    Args:
+        s: The scenario.
+        names: Registered controller names, each once.
+        setup: A prebuilt :func:`build`.
+        controllers: Registry to look the names up in (default: :func:`registry`).
+        options: Controller name -> factory options.
+        progress: ``progress(k, n)`` after each sample of the batch.
+
+    Returns:
+        ``(results, errors)``: name -> result (a failed run's partial result, as
+        :class:`~stewart_pin.errors.SimulationError` carries it), and name -> error of the runs that failed.
+    """
+    if len(set(names)) != len(names):
+        raise InputError("controllers", f"each controller once, got {list(names)}")
+    setup = setup if setup is not None else build(s)
+    sensor = Sensor(s.sensor_noise, s.sensor_resolution)
+    runs = [
+        BatchRun(
+            setup.plant,
+            make_controller(s, name, setup, controllers, (options or {}).get(name)),
+            setup.reference,
+            sensor,
+            s.seed,
+            setup.nominal,
+        )  # fmt: skip
+        for name in names
+    ]
+    steps = None if s.steps_per_sample == "auto" else int(s.steps_per_sample)
+    batch = simulate_batch(runs, s.duration, dt=s.dt, steps_per_sample=steps, progress=progress)
+    results: dict[str, SimulationResult] = {}
+    errors: dict[str, SimulationError] = {}
+    for name, res, err in zip(names, batch.results, batch.errors):
+        del res.meta["batch_size"]  # a run's record is the same however it was stepped
+        if err is None:
+            results[name] = finish_run(res, s, setup, name)
+        else:
+            results[name], errors[name] = res, err
+    return results, errors
 
 
 def make_controller(

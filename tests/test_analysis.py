@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.metrics import convergence_time, high_frequency_fraction, metrics, rms, total_variation_rate
-from stewart_pin.analysis.runs import build, run
+from stewart_pin.analysis.runs import build, run, run_together
 from stewart_pin.analysis.scenario import (
     BUILTIN,
     Motion,
@@ -21,7 +21,9 @@ from stewart_pin.analysis.scenario import (
     scenario_to_toml,
 )
 from stewart_pin.analysis.sweep import sweep, sweep_runs
+from stewart_pin.control import SlidingGains
 
+from stewart_pin.errors import InputError, SimulationError
 from stewart_pin.simulation.trajectory import Sine
 
 SHORT = BUILTIN["paper"].replace(duration=3.0)
@@ -361,3 +363,47 @@ def test_scenarios_that_cannot_be_run_as_asked_are_refused(tmp_path):
     empty.write_text("")
     with pytest.raises(ScenarioError, match="needs a name"):
         load_scenario(empty)
+
+
+def _same_run(a, b) -> None:
+    """Two results of one controller equal bit for bit (every recorded array and the meta but the wall time)."""
+    assert len(a) == len(b)
+    for k in ("t", "q", "l", "ld", "u", "u_applied", "leg_error", "psi"):
+        x, y = getattr(a, k), getattr(b, k)
+        assert (x is None and y is None) or np.array_equal(x, y), k
+    assert a.internals.keys() == b.internals.keys()
+    for k in a.internals:
+        assert np.array_equal(a.internals[k], b.internals[k]), k
+    drop = {"wall_time_s"}
+    assert {k: v for k, v in a.meta.items() if k not in drop} == {k: v for k, v in b.meta.items() if k not in drop}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("workers", [1, 2])
+def test_compares_batched_runs_equal_each_single_run_with_a_failed_run_among_them(workers):
+    """``compare`` steps its controllers in batches (one per worker); each run is its single run's.
+
+    smc-fan with the paper's boundary layer leaves the stroke at about 6 s: its partial run is kept,
+    named, and equals the partial run ``run`` raises with; the others play to the end.
+    """
+    s = BUILTIN["paper"].replace(duration=6.5, transient=0.5)
+    setup = build(s)
+    names = ["smc", "smc-fan", "pid"]
+    layer = {"smc-fan": {"sliding": SlidingGains.paper()}}
+    c = compare(s, names, options=layer, workers=workers, setup=setup)
+    assert list(c.results) == names
+    fails = c.results["smc-fan"]
+    assert fails.meta["status"] == "failed" and fails.meta["controller"] == "smc-fan" and fails.t[-1] < 6.4
+    with pytest.raises(SimulationError) as info:
+        run(s, "smc-fan", setup=setup, options=layer["smc-fan"])
+    single = info.value.partial
+    single.meta["controller"] = "smc-fan"
+    _same_run(fails, single)
+    for name in ("smc", "pid"):  # run() designs the same gains compare designs once for all
+        assert c.results[name].meta["status"] == "completed"
+        _same_run(c.results[name], run(s, name, setup=setup))
+
+
+def test_run_together_refuses_a_controller_named_twice():
+    with pytest.raises(InputError, match="each controller once"):
+        run_together(SHORT, ["smc", "smc"])

@@ -239,8 +239,9 @@ def test_two_or_three_runs_get_a_real_interval_and_a_metric_of_no_registry_is_sh
 
 
 def test_the_figure_labels_each_mark_once_and_centres_the_controllers():
-    """The legend names the band, the mean with the study's level and the median once each, and
-    the controllers sit at 0, 1, ... with equal margins (a mark at an edge would be cut)."""
+    """The legend names the band, the mean with the study's level and the median once each (with
+    one controller too), and the controllers sit at 0, 1, ... with equal margins (a mark at an
+    edge would be cut)."""
     vals = [1e-3, 2e-3, 3e-3, 5e-3, 8e-3]
     st = study(_records({"a": vals, "b": vals[::-1], "c": vals}), ["rms_error_m"], level=0.9)
     ax = study_figure(st).axes[0]
@@ -249,6 +250,10 @@ def test_the_figure_labels_each_mark_once_and_centres_the_controllers():
     lo, hi = ax.get_xlim()
     assert lo < 0 < 2 < hi and lo + hi == pytest.approx(2.0)  # symmetric about the middle controller
     assert [t.get_text().split("\n")[0] for t in ax.get_xticklabels()] == ["a", "b", "c"]
+    one = study_figure(study(_records({"a": vals}), ["rms_error_m"])).axes[0]  # the first mark carries the labels
+    assert sorted(t.get_text() for t in one.get_legend().get_texts()) == sorted(
+        ["5-95 % of runs", "mean, 95 % interval", "median"]
+    )
 
 
 def test_a_studys_default_seed_is_zero_on_runs_whose_resamples_differ_by_seed():

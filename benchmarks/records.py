@@ -74,6 +74,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         ["--noise"],
         "sensor noise and quantisation on the paper motion, both plants, the estimators' variants",
     ),
+    "shaker": ("study_shaker", [], "what limits the zoo's shaker table on the linear plant"),
 }
 #: The identities table's rows: the study's key -> what it checks, and whether it is evidence or a definition.
 IDENTITY_ROWS = {
@@ -180,6 +181,9 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if name == "noise":
             out[name] = _noise_table(r, what)
             continue
+        if name == "shaker":
+            out[name] = _shaker_table(r, what)
+            continue
         if name == "design":
             out[name] = _design_table(r, what)
             continue
@@ -196,6 +200,39 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         out[name] = "\n".join(lines)
     out["readme_main_job"] = _main_job_sentence(records.get("main_job"))
     return out
+
+
+def _shaker_table(r: dict[str, Any], what: str) -> str:
+    """The shaker study as one row per case: each controller's RMS leg error as a share of the RMS leg
+    motion (``psi_skill`` in brackets for the estimators; the command's energy above 10 Hz where over 5 %)."""
+    f = r["figures"]
+    labels = list(dict.fromkeys(k.split("/")[0] for k in f))
+    names = ("smc", "smc-fan", "smc-eso", "pid")
+    lines = [
+        f"{what}: {_source(r)}. RMS leg error as a share of the RMS leg motion (`psi_skill` in brackets;"
+        " the command's energy above 10 Hz where over 5 %; `failed`: the run left the stroke):",
+        "",
+        "| case | " + " | ".join(names) + " |",
+        "|---" * (len(names) + 1) + "|",
+    ]
+    for label in labels:
+        cells = []
+        for n in names:
+            key = f"{label}/{n}"
+            if f"{key}/share" not in f:
+                cells.append("-")
+            elif f[f"{key}/completed"] != 1.0:
+                cells.append("failed")
+            else:
+                cell = f"{100 * f[f'{key}/share']:.3g} %"
+                skill, hf = f.get(f"{key}/skill"), f.get(f"{key}/hf")
+                if skill is not None and skill == skill:  # not nan: an estimator
+                    cell += f" ({skill:.2f})"
+                if hf is not None and hf > 0.05:
+                    cell += f", {100 * hf:.2g} % > 10 Hz"
+                cells.append(cell)
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _zoo_periods(r: dict[str, Any], what: str) -> str:

@@ -58,6 +58,18 @@ class ControllerSpec:
     default_rank: int | None = None
     options: Mapping[str, type] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        """Check the name and colour."""
+        if not self.name or not isinstance(self.name, str):
+            raise RegistryError(f"controller name must be a non-empty string, got {self.name!r}")
+        if not callable(self.factory):
+            raise RegistryError(f"controller {self.name!r}: factory must be callable, got {self.factory!r}")
+        c = self.colour
+        if c is not None and not (
+            isinstance(c, str) and len(c) == 7 and c[0] == "#" and all(ch in "0123456789abcdefABCDEF" for ch in c[1:])
+        ):
+            raise RegistryError(f"controller {self.name!r}: colour must be '#rrggbb', got {c!r}")
+
     def options_from_data(self, data: Mapping[str, Any]) -> dict[str, Any]:
         """Factory options from plain data (a scenario's ``[controller.NAME]`` table).
 
@@ -115,18 +127,6 @@ def _plain(value: Any) -> Any:
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
     return value
-
-    def __post_init__(self) -> None:
-        """Check the name and colour."""
-        if not self.name or not isinstance(self.name, str):
-            raise RegistryError(f"controller name must be a non-empty string, got {self.name!r}")
-        if not callable(self.factory):
-            raise RegistryError(f"controller {self.name!r}: factory must be callable, got {self.factory!r}")
-        c = self.colour
-        if c is not None and not (
-            isinstance(c, str) and len(c) == 7 and c[0] == "#" and all(ch in "0123456789abcdefABCDEF" for ch in c[1:])
-        ):
-            raise RegistryError(f"controller {self.name!r}: colour must be '#rrggbb', got {c!r}")
 
 
 class ControllerRegistry:

@@ -28,8 +28,10 @@ from stewart_pin.control import (
     observer_error_matrix,
     state_form,
 )
-from stewart_pin.control.model import sat
+from stewart_pin.control.model import LegLimits, sat
 from stewart_pin.control.observer import discrete_error_matrix
+from stewart_pin.control.registry import RegistryError
+from stewart_pin.control.smc import PrintedSMC
 
 from stewart_pin.rig import BUILTIN_RIGS
 
@@ -335,6 +337,51 @@ def test_registry():
     assert isinstance(reg.create("mine", Nominal, limits=LIMITS), LegPID) and "mine" not in default_registry
     with pytest.raises(ValueError, match="already"):
         reg.register("mine", LegPID)
+
+
+def test_the_registrys_default_comparison_colours_and_options_are_checked():
+    """The default comparison in its ranks (``ctc`` joins it in the analysis layer, which has the
+    model); a colour that is not '#rrggbb' is refused; an unknown field of an option's table
+    and an unknown option are named."""
+    assert default_registry.defaults() == ("smc", "smc-fan-paper", "smc-fan", "smc-eso", "pid")
+    reg = default_registry.copy()
+    for bad in ("#12345", "#1234567", "x123456", "#12345g", 1234567):
+        with pytest.raises(RegistryError, match="colour"):
+            reg.register(f"c{bad}", LegPID, colour=bad)
+    assert reg.register("ok", LegPID, colour="#a0B1c2").colour == "#a0B1c2"
+    with pytest.raises(GainError, match="bogus"):
+        default_registry.spec("smc").options_from_data({"sliding": {"c": 20.0, "bogus": 1.0}})
+    with pytest.raises(GainError) as info:
+        default_registry.create("smc", Nominal, limits=LIMITS, bogus=1.0)
+    assert info.value.field == "smc.bogus"
+
+
+def test_presets_and_the_printed_law_default_to_ten_milliseconds():
+    """Called without a period, a preset's factory and the printed law run at 10 ms, as the others."""
+    assert default_registry.factory("smc-fan-paper")(Nominal, limits=LIMITS).dt == 0.01
+    assert PrintedSMC(Nominal, limits=LIMITS).dt == 0.01
+
+
+def test_the_estimators_force_estimate_is_minus_the_mass_times_the_acceleration_form():
+    """``Psi^ = -M_TL Psi_a^`` [N] (Eq. 22's sign), per leg, with masses that differ by leg."""
+
+    class Uneven:
+        M_TL = np.array([200.0, 250.0, 280.0, 300.0, 320.0, 400.0])
+        C_TL = np.full(6, 4500.0)
+        K_sv = np.full(6, 2000.0)
+
+    est = PerturbationEstimator(ObserverGains.paper(), FANConfig(), state_form(Uneven), 0.01, LIMITS)
+    est.psi_a = np.array([1.0, -2.0, 0.5, 0.0, 3.0, -1.5])
+    np.testing.assert_array_equal(est.psi, -Uneven.M_TL * est.psi_a)
+
+
+def test_the_limits_accept_any_positive_unmodelled_mode_and_refuse_the_rest():
+    base = dict(u_max=10.0, stroke_centre=1.37, stroke_half=0.25)
+    for w in (None, 0.5, 1.0, 300.0):
+        assert LegLimits(**base, unmodelled_mode=w).unmodelled_mode == w
+    for w in (0.0, -1.0, float("nan"), float("inf"), True, "fast"):
+        with pytest.raises(GainError, match="unmodelled_mode"):
+            LegLimits(**base, unmodelled_mode=w)
 
 
 def test_oracle_velocity_error_option():

@@ -17,6 +17,7 @@ from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.analysis.sweep import default_batch, monte_carlo_runs, run_batch, run_spec, sweep
 from stewart_pin.control.batching import Batchable
 
+import stewart_pin.simulation.batch as batch_module
 from stewart_pin import HydraulicActuator, NominalModel
 from stewart_pin.errors import InputError, SimulationError, StrokeLimitError
 from stewart_pin.jit import data_address
@@ -445,3 +446,21 @@ def test_the_batch_reads_each_runs_pinocchio_buffers_by_address_and_refuses_anot
     ):
         with pytest.raises(InputError, match="read by address"):
             data_address(bad, shape, order)
+
+
+def test_a_group_larger_than_a_lockstep_is_stepped_in_chunks_each_run_its_single_run(monkeypatch):
+    """Past ``LOCKSTEP_RUNS`` alike runs the batch steps chunks one after the other (their Pinocchio
+    data stay in the cache); set to 2 here, five runs make chunks of 2, 2 and 1, one with a failing
+    run, and every run still equals its single run bit for bit, in its place."""
+    monkeypatch.setattr(batch_module, "LOCKSTEP_RUNS", 2)
+    duration = 0.6
+    batch_runs, single_runs, dt = _alike("linear", "smc-fan", 5, duration)
+    setup = build(BUILTIN["paper"].replace(duration=duration, transient=0.1))
+    batch_runs[3] = BatchRun(setup.plant, FullOpen(0.1), setup.reference)  # leaves its stroke
+    single_runs[3] = BatchRun(setup.plant, FullOpen(0.1), setup.reference)
+    chunks: list[int] = []
+    res = simulate_batch(batch_runs, duration, dt=dt, progress=lambda k, n: chunks.append(k) if k == 1 else None)
+    assert res.batched == 5 and len(chunks) == 3  # three locksteps, each counting from its first sample
+    assert res.errors[3] is not None and all(res.errors[i] is None for i in (0, 1, 2, 4))
+    for r, one in zip(res.results, single_runs):
+        _same(r, _single(one, duration, dt))

@@ -57,10 +57,16 @@ from .simulator import (
 )
 from .trajectory import LegReference, PoseReference
 
-__all__ = ["BatchRun", "BatchResult", "simulate_batch", "batch_derivative", "MAX_BATCH"]
+__all__ = ["BatchRun", "BatchResult", "simulate_batch", "batch_derivative", "MAX_BATCH", "LOCKSTEP_RUNS"]
 
 #: Most runs in one batch: each holds its own Pinocchio data and a record of about 0.8 kB per sample.
 MAX_BATCH = 100_000
+
+#: Most runs stepped in one lockstep: a larger group of alike runs is stepped in chunks of this
+#: many, one after the other, so that the runs' Pinocchio data a stage writes are still in the
+#: CPU's cache when the force law reads them. 1024 linear runs in one lockstep cost 64 ms each,
+#: in chunks of 256, 128 and 64 runs 60, 50 and 46 ms (2 cores, AMD EPYC; ``docs/performance.md``).
+LOCKSTEP_RUNS = 64
 
 
 @dataclass(frozen=True)
@@ -180,7 +186,8 @@ def simulate_batch(
         steps_per_sample: RK4 steps per period (``None``: each run's plant's
             :meth:`~.plants.Plant.steps_per_sample`, as ``simulate`` takes; runs with different
             steps step in separate groups).
-        progress: Called as ``progress(k, n)`` after each sample of each group's batched loop.
+        progress: Called as ``progress(k, n)`` after each sample of each group's batched loop
+            (a group of more than :data:`LOCKSTEP_RUNS` runs is stepped in chunks, each counting anew).
         share_controllers: ``True``: runs whose controllers are alike are stepped through one
             batched form of them (their own objects left as given); ``False``: every run steps
             its own controller object (slower; for controllers whose final state is wanted).
@@ -214,9 +221,11 @@ def simulate_batch(
     groups, alone = _groups([r.plant for r in runs], steps)
     vectorised = 0
     for group in groups:
-        lockstep = _Lockstep([runs[i] for i in group], duration, dt, n, steps[group[0]], share_controllers)
-        lockstep.run(progress, results, errors, group)
-        vectorised += lockstep.vectorised
+        for at in range(0, len(group), LOCKSTEP_RUNS):
+            chunk = group[at : at + LOCKSTEP_RUNS]
+            lockstep = _Lockstep([runs[i] for i in chunk], duration, dt, n, steps[chunk[0]], share_controllers)
+            lockstep.run(progress, results, errors, chunk)
+            vectorised += lockstep.vectorised
     for i in alone:
         r = runs[i]
         try:

@@ -304,3 +304,28 @@ def test_where_no_bandwidth_meets_the_target_the_most_stable_is_taken():
     }
     best = min(radii.values())
     assert radii[got.bandwidth] == best and got.bandwidth == max(w for w, r in radii.items() if r == best)
+
+
+def test_the_margins_refuse_what_they_cannot_check_and_say_the_bound():
+    """``warn_radius`` in (0, 1] (1 itself allowed: warn only when unstable), factors > 1, and at
+    least four windows of samples, the error saying how many."""
+    assert LoopMargins(warn_radius=1.0).warn_radius == 1.0
+    for bad in (0.0, 1.01, 1.5, -0.5, "0.9"):
+        with pytest.raises(GainError, match="warn_radius"):
+            LoopMargins(warn_radius=bad)
+    for field in ("mass_factor", "ksv_factor"):
+        for bad in (1.0, 0.5, float("inf"), float("nan")):
+            with pytest.raises(GainError, match=field):
+                LoopMargins(**{field: bad})
+    assert LoopMargins(samples=80).samples == 80  # four windows of 20
+    with pytest.raises(GainError, match=r"an integer >= 80"):
+        LoopMargins(samples=79)
+
+
+def test_a_checks_plain_data_names_its_worst_corner_in_order():
+    """``to_dict`` gives the worst case as (mass factor, K_sv factor), not the other way round."""
+    chk = LoopCheck("smc", 0.95, 1.02, (1.5, 1 / 1.3), {"sliding": "c = 20"}, LoopMargins(), 0.97, 2.0)
+    d = chk.to_dict()
+    assert d["worst_case"] == {"mass_factor": 1.5, "ksv_factor": 1 / 1.3}
+    assert d["modal_radius"] == 0.97 and d["modal_mass_factor"] == 2.0 and d["stable"] is False
+    assert "with M_TL x1.5, K_sv x0.769" in chk.warning and "unstable" in chk.warning

@@ -15,6 +15,9 @@ per run, as ``sweep --monte-carlo`` draws them):
 - the run's floor: its derivative evaluations times Pinocchio's ``crba`` + ``rnea`` measured
   here, and the batch's time as a multiple of it;
 - with ``--scaling``, the batch's cost per run at each batch size (it should be flat);
+- with ``--lockstep N:C1,C2,...``, the cost per run of one batch of ``N`` runs stepped in chunks
+  of ``C1``, ``C2``, ... runs (``stewart_pin.simulation.batch.LOCKSTEP_RUNS``), interleaved, and
+  each against the batch in one lockstep (``N`` runs at once), the baseline of the same run;
 - with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers (and
   with ``--dask`` on a Dask cluster of as many workers on loopback), and the projection to
   10,000 runs.
@@ -38,6 +41,7 @@ from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.analysis.sweep import monte_carlo_runs, run_batch, run_spec, sweep
 
 import stewart_pin as sp
+import stewart_pin.simulation.batch as batch_module
 
 RANGES = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2), "friction_scale": (0.5, 2.0)}
 
@@ -115,6 +119,33 @@ def _pairs(args: argparse.Namespace, n: int, duration: float, repeats: int) -> d
     }
 
 
+def _lockstep(args: argparse.Namespace, duration: float, repeats: int) -> dict[str, float]:
+    """One batch of N runs in chunks of each size, against the N runs in one lockstep, interleaved."""
+    size, _, chunks = args.lockstep.partition(":")
+    n, sizes = int(size), [int(c) for c in chunks.split(",") if c]
+    kept = batch_module.LOCKSTEP_RUNS
+    per: dict[int, list[float]] = {c: [] for c in [n, *sizes]}
+    try:
+        for r in range(repeats):
+            specs = _specs(args.plant, args.controller, n, duration, 2000 + r)
+            for c in per:
+                batch_module.LOCKSTEP_RUNS = c
+                per[c].append(_cpu(lambda specs=specs: run_batch(specs)) / n)
+    finally:
+        batch_module.LOCKSTEP_RUNS = kept
+    one = statistics.median(per[n])
+    print(f"  {n} runs of {duration:g} s in one batch, CPU per run by lockstep size (median of {repeats}):")
+    out = {f"{args.plant}_N{n}_one_lockstep_ms_per_run": one * 1e3}
+    for c in sizes:
+        med = statistics.median(per[c])
+        out[f"{args.plant}_N{n}_chunks_of_{c}_ms_per_run"] = med * 1e3
+        print(f"    chunks of {c:5d}: {med * 1e3:7.1f} ms; ratio to one lockstep {med / one:.2f}")
+    out[f"{args.plant}_N{n}_ratio_default_chunks_to_one_lockstep"] = (
+        statistics.median(per[kept]) / one if kept in per else float("nan")
+    )
+    return out
+
+
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="2 s runs, 8 per repeat, 2 repeats")
@@ -124,7 +155,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--controller", default="smc-fan")
     ap.add_argument("--scaling", default="", help="batch sizes to time, comma-separated")
     ap.add_argument("--duration", type=float, default=None, help="run length [s] (default 10, --quick 2)")
-    ap.add_argument("--skip-pairs", action="store_true", help="only the scaling and sweep figures")
+    ap.add_argument("--lockstep", default="", help="N:C1,C2,...: N runs in chunks of C1, C2, ... runs")
+    ap.add_argument("--skip-pairs", action="store_true", help="only the scaling, lockstep and sweep figures")
     ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
     ap.add_argument("--dask", action="store_true", help="with --sweep: also on a Dask cluster on loopback")
     args = ap.parse_args(argv)
@@ -144,6 +176,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             per = _cpu(lambda specs=specs: run_batch(specs)) / size
             out[f"{args.plant}_ms_per_run_at_N{size}"] = per * 1e3
             print(f"    N = {size:5d}: {per * 1e3:7.1f} ms")
+    if args.lockstep:
+        out.update(_lockstep(args, duration, repeats))
     if args.sweep:
         base = BUILTIN["paper"].replace(duration=duration, transient=min(1.0, duration / 2), plant=args.plant)
         runs = monte_carlo_runs(base, RANGES, [args.controller], args.sweep, 5)  # type: ignore[arg-type]

@@ -51,6 +51,11 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "figures": ("bench_figures", [], "the main job's PNG figures, each drawn and saved, against its six runs"),
     "batch_linear": ("bench_batch", [], "Monte-Carlo runs of smc-fan one at a time and in a batch, linear plant"),
     "batch_hydraulic": ("bench_batch", ["--plant", "hydraulic", "--runs", "8"], "the same, hydraulic plant"),
+    "batch_lockstep": (
+        "bench_batch",
+        ["--skip-pairs", "--duration", "2", "--repeats", "2", "--lockstep", "1024:128,64,32"],
+        "1024 linear 2 s runs in one batch: stepped in one lockstep and in chunks of 128, 64 and 32 runs",
+    ),
     "batch_scaling": (
         "bench_batch",
         ["--skip-pairs", "--duration", "2", "--scaling", "64,256,1024,4096", "--sweep", "512", "--dask"],

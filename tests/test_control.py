@@ -345,7 +345,7 @@ def test_the_registrys_default_comparison_colours_and_options_are_checked():
     and an unknown option are named."""
     assert default_registry.defaults() == ("smc", "smc-fan-paper", "smc-fan", "smc-eso", "pid")
     reg = default_registry.copy()
-    for bad in ("#12345", "#1234567", "x123456", "#12345g", 1234567):
+    for bad in ("#12345", "#1234567", "x123456", "#12345g", "#g12345", 1234567):
         with pytest.raises(RegistryError, match="colour"):
             reg.register(f"c{bad}", LegPID, colour=bad)
     assert reg.register("ok", LegPID, colour="#a0B1c2").colour == "#a0B1c2"
@@ -359,6 +359,7 @@ def test_the_registrys_default_comparison_colours_and_options_are_checked():
 def test_presets_and_the_printed_law_default_to_ten_milliseconds():
     """Called without a period, a preset's factory and the printed law run at 10 ms, as the others."""
     assert default_registry.factory("smc-fan-paper")(Nominal, limits=LIMITS).dt == 0.01
+    assert default_registry.factory("smc-fan-no-network")(Nominal, limits=LIMITS).dt == 0.01
     assert PrintedSMC(Nominal, limits=LIMITS).dt == 0.01
 
 
@@ -373,6 +374,17 @@ def test_the_estimators_force_estimate_is_minus_the_mass_times_the_acceleration_
     est = PerturbationEstimator(ObserverGains.paper(), FANConfig(), state_form(Uneven), 0.01, LIMITS)
     est.psi_a = np.array([1.0, -2.0, 0.5, 0.0, 3.0, -1.5])
     np.testing.assert_array_equal(est.psi, -Uneven.M_TL * est.psi_a)
+
+
+def test_the_pids_first_command_on_the_reference_is_its_feed_forward():
+    """On the reference, with nothing integrated yet, the PID commands ``(ldd_d + a ld_d) / b``:
+    the nominal leg's own input for the reference motion (Eq. 21's linear part)."""
+    pid = LegPID(Nominal, limits=LIMITS)
+    l = np.full(6, 1.37)
+    pid.reset(0.0, l)
+    ld, ldd = np.linspace(-0.05, 0.05, 6), np.linspace(0.3, -0.2, 6)
+    form = state_form(Nominal)
+    np.testing.assert_allclose(pid.step(0.0, l, Ref(l, ld, ldd)), (ldd + form.a * ld) / form.b, rtol=1e-12)
 
 
 def test_the_limits_accept_any_positive_unmodelled_mode_and_refuse_the_rest():

@@ -343,8 +343,9 @@ def compare(
     """Run several controllers on one scenario and compare them.
 
     The controllers run in batches (:func:`~.runs.run_together`), one per worker of a process
-    pool, the controllers dealt round (every result equals its single run's bit for bit); with ``out``, two parts of the figures are drawn on the pool's
-    workers while this process writes the runs and the animation, and the third here after.
+    pool, the controllers dealt round (every result equals its single run's bit for bit); with
+    ``out``, two parts of the figures are drawn on the pool's workers while this process writes
+    the runs and the animation, and the third here after.
 
     Args:
         scenario: The scenario.

@@ -487,7 +487,7 @@ def run_together(
             sensor,
             s.seed,
             setup.nominal,
-        )  # fmt: skip
+        )
         for name in names
     ]
     steps = None if s.steps_per_sample == "auto" else int(s.steps_per_sample)

@@ -64,8 +64,8 @@ MAX_BATCH = 100_000
 
 #: Most runs stepped in one lockstep: a larger group of alike runs is stepped in chunks of this
 #: many, one after the other, so that the runs' Pinocchio data a stage writes are still in the
-#: CPU's cache when the force law reads them. 1024 linear runs in one lockstep cost 64 ms each,
-#: in chunks of 256, 128 and 64 runs 60, 50 and 46 ms (2 cores, AMD EPYC; ``docs/performance.md``).
+#: CPU's cache when the force law reads them: 1024 linear 2 s runs cost 79.5 ms each in one
+#: lockstep, 50.2 ms in chunks of 64 (record ``batch_lockstep`` in ``docs/performance.md``).
 LOCKSTEP_RUNS = 64
 
 

@@ -47,15 +47,22 @@ def rows(rig: str, setup, gains: str) -> list[dict]:
         sg = capped_gains(setup)
         opts = {n: {"sliding": sg} for n in CONTROLLERS if n.startswith("smc")}
     c = compare(s, list(CONTROLLERS), options=opts, workers=1, setup=setup)
+    return [{"rig": rig, "dt": dt, "gains": gains, **row} for row in controller_rows(c, CONTROLLERS)]
+
+
+def controller_rows(c, names) -> list[dict]:  # noqa: ANN001
+    """Per controller of a comparison: its status, RMS leg error [mm], that error's share of the RMS
+    leg motion after the transient, its command's energy above 10 Hz and ``psi_skill`` (``None``
+    where a run gave none)."""
     out = []
-    for n in CONTROLLERS:
+    for n in names:
         m, r = c.metrics[n], c.results[n]
-        ref = r.l_ref[r.t >= s.transient]
+        ref = r.l_ref[r.t >= c.scenario.transient]
         motion = float(np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
         e = m.get("rms_error_m")
         out.append(
             {
-                "rig": rig, "dt": dt, "gains": gains, "controller": n, "status": m.get("status", "completed"),
+                "controller": n, "status": m.get("status", "completed"),
                 "rms_mm": None if e is None else 1e3 * e,
                 "share": None if e is None else e / motion,
                 "hf": m.get("hf_fraction"), "skill": m.get("psi_skill"),

@@ -22,10 +22,12 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
 from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.compare import compare
 from stewart_pin.control.fuzzy import FANConfig
+
+sys.path.insert(0, str(Path(__file__).parent))
+from study_hydraulic_zoo import controller_rows  # noqa: E402
 
 ZOO = Path(__file__).resolve().parents[1] / "tests" / "zoo"
 CONTROLLERS = ("smc", "smc-fan", "smc-eso", "pid")
@@ -50,21 +52,16 @@ def run_case(
         s = s.replace(rig=s.rig.replace(**{"actuator.coulomb_friction": 0.0, "actuator.viscous_friction": 0.0}))
     opts = {"smc-fan": {"fan": FANConfig(adaptation_time=adaptation)}} if adaptation is not None else {}
     c = compare(s, list(names), options=opts, workers=1)
-    out = []
-    for n in names:
-        m, r = c.metrics[n], c.results[n]
-        ref = r.l_ref[r.t >= s.transient]
-        motion = float(np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
-        e = m.get("rms_error_m")
-        out.append(
-            {
-                "controller": n, "status": m.get("status", "completed"),
-                "share": float("nan") if e is None else e / motion,
-                "hf": float(m.get("hf_fraction", float("nan"))),
-                "skill": float("nan") if m.get("psi_skill") is None else float(m["psi_skill"]),
-            }
-        )  # fmt: skip
-    return out
+    nan = float("nan")
+    return [
+        {
+            **row,
+            "share": nan if row["share"] is None else row["share"],
+            "hf": nan if row["hf"] is None else float(row["hf"]),
+            "skill": nan if row["skill"] is None else float(row["skill"]),
+        }
+        for row in controller_rows(c, names)
+    ]
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:

@@ -6,6 +6,8 @@ All metrics are taken after a transient window (the scenario's ``transient``):
 - ``rms_pose_error``: pose error, translation [m] and rotation [rad];
 - ``chattering_tv``: total variation of the command per second, ``sum |u_k+1 - u_k| / T`` [V/s];
 - ``hf_fraction``: fraction of the command's energy (mean removed) above 10 Hz;
+- ``error_hf_fraction``: the same of the leg error: an oscillation of the legs themselves (an oil
+  column the loop excites) that a command dominated by the motion's own energy does not show;
 - perturbation estimation, for controllers that estimate it, against ``Psi_bar_k``, the exact
   mean of ``Psi`` over the control interval ``[t_k, t_k+1]`` (what a sampled estimator can know;
   :func:`~stewart_pin.model.nominal.interval_mean_perturbation`), the estimate at ``t_k`` being
@@ -145,6 +147,7 @@ def metrics(
         },
         "chattering_tv": float(total_variation_rate(u, dt).mean()),
         "hf_fraction": float(high_frequency_fraction(u, dt).mean()),
+        "error_hf_fraction": float(high_frequency_fraction(e, dt).mean()),
         "peak_command_v": float(np.abs(res.u).max()),
         "saturation_s": None
         if u_max is None
@@ -160,6 +163,7 @@ def metrics(
             "rms_error_m": rms(e).tolist(),
             "peak_error_m": np.abs(e).max(axis=0).tolist(),
             "chattering_tv": total_variation_rate(u, dt).tolist(),
+            "error_hf_fraction": high_frequency_fraction(e, dt).tolist(),
         },
     }
     est = estimation_metrics(res, transient)
@@ -301,6 +305,7 @@ def _builtin_metrics() -> MetricRegistry:
                1.0, ".2f", 11, True, (0.02, 0.05)),
         Metric("hf_fraction", "u>10Hz", "", "fraction of the command's energy (mean removed) above 10 Hz",
                1.0, ".3f", 7, False, (0.02, 0.002)),
+        Metric("error_hf_fraction", None, "", "fraction of the leg error's energy (mean removed) above 10 Hz: the legs' own oscillation"),
         Metric("psi_nrmse", "Psi NRMSE", "", "RMS(Psi^_k - Psi_bar_k-1) / RMS(Psi_bar)",
                1.0, ".3f", 9, True, (0.02, 0.003)),
         Metric("psi_skill", "Psi skill", "", "the same error per leg over that leg's std of Psi_bar (a constant: about 1)",

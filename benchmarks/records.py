@@ -80,6 +80,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         "sensor noise and quantisation on the paper motion, both plants, the estimators' variants",
     ),
     "shaker": ("study_shaker", [], "what limits the zoo's shaker table on the linear plant"),
+    "zoo_limits": ("study_zoo_limits", [], "what limits the rig zoo's hydraulic rows, the designed gains at 10 ms"),
 }
 #: The identities table's rows: the study's key -> what it checks, and whether it is evidence or a definition.
 IDENTITY_ROWS = {
@@ -189,6 +190,9 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if name == "shaker":
             out[name] = _shaker_table(r, what)
             continue
+        if name == "zoo_limits":
+            out[name] = _zoo_limits_table(r, what)
+            continue
         if name == "design":
             out[name] = _design_table(r, what)
             continue
@@ -237,6 +241,37 @@ def _shaker_table(r: dict[str, Any], what: str) -> str:
                     cell += f", {100 * hf:.2g} % > 10 Hz"
                 cells.append(cell)
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _zoo_limits_table(r: dict[str, Any], what: str) -> str:
+    """The zoo-limits study as one row per rig and controller (``benchmarks/study_zoo_limits.py``)."""
+    f = r["figures"]
+    lines = [
+        f"{what}: {_source(r)}. The RMS leg error as a share of the RMS leg motion, on all legs, on the worst"
+        " leg and on the other five; the time any command is at the valve limit; the error's energy above"
+        " 10 Hz; the share of its mean square a per-leg fit on the reference's leg velocity and acceleration"
+        " removes (a lag, an inertia). A rig's `valve sized` row: its rated flow raised to what the sizing"
+        " check asks for the motion:",
+        "",
+        "| rig | controller | of the leg motion | worst leg | the other five | at u_max [s] | e > 10 Hz | lag and inertia |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    last = None
+    for key in [k for k in f if k.endswith("/share") and k.count("/") == 2]:
+        case, n, _ = key.split("/")
+        g = {
+            w: f[f"{case}/{n}/{w}"]
+            for w in ("share", "worst_leg", "worst_share", "others_share", "saturation_s", "error_hf", "lag_inertia")
+        }
+        head = case if case != last else ""
+        if head.endswith(", valve sized"):
+            head += f" ({f[case.split(',')[0] + '/sized_flow']:.2g} m^3/s)"
+        last = case
+        lines.append(
+            f"| {head} | {n} | {100 * g['share']:.3g} % | {100 * g['worst_share']:.3g} % (leg {int(g['worst_leg'])}) "
+            f"| {100 * g['others_share']:.3g} % | {g['saturation_s']:.2f} | {g['error_hf']:.3f} | {100 * g['lag_inertia']:.0f} % |"
+        )
     return "\n".join(lines)
 
 

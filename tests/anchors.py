@@ -195,10 +195,12 @@ def _run(job: tuple[dict[str, Any], str]) -> tuple[str, str, dict[str, Any], Any
     m = c.metrics[name]
     record: dict[str, Any] = {k: _significant(m.get(k)) for k in TOLERANCE}
     record["status"] = m.get("status", "completed")
-    if case["base"].startswith("zoo:"):  # the RMS leg motion the error is compared with
+    if case["base"].startswith("zoo:"):  # the RMS leg motion the error is compared with, and what limits it
         r = c.results[name]
         ref = r.l_ref[r.t >= s.transient]
         record["leg_motion_m"] = _significant(np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
+        record["saturation_s"] = _significant(m.get("saturation_s"))
+        record["error_hf_fraction"] = _significant(m.get("error_hf_fraction"))
     const = _constant_reference(c.results[name], s.transient) if label == constant_from(case) else None
     return case["id"], label, record, const
 
@@ -392,8 +394,8 @@ def _builtin_table(a: dict[str, Any]) -> str:
 
 def _zoo_table(a: dict[str, Any]) -> str:
     lines = [
-        "| rig | plant | controller | RMS e [mm] | of the leg motion | u > 10 Hz | Psi skill | status |",
-        "|---|---|---|---|---|---|---|---|",
+        "| rig | plant | controller | RMS e [mm] | of the leg motion | u > 10 Hz | e > 10 Hz | at u_max [s] | Psi skill | status |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for cid, case in a["cases"].items():
         if not cid.startswith("zoo/"):
@@ -405,6 +407,8 @@ def _zoo_table(a: dict[str, Any]) -> str:
                 _f(m["rms_error_m"], 1e3),
                 _f(share, 100, ".2f") + (" %" if share is not None else ""),
                 _f(m["hf_fraction"]),
+                _f(m.get("error_hf_fraction")),
+                _f(m.get("saturation_s"), 1, ".2f"),
                 _f(m["psi_skill"], 1, ".2f"),
                 m["status"],
             ]

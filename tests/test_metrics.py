@@ -57,6 +57,22 @@ def test_total_variation_of_a_ramp_is_its_slope_and_of_a_constant_zero():
     np.testing.assert_allclose(total_variation_rate(zigzag, DT), 100.0, rtol=1e-12)
 
 
+def test_error_hf_fraction_sees_the_legs_oscillate_where_the_command_does_not():
+    """A 1 mm, 1 Hz tracking error with a 0.5 mm, 30 Hz oscillation on it (exact bins over 4 s):
+    the error's energy above 10 Hz is 0.25 / 1.25, on every leg, while the command (a slow tone
+    here) has none; per leg too. Exact bins: the fraction is exact up to rounding."""
+    t = np.arange(400) * DT
+    slow, fast = 1e-3 * np.sin(2 * np.pi * 1.0 * t), 0.5e-3 * np.sin(2 * np.pi * 30.0 * t)
+    ref = np.full((400, 6), 1.3)
+    err = np.column_stack([slow + fast] * 5 + [slow])  # the last leg does not oscillate
+    u = np.column_stack([np.sin(2 * np.pi * 0.5 * t)] * 6)
+    m = metrics(_result(l=ref + err, l_ref=ref, u=u, u_applied=u), transient=0.0)
+    assert m["hf_fraction"] == pytest.approx(0.0, abs=1e-20)
+    np.testing.assert_allclose(m["per_leg"]["error_hf_fraction"], [0.2] * 5 + [0.0], rtol=1e-9, atol=1e-20)
+    assert m["error_hf_fraction"] == pytest.approx(5 * 0.2 / 6, rel=1e-9)
+    assert "error_hf_fraction" in default_metrics.keys() and default_metrics.get("error_hf_fraction").header is None
+
+
 def test_energy_above_10_hz_of_tones_on_exact_bins():
     n = 200  # 2 s: 0.5 Hz bins, every tone below on a bin
     t = np.arange(n) * DT

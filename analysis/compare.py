@@ -28,7 +28,7 @@ from stewart_pin.kernels import COMPILE_SECONDS, needs_compiling, warm_up
 from stewart_pin.simulation.results import SimulationResult
 
 from .animation import check_magnify, export_html, magnification_note, stewart_stage
-from .design import designed_options, loop_checks
+from .design import designed_options, loop_checks, plant_loop_checks
 from .figures import FIGURES, write_figures
 from .metrics import MetricRegistry, default_metrics, metrics
 from .names import safe_name
@@ -375,6 +375,7 @@ def compare(
     options = designed_options(setup, controllers, reg, options)  # designed once, passed to every run
     checks = loop_checks(setup, controllers, reg, options=options, modes=False)  # the modes warn of nothing
     loop = tuple(c.warning for c in checks if c.warning is not None)
+    loop += tuple(c.warning for c in plant_loop_checks(setup, controllers, reg, options) if c.warning is not None)
     setup = replace(setup, warnings=setup.warnings + loop)  # sampled-data check: before any run
     if progress:
         for w in setup.warnings:

@@ -1,8 +1,9 @@
-"""The gains each controller is given on a scenario's rig, where each comes from, and its sampled-data check.
+"""The gains each controller is given on a scenario's rig, where each comes from, and its sampled-data checks.
 
 ``stewart-pin design`` prints it; ``compare`` warns, before any run, of a controller whose
 sampled loop (:mod:`stewart_pin.control.loop_check`) is unstable or near its margin on the
-nominal leg, in the rig's rigid-body modes or with the payload and ``K_sv`` off.
+nominal leg, in the rig's rigid-body modes or with the payload and ``K_sv`` off, and of one
+whose loop grows on the plant linearised at rest (:mod:`.plant_check`, the hydraulic plant).
 """
 
 from __future__ import annotations
@@ -15,9 +16,18 @@ from stewart_pin.control import ControllerRegistry
 from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop
 from stewart_pin.control.synthesis import DesignSpec
 
+from .plant_check import PlantLoopCheck, linearised_plant, plant_loop_check
 from .runs import Setup, check_controller_tables
 
-__all__ = ["controller_gains", "gain_origins", "designed_options", "designed_controller", "loop_checks", "design_text"]
+__all__ = [
+    "controller_gains",
+    "gain_origins",
+    "designed_options",
+    "designed_controller",
+    "loop_checks",
+    "plant_loop_checks",
+    "design_text",
+]
 
 
 def controller_gains(ctrl: Any) -> dict[str, str]:
@@ -127,6 +137,35 @@ def loop_checks(
     return out
 
 
+def plant_loop_checks(
+    setup: Setup,
+    names: Sequence[str],
+    reg: ControllerRegistry,
+    options: dict[str, dict[str, Any]] | None = None,
+) -> list[PlantLoopCheck]:
+    """Each named controller's loop on the plant linearised at rest (:mod:`.plant_check`), as the scenario builds it.
+
+    Empty for a plant whose nominal model is its own (the linear plant); model-based
+    controllers (``needs_model``) are left out, as from :func:`loop_checks`.
+    """
+    lin = linearised_plant(setup.plant)
+    if lin is None:
+        return []
+    s = setup.scenario
+    options = options if options is not None else designed_options(setup, names, reg)
+    out = []
+    for name in names:
+        spec = reg.spec(name)
+        if spec.needs_model:
+            continue
+        opts = {**spec.options_from_data(s.controller.get(name, {})), **options.get(name, {})}
+        ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)
+        gains = controller_gains(ctrl)
+        ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)  # a fresh one for the loop
+        out.append(plant_loop_check(name, ctrl, lin, s.dt, setup.limits.stroke_half, gains))
+    return out
+
+
 def designed_controller(setup: Setup, name: str, reg: ControllerRegistry) -> Any:
     """Controller ``name`` as the rig's design builds it: the scenario's options over the defaults derived from ``setup``."""
     spec = reg.spec(name)
@@ -151,7 +190,9 @@ def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> 
     """The printout of ``stewart-pin design`` and its JSON-ready data."""
     lines = [f"gains designed for rig {setup.rig.name!r}, plant {setup.scenario.plant}, T = {setup.scenario.dt:g} s:"]
     lines += ["  " + r for r in gain_origins(setup)]
-    checks = {c.controller: c for c in loop_checks(setup, names, reg)}
+    options = designed_options(setup, names, reg)
+    checks = {c.controller: c for c in loop_checks(setup, names, reg, options=options)}
+    on_plant = {c.controller: c for c in plant_loop_checks(setup, names, reg, options=options)}
     data = []
     for name in names:
         gains = controller_gains(designed_controller(setup, name, reg))
@@ -170,5 +211,16 @@ def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> 
                 f"  in the rig's rigid-body modes: at most {c.modal_radius:.3f} (M_TL x{c.modal_case:.3g})"
                 + (_modal_note(c.modal_radius) if "sliding" in reg.spec(name).options else "")
             )
-        data.append({"controller": name, "gains": gains, "loop": None if c is None else c.to_dict()})
+        p = on_plant.get(name)
+        if p is not None:
+            lines.append(
+                f"  on the plant linearised at rest: spectral radius {p.radius:.3f}"
+                + ("  <- WARNING: grows" if p.grows else "")
+            )
+        data.append(
+            {
+                "controller": name, "gains": gains, "loop": None if c is None else c.to_dict(),
+                "plant_loop": None if p is None else p.to_dict(),
+            }
+        )  # fmt: skip
     return "\n".join(lines), data

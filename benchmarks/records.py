@@ -26,6 +26,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from _blocks import write_blocks  # noqa: E402
 from _timing import machine  # noqa: E402
+from stewart_pin.analysis.plant_check import GROWS  # noqa: E402
 
 RECORDS = HERE / "records.json"
 DOC = HERE.parent / "docs" / "performance.md"
@@ -81,6 +82,11 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     ),
     "shaker": ("study_shaker", [], "what limits the zoo's shaker table on the linear plant"),
     "zoo_limits": ("study_zoo_limits", [], "what limits the rig zoo's hydraulic rows, the designed gains at 10 ms"),
+    "linearised_loop": (
+        "study_linearised_loop",
+        [],
+        "each controller's sampled loop on the nominal leg and on the hydraulic plant linearised at rest",
+    ),
 }
 #: The identities table's rows: the study's key -> what it checks, and whether it is evidence or a definition.
 IDENTITY_ROWS = {
@@ -193,6 +199,9 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if name == "zoo_limits":
             out[name] = _zoo_limits_table(r, what)
             continue
+        if name == "linearised_loop":
+            out[name] = _linearised_loop_table(r, what)
+            continue
         if name == "design":
             out[name] = _design_table(r, what)
             continue
@@ -241,6 +250,33 @@ def _shaker_table(r: dict[str, Any], what: str) -> str:
                     cell += f", {100 * hf:.2g} % > 10 Hz"
                 cells.append(cell)
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _linearised_loop_table(r: dict[str, Any], what: str) -> str:
+    """The linearised-loop study as one row per rig and period: each controller's spectral radius on the
+    nominal leg, on the plant at rest and in motion, and the slowest oil column (``benchmarks/study_linearised_loop.py``)."""
+    f = r["figures"]
+    names = ("smc", "smc-fan", "smc-eso", "pid")
+    lines = [
+        f"{what}: {_source(r)}. Each controller's spectral radius on the nominal leg / on the plant at rest /"
+        f" on the plant in motion (Coulomb friction's slope left out), bold where above {GROWS} (a response that"
+        " grows: the warning's threshold); the slowest oil column's frequency and damping at rest and in motion:",
+        "",
+        "| rig | T [s] | " + " | ".join(names) + " | slowest oil column |",
+        "|---" * (len(names) + 3) + "|",
+    ]
+    cases = list(dict.fromkeys(tuple(k.split("/")[:2]) for k in f))
+    for rig, dt in cases:
+        cells = []
+        for n in names:
+            vals = [f[f"{rig}/{dt}/{p}/{n}"] for p in ("nominal", "at rest", "in motion")]
+            cells.append(" / ".join(f"**{v:.4f}**" if v > GROWS else f"{v:.3f}" for v in vals))
+        oil = (
+            f"{f[f'{rig}/{dt}/at rest/w_u']:.4g} rad/s, {f[f'{rig}/{dt}/at rest/zeta']:.3f} / "
+            f"{f[f'{rig}/{dt}/in motion/zeta']:.3f}"
+        )
+        lines.append(f"| {rig} | {float(dt):g} | " + " | ".join(cells) + f" | {oil} |")
     return "\n".join(lines)
 
 

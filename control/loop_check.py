@@ -37,7 +37,7 @@ from .errors import ControlError, GainError
 from .model import LegLimits, NominalLegModel, state_form
 from .sampling import zoh_coefficients
 
-__all__ = ["LoopMargins", "LoopCheck", "closed_loop_radius", "closed_loop_radii", "check_loop"]
+__all__ = ["LoopMargins", "LoopCheck", "closed_loop_radius", "closed_loop_radii", "check_loop", "decay_rate"]
 
 #: Offset of the initial error, as a fraction of the half stroke: inside every boundary layer.
 OFFSET = 1e-4
@@ -148,7 +148,7 @@ class LoopCheck:
         }
 
 
-def _decay_rate(z: np.ndarray) -> float:
+def decay_rate(z: np.ndarray) -> float:
     """The dominant rate of a response ``z`` (samples, legs): the largest over the legs."""
     n = (z.shape[0] // WINDOW) * WINDOW
     W = np.sqrt((z[:n].reshape(-1, WINDOW, z.shape[1]) ** 2).sum(axis=1))
@@ -251,7 +251,7 @@ def _radius_of(
             z[k] = np.hypot(x1 - l0, dt * x2)
             if not np.all(np.isfinite(z[k])):
                 return math.inf
-    return _decay_rate(z)
+    return decay_rate(z)
 
 
 def closed_loop_radii(
@@ -316,7 +316,7 @@ def _radii_at_once(
             for r in np.flatnonzero(~np.isfinite(z[k]).all(axis=1)).tolist():
                 if math.isnan(out[r]):
                     out[r] = math.inf
-    return [_decay_rate(z[:, r]) if math.isnan(v) else v for r, v in enumerate(out)]
+    return [decay_rate(z[:, r]) if math.isnan(v) else v for r, v in enumerate(out)]
 
 
 def check_loop(

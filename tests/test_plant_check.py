@@ -1,0 +1,101 @@
+"""The sampled-data check on the plant linearised at rest (analysis/plant_check.py)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from stewart_pin.analysis import load_scenario
+from stewart_pin.analysis.cli import main
+from stewart_pin.analysis.design import design_text, plant_loop_checks
+from stewart_pin.analysis.plant_check import GROWS, PlantLoopCheck, plant_radius
+from stewart_pin.analysis.runs import build, registry
+from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.control.loop_check import closed_loop_radius
+from stewart_pin.control.model import LegLimits, state_form
+
+from stewart_pin.model.nominal import NominalModel
+from stewart_pin.simulation.linearisation import LinearisedPlant
+
+ZOO = Path(__file__).resolve().parent / "zoo"
+LIMITS = LegLimits(u_max=10.0, stroke_centre=1.37, stroke_half=0.25)
+NOMINAL = NominalModel(np.full(6, 280.0), np.full(6, 4480.0), np.full(6, 2000.0))
+
+
+def _nominal_legs(nominal: NominalModel) -> LinearisedPlant:
+    """Six uncoupled nominal legs ``l'' = -a l' + b u`` as a linearised plant (state: lengths, rates)."""
+    form = state_form(nominal)
+    A = np.zeros((12, 12))
+    A[:6, 6:] = np.eye(6)
+    A[6:, 6:] = -np.diag(form.a)
+    B = np.zeros((12, 6))
+    B[6:] = np.diag(form.b)
+    C = np.hstack([np.eye(6), np.zeros((6, 6))])
+    return LinearisedPlant(
+        A, B, C, np.r_[np.full(6, LIMITS.stroke_centre), np.zeros(6)], np.full(6, LIMITS.stroke_centre)
+    )
+
+
+@pytest.mark.quick
+@pytest.mark.parametrize("name", ["smc", "smc-fan", "smc-eso", "pid"])
+@pytest.mark.parametrize("dt", [0.01, 0.002])
+def test_on_the_nominal_legs_it_is_the_nominal_check(name, dt):
+    """A plant that is the six nominal legs gives the nominal check's radius: the same controller,
+    the same start and reading, the leg sampled by a matrix exponential instead of the check's
+    closed-form ZOH coefficients (which agree to round-off). 1e-5: the decay is read down to 1e-8
+    of the first window, where the round-off of absolute lengths (1e-16 of 1.37 m, 1e-11 of the
+    offset; the check steps absolute lengths, this one deviations) is a part in 1e3 of the
+    response, a part in 1e5 of the rate after the root over the samples between its windows."""
+    spec = registry().spec(name)
+    want = closed_loop_radius(spec.factory, NOMINAL, dt, LIMITS)
+    ctrl = spec.factory(NOMINAL, dt, limits=LIMITS)
+    got = plant_radius(_nominal_legs(NOMINAL), ctrl, dt, LIMITS.stroke_half, samples=300)  # the check's length
+    assert got == pytest.approx(want, rel=1e-5)
+
+
+@pytest.mark.quick
+def test_a_loop_that_grows_is_a_warning_naming_its_gains_and_one_that_decays_is_none():
+    grows = PlantLoopCheck("smc-eso", 1.026, {"sliding": "c = 100 1/s"}, 236.4, 0.068)
+    assert grows.grows and "smc-eso" in grows.warning and "c = 100 1/s" in grows.warning
+    assert "1.026" in grows.warning and "236.4 rad/s" in grows.warning
+    assert PlantLoopCheck("x", GROWS, {}, 1.0, 0.1).warning is None  # a mode that stays is no warning
+    assert PlantLoopCheck("x", math.inf, {}, 1.0, 0.1).grows  # an overflow grows
+    assert PlantLoopCheck("x", math.nan, {}, 1.0, 0.1).grows  # and so does an unreadable response
+    assert grows.to_dict()["grows"] is True and grows.to_dict()["gains"] == {"sliding": "c = 100 1/s"}
+
+
+def test_the_hydraulic_reference_grows_at_2_ms_where_its_runs_chatter_and_decays_at_10_ms():
+    """The zoo's reference on the hydraulic plant: with the designed gains, smc-fan's and smc-eso's
+    loops on the plant linearised at rest grow at 2 ms (their runs chatter there:
+    ``benchmarks/study_hydraulic_zoo.py``) and decay at 10 ms, though on the nominal leg both
+    decay at both periods; the linear plant has nothing to check (its nominal leg is its own)."""
+    s = load_scenario(ZOO / "reference.toml").replace(plant="hydraulic")
+    reg = registry()
+    for dt, grows in ((0.01, False), (0.002, True)):
+        checks = {c.controller: c for c in plant_loop_checks(build(s.replace(dt=dt)), ["smc-fan", "smc-eso"], reg)}
+        assert {n: c.grows for n, c in checks.items()} == {"smc-fan": grows, "smc-eso": grows}, checks
+        assert all(c.slowest_mode == pytest.approx(236.4, rel=1e-3) for c in checks.values())
+    assert plant_loop_checks(build(BUILTIN["paper"]), ["smc-fan"], reg) == []
+
+
+def test_design_prints_the_plant_check_and_compare_warns_before_its_runs(tmp_path):
+    s = load_scenario(ZOO / "reference.toml").replace(plant="hydraulic", dt=0.002)
+    text, data = design_text(build(s), ["smc-eso"], registry())
+    assert "on the plant linearised at rest: spectral radius" in text and "<- WARNING: grows" in text
+    assert data[0]["plant_loop"]["grows"] is True
+    toml = tmp_path / "fast.toml"
+    toml.write_text(
+        (ZOO / "reference.toml")
+        .read_text()
+        .replace("dt = 0.01", 'dt = 0.002\nplant = "hydraulic"')
+        .replace("duration = 10.0", "duration = 0.2")
+        .replace("transient = 1.0", "transient = 0.1")
+    )
+    rc = main(
+        ["compare", "--scenario", str(toml), "--controllers", "smc-eso", "--out", str(tmp_path / "o")]
+    )
+    assert rc == 0
+    report = (tmp_path / "o" / "report.md").read_text(encoding="utf-8")
+    assert "smc-eso: on the plant linearised at rest the sampled loop grows" in report, report

@@ -8,7 +8,7 @@ import scipy.integrate
 
 import stewart_pin as sp
 from stewart_pin.errors import InputError
-from stewart_pin.simulation.linearisation import linearise
+from stewart_pin.simulation.linearisation import LinearisedPlant, linearise
 from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant
 
 pytestmark = pytest.mark.quick
@@ -94,7 +94,7 @@ def test_the_sampled_map_predicts_one_period_of_the_nonlinear_hydraulic_plant(pl
 
 def test_bad_steps_periods_and_poses_are_refused(platform):
     plant = LinearPlant(platform, sp.HydraulicActuator())
-    for step in (0.0, -1e-7, 1e-2, float("nan"), "1e-7"):
+    for step in (0.0, -1e-7, 1.5e-3, float("nan"), "1e-7"):
         with pytest.raises(InputError, match="step"):
             linearise(plant, step=step)  # type: ignore[arg-type]
     with pytest.raises(InputError, match="q0"):
@@ -105,3 +105,19 @@ def test_bad_steps_periods_and_poses_are_refused(platform):
     for dt in (0.0, -0.01, float("inf"), None):
         with pytest.raises(InputError, match="dt"):
             lin.sampled(dt)  # type: ignore[arg-type]
+
+
+def test_modes_are_the_oscillatory_pairs_slowest_first_with_their_damping():
+    """Two uncoupled oscillators (1.5 rad/s at 0.3 damping, 40 rad/s at 0.05) and a real pole:
+    one entry per conjugate pair, ascending, the real pole left out; none below ``min_frequency``
+    (the imaginary part, 1.43 rad/s for the slow one, against the default 1 rad/s)."""
+    blocks = []
+    for w, z in ((40.0, 0.05), (1.5, 0.3)):
+        blocks.append(np.array([[0.0, 1.0], [-(w**2), -2 * z * w]]))
+    A = np.zeros((5, 5))
+    A[:2, :2], A[2:4, 2:4], A[4, 4] = blocks[0], blocks[1], -3.0
+    lin = LinearisedPlant(A, np.zeros((5, 6)), np.zeros((6, 5)), np.zeros(5), np.zeros(6))
+    w, zeta = lin.modes()
+    np.testing.assert_allclose(w, [1.5, 40.0], rtol=1e-12)
+    np.testing.assert_allclose(zeta, [0.3, 0.05], rtol=1e-12)
+    assert lin.modes(min_frequency=2.0)[0].tolist() == pytest.approx([40.0], rel=1e-12)

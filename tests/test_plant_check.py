@@ -10,7 +10,7 @@ import pytest
 from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.cli import main
 from stewart_pin.analysis.design import design_text, plant_loop_checks
-from stewart_pin.analysis.plant_check import GROWS, PlantLoopCheck, plant_radius
+from stewart_pin.analysis.plant_check import GROWS, PlantLoopCheck, plant_loop_check, plant_radius
 from stewart_pin.analysis.runs import build, registry
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.control.loop_check import closed_loop_radius
@@ -51,7 +51,9 @@ def test_on_the_nominal_legs_it_is_the_nominal_check(name, dt):
     spec = registry().spec(name)
     want = closed_loop_radius(spec.factory, NOMINAL, dt, LIMITS)
     ctrl = spec.factory(NOMINAL, dt, limits=LIMITS)
-    got = plant_radius(_nominal_legs(NOMINAL), ctrl, dt, LIMITS.stroke_half, samples=300)  # the check's length
+    # the check's 300 samples: at 10 ms the default (3 s), at 2 ms given
+    samples = None if dt == 0.01 else 300
+    got = plant_radius(_nominal_legs(NOMINAL), ctrl, dt, LIMITS.stroke_half, samples=samples)
     assert got == pytest.approx(want, rel=1e-5)
 
 
@@ -93,9 +95,24 @@ def test_design_prints_the_plant_check_and_compare_warns_before_its_runs(tmp_pat
         .replace("duration = 10.0", "duration = 0.2")
         .replace("transient = 1.0", "transient = 0.1")
     )
-    rc = main(
-        ["compare", "--scenario", str(toml), "--controllers", "smc-eso", "--out", str(tmp_path / "o")]
-    )
+    rc = main(["compare", "--scenario", str(toml), "--controllers", "smc-eso", "--out", str(tmp_path / "o")])
     assert rc == 0
     report = (tmp_path / "o" / "report.md").read_text(encoding="utf-8")
     assert "smc-eso: on the plant linearised at rest the sampled loop grows" in report, report
+
+
+@pytest.mark.quick
+def test_the_check_names_the_plants_slowest_mode_and_its_damping():
+    """The nominal legs with two undriven, unseen oscillators beside them (80 rad/s at 0.2 and
+    50 rad/s at 0.1 damping): the loop is the nominal legs' and the slowest mode 50 rad/s at 0.1."""
+    legs = _nominal_legs(NOMINAL)
+    A = np.zeros((16, 16))
+    A[:12, :12] = legs.A
+    for i, (w, z) in zip((12, 14), ((80.0, 0.2), (50.0, 0.1))):
+        A[i : i + 2, i : i + 2] = [[0.0, 1.0], [-(w**2), -2 * z * w]]
+    lin = LinearisedPlant(A, np.vstack([legs.B, np.zeros((4, 6))]), np.hstack([legs.C, np.zeros((6, 4))]),
+                          np.r_[legs.x0, np.zeros(4)], legs.l0)  # fmt: skip
+    spec = registry().spec("smc-eso")
+    check = plant_loop_check("smc-eso", spec.factory(NOMINAL, 0.01, limits=LIMITS), lin, 0.01, LIMITS.stroke_half, {})
+    assert check.slowest_mode == pytest.approx(50.0, rel=1e-12) and check.damping == pytest.approx(0.1, rel=1e-12)
+    assert check.radius == pytest.approx(closed_loop_radius(spec.factory, NOMINAL, 0.01, LIMITS), rel=1e-5)

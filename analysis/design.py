@@ -13,10 +13,18 @@ from typing import Any
 
 import numpy as np
 from stewart_pin.control import ControllerRegistry
+from stewart_pin.control.gains import SlidingGains
 from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop
 from stewart_pin.control.synthesis import DesignSpec
 
-from .plant_check import PlantLoopCheck, linearised_plant, plant_loop_check
+from .plant_check import (
+    LOWER_STEP,
+    LOWER_STEPS,
+    PlantLoopCheck,
+    linearised_plant,
+    lowered_until_it_decays,
+    plant_loop_check,
+)
 from .runs import Setup, check_controller_tables
 
 __all__ = [
@@ -67,7 +75,7 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
         "none (the nominal model is the plant's)" if lim.unmodelled_mode is None else f"{lim.unmodelled_mode:.4g} rad/s"
     )
     modes = ", ".join(f"{m:.3g}" for m in lim.modal_mass_factors)
-    return [
+    out = [
         f"nominal leg: a = {a:.4g} 1/s, b = {b:.4g} m/(s^2 V) ({setup.nominal.source})"
         + ("" if lim.unmodelled_mode is None else "; a at most w_u, the velocity gain b / a as found"),
         f"c   = {spec.surface_per_sample} / T = {spec.surface_per_sample / dt:.4g} 1/s   (T = {dt:g} s)",
@@ -81,12 +89,26 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
         f"pid omega = min({spec.pid_per_sample} / T, {spec.loop_per_mode} w_u); ctc omega ="
         f" min({spec.surface_per_sample} / T, {spec.loop_per_mode} w_u)",
     ]
+    if lim.unmodelled_mode is not None:
+        out.append(
+            f"on the plant linearised at rest: a designed sliding loop that grows there gets c and K / Phi lowered"
+            f" x{LOWER_STEP:g} at a time until it decays (at most {LOWER_STEPS} times)"
+        )
+    return out
 
 
 def designed_options(
-    setup: Setup, names: Sequence[str], reg: ControllerRegistry, options: dict[str, dict[str, Any]] | None = None
+    setup: Setup,
+    names: Sequence[str],
+    reg: ControllerRegistry,
+    options: dict[str, dict[str, Any]] | None = None,
+    on_plant: bool = True,
 ) -> dict[str, dict[str, Any]]:
     """Each controller's options as it will run: the scenario's table, ``options``, and its designed sliding gains.
+
+    ``on_plant``: on a plant whose nominal model leaves a mode out (the hydraulic plant), designed
+    sliding gains whose loop grows on the plant linearised at rest are lowered until it decays
+    (:func:`~.plant_check.lowered_until_it_decays`); ``False``: the nominal leg's design alone.
 
     Building a sliding controller designs its reaching ratio on the rig's modes
     (:func:`~stewart_pin.control.synthesis.reaching_gains`), which takes a moment; done once
@@ -95,6 +117,8 @@ def designed_options(
     """
     s = setup.scenario
     check_controller_tables(s, reg)
+    lin = linearised_plant(setup.plant) if on_plant else None
+    published = SlidingGains.tuned()  # what the presets and the printed SMC run: never lowered
     out: dict[str, dict[str, Any]] = {}
     for name in names:
         spec = reg.spec(name)
@@ -106,6 +130,12 @@ def designed_options(
         ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)
         if "sliding" in spec.options and "sliding" not in opts and getattr(ctrl, "sliding", None) is not None:
             given["sliding"] = ctrl.sliding
+            if lin is not None and ctrl.sliding != published:  # designed for the rig by the controller
+
+                def build(g: SlidingGains, name: str = name, opts: dict[str, Any] = opts) -> Any:
+                    return reg.create(name, setup.nominal, s.dt, limits=setup.limits, **{**opts, "sliding": g})
+
+                given["sliding"], _ = lowered_until_it_decays(build, ctrl.sliding, lin, s.dt, setup.limits.stroke_half)
         out[name] = given
     return out
 
@@ -166,10 +196,16 @@ def plant_loop_checks(
     return out
 
 
-def designed_controller(setup: Setup, name: str, reg: ControllerRegistry) -> Any:
-    """Controller ``name`` as the rig's design builds it: the scenario's options over the defaults derived from ``setup``."""
+def designed_controller(
+    setup: Setup, name: str, reg: ControllerRegistry, options: dict[str, dict[str, Any]] | None = None
+) -> Any:
+    """Controller ``name`` as the rig's design builds it: the scenario's options over the defaults derived from ``setup``.
+
+    ``options``: as from :func:`designed_options` (the gains a run gets, lowered on the plant where
+    it asks); default: the nominal leg's design alone.
+    """
     spec = reg.spec(name)
-    opts = spec.options_from_data(setup.scenario.controller.get(name, {}))
+    opts = {**spec.options_from_data(setup.scenario.controller.get(name, {})), **(options or {}).get(name, {})}
     if spec.needs_model:
         opts.update(platform=setup.platform, actuator=setup.actuator)
     return reg.create(name, setup.nominal, setup.scenario.dt, limits=setup.limits, **opts)
@@ -195,9 +231,16 @@ def design_text(setup: Setup, names: Sequence[str], reg: ControllerRegistry) -> 
     on_plant = {c.controller: c for c in plant_loop_checks(setup, names, reg, options=options)}
     data = []
     for name in names:
-        gains = controller_gains(designed_controller(setup, name, reg))
+        gains = controller_gains(designed_controller(setup, name, reg, options))
         lines.append(f"{name}:")
         lines += [f"  {k:<9} {v}" for k, v in gains.items()]
+        nominal = getattr(designed_controller(setup, name, reg), "sliding", None)
+        ran = options.get(name, {}).get("sliding")
+        if nominal is not None and ran is not None and ran != nominal:
+            lines.append(
+                f"            c and K / Phi lowered x{ran.c / nominal.c:.3g} from the nominal leg's design"
+                f" (c = {nominal.c:.4g} 1/s, K / Phi = {nominal.K / nominal.Phi:.4g} 1/s): its loop grew on the plant at rest"
+            )
         c = checks.get(name)
         if c is None:
             lines.append("  sampled loop: not checked (acts on the exact model, not the nominal leg)")

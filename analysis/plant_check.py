@@ -16,23 +16,40 @@ the rig zoo's four rigs, smc-fan's and smc-eso's loops grow at 2 ms on the three
 their runs chatter and decay on the one where they do not, and decay at 10 ms; it misses one
 oscillation that builds up only in motion (smc-eso on the cockpit at 10 ms). A growing loop
 (radius above :data:`GROWS`) is a warning naming the gains, before any run.
+
+The design uses it too (:func:`lowered_until_it_decays`): a sliding controller whose designed
+gains grow on the plant at rest gets its surface slope ``c`` and reaching bandwidth ``K / Phi``
+lowered together until its loop decays there (smc-fan at 2 ms on the hydraulic zoo: by 0.13-0.33
+x, to about what the 10 ms design gives); where no step makes it decay (smc-eso at 2 ms: its
+observer's loop, not the surface's), the designed gains stay and the warning says so.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 from stewart_pin.control.errors import ControlError
+from stewart_pin.control.gains import SlidingGains
 from stewart_pin.control.loop_check import OFFSET, decay_rate
 
 from stewart_pin.simulation.linearisation import LinearisedPlant, linearise
 
-__all__ = ["GROWS", "RESPONSE", "PlantLoopCheck", "linearised_plant", "plant_loop_check", "plant_radius"]
+__all__ = [
+    "GROWS",
+    "LOWER_STEP",
+    "LOWER_STEPS",
+    "RESPONSE",
+    "PlantLoopCheck",
+    "linearised_plant",
+    "lowered_until_it_decays",
+    "plant_loop_check",
+    "plant_radius",
+]
 
 #: Length of the response [s]: 300 samples at 10 ms, as the nominal check's. In time, not in samples:
 #: at 2 ms an oil column's growing mode rises above the decaying ones only after about a second
@@ -42,6 +59,10 @@ RESPONSE = 3.0
 #: 3000 samples, one of exactly 1 is a mode that stays (conventional SMC's steady offset on the
 #: linearised hydraulic plant), which is no warning.
 GROWS = 1.001
+#: The designed sliding gains' bandwidths (``c`` and ``K / Phi``) are lowered by this factor at a
+#: step while the loop grows on the plant at rest, at most :data:`LOWER_STEPS` times (to 0.07 x).
+LOWER_STEP = 0.8
+LOWER_STEPS = 12
 
 
 @dataclass(frozen=True)
@@ -139,3 +160,29 @@ def linearised_plant(plant: Any) -> LinearisedPlant | None:
     """The plant linearised at rest at home, for a plant whose nominal model leaves a mode out; else ``None``."""
     mode = plant.unmodelled_mode() if callable(getattr(plant, "unmodelled_mode", None)) else None
     return None if mode is None else linearise(plant)
+
+
+def lowered_until_it_decays(
+    build: Callable[[SlidingGains], Any], designed: SlidingGains, lin: LinearisedPlant, dt: float, stroke_half: float
+) -> tuple[SlidingGains, int]:
+    """The designed sliding gains, with ``c`` and ``K / Phi`` lowered by :data:`LOWER_STEP` until the loop decays on ``lin``.
+
+    Args:
+        build: Builds the controller with given sliding gains (a fresh one at each call).
+        designed: The gains the rig's nominal leg gives.
+        lin: The plant linearised at rest.
+        dt: Control period [s].
+        stroke_half: Half the stroke [m].
+
+    Returns:
+        The gains and how many steps lowered them: ``(designed, 0)`` when the designed loop
+        decays, or when none of :data:`LOWER_STEPS` steps makes it decay.
+    """
+    if plant_radius(lin, build(designed), dt, stroke_half) <= GROWS:
+        return designed, 0
+    for k in range(1, LOWER_STEPS + 1):
+        f = LOWER_STEP**k
+        gains = SlidingGains(c=designed.c * f, K=designed.K, Phi=designed.Phi / f)
+        if plant_radius(lin, build(gains), dt, stroke_half) <= GROWS:
+            return gains, k
+    return designed, 0

@@ -67,7 +67,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "hydraulic_zoo": (
         "study_hydraulic_zoo",
         [],
-        "the rig zoo on the hydraulic plant at 10 ms and 2 ms, designed and capped gains",
+        "the rig zoo on the hydraulic plant at 10 ms and 2 ms: the design, the nominal leg's design alone, capped gains",
     ),
     "identities": (
         "study_identities",
@@ -315,12 +315,13 @@ def _zoo_periods(r: dict[str, Any], what: str) -> str:
     """The hydraulic zoo study as one row per rig: smc-fan's share of the leg motion per period and gains,
     the command's energy above 10 Hz in brackets where it is over 5 %, and smc-eso's runs that fail."""
     f = r["figures"]
-    cols = [("0.01", "designed"), ("0.002", "designed"), ("0.002", "capped")]
+    cols = [("0.01", "designed"), ("0.002", "nominal"), ("0.002", "designed"), ("0.002", "capped")]
+    label = {"designed": "designed", "nominal": "the nominal leg's design", "capped": "capped"}
     lines = [
         f"{what}: {_source(r)}. smc-fan's RMS leg error as a share"
         " of the RMS leg motion (its command's energy above 10 Hz in brackets where over 5 %); smc-eso's runs:",
         "",
-        "| rig | " + " | ".join(f"{float(T) * 1e3:g} ms, {g}" for T, g in cols) + " | smc-eso at 2 ms |",
+        "| rig | " + " | ".join(f"{float(T) * 1e3:g} ms, {label[g]}" for T, g in cols) + " | smc-eso at 2 ms |",
         "|---" * (len(cols) + 2) + "|",
     ]
     for rig in ("bench", "reference", "shaker", "cockpit"):

@@ -6,7 +6,9 @@ cockpit. This study
 measures what a faster servo period and a cap of the sliding surface and reaching law by the
 slowest oil column (``w_u``, :meth:`Plant.unmodelled_mode`) change:
 
-- ``designed``: the package's design at the scenario's period (as ``compare`` runs it);
+- ``designed``: the package's design at the scenario's period (as ``compare`` runs it: the
+  sliding gains lowered where their loop grows on the plant linearised at rest);
+- ``nominal`` (2 ms only; at 10 ms it is ``designed``): the nominal leg's design alone;
 - ``capped``: ``c = min(0.2 / T, 0.1 w_u)``, ``K / Phi = min(1 / T, 0.3 w_u)``, ``K`` as designed;
 
 each at the scenario's 10 ms and at 2 ms. It prints, per rig and controller, the RMS leg error,
@@ -23,7 +25,8 @@ from pathlib import Path
 import numpy as np
 from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.compare import compare
-from stewart_pin.analysis.runs import build
+from stewart_pin.analysis.design import designed_options
+from stewart_pin.analysis.runs import build, registry
 from stewart_pin.control.gains import SlidingGains
 from stewart_pin.control.model import state_form
 from stewart_pin.control.synthesis import reaching_gains
@@ -43,6 +46,8 @@ def capped_gains(setup) -> SlidingGains:
 def rows(rig: str, setup, gains: str) -> list[dict]:
     s, dt = setup.scenario, setup.scenario.dt
     opts = {}
+    if gains == "nominal":  # the nominal leg's design alone, before the check on the plant lowers anything
+        opts = designed_options(setup, list(CONTROLLERS), registry(), on_plant=False)
     if gains == "capped":
         sg = capped_gains(setup)
         opts = {n: {"sliding": sg} for n in CONTROLLERS if n.startswith("smc")}
@@ -99,7 +104,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     for rig in rigs:
         for dt in (0.01, 0.002):
             setup = build(load_scenario(ZOO / f"{rig}.toml").replace(plant="hydraulic", dt=dt, duration=duration))
-            for gains in ("designed", "capped"):
+            for gains in ("designed", "capped") if dt == 0.01 else ("nominal", "designed", "capped"):
                 for r in rows(rig, setup, gains):
                     out.append(r)
                     print(f"{rig:<10} {dt:>6g} {gains:<9} {r['controller']:<8} {_f(r['rms_mm'], '.3f'):>10} "

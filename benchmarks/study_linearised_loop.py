@@ -2,7 +2,8 @@
 
 The package's check (``stewart-pin design``; :mod:`stewart_pin.control.loop_check`) closes each
 controller's loop on the nominal leg of Eq. 22, which has no oil column. This study closes the
-same controller objects, with the gains ``compare`` gives them, on the whole hydraulic plant
+same controller objects, with the gains the nominal leg's design gives them (before the design
+on the plant lowers any), on the whole hydraulic plant
 linearised at rest at home (:func:`stewart_pin.simulation.linearisation.linearise`: six oil
 columns, the spools, the coupled rigid body, sampled exactly over each period) and reads the
 spectral radius off the response the same way (:func:`stewart_pin.analysis.plant_check.plant_radius`,
@@ -48,7 +49,7 @@ def rig_figures(rig: str, dt: float) -> dict[str, float]:
         ("in motion", base.replace(rig=base.rig.replace(**{"actuator.coulomb_friction": 0.0}))),
     ):
         setup = build(s)
-        opts = designed_options(setup, CONTROLLERS, reg)
+        opts = designed_options(setup, CONTROLLERS, reg, on_plant=False)  # what the check judges, not what it lowers
         if label == "at rest":  # the package's own check, on the nominal leg
             for c in loop_checks(setup, CONTROLLERS, reg, options=opts, modes=False):
                 out[f"{rig}/{dt}/nominal/{c.controller}"] = c.radius

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.cli import main
-from stewart_pin.analysis.design import design_text, plant_loop_checks
-from stewart_pin.analysis.plant_check import GROWS, PlantLoopCheck, plant_loop_check, plant_radius
+from stewart_pin.analysis.design import design_text, designed_options, plant_loop_checks
+from stewart_pin.analysis.plant_check import GROWS, LOWER_STEP, PlantLoopCheck, plant_loop_check, plant_radius
 from stewart_pin.analysis.runs import build, registry
 from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.control.gains import SlidingGains
 from stewart_pin.control.loop_check import closed_loop_radius
 from stewart_pin.control.model import LegLimits, state_form
 
@@ -68,17 +69,31 @@ def test_a_loop_that_grows_is_a_warning_naming_its_gains_and_one_that_decays_is_
     assert grows.to_dict()["grows"] is True and grows.to_dict()["gains"] == {"sliding": "c = 100 1/s"}
 
 
-def test_the_hydraulic_reference_grows_at_2_ms_where_its_runs_chatter_and_decays_at_10_ms():
-    """The zoo's reference on the hydraulic plant: with the designed gains, smc-fan's and smc-eso's
-    loops on the plant linearised at rest grow at 2 ms (their runs chatter there:
+def test_the_hydraulic_reference_grows_at_2_ms_where_its_runs_chatter_and_the_design_lowers_what_it_can():
+    """The zoo's reference on the hydraulic plant. With the nominal leg's design, smc-fan's and
+    smc-eso's loops on the plant linearised at rest grow at 2 ms (their runs chatter there:
     ``benchmarks/study_hydraulic_zoo.py``) and decay at 10 ms, though on the nominal leg both
-    decay at both periods; the linear plant has nothing to check (its nominal leg is its own)."""
+    decay at both periods. The design on the plant lowers smc-fan's ``c`` and ``K / Phi`` by
+    0.8^6 (the first step at which it decays) and leaves smc-eso's, which no step makes decay,
+    and the paper preset's published gains; at 10 ms it changes nothing. The linear plant has
+    nothing to check (its nominal leg is its own)."""
     s = load_scenario(ZOO / "reference.toml").replace(plant="hydraulic")
     reg = registry()
+    names = ["smc-fan", "smc-eso", "smc-fan-paper"]
     for dt, grows in ((0.01, False), (0.002, True)):
-        checks = {c.controller: c for c in plant_loop_checks(build(s.replace(dt=dt)), ["smc-fan", "smc-eso"], reg)}
+        setup = build(s.replace(dt=dt))
+        nominal = designed_options(setup, names, reg, on_plant=False)
+        checks = {c.controller: c for c in plant_loop_checks(setup, names[:2], reg, nominal)}
         assert {n: c.grows for n, c in checks.items()} == {"smc-fan": grows, "smc-eso": grows}, checks
         assert all(c.slowest_mode == pytest.approx(236.4, rel=1e-3) for c in checks.values())
+        on_plant = designed_options(setup, names, reg)
+        assert on_plant["smc-eso"]["sliding"] == nominal["smc-eso"]["sliding"]
+        assert on_plant["smc-fan-paper"]["sliding"] == SlidingGains.tuned()
+        lowered, was = on_plant["smc-fan"]["sliding"], nominal["smc-fan"]["sliding"]
+        f = LOWER_STEP**6 if grows else 1.0
+        assert (lowered.c, lowered.K, lowered.Phi) == pytest.approx((was.c * f, was.K, was.Phi / f), rel=1e-12)
+        after = {c.controller: c.grows for c in plant_loop_checks(setup, names[:2], reg, on_plant)}
+        assert after == {"smc-fan": False, "smc-eso": grows}
     assert plant_loop_checks(build(BUILTIN["paper"]), ["smc-fan"], reg) == []
 
 

@@ -11,7 +11,6 @@ from stewart_pin.errors import InputError
 from stewart_pin.simulation.linearisation import LinearisedPlant, linearise
 from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant
 
-pytestmark = pytest.mark.quick
 
 FRICTIONLESS = sp.HydraulicActuator(C_A=0.0, viscous_friction=0.0, coulomb_friction=0.0)
 

@@ -39,7 +39,6 @@ def _nominal_legs(nominal: NominalModel) -> LinearisedPlant:
     )
 
 
-@pytest.mark.quick
 @pytest.mark.parametrize("name", ["smc", "smc-fan", "smc-eso", "pid"])
 @pytest.mark.parametrize("dt", [0.01, 0.002])
 def test_on_the_nominal_legs_it_is_the_nominal_check(name, dt):
@@ -58,7 +57,6 @@ def test_on_the_nominal_legs_it_is_the_nominal_check(name, dt):
     assert got == pytest.approx(want, rel=1e-5)
 
 
-@pytest.mark.quick
 def test_a_loop_that_grows_is_a_warning_naming_its_gains_and_one_that_decays_is_none():
     grows = PlantLoopCheck("smc-eso", 1.026, {"sliding": "c = 100 1/s"}, 236.4, 0.068)
     assert grows.grows and "smc-eso" in grows.warning and "c = 100 1/s" in grows.warning
@@ -69,6 +67,7 @@ def test_a_loop_that_grows_is_a_warning_naming_its_gains_and_one_that_decays_is_
     assert grows.to_dict()["grows"] is True and grows.to_dict()["gains"] == {"sliding": "c = 100 1/s"}
 
 
+@pytest.mark.slow
 def test_the_hydraulic_reference_grows_at_2_ms_where_its_runs_chatter_and_the_design_lowers_what_it_can():
     """The zoo's reference on the hydraulic plant. With the nominal leg's design, smc-fan's and
     smc-eso's loops on the plant linearised at rest grow at 2 ms (their runs chatter there:
@@ -97,6 +96,7 @@ def test_the_hydraulic_reference_grows_at_2_ms_where_its_runs_chatter_and_the_de
     assert plant_loop_checks(build(BUILTIN["paper"]), ["smc-fan"], reg) == []
 
 
+@pytest.mark.slow
 def test_design_prints_the_plant_check_and_compare_warns_before_its_runs(tmp_path):
     s = load_scenario(ZOO / "reference.toml").replace(plant="hydraulic", dt=0.002)
     text, data = design_text(build(s), ["smc-eso"], registry())
@@ -116,7 +116,6 @@ def test_design_prints_the_plant_check_and_compare_warns_before_its_runs(tmp_pat
     assert "smc-eso: on the plant linearised at rest the sampled loop grows" in report, report
 
 
-@pytest.mark.quick
 def test_the_check_names_the_plants_slowest_mode_and_its_damping():
     """The nominal legs with two undriven, unseen oscillators beside them (80 rad/s at 0.2 and
     50 rad/s at 0.1 damping): the loop is the nominal legs' and the slowest mode 50 rad/s at 0.1."""

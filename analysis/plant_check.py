@@ -97,8 +97,8 @@ class PlantLoopCheck:
         gains = "; ".join(f"{n} = {v}" for n, v in self.gains.items()) or "its defaults"
         return (
             f"{self.controller}: on the plant linearised at rest the sampled loop grows (spectral radius "
-            f"{self.radius:.3f}; slowest oil column {self.slowest_mode:.4g} rad/s, damping {self.damping:.3f}), "
-            f"though it decays on the nominal leg: expect chattering at the oil columns; its gains: {gains}"
+            f"{self.radius:.3f}; slowest oil column {self.slowest_mode:.4g} rad/s, damping {self.damping:.3f}): "
+            f"expect chattering at the oil columns; its gains: {gains}"
         )
 
     def to_dict(self) -> dict[str, Any]:

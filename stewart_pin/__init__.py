@@ -50,6 +50,8 @@ _LAZY = {
     "SumOfSines": "stewart_pin.simulation.trajectory",
     "Sine": "stewart_pin.simulation.trajectory",
     "identify_nominal": "stewart_pin.simulation.identification",
+    "linearise": "stewart_pin.simulation.linearisation",
+    "LinearisedPlant": "stewart_pin.simulation.linearisation",
     "Rig": "stewart_pin.rig",
     "RigSummary": "stewart_pin.rig",
 }
@@ -84,6 +86,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .model.urdf_writer import generate_urdf, write_urdf
     from .rig import Rig, RigSummary
     from .simulation.identification import identify_nominal
+    from .simulation.linearisation import LinearisedPlant, linearise
     from .simulation.plants import DecoupledLegPlant, HydraulicPlant, LinearPlant, Plant, SwitchedPlant, default_plants
     from .simulation.results import SimulationResult
     from .simulation.simulator import Sensor, simulate

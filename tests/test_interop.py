@@ -204,3 +204,4 @@ def test_the_python_control_and_pandas_snippet_runs(tmp_path):
     out = subprocess.run([sys.executable, "snippet.py"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "phase margin" in out.stdout
+    assert "36 states; slowest oil column 236 rad/s" in out.stdout, out.stdout

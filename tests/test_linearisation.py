@@ -8,9 +8,9 @@ import scipy.integrate
 
 import stewart_pin as sp
 from stewart_pin.errors import InputError
+from stewart_pin.model.nominal import python_control
 from stewart_pin.simulation.linearisation import LinearisedPlant, linearise
 from stewart_pin.simulation.plants import HydraulicPlant, LinearPlant
-
 
 FRICTIONLESS = sp.HydraulicActuator(C_A=0.0, viscous_friction=0.0, coulomb_friction=0.0)
 
@@ -120,3 +120,25 @@ def test_modes_are_the_oscillatory_pairs_slowest_first_with_their_damping():
     np.testing.assert_allclose(w, [1.5, 40.0], rtol=1e-12)
     np.testing.assert_allclose(zeta, [0.3, 0.05], rtol=1e-12)
     assert lin.modes(min_frequency=2.0)[0].tolist() == pytest.approx([40.0], rel=1e-12)
+
+
+def test_the_state_space_forms_are_the_linearisation_and_its_sampled_map(platform):
+    """``to_lti`` and ``to_control`` hold the same matrices: continuous ``(A, B, C, 0)``, and at a period
+    the ZOH map of :meth:`sampled` (python-control's own discretisation agrees to 1e-9: both are
+    the exponential of the augmented matrix)."""
+    control = python_control()  # python-control (a test extra), whatever folder the suite runs from
+    lin = linearise(LinearPlant(platform, sp.HydraulicActuator()))
+    cont, disc = lin.to_lti(), lin.to_lti(0.01)
+    np.testing.assert_array_equal(cont.A, lin.A)
+    np.testing.assert_array_equal(cont.B, lin.B)
+    np.testing.assert_array_equal(cont.C, lin.C)
+    assert not np.any(cont.D) and disc.dt == 0.01
+    Ad, Bd = lin.sampled(0.01)
+    np.testing.assert_array_equal(disc.A, Ad)
+    np.testing.assert_array_equal(disc.B, Bd)
+    ct = lin.to_control(0.01)
+    assert ct.nstates == 12 and ct.ninputs == 6 and ct.noutputs == 6 and ct.dt == 0.01
+    theirs = control.sample_system(lin.to_control(), 0.01, method="zoh")
+    np.testing.assert_allclose(theirs.A, Ad, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(theirs.B, Bd, rtol=1e-9, atol=1e-12 * np.abs(Bd).max())
+    assert sp.linearise is linearise and sp.LinearisedPlant is LinearisedPlant

@@ -9,7 +9,8 @@ central differences:
 
 with ``l`` the leg lengths. What it is for: the coupled modes of the whole plant (every oil
 column, the spools, the rigid body, the seals' damping at rest), and a plant against which to
-close a loop of one's own design. What it leaves out: the plant's drift at the rest state
+close a loop of one's own design (``to_lti``, ``to_control``: a ``scipy.signal`` or python-control
+state-space system from the six commands to the six leg lengths). What it leaves out: the plant's drift at the rest state
 (the cylinders' leakage, which the valve makes up for in a run) and everything that depends
 on the motion (the valve's flow-pressure slope at an open spool, the Coulomb friction's slope
 away from zero velocity), so it is the machine at rest, not the machine in motion.
@@ -31,8 +32,10 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
+from scipy import signal
 
 from ..errors import InputError
+from ..model.nominal import python_control
 
 __all__ = ["LinearisedPlant", "linearise"]
 
@@ -68,6 +71,32 @@ class LinearisedPlant:
         aug[:n, :n], aug[:n, n:] = self.A * dt, self.B * dt
         E = scipy.linalg.expm(aug)
         return E[:n, :n], E[:n, n:]
+
+    def to_lti(self, dt: float | None = None) -> Any:
+        """The plant as a ``scipy.signal.StateSpace`` from the six commands [V] to the six leg lengths [m].
+
+        Args:
+            dt: Sample period [s]: the exact zero-order-hold map (:meth:`sampled`), a discrete system
+                with ``dt``; ``None``: continuous.
+        """
+        D = np.zeros((6, 6))
+        if dt is None:
+            return signal.StateSpace(self.A, self.B, self.C, D)
+        Ad, Bd = self.sampled(dt)
+        return signal.StateSpace(Ad, Bd, self.C, D, dt=float(dt))
+
+    def to_control(self, dt: float | None = None) -> Any:
+        """The same system as :meth:`to_lti`, as a python-control ``StateSpace`` (the ``control`` extra).
+
+        Raises:
+            MissingExtraError: python-control is not installed (``pip install 'stewart-pin[control]'``).
+        """
+        ct = python_control()
+        D = np.zeros((6, 6))
+        if dt is None:
+            return ct.ss(self.A, self.B, self.C, D)
+        Ad, Bd = self.sampled(dt)
+        return ct.ss(Ad, Bd, self.C, D, float(dt))
 
     def modes(self, min_frequency: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         """The oscillatory modes: natural frequencies [rad/s] and damping ratios, ascending, one per conjugate pair.

@@ -259,7 +259,7 @@ def _linearised_loop_table(r: dict[str, Any], what: str) -> str:
     f = r["figures"]
     names = ("smc", "smc-fan", "smc-eso", "pid")
     lines = [
-        f"{what}: {_source(r)}. Each controller's spectral radius on the nominal leg / on the plant at rest /"
+        f"{what}: {_source(r)}. Each controller, at the nominal leg's design, its spectral radius on the nominal leg / on the plant at rest /"
         f" on the plant in motion (Coulomb friction's slope left out), bold where above {GROWS} (a response that"
         " grows: the warning's threshold); the slowest oil column's frequency and damping at rest and in motion:",
         "",

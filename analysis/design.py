@@ -17,6 +17,8 @@ from stewart_pin.control.gains import SlidingGains
 from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop
 from stewart_pin.control.synthesis import DesignSpec
 
+from stewart_pin.simulation.plants import Plant
+
 from .plant_check import (
     LOWER_STEP,
     LOWER_STEPS,
@@ -25,7 +27,7 @@ from .plant_check import (
     lowered_until_it_decays,
     plant_loop_check,
 )
-from .runs import Setup, check_controller_tables
+from .runs import Setup, check_controller_tables, nominal_plant
 
 __all__ = [
     "controller_gains",
@@ -34,6 +36,7 @@ __all__ = [
     "designed_controller",
     "loop_checks",
     "plant_loop_checks",
+    "designer_plant",
     "design_text",
 ]
 
@@ -97,6 +100,17 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
     return out
 
 
+def designer_plant(setup: Setup) -> Plant:
+    """The plant as the designer knows it, which the design and the check on the plant are made on.
+
+    The scenario's plant on the nominal machine (the nominal payload, no valve or friction error,
+    no disturbance), not the run's true plant, whose errors a Monte-Carlo study draws.
+    """
+    s = setup.scenario
+    platform = setup.platform if s.nominal_payload == s.true_payload else setup.rig.platform(s.nominal_payload)
+    return nominal_plant(s, platform)
+
+
 def designed_options(
     setup: Setup,
     names: Sequence[str],
@@ -117,7 +131,7 @@ def designed_options(
     """
     s = setup.scenario
     check_controller_tables(s, reg)
-    lin = linearised_plant(setup.plant) if on_plant else None
+    lin = linearised_plant(designer_plant(setup)) if on_plant else None
     published = SlidingGains.tuned()  # what the presets and the printed SMC run: never lowered
     out: dict[str, dict[str, Any]] = {}
     for name in names:
@@ -178,7 +192,7 @@ def plant_loop_checks(
     Empty for a plant whose nominal model is its own (the linear plant); model-based
     controllers (``needs_model``) are left out, as from :func:`loop_checks`.
     """
-    lin = linearised_plant(setup.plant)
+    lin = linearised_plant(designer_plant(setup))
     if lin is None:
         return []
     s = setup.scenario

@@ -2,8 +2,9 @@
 
 The check of :mod:`stewart_pin.control.loop_check` closes a controller's loop on the nominal
 leg of Eq. 22, which on the hydraulic plant has no oil column. This one closes the same
-controller object, with the gains it will run with, on the whole plant linearised at rest at
-home (:func:`stewart_pin.simulation.linearisation.linearise`: the oil columns, the spools, the
+controller object, with the gains it will run with, on the whole plant as the designer knows
+it (the nominal machine: no valve or friction error; ``analysis.design.designer_plant``)
+linearised at rest at home (:func:`stewart_pin.simulation.linearisation.linearise`: the oil columns, the spools, the
 coupled rigid body, the seals' damping at rest; sampled exactly over the period) and reads the
 spectral radius off the response as the nominal check does (all six legs ``1e-4`` of the half
 stroke off; each leg's position and ``T`` times its velocity;

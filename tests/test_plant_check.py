@@ -7,10 +7,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import stewart_pin.analysis.plant_check as pc
 from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.cli import main
 from stewart_pin.analysis.design import design_text, designed_options, plant_loop_checks
-from stewart_pin.analysis.plant_check import GROWS, LOWER_STEP, PlantLoopCheck, plant_loop_check, plant_radius
+from stewart_pin.analysis.plant_check import (
+    GROWS,
+    LOWER_STEP,
+    LOWER_STEPS,
+    PlantLoopCheck,
+    plant_loop_check,
+    plant_radius,
+)
 from stewart_pin.analysis.runs import build, registry
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.control.gains import SlidingGains
@@ -101,6 +109,7 @@ def test_design_prints_the_plant_check_and_compare_warns_before_its_runs(tmp_pat
     s = load_scenario(ZOO / "reference.toml").replace(plant="hydraulic", dt=0.002)
     text, data = design_text(build(s), ["smc-eso"], registry())
     assert "on the plant linearised at rest: spectral radius" in text and "<- WARNING: grows" in text
+    assert "worst 0.945 (M_TL x1.5, K_sv x1.3)" in text  # smc-eso's worst corner, named in order
     assert data[0]["plant_loop"]["grows"] is True
     toml = tmp_path / "fast.toml"
     toml.write_text(
@@ -130,3 +139,44 @@ def test_the_check_names_the_plants_slowest_mode_and_its_damping():
     check = plant_loop_check("smc-eso", spec.factory(NOMINAL, 0.01, limits=LIMITS), lin, 0.01, LIMITS.stroke_half, {})
     assert check.slowest_mode == pytest.approx(50.0, rel=1e-12) and check.damping == pytest.approx(0.1, rel=1e-12)
     assert check.radius == pytest.approx(closed_loop_radius(spec.factory, NOMINAL, 0.01, LIMITS), rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("threshold", "steps"),
+    [(200.0, 0), (85.0, 1), (30.0, 6), (7.0, 12), (6.0, None)],  # c = 100 x 0.8^k decays below the threshold
+)
+def test_the_design_lowers_c_and_the_reaching_bandwidth_one_step_at_a_time_until_the_loop_decays(
+    monkeypatch, threshold, steps
+):
+    """``lowered_until_it_decays`` with a loop that decays once ``c`` is at most ``threshold``: the
+    first step ``k`` that does, ``c x 0.8^k``, ``K`` kept, ``Phi / 0.8^k``; the designed gains when
+    they decay already (no step) or when none of the twelve steps does (the 13th would)."""
+    calls = []
+
+    def radius(lin, ctrl, dt, stroke_half):  # noqa: ANN001, ANN202 - the controller is its gains here
+        calls.append(ctrl.c)
+        return 0.95 if ctrl.c <= threshold else 1.05
+
+    monkeypatch.setattr(pc, "plant_radius", radius)
+    designed = SlidingGains(c=100.0, K=20.0, Phi=0.04)
+    gains, k = pc.lowered_until_it_decays(lambda g: g, designed, None, 0.002, 0.25)
+    if steps is None:
+        assert (gains, k) == (designed, 0) and len(calls) == 1 + LOWER_STEPS
+        return
+    f = LOWER_STEP**steps
+    assert k == steps and len(calls) == 1 + steps
+    assert (gains.c, gains.K, gains.Phi) == pytest.approx((100.0 * f, 20.0, 0.04 / f), rel=1e-12)
+
+
+@pytest.mark.slow
+def test_the_design_and_the_check_on_the_plant_know_the_nominal_machine_not_the_runs_errors():
+    """A run whose valve is 20 % strong and whose seals rub three times as hard (and that carries
+    its nominal payload) gets the same lowered gains and the same check as the error-free run:
+    both are made on the designer's plant, bit for bit, whatever a Monte-Carlo study draws."""
+    s = load_scenario(ZOO / "reference.toml").replace(plant="hydraulic", dt=0.002)
+    reg = registry()
+    names = ["smc-fan", "smc-eso"]
+    clean, off = build(s), build(s.replace(ksv_error=0.2, friction_scale=3.0))
+    assert designed_options(clean, names, reg) == designed_options(off, names, reg)
+    a, b = (plant_loop_checks(x, names, reg) for x in (clean, off))
+    assert [c.radius for c in a] == [c.radius for c in b]

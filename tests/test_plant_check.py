@@ -107,9 +107,12 @@ def test_the_hydraulic_reference_grows_at_2_ms_where_its_runs_chatter_and_the_de
 @pytest.mark.slow
 def test_design_prints_the_plant_check_and_compare_warns_before_its_runs(tmp_path):
     s = load_scenario(ZOO / "reference.toml").replace(plant="hydraulic", dt=0.002)
-    text, data = design_text(build(s), ["smc-eso"], registry())
+    text, data = design_text(build(s), ["smc-eso", "smc-fan"], registry())
     assert "on the plant linearised at rest: spectral radius" in text and "<- WARNING: grows" in text
     assert "worst 0.945 (M_TL x1.5, K_sv x1.3)" in text  # smc-eso's worst corner, named in order
+    # smc-fan's gains as lowered (0.8^6) and the nominal leg's design they came from
+    assert "c and K / Phi lowered x0.262 from the nominal leg's design (c = 100 1/s, K / Phi = 500 1/s)" in text
+    assert data[1]["plant_loop"]["grows"] is False
     assert data[0]["plant_loop"]["grows"] is True
     toml = tmp_path / "fast.toml"
     toml.write_text(

@@ -37,6 +37,7 @@ import signal
 import sys
 import tempfile
 import time
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -328,7 +329,10 @@ def main(argv: list[str] | None = None) -> int:
             "command": shlex.join(["python", "benchmarks/mutation.py", *(argv if argv is not None else sys.argv[1:])]),
             "date": time.strftime("%Y-%m-%d"),
             "tests": tests,
-            "rows": [{"file": m.file, "line": m.line, "what": m.what, "fate": fate[m]} for m in chosen],
+            "rows": [
+                {"file": m.file, "line": m.line, "what": m.what, "fate": fate[m], "code": _code(m.file, m.line)}
+                for m in chosen
+            ],
         }
         if args.survivors_of is not None:  # the whole earlier population: its killed as they were, its survivors rerun
             again = {(m.file, m.index): fate[m] for m in chosen}
@@ -339,6 +343,7 @@ def main(argv: list[str] | None = None) -> int:
                     "line": r["line"],
                     "what": r["what"],
                     "fate": again.get((r["file"], r["index"]), r["fate"]),
+                    "code": _code(r["file"], r["line"]),
                 }
                 for r in earlier
             ]
@@ -348,16 +353,47 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _code(rel: str, line: int) -> str:
+    """The source line ``line`` of ``rel`` as it is now, stripped: what an equivalence is stated against."""
+    lines = (ROOT / rel).read_text(encoding="utf-8").splitlines()
+    return lines[line - 1].strip() if 0 < line <= len(lines) else ""
+
+
 # ------------------------------------------------------------------ the table of docs/testing.md
 RECORDS = ROOT / "benchmarks" / "mutation"
 TESTING = ROOT / "docs" / "testing.md"
+#: Survivors shown equivalent: each ``[[mutant]]`` names a file, the mutated line's code, the mutation
+#: and why no input can tell the mutant from the original. A record's survivor is equivalent when a
+#: row of its file, code and mutation is here (records from before rows kept their code are not judged).
+EQUIVALENT = RECORDS / "equivalent.toml"
+
+
+def equivalents() -> list[dict[str, str]]:
+    """The entries of :data:`EQUIVALENT`, each with ``file``, ``code``, ``what`` and ``why``."""
+    if not EQUIVALENT.exists():
+        return []
+    entries = tomllib.loads(EQUIVALENT.read_text(encoding="utf-8")).get("mutant", [])
+    for e in entries:
+        missing = {"file", "code", "what", "why"} - set(e)
+        if missing:
+            raise SystemExit(f"{EQUIVALENT.name}: an entry without {sorted(missing)}: {e}")
+    return entries
+
+
+def _is_equivalent(row: dict, known: set[tuple[str, str, str]]) -> bool:
+    return row["fate"] == "survived" and (row["file"], row.get("code"), row["what"]) in known
 
 
 def render_table() -> str:
-    """Markdown of every recorded run (benchmarks/mutation/*.json): per module its kill rate and survivors."""
+    """Markdown of every recorded run (benchmarks/mutation/*.json): per module its kill rate and survivors.
+
+    ``score`` is the killed share of the mutants not shown equivalent (``equivalent.toml``); ``-``
+    where the record predates the rows' code, so that no survivor of it is judged.
+    """
+    known = {(e["file"], e["code"], e["what"]) for e in equivalents()}
     lines = [
-        "| run | module | mutants | killed | rate | survivors (line: mutation) |",
-        "|---|---|---|---|---|---|",
+        "| run | module | mutants | killed | rate | equivalent | score | survivors not shown equivalent (line: mutation) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for path in sorted(RECORDS.glob("*.json")):
         rec = json.loads(path.read_text(encoding="utf-8"))
@@ -365,19 +401,33 @@ def render_table() -> str:
         for f in files:
             mine = [r for r in rec["rows"] if r["file"] == f]
             k = sum(r["fate"] != "survived" for r in mine)
-            alive = "; ".join(f"{r['line']}: {r['what']}" for r in mine if r["fate"] == "survived") or "none"
+            judged = all("code" in r for r in mine)
+            eq = sum(_is_equivalent(r, known) for r in mine)
+            alive = [r for r in mine if r["fate"] == "survived" and not _is_equivalent(r, known)]
+            text = "; ".join(f"{r['line']}: {r['what']}" for r in alive) or "none"
+            score = f"{k / max(len(mine) - eq, 1):.0%}" if judged else "-"
             lines.append(
-                f"| `{path.stem}` ({rec['date']}) | `{f}` | {len(mine)} | {k} | {k / max(len(mine), 1):.0%} | {alive} |"
+                f"| `{path.stem}` ({rec['date']}) | `{f}` | {len(mine)} | {k} | {k / max(len(mine), 1):.0%} | "
+                f"{eq if judged else '-'} | {score} | {text} |"
             )
     return "\n".join(lines)
 
 
+def render_equivalents() -> str:
+    """Markdown of :data:`EQUIVALENT`: per module, the mutated code, the mutation and why it is equivalent."""
+    lines = ["| module | code | mutation | why it is equivalent |", "|---|---|---|---|"]
+    for e in sorted(equivalents(), key=lambda e: (e["file"], e["code"], e["what"])):
+        code = e["code"].replace("|", "\\|")
+        lines.append(f"| `{e['file']}` | `{code}` | {e['what']} | {e['why']} |")
+    return "\n".join(lines)
+
+
 def write_table() -> None:
-    """Rewrite docs/testing.md's ``<!-- mutation:table -->`` block."""
+    """Rewrite docs/testing.md's ``<!-- mutation:table -->`` and ``<!-- mutation:equivalent -->`` blocks."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from _blocks import write_blocks
 
-    write_blocks([TESTING], "mutation", {"table": render_table()})
+    write_blocks([TESTING], "mutation", {"table": render_table(), "equivalent": render_equivalents()})
 
 
 if __name__ == "__main__":

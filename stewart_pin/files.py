@@ -87,6 +87,9 @@ def _open_regular(path: str | os.PathLike[str], kind: str) -> tuple[int, int]:
 def read_bounded(path: str | os.PathLike[str], kind: str) -> bytes:
     """The bytes of ``path``, a regular file of at most ``LIMITS[kind]`` bytes.
 
+    Read in pieces of at most 1 MiB and never more than ``LIMITS[kind] + 1`` bytes in all, so a file
+    that grows while it is read costs no more memory than one at the limit.
+
     Raises:
         InputError: No such file, not readable, not a regular file, or too large (naming the limit).
     """

@@ -102,6 +102,21 @@ def test_with_the_arm_still_the_platform_carries_a_rigid_payload_of_its_inertia(
     assert np.abs(plant.derivative(2.0, x, u) - lin.derivative(2.0, x, u)).max() > 1e-3  # 33 kg do move it
 
 
+def test_a_disturbance_wrench_acts_on_the_arm_plant_as_on_the_linear_one(setup):
+    """With the arm's terms taken out, a plant with a disturbance wrench is the linear plant with the same wrench."""
+    arm, _ = setup.arm
+    still = JointMotion(SPEC.home, (0.0,) * 6, (1.0,) * 6)
+    wrench = lambda t: np.array([30.0, -20.0, 150.0, 5.0, -8.0, 3.0]) * (1.0 + t)  # noqa: E731  [N, N m]
+    st = _state(setup.platform, 3)
+    x, u = np.concatenate([st.q, st.qd]), np.full(6, 0.5)
+    bare = ArmPlant(setup.platform, None, arm, still, disturbance=wrench)
+    bare.task_terms = lambda t, st: (st.S.T @ _tree_M(setup.platform, st) @ st.S, _tree_h(setup.platform, st))
+    lin = LinearPlant(setup.platform, None, disturbance=wrench)
+    np.testing.assert_allclose(bare.derivative(1.5, x, u), lin.derivative(1.5, x, u), atol=1e-9)  # round-off
+    calm = LinearPlant(setup.platform, None)
+    assert np.abs(lin.derivative(1.5, x, u) - calm.derivative(1.5, x, u)).max() > 1e-2  # the wrench moves it
+
+
 def _tree_M(platform, st):
     M = pin.crba(platform.model, platform.model.createData(), st.Q)
     return np.triu(M) + np.triu(M, 1).T

@@ -67,6 +67,29 @@ def test_the_mutation_table_of_docs_testing_is_the_records_rendered():
     assert held["table"] == mutation.render_table(), "run python benchmarks/mutation.py --render"
 
 
+def test_every_equivalent_mutant_named_is_still_in_the_code_and_among_a_records_survivors():
+    """An explanation of a survivor as equivalent holds for that line's code: if the line changed or the
+    mutant is now killed (or was never recorded surviving), the entry is stale and must go."""
+    sys.path.insert(0, str(BENCH))
+    import json
+
+    import mutation
+
+    entries = mutation.equivalents()
+    survivors = set()
+    for path in mutation.RECORDS.glob("*.json"):
+        for r in json.loads(path.read_text(encoding="utf-8"))["rows"]:
+            if r["fate"] == "survived" and "code" in r:
+                survivors.add((r["file"], r["code"], r["what"]))
+    root = BENCH.parent
+    for e in entries:
+        code = {line.strip() for line in (root / e["file"]).read_text(encoding="utf-8").splitlines()}
+        assert e["code"] in code, f"equivalent.toml: {e['file']} no longer has the line {e['code']!r}"
+        assert (e["file"], e["code"], e["what"]) in survivors, f"equivalent.toml: no record has it surviving: {e}"
+        assert len(e["why"]) > 20, e  # a reason, not a placeholder
+    assert len({(e["file"], e["code"], e["what"]) for e in entries}) == len(entries), "an entry given twice"
+
+
 def _has_entry_point(path: Path) -> bool:
     """Whether the module ends in ``if __name__ == "__main__":`` calling something (read, not run)."""
     import ast

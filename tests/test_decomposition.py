@@ -54,3 +54,44 @@ def test_the_report_of_decompose_is_the_identities_the_loop_check_and_the_budget
     assert [c.name for c in checks[:-1]] == names and checks[-1].name.startswith("recorded Psi of a closed loop")
     assert all(c.passed for c in checks), [c for c in checks if not c.passed]
     assert budget and all(v == v for v in budget.values())  # the parts, each a number
+
+
+def test_a_scale_error_of_a_few_parts_per_billion_in_the_recorded_psi_is_flagged(monkeypatch):
+    """The check's tolerance is 1e-9 relative (round-off is 5e-15): a 1.5e-9 scale error fails it, 0.5e-9 passes."""
+    from stewart_pin.analysis import decomposition
+
+    real = decomposition.independent_perturbation
+    s = BUILTIN["paper"].replace(duration=0.5, transient=0.1)
+    setup = build(s)
+    for scale, passes in ((1.5e-9, False), (0.5e-9, True)):
+        monkeypatch.setattr(decomposition, "independent_perturbation", lambda *a, k=scale: real(*a) * (1.0 + k))
+        check, _ = closed_loop_check(s, setup=setup)
+        assert check.tolerance == decomposition.RECORDED_TOLERANCE == 1e-9
+        assert check.passed is passes and abs(check.worst - scale) < 0.2e-9, (scale, check)  # round-off 5e-15
+
+
+def test_a_run_of_one_sample_is_checked():
+    """The shortest run there is (one control period) records one Psi, which is checked, not refused."""
+    check, res = closed_loop_check(BUILTIN["paper"].replace(duration=0.01, transient=0.0))
+    assert len(res) == 1 and check.passed, check
+
+
+def test_decomposes_identities_are_drawn_over_fifty_states_from_seed_zero_by_default(monkeypatch):
+    """``identity_report``'s defaults (what ``stewart-pin decompose`` prints): 50 states, seed 0, smc-fan's loop."""
+    from stewart_pin.analysis import decomposition
+
+    seen = {}
+
+    def identities(platform, act, nominal, n, seed):
+        seen.update(n=n, seed=seed)
+        return []
+
+    def loop(scenario, controller):
+        seen.update(controller=controller, plant=scenario.plant)
+        return "loop", None
+
+    monkeypatch.setattr(decomposition, "check_identities", identities)
+    monkeypatch.setattr(decomposition, "closed_loop_check", loop)
+    monkeypatch.setattr(decomposition, "perturbation_budget", lambda *a: {})
+    checks, _, _ = identity_report(StewartPlatform.from_urdf(), BUILTIN["paper"].replace(plant="hydraulic"))
+    assert seen == {"n": 50, "seed": 0, "controller": "smc-fan", "plant": "linear"} and checks == ["loop"]

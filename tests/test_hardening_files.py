@@ -449,6 +449,28 @@ def test_the_limits_are_the_documented_ones_and_a_file_at_the_limit_is_read_whol
         read_bounded(several, "picture")
 
 
+@pytest.mark.parametrize("kind", ["scenario", "urdf"])
+def test_a_file_that_grows_while_it_is_read_costs_one_byte_past_the_limit_in_reads_of_at_most_a_mebibyte(
+    tmp_path, monkeypatch, kind
+):
+    """A file that never ends (appended to as it is read) is refused after ``limit + 1`` bytes, never more,
+    asked for in reads of at most 1 MiB: what a reader holds is bounded by the limit, whatever the file does."""
+    import stewart_pin.files as files
+
+    path = tmp_path / "growing"
+    path.write_bytes(b"x" * 10)
+    asked = []
+
+    def endless(fd, n):
+        asked.append(n)
+        return b"y" * n
+
+    monkeypatch.setattr(files.os, "read", endless)
+    with pytest.raises(InputError, match=f"grew past {LIMITS[kind]} bytes while it was read"):
+        read_bounded(path, kind)
+    assert sum(asked) == LIMITS[kind] + 1 and max(asked) <= 1024 * 1024, asked
+
+
 @pytest.mark.parametrize(("field", "value"), [("K_sv", 1e308), ("C_A", 1e13), ("coulomb_friction", -1e308),
                                               ("u_max", 1e308), ("coulomb_velocity", 1e300), ("M_A", float("inf"))])  # fmt: skip
 def test_overflowing_actuator_fields_are_refused_by_name(field, value):

@@ -502,3 +502,20 @@ def test_a_reference_that_returns_the_wrong_thing_stops_the_run_there_with_a_cle
     with pytest.raises(sp.SimulationError, match="reference.pose") as info:
         simulate(LinearPlant(platform, actuator), PD(), Odd(), 0.5)
     assert isinstance(info.value.__cause__, sp.InputError) and len(info.value.partial) == 11
+
+
+def test_the_end_stops_defaults_are_the_contact_docs_physics_describes(platform, actuator):
+    """docs/physics.md, "End stops": on the reference leg the default stop is a 13.4 Hz contact at 0.42 of
+    critical damping, sinking 0.42 mm under the static load; the figures are computed here from the defaults."""
+    from pathlib import Path
+
+    stops = EndStops()
+    home = actuator.total_dynamics(platform.cylinder_space_dynamics(platform.home_pose, np.zeros(6)))
+    m, load = float(np.diag(home.M_T)[0]), float(home.G_T[0])
+    hz = np.sqrt(stops.stiffness / m) / (2 * np.pi)
+    zeta = stops.damping / (2 * np.sqrt(stops.stiffness * m))
+    text = " ".join((Path(__file__).parents[1] / "docs" / "physics.md").read_text().split())
+    for figure in (f"{m:.0f} kg moving", f"{hz:.1f} Hz", f"{zeta:.2f} of critical", f"static load ({load:.0f} N)",
+                   f"sinks {load / stops.stiffness * 1e3:.2f} mm", f"`k = {stops.stiffness:.0e} N/m`".replace("+0", ""),
+                   f"`c = {stops.damping:.0e} N s/m`".replace("+0", "")):  # fmt: skip
+        assert figure in text, figure

@@ -273,7 +273,7 @@ class Held(NamedTuple):
 
 @dataclass(frozen=True)
 class EndStops:
-    """Stiff spring-damper end stops at the stroke limits, used when a run asks for them.
+    """Stiff spring-damper end stops at the stroke limits, used when a run asks for them (``docs/physics.md``, "End stops").
 
     Attributes:
         stiffness: Contact stiffness [N/m].

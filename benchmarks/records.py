@@ -3,6 +3,7 @@
 Usage:
     python benchmarks/records.py --run [NAME ...]   # run benchmarks, store their figures, rewrite the docs
     python benchmarks/records.py --render           # only rewrite docs/performance.md from records.json
+    python benchmarks/records.py --suite-log LOG    # keep the suite's count and time from a .ci/run log
 
 ``benchmarks/records.json`` holds, per benchmark, the command, the figures its ``main()`` returned
 (the same numbers it prints), the machine (CPU model, cores) and the date. ``docs/performance.md``
@@ -39,6 +40,7 @@ DOCUMENTS = (
     HERE.parent / "docs" / "interop.md",
     HERE.parent / "docs" / "results.md",
     HERE.parent / "docs" / "physics.md",
+    HERE.parent / "docs" / "testing.md",
 )
 
 #: name -> (script, arguments, what it measures). The order is the document's.
@@ -217,6 +219,8 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         lines += [f"| {k} | {_value(v)} |" for k, v in r["figures"].items()]
         out[name] = "\n".join(lines)
     out["readme_main_job"] = _main_job_sentence(records.get("main_job"))
+    out["readme_suite"] = _suite_sentence(records.get("suite"), readme=True)
+    out["suite"] = _suite_sentence(records.get("suite"), readme=False)
     return out
 
 
@@ -428,6 +432,46 @@ def _main_job_sentence(r: dict[str, Any] | None) -> str:
     )
 
 
+def _minutes(seconds: float) -> str:
+    m, s = divmod(round(seconds), 60)
+    return f"{m} min {s} s" if m else f"{s} s"
+
+
+def _suite_sentence(r: dict[str, Any] | None, readme: bool) -> str:
+    """The README's and docs/testing.md's sentence on the suite's time, from the ``suite`` record."""
+    if r is None:
+        return "The suite's time is not recorded yet (`python benchmarks/records.py --suite-log LOG`)."
+    f, m = r["figures"], r["machine"]
+    source = f"`{r['command']}` on the log of `.ci/run`, {r['date']}"
+    if readme:
+        return (
+            f"On a {m['cores']}-core {m['cpu']} machine the suite ({f['tests']:.0f} tests) took "
+            f"{_minutes(f['suite_s'])} on {f['workers']:.0f} workers, the whole of `.ci/run` "
+            f"{_minutes(f['ci_run_s'])}; its quick tier (`pytest -m quick`) {f['quick_tests']:.0f} tests, "
+            f"{f['quick_test_s']:.1f} s of test time summed over the workers ({source})."
+        )
+    return (
+        f"In the last recorded `.ci/run` ({source}; {m['cores']} cores, {m['cpu']}): the suite's "
+        f"{f['tests']:.0f} tests in {_minutes(f['suite_s'])} on {f['workers']:.0f} workers, the whole run "
+        f"{_minutes(f['ci_run_s'])}; the quick tier's {f['quick_tests']:.0f} tests {f['quick_test_s']:.1f} s of "
+        f"test time summed over the workers, the other {f['rest_tests']:.0f} tests {f['rest_test_s']:.0f} s."
+    )
+
+
+def record_suite(log: str) -> dict[str, Any]:
+    """Read a ``.ci/run`` log (``benchmarks/suite_log.py``) and keep its figures as the ``suite`` record."""
+    figures = importlib.import_module("suite_log").main([log])
+    records = load()
+    records["suite"] = {
+        "command": "python benchmarks/suite_log.py LOG",
+        "figures": {k: float(v) for k, v in figures.items()},
+        "machine": machine(),
+        "date": datetime.date.today().isoformat(),
+    }
+    RECORDS.write_text(json.dumps(records, indent=2) + "\n", encoding="utf-8")
+    return records
+
+
 def write(records: dict[str, Any]) -> None:
     """Rewrite every block in the documents that hold it; a block none holds is an error."""
     write_blocks(DOCUMENTS, "records", render(records))
@@ -439,10 +483,16 @@ def main(argv: list[str] | None = None) -> int:
         "--run", nargs="*", metavar="NAME", help=f"run these benchmarks (default all: {', '.join(BENCHMARKS)})"
     )
     ap.add_argument("--render", action="store_true", help="only rewrite the document from records.json")
+    ap.add_argument(
+        "--suite-log", metavar="LOG", help="keep the suite's figures of this .ci/run log (the `suite` record)"
+    )
     args = ap.parse_args(argv)
-    if args.run is None and not args.render:
-        ap.error("give --run [NAME ...] or --render")
-    records = run(args.run) if args.run is not None else load()
+    if args.run is None and not args.render and args.suite_log is None:
+        ap.error("give --run [NAME ...], --suite-log LOG or --render")
+    if args.suite_log is not None:
+        records = record_suite(args.suite_log)
+    else:
+        records = run(args.run) if args.run is not None else load()
     write(records)
     return 0
 

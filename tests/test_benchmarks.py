@@ -117,3 +117,37 @@ def test_the_mutation_runner_answers_on_its_command_line():
         [sys.executable, str(BENCH / "mutation.py"), "--help"], capture_output=True, text=True, timeout=300
     )
     assert out.returncode == 0 and "usage:" in out.stdout.lower() and "--record" in out.stdout, out.stderr
+
+
+_LOG = """\
+created: 2/2 workers
+2 workers [955 items]
+........
+quick tier (pytest -m quick): 560 tests, 44.2 s of test time summed over the workers
+the rest of the suite: 395 tests, 970.4 s of test time summed over the workers
+================= 955 passed, 3 warnings in 530.12s (0:08:50) =================
+.ci/run: 618 s
+"""
+
+
+def test_the_suite_record_reads_a_passing_logs_count_and_times_and_refuses_any_other_log(tmp_path):
+    """``benchmarks/suite_log.py``: the README's suite sentence comes from these figures, so a failed run,
+    a log cut short or one without a tier line must not give any."""
+    sys.path.insert(0, str(BENCH))
+    import suite_log
+
+    assert suite_log.read_log(_LOG) == {
+        "tests": 955.0, "suite_s": 530.12, "workers": 2.0, "quick_tests": 560.0, "quick_test_s": 44.2,
+        "rest_tests": 395.0, "rest_test_s": 970.4, "ci_run_s": 618.0,
+    }  # fmt: skip
+    failed = _LOG.replace("955 passed", "2 failed, 953 passed")
+    for text, why in ((failed, "did not pass: 2 failed"), (_LOG.split("=====")[0], "no pytest summary"),
+                      (_LOG.replace("quick tier", "quick"), "lacks the quick tier's line"),
+                      (_LOG.replace(".ci/run: 618 s", ""), "lacks `.ci/run: S s`"),
+                      (_LOG.replace("955 passed", "1 error, 955 passed"), "did not pass")):  # fmt: skip
+        with pytest.raises(suite_log.LogError, match=why):
+            suite_log.read_log(text)
+    log = tmp_path / "ci.log"
+    log.write_text(failed)
+    with pytest.raises(SystemExit, match="did not pass"):
+        suite_log.main([str(log)])

@@ -34,6 +34,7 @@ import os
 import random
 import shlex
 import signal
+import subprocess
 import sys
 import tempfile
 import time
@@ -275,13 +276,21 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--render", action="store_true", help="only rewrite docs/testing.md's table from the records")
     ap.add_argument(
+        "--backfill-code",
+        action="store_true",
+        help="give the rows of records made before rows kept their code the code of their line, where the"
+        " record's files are unchanged since the commit that wrote it; then rewrite the table",
+    )
+    ap.add_argument(
         "--survivors-of",
         type=Path,
         default=None,
         help="run only the mutants that survived in this earlier --json (e.g. again, with --anchors)",
     )
     args = ap.parse_args(argv)
-    if args.render:
+    if args.render or args.backfill_code:
+        for line in backfill_code() if args.backfill_code else []:
+            print(line)
         write_table()
         return 0
     rng = random.Random(args.seed)
@@ -357,6 +366,36 @@ def _code(rel: str, line: int) -> str:
     """The source line ``line`` of ``rel`` as it is now, stripped: what an equivalence is stated against."""
     lines = (ROOT / rel).read_text(encoding="utf-8").splitlines()
     return lines[line - 1].strip() if 0 < line <= len(lines) else ""
+
+
+def _git(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=False)
+
+
+def backfill_code() -> list[str]:
+    """Add each row's ``code`` to the records that lack it, where that is still the code the run mutated.
+
+    A record's line numbers are those of its files when it was written; where none of its files has
+    changed since the commit that last wrote the record's content (nor in the work tree), the line is
+    still the one mutated. Returns one line per record: backfilled, or why not.
+    """
+    out = []
+    for path in sorted(RECORDS.glob("*.json")):
+        rec = json.loads(path.read_text(encoding="utf-8"))
+        if all("code" in r for r in rec["rows"]):
+            continue
+        rel = path.relative_to(ROOT).as_posix()
+        commit = _git("log", "--follow", "--diff-filter=AM", "--format=%H", "-1", "--", rel).stdout.strip()
+        files = sorted({r["file"] for r in rec["rows"]})
+        moved = [f for f in files if not commit or _git("diff", "--quiet", commit, "--", f).returncode != 0]
+        if moved:
+            out.append(f"{path.stem}: left as it is, changed since it was recorded: {', '.join(moved)}")
+            continue
+        for r in rec["rows"]:
+            r["code"] = _code(r["file"], r["line"])
+        path.write_text(json.dumps(rec, indent=1) + "\n", encoding="utf-8")
+        out.append(f"{path.stem}: code backfilled ({len(rec['rows'])} rows, files as of {commit[:7]})")
+    return out
 
 
 # ------------------------------------------------------------------ the table of docs/testing.md

@@ -219,6 +219,49 @@ def test_the_arm_is_drawn_where_the_appended_model_puts_it(setup):
         np.testing.assert_allclose(body @ arm.link_poses(qa, [link])[link], want, atol=1e-12)
 
 
+def test_the_arms_yaw_turns_it_about_the_platforms_z_axis_at_its_mount(setup):
+    """A yaw of 40 deg puts every link where the unturned arm's is, turned by Rz(40 deg) (counter-clockwise seen
+    from above) about the mount point."""
+    from stewart_pin.model.arm import MountedArm
+
+    arm, motion = setup.arm
+    mount, yaw = arm.placement.translation.copy(), np.radians(40.0)
+    flat = MountedArm(arm.urdf, mount, 0.0, 9.81)
+    turned = MountedArm(arm.urdf, mount, yaw, 9.81)
+    c, s = np.cos(yaw), np.sin(yaw)
+    turn = np.eye(4)
+    turn[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    at, back = np.eye(4), np.eye(4)
+    at[:3, 3], back[:3, 3] = mount, -mount
+    qa = motion.at(1.7)[0]
+    links = ["shoulder_link", "forearm_link", "wrist_3_link"]
+    for link, pose in turned.link_poses(qa, links).items():
+        want = at @ turn @ back @ flat.link_poses(qa, links)[link]
+        np.testing.assert_allclose(pose, want, atol=1e-12)  # round-off of a 1 m arm's kinematics
+    assert abs(turned.mass - flat.mass) < 1e-12
+
+
+def test_the_arm_plants_held_forms_equal_its_plain_derivative_and_leg_motion(setup):
+    """What the simulator calls each RK4 stage (``held_derivative``, ``held_leg_motion``) equals the plain
+    ``derivative`` and ``leg_motion``, and the leg motion is the kinematics': ``l``, ``J qd``, ``J qdd + Jdot qd``."""
+    plant = setup.plant
+    st = _state(setup.platform, 5)
+    x, u = np.concatenate([st.q, st.qd]), np.array([0.5, -0.3, 1.2, 0.0, -2.0, 0.8])
+    held = plant.hold(u)
+    xdot = plant.held_derivative(2.3, x, held)
+    assert xdot.shape == (12,)
+    np.testing.assert_array_equal(xdot, plant.derivative(2.3, x, u))
+    np.testing.assert_array_equal(xdot[:6], st.qd)
+    lengths, ld, ldd = plant.held_leg_motion(2.3, x, u, held, xdot)
+    want = plant.leg_motion(2.3, x, u)
+    for got, exp in zip((lengths, ld, ldd), want):
+        np.testing.assert_allclose(got, exp, rtol=0, atol=1e-12)  # the same sums, in another order at most
+    J = setup.platform.leg_jacobian(st.q)
+    np.testing.assert_allclose(lengths, setup.platform.leg_lengths(st.q), atol=1e-12)
+    np.testing.assert_allclose(ld, J @ st.qd, atol=1e-12)
+    np.testing.assert_allclose(ldd, st.leg_acceleration(xdot[6:]), atol=1e-12)
+
+
 def test_a_fast_arm_gets_the_integrator_steps_it_needs(setup):
     arm, _ = setup.arm
     fast = JointMotion(SPEC.home, (0.1,) * 6, (40.0,) * 6)

@@ -95,8 +95,7 @@ class MountedArm:
         Acc = np.concatenate([np.zeros(6), qdd])
         M = pin.crba(self.model, self._data, Q)
         b = pin.rnea(self.model, self._data, Q, V, Acc)
-        A = np.triu(M[:6, :6]) + np.triu(M[:6, :6], 1).T  # crba fills the upper triangle
-        return A, np.array(b[:6])
+        return np.array(M[:6, :6]), np.array(b[:6])  # Python's crba returns the whole symmetric matrix
 
     def composite_inertia(self, q: np.ndarray) -> pin.Inertia:
         """The arm held still at ``q`` as one rigid body, in the platform body's frame (sum of its bodies' inertias)."""

@@ -58,8 +58,8 @@ class ArmPlant(LinearPlant):
             raise InputError("motion", f"the arm has {arm.nq} joints, its motion {len(motion.home)}")
         self.arm, self.motion = arm, motion
         joint = platform.model.joints[platform.dynamics.platform_joint_id]
-        self._ff_q = slice(joint.idx_q, joint.idx_q + 7)
-        self._ff_v = slice(joint.idx_v, joint.idx_v + 6)
+        self._ff_q = slice(joint.idx_q, joint.idx_q + joint.nq)
+        self._ff_v = slice(joint.idx_v, joint.idx_v + joint.nv)
         self._rows = np.asarray(platform.dynamics.prismatic_rows)
         self._data = platform.model.createData()
 
@@ -68,8 +68,7 @@ class ArmPlant(LinearPlant):
         model, data = self.platform.model, self._data
         S, Q, Qd = st.S, st.Q, st.Qd
         bias = st.Sdot @ st.qd
-        M = pin.crba(model, data, Q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = pin.crba(model, data, Q)  # whole and symmetric (Pinocchio's Python binding fills the lower triangle)
         h = pin.rnea(model, data, Q, Qd, bias)
         qa, qda, qdda = self.motion.at(t)
         A, b = self.arm.load(Q[self._ff_q], Qd[self._ff_v], qa, qda, qdda)

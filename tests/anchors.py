@@ -417,6 +417,41 @@ def _zoo_table(a: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _zoo_summary(a: dict[str, Any]) -> str:
+    """The zoo against its targets, one row per rig and plant; a figure that misses its target is marked ✗."""
+    lines = [
+        "| rig | plant | smc-fan, of the leg motion (<= 1 %) | smc / smc-fan (>= 2) | pid / smc-fan (>= 1) "
+        "| u > 10 Hz, smc-fan / smc-eso (< 0.05) | best Psi skill (<= 0.5) | smc-fan's (< 1) | runs completed |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def mark(text: str, ok: bool) -> str:
+        return text if ok else f"{text} ✗"
+
+    for cid, case in a["cases"].items():
+        if not cid.startswith("zoo/"):
+            continue
+        _, rig, plant = cid.split("/")
+        c = case["controllers"]
+        fan = c["smc-fan"]
+        share = fan["rms_error_m"] / fan["leg_motion_m"]
+        to_smc, to_pid = c["smc"]["rms_error_m"] / fan["rms_error_m"], c["pid"]["rms_error_m"] / fan["rms_error_m"]
+        hf = (fan["hf_fraction"], c["smc-eso"]["hf_fraction"])
+        skills = [m["psi_skill"] for m in c.values() if m.get("psi_skill") is not None]
+        done = sum(m["status"] == "completed" for m in c.values())
+        cells = [
+            mark(f"{100 * share:.2f} %", share <= 0.01),
+            mark(f"{to_smc:.1f}", to_smc >= 2.0),
+            mark(f"{to_pid:.1f}", to_pid >= 1.0),
+            mark(f"{hf[0]:.3f} / {hf[1]:.3f}", max(hf) < 0.05),
+            mark(f"{min(skills):.2f}", min(skills) <= 0.5),
+            mark(f"{fan['psi_skill']:.2f}", fan["psi_skill"] < 1.0),
+            mark(f"{done} of {len(c)}", done == len(c)),
+        ]
+        lines.append(f"| {rig} | {plant} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def ablation_steps(a: dict[str, Any], base: str, plant: str) -> list[dict[str, Any]]:
     """The attribution of an anchored ablation case (:func:`stewart_pin.analysis.ablation.attribution`)."""
     from stewart_pin.analysis.ablation import attribution
@@ -489,6 +524,7 @@ TABLES = {
     "estimation": _estimation_table,
     "builtin": _builtin_table,
     "zoo": _zoo_table,
+    "zoo_summary": _zoo_summary,
 }
 
 

@@ -141,6 +141,20 @@ def test_the_design_printout_names_each_rule_and_gain(capsys):
     assert "smc-eso:" in out and "bandwidth = 80 rad/s" in out and "sampled loop: spectral radius" in out
 
 
+def test_the_readmes_design_excerpt_is_what_design_prints_on_the_paper_scenario():
+    """README, "Your own platform": every line of its printout excerpt is a line of ``design_text`` on the
+    paper scenario (the default controllers), in the same order; a changed rule or gain fails here."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    block = readme.split("```\ngains designed for rig", 1)[1].split("```", 1)[0]
+    excerpt = ("gains designed for rig" + block).rstrip("\n").splitlines()
+    text, _ = design_text(build(BUILTIN["paper"]), list(registry().defaults()), registry())
+    lines, at = text.splitlines(), 0
+    for line in excerpt:
+        assert line in lines[at:], f"README's design excerpt: {line!r} is not printed (after line {at})"
+        at = lines.index(line, at) + 1
+    assert len(excerpt) >= 8
+
+
 def test_the_printout_says_where_a_sliding_controllers_modes_miss_the_layers_target():
     """The header says the boundary layer keeps every mode at 0.99; smc-fan's heaviest mode on the
     reference rig is set by its network, not the layer (1.004), and its line says so, smc's does not."""

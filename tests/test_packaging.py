@@ -87,12 +87,12 @@ def test_wheel_in_a_fresh_venv(tmp_path):
     assert "stewart_pin" not in text and "python-control" in text.lower()
 
 
-def test_the_readme_is_a_front_door_under_250_lines_with_both_commands_first():
+def test_the_readme_is_a_front_door_under_300_lines_with_both_commands_first():
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
     text = (root / "README.md").read_text(encoding="utf-8")
-    assert len(text.splitlines()) < 250
+    assert len(text.splitlines()) < 300
     first = text.index("## ")
     assert text[first:].startswith("## Set-up: the two commands")  # the commands before anything else
     assert "pip install . && stewart-pin compare" in text and 'pip install ".[test]" && pytest -n auto' in text

@@ -39,6 +39,7 @@ import sys
 import tempfile
 import time
 import tomllib
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -372,12 +373,36 @@ def _git(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=False)
 
 
+def _bare(rows: list[dict]) -> list[tuple]:
+    return [(r["file"], r["line"], r["what"], r["fate"]) for r in rows]
+
+
+def _content_commit(rel: str, rec: dict) -> str:
+    """The oldest commit from which the record at ``rel`` has had its rows' fates as now ('' if none)."""
+    found = ""
+    for commit in _git("log", "--follow", "--format=%H", "--", rel).stdout.split():
+        names = _git("show", "--name-only", "--format=", commit).stdout.split()
+        then = [n for n in names if n.startswith("benchmarks/mutation/") and n.endswith(".json")]
+        older = None
+        for n in then:
+            shown = _git("show", f"{commit}:{n}")
+            if shown.returncode == 0 and _bare(json.loads(shown.stdout)["rows"]) == _bare(rec["rows"]):
+                older = commit
+        if older is None:
+            break
+        found = older
+    return found
+
+
 def backfill_code() -> list[str]:
     """Add each row's ``code`` to the records that lack it, where that is still the code the run mutated.
 
-    A record's line numbers are those of its files when it was written; where none of its files has
-    changed since the commit that last wrote the record's content (nor in the work tree), the line is
-    still the one mutated. Returns one line per record: backfilled, or why not.
+    A record's line numbers are those of its files when it was run. They are taken to be the lines
+    of the files now only where none of the files has changed since the commit that last wrote the
+    record's content (nor in the work tree) and every row's line and mutation is one this runner
+    generates from the file now (a file edited between the run and that commit shifts its lines,
+    and its rows then name mutations their lines do not hold). Returns one line per record:
+    backfilled, or why not.
     """
     out = []
     for path in sorted(RECORDS.glob("*.json")):
@@ -385,11 +410,20 @@ def backfill_code() -> list[str]:
         if all("code" in r for r in rec["rows"]):
             continue
         rel = path.relative_to(ROOT).as_posix()
-        commit = _git("log", "--follow", "--diff-filter=AM", "--format=%H", "-1", "--", rel).stdout.strip()
+        commit = _content_commit(rel, rec)
         files = sorted({r["file"] for r in rec["rows"]})
         moved = [f for f in files if not commit or _git("diff", "--quiet", commit, "--", f).returncode != 0]
         if moved:
             out.append(f"{path.stem}: left as it is, changed since it was recorded: {', '.join(moved)}")
+            continue
+        unmatched = []
+        for f in files:
+            have = Counter((m.line, m.what) for m in mutants(ROOT / f))
+            need = Counter((r["line"], r["what"]) for r in rec["rows"] if r["file"] == f)
+            if need - have:
+                unmatched.append(f"{f} ({sum((need - have).values())} rows)")
+        if unmatched:
+            out.append(f"{path.stem}: left as it is, rows whose line holds no such mutation: {', '.join(unmatched)}")
             continue
         for r in rec["rows"]:
             r["code"] = _code(r["file"], r["line"])

@@ -91,6 +91,19 @@ def test_the_sampled_map_predicts_one_period_of_the_nonlinear_hydraulic_plant(pl
         np.testing.assert_array_less(np.abs(odd - want)[block], tol * np.abs(want[block]).max())
 
 
+def test_a_time_varying_plant_is_linearised_at_t_zero(platform):
+    """``linearise`` differentiates the plant's derivative at t = 0 [s]: a plant whose derivative scales with
+    ``1 + t`` gives the plain plant's A and B exactly (the scale is 1 at t = 0, and twice that at t = 1)."""
+
+    class Ageing(LinearPlant):
+        def derivative(self, t, x, u):
+            return (1.0 + t) * super().derivative(t, x, u)
+
+    plain, ageing = linearise(LinearPlant(platform)), linearise(Ageing(platform))
+    np.testing.assert_array_equal(ageing.A, plain.A)
+    np.testing.assert_array_equal(ageing.B, plain.B)
+
+
 def test_bad_steps_periods_and_poses_are_refused(platform):
     plant = LinearPlant(platform, sp.HydraulicActuator())
     for step in (0.0, -1e-7, 1.5e-3, float("nan"), "1e-7"):

@@ -256,6 +256,26 @@ def test_the_figure_labels_each_mark_once_and_centres_the_controllers():
     )
 
 
+@pytest.mark.parametrize("n", [1, 3, 9])
+def test_the_figures_labels_fit_inside_it_and_do_not_overlap_whatever_the_number_of_controllers(n):
+    """With one, three or nine controllers (long names), every tick label, the axis label and the legend
+    lie inside the figure, and no two tick labels overlap: the figure widens with the controllers."""
+    vals = [1e-3, 2e-3, 3e-3, 5e-3, 8e-3]
+    st = study(_records({f"smc-fan-variant-{k}": vals for k in range(n)}), ["rms_error_m"])
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = study_figure(st)
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.canvas.draw()
+    page = fig.bbox
+    ax = fig.axes[0]
+    ticks = [t.get_window_extent(renderer) for t in ax.get_xticklabels()]
+    texts = [*ticks, ax.yaxis.label.get_window_extent(renderer), ax.get_legend().get_window_extent(renderer)]
+    for box in texts:  # inside the figure, to a pixel
+        assert page.x0 - 1 <= box.x0 and box.x1 <= page.x1 + 1 and page.y0 - 1 <= box.y0 and box.y1 <= page.y1 + 1
+    assert all(a.x1 <= b.x0 for a, b in zip(ticks, ticks[1:])), [(a.x0, a.x1) for a in ticks]
+
+
 def test_a_studys_default_seed_is_zero_on_runs_whose_resamples_differ_by_seed():
     """With seven distinct values the bootstrap's percentiles move with the seed, so the default is visible."""
     vals = [1e-3, 2e-3, 3.5e-3, 4e-3, 6e-3, 9e-3, 1.3e-2]

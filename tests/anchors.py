@@ -452,6 +452,89 @@ def _zoo_summary(a: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _zoo_rows(a: dict[str, Any]) -> list[tuple[str, str, dict[str, Any]]]:
+    return [(*cid.split("/")[1:], case["controllers"]) for cid, case in a["cases"].items() if cid.startswith("zoo/")]
+
+
+def _share(m: dict[str, Any]) -> float:
+    return m["rms_error_m"] / m["leg_motion_m"]
+
+
+def _places(items: list[str]) -> str:
+    return "none" if not items else items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _zoo_findings(a: dict[str, Any]) -> str:
+    """The zoo's findings against its targets, each figure computed from the anchors (the bullets under the table)."""
+    rows = _zoo_rows(a)
+    runs = [(rig, plant, name, m) for rig, plant, c in rows for name, m in c.items()]
+    done = sum(m["status"] == "completed" for *_, m in runs)
+    est = [
+        (m["hf_fraction"], f"{name} on the {plant} {rig}")
+        for rig, plant, name, m in runs
+        if name in ("smc-fan", "smc-eso")
+    ]
+    worst_hf, worst_at = max(est)
+    chatter = [at for hf, at in est if hf >= 0.05]
+    lin = [(rig, c["smc"]["rms_error_m"] / c["smc-fan"]["rms_error_m"]) for rig, plant, c in rows if plant == "linear"]
+    lin_ratios, lin_not = [r for _, r in lin], [f"{rig} ({r:.1f} x)" for rig, r in lin if r < 2.0]
+    hyd = [
+        (rig, c["smc"]["rms_error_m"] / c["smc-fan"]["rms_error_m"]) for rig, plant, c in rows if plant == "hydraulic"
+    ]
+    half = [f"{rig} ({r:.1f} x)" for rig, r in hyd if r >= 2.0]
+    not_half = [f"{rig} ({r:.1f} x)" for rig, r in hyd if r < 2.0]
+    pid_worse = [
+        f"the {plant} {rig}" for rig, plant, c in rows if c["smc-fan"]["rms_error_m"] > c["pid"]["rms_error_m"]
+    ]
+    within = [
+        f"the {plant} {rig} ({100 * _share(c['smc-fan']):.2f} %)"
+        for rig, plant, c in rows
+        if _share(c["smc-fan"]) <= 0.01
+    ]
+    beyond = [
+        f"the {plant} {rig} ({100 * _share(c['smc-fan']):.2g} %)"
+        for rig, plant, c in rows
+        if _share(c["smc-fan"]) > 0.01
+    ]
+    eso_in = [f"the {plant} {rig}" for rig, plant, c in rows if _share(c["smc-eso"]) <= 0.01]
+    eso_out = [
+        f"the {plant} {rig} ({100 * _share(c['smc-eso']):.2g} %)"
+        for rig, plant, c in rows
+        if _share(c["smc-eso"]) > 0.01
+    ]
+    smc_lin = [1e3 * c["smc"]["rms_error_m"] for _, plant, c in rows if plant == "linear"]
+    best = [
+        (min(m["psi_skill"] for m in c.values() if m.get("psi_skill") is not None), rig, plant)
+        for rig, plant, c in rows
+    ]
+    skill_out = [f"the {plant} {rig} ({b:.2f})" for b, rig, plant in best if b > 0.5]
+    fan_out = [
+        f"the {plant} {rig} ({c['smc-fan']['psi_skill']:.2f})"
+        for rig, plant, c in rows
+        if c["smc-fan"]["psi_skill"] >= 1.0
+    ]
+    lines = [
+        f"- {done} of {len(runs)} runs complete. "
+        + (f"smc-fan or smc-eso chatters on {_places(chatter)}" if chatter else "No smc-fan or smc-eso run chatters")
+        + f" (the most: {worst_at}, {100 * worst_hf:.1f} % of its command's energy above 10 Hz).",
+        "- smc-fan's error is at most half smc's on the linear plant of "
+        + ("every rig" if not lin_not else f"every rig but {_places(lin_not)}")
+        + f" ({min(lin_ratios):.1f} to {max(lin_ratios):.0f} x lower than smc's)",
+        f"  and on the hydraulic {_places(half)}; not on the hydraulic {_places(not_half)}. It is no worse than pid's "
+        + ("everywhere." if not pid_worse else f"everywhere but on {_places(pid_worse)}."),
+        f"- smc-fan's error is within 1 % of the leg motion on {_places(within)}; beyond it on {_places(beyond)}.",
+        f"  smc-eso is within 1 % on {_places(eso_in)}; beyond it on {_places(eso_out)}.",
+        f"- Conventional SMC's error is {min(smc_lin):.1f}-{max(smc_lin):.1f} mm on every rig on the linear plant: without an",
+        "  estimate its surface settles where the reaching term balances the perturbation",
+        "  (`e = Psi_a T / (r c)`), and `Psi_a` is mostly gravity, the same on every rig.",
+        "- The best estimator's skill is at most 0.5 on every rig and plant"
+        + (f" but {_places(skill_out)}" if skill_out else "")
+        + "; smc-fan's is below 1 everywhere"
+        + (f" but on {_places(fan_out)}." if fan_out else "."),
+    ]
+    return "\n".join(lines)
+
+
 def ablation_steps(a: dict[str, Any], base: str, plant: str) -> list[dict[str, Any]]:
     """The attribution of an anchored ablation case (:func:`stewart_pin.analysis.ablation.attribution`)."""
     from stewart_pin.analysis.ablation import attribution
@@ -525,6 +608,7 @@ TABLES = {
     "builtin": _builtin_table,
     "zoo": _zoo_table,
     "zoo_summary": _zoo_summary,
+    "zoo_findings": _zoo_findings,
 }
 
 

@@ -24,6 +24,7 @@ from stewart_pin.control.model import LegLimits, state_form
 from stewart_pin.control.sampling import zoh_coefficients
 from stewart_pin.control.synthesis import (
     DesignSpec,
+    design_in_modes,
     designed,
     observer_bandwidth,
     observer_in_modes,
@@ -343,3 +344,83 @@ def test_a_checks_plain_data_names_its_worst_corner_in_order():
     assert d["worst_case"] == {"mass_factor": 1.5, "ksv_factor": 1 / 1.3}
     assert d["modal_radius"] == 0.97 and d["modal_mass_factor"] == 2.0 and d["stable"] is False
     assert "with M_TL x1.5, K_sv x0.769" in chk.warning and "unstable" in chk.warning
+
+
+# ---------------------------------------------------------------- the design searches on known landscapes
+# ``closed_loop_radii`` replaced by a function of the searched quantity alone, so that each search's
+# scan, floor and tie rule can be followed by hand (the real loops never put them on a tie).
+
+
+def _reaching_search(monkeypatch, radius):
+    """``reaching_gains``'s ratio on a landscape ``radius(ratio)``, and the ratios it evaluated."""
+    from stewart_pin.control import synthesis
+
+    asked = []
+
+    def fake(factory, nominal, dt, limits, cases, *, samples, sliding, **options):
+        ratio = sliding.K * dt / sliding.Phi
+        asked.append(ratio)
+        return [radius(ratio)]
+
+    monkeypatch.setattr(synthesis, "closed_loop_radii", fake)
+    g = reaching_gains(FreeLeg, Nominal(), state_form(Nominal()), 0.01, LIMITS)
+    return g.K * 0.01 / g.Phi, asked
+
+
+def test_the_reaching_search_scans_down_by_0_8_to_its_floor_and_keeps_the_largest_ratio_near_the_best(monkeypatch):
+    """Never at 0.99: every ratio 0.8^k down to the floor 0.05 is tried (k = 0..13), and the largest ratio within
+    0.005 of the best radius is kept: radius 1.02 + 0.1 r is best at 0.8^13 (0.055), within 0.005 from 0.8^11."""
+    r, asked = _reaching_search(monkeypatch, lambda ratio: 1.02 + 0.1 * ratio)
+    # 1, then the floor (is it more than 0.005 better?), then 0.8 ... 0.8^13 (0.8^14 = 0.044 is below the floor)
+    np.testing.assert_allclose(asked, [1.0, 0.05, *(0.8**k for k in range(1, 14))], rtol=1e-12)
+    assert r == pytest.approx(0.8**11, rel=1e-12)
+
+
+def test_the_reaching_search_scans_when_the_floor_is_more_than_0_005_better_and_keeps_a_ratio_near_the_best(
+    monkeypatch,
+):
+    """Radius 1 + 0.0074 r: the floor's (1.0004) is 0.007 below the first (1.0074), more than 0.005, so the search
+    scans; none meets 0.99, the best is at 0.8^13, and the largest ratio within 0.005 of it is 0.64."""
+    r, _ = _reaching_search(monkeypatch, lambda ratio: 1.0 + 0.0074 * ratio)
+    assert r == pytest.approx(0.64, rel=1e-12)
+
+
+def test_the_reaching_search_stops_at_the_first_ratio_that_meets_the_target(monkeypatch):
+    """Radius 0.9 + 0.12 r meets 0.99 from r <= 0.75: the scan stops at 0.64, the first below, and asks no more."""
+    r, asked = _reaching_search(monkeypatch, lambda ratio: 0.9 + 0.12 * ratio)
+    assert r == pytest.approx(0.64, rel=1e-12)
+    np.testing.assert_allclose(asked, [1.0, 0.05, 0.8, 0.64], rtol=1e-12)
+
+
+class _Observed:
+    """A controller whose only part the observer search reads is its ``sliding`` gains."""
+
+    built: list = []
+
+    def __init__(self, nominal, dt, *, limits, observer, **options):
+        _Observed.built.append(observer.bandwidth)
+        self.sliding = SlidingGains(c=1.0 / dt, K=20.0, Phi=20.0 * dt)
+
+
+def _observer_search(monkeypatch, radius):
+    from stewart_pin.control import synthesis
+
+    monkeypatch.setattr(synthesis, "closed_loop_radii", lambda *a, observer, **k: [radius(observer.bandwidth)])
+    _Observed.built = []
+    gains, sliding = design_in_modes(_Observed, Nominal(), 0.01, LIMITS, lambda w: ESOGains(bandwidth=w))
+    return gains.bandwidth, sliding
+
+
+def test_the_observer_search_scans_down_to_its_floor_and_on_a_tie_keeps_the_fastest_observer(monkeypatch):
+    """w0 = 0.8 / T = 80 rad/s; a flat landscape above 0.99: fourteen bandwidths 80 x 0.8^k down to 5 % of w0
+    are tried, and of equal radii the fastest (80) is kept, with the sliding gains designed for it."""
+    w, sliding = _observer_search(monkeypatch, lambda bw: 1.01)
+    np.testing.assert_allclose(_Observed.built, [80.0 * 0.8**k for k in range(14)], rtol=1e-12)
+    assert w == pytest.approx(80.0, rel=1e-12) and sliding.c == pytest.approx(100.0)
+
+
+def test_the_observer_search_keeps_the_best_when_none_meets_the_target_and_the_first_that_does(monkeypatch):
+    w, _ = _observer_search(monkeypatch, lambda bw: 0.995 + bw / 8000.0)  # best at the slowest tried
+    assert w == pytest.approx(80.0 * 0.8**13, rel=1e-12)
+    w, _ = _observer_search(monkeypatch, lambda bw: 0.95 + bw / 1000.0)  # 0.99 met from 40 rad/s down
+    assert w == pytest.approx(80.0 * 0.8**4, rel=1e-12) and len(_Observed.built) == 5  # 32.8 rad/s, then stops

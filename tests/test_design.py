@@ -424,3 +424,38 @@ def test_the_observer_search_keeps_the_best_when_none_meets_the_target_and_the_f
     assert w == pytest.approx(80.0 * 0.8**13, rel=1e-12)
     w, _ = _observer_search(monkeypatch, lambda bw: 0.95 + bw / 1000.0)  # 0.99 met from 40 rad/s down
     assert w == pytest.approx(80.0 * 0.8**4, rel=1e-12) and len(_Observed.built) == 5  # 32.8 rad/s, then stops
+
+
+def test_the_early_stop_keeps_the_specified_reaching_ratio(monkeypatch):
+    """A flat landscape stops the search at its first ratio, which is the spec's (0.5 here, not 1): Phi = K T / 0.5."""
+    from stewart_pin.control import synthesis
+
+    monkeypatch.setattr(synthesis, "closed_loop_radii", lambda *a, **k: [1.01])
+    spec = DesignSpec(reaching_ratio=0.5)
+    g = reaching_gains(FreeLeg, Nominal(), state_form(Nominal()), 0.01, LIMITS, spec)
+    assert g.Phi == pytest.approx(g.K * 0.01 / 0.5, rel=1e-12)
+
+
+class _Unbatched(ConventionalSMC):
+    """Conventional SMC without its batched form: the loop check takes it case by case."""
+
+    batched = None
+
+
+def test_a_controller_without_a_batched_form_is_checked_case_by_case_with_the_same_radii():
+    cases = [(1.0, 1.0), (0.5, 1.0), (2.0, 1.3)]
+    got = closed_loop_radii(_Unbatched, Nominal(), 0.01, LIMITS, cases)
+    want = [closed_loop_radius(ConventionalSMC, Nominal(), 0.01, LIMITS, mass_factor=m, ksv_factor=k) for m, k in cases]
+    assert len(got) == 3 and got == want  # the same loop, bit for bit
+    assert len(set(got)) == 3  # three different legs: a list of one case repeated would not pass
+
+
+def test_without_modes_the_modal_radius_is_the_nominal_legs_and_with_them_the_nominal_mode_reads_the_nominal():
+    light = dataclasses.replace(LIMITS, modal_mass_factors=(0.5, 1.0, 2.0))
+    plain = check_loop("smc", ConventionalSMC, Nominal(), 0.01, light, modes=False)
+    assert plain.modal_case == 1.0 and plain.modal_radius == plain.radius
+    full = check_loop("smc", ConventionalSMC, Nominal(), 0.01, light)
+    radii = {m: closed_loop_radius(ConventionalSMC, Nominal(), 0.01, light, mass_factor=m) for m in (0.5, 1.0, 2.0)}
+    assert full.modal_radius == max(radii.values()) and full.modal_case == max(radii, key=radii.get)
+    only = check_loop("smc", ConventionalSMC, Nominal(), 0.01, dataclasses.replace(LIMITS, modal_mass_factors=(1.0,)))
+    assert only.modal_case == 1.0 and only.modal_radius == only.radius  # the nominal case itself, not a corner

@@ -490,8 +490,8 @@ def render_equivalents() -> str:
     """Markdown of :data:`EQUIVALENT`: per module, the mutated code, the mutation and why it is equivalent."""
     lines = ["| module | code | mutation | why it is equivalent |", "|---|---|---|---|"]
     for e in sorted(equivalents(), key=lambda e: (e["file"], e["code"], e["what"])):
-        code = e["code"].replace("|", "\\|")
-        lines.append(f"| `{e['file']}` | `{code}` | {e['what']} | {e['why']} |")
+        code, why = (e[k].replace("|", "\\|") for k in ("code", "why"))  # a pipe would end the cell
+        lines.append(f"| `{e['file']}` | `{code}` | {e['what']} | {why} |")
     return "\n".join(lines)
 
 

@@ -169,15 +169,28 @@ def loop_checks(
     (``needs_model``) act on the exact model, not the nominal leg, and are left out.
     """
     s = setup.scenario
+    out = []
+    for name, spec, opts in _as_built(setup, names, reg, options):
+        gains = controller_gains(reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts))
+        out.append(check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, modes, opts))
+    return out
+
+
+def _as_built(
+    setup: Setup, names: Sequence[str], reg: ControllerRegistry, options: dict[str, dict[str, Any]] | None
+) -> list[tuple[str, Any, dict[str, Any]]]:
+    """``(name, spec, options)`` of each named controller the checks judge, its options as the scenario builds it.
+
+    The scenario's table for it, then ``options`` (default: :func:`designed_options`); model-based
+    controllers (``needs_model``) are left out.
+    """
     options = options if options is not None else designed_options(setup, names, reg)
+    table = setup.scenario.controller
     out = []
     for name in names:
         spec = reg.spec(name)
-        if spec.needs_model:
-            continue
-        opts = {**spec.options_from_data(s.controller.get(name, {})), **options.get(name, {})}
-        gains = controller_gains(reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts))
-        out.append(check_loop(name, spec.factory, setup.nominal, s.dt, setup.limits, margins, gains, modes, opts))
+        if not spec.needs_model:
+            out.append((name, spec, {**spec.options_from_data(table.get(name, {})), **options.get(name, {})}))
     return out
 
 
@@ -196,13 +209,8 @@ def plant_loop_checks(
     if lin is None:
         return []
     s = setup.scenario
-    options = options if options is not None else designed_options(setup, names, reg)
     out = []
-    for name in names:
-        spec = reg.spec(name)
-        if spec.needs_model:
-            continue
-        opts = {**spec.options_from_data(s.controller.get(name, {})), **options.get(name, {})}
+    for name, _, opts in _as_built(setup, names, reg, options):
         ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)
         gains = controller_gains(ctrl)
         ctrl = reg.create(name, setup.nominal, s.dt, limits=setup.limits, **opts)  # a fresh one for the loop

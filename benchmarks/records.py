@@ -20,6 +20,7 @@ import datetime
 import importlib
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -189,26 +190,8 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if r is None:
             out[name] = f"Not recorded yet (`python benchmarks/records.py --run {name}`)."
             continue
-        if name == "hydraulic_zoo":
-            out[name] = _zoo_periods(r, what)
-            continue
-        if name == "noise":
-            out[name] = _noise_table(r, what)
-            continue
-        if name == "shaker":
-            out[name] = _shaker_table(r, what)
-            continue
-        if name == "zoo_limits":
-            out[name] = _zoo_limits_table(r, what)
-            continue
-        if name == "linearised_loop":
-            out[name] = _linearised_loop_table(r, what)
-            continue
-        if name == "design":
-            out[name] = _design_table(r, what)
-            continue
-        if name == "identities":
-            out[name] = _identities_table(r, what)
+        if name in TABLES:  # a study with a table of its own
+            out[name] = TABLES[name](r, what)
             continue
         lines = [
             f"{what}: {_source(r)}.",
@@ -418,6 +401,18 @@ def _noise_table(r: dict[str, Any], what: str) -> str:
                 ]
                 lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+#: The records rendered as a table of their own (the others as one figure per row), by name.
+TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
+    "hydraulic_zoo": _zoo_periods,
+    "noise": _noise_table,
+    "shaker": _shaker_table,
+    "zoo_limits": _zoo_limits_table,
+    "linearised_loop": _linearised_loop_table,
+    "design": _design_table,
+    "identities": _identities_table,
+}
 
 
 def _main_job_sentence(r: dict[str, Any] | None) -> str:

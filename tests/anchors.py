@@ -185,24 +185,52 @@ def _significant(v: Any) -> float | None:
     return None if v is None else float(f"{float(v):.6g}")
 
 
-def _run(job: tuple[dict[str, Any], str]) -> tuple[str, str, dict[str, Any], Any]:
+def _batches(case: dict[str, Any]) -> list[tuple[str, ...]]:
+    """A case's labels in batches whose registered controllers are distinct (a batch runs each name once)."""
+    out: list[list[str]] = []
+    for label in case["labels"]:
+        name = _job(case, label)[0]
+        free = next((b for b in out if name not in {_job(case, x)[0] for x in b}), None)
+        if free is None:
+            out.append([label])
+        else:
+            free.append(label)
+    return [tuple(b) for b in out]
+
+
+def _job(case: dict[str, Any], label: str) -> tuple[str, dict[str, Any]]:
+    """A label's registered controller and its factory options."""
+    return _ablation_jobs(case["id"])[label] if "ablation" in case else VARIANTS[label]
+
+
+def _run(job: tuple[dict[str, Any], tuple[str, ...]]) -> list[tuple[str, str, dict[str, Any], Any]]:
+    """One batch of a case's labels, stepped together (each run equals its single run bit for bit)."""
     from stewart_pin.analysis.compare import compare
 
-    case, label = job
-    name, spec = _ablation_jobs(case["id"])[label] if "ablation" in case else VARIANTS[label]
+    case, labels = job
+    named = {label: _job(case, label) for label in labels}
     s = scenario_of(case)
-    c = compare(s, [name], options={name: _options(spec)}, workers=1, setup=_setup(case["id"]))
-    m = c.metrics[name]
-    record: dict[str, Any] = {k: _significant(m.get(k)) for k in TOLERANCE}
-    record["status"] = m.get("status", "completed")
-    if case["base"].startswith("zoo:"):  # the RMS leg motion the error is compared with, and what limits it
-        r = c.results[name]
-        ref = r.l_ref[r.t >= s.transient]
-        record["leg_motion_m"] = _significant(np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
-        record["saturation_s"] = _significant(m.get("saturation_s"))
-        record["error_hf_fraction"] = _significant(m.get("error_hf_fraction"))
-    const = _constant_reference(c.results[name], s.transient) if label == constant_from(case) else None
-    return case["id"], label, record, const
+    c = compare(
+        s,
+        [name for name, _ in named.values()],
+        options={name: _options(spec) for name, spec in named.values()},
+        workers=1,
+        setup=_setup(case["id"]),
+    )
+    out = []
+    for label, (name, _) in named.items():
+        m = c.metrics[name]
+        record: dict[str, Any] = {k: _significant(m.get(k)) for k in TOLERANCE}
+        record["status"] = m.get("status", "completed")
+        if case["base"].startswith("zoo:"):  # the RMS leg motion the error is compared with, and what limits it
+            r = c.results[name]
+            ref = r.l_ref[r.t >= s.transient]
+            record["leg_motion_m"] = _significant(np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
+            record["saturation_s"] = _significant(m.get("saturation_s"))
+            record["error_hf_fraction"] = _significant(m.get("error_hf_fraction"))
+        const = _constant_reference(c.results[name], s.transient) if label == constant_from(case) else None
+        out.append((case["id"], label, record, const))
+    return out
 
 
 def constant_from(case: dict[str, Any]) -> str:
@@ -232,15 +260,25 @@ def _constant_reference(res: Any, transient: float) -> dict[str, float] | None:
     }
 
 
+def _cost(job: tuple[dict[str, Any], tuple[str, ...]]) -> float:
+    """A batch's rough cost for ordering the pool's jobs: its runs' samples, the hydraulic plant's at 5x."""
+    case, labels = job
+    s = scenario_of(case)
+    return len(labels) * s.duration / s.dt * (5.0 if s.plant == "hydraulic" else 1.0)
+
+
 def run_all(workers: int | None = None, only: str = "") -> dict[str, Any]:
     """Rerun every case (or those whose id starts with ``only``) on a process pool; the JSON-ready figures."""
     chosen = [case for case in cases() if case["id"].startswith(only)]
-    jobs = [(case, label) for case in chosen for label in case["labels"]]
+    # a case's runs in batches (fewer, longer jobs: the batch shares one compiled loop per sample),
+    # the longest first so that the pool's last job is a short one
+    jobs = [(case, batch) for case in chosen for batch in _batches(case)]
+    jobs.sort(key=lambda job: -_cost(job))
     import multiprocessing as mp
 
     n = workers or len(os.sched_getaffinity(0))
     with ProcessPoolExecutor(n, mp_context=mp.get_context("fork")) as pool:
-        done = list(pool.map(_run, jobs))
+        done = [row for rows in pool.map(_run, jobs) for row in rows]
     out: dict[str, Any] = {"cases": {}}
     for case in chosen:
         out["cases"][case["id"]] = {"controllers": {}, "constant": None}

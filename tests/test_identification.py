@@ -14,7 +14,14 @@ import pytest
 
 from stewart_pin import StewartGeometry, StewartPlatform
 from stewart_pin.errors import InputError, SimulationError
-from stewart_pin.simulation.identification import identify_nominal, multisine, tsp, zoh_model
+from stewart_pin.simulation.identification import (
+    START_FLOOR,
+    identify_nominal,
+    multisine,
+    starting_guess,
+    tsp,
+    zoh_model,
+)
 from stewart_pin.simulation.plants import DecoupledLegPlant
 
 
@@ -157,3 +164,24 @@ def test_the_validation_multisine_has_the_bands_bins_only_each_at_one_amplitude(
     want = np.random.default_rng(3).uniform(0, 2 * np.pi, bins.size)
     got = np.angle(np.fft.fft(v)[bins]) % (2 * np.pi)
     np.testing.assert_allclose(np.exp(1j * got), np.exp(1j * want), atol=1e-9)
+
+
+def test_the_fits_starting_guess_is_exact_on_a_delayed_second_order_response():
+    # a continuous leg K / (s (M s + C)) delayed by half a sample is exactly what the starting guess
+    # inverts: linear least squares on exact data returns M and C to round-off (1e-9 leaves room
+    # for the sums' order; a wrong power of w, sign or delay moves them by far more)
+    dt, K, M, C = 0.01, 2000.0, 300.0, 4500.0
+    w = 2 * np.pi * np.linspace(1.0, 10.0, 40)
+    G = K / (1j * w * (1j * w * M + C)) * np.exp(-1j * w * dt / 2)
+    assert starting_guess(G, w, K, dt) == pytest.approx((M, C), rel=1e-9)
+    # the ZOH model itself is within 3 % of it in the 1-10 Hz band (the start, not the answer)
+    assert starting_guess(zoh_model(M, C, K, w, dt), w, K, dt) == pytest.approx((M, C), rel=0.03)
+
+
+def test_a_response_of_the_wrong_sign_starts_the_fit_from_the_floor():
+    # a leg that moves against its command gives a negative linear estimate of both M and C; the
+    # fit in logarithms then starts from the documented floor, 1e-3 kg and 1e-3 N s/m
+    dt, K = 0.01, 2000.0
+    w = 2 * np.pi * np.linspace(1.0, 10.0, 40)
+    G = -K / (1j * w * (1j * w * 300.0 + 4500.0)) * np.exp(-1j * w * dt / 2)
+    assert starting_guess(G, w, K, dt) == (1e-3, 1e-3) == (START_FLOOR, START_FLOOR)

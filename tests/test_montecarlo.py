@@ -276,6 +276,29 @@ def test_the_figures_labels_fit_inside_it_and_do_not_overlap_whatever_the_number
     assert all(a.x1 <= b.x0 for a, b in zip(ticks, ticks[1:])), [(a.x0, a.x1) for a in ticks]
 
 
+@pytest.mark.parametrize(("n", "width"), [(1, 400), (3, 560), (9, 1280)])
+def test_the_figures_png_is_four_inches_high_and_widens_by_1_2_inches_per_controller(tmp_path, n, width):
+    """The PNG at 100 dpi: 4 in high, 1.2 in per controller and 2 in for the axis, at least 4 in wide
+    (the size the labels are shown to fit at above); read from the file's own header."""
+    vals = [1e-3, 2e-3, 3e-3, 5e-3, 8e-3]
+    write_study(study(_records({f"c{k}": vals for k in range(n)}), ["rms_error_m"]), tmp_path)
+    head = (tmp_path / "monte_carlo.png").read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR"
+    assert (int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")) == (width, 400)
+
+
+def test_the_figures_axes_take_most_of_it_and_its_legend_is_set_as_its_tick_labels():
+    """No margin wasted: the axes span at least 70 % of the figure's height and 80 % of its width
+    (the labels fit around them, shown above); the legend's type is the tick labels' size."""
+    vals = [1e-3, 2e-3, 3e-3, 5e-3, 8e-3]
+    fig = study_figure(study(_records({"a": vals, "b": vals}), ["rms_error_m"]))
+    box = fig.axes[0].get_position()
+    assert box.height >= 0.7 and box.width >= 0.8, box
+    ax = fig.axes[0]
+    sizes = {t.get_fontsize() for t in ax.get_legend().get_texts()} | {t.get_fontsize() for t in ax.get_xticklabels()}
+    assert len(sizes) == 1, sizes
+
+
 def test_a_studys_default_seed_is_zero_on_runs_whose_resamples_differ_by_seed():
     """With seven distinct values the bootstrap's percentiles move with the seed, so the default is visible."""
     vals = [1e-3, 2e-3, 3.5e-3, 4e-3, 6e-3, 9e-3, 1.3e-2]

@@ -99,11 +99,33 @@ def zoh_model(M: float, C: float, K: float, w: np.ndarray, dt: float) -> np.ndar
     return K / (M * a) * (dt / (z - 1) - 1 / a + (z - 1) / (a * (z - np.exp(-a * dt))))
 
 
+#: Smallest starting guess of ``M`` [kg] and ``C`` [N s/m] of the fit: a response whose linear
+#: estimate is not positive (a leg pushed the wrong way by its own command) starts from it.
+START_FLOOR = 1e-3
+
+
+def starting_guess(G: np.ndarray, w: np.ndarray, K: float, dt: float) -> tuple[float, float]:
+    """``M, C`` from a response by linear least squares on ``K / G ~ -M w^2 + j C w`` (the fit's start).
+
+    The ZOH's half-sample delay is taken out of ``G`` first; well below the Nyquist frequency the
+    estimate is then that of the continuous leg. Each is at least :data:`START_FLOOR`, so the fit
+    in logarithms always has a start.
+
+    Args:
+        G: Measured response from command to leg length [m/V] at ``w``.
+        w: Frequencies [rad/s].
+        K: The valve gain ``K_sv`` [N/V].
+        dt: Sample period [s].
+    """
+    Z = K / (G * np.exp(1j * w * dt / 2))  # half-sample delay compensated: ~ -M w^2 + j C w
+    M0 = max(-np.sum(Z.real * w**2) / np.sum(w**4), START_FLOOR)
+    C0 = max(np.sum(Z.imag * w) / np.sum(w**2), START_FLOOR)
+    return float(M0), float(C0)
+
+
 def _fit_second_order(G: np.ndarray, w: np.ndarray, K: float, dt: float) -> tuple[float, float]:
     """Fit ``M, C`` of the ZOH model to a measured response (relative least squares)."""
-    Z = K / (G * np.exp(1j * w * dt / 2))  # half-sample delay compensated: ~ -M w^2 + j C w
-    M0 = max(-np.sum(Z.real * w**2) / np.sum(w**4), 1e-3)
-    C0 = max(np.sum(Z.imag * w) / np.sum(w**2), 1e-3)
+    M0, C0 = starting_guess(G, w, K, dt)
 
     def resid(p: np.ndarray) -> np.ndarray:
         r = (G - zoh_model(np.exp(p[0]), np.exp(p[1]), K, w, dt)) / np.abs(G)

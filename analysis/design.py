@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 from stewart_pin.control import ControllerRegistry
-from stewart_pin.control.gains import SlidingGains
+from stewart_pin.control.fuzzy import DEFAULT_ADAPTATION_TIME
+from stewart_pin.control.gains import ObserverGains, SlidingGains
 from stewart_pin.control.loop_check import LoopCheck, LoopMargins, check_loop
 from stewart_pin.control.synthesis import DesignSpec
 
@@ -78,6 +79,7 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
         "none (the nominal model is the plant's)" if lim.unmodelled_mode is None else f"{lim.unmodelled_mode:.4g} rad/s"
     )
     modes = ", ".join(f"{m:.3g}" for m in lim.modal_mass_factors)
+    sso = ObserverGains()  # smc-fan's default observer
     out = [
         f"nominal leg: a = {a:.4g} 1/s, b = {b:.4g} m/(s^2 V) ({setup.nominal.source})"
         + ("" if lim.unmodelled_mode is None else "; a at most w_u, the velocity gain b / a as found"),
@@ -91,6 +93,9 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
         f" slowest unmodelled mode w_u: {wu}",
         f"pid omega = min({spec.pid_per_sample} / T, {spec.loop_per_mode} w_u); ctc omega ="
         f" min({spec.surface_per_sample} / T, {spec.loop_per_mode} w_u)",
+        f"smc-fan's sliding state observer: the paper's on every rig (L1 = {sso.L1:.4g} 1/s, L2 = {sso.L2:.4g} 1/s^2,"
+        f" eps = {sso.eps:g} m), not designed; its network's learning rate designed per leg for a"
+        f" {DEFAULT_ADAPTATION_TIME:g} s adaptation",
     ]
     if lim.unmodelled_mode is not None:
         out.append(

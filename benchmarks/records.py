@@ -85,6 +85,11 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     ),
     "shaker": ("study_shaker", [], "what limits the zoo's shaker table on the linear plant"),
     "zoo_limits": ("study_zoo_limits", [], "what limits the rig zoo's hydraulic rows, the designed gains at 10 ms"),
+    "fan_observer": (
+        "study_fan_observer",
+        [],
+        "smc-fan on the rig zoo with the paper's sliding state observer and with its poles placed from the rig",
+    ),
     "linearised_loop": (
         "study_linearised_loop",
         [],
@@ -403,12 +408,38 @@ def _noise_table(r: dict[str, Any], what: str) -> str:
     return "\n".join(lines)
 
 
+def _fan_observer_table(r: dict[str, Any], what: str) -> str:
+    """The observer study as one row per rig and plant (``benchmarks/study_fan_observer.py``)."""
+    f = r["figures"]
+    lines = [
+        f"{what}: {_source(r)}. smc-fan's RMS leg error as a share of the RMS leg motion (`stopped`: the"
+        " run left the stroke):",
+        "",
+        "| rig | plant | the paper's observer (the default) | poles placed at the designed bandwidth |",
+        "|---|---|---|---|",
+    ]
+    for case in dict.fromkeys(k.rsplit("/", 2)[0] for k in f):
+        cells = []
+        for key in ("paper", "placed"):
+            at = f"{case}/{key}"
+            if f[f"{at}/placeable"] != 1.0:
+                cells.append("not placeable")
+            elif f[f"{at}/completed"] != 1.0:
+                cells.append("stopped")
+            else:
+                cells.append(f"{100 * f[f'{at}/share']:.3g} %")
+        rig, plant = case.split("/")
+        lines.append(f"| {rig} | {plant} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 #: The records rendered as a table of their own (the others as one figure per row), by name.
 TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
     "hydraulic_zoo": _zoo_periods,
     "noise": _noise_table,
     "shaker": _shaker_table,
     "zoo_limits": _zoo_limits_table,
+    "fan_observer": _fan_observer_table,
     "linearised_loop": _linearised_loop_table,
     "design": _design_table,
     "identities": _identities_table,

@@ -33,6 +33,17 @@ def test_benchmark_runs_in_quick_mode(script):
     assert "ratio" in out.stdout or "real time" in out.stdout, out.stdout
 
 
+def test_the_fan_observer_study_runs_both_observers_in_quick_mode():
+    """Its quick run gives the reference's linear row, both observers' runs completed (a percentage each)."""
+    out = subprocess.run(
+        [sys.executable, str(BENCH / "study_fan_observer.py"), "--quick"], capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr
+    (row,) = [line for line in out.stdout.splitlines() if line.startswith("| reference | linear |")]
+    cells = [c.strip() for c in row.strip("|").split("|")][2:]
+    assert len(cells) == 2 and all(c.endswith(" %") and float(c[:-2]) > 0 for c in cells), row
+
+
 def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
     """``--against`` alternates fresh processes of two installations (here this one twice) and prints their ratio."""
     cmd = [sys.executable, str(BENCH / "bench_sweep.py"), "--quick", "--pairs", "1"]

@@ -156,6 +156,17 @@ def test_the_readmes_design_excerpt_is_what_design_prints_on_the_paper_scenario(
     assert len(excerpt) >= 8
 
 
+def test_the_printout_says_smc_fans_observer_is_the_papers_on_every_rig():
+    """The rules' header names smc-fan's observer as the paper's (not designed), with the gains the
+    controller runs with, on two rigs of different size: the same line, and the same gains in its block."""
+    for s in (BUILTIN["paper"], load_scenario(Path(__file__).resolve().parent / "zoo" / "bench.toml")):
+        text, _ = design_text(build(s.replace(duration=1.0, transient=0.5)), ["smc-fan"], registry())
+        (line,) = [x for x in text.splitlines() if "smc-fan's sliding state observer" in x]
+        assert "the paper's on every rig (L1 = 63 1/s, L2 = 1205 1/s^2, eps = 0.002 m), not designed" in line
+        assert "for a 0.05 s adaptation" in line
+        assert "  observer  L1 = 63 1/s, L2 = 1205 1/s^2, eps = 0.002 m" in text.splitlines()
+
+
 def test_the_printout_says_where_a_sliding_controllers_modes_miss_the_layers_target():
     """The header says the boundary layer keeps every mode at 0.99; smc-fan's heaviest mode on the
     reference rig is set by its network, not the layer (1.004), and its line says so, smc's does not."""

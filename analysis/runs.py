@@ -46,6 +46,7 @@ from .scenario import RAMP_STEPS, Event, Scenario, ScenarioError, recorded_surge
 __all__ = [
     "Setup",
     "build",
+    "identified_key",
     "run",
     "run_together",
     "make_controller",
@@ -223,6 +224,19 @@ def nominal_plant(s: Scenario, platform: StewartPlatform) -> Plant:
     return _plant(s, platform, RigErrors(), None)
 
 
+def identified_key(s: Scenario) -> tuple[Any, ...] | None:
+    """What a scenario's identified nominal model depends on (its key in :func:`build`'s ``nominals``).
+
+    The plant, the rig, the nominal payload and the arm: runs that differ only in their true
+    machine (payload, valve error, friction, disturbance, motion, controller) share it. ``None``
+    when the scenario's nominal model is analytic, not identified.
+    """
+    mode = s.nominal if s.nominal != "auto" else default_plants.get(s.plant).nominal_by_default
+    if mode == "analytic":
+        return None
+    return (s.plant, s.rig.fingerprint(), s.nominal_payload, s.arm)
+
+
 def build(s: Scenario, *, nominals: dict[Any, Any] | None = None) -> Setup:
     """Platform, actuator, plant, nominal model and reference of a scenario.
 
@@ -272,14 +286,13 @@ def build(s: Scenario, *, nominals: dict[Any, Any] | None = None) -> Setup:
         nominal_platform = cached_platform if cached_platform is not None else rig.platform(s.nominal_payload)
         if nominals is not None:
             nominals[platform_key] = nominal_platform
-    mode = s.nominal if s.nominal != "auto" else plant_class.nominal_by_default
-    if mode == "analytic":
+    key = identified_key(s)
+    if key is None:
         home = rig.actuator.total_dynamics(
             nominal_platform.cylinder_space_dynamics(nominal_platform.home_pose, np.zeros(6))
         )
         nominal = NominalModel.analytic(home, rig.actuator)  # the designer's actuator: nominal K_sv, nominal friction
     else:  # identified on the nominal machine: no errors, no disturbance
-        key = (s.plant, rig.fingerprint(), s.nominal_payload, s.arm)
         cached = None if nominals is None else nominals.get(key)
         nominal = (
             cached

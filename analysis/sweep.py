@@ -49,7 +49,7 @@ from .design import designed_options
 from .metrics import default_metrics, metrics
 from .names import safe_name
 from .parallel import available_workers, die_with_parent
-from .runs import build, finish_run, make_controller, registry, run
+from .runs import build, finish_run, identified_key, make_controller, registry, run
 from .scenario import SIMPLE_FIELDS, Scenario, ScenarioError, scenario_from_dict, scenario_to_dict
 
 __all__ = [
@@ -58,6 +58,7 @@ __all__ = [
     "unused_parameters",
     "monte_carlo_runs",
     "run_spec",
+    "identified_nominals",
     "sweep",
     "ROBUSTNESS_GRID",
     "SweepResult",
@@ -188,12 +189,40 @@ def _sliding_gains(changes: dict[str, Any]) -> Any:
     return SlidingGains(**{"c": base.c, "K": base.K, "Phi": base.Phi, **changes})
 
 
-def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
-    """Execute one run (in a worker): returns the record that is written to its JSON file."""
+def identified_nominals(specs: Iterable[RunSpec]) -> dict[Any, Any]:
+    """The nominal models the specs' builds identify, each identified once: :func:`build`'s ``nominals``.
+
+    A study's runs differ in their true machine (payload, valve error, friction), not in the
+    nominal one, so they share one identification (deterministic: the same model bit for bit
+    wherever it is made). :func:`sweep` makes them before its tasks and gives them to each, so no
+    task identifies again. A spec whose build fails is left to its task, which records why.
+    """
+    cache: dict[Any, Any] = {}
+    out: dict[Any, Any] = {}
+    for spec in specs:
+        s = scenario_from_dict(spec.scenario, spec.key)
+        key = identified_key(s)
+        if key is None or key in out:
+            continue
+        try:
+            build(s, nominals=cache)
+        except Exception:  # noqa: S112 - its own task builds it again and records the failure
+            continue
+        out[key] = cache[key]
+    return out
+
+
+def run_spec(spec: dict[str, Any], nominals: dict[Any, Any] | None = None) -> dict[str, Any]:
+    """Execute one run (in a worker): returns the record that is written to its JSON file.
+
+    ``nominals``: identified nominal models by :func:`~.runs.identified_key` (:func:`identified_nominals`),
+    used instead of identifying again; the record is the same.
+    """
     s = scenario_from_dict(spec["scenario"], spec["key"])
     record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
     try:
-        res = run(s, spec["controller"], options=_spec_options(spec))
+        setup = build(s, nominals=dict(nominals)) if nominals else None
+        res = run(s, spec["controller"], setup=setup, options=_spec_options(spec))
         record["metrics"] = metrics(res, s.transient)
     except Exception as exc:  # a diverging run is a result of the sweep, not its end
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}", metrics=None)
@@ -214,6 +243,7 @@ def run_batch(
     *,
     progress: Callable[[int, int], None] | None = None,
     share_controllers: bool = True,
+    nominals: dict[Any, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Execute several runs in one batch (:func:`~stewart_pin.simulation.batch.simulate_batch`): their records.
 
@@ -225,19 +255,21 @@ def run_batch(
     a hydraulic run's own time when done per run). The runs of one controller with one design
     then have alike controllers, stepped through one batched form of it (``share_controllers``
     ``False``: each run steps its own, as :func:`run_spec` does; the records are the same).
+    ``nominals``: identified nominal models made before (:func:`identified_nominals`), used
+    instead of identifying again (copied: the caller's is not changed); the records are the same.
     """
     reg = registry()
     records: list[dict[str, Any]] = []
     runs: list[BatchRun] = []
     placed: list[tuple[int, Scenario, Any, str]] = []
     designed: dict[bytes, dict[str, Any]] = {}
-    nominals: dict[Any, Any] = {}  # identified once per nominal machine in the batch
+    cache: dict[Any, Any] = dict(nominals or {})  # identified once per nominal machine in the batch
     for spec in specs:
         s = scenario_from_dict(spec["scenario"], spec["key"])
         record: dict[str, Any] = {**spec, "rig": s.rig.describe(), "status": "completed", "error": None}
         records.append(record)
         try:
-            setup = build(s, nominals=nominals)
+            setup = build(s, nominals=cache)
             name, options = spec["controller"], _spec_options(spec)
             if not reg.spec(name).needs_model:
                 key = pickle.dumps((name, setup.nominal, s.dt, setup.limits, s.controller.get(name, {}), options))
@@ -408,9 +440,12 @@ def sweep(
             assert ex is not None
             size = default_batch(len(todo), workers) if batch is None else _check_batch(batch)
             chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
+            known = identified_nominals(todo) if len(chunks) > 1 else {}  # once here, not once per task
             futures: dict[Any, list[RunSpec]] = {
                 (
-                    ex.submit(run_spec, c[0].to_dict()) if size == 1 else ex.submit(run_batch, [s.to_dict() for s in c])
+                    ex.submit(run_spec, c[0].to_dict(), known)
+                    if size == 1
+                    else ex.submit(run_batch, [s.to_dict() for s in c], nominals=known)
                 ): c
                 for c in chunks
             }

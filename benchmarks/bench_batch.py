@@ -2,7 +2,7 @@
 
 Usage:
     python benchmarks/bench_batch.py [--quick] [--runs N] [--repeats R] [--plant linear|hydraulic]
-        [--controller NAME] [--scaling N1,N2,...] [--sweep N [--dask]]
+        [--controller NAME] [--scaling N1,N2,...] [--sweep N [--dask] [--identify-ab]]
 
 Prints, for Monte-Carlo runs of the paper scenario (payload, ``K_sv`` error and friction drawn
 per run, as ``sweep --monte-carlo`` draws them):
@@ -20,7 +20,9 @@ per run, as ``sweep --monte-carlo`` draws them):
   each against the batch in one lockstep (``N`` runs at once), the baseline of the same run;
 - with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers (and
   with ``--dask`` on a Dask cluster of as many workers on loopback), and the projection to
-  10,000 runs.
+  10,000 runs; with ``--identify-ab`` too (the hydraulic plant), the sweep on all workers as it
+  runs (the nominal model identified once, before the tasks: ``identified_nominals``) against
+  the same sweep with each task identifying its own (the baseline), interleaved, ``R`` pairs.
 
 Every figure is CPU time of this process (``time.process_time``), so other processes on the
 machine do not count; the machine's own speed still drifts, which the interleaving is for.
@@ -29,6 +31,7 @@ machine do not count; the machine's own speed still drifts, which the interleavi
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import statistics
 import tempfile
@@ -42,6 +45,9 @@ from stewart_pin.analysis.sweep import monte_carlo_runs, run_batch, run_spec, sw
 
 import stewart_pin as sp
 import stewart_pin.simulation.batch as batch_module
+
+#: The sweep module itself (``stewart_pin.analysis.sweep`` the attribute is its function of that name).
+sweep_module = importlib.import_module("stewart_pin.analysis.sweep")
 
 RANGES = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2), "friction_scale": (0.5, 2.0)}
 
@@ -159,6 +165,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--skip-pairs", action="store_true", help="only the scaling, lockstep and sweep figures")
     ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
     ap.add_argument("--dask", action="store_true", help="with --sweep: also on a Dask cluster on loopback")
+    ap.add_argument(
+        "--identify-ab", action="store_true", help="with --sweep: identified once against once per task, in pairs"
+    )
     args = ap.parse_args(argv)
     duration = args.duration if args.duration is not None else (2.0 if args.quick else 10.0)
     n = 8 if args.quick else args.runs
@@ -195,7 +204,39 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             out[f"{args.plant}_sweep_ms_per_run_dask_{every}_workers"] = wall / args.sweep * 1e3
             print(f"  sweep of {args.sweep} runs on a {every}-worker Dask cluster (loopback): {wall:.1f} s wall, "
                   f"{wall / args.sweep * 1e3:.0f} ms per run; 10,000 runs would take {wall / args.sweep * 1e4 / 60:.1f} min")  # fmt: skip
+        if args.identify_ab:
+            out.update(_identify_ab(args, runs, every, repeats))
     return out
+
+
+def _identify_ab(args: argparse.Namespace, runs: list, workers: int, repeats: int) -> dict[str, float]:  # type: ignore[type-arg]
+    """CPU of the whole sweep (this process and its workers), identified once (as it runs) and once
+    per task (the baseline), interleaved; and its wall time."""
+    cpu: dict[str, list[float]] = {"once": [], "per_task": []}
+    wall: dict[str, list[float]] = {"once": [], "per_task": []}
+    real = sweep_module.identified_nominals
+    for _ in range(repeats):
+        for key, which in (("once", real), ("per_task", lambda specs: {})):
+            sweep_module.identified_nominals = which
+            try:
+                with tempfile.TemporaryDirectory() as d:
+                    t0, c0 = time.perf_counter(), os.times()
+                    sweep(runs, d, workers=workers, summary=False)
+                    c1 = os.times()
+                    wall[key].append(time.perf_counter() - t0)
+                    cpu[key].append(c1.user + c1.system + c1.children_user + c1.children_system
+                                    - (c0.user + c0.system + c0.children_user + c0.children_system))  # fmt: skip
+            finally:
+                sweep_module.identified_nominals = real
+    a, b = statistics.median(cpu["once"]), statistics.median(cpu["per_task"])
+    print(f"  sweep of {len(runs)} runs on {workers} workers, CPU of it and its workers, median of {repeats} pairs: "
+          f"identified once {a:.1f} s ({statistics.median(wall['once']):.1f} s wall), once per task {b:.1f} s "
+          f"({statistics.median(wall['per_task']):.1f} s wall, the baseline); ratio {a / b:.2f}")  # fmt: skip
+    return {
+        f"{args.plant}_sweep_identified_once_cpu_s": a,
+        f"{args.plant}_sweep_identified_per_task_cpu_s": b,
+        f"{args.plant}_sweep_identified_once_ratio": a / b,
+    }
 
 
 if __name__ == "__main__":

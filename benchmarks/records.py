@@ -65,6 +65,12 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         ["--skip-pairs", "--duration", "2", "--scaling", "64,256,1024,4096", "--sweep", "512", "--dask"],
         "2 s linear runs: the cost per run at each batch size; a sweep on 1 and 2 workers and on Dask",
     ),
+    "batch_identify": (
+        "bench_batch",
+        ["--plant", "hydraulic", "--skip-pairs", "--sweep", "32", "--identify-ab", "--repeats", "3"],
+        "a 32-run hydraulic Monte-Carlo sweep (10 s runs, smc-fan) in its default 8 tasks: the nominal model"
+        " identified once before the tasks, and once per task",
+    ),
     "vs_mujoco": ("bench_vs_mujoco", [], "MuJoCo (compiled PD and force law) against the package, same accuracy"),
     "engines": ("study_engines", [], "MuJoCo's legs against the package's, and the FMU's against simulate() [m]"),
     "hydraulic_zoo": (

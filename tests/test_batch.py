@@ -224,6 +224,33 @@ def test_a_sweeps_records_do_not_depend_on_its_batch_size_or_workers(tmp_path):
     assert all(v == first for v in got.values())
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("batch", [1, 2])
+def test_a_hydraulic_sweep_identifies_its_nominal_model_once_and_its_records_are_the_tasks_own(
+    tmp_path, monkeypatch, batch
+):
+    """Four runs of two nominal machines (two nominal payloads) in tasks of one or two runs: two
+    identifications, made before the tasks, where each task made its own before; the records the same
+    as run_spec's alone."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import stewart_pin.analysis.runs as runs_module
+
+    base = BUILTIN["paper"].replace(duration=0.5, transient=0.2, plant="hydraulic")
+    runs = monte_carlo_runs(base, {"ksv_error": (-0.1, 0.1)}, ["smc"], 2, 5)
+    runs += monte_carlo_runs(base.replace(nominal_payload_mass=200.0), {"ksv_error": (-0.1, 0.1)}, ["smc"], 2, 6)
+    calls = []
+    real = runs_module.identify_nominal
+    monkeypatch.setattr(runs_module, "identify_nominal", lambda *a, **k: calls.append(1) or real(*a, **k))
+    with ThreadPoolExecutor(1) as ex:  # in this process, so the identifications are counted
+        res = sweep(runs, tmp_path / "once", executor=ex, batch=batch, summary=False)
+    assert len(calls) == 2
+    alone = [run_spec(r.to_dict()) for r in runs]  # each builds, and identifies, on its own
+    assert len(calls) == 6
+    assert [json.dumps(r, sort_keys=True) for r in res.records] == [json.dumps(r, sort_keys=True) for r in alone]
+    assert all(r["status"] == "completed" for r in alone)
+
+
 def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_32_runs():
     assert default_batch(10_000, 2) == 32
     assert default_batch(64, 2) == 8

@@ -29,6 +29,12 @@ def test_every_case_is_anchored():
         assert set(a["cases"][case["id"]]["controllers"]) == set(case["labels"])
 
 
+def test_docs_testing_gives_the_number_of_anchored_runs():
+    text = (anchors.ROOT / "docs" / "testing.md").read_text(encoding="utf-8")
+    runs = sum(len(case["labels"]) for case in anchors.cases())
+    assert f"the arm scenario: {runs} runs." in " ".join(text.split())
+
+
 def test_tolerance_rules():
     assert anchors.within("rms_error_m", 1.0e-3, 1.019e-3, False)
     assert not anchors.within("rms_error_m", 1.0e-3, 1.03e-3, False)

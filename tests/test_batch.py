@@ -321,9 +321,11 @@ class Blows(Batchable):
         return u
 
 
-def test_a_run_whose_batched_controller_fails_stops_with_its_single_runs_error_and_the_others_go_on():
+@pytest.mark.parametrize("payloads", [(100.0, 400.0, 100.0), (100.0, 400.0, 400.0)])
+def test_a_run_whose_batched_controller_fails_stops_with_its_single_runs_error_and_the_others_go_on(payloads):
+    """Two light runs fail and one goes on, or one fails and two go on (their commands row by row)."""
     base = BUILTIN["paper"].replace(duration=0.6, transient=0.1)
-    setups = [build(base.replace(payload_mass=m)) for m in (100.0, 400.0, 100.0)]  # the light ones rise 1.5 mm
+    setups = [build(base.replace(payload_mass=m)) for m in payloads]  # the light ones rise 1.5 mm
     l1 = setups[0].platform.leg_lengths(setups[0].reference.pose(0.0)[0])[0]
     mk = lambda: [BatchRun(s.plant, Blows(l1 + 1e-3), s.reference) for s in setups]  # noqa: E731
     shared, own = simulate_batch(mk(), 0.6), simulate_batch(mk(), 0.6, share_controllers=False)
@@ -334,6 +336,7 @@ def test_a_run_whose_batched_controller_fails_stops_with_its_single_runs_error_a
         _same(b, c)
     assert [str(e) for e in shared.errors] == [str(e) for e in own.errors]
     assert shared.failed, "the limit was never crossed: the test checks nothing"
+    assert shared.failed == [i for i, m in enumerate(payloads) if m == 100.0]  # the light ones
     assert len(shared.failed) < 3 and all(
         "controller state x is not finite" in str(shared.errors[i]) for i in shared.failed
     )
@@ -362,6 +365,42 @@ class Breaks(Batchable):
         if self.where == "report" and self.k > self.at:
             raise RuntimeError("report broke")
         return {"k": np.full(self.q.shape, float(self.k)), "q_ref": self.q}
+
+
+class Reports(Batchable):
+    """A batchable controller reporting one number per run, and a vector whose length changes at sample ``at``."""
+
+    dt = 0.01
+
+    def __init__(self, at: int) -> None:
+        self.at, self.k = at, 0
+
+    def step(self, t, lengths, reference):  # noqa: ANN001, ANN201
+        self.k += 1
+        self.y = np.array(lengths)
+        return np.full(np.shape(lengths), 0.1)
+
+    def report(self):  # noqa: ANN201
+        rows = np.shape(self.y)[:-1]  # () for a run, (n,) for a batch
+        width = 6 if self.k <= self.at else 3
+        return {"count": np.full(rows, float(self.k)), "part": self.y[..., :width]}
+
+
+def test_a_shared_controllers_report_of_one_number_per_run_is_recorded_and_a_changed_shape_stops_each_run():
+    setup = build(BUILTIN["paper"].replace(duration=0.2, transient=0.1))
+    mk = lambda at: [BatchRun(setup.plant, Reports(at), setup.reference, seed=i) for i in range(3)]  # noqa: E731
+    res = simulate_batch(mk(10**6), 0.2)  # never changes: one number per run and sample, recorded
+    assert res.vectorised == 3 and not res.failed
+    for r, one in zip(res.results, mk(10**6)):
+        _same(r, _single(one, 0.2, 0.01))
+        np.testing.assert_array_equal(r.internals["count"], np.arange(1, 21, dtype=float))
+    res = simulate_batch(mk(5), 0.2)  # the vector shrinks after sample 5: each run stops, naming both shapes
+    assert res.failed == [0, 1, 2]
+    for err, one in zip(res.errors, mk(5)):
+        assert "report['part']" in str(err) and "has shape (3,), earlier samples (6,)" in str(err), str(err)
+        with pytest.raises(SimulationError) as single:  # the single run stops with the same words
+            simulate(one.plant, one.controller, one.reference, 0.2, dt=0.01, seed=one.seed)
+        assert str(single.value) == str(err)
 
 
 @pytest.mark.parametrize("where", ["reset", "step", "report"])

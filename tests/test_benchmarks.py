@@ -162,3 +162,26 @@ def test_the_suite_record_reads_a_passing_logs_count_and_times_and_refuses_any_o
     log.write_text(failed)
     with pytest.raises(SystemExit, match="did not pass"):
         suite_log.main([str(log)])
+
+
+def test_the_reference_valves_figures_in_docs_results_are_the_sizing_checks_and_the_zoo_limits_records():
+    """docs/results.md, "The reference's valve": the speeds and flows the sizing check gives before a hydraulic
+    run of the paper scenario, and the shares and valve-limit times of the zoo-limits record, as written there."""
+    import json
+
+    from stewart_pin.analysis.runs import build
+    from stewart_pin.analysis.scenario import BUILTIN
+
+    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    bullet = text[text.index("**The reference's valve.**") : text.index("**smc-fan's structure.**")]
+    (warning,) = [w for w in build(BUILTIN["paper"].replace(plant="hydraulic")).warnings if "rated_flow" in w]
+    need, have = warning.split("retract at ")[1].split(" m/s")[0], warning.split("the valve gives ")[1].split(" m/s")[0]
+    assert f"leg 1 must retract at {need} m/s" in bullet and f"gives {have} m/s" in bullet
+    assert warning.split(" needed")[0] + " needed" in bullet  # the check's own words
+    f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["zoo_limits"]["figures"]
+    at_limit = [f[f"reference/{n}/saturation_s"] for n in ("smc", "smc-fan", "smc-eso")]
+    assert f"for {min(at_limit):.3g}-{max(at_limit):.3g} s of the 10 s" in bullet
+    assert f"smc-eso is at {100 * f['reference/smc-eso/others_share']:.2f} %" in bullet
+    assert f"smc-fan at {100 * f['reference/smc-fan/others_share']:.2f} %" in bullet
+    assert f"smc-fan's error is {100 * f['reference, valve sized/smc-fan/share']:.2f} %" in bullet
+    assert f"smc-eso's {100 * f['reference, valve sized/smc-eso/share']:.2f} %" in bullet

@@ -11,7 +11,8 @@ per run, as ``sweep --monte-carlo`` draws them):
   ``run_batch`` with each run stepping its own controller object, and of ``run_batch`` as it
   runs (the runs in lockstep, the gains designed once, the alike controllers stepped as one
   batched form), each the median of ``R`` repeats, the three interleaved so that the machine's
-  drift hits all; their ratios;
+  drift hits all; their ratios (each given the nominal model identified once before, as a
+  sweep gives its tasks);
 - the run's floor: its derivative evaluations times Pinocchio's ``crba`` + ``rnea`` measured
   here, and the batch's time as a multiple of it;
 - with ``--scaling``, the batch's cost per run at each batch size (it should be flat);
@@ -96,13 +97,20 @@ def _dask_sweep(runs: list, workers: int) -> float:  # type: ignore[type-arg]
 
 
 def _pairs(args: argparse.Namespace, n: int, duration: float, repeats: int) -> dict[str, float]:
-    """One at a time, batched with each run's own controller, batched as it runs: interleaved, printed."""
+    """One at a time, batched with each run's own controller, batched as it runs: interleaved, printed.
+
+    Each is given the nominal model identified once before (as a sweep gives its tasks; the
+    hydraulic plant's identification is timed by ``--identify-ab``), so the three time the runs.
+    """
     single, own, batched = [], [], []
+    known = sweep_module.identified_nominals(
+        [sweep_module.RunSpec(**d) for d in _specs(args.plant, args.controller, 1, duration, 0)]
+    )
     for r in range(repeats):  # interleaved: a drift of the machine's speed hits all three
         specs = _specs(args.plant, args.controller, n, duration, r)
-        single.append(_cpu(lambda specs=specs: [run_spec(s) for s in specs]) / n)
-        own.append(_cpu(lambda specs=specs: run_batch(specs, share_controllers=False)) / n)
-        batched.append(_cpu(lambda specs=specs: run_batch(specs)) / n)
+        single.append(_cpu(lambda specs=specs: [run_spec(s, known) for s in specs]) / n)
+        own.append(_cpu(lambda specs=specs: run_batch(specs, share_controllers=False, nominals=known)) / n)
+        batched.append(_cpu(lambda specs=specs: run_batch(specs, nominals=known)) / n)
     s_med, o_med, b_med = statistics.median(single), statistics.median(own), statistics.median(batched)
     per_eval, evals = kernel_floor(args.plant, duration)
     floor = per_eval * evals

@@ -65,6 +65,12 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         ["--skip-pairs", "--duration", "2", "--scaling", "64,256,1024,4096", "--sweep", "512", "--dask"],
         "2 s linear runs: the cost per run at each batch size; a sweep on 1 and 2 workers and on Dask",
     ),
+    "sweep_linear": (
+        "bench_batch",
+        ["--skip-pairs", "--sweep", "1024"],
+        "a Monte-Carlo sweep of 1024 ten-second linear runs of smc-fan (payload, K_sv error, friction drawn) on 1 and 2"
+        " workers, and the projection to 10,000",
+    ),
     "batch_identify": (
         "bench_batch",
         ["--plant", "hydraulic", "--skip-pairs", "--sweep", "32", "--identify-ab", "--repeats", "3"],

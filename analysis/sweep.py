@@ -200,13 +200,13 @@ def identified_nominals(specs: Iterable[RunSpec]) -> dict[Any, Any]:
     cache: dict[Any, Any] = {}
     out: dict[Any, Any] = {}
     for spec in specs:
-        s = scenario_from_dict(spec.scenario, spec.key)
-        key = identified_key(s)
-        if key is None or key in out:
-            continue
         try:
+            s = scenario_from_dict(spec.scenario, spec.key)
+            key = identified_key(s)
+            if key is None or key in out:
+                continue
             build(s, nominals=cache)
-        except Exception:  # noqa: S112 - its own task builds it again and records the failure
+        except Exception:  # noqa: S112 - its own task builds it again and reports the failure as before
             continue
         out[key] = cache[key]
     return out

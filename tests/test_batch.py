@@ -12,8 +12,8 @@ import json
 
 import numpy as np
 import pytest
-from stewart_pin.analysis.runs import build, make_controller, registry
-from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.analysis.runs import build, identified_key, make_controller, registry
+from stewart_pin.analysis.scenario import BUILTIN, scenario_from_dict
 from stewart_pin.analysis.sweep import default_batch, monte_carlo_runs, run_batch, run_spec, sweep
 from stewart_pin.control.batching import Batchable
 
@@ -249,6 +249,22 @@ def test_a_hydraulic_sweep_identifies_its_nominal_model_once_and_its_records_are
     assert len(calls) == 6
     assert [json.dumps(r, sort_keys=True) for r in res.records] == [json.dumps(r, sort_keys=True) for r in alone]
     assert all(r["status"] == "completed" for r in alone)
+
+
+@pytest.mark.slow
+def test_identified_nominals_skips_analytic_scenarios_and_specs_that_cannot_be_built():
+    """The linear plant's model is analytic (nothing to identify); a spec whose build fails (a payload the legs
+    cannot hold) is left to its task, and the next spec of the same nominal machine is identified instead."""
+    from stewart_pin.analysis.sweep import identified_nominals
+
+    base = BUILTIN["paper"].replace(duration=0.5, transient=0.2)
+    assert identified_nominals(monte_carlo_runs(base, MC, ["smc"], 2, 1)) == {}
+    good = monte_carlo_runs(base.replace(plant="hydraulic"), {"ksv_error": (-0.1, 0.1)}, ["smc"], 1, 2)
+    bad = monte_carlo_runs(base.replace(plant="hydraulic", payload_mass=1e6), {"ksv_error": (-0.1, 0.1)}, ["smc"], 1, 2)
+    known = identified_nominals([*bad, *good])
+    (key,) = known
+    assert key == identified_key(scenario_from_dict(good[0].scenario, good[0].key))
+    assert known[key].source == "identified"
 
 
 def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_32_runs():

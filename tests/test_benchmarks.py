@@ -185,3 +185,46 @@ def test_the_reference_valves_figures_in_docs_results_are_the_sizing_checks_and_
     assert f"smc-fan at {100 * f['reference/smc-fan/others_share']:.2f} %" in bullet
     assert f"smc-fan's error is {100 * f['reference, valve sized/smc-fan/share']:.2f} %" in bullet
     assert f"smc-eso's {100 * f['reference, valve sized/smc-eso/share']:.2f} %" in bullet
+
+
+def test_the_zoo_limits_structure_and_oil_column_figures_in_docs_results_are_the_records():
+    """docs/results.md, "smc-fan's structure" and "The cockpit's oil column": the shares of the error a lag and
+    an inertia explain, smc-eso's error against smc-fan's (the zoo-limits record) and the cockpit's energies
+    above 10 Hz (the anchors), as written there."""
+    import json
+
+    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["zoo_limits"]["figures"]
+    followed = ("bench", "reference, valve sized", "shaker", "cockpit")  # the rigs whose valve follows the motion
+    fan = [100 * f[f"{c}/smc-fan/lag_inertia"] for c in followed]
+    eso = [100 * f[f"{c}/smc-eso/lag_inertia"] for c in followed]
+    ratio = [f[f"{c}/smc-fan/share"] / f[f"{c}/smc-eso/share"] for c in followed[:3]]
+    assert f"follows the motion, {min(fan):.0f}-{max(fan):.0f} % of smc-fan's error" in text
+    assert f"leaves less of it ({min(eso):.0f}-{max(eso):.0f} %)" in text
+    assert f"its error is {min(ratio):.2g}-{max(ratio):.2g} times smaller than smc-fan's" in text
+    a = json.loads((BENCH.parent / "tests" / "anchors.json").read_text(encoding="utf-8"))
+    m = a["cases"]["zoo/cockpit/hydraulic"]["controllers"]["smc-eso"]
+    assert f"smc-eso's error on the hydraulic cockpit is {100 * m['error_hf_fraction']:.0f} % above 10 Hz" in text
+    assert f"the command, dominated by the motion's own energy, shows {100 * m['hf_fraction']:.2g} % above" in text
+
+
+def test_what_docs_results_says_of_smc_fans_observer_placed_from_the_rig_is_what_its_record_holds():
+    """docs/results.md, after "smc-fan's structure": placed at the designed bandwidth, its observer tracks worse
+    on every linear rig and on the hydraulic cockpit, within 3 % on the hydraulic bench and reference, better
+    only on the hydraulic shaker, where both are about a third of the motion (the fan_observer record)."""
+    import json
+
+    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    assert (
+        "tracked worse on every linear rig and on the hydraulic cockpit, within 3 % of the same on the hydraulic"
+        in text
+    )
+    f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["fan_observer"]["figures"]
+    share = {k.rsplit("/", 1)[0]: v for k, v in f.items() if k.endswith("/share")}
+    for rig in ("bench", "reference", "shaker", "cockpit"):
+        assert share[f"{rig}/linear/placed"] > share[f"{rig}/linear/paper"], rig
+    assert share["cockpit/hydraulic/placed"] > share["cockpit/hydraulic/paper"]
+    for rig in ("bench", "reference"):
+        assert abs(share[f"{rig}/hydraulic/placed"] / share[f"{rig}/hydraulic/paper"] - 1) < 0.03, rig
+    assert share["shaker/hydraulic/placed"] < share["shaker/hydraulic/paper"]
+    assert all(0.25 < share[f"shaker/hydraulic/{k}"] < 0.4 for k in ("paper", "placed"))

@@ -228,3 +228,51 @@ def test_what_docs_results_says_of_smc_fans_observer_placed_from_the_rig_is_what
         assert abs(share[f"{rig}/hydraulic/placed"] / share[f"{rig}/hydraulic/paper"] - 1) < 0.03, rig
     assert share["shaker/hydraulic/placed"] < share["shaker/hydraulic/paper"]
     assert all(0.25 < share[f"shaker/hydraulic/{k}"] < 0.4 for k in ("paper", "placed"))
+
+
+def test_what_docs_results_says_of_the_hydraulic_zoo_at_2_ms_and_capped_is_what_its_record_holds():
+    """docs/results.md, after the hydraulic zoo's table: each share and energy above 10 Hz it names, from the
+    hydraulic_zoo record (keys ``rig/T/gains/controller/share|hf``), in the words it is written in."""
+    import json
+
+    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["hydraulic_zoo"]["figures"]
+
+    def pc(rig: str, dt: str, gains: str, name: str, what: str) -> float:
+        return 100 * f[f"{rig}/{dt}/{gains}/{name}/{what}"]
+
+    chatter = [pc(r, "0.002", "nominal", "smc-fan", "hf") for r in ("reference", "shaker", "cockpit")]
+    assert f"smc-fan chatters on three rigs ({min(chatter):.0f}-{max(chatter):.0f} % of its command's" in text
+    assert pc("bench", "0.002", "nominal", "smc-fan", "hf") < 5  # the fourth does not
+    assert (
+        f"({pc('shaker', '0.002', 'designed', 'smc-fan', 'share'):.2g} % of the leg motion instead of "
+        f"{pc('shaker', '0.002', 'nominal', 'smc-fan', 'share'):.3g} %, no chattering; conventional SMC, lowered too, "
+        f"{pc('shaker', '0.002', 'designed', 'smc', 'share'):.3g} % instead of {pc('shaker', '0.002', 'nominal', 'smc', 'share'):.0f} %)"
+    ) in text
+    ref, cock = (pc(r, "0.002", "designed", "smc-fan", "hf") for r in ("reference", "cockpit"))
+    assert (
+        f"({ref:.0f} % and {cock:.0f} % of the command's energy above 10 Hz, from {chatter[0]:.0f} % and {chatter[2]:.0f} %)"
+        in text
+    )
+    assert (
+        f"Capped, smc-fan chatters only on the cockpit ({pc('cockpit', '0.002', 'capped', 'smc-fan', 'hf'):.0f} %)"
+        in text
+    )
+    smc = [pc(r, "0.002", "nominal", "smc", "hf") for r in ("bench", "reference", "shaker", "cockpit")]
+    capped = [pc(r, "0.002", "capped", "smc", "hf") for r in ("bench", "reference", "shaker")]
+    assert (
+        f"leg's design ({min(smc):.0f}-{max(smc):.0f} %) and on all but the cockpit capped ({min(capped):.0f}-{max(capped):.0f} %)"
+        in text
+    )
+    assert f"capped at 10 ms on the cockpit too ({pc('cockpit', '0.01', 'capped', 'smc', 'hf'):.0f} %)" in text
+    eso = [
+        pc(r, "0.002", g, "smc-eso", "hf")
+        for r in ("reference", "shaker", "cockpit")
+        for g in ("nominal", "designed", "capped")
+    ]
+    assert f"with every gain set ({min(eso):.0f}-{max(eso):.0f} %; it is fine on the bench)" in text
+    assert (
+        f"bring the cockpit's smc-fan to {pc('cockpit', '0.01', 'capped', 'smc-fan', 'share'):.2f} % and smc-eso to "
+        f"{pc('cockpit', '0.01', 'capped', 'smc-eso', 'share'):.2f} % ({pc('cockpit', '0.01', 'designed', 'smc-fan', 'share'):.2f} % "
+        f"and {pc('cockpit', '0.01', 'designed', 'smc-eso', 'share'):.2f} % designed)"
+    ) in text

@@ -79,7 +79,7 @@ def gain_origins(setup: Setup, spec: DesignSpec = DesignSpec()) -> list[str]:
         "none (the nominal model is the plant's)" if lim.unmodelled_mode is None else f"{lim.unmodelled_mode:.4g} rad/s"
     )
     modes = ", ".join(f"{m:.3g}" for m in lim.modal_mass_factors)
-    sso = ObserverGains()  # smc-fan's default observer
+    sso = ObserverGains.paper()  # smc-fan's default observer (SMCWithFAN's)
     out = [
         f"nominal leg: a = {a:.4g} 1/s, b = {b:.4g} m/(s^2 V) ({setup.nominal.source})"
         + ("" if lim.unmodelled_mode is None else "; a at most w_u, the velocity gain b / a as found"),

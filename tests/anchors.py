@@ -187,15 +187,16 @@ def _significant(v: Any) -> float | None:
 
 def _batches(case: dict[str, Any]) -> list[tuple[str, ...]]:
     """A case's labels in batches whose registered controllers are distinct (a batch runs each name once)."""
-    out: list[list[str]] = []
+    out: list[tuple[list[str], set[str]]] = []  # each batch's labels and their controllers
     for label in case["labels"]:
         name = _job(case, label)[0]
-        free = next((b for b in out if name not in {_job(case, x)[0] for x in b}), None)
+        free = next((b for b in out if name not in b[1]), None)
         if free is None:
-            out.append([label])
+            out.append(([label], {name}))
         else:
-            free.append(label)
-    return [tuple(b) for b in out]
+            free[0].append(label)
+            free[1].add(name)
+    return [tuple(labels) for labels, _ in out]
 
 
 def _job(case: dict[str, Any], label: str) -> tuple[str, dict[str, Any]]:
@@ -466,13 +467,9 @@ def _zoo_summary(a: dict[str, Any]) -> str:
     def mark(text: str, ok: bool) -> str:
         return text if ok else f"{text} ✗"
 
-    for cid, case in a["cases"].items():
-        if not cid.startswith("zoo/"):
-            continue
-        _, rig, plant = cid.split("/")
-        c = case["controllers"]
+    for rig, plant, c in _zoo_rows(a):
         fan = c["smc-fan"]
-        share = fan["rms_error_m"] / fan["leg_motion_m"]
+        share = _share(fan)
         to_smc, to_pid = c["smc"]["rms_error_m"] / fan["rms_error_m"], c["pid"]["rms_error_m"] / fan["rms_error_m"]
         hf = (fan["hf_fraction"], c["smc-eso"]["hf_fraction"])
         skills = [m["psi_skill"] for m in c.values() if m.get("psi_skill") is not None]

@@ -6,7 +6,9 @@ The floor is crba + computeCoriolisMatrix + computeGeneralizedGravity +
 computeJointJacobians + computeJointJacobiansTimeVariation on the same tree at
 the same state, timed in the same run. Targets: cylinder_space_dynamics
 <= 40 us and <= 2.5x the floor; forward_dynamics <= 30 us; batched Eq. 19
-< 30 us per state.
+< 30 us per state. Also the static leg forces of a batch of poses (Eq. 19's ``G~`` at rest, what a
+run's gravity share reads at each of its samples) against the same ``G~`` taken from the full
+batched reduction at zero rates, and against Pinocchio's ``computeGeneralizedGravity`` alone.
 """
 
 from __future__ import annotations
@@ -53,6 +55,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     fwd = median_time(lambda: p.forward_dynamics(q, qd, f), number, repeats)
     inv = median_time(lambda: p.inverse_dynamics(q, qd, f), number, repeats)
     bat = median_time(lambda: p.cylinder_space_dynamics_batch(qs, qds), 1, repeats) / batch
+    rest = np.zeros_like(qs)
+    static = median_time(lambda: p.dynamics.static_leg_forces_batch(qs), 1, repeats) / batch
+    static_full = median_time(lambda: p.cylinder_space_dynamics_batch(qs, rest).G, 1, repeats) / batch
     print(f"dynamics (median of {repeats} runs of {number} calls; one core)")
     for name, v in k.items():
         print(f"  pinocchio {name:<36} {v * 1e6:8.2f} us")
@@ -64,12 +69,20 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     )
     print(f"  inverse_dynamics                               {inv * 1e6:8.2f} us")
     print(f"  cylinder_space_dynamics_batch per state (N={batch}) {bat * 1e6:8.2f} us")
+    print(
+        f"  static_leg_forces_batch per pose (N={batch})       {static * 1e6:8.2f} us   "
+        f"{static / k['computeGeneralizedGravity']:.2f}x computeGeneralizedGravity; "
+        f"the full reduction's G~ {static_full * 1e6:.2f} us ({static_full / static:.1f}x)"
+    )
     return {
         "floor_us": floor * 1e6,
         "cylinder_us": cyl * 1e6,
         "ratio": cyl / floor,
         "forward_us": fwd * 1e6,
         "batch_per_state_us": bat * 1e6,
+        "static_forces_per_pose_us": static * 1e6,
+        "static_forces_to_gravity_kernel": static / k["computeGeneralizedGravity"],
+        "full_reduction_G_per_pose_us": static_full * 1e6,
     }
 
 

@@ -46,6 +46,8 @@ KERNELS = (
     "stewart_pin.model.velocity_map:leg_acceleration_kernel",
     "stewart_pin.model.velocity_map:reduce_dynamics",
     "stewart_pin.model.velocity_map:solve_forward_dynamics",
+    "stewart_pin.model.velocity_map:tree_configurations",
+    "stewart_pin.model.velocity_map:static_leg_forces_kernel",
     "stewart_pin.model.actuator:seal_friction",
     "stewart_pin.model.actuator:_friction_batch",
     "stewart_pin.simulation.plants.kernels:hydraulic_rates",
@@ -94,7 +96,7 @@ def needs_compiling() -> list[str]:
 #: state-object paths, and the simulator's paths (each plant's on a workspace, the stage sums).
 _GROUPS = (
     ("kinematics", "workspace", "closed-chain state", "reduced dynamics", "forward dynamics",
-     "Jacobian rate and friction", "linear plant", "hydraulic plant"),
+     "Jacobian rate and friction", "static load", "linear plant", "hydraulic plant"),
     ("linear plant (simulator)", "hydraulic plant (simulator)", "integrator", "batched plants"),
 )  # fmt: skip
 
@@ -112,6 +114,7 @@ def _steps(platform: Any) -> list[tuple[str, Callable[[], Any]]]:
         ("reduced dynamics", lambda: platform.cylinder_space_dynamics(q, qd)),
         ("forward dynamics", lambda: platform.forward_dynamics(q, qd, np.zeros(6))),
         ("Jacobian rate and friction", lambda: (platform.leg_jacobian_dot(q, qd), HydraulicActuator().friction(u))),
+        ("static load", lambda: platform.dynamics.static_leg_forces_batch(np.tile(q, (2, 1)))),
         ("linear plant (simulator)", lambda: _held(LinearPlant(platform, HydraulicActuator()), x, u)),
         ("hydraulic plant (simulator)", lambda: _held(HydraulicPlant(platform), None, u)),
         ("linear plant", lambda: _state_path(LinearPlant(platform, HydraulicActuator()), x, u)),

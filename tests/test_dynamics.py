@@ -193,6 +193,21 @@ def test_cylinder_space_raises_near_a_singular_pose():
     assert np.all(np.isfinite(p.task_space_dynamics(q, np.zeros(6)).M))
 
 
+def test_the_static_leg_forces_refuse_the_first_singular_pose_of_a_batch_with_its_condition_number():
+    """A batch whose third pose is singular: the error of that pose's full reduction, not a NaN row."""
+    g = sp.StewartGeometry(ujoint_limit=np.radians(80), spherical_limit=np.radians(85), stroke_min=1.0, stroke_max=2.0)
+    p = sp.StewartPlatform.from_geometry(g)
+    q = np.tile(p.home_pose, (4, 1))
+    q[2, 5] = q[3, 5] = np.radians(90.0)
+    with pytest.raises(sp.SingularityError) as info:
+        p.dynamics.static_leg_forces_batch(q)
+    with pytest.raises(sp.SingularityError) as full:
+        p.cylinder_space_dynamics(q[2], np.zeros(6))
+    assert info.value.condition_number == full.value.condition_number > p.kinematics.condition_limit
+    assert info.value.limit == p.kinematics.condition_limit
+    assert np.all(np.isfinite(p.dynamics.static_leg_forces_batch(q[:2])))
+
+
 @pytest.mark.parametrize("payload", [0.0, 250.0, 350.0])
 def test_payload_changes_heave_inertia_by_the_rigid_body_formula(payload):
     g = sp.StewartGeometry(payload_mass=payload)

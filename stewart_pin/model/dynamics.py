@@ -40,6 +40,8 @@ from .velocity_map import (
     packed_state_kernel,
     reduce_dynamics,
     solve_forward_dynamics,
+    static_leg_forces_kernel,
+    tree_configurations,
     tree_state_kernel,
 )
 
@@ -395,23 +397,27 @@ class ClosedChainDynamics:
         """Eq. 19's ``G~`` at N poses at rest (shape (N, 6)) [N]: what ``cylinder_space_dynamics_batch(q, 0).G`` gives.
 
         The same reduction on the same gravity vector, bit for bit (a test checks), without the
-        mass and Coriolis matrices ``G~`` does not depend on: about a sixth of the time.
+        mass and Coriolis matrices ``G~`` does not depend on, the kinematics and the reduction
+        each one compiled loop over the poses (:func:`~.velocity_map.tree_configurations`,
+        :func:`~.velocity_map.static_leg_forces_kernel`) around Pinocchio's gravity per pose.
 
         Raises:
             SingularityError: At the first pose whose ``J`` is too ill-conditioned.
         """
         qq, _, _ = self._state_args(q, None)
-        model, data, nv = self.model, self._data(), self._nv
-        zero, rest = np.zeros((nv, nv)), np.zeros(6)
-        mats, vecs = np.empty((8, 6, 6)), np.empty((2, 6))
-        G = np.empty((qq.shape[0], 6))
-        for i in range(qq.shape[0]):
-            Q, _, S, Sdot = self._tree_arrays(qq[i], rest)
-            g = pin.computeGeneralizedGravity(model, data, Q)
-            cond = reduce_dynamics(zero, zero, g, S, Sdot, self.kernel_rows, True, mats, vecs)
-            if not cond <= self.kinematics.condition_limit:
-                raise SingularityError(cond, self.kinematics.condition_limit)
-            G[i] = vecs[1]
+        model, data, nv, N = self.model, self._data(), self._nv, qq.shape[0]
+        Q, S = np.empty((N, self._nq)), np.empty((N, nv, 6))
+        b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v = self._kernel_args
+        tree_configurations(qq, b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v, Q, S)  # qq is finite (checked)
+        g = np.empty((N, nv))
+        gravity = pin.computeGeneralizedGravity
+        for i in range(N):
+            g[i] = gravity(model, data, Q[i])
+        G, cond = np.empty((N, 6)), np.empty(N)
+        limit = self.kinematics.condition_limit
+        bad = static_leg_forces_kernel(S, g, self.kernel_rows, limit, G, cond)
+        if bad >= 0:
+            raise SingularityError(float(cond[bad]), limit)
         return G
 
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, f: np.ndarray) -> np.ndarray:

@@ -45,6 +45,8 @@ __all__ = [
     "reduce_dynamics",
     "solve_forward_dynamics",
     "inertia_support",
+    "tree_configurations",
+    "static_leg_forces_kernel",
 ]
 
 
@@ -506,3 +508,78 @@ def _cholesky_solve6(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:  # pr
         for k in range(i + 1, 6):
             v -= L[k, i] * x[k]
         x[i] = v / L[i, i]
+
+
+@_jit
+def tree_configurations(
+    q: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    axis1: np.ndarray,
+    frames_T: np.ndarray,
+    q_leg: np.ndarray,
+    rows_leg: np.ndarray,
+    ff_q: int,
+    ff_v: int,
+    Q: np.ndarray,
+    S: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """``Q[i]`` (nq) and ``S[i]`` (nv x 6) of each pose ``q[i]`` (N x 6) at rest, in one compiled loop.
+
+    The same kernel as one pose's (:func:`tree_state_kernel` without the velocity terms,
+    which neither ``Q`` nor ``S`` depends on), so the same numbers bit for bit.
+
+    Returns:
+        The first pose holding a NaN or inf (its rows and those after it are not filled), else -1.
+    """
+    nv = S.shape[1]
+    Qd, Sdot, bias, legs = np.empty(nv), np.empty((nv, 6)), np.empty(nv), np.empty((3, 6))
+    rest = np.zeros(6)
+    for i in range(q.shape[0]):
+        if not tree_state_kernel(
+            q[i], rest, False, b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v, Q[i], Qd, S[i], Sdot, bias, legs
+        ):
+            return i
+    return -1
+
+
+@_jit
+def static_leg_forces_kernel(
+    S: np.ndarray, g: np.ndarray, rows_p: np.ndarray, limit: float, G: np.ndarray, cond: np.ndarray
+) -> int:  # pragma: no cover - compiled
+    """Eq. 19's ``G~ = J^-T S^T g`` of each pose: ``G[i]`` from its ``S[i]`` (nv x 6) and tree gravity ``g[i]`` (nv).
+
+    ``cond[i]`` receives the 1-norm condition number of pose ``i``'s ``J``.
+
+    The gravity part of :func:`reduce_dynamics`, term by term in its order (``G_P = S^T g``, ``J``
+    the prismatic rows of ``S``, its inverse by
+    :func:`~stewart_pin.model.kinematics.inverse_and_condition`, ``G~ = J^-T G_P``): the same
+    numbers bit for bit, without the mass and Coriolis matrices ``G~`` does not depend on.
+
+    Returns:
+        The first pose whose ``J`` has a 1-norm condition number above ``limit`` (or none: singular),
+        else -1.
+    """
+    nv = S.shape[1]
+    GP = np.empty(6)
+    J = np.empty((6, 6))
+    Jinv = np.empty((6, 6))
+    for p in range(S.shape[0]):
+        for i in range(6):
+            a_g = 0.0
+            for r in range(nv):
+                a_g += S[p, r, i] * g[p, r]
+            GP[i] = a_g
+        for k in range(6):
+            r = rows_p[k]
+            for j in range(6):
+                J[k, j] = S[p, r, j]
+        cond[p] = inverse_and_condition(J, Jinv)
+        if not cond[p] <= limit:
+            return p
+        for i in range(6):
+            acc = 0.0
+            for r in range(6):
+                acc += Jinv[r, i] * GP[r]
+            G[p, i] = acc
+    return -1

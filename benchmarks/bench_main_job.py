@@ -5,7 +5,8 @@ Usage: python benchmarks/bench_main_job.py [--quick] [--against PYTHON]
 Cold: a fresh, empty numba cache directory (``NUMBA_CACHE_DIR``), as on the first
 run after ``pip install .``; the kernels compile. Warm: the same cache, already
 filled. Each run is a separate ``stewart-pin compare`` process writing to a
-temporary folder. The baseline, measured in the same run, is the warm job with
+temporary folder (``--quick``: a 2 s heave scenario instead of the paper's 10 s, which proves
+the script runs in a third of the time; its figures are not the main job's). The baseline, measured in the same run, is the warm job with
 ``--workers 1`` (everything in one process): the ratio shows what the process
 pool buys on this machine. Targets: cold <= 20 s, warm <= 5 s. ``--against PYTHON`` times
 instead the warm job of this installation and of another (an earlier version in a virtual
@@ -26,6 +27,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _timing import machine  # noqa: E402
+
+#: What ``--quick`` runs: the main job's six controllers on a short heave, to prove the script runs.
+QUICK_SCENARIO = """name = "quick-heave"
+duration = 2.0
+transient = 0.5
+[motion]
+z = [{amplitude = 0.02, frequency = 0.5}]
+"""
 
 
 def _run(cache: Path | None, out: Path, *extra: str, python: str | None = None) -> float:
@@ -64,14 +73,20 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         # --quick proves the script runs: it uses the installed kernel cache (compiling a cold one is
         # tests/test_kernels.py's), so its "cold" figure is not one
         cache = None if args.quick else root / "numba-cache"
-        cold = _run(cache, root / "cold")
-        warm = statistics.median(_run(cache, root / f"warm{i}") for i in range(repeats))
-        serial = statistics.median(_run(cache, root / f"serial{i}", "--workers", "1") for i in range(repeats))
+        extra: tuple[str, ...] = ()
+        if args.quick:
+            (root / "quick.toml").write_text(QUICK_SCENARIO, encoding="utf-8")
+            extra = ("--scenario", str(root / "quick.toml"))
+        cold = _run(cache, root / "cold", *extra)
+        warm = statistics.median(_run(cache, root / f"warm{i}", *extra) for i in range(repeats))
+        serial = statistics.median(_run(cache, root / f"serial{i}", "--workers", "1", *extra) for i in range(repeats))
     m = machine()
-    print(f"stewart-pin compare (the main job), {m['cores']} cores, {m['cpu']}; median of {repeats}")
+    job = "a 2 s heave (--quick), not the main job's figures" if args.quick else "the main job"
+    print(f"stewart-pin compare ({job}), {m['cores']} cores, {m['cpu']}; median of {repeats}")
     what = ("first (installed cache)" if args.quick else "cold (empty kernel cache)").ljust(30)
-    print(f"  {what} {cold:6.2f} s   target <= 20 s   {'ok' if cold <= 20 else 'NOT MET'}")
-    print(f"  warm                           {warm:6.2f} s   target <=  5 s   {'ok' if warm <= 5 else 'NOT MET'}")
+    verdict = (lambda t, target: "") if args.quick else (lambda t, target: f"   target <= {target:2d} s   " + ("ok" if t <= target else "NOT MET"))  # fmt: skip
+    print(f"  {what} {cold:6.2f} s{verdict(cold, 20)}")
+    print(f"  warm                           {warm:6.2f} s{verdict(warm, 5)}")
     print(f"  warm, --workers 1 (baseline)   {serial:6.2f} s   ratio serial / pool {serial / warm:.2f}")
     return {"cold_s": cold, "warm_s": warm, "serial_s": serial}
 

@@ -79,12 +79,16 @@ def _single(run: BatchRun, duration: float, dt: float):  # noqa: ANN202
 
 
 def _runs(plant: str, names: list[str], duration: float, noise: float = 2e-6) -> tuple[list, list, float]:
-    """Two sets of the same runs (fresh controllers each): one per registered name on its own payload and seed."""
+    """Two sets of the same runs (fresh controllers each): one per registered name on its own payload and seed.
+
+    The runs share their nominal machine, so a hydraulic nominal model is identified once (``nominals``).
+    """
     base = BUILTIN["paper"].replace(duration=duration, transient=0.5, plant=plant, sensor_noise=noise)
     a, b = [], []
+    known: dict = {}
     for i, name in enumerate(names):
         s = base.replace(payload_mass=120.0 + 23.0 * i, ksv_error=0.02 * (i % 5) - 0.04, seed=7 + i)
-        setup = build(s)
+        setup = build(s, nominals=known)
         for out in (a, b):
             c = make_controller(s, name, setup)
             out.append(BatchRun(setup.plant, c, setup.reference, Sensor(s.sensor_noise), s.seed, setup.nominal))
@@ -95,7 +99,7 @@ def _runs(plant: str, names: list[str], duration: float, noise: float = 2e-6) ->
 def test_every_registered_controller_in_a_batch_equals_its_single_run_with_failures_among_them(plant, duration):
     names = registry().names()
     batch_runs, single_runs, dt = _runs(plant, names, duration)
-    setup = build(BUILTIN["paper"].replace(plant=plant, duration=duration, transient=0.5))
+    setup = build(BUILTIN["paper"].replace(plant=plant, duration=duration, transient=0.5), nominals={})
     for extra in (FullOpen(0.3), Raises()):  # a run that leaves its stroke, one whose controller raises
         batch_runs.append(BatchRun(setup.plant, extra, setup.reference, None, 0, setup.nominal))
         single_runs.append(BatchRun(setup.plant, type(extra)(*([0.3] if isinstance(extra, FullOpen) else [])),

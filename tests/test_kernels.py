@@ -14,7 +14,6 @@ import subprocess
 import sys
 
 import numba.core.registry
-import pytest
 
 import stewart_pin
 from stewart_pin.kernels import KERNELS
@@ -89,13 +88,17 @@ print(steps[-1])
 """
 
 
-@pytest.mark.parametrize("processes", [2, 1])
-def test_a_cold_warm_up_compiles_every_kernel_in_either_way(tmp_path, processes):
-    """On an empty cache, the warm-up (in two compiling processes, or step by step here) leaves nothing to compile:
-    no later run says "compiling" again. A fresh interpreter, its own cache folder."""
+def test_a_cold_warm_up_compiles_every_kernel(tmp_path):
+    """On an empty cache, the warm-up (in two compiling processes) leaves nothing to compile: no later run says
+    "compiling" again. A fresh interpreter, its own cache folder.
+
+    The other way, step by step in one process (``processes=1``, or a half that failed in its
+    process), calls the same steps (the next test: the two halves are every step once), so it
+    compiles the same kernels; it is not compiled cold a second time here (about 30 s of CPU).
+    """
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     out = subprocess.run(
-        [sys.executable, "-c", _COLD.format(processes=processes)],
+        [sys.executable, "-c", _COLD.format(processes=2)],
         capture_output=True,
         text=True,
         timeout=900,
@@ -107,3 +110,16 @@ def test_a_cold_warm_up_compiles_every_kernel_in_either_way(tmp_path, processes)
     assert missing == "[]", missing
     k, n = (int(v) for v in last.strip("()").split(","))  # the progress reached its end
     assert k == n
+
+
+def test_the_two_compiling_halves_are_every_warm_up_step_once_and_step_by_step_reaches_the_end():
+    from stewart_pin.kernels import _GROUPS, _steps, needs_compiling, warm_up
+
+    platform = stewart_pin.StewartPlatform.from_urdf()
+    names = [what for what, _ in _steps(platform)]
+    halves = [what for group in _GROUPS for what in group]
+    assert sorted(halves) == sorted(names) and len(set(names)) == len(names)
+    seen: list[tuple[int, int, str]] = []
+    warm_up(platform, lambda k, n, what: seen.append((k, n, what)), processes=1)
+    assert [(k, what) for k, _, what in seen] == list(enumerate(names, 1)) and seen[-1][1] == len(names)
+    assert needs_compiling() == []

@@ -19,6 +19,13 @@ per run, as ``sweep --monte-carlo`` draws them):
 - with ``--lockstep N:C1,C2,...``, the cost per run of one batch of ``N`` runs stepped in chunks
   of ``C1``, ``C2``, ... runs (``stewart_pin.simulation.batch.LOCKSTEP_RUNS``), interleaved, and
   each against the batch in one lockstep (``N`` runs at once), the baseline of the same run;
+- with ``--tasks N:S1,S2,...``, the CPU per run of ``N`` runs given to ``run_batch`` in tasks of
+  ``S1``, ``S2``, ... runs (as a sweep's tasks, the nominal model identified once before),
+  interleaved, the median of ``R`` repeats: what ``analysis.sweep.MAX_TASK_BATCH`` is chosen from;
+- with ``--parts``, where the CPU of one task of ``MAX_TASK_BATCH`` runs goes: each run's set-up
+  (``build``: its platform, reference, nominal model), the lockstep loop (``simulate_batch``),
+  what a completed run adds (``finish_run``, of it the gravity share of ``Psi``) and its metrics,
+  each timed around its calls (no profiler), the median of ``R`` repeats;
 - with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers (and
   with ``--dask`` on a Dask cluster of as many workers on loopback), and the projection to
   10,000 runs; with ``--identify-ab`` too (the hydraulic plant), the sweep on all workers as it
@@ -37,6 +44,7 @@ import os
 import statistics
 import tempfile
 import time
+from collections import Counter
 
 import numpy as np
 import pinocchio as pin
@@ -49,6 +57,7 @@ import stewart_pin.simulation.batch as batch_module
 
 #: The sweep module itself (``stewart_pin.analysis.sweep`` the attribute is its function of that name).
 sweep_module = importlib.import_module("stewart_pin.analysis.sweep")
+runs_module = importlib.import_module("stewart_pin.analysis.runs")
 
 RANGES = {"payload_mass": (100.0, 400.0), "ksv_error": (-0.2, 0.2), "friction_scale": (0.5, 2.0)}
 
@@ -160,6 +169,74 @@ def _lockstep(args: argparse.Namespace, duration: float, repeats: int) -> dict[s
     return out
 
 
+def _tasks(args: argparse.Namespace, duration: float, repeats: int) -> dict[str, float]:
+    """N runs in tasks of each size (``run_batch`` per task, as a sweep's worker runs them), interleaved."""
+    size, _, chunks = args.tasks.partition(":")
+    n, sizes = int(size), [int(c) for c in chunks.split(",") if c]
+    specs = _specs(args.plant, args.controller, n, duration, 3000)
+    known = sweep_module.identified_nominals([sweep_module.RunSpec(**d) for d in specs[:1]])
+    per: dict[int, list[float]] = {c: [] for c in sizes}
+    for _ in range(repeats):
+        for c in sizes:
+            per[c].append(_cpu(lambda c=c: [run_batch(specs[k : k + c], nominals=known) for k in range(0, n, c)]) / n)
+    print(f"  {n} runs of {duration:g} s in tasks of each size, CPU per run (median of {repeats}, interleaved):")
+    out = {}
+    for c in sizes:
+        med = statistics.median(per[c])
+        out[f"{args.plant}_N{n}_tasks_of_{c}_ms_per_run"] = med * 1e3
+        print(f"    tasks of {c:4d}: {med * 1e3:7.1f} ms  {[round(v * 1e3, 1) for v in per[c]]}")
+    return out
+
+
+#: What ``--parts`` times in ``run_batch`` (names it calls in ``analysis.sweep``), and inside ``finish_run``.
+PARTS = ("build", "simulate_batch", "finish_run", "metrics")
+
+
+def _parts(args: argparse.Namespace, duration: float, repeats: int) -> dict[str, float]:
+    """Where the CPU of one task of ``MAX_TASK_BATCH`` runs goes, each part timed around its calls."""
+    n = sweep_module.MAX_TASK_BATCH
+    specs = _specs(args.plant, args.controller, n, duration, 4000)
+    known = sweep_module.identified_nominals([sweep_module.RunSpec(**d) for d in specs[:1]])
+    spent: Counter[str] = Counter()
+
+    def timed(fn, name):  # noqa: ANN001, ANN202
+        def call(*a, **k):  # noqa: ANN002, ANN003, ANN202
+            t0 = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[name] += time.process_time() - t0
+
+        return call
+
+    originals = {name: getattr(sweep_module, name) for name in PARTS}
+    share = runs_module.gravity_share
+    totals: list[float] = []
+    shares: dict[str, list[float]] = {name: [] for name in (*PARTS, "gravity_share")}
+    try:
+        for name, fn in originals.items():
+            setattr(sweep_module, name, timed(fn, name))
+        runs_module.gravity_share = timed(share, "gravity_share")
+        for _ in range(repeats):
+            spent.clear()
+            totals.append(_cpu(lambda: run_batch(specs, nominals=known)) / n)
+            for name in shares:
+                shares[name].append(spent[name] / n)
+    finally:
+        for name, fn in originals.items():
+            setattr(sweep_module, name, fn)
+        runs_module.gravity_share = share
+    total = statistics.median(totals)
+    print(f"  one task of {n} runs of {duration:g} s, CPU per run by part (median of {repeats}): {total * 1e3:.1f} ms")
+    out = {f"{args.plant}_task_ms_per_run": total * 1e3}
+    for name, values in shares.items():
+        med = statistics.median(values)
+        out[f"{args.plant}_task_{name}_ms_per_run"] = med * 1e3
+        inside = " (inside finish_run)" if name == "gravity_share" else ""
+        print(f"    {name:<15} {med * 1e3:7.1f} ms  {med / total:6.1%}{inside}")
+    return out
+
+
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="2 s runs, 8 per repeat, 2 repeats")
@@ -170,7 +247,11 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--scaling", default="", help="batch sizes to time, comma-separated")
     ap.add_argument("--duration", type=float, default=None, help="run length [s] (default 10, --quick 2)")
     ap.add_argument("--lockstep", default="", help="N:C1,C2,...: N runs in chunks of C1, C2, ... runs")
-    ap.add_argument("--skip-pairs", action="store_true", help="only the scaling, lockstep and sweep figures")
+    ap.add_argument("--tasks", default="", help="N:S1,S2,...: N runs given to run_batch in tasks of S1, S2, ... runs")
+    ap.add_argument("--parts", action="store_true", help="where the CPU of one task of MAX_TASK_BATCH runs goes")
+    ap.add_argument(
+        "--skip-pairs", action="store_true", help="only the scaling, lockstep, tasks, parts and sweep figures"
+    )
     ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
     ap.add_argument("--dask", action="store_true", help="with --sweep: also on a Dask cluster on loopback")
     ap.add_argument(
@@ -195,6 +276,10 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             print(f"    N = {size:5d}: {per * 1e3:7.1f} ms")
     if args.lockstep:
         out.update(_lockstep(args, duration, repeats))
+    if args.tasks:
+        out.update(_tasks(args, duration, repeats))
+    if args.parts:
+        out.update(_parts(args, duration, repeats))
     if args.sweep:
         base = BUILTIN["paper"].replace(duration=duration, transient=min(1.0, duration / 2), plant=args.plant)
         runs = monte_carlo_runs(base, RANGES, [args.controller], args.sweep, 5)  # type: ignore[arg-type]

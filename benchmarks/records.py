@@ -71,6 +71,16 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         "a Monte-Carlo sweep of 1024 ten-second linear runs of smc-fan (payload, K_sv error, friction drawn) on 1 and 2"
         " workers, and the projection to 10,000",
     ),
+    "batch_tasks": (
+        "bench_batch",
+        ["--skip-pairs", "--tasks", "128:32,64,128", "--repeats", "2"],
+        "128 ten-second linear Monte-Carlo runs of smc-fan given to run_batch in tasks of 32, 64 and 128 runs",
+    ),
+    "batch_parts": (
+        "bench_batch",
+        ["--skip-pairs", "--parts"],
+        "where the CPU of one sweep task of 32 ten-second linear runs of smc-fan goes",
+    ),
     "batch_identify": (
         "bench_batch",
         ["--plant", "hydraulic", "--skip-pairs", "--sweep", "32", "--identify-ab", "--repeats", "3"],

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -12,6 +13,7 @@ from stewart_pin.analysis.scenario import load_scenario
 
 import stewart_pin as sp
 from stewart_pin.model.validation import constraint_dynamics
+from stewart_pin.model.velocity_map import static_leg_forces_kernel, tree_configurations
 
 
 def test_reduced_forward_dynamics_equals_pinocchio_constraint_dynamics(platform, workspace_states, rng):
@@ -115,6 +117,25 @@ def test_the_static_leg_forces_equal_the_full_reductions_gravity_bit_for_bit(pla
     )
 
 
+def test_the_batch_kernels_of_the_static_forces_return_minus_one_or_the_first_bad_pose(platform):
+    """Their contract, read directly (the platform's caller checks its poses first): -1, or the first bad index."""
+    d = platform.dynamics
+    q = np.tile(platform.home_pose, (3, 1))
+    Q, S = np.empty((3, d._nq)), np.empty((3, d._nv, 6))
+    assert tree_configurations(q, *d._kernel_args, Q, S) == -1
+    q[1, 0] = np.nan
+    assert tree_configurations(q, *d._kernel_args, Q, S) == 1
+    q[1, 0] = platform.home_pose[0]
+    tree_configurations(q, *d._kernel_args, Q, S)
+    data = platform.model.createData()
+    g = np.array([pin.computeGeneralizedGravity(platform.model, data, Q[i]) for i in range(3)])
+    G, cond = np.empty((3, 6)), np.empty(3)
+    assert static_leg_forces_kernel(S, g, d.kernel_rows, 1e6, G, cond) == -1
+    np.testing.assert_array_equal(G, d.static_leg_forces_batch(q))
+    assert static_leg_forces_kernel(S, g, d.kernel_rows, 1.0, G, cond) == 0  # every J's condition number is > 1
+    assert cond[0] > 1.0
+
+
 def _rk4(platform, q, qd, dt, steps, force=lambda q, qd: np.zeros(6)):
     def f(x):
         return np.concatenate([x[6:], platform.forward_dynamics(x[:6], x[6:], force(x[:6], x[6:]))])
@@ -205,6 +226,9 @@ def test_the_static_leg_forces_refuse_the_first_singular_pose_of_a_batch_with_it
         p.cylinder_space_dynamics(q[2], np.zeros(6))
     assert info.value.condition_number == full.value.condition_number > p.kinematics.condition_limit
     assert info.value.limit == p.kinematics.condition_limit
+    with pytest.raises(sp.SingularityError) as first:  # the first pose itself (index 0) singular
+        p.dynamics.static_leg_forces_batch(q[2:])
+    assert first.value.condition_number == full.value.condition_number
     assert np.all(np.isfinite(p.dynamics.static_leg_forces_batch(q[:2])))
 
 

@@ -21,7 +21,7 @@ per run, as ``sweep --monte-carlo`` draws them):
   each against the batch in one lockstep (``N`` runs at once), the baseline of the same run;
 - with ``--tasks N:S1,S2,...``, the CPU per run of ``N`` runs given to ``run_batch`` in tasks of
   ``S1``, ``S2``, ... runs (as a sweep's tasks, the nominal model identified once before),
-  interleaved, the median of ``R`` repeats: what ``analysis.sweep.MAX_TASK_BATCH`` is chosen from;
+  interleaved (every other round in reverse order), the median of ``R`` repeats: what ``analysis.sweep.MAX_TASK_BATCH`` is chosen from;
 - with ``--parts``, where the CPU of one task of ``MAX_TASK_BATCH`` runs goes: each run's set-up
   (``build``: its platform, reference, nominal model), the lockstep loop (``simulate_batch``),
   what a completed run adds (``finish_run``, of it the gravity share of ``Psi``) and its metrics,
@@ -176,8 +176,10 @@ def _tasks(args: argparse.Namespace, duration: float, repeats: int) -> dict[str,
     specs = _specs(args.plant, args.controller, n, duration, 3000)
     known = sweep_module.identified_nominals([sweep_module.RunSpec(**d) for d in specs[:1]])
     per: dict[int, list[float]] = {c: [] for c in sizes}
-    for _ in range(repeats):
-        for c in sizes:
+    for r in range(repeats):
+        for c in (
+            sizes if r % 2 == 0 else sizes[::-1]
+        ):  # every other round reversed: a drift of the machine's speed hits all
             per[c].append(_cpu(lambda c=c: [run_batch(specs[k : k + c], nominals=known) for k in range(0, n, c)]) / n)
     print(f"  {n} runs of {duration:g} s in tasks of each size, CPU per run (median of {repeats}, interleaved):")
     out = {}

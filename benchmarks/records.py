@@ -73,7 +73,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     ),
     "batch_tasks": (
         "bench_batch",
-        ["--skip-pairs", "--tasks", "128:32,64,128", "--repeats", "2"],
+        ["--skip-pairs", "--tasks", "128:32,64,128", "--repeats", "4"],
         "128 ten-second linear Monte-Carlo runs of smc-fan given to run_batch in tasks of 32, 64 and 128 runs",
     ),
     "batch_parts": (

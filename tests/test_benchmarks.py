@@ -276,3 +276,28 @@ def test_what_docs_results_says_of_the_hydraulic_zoo_at_2_ms_and_capped_is_what_
         f"{pc('cockpit', '0.01', 'capped', 'smc-eso', 'share'):.2f} % ({pc('cockpit', '0.01', 'designed', 'smc-fan', 'share'):.2f} % "
         f"and {pc('cockpit', '0.01', 'designed', 'smc-eso', 'share'):.2f} % designed)"
     ) in text
+
+
+def test_what_docs_performance_says_against_the_monte_carlo_targets_is_what_the_batch_records_hold():
+    """docs/performance.md, "Against the Monte-Carlo targets": a batched linear run's CPU and its multiple of the
+    floor, Pinocchio's kernels per evaluation (the floor over the run's evaluations), the sweep's wall time per
+    run on two workers and its projection to 10,000 runs, the hydraulic batch's multiple of its floor, as the
+    batch_linear, sweep_linear and batch_hydraulic records hold them."""
+    import json
+
+    from stewart_pin.analysis.runs import build
+    from stewart_pin.analysis.scenario import BUILTIN
+
+    text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    para = text[text.index("Against the Monte-Carlo targets") : text.index("What holds both")]
+    rec = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))
+    lin, hyd = rec["batch_linear"]["figures"], rec["batch_hydraulic"]["figures"]
+    per_run, ratio = lin["linear_batched_ms_per_run"], lin["linear_batched_ratio_to_floor"]
+    s = BUILTIN["paper"]
+    evaluations = round(s.duration / s.dt) * build(s).plant.steps_per_sample(s.dt) * 4  # RK4: four a step
+    assert f"a linear run in a batch costs {per_run:.0f} ms of CPU" in para
+    assert f"{ratio:.2g} times its floor of Pinocchio's kernels at {per_run / ratio / evaluations * 1e3:.2g} us" in para
+    two = rec["sweep_linear"]["figures"]["linear_sweep_ms_per_run_2_workers"]
+    assert f"takes {two:.3g} ms of wall time per run on two workers" in para
+    assert f"10,000 runs in {two * 1e4 / 6e4:.1f} minutes, not 10" in para
+    assert f"The hydraulic batch is {hyd['hydraulic_batched_ratio_to_floor']:.2g} times its floor" in para

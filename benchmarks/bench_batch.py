@@ -2,7 +2,8 @@
 
 Usage:
     python benchmarks/bench_batch.py [--quick] [--runs N] [--repeats R] [--plant linear|hydraulic]
-        [--controller NAME] [--scaling N1,N2,...] [--sweep N [--dask] [--identify-ab]]
+        [--controller NAME] [--scaling N1,N2,...] [--lockstep N:C1,C2,...] [--tasks N:S1,S2,...]
+        [--parts] [--skip-pairs] [--sweep N [--dask] [--identify-ab]]
 
 Prints, for Monte-Carlo runs of the paper scenario (payload, ``K_sv`` error and friction drawn
 per run, as ``sweep --monte-carlo`` draws them):

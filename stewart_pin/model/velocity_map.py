@@ -557,8 +557,8 @@ def static_leg_forces_kernel(
     numbers bit for bit, without the mass and Coriolis matrices ``G~`` does not depend on.
 
     Returns:
-        The first pose whose ``J`` has a 1-norm condition number above ``limit`` (or none: singular),
-        else -1.
+        The first pose whose ``J`` has a 1-norm condition number above ``limit`` (``inf`` for a
+        singular one), else -1.
     """
     nv = S.shape[1]
     GP = np.empty(6)

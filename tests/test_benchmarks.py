@@ -301,3 +301,16 @@ def test_what_docs_performance_says_against_the_monte_carlo_targets_is_what_the_
     assert f"takes {two:.3g} ms of wall time per run on two workers" in para
     assert f"10,000 runs in {two * 1e4 / 6e4:.1f} minutes, not 10" in para
     assert f"The hydraulic batch is {hyd['hydraulic_batched_ratio_to_floor']:.2g} times its floor" in para
+
+
+def test_what_docs_performance_says_of_the_batch_against_mujoco_is_what_the_vs_mujoco_record_holds():
+    """docs/performance.md, "Against MuJoCo": the batch run costs less than MuJoCo's compiled-callback run (the
+    vs_mujoco record's ``batch_over_mujoco`` below 1) and the package's error is within MuJoCo's substeps' reach."""
+    import json
+
+    text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["vs_mujoco"]["figures"]
+    assert "in the record above the batch run costs less than MuJoCo's" in text
+    assert f["batch_over_mujoco"] < 1.0
+    assert f["package_batched_ms_per_run"] < f["mujoco_compiled_ms"]
+    assert f["mujoco_error_m"] <= f["package_error_m"]  # the fewest substeps that reach the package's error

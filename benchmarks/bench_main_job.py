@@ -1,6 +1,6 @@
 """The main job, `stewart-pin compare`, timed as a user runs it: cold (first run) and warm.
 
-Usage: python benchmarks/bench_main_job.py [--quick] [--against PYTHON]
+Usage: python benchmarks/bench_main_job.py [--quick] [--against PYTHON] [--phases]
 
 Cold: a fresh, empty numba cache directory (``NUMBA_CACHE_DIR``), as on the first
 run after ``pip install .``; the kernels compile. Warm: the same cache, already
@@ -10,12 +10,17 @@ the script runs in a third of the time; its figures are not the main job's). The
 ``--workers 1`` (everything in one process): the ratio shows what the process
 pool buys on this machine. Targets: cold <= 20 s, warm <= 5 s. ``--against PYTHON`` times
 instead the warm job of this installation and of another (an earlier version in a virtual
-environment of its own), interleaved, and their ratio.
+environment of its own), interleaved, and their ratio. ``--phases`` times instead where a warm job's
+wall time goes, in fresh interpreters (median of 3; ``--quick``: 1): importing the package and its
+dependencies, the set-up (the kernels checked and loaded, the platform and reference built, the gains
+designed, the sampled-data checks), the runs on the pool, and the outputs (figures, page, files),
+each phase timed around the calls of ``stewart_pin.analysis.compare`` that make it.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import statistics
@@ -35,6 +40,64 @@ transient = 0.5
 [motion]
 z = [{amplitude = 0.02, frequency = 0.5}]
 """
+
+
+#: The calls of ``analysis.compare`` that make a job's set-up, in the order ``compare`` makes them.
+SETUP_CALLS = ("_compile_kernels", "build", "designed_options", "loop_checks", "plant_loop_checks", "warm_up")
+
+#: One warm job in this interpreter, its phases timed (wall time: the runs are on the pool's workers).
+PHASES_SCRIPT = """
+import importlib, json, sys, time
+t0 = time.perf_counter()
+cli = importlib.import_module("stewart_pin.analysis.cli")
+compare_module = importlib.import_module("stewart_pin.analysis.compare")
+imported = time.perf_counter() - t0
+spans = {{}}
+def timed(fn, name):
+    def call(*a, **k):
+        start = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            spans.setdefault(name, []).append((start, time.perf_counter()))
+    return call
+for name in {names!r}:
+    setattr(compare_module, name, timed(getattr(compare_module, name), name))
+start = time.perf_counter()
+assert cli.main(["compare", "--out", sys.argv[1], "--no-progress"]) == 0
+end = time.perf_counter()
+setup = sum(b - a for name in {setup!r} for a, b in spans.get(name, []))
+outputs_from = spans["_write_outputs"][0][0]
+print(json.dumps({{"import_s": imported, "setup_s": setup, "runs_s": outputs_from - spans["warm_up"][-1][1],
+                  "outputs_s": end - outputs_from, "job_s": end - start}}))
+"""
+
+
+def phases(repeats: int) -> dict[str, float]:
+    """Where a warm job's wall time goes: each phase's median over ``repeats`` fresh interpreters [s]."""
+    code = PHASES_SCRIPT.format(names=(*SETUP_CALLS, "_write_outputs"), setup=SETUP_CALLS)
+    exe = shutil.which("stewart-pin")
+    python = str(Path(exe).with_name("python")) if exe else sys.executable
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    with tempfile.TemporaryDirectory() as tmp:
+        _run(None, Path(tmp) / "first")  # the installed kernel cache warm
+        rows = []
+        for i in range(repeats):
+            out = subprocess.run(
+                [python, "-c", code, str(Path(tmp) / f"job{i}")],
+                cwd=tmp, env=env, capture_output=True, text=True, timeout=900, check=True,
+            )  # fmt: skip
+            rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+    m = machine()
+    print(f"where a warm stewart-pin compare's wall time goes, median of {repeats}; {m['cores']} cores, {m['cpu']}")
+    whole = med["import_s"] + med["job_s"]
+    for key, what in (("import_s", "importing the package and its dependencies"),
+                      ("setup_s", "set-up: kernels, platform, reference, gains, sampled-data checks"),
+                      ("runs_s", "the runs on the pool"), ("outputs_s", "the outputs: figures, page, files")):  # fmt: skip
+        print(f"  {what:<66} {med[key]:6.2f} s  {med[key] / whole:6.1%}")
+    print(f"  {'the whole (import and job)':<66} {whole:6.2f} s")
+    return {**med, "whole_s": whole}
 
 
 def _run(cache: Path | None, out: Path, *extra: str, python: str | None = None) -> float:
@@ -58,6 +121,7 @@ def _run(cache: Path | None, out: Path, *extra: str, python: str | None = None) 
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="one warm run each, to prove the script runs")
+    ap.add_argument("--phases", action="store_true", help="where a warm job's time goes, phase by phase")
     ap.add_argument(
         "--against",
         metavar="PYTHON",
@@ -65,6 +129,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         help="also time the warm job of another installation (its interpreter, e.g. an earlier version's venv), interleaved",
     )
     args = ap.parse_args(argv)
+    if args.phases:
+        return phases(1 if args.quick else 3)
     if args.against is not None:
         return _against(args.against, 1 if args.quick else 5)
     repeats = 1 if args.quick else 3

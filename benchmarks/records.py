@@ -65,6 +65,11 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         ["--skip-pairs", "--duration", "2", "--scaling", "64,256,1024,4096", "--sweep", "512", "--dask"],
         "2 s linear runs: the cost per run at each batch size; a sweep on 1 and 2 workers and on Dask",
     ),
+    "main_job_phases": (
+        "bench_main_job",
+        ["--phases"],
+        "where a warm `stewart-pin compare`'s wall time goes, phase by phase, in fresh interpreters",
+    ),
     "sweep_linear": (
         "bench_batch",
         ["--skip-pairs", "--sweep", "1024"],

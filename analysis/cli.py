@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import json
 import logging
 import math
@@ -1012,5 +1013,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
 
 
+def console_main() -> int:
+    """The ``stewart-pin`` console script and ``python -m stewart_pin``: :func:`main`, then a quick exit.
+
+    What the command leaves is freed by the interpreter's exit; ``gc.freeze()`` keeps the cyclic
+    collector from scanning it all once more on the way out (about 1 s after a comparison, a
+    sixth of the job; every file is already written and closed, and objects are still freed by
+    reference counting). Only for a process that ends here: :func:`main` itself, called in a
+    long-lived process (a notebook, the tests), leaves the collector alone.
+    """
+    status = main()
+    gc.freeze()
+    return status
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(console_main())

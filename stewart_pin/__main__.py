@@ -6,7 +6,7 @@ so the model layer still imports nothing of ``analysis/`` (it is only run).
 
 import sys
 
-from stewart_pin.analysis.cli import main
+from stewart_pin.analysis.cli import console_main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console_main())

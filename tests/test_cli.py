@@ -178,3 +178,21 @@ def test_every_command_takes_the_users_urdf(tmp_path, capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("stewart-pin: error: ") and "nonexistent" in err[0], err
+
+
+def test_the_console_script_returns_mains_status_and_freezes_what_is_left_for_the_exit(monkeypatch, capsys):
+    """``console_main`` is ``main`` then ``gc.freeze()`` (the exit need not scan what the command left); the
+    status is main's. Only the console script does it: ``main`` itself leaves the collector alone."""
+    import gc
+
+    from stewart_pin.analysis.cli import console_main
+
+    monkeypatch.setattr(sys, "argv", ["stewart-pin", "info", "--rig", "nope"])
+    before = gc.get_freeze_count()
+    try:
+        assert main(["info", "--rig", "nope"]) == 2 and gc.get_freeze_count() == before
+        assert console_main() == 2
+        assert gc.get_freeze_count() > before
+    finally:
+        gc.unfreeze()
+    assert "stewart-pin: error" in capsys.readouterr().err

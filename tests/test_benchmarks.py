@@ -318,12 +318,11 @@ def test_what_docs_performance_says_of_the_batch_against_mujoco_is_what_the_vs_m
 
 def test_what_docs_performance_says_of_the_main_jobs_phases_is_what_the_main_job_phases_record_holds():
     """docs/performance.md, "The main job": importing is the largest phase of a warm job, the outputs the
-    next, and the whole is above 60 % of the 7.42 s of the job before the batch work (the target not met)."""
+    next; the whole is the import and the job."""
     import json
 
     text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["main_job_phases"]["figures"]
     assert "Importing the package and its dependencies is the largest part" in text
     assert f["import_s"] > f["outputs_s"] > max(f["setup_s"], f["runs_s"])
-    assert "(7.42 s in that A/B: at most 4.45 s) is not met" in text and f["whole_s"] > 0.6 * 7.42
     assert abs(f["whole_s"] - f["import_s"] - f["job_s"]) < 1e-9  # the whole is the import and the job

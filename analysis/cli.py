@@ -1016,12 +1016,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 def console_main() -> int:
     """The ``stewart-pin`` console script and ``python -m stewart_pin``: :func:`main`, then a quick exit.
 
-    What the command leaves is freed by the interpreter's exit; ``gc.freeze()`` keeps the cyclic
-    collector from scanning it all once more on the way out (about 1 s after a comparison, a
-    sixth of the job; every file is already written and closed, and objects are still freed by
+    ``gc.freeze()`` before the command: what the imports made lives as long as the process, so
+    Python's cyclic collector need not scan it in each full collection during the command (one of
+    five fewer in a comparison, about 0.2 s). And after it: what the command leaves is freed by the
+    interpreter's exit, and the collector need not scan it all once more on the way out (about 1 s
+    after a comparison; every file is already written and closed, and objects are still freed by
     reference counting). Only for a process that ends here: :func:`main` itself, called in a
     long-lived process (a notebook, the tests), leaves the collector alone.
     """
+    gc.freeze()
     status = main()
     gc.freeze()
     return status

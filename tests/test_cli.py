@@ -181,8 +181,8 @@ def test_every_command_takes_the_users_urdf(tmp_path, capsys):
 
 
 def test_the_console_script_returns_mains_status_and_freezes_what_is_left_for_the_exit(monkeypatch, capsys):
-    """``console_main`` is ``main`` then ``gc.freeze()`` (the exit need not scan what the command left); the
-    status is main's. Only the console script does it: ``main`` itself leaves the collector alone."""
+    """``console_main`` is ``main`` between two ``gc.freeze()`` (the collector need not scan what lives as long
+    as the process); the status is main's. Only the console script does it: ``main`` leaves the collector alone."""
     import gc
 
     from stewart_pin.analysis.cli import console_main

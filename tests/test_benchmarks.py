@@ -326,3 +326,17 @@ def test_what_docs_performance_says_of_the_main_jobs_phases_is_what_the_main_job
     assert "Importing the package and its dependencies is the largest part" in text
     assert f["import_s"] > f["outputs_s"] > max(f["setup_s"], f["runs_s"])
     assert abs(f["whole_s"] - f["import_s"] - f["job_s"]) < 1e-9  # the whole is the import and the job
+
+
+def test_what_docs_performance_says_of_the_main_jobs_targets_is_what_the_main_job_record_holds():
+    """docs/performance.md, "The main job": which of the two targets (warm at most 5 s, cold at most 20 s) the
+    main_job record meets, in the words written there."""
+    import json
+
+    text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["main_job"]["figures"]
+    warm = "met" if f["warm_s"] <= 5 else "not met"
+    cold = "met" if f["cold_s"] <= 20 else "not"
+    words = {("met", "not"): "the warm one is met and the cold one not", ("met", "met"): "both are met",
+             ("not met", "not"): "neither is met", ("not met", "met"): "the cold one is met and the warm one not"}  # fmt: skip
+    assert f"in the record above {words[warm, cold]}" in text

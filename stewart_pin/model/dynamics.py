@@ -407,8 +407,7 @@ class ClosedChainDynamics:
         qq, _, _ = self._state_args(q, None)
         model, data, nv, N = self.model, self._data(), self._nv, qq.shape[0]
         Q, S = np.empty((N, self._nq)), np.empty((N, nv, 6))
-        b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v = self._kernel_args
-        tree_configurations(qq, b, a, axis1, frames_T, q_leg, rows_leg, ff_q, ff_v, Q, S)  # qq is finite (checked)
+        tree_configurations(qq, *self._kernel_args, Q, S)  # qq is finite (checked)
         g = np.empty((N, nv))
         gravity = pin.computeGeneralizedGravity
         for i in range(N):

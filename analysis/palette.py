@@ -9,6 +9,7 @@ of the animated rods is one fixed logarithmic map, stated in the page.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Mapping
 
@@ -42,7 +43,8 @@ def controller_colours(names: Iterable[str], declared: Mapping[str, str] | None 
         declared = registry().colours()
     out: dict[str, str] = {}
     taken = set(declared.values())
-    spare = iter([c for c in _SPARE if c not in taken] * 8 + list(_SPARE) * 8)
+    # the spares no controller declared first, then the whole spare palette over and over: any number of names
+    spare = itertools.chain([c for c in _SPARE if c not in taken], itertools.cycle(_SPARE))
     for name in names:
         out[name] = declared.get(name) or next(spare)
     return out

@@ -41,6 +41,7 @@ KERNELS = (
     "stewart_pin.model.kinematics:_batch_condition",
     "stewart_pin.model.kinematics:pose_kernel",
     "stewart_pin.model.kinematics:first_leg_outside",
+    "stewart_pin.model.kinematics:unit_asin",
     "stewart_pin.model.velocity_map:tree_state_kernel",
     "stewart_pin.model.velocity_map:packed_state_kernel",
     "stewart_pin.model.velocity_map:leg_acceleration_kernel",

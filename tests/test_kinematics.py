@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -9,6 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import stewart_pin as sp
+from stewart_pin.model.kinematics import unit_arccos, unit_arcsin, unit_asin
 from stewart_pin.model.validation import sample_states
 
 
@@ -144,6 +147,32 @@ def test_forward_kinematics_that_cannot_converge_says_so(platform):
     assert info.value.iterations == 2 and info.value.residual > 1e-6
     np.testing.assert_array_equal(info.value.lengths, lengths)
     assert isinstance(info.value, RuntimeError)
+
+
+def test_lengths_no_pose_can_take_stop_newton_where_it_stalls_and_say_so():
+    # every leg within a 1-2 m stroke, but alternating 1 m and 2 m: no pose has them (the
+    # residual's least-squares minimum is 0.38 m), so the line search finds no descent after a
+    # few steps; that is the error, not a pose returned and not fifty more useless steps
+    g = sp.StewartGeometry(ujoint_limit=np.radians(80), spherical_limit=np.radians(85), stroke_min=1.0, stroke_max=2.0)
+    kin = sp.StewartPlatform.from_geometry(g).kinematics
+    lengths = np.array([1.0, 2.0, 1.0, 2.0, 1.0, 2.0])
+    with pytest.raises(sp.ForwardKinematicsError, match="no descent direction") as info:
+        kin.forward_kinematics(lengths)
+    assert info.value.iterations < 20 and info.value.residual > 0.3
+
+
+def test_angles_of_unit_vectors_survive_a_component_rounded_past_one():
+    # a component of a vector normalised in floating point can come out 1 + 2e-16; the angles
+    # the joints and the tree kernel take from it must be pi/2 (or 0), not NaN
+    over = np.nextafter(1.0, 2.0)
+    np.testing.assert_array_equal(unit_arcsin(np.array([over, -over])), [np.pi / 2, -np.pi / 2])
+    np.testing.assert_array_equal(unit_arccos(np.array([over, -over])), [0.0, np.pi])
+    assert unit_asin(over) == np.pi / 2 and unit_asin(-over) == -np.pi / 2
+    # and inside [-1, 1] they are the plain functions, to the last bit
+    x = np.linspace(-1.0, 1.0, 9)
+    np.testing.assert_array_equal(unit_arcsin(x), np.arcsin(x))
+    np.testing.assert_array_equal(unit_arccos(x), np.arccos(x))
+    assert [unit_asin(v) for v in x] == [math.asin(v) for v in x]
 
 
 def test_forward_kinematics_through_a_singular_guess_fails_cleanly():

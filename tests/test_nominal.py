@@ -162,14 +162,19 @@ def test_the_zoh_model_steps_exactly_as_the_continuous_leg_at_the_samples(dt):
             n.to_lti(leg=0, dt=bad)
 
 
-def test_the_zoh_model_is_built_without_a_coefficient_warning_and_python_control_gets_six_legs():
+@pytest.mark.parametrize(
+    ("M", "C", "K", "dt"),
+    [(280.0, 4500.0, 2000.0, 0.01), (1e4, 1.0, 1.0, 1e-3)],
+    ids=["reference", "heavy-weak-fast"],  # the second's coefficients are all below 1e-10
+)
+def test_the_zoh_model_is_built_without_a_coefficient_warning_and_python_control_gets_six_legs(M, C, K, dt):
     import warnings
 
-    n = sp.NominalModel(280.0, 4500.0, 2000.0)
+    n = sp.NominalModel(M, C, K)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # scipy warns of a leading zero numerator coefficient
-        tf = n.to_lti(leg=0, dt=0.01)
-    assert len(tf.num) == 2
+        tf = n.to_lti(leg=0, dt=dt)
+    assert len(tf.num) == 2 and np.all(tf.num != 0.0)
     assert len(n.to_control()) == 6 and len(n.to_control(dt=0.01)) == 6
 
 

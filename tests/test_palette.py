@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from stewart_pin.analysis.palette import ERROR_SCALE_M, controller_colours, error_rgb, error_scale_stops, to_hex
+from stewart_pin.analysis.palette import _SPARE, ERROR_SCALE_M, controller_colours, error_rgb, error_scale_stops, to_hex
 
 GREEN, YELLOW, RED = (0.0, 0.85, 0.1), (1.0, 0.85, 0.1), (1.0, 0.0, 0.1)
 
@@ -49,3 +49,14 @@ def test_declared_colours_are_kept_and_others_take_free_spares_in_order():
     assert c["mine"] == "#393b79" and c["other"] == "#637939"  # the first spares not already declared
     many = controller_colours([f"c{i}" for i in range(20)], declared)
     assert len(many) == 20 and "#ff7f0e" not in list(many.values())[:7]  # a declared colour is not reused first
+
+
+def test_any_number_of_names_gets_a_colour_the_spares_repeating_in_order():
+    declared = {"smc": "#1f77b4", "pid": "#ff7f0e"}
+    names = [f"c{i}" for i in range(500)]
+    c = list(controller_colours(names, declared).values())
+    spares = list(_SPARE)
+    free = [x for x in spares if x not in declared.values()]
+    assert c[: len(free)] == free  # the free spares first, in order
+    rest = c[len(free) :]
+    assert rest == [spares[i % len(spares)] for i in range(len(rest))]  # then the palette, cycling

@@ -135,6 +135,27 @@ def test_actuators_that_cannot_hold_the_platform_are_refused_before_any_run():
     assert any(w.startswith("hydraulics.supply_pressure = 5e+06 Pa: at least") for w in heavy.summary().warnings)
 
 
+@pytest.mark.parametrize("rod_diameter", [0.018, 0.01], ids=["pulling-worst", "pushing-worst"])
+def test_the_supply_pressure_line_names_the_leg_furthest_beyond_its_stall_force(rod_diameter):
+    # 2 t at 0.6 m off centre: four legs push, two pull. A thick rod leaves a small annulus, so
+    # the pulling legs are the furthest beyond their stall force; a thin one, the pushing legs
+    rig = Rig(
+        geometry=sp.StewartGeometry(payload_mass=2000.0, payload_offset_x=0.6),
+        hydraulics=sp.HydraulicParameters(supply_pressure=50e5, bore_diameter=0.02, rod_diameter=rod_diameter),
+    )
+    p = rig.platform()
+    G = p.cylinder_space_dynamics(p.home_pose, np.zeros(6)).G
+    h = rig.hydraulics
+    push = h.area_cap * h.supply_pressure - h.area_rod * h.return_pressure
+    pull = h.area_rod * h.supply_pressure - h.area_cap * h.return_pressure
+    assert G.max() > push and -G.min() > pull  # both ways beyond the stall force
+    beyond = np.where(G > 0, G / push, -G / pull)
+    worst = int(np.argmax(beyond))
+    assert (G[worst] < 0) == (rod_diameter == 0.018)
+    (line,) = [q for q in rig.summary().problems if q.field == "hydraulics.supply_pressure"]
+    assert f"hold leg {worst + 1}'s static load of {G[worst]:.0f} N at home" in line.reason
+
+
 def _apply(rig, problem):
     return rig.replace(**{problem.field: problem.suggested})
 

@@ -45,7 +45,34 @@ __all__ = [
     "inverse_and_condition",
     "leg_vector",
     "jacobian_row",
+    "unit_asin",
+    "unit_arcsin",
+    "unit_arccos",
 ]
+
+
+@_jit
+def unit_asin(x: float) -> float:  # pragma: no cover - compiled
+    """``asin`` of a unit vector's component [rad], the component clipped to ``[-1, 1]``.
+
+    A component of a vector normalised in floating point can come out as
+    ``1 + 2e-16``, where ``asin`` has no value; the clip makes it ``pi / 2``.
+    """
+    return math.asin(min(1.0, max(-1.0, x)))
+
+
+def unit_arcsin(x: np.ndarray) -> np.ndarray:
+    """:func:`unit_asin` of an array of unit vectors' components [rad]."""
+    return np.arcsin(np.clip(x, -1.0, 1.0))
+
+
+def unit_arccos(cosines: np.ndarray) -> np.ndarray:
+    """Angles [rad] whose cosines are dot products of unit vectors, each clipped to ``[-1, 1]``.
+
+    Against the same round-off as :func:`unit_asin`: parallel unit vectors give
+    ``0`` (and opposite ones ``pi``), never NaN.
+    """
+    return np.arccos(np.clip(cosines, -1.0, 1.0))
 
 
 @_jit
@@ -317,7 +344,7 @@ class StewartKinematics:
         ul = np.matmul(self._frames_T, s.u[..., None])[..., 0]
         out = np.empty(s.u.shape[:2] + (2,))
         out[..., 0] = np.arctan2(-ul[..., 1], ul[..., 2])
-        out[..., 1] = np.arcsin(np.clip(ul[..., 0], -1.0, 1.0))
+        out[..., 1] = unit_arcsin(ul[..., 0])
         return out
 
     # ------------------------------------------------------------- public API
@@ -405,10 +432,13 @@ class StewartKinematics:
     def spherical_angles(self, q: np.ndarray) -> np.ndarray:
         """Angle between each leg and the platform normal, shape (6,) or (N, 6) [rad]."""
         qq, single = self._poses(q)
-        s = self.leg_state(qq)
-        cosang = np.einsum("nki,ni->nk", s.u, s.R[:, :, 2])
-        ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+        ang = self.spherical_angles_from_state(self.leg_state(qq))
         return ang[0] if single else ang
+
+    @staticmethod
+    def spherical_angles_from_state(s: LegState) -> np.ndarray:
+        """Angle between each leg and the platform normal [rad], shape (N, 6)."""
+        return unit_arccos(np.einsum("nki,ni->nk", s.u, s.R[:, :, 2]))
 
     @staticmethod
     def condition_number(J: np.ndarray) -> np.ndarray:
@@ -434,8 +464,7 @@ class StewartKinematics:
         ang = self.ujoint_angles_from_state(s)
         lim = self.ujoint_limits
         ok &= np.all((ang >= lim[..., 0]) & (ang <= lim[..., 1]), axis=(1, 2))
-        sph = np.arccos(np.clip(np.einsum("nki,ni->nk", s.u, s.R[:, :, 2]), -1, 1))
-        ok &= np.all(sph <= self.spherical_limits, axis=1)
+        ok &= np.all(self.spherical_angles_from_state(s) <= self.spherical_limits, axis=1)
         ok &= self.condition_number(self.jacobian_from_state(s)) <= self.condition_limit
         return ok[0] if single else ok
 

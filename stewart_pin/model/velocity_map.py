@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from ..jit import kernel as _jit
-from .kinematics import inverse_and_condition, leg_vector
+from .kinematics import inverse_and_condition, leg_vector, unit_asin
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
 __all__ = [
@@ -145,7 +145,7 @@ def tree_state_kernel(
         ul1 = frames_T[k, 1, 0] * u[0] + frames_T[k, 1, 1] * u[1] + frames_T[k, 1, 2] * u[2]
         ul2 = frames_T[k, 2, 0] * u[0] + frames_T[k, 2, 1] * u[1] + frames_T[k, 2, 2] * u[2]
         Q[q_leg[k, 0]] = math.atan2(-ul1, ul2)
-        Q[q_leg[k, 1]] = math.asin(min(1.0, max(-1.0, ul0)))
+        Q[q_leg[k, 1]] = unit_asin(ul0)
         Q[q_leg[k, 2]] = ln
         w10, w11, w12 = axis1[k, 0], axis1[k, 1], axis1[k, 2]
         s1 = u[0] * w10 + u[1] * w11 + u[2] * w12

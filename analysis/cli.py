@@ -237,11 +237,23 @@ def _steps(text: str) -> int | str:
 
 
 def _scenario(args: argparse.Namespace):  # noqa: ANN202
-    """The scenario of ``--scenario``, on the rig of ``--urdf``/``--mjcf`` when given (its actuator and hydraulics kept)."""
+    """The scenario of ``--scenario``, with the command's run options, on the rig of ``--urdf``/``--mjcf`` when given.
+
+    The run options are ``--plant``, ``--duration``, ``--dt`` and ``--steps-per-sample``; a
+    file's platform keeps the scenario's actuator and hydraulics. A shorter ``--duration`` keeps the metrics' transient within the run's first half.
+    """
     scenario = load_scenario(args.scenario)
-    steps = getattr(args, "steps_per_sample", None)
-    if steps is not None:
-        scenario = scenario.replace(steps_per_sample=steps)
+    changes: dict[str, object] = {}
+    for key in ("plant", "dt", "steps_per_sample"):
+        value = getattr(args, key, None)
+        if value is not None:
+            changes[key] = value
+    duration = getattr(args, "duration", None)
+    if duration is not None:
+        changes["duration"] = duration
+        changes["transient"] = min(scenario.transient, duration / 2)
+    if changes:
+        scenario = scenario.replace(**changes)
     chosen = _platform_file(args)
     if chosen is not None:
         kind, path = chosen
@@ -500,8 +512,6 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 def _cmd_design(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
-    if args.plant is not None:
-        scenario = scenario.replace(plant=args.plant)
     names = _names(args, DEFAULT_CONTROLLERS)
     _check_output_paths(None, args.json)
     reg = registry()
@@ -518,9 +528,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _cmd_crosscheck(args: argparse.Namespace) -> int:
     """``crosscheck``: the scenario's run on the package and on MuJoCo, and their difference."""
-    scenario = _scenario(args)
-    if args.duration is not None:  # the metrics' transient kept inside a shorter run
-        scenario = scenario.replace(duration=args.duration, transient=min(scenario.transient, args.duration / 2))
+    scenario = _scenario(args)  # a shorter --duration keeps the metrics' transient inside the run
     if scenario.plant != "linear":
         print(f"stewart-pin: note: crosscheck runs the linear plant (scenario {scenario.name!r} names "
               f"{scenario.plant!r}): MuJoCo models the rigid body, Eq. 20's force law is shared", file=sys.stderr)  # fmt: skip
@@ -544,8 +552,6 @@ def _cmd_crosscheck(args: argparse.Namespace) -> int:
 def _cmd_fmu(args: argparse.Namespace) -> int:
     """``fmu``: the scenario's plant as a co-simulation FMU."""
     scenario = _scenario(args)
-    if args.plant is not None:
-        scenario = scenario.replace(plant=args.plant)
     out = Path(args.out)
     if out.suffix != ".fmu":
         raise InputError("--out", f"an FMU's file name ends in .fmu, got {out.name!r}")
@@ -562,8 +568,6 @@ def _cmd_fmu(args: argparse.Namespace) -> int:
 def _cmd_identify(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
-    if args.plant is not None:
-        scenario = scenario.replace(plant=args.plant)
     try:
         legs = tuple(int(x) - 1 for x in args.legs.split(","))
     except ValueError:
@@ -767,6 +771,17 @@ def build_parser() -> argparse.ArgumentParser:
     def controllers(p: argparse.ArgumentParser, default: str | None, what: str) -> None:
         p.add_argument("--controllers", "--controller", dest="controllers", default=default, metavar="NAMES", help=what)
 
+    def run_options(p: argparse.ArgumentParser) -> None:
+        """The scenario's plant, run length and control period, changed for this command."""
+        p.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+        p.add_argument(
+            "--duration",
+            type=_positive,
+            default=None,
+            help="run length [s] (default: the scenario's; the metrics' transient kept within its first half)",
+        )
+        p.add_argument("--dt", type=_positive, default=None, help="control period [s] (default: the scenario's)")
+
     def no_progress(p: argparse.ArgumentParser) -> None:
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
         p.add_argument(
@@ -779,6 +794,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_cmp = sub.add_parser("compare", help="compare controllers on a scenario (default: the paper's study)")
     p_cmp.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
+    run_options(p_cmp)
     controllers(p_cmp, None, "comma-separated registered names (default: " + ",".join(DEFAULT_CONTROLLERS) + ")")
     p_cmp.add_argument("--out", default=None, help="output folder (default: stewart-pin-out/<scenario>)")
     p_cmp.add_argument("--json", default=None, help="also write the comparison JSON here")
@@ -811,6 +827,7 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p = sub.add_parser(cmd, help=hlp)
         p.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
+        run_options(p)
         controllers(p, "smc-fan", "one name, or several comma-separated (side by side)")
         p.add_argument("--fps", type=_positive, default=30.0, help="frames per second of the animation")
         no_progress(p)
@@ -822,6 +839,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
     p_sw = sub.add_parser("sweep", help="parameter sweep on a process pool or a Dask cluster")
     p_sw.add_argument("--scenario", default="paper", help=_SCENARIO_HELP)
+    run_options(p_sw)
     controllers(p_sw, None, "comma-separated registered names (default: " + ",".join(DEFAULT_CONTROLLERS) + ")")
     p_sw.add_argument(
         "--param",

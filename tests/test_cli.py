@@ -6,9 +6,13 @@ import json
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
-from stewart_pin.analysis.cli import main
+from stewart_pin.analysis import load_scenario
+from stewart_pin.analysis.cli import build_parser, main
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _exe() -> list[str]:
@@ -196,3 +200,33 @@ def test_the_console_script_returns_mains_status_and_freezes_what_is_left_for_th
     finally:
         gc.unfreeze()
     assert "stewart-pin: error" in capsys.readouterr().err
+
+
+def test_plant_duration_and_period_are_changed_for_one_command_without_editing_the_scenario(tmp_path, capsys):
+    # the bench hexapod's scenario file names the linear plant, 10 s at 10 ms; the comparison JSON
+    # says what ran, and the metrics' transient stays within the shorter run's first half
+    out, js = tmp_path / "bench", tmp_path / "bench.json"
+    zoo = str(ROOT / "tests" / "zoo" / "bench.toml")
+    argv = ["compare", "--scenario", zoo, "--plant", "hydraulic", "--duration", "0.6", "--dt", "0.005",
+            "--controllers", "pid", "--no-animation", "--no-progress", "--out", str(out), "--json", str(js)]  # fmt: skip
+    assert main(argv) == 0
+    ran = json.loads(js.read_text())["scenario"]
+    assert (ran["plant"], ran["duration"], ran["dt"], ran["transient"]) == ("hydraulic", 0.6, 0.005, 0.3)
+    (record,) = json.loads(js.read_text())["controllers"].values()
+    assert record["status"] == "completed"
+    capsys.readouterr()
+    # the scenario itself is unchanged, and sweep, animate and view take the same options
+    assert load_scenario(zoo).plant == "linear" and load_scenario(zoo).duration == 10.0
+    for cmd in (["sweep"], ["animate", "--html", "x.html"], ["view"]):
+        args = build_parser().parse_args([*cmd, "--plant", "hydraulic", "--duration", "2", "--dt", "0.02"])
+        assert (args.plant, args.duration, args.dt) == ("hydraulic", 2.0, 0.02), cmd
+    # a period outside the range, or a run that is not a whole number of periods: one line, naming it
+    for bad, field in (
+        (["--dt", "1"], "dt"),
+        (["--duration", "0.015"], "duration"),
+        (["--duration", "-1"], "--duration"),
+    ):
+        assert main(["compare", *bad, "--out", str(tmp_path / "no")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and field in err[0], err
+    assert not (tmp_path / "no").exists()

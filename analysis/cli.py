@@ -53,7 +53,7 @@ from .identify import identify, write_identification
 from .montecarlo import sensitivity, study, write_study
 from .names import safe_name
 from .parallel import available_workers
-from .runs import Setup, build, registry, run
+from .runs import Setup, build, registry, run, scenario_sizing
 from .scenario import Scenario, ScenarioError, load_scenario
 from .sweep import ROBUSTNESS_GRID, monte_carlo_runs, sweep, sweep_runs, unused_parameters
 from .tune import KNOBS as TUNABLE
@@ -97,17 +97,27 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
 
 def _cmd_info(args: argparse.Namespace) -> int:
     _check_output_paths(None, args.json)
-    p = _platform(args)
-
+    scenario, warnings = None, ()
+    if args.scenario is not None:  # the scenario's rig, payload, plant and motion
+        scenario = _scenario(args)
+        sized = scenario_sizing(scenario)
+        p, sizing, warnings = sized.platform, sized.summary, sized.warnings
+    else:
+        p = _platform(args)
+        chosen = _platform_file(args)
+        rig = BUILTIN_RIGS["reference"] if chosen is None else _file_rig(chosen)
+        sizing = rig.summary(platform=p)  # with the reference actuator and hydraulics
     s = platform_summary(p)
-    base = BUILTIN_RIGS["reference"]
-    chosen = _platform_file(args)
-    rig = base if chosen is None else _file_rig(chosen)
-    sizing = rig.summary(platform=p)  # with the reference actuator and hydraulics
     s["sizing"] = sizing.to_dict()
+    if scenario is not None:
+        s["scenario"] = {"name": scenario.name, "plant": scenario.plant, "payload_mass_kg": scenario.true_payload}
+        s["warnings"] = list(warnings)
     if args.json:
         atomic_write(args.json, json.dumps(s, indent=2))
-    print(f"stewart-pin model: {s['urdf'] or p.description.file}")
+    model = s["urdf"] or p.description.file
+    if scenario is not None:
+        model = f"rig {scenario.rig.name!r} of scenario {scenario.name!r} ({model})"
+    print(f"stewart-pin model: {model}")
     print(f"  moving mass            {s['total_moving_mass_kg']:.1f} kg")
     masses = s["body_masses_kg"]
     leg1 = {k: v for k, v in masses.items() if k.startswith("leg1_")}  # type: ignore[union-attr]
@@ -128,8 +138,16 @@ def _cmd_info(args: argparse.Namespace) -> int:
             print(f"    {ax:<6} {lo}{a * 1000:+8.1f} .. {hi}{b * 1000:+8.1f} mm")
     if any(any(e) for e in edges.values()):  # type: ignore[union-attr]
         print("    (<=, >=: the edge of the search, half a turn or twice the longest leg; the reach is at least that)")
-    print("sizing with the reference actuator and hydraulics (a scenario's [actuator], [hydraulics] change them):")
+    if scenario is None:
+        print("sizing with the reference actuator and hydraulics (info --scenario FILE: a scenario's rig and motion):")
+        print(sizing.text())
+        return 0
+    payload = "the file's" if scenario.true_payload is None else f"{scenario.true_payload:g} kg"
+    print(f"sizing with the rig's actuator and hydraulics, payload {payload}:")
     print(sizing.text())
+    print(f"on the {scenario.plant} plant and the scenario's motion, before a run:")
+    for line in warnings or ("nothing to change",):
+        print(f"  {line}")
     return 0
 
 
@@ -963,6 +981,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_fmu.set_defaults(func=_cmd_fmu)
     p_info = sub.add_parser("info", help="model summary and sizing")
+    p_info.add_argument(
+        "--scenario",
+        default=None,
+        help=_SCENARIO_HELP + ": its rig, payload, plant and motion (default: the reference rig, or --urdf/--mjcf,"
+        " with the reference actuator and hydraulics)",
+    )
+    p_info.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)
     # urdf writes a platform rather than reading one: --urdf and --mjcf mean nothing after it

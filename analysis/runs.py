@@ -313,6 +313,36 @@ def build(s: Scenario, *, nominals: dict[Any, Any] | None = None) -> Setup:
     return Setup(s, platform, actuator, plant, nominal, reference, rig, limits, warnings, arm)
 
 
+@dataclass(frozen=True, eq=False)
+class ScenarioSizing:
+    """A scenario's rig sized for its payload, plant and motion, as :func:`build` sizes it (``info --scenario``).
+
+    Attributes:
+        platform: The rig's platform at the scenario's payload.
+        summary: The rig's sizing at home (:meth:`~stewart_pin.rig.Rig.summary`).
+        warnings: What :func:`build` says before a run: the rig's problems on the fields the plant
+            uses, the valve speeds the motion needs, the period against the motion and rig fields
+            the plant ignores, each one line.
+    """
+
+    platform: StewartPlatform
+    summary: RigSummary
+    warnings: tuple[str, ...]
+
+
+def scenario_sizing(s: Scenario) -> ScenarioSizing:
+    """Size ``s``'s rig for its payload, plant and motion without building a plant or identifying a model.
+
+    Raises:
+        ScenarioError: The motion leaves the workspace.
+    """
+    platform = s.rig.platform(s.payload_mass)
+    summary = s.rig.summary(platform=platform)
+    reference = pose_reference(s, platform.home_pose, platform.gravity)
+    check_reachable(s, platform, reference)
+    return ScenarioSizing(platform, summary, _warnings(s, default_plants.get(s.plant), summary, platform, reference))
+
+
 def _switches(s: Scenario) -> list[tuple[float, dict[str, float]]]:
     """The scenario's ``[payload_step]`` and ``[[event]]`` as ``(time, state)`` switches, in time order.
 

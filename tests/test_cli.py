@@ -230,3 +230,25 @@ def test_plant_duration_and_period_are_changed_for_one_command_without_editing_t
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and field in err[0], err
     assert not (tmp_path / "no").exists()
+
+
+def test_info_of_a_scenario_sizes_its_own_rig_payload_plant_and_motion_as_compare_does(tmp_path, capsys):
+    from stewart_pin.analysis.runs import build
+
+    js = tmp_path / "info.json"
+    assert main(["info", "--scenario", "paper", "--plant", "hydraulic", "--json", str(js)]) == 0
+    out = capsys.readouterr().out
+    info = json.loads(js.read_text())
+    # the lines compare prints before its runs, word for word: here the reference valve's rated flow
+    said = build(load_scenario("paper").replace(plant="hydraulic")).warnings
+    assert info["warnings"] == list(said) and any(w.startswith("hydraulics.rated_flow") for w in said)
+    assert all(w in out for w in said)
+    assert info["scenario"] == {"name": "paper", "plant": "hydraulic", "payload_mass_kg": 250.0}
+    # a scenario file's rig: its geometry, payload, actuator and hydraulics, not the reference's
+    cockpit = load_scenario(ROOT / "tests" / "zoo" / "cockpit.toml")
+    assert main(["info", "--scenario", str(ROOT / "tests" / "zoo" / "cockpit.toml"), "--json", str(js)]) == 0
+    info = json.loads(js.read_text())
+    own = cockpit.rig.platform(cockpit.payload_mass)
+    assert info["total_moving_mass_kg"] == pytest.approx(own.total_moving_mass, rel=1e-12)
+    assert info["sizing"] == cockpit.rig.summary(platform=own).to_dict()
+    assert "rig 'cockpit' of scenario 'cockpit'" in capsys.readouterr().out

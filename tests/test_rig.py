@@ -302,6 +302,7 @@ def test_the_readme_own_platform_commands_run_as_written(tmp_path):
     hyd = json.loads((tmp_path / "out" / "mine-hydraulic" / "comparison.json").read_text())
     assert mine["rig"]["source"]["file"] == "mine.urdf" and hyd["rig"]["hydraulics"]["bore_diameter"] == 0.125
     assert "static leg force" in out.stdout and "4 runs" not in out.stderr
+    assert "of scenario 'mine-heave'" in out.stdout and "on the hydraulic plant and the scenario's motion" in out.stdout
     rig_doc = (ROOT / "docs" / "your-rig.md").read_text(encoding="utf-8")  # the section's detail, linked from it
     python = (section + rig_doc).split("```python\n", 1)[1].split("\n```", 1)[0]
     exec(compile(python, "README / docs/your-rig.md", "exec"), {})  # the snippet runs as written

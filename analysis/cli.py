@@ -258,7 +258,8 @@ def _scenario(args: argparse.Namespace):  # noqa: ANN202
     """The scenario of ``--scenario``, with the command's run options, on the rig of ``--urdf``/``--mjcf`` when given.
 
     The run options are ``--plant``, ``--duration``, ``--dt`` and ``--steps-per-sample``; a
-    file's platform keeps the scenario's actuator and hydraulics. A shorter ``--duration`` keeps the metrics' transient within the run's first half.
+    file's platform keeps the scenario's actuator and hydraulics. A shorter ``--duration``
+    keeps the metrics' transient within the run's first half.
     """
     scenario = load_scenario(args.scenario)
     changes: dict[str, object] = {}

@@ -97,7 +97,8 @@ def _platform(args: argparse.Namespace):  # noqa: ANN202
 
 def _cmd_info(args: argparse.Namespace) -> int:
     _check_output_paths(None, args.json)
-    scenario, warnings = None, ()
+    scenario: Scenario | None = None
+    warnings: tuple[str, ...] = ()
     if args.scenario is not None:  # the scenario's rig, payload, plant and motion
         scenario = _scenario(args)
         sized = scenario_sizing(scenario)

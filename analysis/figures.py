@@ -186,18 +186,25 @@ def estimation_spectra_figure(results: dict[str, SimulationResult]) -> Any:
     fig = Figure(figsize=(8, 4.2))
     ax = fig.subplots()
     fig.subplots_adjust(left=0.11, right=0.98, top=0.9, bottom=0.13)
+    drawn = 0
     for name, r in est.items():
         err = r.internals["psi_hat"][1:] - _interval_means(r)
         err = err - err.mean(axis=0)
         dt = float(r.meta["dt"])
         f = np.fft.rfftfreq(err.shape[0], dt)
         P = (np.abs(np.fft.rfft(err, axis=0)) ** 2).mean(axis=1) * 2 * dt / err.shape[0]
+        if not np.any(P[1:] > 0):  # an error that does not vary has no spectrum to draw on log axes
+            continue
         ax.loglog(f[1:], P[1:], lw=0.9, color=colours[name], label=name)
+        drawn += 1
     ax.set_xlabel("f [Hz]")
     ax.set_ylabel("error PSD [N^2/Hz]")
     ax.set_title("Spectrum of Psi^_k - Psi_bar_k-1, mean over legs", fontsize=10, y=1.0)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    if drawn:
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no estimator's error varies: no spectrum", ha="center", va="center", transform=ax.transAxes)
     return fig
 
 

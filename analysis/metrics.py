@@ -93,6 +93,9 @@ def estimation_metrics(res: SimulationResult, transient: float) -> dict[str, Any
     """``psi_nrmse``, ``psi_skill``, ``psi_nrmse_raw``, ``psi_convergence_s`` and per-leg figures, or ``None``.
 
     ``None`` when the run has no estimate (``psi_hat``), no recorded ``Psi``, or no nominal model in its metadata.
+    A figure whose unit is zero (no perturbation after the transient, or a leg whose ``Psi_bar``
+    does not vary at all) is ``None`` too: there is nothing to estimate it against. ``psi_skill``
+    is then the mean over the legs that have one.
     """
     psi_hat = res.internals.get("psi_hat")
     nom = res.meta.get("nominal")
@@ -106,14 +109,20 @@ def estimation_metrics(res: SimulationResult, transient: float) -> dict[str, Any
     if keep.sum() < 2:
         return None
     ref = float(rms(bar[keep], None))
-    skill = rms(err[keep]) / np.maximum(np.std(bar[keep], axis=0), 1e-12)
+    leg_err, leg_ref, leg_std = rms(err[keep]), rms(bar[keep]), np.std(bar[keep], axis=0)
+    skill = [float(e / s) if s > 0 else None for e, s in zip(leg_err, leg_std, strict=True)]
+    defined = [x for x in skill if x is not None]
     raw_keep = res.t >= transient
+    raw_ref = float(rms(res.psi[raw_keep], None))
     return {
-        "psi_nrmse": float(rms(err[keep], None) / ref),
-        "psi_skill": float(skill.mean()),
-        "psi_nrmse_raw": float(rms((psi_hat - res.psi)[raw_keep], None) / rms(res.psi[raw_keep], None)),
+        "psi_nrmse": float(rms(err[keep], None) / ref) if ref > 0 else None,
+        "psi_skill": float(np.mean(defined)) if defined else None,
+        "psi_nrmse_raw": float(rms((psi_hat - res.psi)[raw_keep], None) / raw_ref) if raw_ref > 0 else None,
         "psi_convergence_s": convergence_time(res.t[1:], err, 0.2 * ref),
-        "per_leg": {"psi_nrmse": (rms(err[keep]) / rms(bar[keep])).tolist(), "psi_skill": skill.tolist()},
+        "per_leg": {
+            "psi_nrmse": [float(e / r) if r > 0 else None for e, r in zip(leg_err, leg_ref, strict=True)],
+            "psi_skill": skill,
+        },
     }
 
 

@@ -39,7 +39,7 @@ METRICS_TEXT = (
     "perturbation estimate against the exact interval mean `Psi_bar` of Eq. 22 (`Psi NRMSE`; `Psi skill` "
     "with each leg's standard deviation of `Psi_bar` as unit, a constant estimate scoring about 1; `raw NRMSE` "
     "against the raw sample of `Psi`), and the time after which the first error stays below 20 % of "
-    "RMS(Psi_bar) (`never`: it does not settle; `-`: no estimator)."
+    "RMS(Psi_bar) (`never`: it does not settle; `-`: no estimator, or no perturbation to estimate)."
 )
 
 

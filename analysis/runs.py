@@ -399,14 +399,17 @@ def gravity_share(plant: Plant, res: SimulationResult, transient: float) -> floa
     ``G~`` is the gravity part of the perturbation of Eq. 22 (Eq. 21's ``G_T`` at the run's
     poses, on the platform in force at each sample); about 1 when gravity is most of what an
     estimator has to learn (a constant per leg then does well), small when the dynamics are.
-    ``None`` without a recorded ``Psi`` or samples after the transient.
+    ``None`` without a recorded ``Psi`` or samples after the transient, or with ``Psi`` zero
+    throughout (no perturbation to share).
     """
     keep = res.t >= transient
     if res.psi is None or not np.any(keep):
         return None
+    psi_rms = float(np.sqrt(np.mean(res.psi[keep] ** 2)))
+    if psi_rms == 0.0:
+        return None
     G = plant.gravity_load(res.t[keep], res.q[keep])
-    psi = res.psi[keep]
-    return float(np.sqrt(np.mean(G**2)) / max(float(np.sqrt(np.mean(psi**2))), 1e-300))
+    return float(np.sqrt(np.mean(G**2)) / psi_rms)
 
 
 def _warnings(

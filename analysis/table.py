@@ -15,7 +15,7 @@ __all__ = ["TABLE_NOTE", "table_columns", "table_cells", "format_table"]
 
 TABLE_NOTE = (
     "Psi NRMSE / skill: the estimate at t_k against the mean of Psi over [t_k-1, t_k] (skill: per-leg std as unit,"
-    " a constant scores about 1); raw: against the sample of Psi at t_k; '-': no estimator"
+    " a constant scores about 1); raw: against the sample of Psi at t_k; '-': no estimator, or no perturbation to estimate"
 )
 
 

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import warnings
+
 import numpy as np
-from stewart_pin.analysis.metrics import estimation_metrics
+from stewart_pin.analysis.metrics import estimation_metrics, metrics
 
 from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
 from stewart_pin.simulation import simulate
@@ -63,3 +66,56 @@ def test_a_constant_estimate_scores_a_skill_of_about_one(platform):
     rms_bar = np.sqrt(1500.0**2 + A0**2 / 2)
     assert abs(m["psi_nrmse"] - (A0 / np.sqrt(2)) / rms_bar) < 0.01
     assert m["psi_convergence_s"] is None or m["psi_convergence_s"] >= 0
+
+
+class OneLegDriven:
+    """Drives leg 1 only and estimates nothing (a zero ``psi_hat``); the other five legs stay at rest."""
+
+    def __init__(self, amplitude: float) -> None:
+        self.amplitude = amplitude
+
+    def step(self, t, lengths, ref):  # noqa: ANN001, ANN201
+        return np.array([self.amplitude * np.sin(3.0 * t), 0.0, 0.0, 0.0, 0.0, 0.0])
+
+    def report(self):  # noqa: ANN201
+        return {"psi_hat": np.zeros(6)}
+
+
+def _one_leg_run(platform, amplitude: float, perturbed: bool):
+    def d(t, l, ld):  # noqa: ANN001, ANN202
+        out = np.zeros(6)
+        out[0] = 300.0 * np.sin(2 * np.pi * F0 * t) if perturbed else 0.0
+        return out
+
+    plant = DecoupledLegPlant(platform, M, C, K, u_max=10.0, perturbation=d)
+    hold = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.0, 0.4),)}, 0.5)
+    return simulate(
+        plant, OneLegDriven(amplitude), hold, 3.0, nominal=NominalModel(M, C, K, "given"), steps_per_sample=40
+    )
+
+
+def test_legs_with_no_perturbation_have_no_skill_and_do_not_flatter_the_mean(platform):
+    # legs 2-6 rest exactly, so their Psi_bar is exactly zero: a skill against a zero spread is no
+    # figure (it was 0 / 1e-12 = 0, which made the mean over six legs a sixth of leg 1's)
+    res = _one_leg_run(platform, 0.2, perturbed=True)
+    assert np.ptp(res.l[:, 1:], axis=0).max() == 0.0 and np.ptp(res.l[:, 0]) > 1e-3
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no division by zero on the way
+        m = estimation_metrics(res, 1.0)
+    assert m["per_leg"]["psi_skill"][1:] == [None] * 5 and m["per_leg"]["psi_nrmse"][1:] == [None] * 5
+    # a zero estimate of a zero-mean sinusoid: skill about 1 on leg 1, and the mean is leg 1's
+    assert 0.9 < m["per_leg"]["psi_skill"][0] < 1.1
+    assert m["psi_skill"] == m["per_leg"]["psi_skill"][0]
+    json.dumps(m, allow_nan=False)
+
+
+def test_a_run_with_no_perturbation_at_all_has_no_estimation_figures_and_strict_json(platform):
+    res = _one_leg_run(platform, 0.0, perturbed=False)  # every leg at rest, nothing to estimate
+    assert not np.any(res.psi) and np.ptp(res.l, axis=0).max() == 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = metrics(res, 1.0)
+    for key in ("psi_nrmse", "psi_skill", "psi_nrmse_raw"):
+        assert m[key] is None, key
+    assert m["per_leg"]["psi_skill"] == [None] * 6
+    json.dumps(m, allow_nan=False)  # no NaN a strict JSON reader refuses

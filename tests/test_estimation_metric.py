@@ -6,6 +6,7 @@ import json
 import warnings
 
 import numpy as np
+import pytest
 from stewart_pin.analysis.metrics import estimation_metrics, metrics
 
 from stewart_pin.model.nominal import NominalModel, interval_mean_perturbation
@@ -81,10 +82,10 @@ class OneLegDriven:
         return {"psi_hat": np.zeros(6)}
 
 
-def _one_leg_run(platform, amplitude: float, perturbed: bool):
+def _one_leg_run(platform, amplitude: float, perturbed: bool, scale: float = 1.0):
     def d(t, l, ld):  # noqa: ANN001, ANN202
         out = np.zeros(6)
-        out[0] = 300.0 * np.sin(2 * np.pi * F0 * t) if perturbed else 0.0
+        out[0] = scale * 300.0 * np.sin(2 * np.pi * F0 * t) if perturbed else 0.0
         return out
 
     plant = DecoupledLegPlant(platform, M, C, K, u_max=10.0, perturbation=d)
@@ -119,3 +120,16 @@ def test_a_run_with_no_perturbation_at_all_has_no_estimation_figures_and_strict_
         assert m[key] is None, key
     assert m["per_leg"]["psi_skill"] == [None] * 6
     json.dumps(m, allow_nan=False)  # no NaN a strict JSON reader refuses
+
+
+def test_the_estimation_figures_do_not_depend_on_the_perturbations_scale(platform):
+    # a linear plant driven and perturbed a thousand times less: the same motion and perturbation
+    # scaled, so the same figures (a small perturbation, its spread well below 1, is a figure too)
+    big, small = (_one_leg_run(platform, 0.2 * f, perturbed=True, scale=f) for f in (1.0, 1e-3))
+    a, b = (estimation_metrics(r, 1.0) for r in (big, small))
+    assert 0.0 < np.std(small.psi[:, 0]) < 1.0
+    for key in ("psi_nrmse", "psi_skill", "psi_nrmse_raw"):
+        assert b[key] == pytest.approx(a[key], rel=1e-6), key  # round-off of a motion 1000 times smaller
+    for key in ("psi_nrmse", "psi_skill"):
+        assert b["per_leg"][key][0] == pytest.approx(a["per_leg"][key][0], rel=1e-6), key
+        assert b["per_leg"][key][1:] == a["per_leg"][key][1:] == [None] * 5

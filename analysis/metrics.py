@@ -118,7 +118,7 @@ def estimation_metrics(res: SimulationResult, transient: float) -> dict[str, Any
         "psi_nrmse": float(rms(err[keep], None) / ref) if ref > 0 else None,
         "psi_skill": float(np.mean(defined)) if defined else None,
         "psi_nrmse_raw": float(rms((psi_hat - res.psi)[raw_keep], None) / raw_ref) if raw_ref > 0 else None,
-        "psi_convergence_s": convergence_time(res.t[1:], err, 0.2 * ref),
+        "psi_convergence_s": convergence_time(res.t[1:], err, 0.2 * ref) if ref > 0 else None,
         "per_leg": {
             "psi_nrmse": [float(e / r) if r > 0 else None for e, r in zip(leg_err, leg_ref, strict=True)],
             "psi_skill": skill,

@@ -116,7 +116,7 @@ def test_a_run_with_no_perturbation_at_all_has_no_estimation_figures_and_strict_
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         m = metrics(res, 1.0)
-    for key in ("psi_nrmse", "psi_skill", "psi_nrmse_raw"):
+    for key in ("psi_nrmse", "psi_skill", "psi_nrmse_raw", "psi_convergence_s"):  # 20 % of nothing: no settling
         assert m[key] is None, key
     assert m["per_leg"]["psi_skill"] == [None] * 6
     json.dumps(m, allow_nan=False)  # no NaN a strict JSON reader refuses

@@ -70,29 +70,29 @@ def test_a_constant_estimate_scores_a_skill_of_about_one(platform):
 
 
 class OneLegDriven:
-    """Drives leg 1 only and estimates nothing (a zero ``psi_hat``); the other five legs stay at rest."""
+    """Drives leg 1 only; the other five legs stay at rest. Its ``psi_hat`` is zero, or ``knows(t)``."""
 
-    def __init__(self, amplitude: float) -> None:
-        self.amplitude = amplitude
+    def __init__(self, amplitude: float, knows=None) -> None:  # noqa: ANN001
+        self.amplitude, self.knows, self.t = amplitude, knows, 0.0
 
     def step(self, t, lengths, ref):  # noqa: ANN001, ANN201
+        self.t = t
         return np.array([self.amplitude * np.sin(3.0 * t), 0.0, 0.0, 0.0, 0.0, 0.0])
 
     def report(self):  # noqa: ANN201
-        return {"psi_hat": np.zeros(6)}
+        return {"psi_hat": np.zeros(6) if self.knows is None else self.knows(self.t)}
 
 
-def _one_leg_run(platform, amplitude: float, perturbed: bool, scale: float = 1.0):
-    def d(t, l, ld):  # noqa: ANN001, ANN202
+def _one_leg_run(platform, amplitude: float, perturbed: bool, scale: float = 1.0, knowing: bool = False):
+    def d(t, l=None, ld=None):  # noqa: ANN001, ANN202
         out = np.zeros(6)
         out[0] = scale * 300.0 * np.sin(2 * np.pi * F0 * t) if perturbed else 0.0
         return out
 
     plant = DecoupledLegPlant(platform, M, C, K, u_max=10.0, perturbation=d)
     hold = SumOfSines(tuple(platform.home_pose), {"z": (Sine(0.0, 0.4),)}, 0.5)
-    return simulate(
-        plant, OneLegDriven(amplitude), hold, 3.0, nominal=NominalModel(M, C, K, "given"), steps_per_sample=40
-    )
+    ctrl = OneLegDriven(amplitude, d if knowing else None)
+    return simulate(plant, ctrl, hold, 3.0, nominal=NominalModel(M, C, K, "given"), steps_per_sample=40)
 
 
 def test_legs_with_no_perturbation_have_no_skill_and_do_not_flatter_the_mean(platform):
@@ -133,3 +133,8 @@ def test_the_estimation_figures_do_not_depend_on_the_perturbations_scale(platfor
     for key in ("psi_nrmse", "psi_skill"):
         assert b["per_leg"][key][0] == pytest.approx(a["per_leg"][key][0], rel=1e-6), key
         assert b["per_leg"][key][1:] == a["per_leg"][key][1:] == [None] * 5
+    # an estimate that knows the perturbation settles at once, whatever its scale
+    big, small = (_one_leg_run(platform, 0.2 * f, perturbed=True, scale=f, knowing=True) for f in (1.0, 1e-3))
+    a, b = (estimation_metrics(r, 1.0) for r in (big, small))
+    assert a["psi_convergence_s"] is not None and b["psi_convergence_s"] == a["psi_convergence_s"]
+    assert b["psi_nrmse"] == pytest.approx(a["psi_nrmse"], rel=1e-6) and a["psi_nrmse"] < 0.2

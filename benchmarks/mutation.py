@@ -461,9 +461,20 @@ def render_table() -> str:
     """Markdown of every recorded run (benchmarks/mutation/*.json): per module its kill rate and survivors.
 
     ``score`` is the killed share of the mutants not shown equivalent (``equivalent.toml``); ``-``
-    where the record predates the rows' code, so that no survivor of it is judged.
+    where the record predates the rows' code, so that no survivor of it is judged. A survivor
+    whose line's code is no longer in its file is marked "rewritten since" (the record is the
+    file as it was when it ran).
     """
     known = {(e["file"], e["code"], e["what"]) for e in equivalents()}
+    current: dict[str, set[str]] = {}
+
+    def now(f: str) -> set[str]:
+        if f not in current:
+            path = ROOT / f
+            text = path.read_text(encoding="utf-8") if path.exists() else ""
+            current[f] = {line.strip() for line in text.splitlines()}
+        return current[f]
+
     lines = [
         "| run | module | mutants | killed | rate | equivalent | score | survivors not shown equivalent (line: mutation) |",
         "|---|---|---|---|---|---|---|---|",
@@ -477,7 +488,14 @@ def render_table() -> str:
             judged = all("code" in r for r in mine)
             eq = sum(_is_equivalent(r, known) for r in mine)
             alive = [r for r in mine if r["fate"] == "survived" and not _is_equivalent(r, known)]
-            text = "; ".join(f"{r['line']}: {r['what']}" for r in alive) or "none"
+            text = (
+                "; ".join(
+                    f"{r['line']}: {r['what']}"
+                    + ("" if "code" not in r or r["code"] in now(f) else " (rewritten since)")
+                    for r in alive
+                )
+                or "none"
+            )
             score = f"{k / max(len(mine) - eq, 1):.0%}" if judged else "-"
             lines.append(
                 f"| `{path.stem}` ({rec['date']}) | `{f}` | {len(mine)} | {k} | {k / max(len(mine), 1):.0%} | "

@@ -101,6 +101,17 @@ def test_every_equivalent_mutant_named_is_still_in_the_code_and_among_a_records_
     assert len({(e["file"], e["code"], e["what"]) for e in entries}) == len(entries), "an entry given twice"
 
 
+def test_the_mutation_counts_docs_testing_quotes_in_its_prose_are_its_records():
+    """The kill counts the text of ``docs/testing.md`` quotes for re-recorded runs are the records' own."""
+    import json
+
+    text = " ".join((BENCH.parent / "docs" / "testing.md").read_text(encoding="utf-8").split())
+    for record, phrase in (("kinematics", "{k} of {n} killed."), ("metrics-after", "with that test): {k} of {n};")):
+        rows = json.loads((BENCH / "mutation" / f"{record}.json").read_text(encoding="utf-8"))["rows"]
+        k, n = sum(r["fate"] != "survived" for r in rows), len(rows)
+        assert phrase.format(k=k, n=n) in text, (record, phrase.format(k=k, n=n))
+
+
 def _has_entry_point(path: Path) -> bool:
     """Whether the module ends in ``if __name__ == "__main__":`` calling something (read, not run)."""
     import ast

@@ -150,6 +150,37 @@ def test_a_designed_learning_rate_solves_the_time_constant_for_each_legs_own_dam
     assert centre_basis_square(FANConfig()) == pytest.approx(phi_sq, rel=1e-14)
 
 
+def test_advance_before_any_estimate_learns_nothing_and_moves_the_observer_as_a_zero_estimate_would():
+    """A fresh estimator advanced before it has estimated: no error to learn from (the weights stay
+    zero) and the observer driven with ``Psi_a^ = 0``, as the observer alone (``learning=False``)
+    driven after its estimate."""
+    from stewart_pin.control.estimator import PerturbationEstimator
+
+    form = state_form(Nominal)
+    y, u = np.linspace(1.38, 1.43, 6), np.linspace(-0.5, 0.5, 6)
+    first = PerturbationEstimator(ObserverGains(), FANConfig(), form, 0.01, limits=LIMITS)
+    alone = PerturbationEstimator(ObserverGains(), FANConfig(), form, 0.01, limits=LIMITS, learning=False)
+    first.advance(y, u)
+    alone.estimate(y)
+    alone.advance(y, u)
+    np.testing.assert_array_equal(first.network.theta, np.zeros((6, FANConfig().rules)))
+    np.testing.assert_array_equal(first.observer.x1, alone.observer.x1)
+    np.testing.assert_array_equal(first.observer.x2, alone.observer.x2)
+    assert first.observer.x1.shape == (6,) and first.psi_a.shape == (6,)
+    # with the true velocity (the "oracle" error) there is an error to learn from at once: one step
+    # of Eq. 11 on the uniform basis of no estimate yet, the position error zero
+    from stewart_pin.control.fuzzy import FuzzyAdaptiveNetwork
+
+    cfg = FANConfig(velocity_error="oracle")
+    oracle = PerturbationEstimator(ObserverGains(), cfg, form, 0.01, limits=LIMITS)
+    x2_true, x2_hat = np.linspace(0.01, 0.06, 6), oracle.observer.x2.copy()
+    oracle.advance(y, u, x2_true=x2_true)
+    by_hand = FuzzyAdaptiveNetwork(cfg, limits=LIMITS, gamma=oracle.network.gamma)
+    by_hand.adapt(np.full((6, cfg.rules), 1.0 / cfg.rules), np.zeros(6), x2_hat - x2_true, 0.01)
+    assert np.all(by_hand.theta != 0.0)
+    np.testing.assert_array_equal(oracle.network.theta, by_hand.theta)
+
+
 def test_a_rate_and_a_time_constant_together_are_refused_and_a_bare_network_needs_a_rate():
     with pytest.raises(GainError, match="adaptation_time"):
         FANConfig(gamma=1.0, adaptation_time=0.1)

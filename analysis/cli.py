@@ -791,9 +791,12 @@ def build_parser() -> argparse.ArgumentParser:
     def controllers(p: argparse.ArgumentParser, default: str | None, what: str) -> None:
         p.add_argument("--controllers", "--controller", dest="controllers", default=default, metavar="NAMES", help=what)
 
+    def plant_option(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+
     def run_options(p: argparse.ArgumentParser) -> None:
         """The scenario's plant, run length and control period, changed for this command."""
-        p.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+        plant_option(p)
         p.add_argument(
             "--duration",
             type=_positive,
@@ -926,7 +929,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_tune.set_defaults(func=_cmd_tune)
     p_id = sub.add_parser("identify", help="identify the nominal leg model by signal compression")
     p_id.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant and period)")
-    p_id.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+    plant_option(p_id)
     p_id.add_argument(
         "--legs", default="1,2,3,4,5,6", help="legs to excite, 1-6 comma-separated (the others copy the first)"
     )
@@ -938,7 +941,7 @@ def build_parser() -> argparse.ArgumentParser:
         "design", help="the gains each controller gets on a scenario's rig, their rules and the sampled-data check"
     )
     p_design.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant and period)")
-    p_design.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+    plant_option(p_design)
     p_design.add_argument(
         "--controllers", default=None, help="comma-separated registered names (default: the comparison's)"
     )
@@ -973,7 +976,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_fmu = sub.add_parser("fmu", help="write the rig's plant as a co-simulation FMU (FMI 2.0; the fmu extra)")
     p_fmu.add_argument("--out", required=True, help="FMU file to write, *.fmu (replaced atomically)")
     p_fmu.add_argument("--scenario", default="paper", help=_SCENARIO_HELP + " (its rig, plant, payload and errors)")
-    p_fmu.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+    plant_option(p_fmu)
     p_fmu.add_argument(
         "--steps-per-sample",
         type=_steps,
@@ -989,7 +992,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=_SCENARIO_HELP + ": its rig, payload, plant and motion (default: the reference rig, or --urdf/--mjcf,"
         " with the reference actuator and hydraulics)",
     )
-    p_info.add_argument("--plant", choices=default_plants.names(), default=None, help="override the scenario's plant")
+    plant_option(p_info)
     p_info.add_argument("--json", default=None, help="also write the summary to this JSON file")
     p_info.set_defaults(func=_cmd_info)
     # urdf writes a platform rather than reading one: --urdf and --mjcf mean nothing after it

@@ -32,7 +32,6 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
-import trimesh
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
 from meshcat.path import Path as MPath
@@ -41,6 +40,7 @@ from scipy.spatial.transform import Rotation
 from stewart_pin import StewartPlatform
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError, StewartError, URDFError, WorkspaceError, as_finite_array
+from stewart_pin.lazy import lazy_module
 from stewart_pin.model.arm import MountedArm
 from stewart_pin.model.rotations import matrix_to_rpy, rpy_to_matrix
 from stewart_pin.model.urdf_loader import read_floats, read_urdf_text, resolve_mesh_path
@@ -51,6 +51,8 @@ from .metrics import tracking_rms
 from .names import safe_name
 from .page import ExportError, Stage, render_page
 from .palette import ERROR_SCALE_M, controller_colours, error_rgb, error_scale_stops
+
+trimesh = lazy_module("trimesh")  # imported at its first use: a mesh to load (stewart_pin.lazy)
 
 __all__ = [
     "RobotTrajectory",

@@ -22,16 +22,18 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from scipy import stats as sps
 
 from stewart_pin.atomic import atomic_path, atomic_write
 from stewart_pin.errors import InputError
+from stewart_pin.lazy import lazy_module
 from stewart_pin.simulation.results import optional_module
 
 from .metrics import default_metrics
 from .runs import build
 from .scenario import scenario_from_dict
 from .sweep import run_batch
+
+sps = lazy_module("scipy.stats")  # imported at its first use (stewart_pin.lazy)
 
 __all__ = [
     "Interval",

@@ -16,13 +16,13 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy import signal
 from stewart_pin.control import ControllerRegistry, default_registry
 from stewart_pin.control.model import LegLimits
 from stewart_pin.control.synthesis import DesignSpec, surface_slope
 
 from stewart_pin import HydraulicActuator, NominalModel, StewartPlatform
 from stewart_pin.errors import InputError, SimulationError
+from stewart_pin.lazy import lazy_module
 from stewart_pin.model.arm import MountedArm
 from stewart_pin.rig import BUILTIN_RIGS, Rig, RigSummary
 from stewart_pin.simulation import Sensor, simulate
@@ -42,6 +42,8 @@ from stewart_pin.simulation.trajectory import (
 from .arm import ArmSpec, build_arm
 from .ctc import make_ctc
 from .scenario import RAMP_STEPS, Event, Scenario, ScenarioError, recorded_surge_acceleration
+
+signal = lazy_module("scipy.signal")  # imported at its first use (stewart_pin.lazy)
 
 __all__ = [
     "Setup",

@@ -30,7 +30,6 @@ from typing import Any
 
 import numpy as np
 import tomli_w
-from scipy.stats import qmc
 from stewart_pin.control import FANConfig, PIDGains
 from stewart_pin.control.model import state_form
 from stewart_pin.control.synthesis import DesignSpec, designed, reaching_gains
@@ -39,12 +38,15 @@ from tqdm.auto import tqdm
 from stewart_pin.atomic import atomic_write
 from stewart_pin.errors import InputError
 from stewart_pin.files import FileRefused, read_bounded
+from stewart_pin.lazy import lazy_module
 
 from .compare import run_job, run_metrics
 from .metrics import default_metrics
 from .parallel import ProgressPool, available_workers
 from .runs import Setup, build, registry
 from .scenario import Scenario, ScenarioError
+
+stats = lazy_module("scipy.stats")  # imported at its first use (stewart_pin.lazy)
 
 __all__ = ["KNOBS", "HF_LIMIT", "Knob", "Trial", "Tuning", "tune", "load_gains", "gains_toml"]
 
@@ -207,7 +209,9 @@ def candidates(name: str, n: int, seed: int) -> list[dict[str, float]]:
     out: list[dict[str, float]] = [{}]
     if n > 1:
         # the first n - 1 points of a base-2 Sobol sequence (scrambled, seeded)
-        points = qmc.Sobol(len(knobs), scramble=True, seed=seed).random_base2(math.ceil(math.log2(n - 1)))[: n - 1]
+        points = stats.qmc.Sobol(len(knobs), scramble=True, seed=seed).random_base2(math.ceil(math.log2(n - 1)))[
+            : n - 1
+        ]
         for p in points:
             out.append(
                 {

@@ -28,11 +28,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from ..errors import InputError, MissingExtraError, as_finite_array
+from ..lazy import lazy_module
 from ..params import check_per_leg
 from .actuator import HydraulicActuator, TotalDynamics
+
+signal = lazy_module("scipy.signal")  # imported at its first use (stewart_pin.lazy)
 
 __all__ = [
     "NominalModel",

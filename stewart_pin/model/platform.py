@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
 
 from ..display import html_table
 from ..errors import URDFError
+from ..lazy import lazy_module
 from ..params import check_number
 from .dynamics import ClosedChainDynamics, CylinderSpaceDynamics, TaskSpaceDynamics, TreeState
 from .geometry import StewartGeometry
@@ -27,6 +27,8 @@ from .mjcf import mjcf_to_urdf
 from .state import ClosedChainState
 from .urdf_loader import URDFDescription, load_urdf_file, parse_urdf
 from .urdf_writer import generate_urdf
+
+yourdfpy = lazy_module("yourdfpy")  # imported at its first use: a URDF file to validate (stewart_pin.lazy)
 
 __all__ = ["StewartPlatform", "reference_urdf_path"]
 

@@ -32,10 +32,12 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
-from scipy import signal
 
 from ..errors import InputError
+from ..lazy import lazy_module
 from ..model.nominal import python_control
+
+signal = lazy_module("scipy.signal")  # imported at its first use (stewart_pin.lazy)
 
 __all__ = ["LinearisedPlant", "linearise"]
 

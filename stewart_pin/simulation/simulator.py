@@ -22,15 +22,17 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..errors import InputError, SimulationError, StewartError
 from ..jit import kernel as _jit
+from ..lazy import lazy_module
 from ..model.nominal import NominalModel, perturbation_from_input
 from ..params import check_number
 from .plants import Plant
 from .results import SimulationResult
 from .trajectory import LegReference, PoseReference, pose_row, pose_samples
+
+integrate = lazy_module("scipy.integrate")  # imported at its first use: the adaptive integrator (stewart_pin.lazy)
 
 __all__ = ["Controller", "Sensor", "simulate", "leg_reference"]
 
@@ -506,7 +508,7 @@ def _advance(
 
     if integrator == "rk4":
         return rk4(f, t, x, dt, steps, first)
-    sol = solve_ivp(f, (t, t + dt), x, method=method, rtol=rtol, atol=atol)
+    sol = integrate.solve_ivp(f, (t, t + dt), x, method=method, rtol=rtol, atol=atol)
     if not sol.success:
         raise SimulationError(f"solve_ivp failed: {sol.message}", t, state=x)
     return sol.y[:, -1]

@@ -72,7 +72,15 @@ def test_a_module_that_is_not_installed_is_an_import_error_at_once(package):
 
 
 #: What the command line's import no longer executes (about a second of a two-second import).
-DEFERRED = ("scipy.signal", "scipy.stats", "scipy.integrate", "trimesh", "yourdfpy")
+DEFERRED = (
+    "scipy.signal",
+    "scipy.stats",
+    "scipy.integrate",
+    "scipy.interpolate",
+    "scipy.optimize",
+    "trimesh",
+    "yourdfpy",
+)
 
 _PROBE = """
 import sys

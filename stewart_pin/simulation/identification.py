@@ -28,14 +28,16 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..errors import InputError, SimulationError
+from ..lazy import lazy_module
 from ..model.actuator import HydraulicActuator
 from ..model.nominal import NominalModel
 from .plants import Plant
 from .simulator import simulate
 from .trajectory import LegReference
+
+optimize = lazy_module("scipy.optimize")  # imported at its first use: an identification's fit (stewart_pin.lazy)
 
 __all__ = ["tsp", "compress", "multisine", "IdentificationResult", "identify_nominal"]
 
@@ -131,7 +133,7 @@ def _fit_second_order(G: np.ndarray, w: np.ndarray, K: float, dt: float) -> tupl
         r = (G - zoh_model(np.exp(p[0]), np.exp(p[1]), K, w, dt)) / np.abs(G)
         return np.concatenate([r.real, r.imag])
 
-    sol = least_squares(resid, np.log([M0, C0]), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    sol = optimize.least_squares(resid, np.log([M0, C0]), xtol=1e-14, ftol=1e-14, gtol=1e-14)
     return float(np.exp(sol.x[0])), float(np.exp(sol.x[1]))
 
 

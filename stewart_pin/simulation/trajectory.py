@@ -12,10 +12,12 @@ from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..errors import InputError, ParameterError, as_finite_array
+from ..lazy import lazy_module
 from ..params import check_number
+
+interpolate = lazy_module("scipy.interpolate")  # imported at its first use: a sampled reference (stewart_pin.lazy)
 
 __all__ = [
     "PoseReference",
@@ -192,7 +194,7 @@ class SampledReference:
         if t.shape[0] < 4 or np.any(np.diff(t) <= 0):
             raise InputError("t", "must hold at least 4 increasing times [s]")
         self.t0, self.t1 = float(t[0]), float(t[-1])
-        self._s = CubicSpline(t, q, axis=0)
+        self._s = interpolate.CubicSpline(t, q, axis=0)
         self._d1 = self._s.derivative(1)
         self._d2 = self._s.derivative(2)
 

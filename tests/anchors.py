@@ -91,7 +91,7 @@ def _ablation_rows() -> Any:
     return ROWS
 
 
-@functools.lru_cache(maxsize=4)
+@functools.lru_cache(maxsize=None)
 def _ablation_jobs(case_id: str) -> dict[str, tuple[str, dict[str, Any]]]:
     """An ablation case's rows as (controller, options), designed once per process."""
     from stewart_pin.analysis.ablation import ablation_runs
@@ -173,12 +173,19 @@ def scenario_of(case: dict[str, Any]) -> Any:
     return s.replace(name=case["id"].replace("/", "-"), **case["set"])
 
 
-@functools.lru_cache(maxsize=4)
+#: What the cases' builds share (``analysis.runs.build``'s ``nominals``): the nominal models identified
+#: on the hydraulic plant (one per rig and nominal payload, where there are fourteen hydraulic cases),
+#: the nominal machines' platforms and the references. A cached model is the one identified again bit
+#: for bit, so a case's figures do not depend on which case built it first.
+_SHARED: dict[Any, Any] = {}
+
+
+@functools.lru_cache(maxsize=None)
 def _setup(case_id: str) -> Any:
     """A case's setup (platform, plant, nominal model: identified on the hydraulic plant), once per process."""
     from stewart_pin.analysis.runs import build
 
-    return build(scenario_of(next(c for c in cases() if c["id"] == case_id)))
+    return build(scenario_of(next(c for c in cases() if c["id"] == case_id)), nominals=_SHARED)
 
 
 def _significant(v: Any) -> float | None:
@@ -278,6 +285,12 @@ def run_all(workers: int | None = None, only: str = "") -> dict[str, Any]:
     import multiprocessing as mp
 
     n = workers or len(os.sched_getaffinity(0))
+    # every case's setup (and an ablation case's rows) built here, once, before the pool forks: the
+    # workers inherit them instead of each identifying the nominal models of the cases it is given
+    for case in chosen:
+        _setup(case["id"])
+        if "ablation" in case:
+            _ablation_jobs(case["id"])
     with ProcessPoolExecutor(n, mp_context=mp.get_context("fork")) as pool:
         done = [row for rows in pool.map(_run, jobs) for row in rows]
     out: dict[str, Any] = {"cases": {}}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -27,10 +28,21 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         "study_engines.py",
     ],
 )
-def test_benchmark_runs_in_quick_mode(script):
-    out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stderr
-    assert "ratio" in out.stdout or "real time" in out.stdout, out.stdout
+def test_benchmark_runs_in_quick_mode(script, capsys):
+    """Each script's ``main(["--quick"])``, in this process (its imports and compiled kernels are loaded
+    already: a fresh interpreter per script cost about 2 s of CPU each); the ``__main__`` block that
+    calls it is checked by :func:`test_every_script_the_documents_name_has_its_entry_point`."""
+    spec = importlib.util.spec_from_file_location(f"quick_{Path(script).stem}", BENCH / script)
+    module = importlib.util.module_from_spec(spec)
+    saved = list(sys.path)
+    sys.path.insert(0, str(BENCH))  # the scripts import their helpers (_timing, ...) from beside them
+    try:
+        spec.loader.exec_module(module)
+        module.main(["--quick"])
+    finally:
+        sys.path[:] = saved
+    out = capsys.readouterr().out
+    assert "ratio" in out or "real time" in out, out
 
 
 def test_the_fan_observer_study_runs_both_observers_in_quick_mode():

@@ -55,7 +55,8 @@ def controller_gains(ctrl: Any) -> dict[str, str]:
     if est is not None:
         cfg = est.network.config
         rate = f"gamma = {cfg.gamma}" if cfg.gamma is not None else f"adaptation time {cfg.time_constant:.4g} s"
-        out["fan"] = rate
+        centre, half, velocity = est.network.input_scales
+        out["fan"] = f"{rate}; inputs {centre:.4g} +- {half:.4g} m, +- {velocity:.4g} m/s"
     o = getattr(ctrl, "observer", None)
     g = getattr(o, "gains", None)
     if g is not None and hasattr(g, "bandwidth"):

@@ -34,7 +34,8 @@ RECORDS = HERE / "records.json"
 DOC = HERE.parent / "docs" / "performance.md"
 README = HERE.parent / "README.md"
 #: The documents that hold record blocks (the README its main-job sentence, interop.md the engines',
-#: results.md the hydraulic zoo study's, the sensor-noise table and the identities, physics.md the designed gains).
+#: results.md the hydraulic zoo study's, the sensor-noise table and the identities, physics.md the designed gains,
+#: your-rig.md the network's input scaling).
 DOCUMENTS = (
     DOC,
     README,
@@ -42,6 +43,7 @@ DOCUMENTS = (
     HERE.parent / "docs" / "results.md",
     HERE.parent / "docs" / "physics.md",
     HERE.parent / "docs" / "testing.md",
+    HERE.parent / "docs" / "your-rig.md",
 )
 
 #: name -> (script, arguments, what it measures). The order is the document's.
@@ -116,6 +118,11 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         "study_fan_observer",
         [],
         "smc-fan on the rig zoo with the paper's sliding state observer and with its poles placed from the rig",
+    ),
+    "fan_inputs": (
+        "study_fan_inputs",
+        [],
+        "smc-fan on the rig zoo with its velocity input scaled by a fixed 0.3 m/s and by the rig's half stroke",
     ),
     "linearised_loop": (
         "study_linearised_loop",
@@ -460,6 +467,27 @@ def _fan_observer_table(r: dict[str, Any], what: str) -> str:
     return "\n".join(lines)
 
 
+def _fan_inputs_table(r: dict[str, Any], what: str) -> str:
+    """The velocity-scale study as one row per rig and plant (``benchmarks/study_fan_inputs.py``)."""
+    f = r["figures"]
+    scales = list(dict.fromkeys(k.split("/")[2] for k in f if k.endswith("/share")))  # "fixed-0.3", "rate-1.2", ...
+    head = ["0.3 m/s" if s == "fixed-0.3" else f"{s.split('-')[1]} x half stroke / s" for s in scales]
+    lines = [
+        f"{what}: {_source(r)}. smc-fan's RMS leg error as a share of the RMS leg motion (`stopped`: the"
+        " run left the stroke; 1.2 half strokes per second is the default):",
+        "",
+        "| rig | plant | half stroke | " + " | ".join(head) + " |",
+        "|---|---|---|" + "---|" * len(head),
+    ]
+    for case in dict.fromkeys(k.rsplit("/", 1)[0] for k in f if k.endswith("/half_stroke_m")):
+        cells = [
+            f"{100 * f[f'{case}/{s}/share']:.3g} %" if f[f"{case}/{s}/completed"] == 1.0 else "stopped" for s in scales
+        ]
+        rig, plant = case.split("/")
+        lines.append(f"| {rig} | {plant} | {f[case + '/half_stroke_m']:.3g} m | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 #: The records rendered as a table of their own (the others as one figure per row), by name.
 TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
     "hydraulic_zoo": _zoo_periods,
@@ -467,6 +495,7 @@ TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
     "shaker": _shaker_table,
     "zoo_limits": _zoo_limits_table,
     "fan_observer": _fan_observer_table,
+    "fan_inputs": _fan_inputs_table,
     "linearised_loop": _linearised_loop_table,
     "design": _design_table,
     "identities": _identities_table,

@@ -340,14 +340,15 @@ def test_what_docs_performance_says_of_the_batch_against_mujoco_is_what_the_vs_m
 
 
 def test_what_docs_performance_says_of_the_main_jobs_phases_is_what_the_main_job_phases_record_holds():
-    """docs/performance.md, "The main job": importing is the largest phase of a warm job, the outputs the
-    next; the whole is the import and the job."""
+    """docs/performance.md, "The main job": which phase of a warm job is the largest, in the words written
+    there; the whole is the import and the job."""
     import json
 
     text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["main_job_phases"]["figures"]
-    assert "Importing the package and its dependencies is the largest part" in text
-    assert f["import_s"] > f["outputs_s"] > max(f["setup_s"], f["runs_s"])
+    names = {"import_s": "the import", "setup_s": "the set-up", "runs_s": "the runs", "outputs_s": "the outputs"}
+    largest = max(names, key=lambda k: f[k])
+    assert f"In the record above the largest phase is {names[largest]}." in text, largest
     assert abs(f["whole_s"] - f["import_s"] - f["job_s"]) < 1e-9  # the whole is the import and the job
 
 

@@ -122,7 +122,7 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "fan_inputs": (
         "study_fan_inputs",
         [],
-        "smc-fan on the rig zoo with its velocity input scaled by a fixed 0.3 m/s and by the rig's half stroke",
+        "smc-fan on the rig zoo with its velocity input scaled by the fixed 0.3 m/s and by the rig's half stroke",
     ),
     "linearised_loop": (
         "study_linearised_loop",
@@ -474,15 +474,18 @@ def _fan_inputs_table(r: dict[str, Any], what: str) -> str:
     head = ["0.3 m/s" if s == "fixed-0.3" else f"{s.split('-')[1]} x half stroke / s" for s in scales]
     lines = [
         f"{what}: {_source(r)}. smc-fan's RMS leg error as a share of the RMS leg motion (`stopped`: the"
-        " run left the stroke; 1.2 half strokes per second is the default):",
+        " run left the stroke; the command's energy above 10 Hz where over 5 %; 0.3 m/s is the default):",
         "",
         "| rig | plant | half stroke | " + " | ".join(head) + " |",
         "|---|---|---|" + "---|" * len(head),
     ]
     for case in dict.fromkeys(k.rsplit("/", 1)[0] for k in f if k.endswith("/half_stroke_m")):
-        cells = [
-            f"{100 * f[f'{case}/{s}/share']:.3g} %" if f[f"{case}/{s}/completed"] == 1.0 else "stopped" for s in scales
-        ]
+        cells = []
+        for s in scales:
+            at = f"{case}/{s}"
+            hf = f[f"{at}/hf_fraction"]
+            chatter = f", {100 * hf:.2g} % > 10 Hz" if hf > 0.05 else ""
+            cells.append(f"{100 * f[at + '/share']:.3g} %{chatter}" if f[f"{at}/completed"] == 1.0 else "stopped")
         rig, plant = case.split("/")
         lines.append(f"| {rig} | {plant} | {f[case + '/half_stroke_m']:.3g} m | " + " | ".join(cells) + " |")
     return "\n".join(lines)

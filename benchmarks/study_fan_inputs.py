@@ -1,14 +1,14 @@
-"""smc-fan's velocity input: a fixed 0.3 m/s mapped to +-1 on every rig, or a scale that follows the rig?
+"""smc-fan's velocity input: the reference rig's 0.3 m/s mapped to +-1 on every rig, or a scale that follows the rig?
 
 The network's position input is normalised by the rig (its mid-stroke to 0, its half stroke to
-+-1); its velocity input was divided by 0.3 m/s on every rig, the reference rig's scale. This
-study runs smc-fan on each zoo rig (``tests/zoo``), on both plants, with the velocity scale at
-the fixed 0.3 m/s and at 0.5, 1.2 and 3 times the rig's half stroke per second
-(``FANConfig(velocity_scale=...)``; 1.2 per second is the default,
-:data:`~stewart_pin.control.fuzzy.VELOCITY_SCALE_RATE`, and on the reference rig's 0.25 m half
-stroke it is the same 0.3 m/s). The rest of smc-fan's gains are designed as ``compare`` designs
-them. Per run: the RMS leg error (``rms_error_m``) as a share of the RMS leg motion, as the
-zoo's table gives it, or ``stopped``. ``--quick``: the bench's linear plant, 2 s runs.
++-1); its velocity input is divided by 0.3 m/s on every rig (``FANConfig.velocity_scale``), the
+reference rig's scale. This study runs smc-fan on each zoo rig (``tests/zoo``), on both plants,
+with the velocity scale at the fixed 0.3 m/s and at 0.5, 1.2, 1.6, 2 and 3 times the rig's half
+stroke per second (1.2 per second is the reference's 0.3 m/s on its 0.25 m half stroke). The
+rest of smc-fan's gains are designed as ``compare`` designs them. Per run: the RMS leg error
+(``rms_error_m``) as a share of the RMS leg motion, as the zoo's table gives it, the command's
+energy above 10 Hz where it is over 5 % (the zoo's chattering line), or ``stopped``. Nothing
+here changes a default; it is a measurement. ``--quick``: the bench's linear plant, 2 s runs.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from stewart_pin.control.fuzzy import FANConfig
 ZOO = Path(__file__).resolve().parents[1] / "tests" / "zoo"
 RIGS = ("bench", "reference", "shaker", "cockpit")
 #: The velocity scales tried: ``("fixed", 0.3)`` in m/s, the others in half strokes per second.
-SCALES = (("fixed", 0.3), ("rate", 0.5), ("rate", 1.2), ("rate", 3.0))
+SCALES = (("fixed", 0.3), ("rate", 0.5), ("rate", 1.2), ("rate", 1.6), ("rate", 2.0), ("rate", 3.0))
 
 
 def share(c, transient: float) -> float:  # noqa: ANN001
@@ -59,7 +59,11 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             done = c.metrics["smc-fan"].get("status", "completed") == "completed"
             out[f"{at}/completed"] = float(done)
             out[f"{at}/share"] = share(c, s.transient) if done else float("nan")
-            cells.append(f"{100 * out[f'{at}/share']:.3g} %" if done else "stopped")
+            out[f"{at}/hf_fraction"] = float(c.metrics["smc-fan"]["hf_fraction"]) if done else float("nan")
+            chatter = (
+                f", {100 * out[f'{at}/hf_fraction']:.2g} % > 10 Hz" if done and out[f"{at}/hf_fraction"] > 0.05 else ""
+            )
+            cells.append(f"{100 * out[f'{at}/share']:.3g} %{chatter}" if done else "stopped")
         print(f"| {rig} | {plant} | {half:.3g} m | " + " | ".join(cells) + " |", flush=True)
     return out
 

@@ -27,18 +27,10 @@ import numpy as np
 from .errors import GainError
 from .model import LegLimits, check_positive, clip
 
-__all__ = ["DEFAULT_ADAPTATION_TIME", "VELOCITY_SCALE_RATE", "FANConfig", "FuzzyAdaptiveNetwork", "bell", "centre_basis_square"]
+__all__ = ["DEFAULT_ADAPTATION_TIME", "FANConfig", "FuzzyAdaptiveNetwork", "bell", "centre_basis_square"]
 
 #: Adaptation time constant of the default (designed) learning rate [s]: five samples at 10 ms.
 DEFAULT_ADAPTATION_TIME = 0.05
-
-#: The velocity mapped to +-1 by default, per metre of the position's half-range [1/s]: the leg
-#: velocity input is scaled like the position input, by the rig's half stroke, crossed in 1/1.2 s.
-#: On the reference rig (half stroke 0.25 m) it is the 0.3 m/s the network's defaults were tuned
-#: with there; of 0.5, 1.2 and 3 per second and the fixed 0.3 m/s, 1.2 tracked best on the linear
-#: plants of the rig zoo and within 1.5 % of the best on their hydraulic plants (``docs/your-rig.md``,
-#: "The network's inputs").
-VELOCITY_SCALE_RATE = 1.2
 
 
 def bell(z: np.ndarray, centre: float | np.ndarray, a: float, b: float) -> np.ndarray:
@@ -76,8 +68,9 @@ class FANConfig:
         w2: Weight of the velocity error (paper: 100) [s/m].
         position_centre: Leg length mapped to 0 [m]; ``None``: the rig's mid-stroke (:class:`LegLimits`).
         position_scale: Leg-length half-range mapped to +-1 [m]; ``None``: the rig's half stroke.
-        velocity_scale: Leg velocity mapped to +-1 [m/s]; ``None``: :data:`VELOCITY_SCALE_RATE`
-            times the position's half-range (the rig's half stroke unless ``position_scale`` is given).
+        velocity_scale: Leg velocity mapped to +-1 [m/s]: the reference rig's scale on every rig (a
+            scale that follows the rig's stroke is studied in ``docs/your-rig.md``, "The network's
+            inputs", and is not the default).
         leakage: ``sigma`` [1/s], >= 0.
         theta_max: Projection bound on each weight [m/s^2] (in the acceleration form).
         velocity_error: ``"measurable"`` (``x~2 = L1 x~1``) or ``"oracle"`` (given).
@@ -97,7 +90,7 @@ class FANConfig:
     w2: float = 100.0
     position_centre: float | None = None
     position_scale: float | None = None
-    velocity_scale: float | None = None
+    velocity_scale: float = 0.3
     leakage: float = 0.0
     theta_max: float = 50.0
     velocity_error: str = "measurable"
@@ -111,6 +104,7 @@ class FANConfig:
             "slope",
             "w1",
             "w2",
+            "velocity_scale",
             "leakage",
             "theta_max",
             allow_zero=("w1", "w2", "leakage"),
@@ -127,13 +121,6 @@ class FANConfig:
             and self.position_scale > 0
         ):
             raise GainError("FANConfig.position_scale", self.position_scale, "a finite number > 0 [m] or None")
-        if self.velocity_scale is not None and not (
-            isinstance(self.velocity_scale, (int, float))
-            and not isinstance(self.velocity_scale, bool)
-            and np.isfinite(self.velocity_scale)
-            and self.velocity_scale > 0
-        ):
-            raise GainError("FANConfig.velocity_scale", self.velocity_scale, "a finite number > 0 [m/s] or None")
         if self.gamma is not None:
             check_positive(self, "gamma")
             if self.adaptation_time is not None:
@@ -217,11 +204,10 @@ class FuzzyAdaptiveNetwork:
         if centre is None or scale is None:
             raise GainError("FANConfig.position_centre", cfg.position_centre, "give it, or the rig's LegLimits")
         self._offset = np.array([float(centre), 0.0])
-        velocity = cfg.velocity_scale if cfg.velocity_scale is not None else VELOCITY_SCALE_RATE * float(scale)
         #: What the inputs are normalised by: the leg length mapped to 0 [m], the length and the velocity
         #: mapped to +-1 [m] and [m/s] (Eq. 23-24's inputs in ``[-1, 1]``).
-        self.input_scales = (float(centre), float(scale), float(velocity))
-        self._inv_scale = np.array([1.0 / float(scale), 1.0 / velocity])
+        self.input_scales = (float(centre), float(scale), float(cfg.velocity_scale))
+        self._inv_scale = np.array([1.0 / float(scale), 1.0 / cfg.velocity_scale])
         rate = cfg.gamma if gamma is None else gamma
         #: Learning rate per leg (Eq. 11's ``gamma``); ``None`` until known (a designed config on its own).
         self.gamma: np.ndarray | None = (

@@ -56,6 +56,21 @@ def test_the_fan_observer_study_runs_both_observers_in_quick_mode():
     assert len(cells) == 2 and all(c.endswith(" %") and float(c[:-2]) > 0 for c in cells), row
 
 
+def test_the_fan_inputs_study_runs_every_velocity_scale_in_quick_mode(capsys):
+    """Its quick run gives the bench's linear row: the half stroke and one share of the leg motion per scale."""
+    spec = importlib.util.spec_from_file_location("quick_study_fan_inputs", BENCH / "study_fan_inputs.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    figures = module.main(["--quick"])
+    (row,) = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| bench | linear |")]
+    cells = [c.strip() for c in row.strip("|").split("|")][3:]
+    assert len(cells) == len(module.SCALES) and all(c.split(" %")[0].replace(".", "").isdigit() for c in cells), row
+    assert (
+        figures["bench/linear/half_stroke_m"] == pytest.approx(0.05, rel=1e-12)
+        and figures["bench/linear/fixed-0.3/completed"] == 1.0
+    )
+
+
 def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
     """``--against`` alternates fresh processes of two installations (here this one twice) and prints their ratio."""
     cmd = [sys.executable, str(BENCH / "bench_sweep.py"), "--quick", "--pairs", "1"]

@@ -98,19 +98,15 @@ def test_the_bell_at_two_half_widths_has_its_closed_form_value():
 def test_normalise_maps_the_stroke_and_the_velocity_scale_to_the_unit_square_and_clips():
     net = FuzzyAdaptiveNetwork(FANConfig(), limits=LIMITS)
     pos = np.array([1.4, 1.5, 1.3, 1.9, 0.0, 1.45])  # centre, +half/2, -half/2, beyond, beyond, +half/4
-    vel = np.array([0.0, 0.12, -0.12, 1.0, -1.0, 0.06])  # the default velocity scale: 1.2 / s x 0.2 m = 0.24 m/s
+    vel = np.array([0.0, 0.15, -0.15, 1.0, -1.0, 0.075])  # velocity_scale 0.3 m/s
     z = net.normalise(pos, vel)
     np.testing.assert_allclose(z[:, 0], [0, 0.5, -0.5, 1, -1, 0.25], atol=1e-12)
     np.testing.assert_allclose(z[:, 1], [0, 0.5, -0.5, 1, -1, 0.25], atol=1e-12)
     explicit = FuzzyAdaptiveNetwork(FANConfig(position_centre=1.0, position_scale=0.5), limits=LIMITS)
     np.testing.assert_allclose(explicit.normalise(np.full(6, 1.25), np.zeros(6))[:, 0], 0.5)
-    # the velocity follows the position's half-range in use (a given one too), unless it is given itself
-    np.testing.assert_allclose(explicit.normalise(np.full(6, 1.0), np.full(6, 0.3))[:, 1], 0.5)  # 1.2 x 0.5 m
-    given = FuzzyAdaptiveNetwork(FANConfig(velocity_scale=0.3), limits=LIMITS)
-    np.testing.assert_allclose(given.normalise(np.full(6, 1.4), np.full(6, 0.15))[:, 1], 0.5)
-    for bad in (0.0, -0.3, float("nan"), float("inf"), True, "0.3"):
-        with pytest.raises(GainError, match="velocity_scale"):
-            FANConfig(velocity_scale=bad)
+    # what `stewart-pin design` prints of the network: the scales it normalises by, the rig's or given
+    assert net.input_scales == (1.4, 0.2, 0.3) and explicit.input_scales == (1.0, 0.5, 0.3)
+    assert FuzzyAdaptiveNetwork(FANConfig(velocity_scale=0.06), limits=LIMITS).input_scales[2] == 0.06
 
 
 def test_the_basis_is_the_normalised_product_of_the_two_inputs_memberships():

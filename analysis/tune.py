@@ -209,9 +209,8 @@ def candidates(name: str, n: int, seed: int) -> list[dict[str, float]]:
     out: list[dict[str, float]] = [{}]
     if n > 1:
         # the first n - 1 points of a base-2 Sobol sequence (scrambled, seeded)
-        points = stats.qmc.Sobol(len(knobs), scramble=True, seed=seed).random_base2(math.ceil(math.log2(n - 1)))[
-            : n - 1
-        ]
+        sobol = stats.qmc.Sobol(len(knobs), scramble=True, seed=seed)
+        points = sobol.random_base2(math.ceil(math.log2(n - 1)))[: n - 1]
         for p in points:
             out.append(
                 {

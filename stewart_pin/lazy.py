@@ -2,8 +2,9 @@
 
 A command that never discretises a transfer function, bootstraps an interval or loads a mesh
 should not pay for importing ``scipy.signal`` (which imports ``scipy.stats``), ``trimesh`` or
-``yourdfpy``: about half a second of a command line's 1.9 s import on a 2-core machine
-(``python -X importtime -c "import stewart_pin.analysis.cli"``). :func:`lazy_module` is
+``yourdfpy``: about a second of the command line's 2.6 s import on a 2-core machine (medians of
+seven fresh interpreters, ``python -X importtime -c "import stewart_pin.analysis.cli"``;
+``docs/performance.md``, "The main job"). :func:`lazy_module` is
 named at the top of the module that uses the dependency, like an import, and returns a
 stand-in module: the first attribute read imports the real one (through Python's import
 system, with its lock: threads are safe) and every read is answered by it. Nothing is put in

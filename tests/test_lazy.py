@@ -94,9 +94,10 @@ print("scipy.signal" in sys.modules)
 """
 
 
-def test_importing_the_command_line_executes_none_of_the_deferred_modules_and_a_use_does():
+def test_importing_the_command_line_executes_none_of_the_deferred_modules_and_a_use_does(tmp_path):
+    # from a folder of its own: from the checkout's root, ``-c`` would import its source folders, not the install
     out = subprocess.run(
-        [sys.executable, "-c", _PROBE.format(names=DEFERRED)], capture_output=True, text=True, timeout=300
+        [sys.executable, "-c", _PROBE.format(names=DEFERRED)], capture_output=True, text=True, timeout=300, cwd=tmp_path
     )
     assert out.returncode == 0, out.stderr
     executed, inner, tf, after = out.stdout.strip().splitlines()

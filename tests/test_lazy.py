@@ -94,6 +94,7 @@ print("scipy.signal" in sys.modules)
 """
 
 
+@pytest.mark.slow  # a fresh interpreter importing the command line: a few seconds, outside the quick tier
 def test_importing_the_command_line_executes_none_of_the_deferred_modules_and_a_use_does(tmp_path):
     # from a folder of its own: from the checkout's root, ``-c`` would import its source folders, not the install
     out = subprocess.run(

@@ -156,6 +156,22 @@ def test_the_readmes_design_excerpt_is_what_design_prints_on_the_paper_scenario(
     assert len(excerpt) >= 8
 
 
+def test_a_scenarios_table_sets_one_networks_velocity_scale_and_design_prints_each_networks_scales(tmp_path):
+    """docs/your-rig.md, "The network's inputs": the bench with ``[controller.smc-fan.fan]`` holding
+    ``velocity_scale = 0.08`` gives smc-fan that scale and leaves smc-fan-paper at the default 0.3 m/s;
+    the position is scaled by the bench's own stroke (mid-stroke 0.274 m, half stroke 0.05 m)."""
+    zoo = Path(__file__).resolve().parent / "zoo" / "bench.toml"
+    text = zoo.read_text(encoding="utf-8").replace('name = "bench"', 'name = "bench-vs"')
+    (tmp_path / "bench-vs.toml").write_text(text + "\n[controller.smc-fan.fan]\nvelocity_scale = 0.08\n")
+    s = load_scenario(tmp_path / "bench-vs.toml")
+    out, _ = design_text(build(s), ["smc-fan", "smc-fan-paper"], registry())
+    fans = [line.split("inputs ", 1)[1] for line in out.splitlines() if line.strip().startswith("fan ")]
+    assert fans == ["0.274 +- 0.05 m, +- 0.08 m/s", "0.274 +- 0.05 m, +- 0.3 m/s"], fans
+    assert "inputs 0.274 +- 0.05 m, +- 0.08 m/s" in " ".join(
+        (Path(__file__).resolve().parents[1] / "docs" / "your-rig.md").read_text(encoding="utf-8").split()
+    )
+
+
 def test_the_printout_says_smc_fans_observer_is_the_papers_on_every_rig():
     """The rules' header names smc-fan's observer as the paper's (not designed), with the gains the
     controller runs with, on two rigs of different size: the same line, and the same gains in its block."""

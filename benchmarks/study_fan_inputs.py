@@ -14,25 +14,21 @@ here changes a default; it is a measurement. ``--quick``: the bench's linear pla
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-import numpy as np
 from stewart_pin.analysis import load_scenario
 from stewart_pin.analysis.compare import compare
 from stewart_pin.analysis.runs import build
 from stewart_pin.control.fuzzy import FANConfig
 
+sys.path.insert(0, str(Path(__file__).parent))
+from study_fan_observer import share  # noqa: E402  (smc-fan's error over the leg motion, the zoo's figure)
+
 ZOO = Path(__file__).resolve().parents[1] / "tests" / "zoo"
 RIGS = ("bench", "reference", "shaker", "cockpit")
 #: The velocity scales tried: ``("fixed", 0.3)`` in m/s, the others in half strokes per second.
 SCALES = (("fixed", 0.3), ("rate", 0.5), ("rate", 1.2), ("rate", 1.6), ("rate", 2.0), ("rate", 3.0))
-
-
-def share(c, transient: float) -> float:  # noqa: ANN001
-    """smc-fan's ``rms_error_m`` over the RMS leg motion after the transient (the zoo's figure)."""
-    r = c.results["smc-fan"]
-    ref = r.l_ref[r.t >= transient]
-    return float(c.metrics["smc-fan"]["rms_error_m"] / np.sqrt(np.mean((ref - ref.mean(axis=0)) ** 2)))
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:

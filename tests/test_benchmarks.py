@@ -12,6 +12,16 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
+def _script(name: str, monkeypatch):  # noqa: ANN001, ANN202
+    """A benchmark script loaded as a module of its own; its helpers (``_timing`` and the like) are found
+    beside it until the test ends, when ``sys.path`` is given back as it was."""
+    monkeypatch.setattr(sys, "path", [str(BENCH), *sys.path])
+    spec = importlib.util.spec_from_file_location(f"quick_{Path(name).stem}", BENCH / name)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.mark.parametrize(
     "script",
     [
@@ -28,19 +38,11 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
         "study_engines.py",
     ],
 )
-def test_benchmark_runs_in_quick_mode(script, capsys):
+def test_benchmark_runs_in_quick_mode(script, capsys, monkeypatch):
     """Each script's ``main(["--quick"])``, in this process (its imports and compiled kernels are loaded
     already: a fresh interpreter per script cost about 2 s of CPU each); the ``__main__`` block that
     calls it is checked by :func:`test_every_script_the_documents_name_has_its_entry_point`."""
-    spec = importlib.util.spec_from_file_location(f"quick_{Path(script).stem}", BENCH / script)
-    module = importlib.util.module_from_spec(spec)
-    saved = list(sys.path)
-    sys.path.insert(0, str(BENCH))  # the scripts import their helpers (_timing, ...) from beside them
-    try:
-        spec.loader.exec_module(module)
-        module.main(["--quick"])
-    finally:
-        sys.path[:] = saved
+    _script(script, monkeypatch).main(["--quick"])
     out = capsys.readouterr().out
     assert "ratio" in out or "real time" in out, out
 
@@ -56,11 +58,9 @@ def test_the_fan_observer_study_runs_both_observers_in_quick_mode():
     assert len(cells) == 2 and all(c.endswith(" %") and float(c[:-2]) > 0 for c in cells), row
 
 
-def test_the_fan_inputs_study_runs_every_velocity_scale_in_quick_mode(capsys):
+def test_the_fan_inputs_study_runs_every_velocity_scale_in_quick_mode(capsys, monkeypatch):
     """Its quick run gives the bench's linear row: the half stroke and one share of the leg motion per scale."""
-    spec = importlib.util.spec_from_file_location("quick_study_fan_inputs", BENCH / "study_fan_inputs.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _script("study_fan_inputs.py", monkeypatch)
     figures = module.main(["--quick"])
     (row,) = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| bench | linear |")]
     cells = [c.strip() for c in row.strip("|").split("|")][3:]

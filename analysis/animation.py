@@ -35,7 +35,6 @@ import pinocchio as pin
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
 from meshcat.path import Path as MPath
-from scipy.spatial.transform import Rotation
 
 from stewart_pin import StewartPlatform
 from stewart_pin.atomic import atomic_write
@@ -287,7 +286,7 @@ class _PathText(str):
 
 def _quaternions(R: np.ndarray) -> np.ndarray:
     """Unit quaternions ``[x, y, z, w]`` of rotation matrices, shape (n, 4) (sign-continuous)."""
-    q = Rotation.from_matrix(R).as_quat()
+    q = np.array([pin.Quaternion(Rk).coeffs() for Rk in R]).reshape(-1, 4)
     # q[k] is flipped when it points away from q[k-1] as already flipped: the signs multiply up
     turn = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0)
     q[1:] *= np.cumprod(turn)[:, None]
@@ -354,8 +353,8 @@ def magnified_poses(q: np.ndarray, q_ref: np.ndarray, magnify: float) -> np.ndar
     out = np.empty_like(q)
     out[:, :3] = q_ref[:, :3] + magnify * (q[:, :3] - q_ref[:, :3])
     Rd = rpy_to_matrix(q_ref[:, 3:])
-    dev = Rotation.from_matrix(np.einsum("nji,njk->nik", Rd, rpy_to_matrix(q[:, 3:]))).as_rotvec()
-    out[:, 3:] = matrix_to_rpy(Rd @ Rotation.from_rotvec(magnify * dev).as_matrix())
+    dev = [pin.log3(Rk) for Rk in np.einsum("nji,njk->nik", Rd, rpy_to_matrix(q[:, 3:]))]  # Rd^T R, as a rotation vector
+    out[:, 3:] = matrix_to_rpy(Rd @ np.array([pin.exp3(magnify * w) for w in dev]).reshape(-1, 3, 3))
     return out
 
 

@@ -36,7 +36,6 @@ import defusedxml
 import defusedxml.ElementTree as DET
 import numpy as np
 import pinocchio as pin
-from scipy.spatial.transform import Rotation
 
 from ..errors import UnsafeURDFError, URDFError
 from ..files import FileRefused, read_bounded
@@ -442,5 +441,5 @@ def urdf_to_mjcf(
 
 def _quat(R: np.ndarray) -> np.ndarray:
     """``[w, x, y, z]`` of a rotation matrix (MJCF's order)."""
-    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    x, y, z, w = pin.Quaternion(R).coeffs()
     return np.array([w, x, y, z])

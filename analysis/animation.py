@@ -353,7 +353,9 @@ def magnified_poses(q: np.ndarray, q_ref: np.ndarray, magnify: float) -> np.ndar
     out = np.empty_like(q)
     out[:, :3] = q_ref[:, :3] + magnify * (q[:, :3] - q_ref[:, :3])
     Rd = rpy_to_matrix(q_ref[:, 3:])
-    dev = [pin.log3(Rk) for Rk in np.einsum("nji,njk->nik", Rd, rpy_to_matrix(q[:, 3:]))]  # Rd^T R, as a rotation vector
+    dev = [
+        pin.log3(Rk) for Rk in np.einsum("nji,njk->nik", Rd, rpy_to_matrix(q[:, 3:]))
+    ]  # Rd^T R, as a rotation vector
     out[:, 3:] = matrix_to_rpy(Rd @ np.array([pin.exp3(magnify * w) for w in dev]).reshape(-1, 3, 3))
     return out
 

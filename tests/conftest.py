@@ -35,7 +35,7 @@ def workspace_states(platform: sp.StewartPlatform) -> tuple[np.ndarray, np.ndarr
 #: The quick tier (``pytest -m quick``): unit and identity tests, no integration runs of seconds;
 #: under a minute on two cores. Everything else runs in the full suite only.
 QUICK_MODULES = {
-    "test_gains", "test_control_parts", "test_geometry", "test_kinematics", "test_state", "test_urdf",
+    "test_gains", "test_prose", "test_control_parts", "test_geometry", "test_kinematics", "test_state", "test_urdf",
     "test_names", "test_errors", "test_design", "test_control", "test_estimators", "test_nominal",
     "test_dynamics", "test_mjcf", "test_fuzz", "test_cluster", "test_montecarlo", "test_metrics", "test_hydraulic_law", "test_palette", "test_scenario", "test_magnification", "test_sweep_specs",
     "test_controller_batch", "test_identification", "test_linearisation", "test_plant_check", "test_lazy",

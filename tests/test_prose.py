@@ -1,0 +1,109 @@
+"""Figures in the documents' prose bound to their sources (``benchmarks/prose.py``): each holds, and the rule bites."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+sys.path.insert(0, str(BENCH))
+import prose  # noqa: E402
+
+
+def test_every_bound_figure_of_the_documents_is_its_source():
+    bad = prose.stale()
+    assert not bad, "\n".join(f"{f}: the source gives {w}" for f, w in bad) + "\nrun python benchmarks/prose.py --write"
+    assert len(prose.figures()) >= 100  # the documents' figures are bound, not a token few
+
+
+@pytest.fixture
+def sources(tmp_path):
+    (tmp_path / "mutation").mkdir()
+    (tmp_path / "anchors.json").write_text(json.dumps({"cases": {"paper/linear": {
+        "controllers": {"smc-fan": {"rms_error_m": 0.0002816, "psi_nrmse": None}, "smc": {"rms_error_m": 0.006251}},
+        "constant": {"psi_skill": 1.0}}}}))  # fmt: skip
+    (tmp_path / "records.json").write_text(json.dumps({"main_job": {"figures": {"warm_s": 4.146}}}))
+    rows = [{"fate": "killed"}] * 3 + [{"fate": "survived"}, {"fate": "timeout"}]
+    (tmp_path / "mutation" / "m.json").write_text(json.dumps({"rows": rows}))
+    return prose.Sources(tmp_path / "anchors.json", tmp_path / "records.json", tmp_path / "mutation")
+
+
+def _doc(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "doc.md"
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+RMS = '1e3 * anchor("paper/linear", "smc-fan", "rms_error_m")'
+
+
+@pytest.mark.parametrize(
+    ("written", "ok"),
+    [("0.28", True), ("0.3", True), ("0.282", True), ("0.29", False), ("0.2816", True), ("0.2817", False), ("0", True)],
+)
+def test_a_figure_holds_within_half_its_last_digit(sources, tmp_path, written, ok):
+    """0.2816 mm is "0.28", "0.3" and "0.282"; "0.29" or "0.2817" is a typed figure that drifted."""
+    doc = _doc(tmp_path, f"smc-fan tracks at {written}<!--= {RMS} --> mm.")
+    (f,) = prose.figures([doc])
+    assert f.text == written and f.line == 1
+    assert prose.holds(f, sources)[0] is ok
+
+
+def test_ratios_rounding_records_and_mutation_counts(sources, tmp_path):
+    text = (
+        '22<!--= anchor("paper/linear", "smc", "rms_error_m") / anchor("paper/linear", "smc-fan", "rms_error_m") --> x, '
+        '20<!--= round(22.2, -1) -->, 4.15<!--= record("main_job", "warm_s") --> s, '
+        '4<!--= mutation("m", "killed") --> of 5<!--= mutation("m", "mutants") -->, '
+        '7.8e4<!--= 78412 --> N s/m, skill 1.00<!--= anchor("paper/linear", "constant", "psi_skill") -->'
+    )
+    figs = prose.figures([_doc(tmp_path, text)])
+    assert [f.text for f in figs] == ["22", "20", "4.15", "4", "5", "7.8e4", "1.00"]
+    # a range's dash is no sign; a minus after a space or a bracket is
+    rng = prose.figures(
+        [_doc(tmp_path, "0.26<!--= 0.26 -->-0.46<!--= 0.46 --> mm, -20<!--= -20 --> %, (-3<!--= -3 -->)")]
+    )
+    assert [f.text for f in rng] == ["0.26", "0.46", "-20", "-3"]
+    assert all(prose.holds(f, sources)[0] for f in figs)  # a timeout is a killed mutant, as the runner counts it
+    assert not prose.holds(prose.Figure(tmp_path, 1, "7.9e4", "78412"), sources)[0]
+
+
+def test_write_rewrites_only_the_stale_figures_at_their_own_precision(sources, tmp_path):
+    text = f"a 0.29<!--= {RMS} --> mm run, a 0.28<!--={RMS}--> mm one, 9.1e4<!--= 78412 -->, plain 0.29 mm\n"
+    doc = _doc(tmp_path, text)
+    assert prose.write([doc], sources) == 2
+    assert doc.read_text(encoding="utf-8") == text.replace("0.29<!--= ", "0.28<!--= ").replace("9.1e4", "7.8e4")
+    assert prose.stale([doc], sources) == []
+
+
+@pytest.mark.parametrize(
+    ("source", "says"),
+    [
+        ('anchor("paper/linear", "pid", "rms_error_m")', "no anchor 'paper/linear' / 'pid'"),
+        ('anchor("paper/linear", "smc-fan", "psi_nrmse")', "not a number"),
+        ('record("main_job", "cold_s")', "no record 'main_job' figure 'cold_s'"),
+        ('mutation("m", "alive")', "'killed' or 'mutants'"),
+        ('mutation("none", "killed")', "no mutation record none.json"),
+        ('__import__("os").getcwd()', "is not allowed"),
+        ("1 +", "not an expression"),
+        ('"text"', "not a finite number"),
+        ("1e999", "not a finite number"),
+        ("1 / (2 - 2)", "division by zero"),
+    ],
+)
+def test_a_source_that_cannot_be_read_is_an_error_naming_it(sources, tmp_path, source, says):
+    (f,) = prose.figures([_doc(tmp_path, f"x 1<!--= {source} -->")])
+    with pytest.raises(prose.ProseError, match=says.replace("(", r"\(").replace(".", r"\.")):
+        prose.holds(f, sources)
+
+
+def test_the_command_lists_stale_figures_and_fails(sources, tmp_path, monkeypatch, capsys):
+    doc = _doc(tmp_path, f"x 0.29<!--= {RMS} -->")
+    monkeypatch.setattr(prose, "DOCUMENTS", (doc,))
+    monkeypatch.setattr(prose, "ROOT", tmp_path)
+    monkeypatch.setattr(prose, "Sources", lambda: sources)
+    assert prose.main([]) == 1
+    assert "doc.md:1: 0.29 <- " in capsys.readouterr().out
+    assert prose.main(["--write"]) == 0 and prose.main([]) == 0

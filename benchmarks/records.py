@@ -2,6 +2,7 @@
 
 Usage:
     python benchmarks/records.py --run [NAME ...]   # run benchmarks, store their figures, rewrite the docs
+    python benchmarks/records.py --run main_job_against --baseline PYTHON   # against another installation
     python benchmarks/records.py --render           # only rewrite docs/performance.md from records.json
     python benchmarks/records.py --suite-log LOG    # keep the suite's count and time from a .ci/run log
 
@@ -46,6 +47,9 @@ DOCUMENTS = (
     HERE.parent / "docs" / "your-rig.md",
 )
 
+#: An argument that stands for the interpreter of another installation, given as ``--baseline PYTHON``.
+BASELINE = "OTHER_PYTHON"
+
 #: name -> (script, arguments, what it measures). The order is the document's.
 BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
     "main_job": ("bench_main_job", [], "`stewart-pin compare` from a fresh kernel cache, warm, and with one worker"),
@@ -66,6 +70,13 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         "bench_batch",
         ["--skip-pairs", "--duration", "2", "--scaling", "64,256,1024,4096", "--sweep", "512", "--dask"],
         "2 s linear runs: the cost per run at each batch size; a sweep on 1 and 2 workers and on Dask",
+    ),
+    "main_job_against": (
+        "bench_main_job",
+        ["--against", BASELINE],
+        "the warm `stewart-pin compare` of this version against the version before the batch work (commit c6008d9,"
+        " the commit before `simulate_batch`, installed in a virtual environment of its own: `OTHER_PYTHON`), five"
+        " interleaved pairs",
     ),
     "main_job_phases": (
         "bench_main_job",
@@ -195,12 +206,21 @@ def load() -> dict[str, Any]:
     return json.loads(RECORDS.read_text(encoding="utf-8")) if RECORDS.exists() else {}
 
 
-def run(names: list[str]) -> dict[str, Any]:
-    """Run the named benchmarks (all without names) and store their figures."""
+def run(names: list[str], baseline: str | None = None) -> dict[str, Any]:
+    """Run the named benchmarks (all without names) and store their figures.
+
+    ``baseline``: the interpreter of the other installation a benchmark compares with
+    (:data:`BASELINE` in its arguments); the record keeps the placeholder, not this machine's path.
+    """
     records = load()
     for name in names or list(BENCHMARKS):
         script, args, _ = BENCHMARKS[name]
-        figures = importlib.import_module(script).main(args)
+        if BASELINE in args and baseline is None:
+            if names:
+                raise SystemExit(f"{name} compares with another installation: give --baseline PYTHON")
+            print(f"records.py: {name} left as it is (it needs --baseline PYTHON)", file=sys.stderr)
+            continue
+        figures = importlib.import_module(script).main([baseline if a == BASELINE else a for a in args])
         records[name] = {
             "command": " ".join(["python", f"benchmarks/{script}.py", *args]),
             "figures": {k: float(v) for k, v in figures.items()},
@@ -492,7 +512,28 @@ def _fan_inputs_table(r: dict[str, Any], what: str) -> str:
 
 
 #: The records rendered as a table of their own (the others as one figure per row), by name.
+#: The main job's target against the version before the batch work: at most this share of its time.
+AGAINST_TARGET = 0.60
+
+
+def _against_table(r: dict[str, Any], what: str) -> str:
+    """The A/B of the main job against another installation, and whether the target holds."""
+    f = r["figures"]
+    verdict = "met" if f["ratio"] <= AGAINST_TARGET else "not met"
+    return "\n".join([
+        f"{what}: {_source(r)}.",
+        "",
+        "| figure | value |",
+        "|---|---|",
+        *[f"| {k} | {_value(v)} |" for k, v in f.items()],
+        "",
+        f"This version's warm job takes {f['ratio']:.2f} of that version's time: the target of at most "
+        f"{AGAINST_TARGET:.2f} is {verdict}.",
+    ])  # fmt: skip
+
+
 TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
+    "main_job_against": _against_table,
     "hydraulic_zoo": _zoo_periods,
     "noise": _noise_table,
     "shaker": _shaker_table,
@@ -568,6 +609,7 @@ def main(argv: list[str] | None = None) -> int:
         "--run", nargs="*", metavar="NAME", help=f"run these benchmarks (default all: {', '.join(BENCHMARKS)})"
     )
     ap.add_argument("--render", action="store_true", help="only rewrite the document from records.json")
+    ap.add_argument("--baseline", metavar="PYTHON", help=f"the other installation's interpreter ({BASELINE})")
     ap.add_argument(
         "--suite-log", metavar="LOG", help="keep the suite's figures of this .ci/run log (the `suite` record)"
     )
@@ -577,7 +619,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.suite_log is not None:
         records = record_suite(args.suite_log)
     else:
-        records = run(args.run) if args.run is not None else load()
+        records = run(args.run, args.baseline) if args.run is not None else load()
     write(records)
     return 0
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -20,6 +21,13 @@ def _script(name: str, monkeypatch):  # noqa: ANN001, ANN202
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def _reads(document: str) -> str:
+    """A document of ``docs/`` as it reads: one space between words, the comments that name a bound
+    figure's source (``benchmarks/prose.py``) left out."""
+    raw = (BENCH.parent / "docs" / document).read_text(encoding="utf-8")
+    return " ".join(re.sub(r"<!--=.*?-->", "", raw, flags=re.S).split())
 
 
 @pytest.mark.parametrize(
@@ -132,7 +140,7 @@ def test_the_mutation_counts_docs_testing_quotes_in_its_prose_are_its_records():
     """The kill counts the text of ``docs/testing.md`` quotes for re-recorded runs are the records' own."""
     import json
 
-    text = " ".join((BENCH.parent / "docs" / "testing.md").read_text(encoding="utf-8").split())
+    text = _reads("testing.md")
     for record, phrase in (("kinematics", "{k} of {n} killed."), ("metrics-after", "with that test): {k} of {n};")):
         rows = json.loads((BENCH / "mutation" / f"{record}.json").read_text(encoding="utf-8"))["rows"]
         k, n = sum(r["fate"] != "survived" for r in rows), len(rows)
@@ -210,7 +218,7 @@ def test_the_reference_valves_figures_in_docs_results_are_the_sizing_checks_and_
     from stewart_pin.analysis.runs import build
     from stewart_pin.analysis.scenario import BUILTIN
 
-    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    text = _reads("results.md")
     bullet = text[text.index("**The reference's valve.**") : text.index("**smc-fan's structure.**")]
     (warning,) = [w for w in build(BUILTIN["paper"].replace(plant="hydraulic")).warnings if "rated_flow" in w]
     need, have = warning.split("retract at ")[1].split(" m/s")[0], warning.split("the valve gives ")[1].split(" m/s")[0]
@@ -231,7 +239,7 @@ def test_the_zoo_limits_structure_and_oil_column_figures_in_docs_results_are_the
     above 10 Hz (the anchors), as written there."""
     import json
 
-    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    text = _reads("results.md")
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["zoo_limits"]["figures"]
     followed = ("bench", "reference, valve sized", "shaker", "cockpit")  # the rigs whose valve follows the motion
     fan = [100 * f[f"{c}/smc-fan/lag_inertia"] for c in followed]
@@ -252,7 +260,7 @@ def test_what_docs_results_says_of_smc_fans_observer_placed_from_the_rig_is_what
     only on the hydraulic shaker, where both are about a third of the motion (the fan_observer record)."""
     import json
 
-    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    text = _reads("results.md")
     assert (
         "tracked worse on every linear rig and on the hydraulic cockpit, within 3 % of the same on the hydraulic"
         in text
@@ -273,7 +281,7 @@ def test_what_docs_results_says_of_the_hydraulic_zoo_at_2_ms_and_capped_is_what_
     hydraulic_zoo record (keys ``rig/T/gains/controller/share|hf``), in the words it is written in."""
     import json
 
-    text = " ".join((BENCH.parent / "docs" / "results.md").read_text(encoding="utf-8").split())
+    text = _reads("results.md")
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["hydraulic_zoo"]["figures"]
 
     def pc(rig: str, dt: str, gains: str, name: str, what: str) -> float:
@@ -326,7 +334,7 @@ def test_what_docs_performance_says_against_the_monte_carlo_targets_is_what_the_
     from stewart_pin.analysis.runs import build
     from stewart_pin.analysis.scenario import BUILTIN
 
-    text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    text = _reads("performance.md")
     para = text[text.index("Against the Monte-Carlo targets") : text.index("What holds both")]
     rec = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))
     lin, hyd = rec["batch_linear"]["figures"], rec["batch_hydraulic"]["figures"]
@@ -346,7 +354,7 @@ def test_what_docs_performance_says_of_the_batch_against_mujoco_is_what_the_vs_m
     vs_mujoco record's ``batch_over_mujoco`` below 1) and the package's error is within MuJoCo's substeps' reach."""
     import json
 
-    text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    text = _reads("performance.md")
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["vs_mujoco"]["figures"]
     assert "in the record above the batch run costs less than MuJoCo's" in text
     assert f["batch_over_mujoco"] < 1.0
@@ -359,7 +367,7 @@ def test_what_docs_performance_says_of_the_main_jobs_phases_is_what_the_main_job
     there; the whole is the import and the job."""
     import json
 
-    text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    text = _reads("performance.md")
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["main_job_phases"]["figures"]
     names = {"import_s": "the import", "setup_s": "the set-up", "runs_s": "the runs", "outputs_s": "the outputs"}
     largest = max(names, key=lambda k: f[k])
@@ -372,7 +380,7 @@ def test_what_docs_performance_says_of_the_main_jobs_targets_is_what_the_main_jo
     main_job record meets, in the words written there."""
     import json
 
-    text = " ".join((BENCH.parent / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    text = _reads("performance.md")
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["main_job"]["figures"]
     warm = "met" if f["warm_s"] <= 5 else "not met"
     cold = "met" if f["cold_s"] <= 20 else "not"

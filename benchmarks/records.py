@@ -78,6 +78,12 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         " the commit before `simulate_batch`, installed in a virtual environment of its own: `OTHER_PYTHON`), five"
         " interleaved pairs",
     ),
+    "robustness": (
+        "study_robustness",
+        [],
+        "the main job's controllers and conventional SMC at the reference tuning on the paper scenario (nominal model"
+        " for 250 kg), over the true payload and the valve gain's error (`stewart-pin sweep --robustness`)",
+    ),
     "main_job_phases": (
         "bench_main_job",
         ["--phases"],
@@ -532,7 +538,34 @@ def _against_table(r: dict[str, Any], what: str) -> str:
     ])  # fmt: skip
 
 
+def _robustness_table(r: dict[str, Any], what: str) -> str:
+    """The robustness runs as one row per controller: RMS leg error [mm] (command variation [V/s]) per case."""
+    f = r["figures"]
+    keys = [k.rsplit("/", 1)[0] for k in f if k.endswith("/completed")]
+    labels = list(dict.fromkeys(k.split("/")[0] for k in keys))
+    cases = list(dict.fromkeys(tuple(k.split("/")[1:]) for k in keys))
+    head = [f"{float(p):g} kg, K_sv {float(e) * 100:+g} %" for p, e in cases]
+    lines = [
+        f"{what}: {_source(r)}. RMS leg error [mm] (command variation [V/s] in brackets; `failed`: the run"
+        " stopped, a leg out of its stroke):",
+        "",
+        "| controller | " + " | ".join(head) + " |",
+        "|---" * (len(head) + 1) + "|",
+    ]
+    for label in labels:
+        cells = []
+        for p, e in cases:
+            stem = f"{label}/{p}/{e}"
+            if stem + "/rms_error_m" in f:
+                cells.append(f"{f[stem + '/rms_error_m'] * 1e3:.3g} ({f[stem + '/chattering_tv']:.3g})")
+            else:
+                cells.append("failed" if stem + "/completed" in f else "")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
+    "robustness": _robustness_table,
     "main_job_against": _against_table,
     "hydraulic_zoo": _zoo_periods,
     "noise": _noise_table,

@@ -79,6 +79,21 @@ def test_the_fan_inputs_study_runs_every_velocity_scale_in_quick_mode(capsys, mo
     )
 
 
+def test_the_robustness_study_runs_every_controller_and_the_reference_tuning_in_quick_mode(capsys, monkeypatch):
+    """Its quick run: every default controller and the reference-tuned SMC at 250 kg and each valve error,
+    a figure of each run's error and command variation, and the reference tuning chattering where the
+    designed SMC does not (the difference the study exists to show)."""
+    figures = _script("study_robustness.py", monkeypatch).main(["--quick"])
+    from stewart_pin.analysis.compare import DEFAULT_CONTROLLERS
+
+    for label in (*DEFAULT_CONTROLLERS, "smc-reference"):
+        for e in ("-0.2", "0", "0.2"):
+            assert figures[f"{label}/250/{e}/completed"] == 1.0, (label, e)
+            assert figures[f"{label}/250/{e}/rms_error_m"] > 0 and figures[f"{label}/250/{e}/chattering_tv"] > 0
+    assert figures["smc-reference/250/0/chattering_tv"] > 100 * figures["smc/250/0/chattering_tv"]
+    assert "smc-reference" in capsys.readouterr().out
+
+
 def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
     """``--against`` alternates fresh processes of two installations (here this one twice) and prints their ratio."""
     cmd = [sys.executable, str(BENCH / "bench_sweep.py"), "--quick", "--pairs", "1"]

@@ -84,6 +84,13 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         "the main job's controllers and conventional SMC at the reference tuning on the paper scenario (nominal model"
         " for 250 kg), over the true payload and the valve gain's error (`stewart-pin sweep --robustness`)",
     ),
+    "paper_numbers": (
+        "study_paper_numbers",
+        [],
+        "the paper's own numbers on the reference rig: its observer's boundary layer used as the control's, the"
+        " rigid body's modes, the FAN's convergence, the nominal model identified on both plants, CTC on the"
+        " hydraulic plant",
+    ),
     "main_job_phases": (
         "bench_main_job",
         ["--phases"],

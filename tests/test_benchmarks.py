@@ -94,6 +94,20 @@ def test_the_robustness_study_runs_every_controller_and_the_reference_tuning_in_
     assert "smc-reference" in capsys.readouterr().out
 
 
+def test_the_paper_numbers_study_runs_in_quick_mode(monkeypatch):
+    """Its quick run gives every figure it documents: the boundary-layer runs chattering, the modes, the
+    identified and capped nominal models (the cap lowers the pole and keeps the damping), CTC's error."""
+    f = _script("study_paper_numbers.py", monkeypatch).main(["--quick"])
+    for name in ("smc-fan-paper", "smc"):
+        assert f[f"eps/{name}/hf_fraction"] > 0.5 and 0 < f[f"eps/{name}/stopped_s"] <= 2.0
+    assert 0 < f["modes/mass_factor_min"] < 1 < f["modes/mass_factor_max"]
+    assert f["hydraulic/capped/a_per_s"] < f["hydraulic/identified/a_per_s"]
+    assert f["hydraulic/capped/C_TL_Ns_per_m"] == pytest.approx(f["hydraulic/identified/C_TL_Ns_per_m"], rel=1e-12)
+    assert f["hydraulic/capped/M_TL_kg"] > f["hydraulic/identified/M_TL_kg"]
+    assert 0 < f["hydraulic/fit_error"] < 1 and 0 < f["linear/validation_nrmse"] < 1
+    assert f["hydraulic/ctc/rms_error_m"] > 0 and f.get("convergence/smc-fan-paper_s", 0.0) >= 0  # 2 s: unsettled
+
+
 def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
     """``--against`` alternates fresh processes of two installations (here this one twice) and prints their ratio."""
     cmd = [sys.executable, str(BENCH / "bench_sweep.py"), "--quick", "--pairs", "1"]

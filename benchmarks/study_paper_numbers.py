@@ -31,11 +31,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
 from stewart_pin.analysis.metrics import metrics
 from stewart_pin.analysis.runs import build, nominal_plant, run
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.control import SlidingGains
+
 from stewart_pin.errors import SimulationError
 from stewart_pin.simulation.identification import identify_nominal
 
@@ -86,7 +86,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         out[f"hydraulic/{stem}/a_per_s"] = float(np.mean(nom.C_TL / nom.M_TL))
     out["hydraulic/fit_error"] = float(np.max(fit.fit_error))
     out["hydraulic/validation_nrmse"] = float(np.max(fit.validation_nrmse))
-    lin = identify_nominal(nominal_plant(paper, setup.platform), setup.rig.actuator.K_sv, N=512, legs=(0,), u_max=setup.rig.u_max)
+    lin = identify_nominal(
+        nominal_plant(paper, setup.platform), setup.rig.actuator.K_sv, N=512, legs=(0,), u_max=setup.rig.u_max
+    )
     out["linear/fit_error"] = float(np.max(lin.fit_error))  # the coupled linear plant, its Coulomb friction
     out["linear/validation_nrmse"] = float(np.max(lin.validation_nrmse))
     out["hydraulic/ctc/rms_error_m"] = float(_run_to_its_end(hyd, "ctc", hsetup, None)[0]["rms_error_m"])

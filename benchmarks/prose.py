@@ -144,12 +144,22 @@ def evaluate(source: str, sources: Sources) -> float:
     return float(out)
 
 
+#: Code in Markdown: a fenced block or an inline span, where a figure's syntax is shown, not used.
+CODE = re.compile(r"```.*?```|`[^`]*`", flags=re.S)
+
+
+def _bound(text: str) -> list[re.Match[str]]:
+    """The bound figures of a text, outside its code (an example of the syntax in backticks is none)."""
+    masked = CODE.sub(lambda m: " " * len(m.group(0)), text)  # same positions, no code to match in
+    return list(FIGURE.finditer(masked))
+
+
 def figures(documents: Iterable[Path] | None = None) -> list[Figure]:
     """Every bound figure of the documents, in order."""
     out = []
     for doc in DOCUMENTS if documents is None else documents:
         text = doc.read_text(encoding="utf-8")
-        for m in FIGURE.finditer(text):
+        for m in _bound(text):
             out.append(Figure(doc, text.count("\n", 0, m.start()) + 1, m.group(1), m.group(2)))
     return out
 
@@ -199,15 +209,14 @@ def write(documents: Iterable[Path] | None = None, sources: Sources | None = Non
     for doc in DOCUMENTS if documents is None else documents:
         text = doc.read_text(encoding="utf-8")
 
-        def fresh(m: re.Match[str]) -> str:
-            nonlocal n
+        parts, last = [], 0
+        for m in _bound(text):
             ok, want = holds(Figure(doc, 0, m.group(1), m.group(2)), sources)
-            if ok:
-                return m.group(0)
-            n += 1
-            return want + m.group(0)[len(m.group(1)) :]
-
-        doc.write_text(FIGURE.sub(fresh, text), encoding="utf-8")
+            if not ok:
+                n += 1
+                parts += [text[last : m.start()], want]
+                last = m.start() + len(m.group(1))
+        doc.write_text("".join(parts) + text[last:], encoding="utf-8")
     return n
 
 

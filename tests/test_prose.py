@@ -70,6 +70,14 @@ def test_ratios_rounding_records_and_mutation_counts(sources, tmp_path):
     assert not prose.holds(prose.Figure(tmp_path, 1, "7.9e4", "78412"), sources)[0]
 
 
+def test_the_syntax_shown_in_code_is_no_figure(sources, tmp_path):
+    """An example in backticks or a fenced block is shown, not bound: neither checked nor rewritten."""
+    text = "write `0.29<!--= anything(...) -->` like this\n```\n0.29<!--= 1 +\n```\nand 0.28<!--= 0.28 -->\n"
+    doc = _doc(tmp_path, text)
+    assert [f.text for f in prose.figures([doc])] == ["0.28"]
+    assert prose.write([doc], sources) == 0 and doc.read_text(encoding="utf-8") == text
+
+
 def test_write_rewrites_only_the_stale_figures_at_their_own_precision(sources, tmp_path):
     text = f"a 0.29<!--= {RMS} --> mm run, a 0.28<!--={RMS}--> mm one, 9.1e4<!--= 78412 -->, plain 0.29 mm\n"
     doc = _doc(tmp_path, text)

@@ -285,14 +285,14 @@ def test_the_zoo_limits_structure_and_oil_column_figures_in_docs_results_are_the
 
 def test_what_docs_results_says_of_smc_fans_observer_placed_from_the_rig_is_what_its_record_holds():
     """docs/results.md, after "smc-fan's structure": placed at the designed bandwidth, its observer tracks worse
-    on every linear rig and on the hydraulic cockpit, within 3 % on the hydraulic bench and reference, better
-    only on the hydraulic shaker, where both are about a third of the motion (the fan_observer record)."""
+    on every linear rig and on the hydraulic cockpit, a few per cent worse on the hydraulic bench and reference
+    (the figures bound to the record), better only on the hydraulic shaker, where both are about a third of the
+    motion (the fan_observer record)."""
     import json
 
     text = _reads("results.md")
     assert (
-        "tracked worse on every linear rig and on the hydraulic cockpit, within 3 % of the same on the hydraulic"
-        in text
+        "tracked worse on every linear rig and on the hydraulic cockpit, 2.4 % and 0.3 % worse on the hydraulic" in text
     )
     f = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))["fan_observer"]["figures"]
     share = {k.rsplit("/", 1)[0]: v for k, v in f.items() if k.endswith("/share")}
@@ -300,7 +300,7 @@ def test_what_docs_results_says_of_smc_fans_observer_placed_from_the_rig_is_what
         assert share[f"{rig}/linear/placed"] > share[f"{rig}/linear/paper"], rig
     assert share["cockpit/hydraulic/placed"] > share["cockpit/hydraulic/paper"]
     for rig in ("bench", "reference"):
-        assert abs(share[f"{rig}/hydraulic/placed"] / share[f"{rig}/hydraulic/paper"] - 1) < 0.03, rig
+        assert 1 < share[f"{rig}/hydraulic/placed"] / share[f"{rig}/hydraulic/paper"] < 1.03, rig  # worse, by little
     assert share["shaker/hydraulic/placed"] < share["shaker/hydraulic/paper"]
     assert all(0.25 < share[f"shaker/hydraulic/{k}"] < 0.4 for k in ("paper", "placed"))
 

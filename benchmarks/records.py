@@ -91,6 +91,13 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         " rigid body's modes, the FAN's convergence, the nominal model identified on both plants, CTC on the"
         " hydraulic plant",
     ),
+    "eso_variants": (
+        "study_estimation",
+        ["--variants"],
+        "the ESO's variants (all three poles at 80 rad/s, a 130 rad/s bandwidth, a 15 Hz estimate filter, the"
+        " perturbation pole at 40 rad/s) beside its default, on the estimation study's scenarios and the linear"
+        " roll-pitch cue",
+    ),
     "main_job_phases": (
         "bench_main_job",
         ["--phases"],
@@ -571,7 +578,23 @@ def _robustness_table(r: dict[str, Any], what: str) -> str:
     return "\n".join(lines)
 
 
+def _eso_variants_table(r: dict[str, Any], what: str) -> str:
+    """The ESO's variants as one row per scenario and variant."""
+    f = r["figures"]
+    rows = list(dict.fromkeys(k.rsplit("/", 1)[0] for k in f))
+    cols = (("rms_error_m", "RMS e [mm]", 1e3), ("chattering_tv", "TV u [V/s]", 1.0), ("hf_fraction", "u > 10 Hz", 1.0),
+            ("psi_nrmse", "Psi NRMSE", 1.0), ("psi_skill", "Psi skill", 1.0))  # fmt: skip
+    lines = [f"{what}: {_source(r)}.", "", "| scenario | ESO | " + " | ".join(c[1] for c in cols) + " |",
+             "|---" * (len(cols) + 2) + "|"]  # fmt: skip
+    for row in rows:
+        scenario, label = row.rsplit("/", 1)
+        cells = [f"{f[f'{row}/{k}'] * scale:.3g}" if f"{row}/{k}" in f else "-" for k, _, scale in cols]
+        lines.append(f"| {scenario} | {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
+    "eso_variants": _eso_variants_table,
     "robustness": _robustness_table,
     "main_job_against": _against_table,
     "hydraulic_zoo": _zoo_periods,

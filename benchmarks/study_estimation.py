@@ -1,6 +1,6 @@
 """Perturbation estimation on both plants, judged by the interval-mean target: the table of the README.
 
-Usage: python benchmarks/study_estimation.py [--quick] [--noise]
+Usage: python benchmarks/study_estimation.py [--quick] [--noise | --variants]
 
 For each scenario it runs smc-fan-paper (the paper's learning rate) and smc-fan (the
 rate designed per leg), smc-spo-paper (lambda 20, the continuous design) and smc-spo
@@ -13,7 +13,11 @@ with the best per-leg constant as a reference line. Then the sensor-noise study:
 1 um and 10 um RMS noise and a 1 um quantisation, on both plants. ``--quick``
 runs 2 s of one scenario, to prove the script runs; ``--noise`` runs only the sensor-noise study,
 whose figures ``main`` returns (``benchmarks/records.py --run noise`` keeps them and renders the
-sensor-noise table of ``docs/results.md``).
+sensor-noise table of ``docs/results.md``); ``--variants`` runs only the ESO's variants
+(:data:`VARIANT_LABELS`: all three poles at 80 rad/s, a 130 rad/s bandwidth, a 15 Hz estimate
+filter, the perturbation pole at 40 rad/s) on the study's scenarios and the roll-pitch cue on the
+linear plant, and returns their figures as ``scenario/label/metric -> value``
+(``benchmarks/records.py --run eso_variants``: what ``docs/results.md`` says of them).
 """
 
 from __future__ import annotations
@@ -43,6 +47,11 @@ RUNS = {
     "smc-eso w3 40": ("smc-eso", {"observer": ESOGains(perturbation_bandwidth=40.0)}),
     "smc-eso w3 80": ("smc-eso", {"observer": ESOGains(perturbation_bandwidth=80.0)}),
 }
+#: The ESO's variants ``--variants`` runs, beside its default.
+VARIANT_LABELS = ("smc-eso", "smc-eso w3 80", "smc-eso 130", "smc-eso 15 Hz", "smc-eso w3 40")
+#: The metrics the variants keep.
+VARIANT_METRICS = ("rms_error_m", "chattering_tv", "hf_fraction", "psi_nrmse", "psi_skill")
+
 #: The sensor-noise study's sensors: (RMS noise [m], quantisation [m]).
 SENSORS = ((1e-6, 0.0), (1e-5, 0.0), (0.0, 1e-6))
 #: Its controllers: the ESO at its default, with all three poles at 80 rad/s, with the perturbation pole
@@ -70,6 +79,23 @@ def scenarios(quick: bool) -> list[Scenario]:
         _scaled(paper, 0.5, "paper/2-hydraulic-350kg").replace(plant="hydraulic", payload_mass=350.0),
         BUILTIN["roll-pitch"].replace(name="roll-pitch-hydraulic-350kg", plant="hydraulic", payload_mass=350.0),
     ]
+
+
+def variants(quick: bool) -> dict[str, float]:
+    """The ESO's variants on the study's scenarios and the linear roll-pitch cue, printed; their figures."""
+    cases = scenarios(quick)
+    if not quick:
+        cases.append(BUILTIN["roll-pitch"].replace(name="roll-pitch"))
+    figures: dict[str, float] = {}
+    for s in cases:
+        print(f"{s.name} ({s.plant} plant, payload {s.true_payload:g} kg): the ESO's variants")
+        print(HEAD)
+        for label, (m, _) in _compare(s, list(VARIANT_LABELS)).items():
+            print(_row(label, m))
+            for metric in VARIANT_METRICS:
+                if m.get(metric) is not None:
+                    figures[f"{s.name}/{label}/{metric}"] = float(m[metric])
+    return figures
 
 
 def _constant_reference(res) -> tuple[float, float]:  # noqa: ANN001
@@ -135,8 +161,12 @@ HEAD = f"  {'controller':<16} {'RMS e mm':>8} {'TV V/s':>9} {'u>10Hz':>7} {'Psi 
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--noise", action="store_true", help="only the sensor-noise study")
+    what = ap.add_mutually_exclusive_group()
+    what.add_argument("--noise", action="store_true", help="only the sensor-noise study")
+    what.add_argument("--variants", action="store_true", help="only the ESO's variants")
     args = ap.parse_args(argv)
+    if args.variants:
+        return variants(args.quick)
     if not args.noise:
         for s in scenarios(args.quick):
             print(f"{s.name} ({s.plant} plant, payload {s.true_payload:g} kg, nominal for {s.nominal_payload:g} kg)")

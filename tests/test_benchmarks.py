@@ -108,6 +108,17 @@ def test_the_paper_numbers_study_runs_in_quick_mode(monkeypatch):
     assert f["hydraulic/ctc/rms_error_m"] > 0 and f.get("convergence/smc-fan-paper_s", 0.0) >= 0  # 2 s: unsettled
 
 
+def test_the_eso_variants_study_runs_every_variant_in_quick_mode(monkeypatch):
+    """Its quick run (2 s of the paper scenario) gives each variant's figures; the variants are not the default
+    (each changes the loop: every one moves the tracking error), and the 130 rad/s ESO chatters on this plant."""
+    module = _script("study_estimation.py", monkeypatch)
+    f = module.main(["--quick", "--variants"])
+    rms = {label: f[f"paper/{label}/rms_error_m"] for label in module.VARIANT_LABELS}
+    assert set(rms) == set(module.VARIANT_LABELS) and all(v > 0 for v in rms.values())
+    assert rms["smc-eso w3 80"] != rms["smc-eso"] and rms["smc-eso 15 Hz"] != rms["smc-eso"]
+    assert f["paper/smc-eso 130/hf_fraction"] > 0.5 > f["paper/smc-eso/hf_fraction"]
+
+
 def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
     """``--against`` alternates fresh processes of two installations (here this one twice) and prints their ratio."""
     cmd = [sys.executable, str(BENCH / "bench_sweep.py"), "--quick", "--pairs", "1"]

@@ -137,7 +137,7 @@ def evaluate(source: str, sources: Sources) -> float:
 
     try:
         out = value(tree.body)
-    except ArithmeticError as exc:
+    except (ArithmeticError, TypeError, ValueError) as exc:  # 1 / 0, min() of nothing, "a" * 2.5
         raise ProseError(f"{source!r}: {exc}") from exc
     if isinstance(out, str) or not math.isfinite(float(out)):
         raise ProseError(f"{source!r} gives {out!r}, not a finite number")
@@ -180,7 +180,7 @@ def as_written(value: float, like: str) -> str:
         return f"{as_written(value / 10.0**p, mantissa)}e{power}" if p else as_written(value, mantissa)
     q = Decimal(repr(value)).quantize(Decimal(1).scaleb(exp), rounding=ROUND_HALF_EVEN)
     s = f"{q:f}"
-    return "0" + s[2:] if s.startswith("-0") and Decimal(s) == 0 else s
+    return s.lstrip("-") if Decimal(s) == 0 else s  # no "-0.00"
 
 
 def holds(figure: Figure, sources: Sources) -> tuple[bool, str]:
@@ -195,7 +195,7 @@ def stale(documents: Iterable[Path] | None = None, sources: Sources | None = Non
     """The bound figures that are not their source, each with the source as it would be written."""
     sources = sources if sources is not None else Sources()
     out = []
-    for f in figures(DOCUMENTS if documents is None else documents):
+    for f in figures(documents):
         ok, want = holds(f, sources)
         if not ok:
             out.append((f, want))
@@ -208,15 +208,15 @@ def write(documents: Iterable[Path] | None = None, sources: Sources | None = Non
     n = 0
     for doc in DOCUMENTS if documents is None else documents:
         text = doc.read_text(encoding="utf-8")
-
         parts, last = [], 0
         for m in _bound(text):
             ok, want = holds(Figure(doc, 0, m.group(1), m.group(2)), sources)
-            if not ok:
-                n += 1
+            if not ok:  # the number replaced, its comment and everything else as they are
                 parts += [text[last : m.start()], want]
                 last = m.start() + len(m.group(1))
-        doc.write_text("".join(parts) + text[last:], encoding="utf-8")
+        if parts:
+            n += len(parts) // 2
+            doc.write_text("".join(parts) + text[last:], encoding="utf-8")
     return n
 
 

@@ -42,7 +42,18 @@ RMS = '1e3 * anchor("paper/linear", "smc-fan", "rms_error_m")'
 
 @pytest.mark.parametrize(
     ("written", "ok"),
-    [("0.28", True), ("0.3", True), ("0.282", True), ("0.29", False), ("0.2816", True), ("0.2817", False), ("0", True)],
+    [
+        ("0.28", True),
+        ("0.3", True),
+        ("0.282", True),
+        ("0.29", False),
+        ("0.2816", True),
+        ("0.2817", False),
+        ("0", True),
+        ("2.816e-1", True),
+        ("2.9e-1", False),
+        ("28.16e-2", True),
+    ],
 )
 def test_a_figure_holds_within_half_its_last_digit(sources, tmp_path, written, ok):
     """0.2816 mm is "0.28", "0.3" and "0.282"; "0.29" or "0.2817" is a typed figure that drifted."""
@@ -99,6 +110,7 @@ def test_write_rewrites_only_the_stale_figures_at_their_own_precision(sources, t
         ('"text"', "not a finite number"),
         ("1e999", "not a finite number"),
         ("1 / (2 - 2)", "division by zero"),
+        ("min()", "expected at least 1 argument"),
     ],
 )
 def test_a_source_that_cannot_be_read_is_an_error_naming_it(sources, tmp_path, source, says):

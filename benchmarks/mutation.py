@@ -132,10 +132,13 @@ def mutants(path: Path) -> list[Mutant]:
 
 
 def module_name(rel: str) -> str:
-    """The import name of a source file of this checkout (``control/smc.py`` -> ``stewart_pin.control.smc``)."""
+    """The import name of a source file of this checkout (``control/smc.py`` -> ``stewart_pin.control.smc``;
+    a tool of ``benchmarks/`` by its own name, as its tests import it from that folder)."""
     parts = Path(rel).with_suffix("").parts
     if parts[0] in ("control", "analysis"):
         parts = ("stewart_pin", *parts)
+    elif parts[0] == "benchmarks":
+        parts = parts[1:]
     return ".".join(parts)
 
 

@@ -137,6 +137,8 @@ def evaluate(source: str, sources: Sources) -> float:
 
     try:
         out = value(tree.body)
+    except ProseError:
+        raise
     except (ArithmeticError, TypeError, ValueError) as exc:  # 1 / 0, min() of nothing, "a" * 2.5
         raise ProseError(f"{source!r}: {exc}") from exc
     if isinstance(out, str) or not math.isfinite(float(out)):

@@ -127,3 +127,25 @@ def test_the_command_lists_stale_figures_and_fails(sources, tmp_path, monkeypatc
     assert prose.main([]) == 1
     assert "doc.md:1: 0.29 <- " in capsys.readouterr().out
     assert prose.main(["--write"]) == 0 and prose.main([]) == 0
+
+
+def test_sums_line_numbers_and_the_sign_of_a_zero(sources, tmp_path):
+    """``+`` adds (a sum of two sources holds only as their sum); a figure's line counts every newline
+    before it, one at the document's very start included; a negative value that rounds to zero is
+    written "0.00", not "-0.00"."""
+    doc = _doc(tmp_path, "\n\nthe two: 4.43<!--= 0.28 + 4.146 + 0.004 -->\n")
+    (f,) = prose.figures([doc])
+    assert f.line == 3 and prose.holds(f, sources)[0]
+    assert not prose.holds(prose.Figure(doc, 3, "4.43", "0.28 - 4.146"), sources)[0]
+    assert prose.as_written(-0.001, "0.00") == "0.00" and prose.as_written(-0.006, "0.00") == "-0.01"
+
+
+def test_the_commands_help_and_its_status_on_a_source_it_cannot_read(sources, tmp_path, monkeypatch, capsys):
+    """``--help`` opens with what the tool does; a source it cannot read is exit status 2 and one line."""
+    with pytest.raises(SystemExit):
+        prose.main(["--help"])
+    assert "Figures in the documents' prose, each bound to its source" in capsys.readouterr().out
+    monkeypatch.setattr(prose, "DOCUMENTS", (_doc(tmp_path, 'x 1<!--= record("main_job", "none") -->'),))
+    monkeypatch.setattr(prose, "Sources", lambda: sources)
+    assert prose.main([]) == 2
+    assert capsys.readouterr().err.startswith("prose.py: error: no record 'main_job' figure 'none'")

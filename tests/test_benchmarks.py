@@ -144,6 +144,25 @@ def test_the_documents_performance_figures_are_the_records_rendered():
         assert held[name] == text.strip("\n"), f"{name}: run python benchmarks/records.py --render"
 
 
+def test_the_main_jobs_ab_record_says_whether_its_target_holds_and_keeps_no_machines_path():
+    """The A/B against another installation is judged against the 60 % target as the record stands (met at
+    0.55, not at 0.65), and its stored command names the placeholder, not the baseline's interpreter."""
+    sys.path.insert(0, str(BENCH))
+    import records
+
+    def rendered(ratio: float) -> str:
+        r = {"command": "python benchmarks/bench_main_job.py --against OTHER_PYTHON", "date": "2026-12-25",
+             "machine": {"cores": 2, "cpu": "x"}, "figures": {"warm_s": 1.0, "other_warm_s": 1.0, "ratio": ratio}}  # fmt: skip
+        return records.TABLES["main_job_against"](r, "what")
+
+    assert rendered(0.55).endswith("the target of at most 0.60 is met.")
+    assert rendered(0.65).endswith("the target of at most 0.60 is not met.")
+    stored = records.load()["main_job_against"]["command"]
+    assert stored.endswith("--against OTHER_PYTHON") and records.BASELINE in records.BENCHMARKS["main_job_against"][1]
+    with pytest.raises(SystemExit, match="give --baseline PYTHON"):
+        records.run(["main_job_against"])  # refused before it runs anything
+
+
 def test_the_mutation_table_of_docs_testing_is_the_records_rendered():
     sys.path.insert(0, str(BENCH))
     import mutation

@@ -19,7 +19,14 @@ Returns (and prints) the figures the "Where it agrees" and "Where it does not" p
   capped at the slowest oil column, the fit's error over its band and the held-out multisine's,
   as ``build`` identifies it) and CTC's RMS error there;
 - ``linear/fit_error``, ``linear/validation_nrmse``: the same identification on the linear plant,
-  whose legs are coupled through the rigid body and carry Coulomb friction.
+  whose legs are coupled through the rigid body and carry Coulomb friction;
+- what the paper's gains are on these nominal legs (``linear/a_per_s``, the linear plant's
+  ``C_TL / M_TL``): ``observer/...``, its sliding state observer's continuous error poles inside
+  the boundary layer (``s^2 + L1 s + L2``, the paper's, no damping) and the spectral radius of
+  its sampled error map on the linear leg; ``fan/...``, the FAN's adaptation time constant with
+  the paper's ``gamma`` on each plant's leg and the ``gamma`` a 0.05 s adaptation needs there
+  (:func:`~stewart_pin.control.design.fan_learning_rate`); ``spo/...``, the classical SPO's
+  (continuous poles at ``-20``) sampled radius on the hydraulic leg and its time constant.
 
 ``--quick``: 2 s runs (the boundary-layer runs then need not stop), to prove the script runs.
 """
@@ -35,6 +42,9 @@ from stewart_pin.analysis.metrics import metrics
 from stewart_pin.analysis.runs import build, nominal_plant, run
 from stewart_pin.analysis.scenario import BUILTIN
 from stewart_pin.control import SlidingGains
+from stewart_pin.control.design import error_map, fan_learning_rate, spectral_radius
+from stewart_pin.control.fuzzy import FANConfig, centre_basis_square
+from stewart_pin.control.gains import ObserverGains, SPOGains
 
 from stewart_pin.errors import SimulationError
 from stewart_pin.simulation.identification import identify_nominal
@@ -54,6 +64,25 @@ def _run_to_its_end(s, name, setup, options):  # noqa: ANN001, ANN202
     except SimulationError as exc:  # a leg out of its stroke: the run up to there
         res, stopped = exc.partial, exc.time
     return metrics(res, min(s.transient, stopped / 2)), stopped
+
+
+def _gains_on_the_legs(a_linear: float, a_hydraulic: float, dt: float) -> dict[str, float]:
+    """The paper's observer, FAN and SPO gains on the two nominal legs (see the module doc)."""
+    g, fan, spo = ObserverGains.paper(), FANConfig.paper(), SPOGains.paper()
+    poles = np.roots([1.0, g.L1, g.L2])
+    out = {"linear/a_per_s": a_linear, "observer/continuous_pole_real": float(poles[0].real),
+           "observer/continuous_pole_imag": float(abs(poles[0].imag)),
+           "observer/sampled_radius_linear": spectral_radius(error_map("sso", (g.L1, g.L2), a_linear, dt))}  # fmt: skip
+    phi_sq = centre_basis_square(fan)
+    for plant, a in (("linear", a_linear), ("hydraulic", a_hydraulic)):
+        unit = float(fan_learning_rate(np.array([a]), g.L1, g.L2, fan.w1, fan.w2, phi_sq, 1.0)[0])  # gamma for 1 s
+        out[f"fan/tau_paper_{plant}_s"] = unit / fan.gamma  # tau is inversely proportional to gamma
+        out[f"fan/gamma_designed_{plant}"] = unit / 0.05
+    lam = spo.lam
+    radius = spectral_radius(error_map("spo", (3 * lam, 3 * lam**2, lam**3), a_hydraulic, dt))
+    out["spo/continuous_radius_hydraulic"] = radius
+    out["spo/continuous_time_constant_s"] = -dt / float(np.log(radius))
+    return out
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
@@ -92,6 +121,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     out["linear/fit_error"] = float(np.max(lin.fit_error))  # the coupled linear plant, its Coulomb friction
     out["linear/validation_nrmse"] = float(np.max(lin.validation_nrmse))
     out["hydraulic/ctc/rms_error_m"] = float(_run_to_its_end(hyd, "ctc", hsetup, None)[0]["rms_error_m"])
+    out.update(_gains_on_the_legs(float(np.mean(setup.nominal.C_TL / setup.nominal.M_TL)),
+                                  out["hydraulic/capped/a_per_s"], paper.dt))  # fmt: skip
     mach = machine()
     print(f"the paper's numbers on the reference rig ({paper.duration:g} s runs); {mach['cores']} cores, {mach['cpu']}")
     for k, v in out.items():

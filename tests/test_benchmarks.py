@@ -106,6 +106,12 @@ def test_the_paper_numbers_study_runs_in_quick_mode(monkeypatch):
     assert f["hydraulic/capped/M_TL_kg"] > f["hydraulic/identified/M_TL_kg"]
     assert 0 < f["hydraulic/fit_error"] < 1 and 0 < f["linear/validation_nrmse"] < 1
     assert f["hydraulic/ctc/rms_error_m"] > 0 and f.get("convergence/smc-fan-paper_s", 0.0) >= 0  # 2 s: unsettled
+    # the paper's gains on the two legs: the valve-controlled leg's damping slows the paper's FAN, the same
+    # 0.05 s asks a larger gamma there, and the classical SPO keeps a slow root on it
+    assert f["fan/tau_paper_hydraulic_s"] > f["fan/tau_paper_linear_s"] > 0.05
+    assert f["fan/gamma_designed_hydraulic"] > f["fan/gamma_designed_linear"] > 0.95
+    assert 0.9 < f["spo/continuous_radius_hydraulic"] < 1 and f["observer/sampled_radius_linear"] < 1
+    assert f["observer/continuous_pole_real"] < 0 < f["observer/continuous_pole_imag"]
 
 
 def test_the_eso_variants_study_runs_every_variant_in_quick_mode(monkeypatch):

@@ -16,6 +16,7 @@ A figure holds when it is its source rounded to the figure's own last digit ("0.
 Usage:
     python benchmarks/prose.py            # list every figure that is not its source (exit 1 if any)
     python benchmarks/prose.py --write    # rewrite each such figure from its source, at its own precision
+    python benchmarks/prose.py --unbound  # list the figures with a unit that name no source (to bind or leave)
 
 ``tests/test_prose.py`` runs the check on :data:`DOCUMENTS`.
 """
@@ -222,10 +223,48 @@ def write(documents: Iterable[Path] | None = None, sources: Sources | None = Non
     return n
 
 
+#: A figure with a unit, as the prose writes measured ones (a candidate for binding).
+WITH_UNIT = re.compile(
+    r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?(?![\d.])(?!<!--=)\s?(?:%|mm|ms|us|V/s|rad/s|1/s|Hz|kg|s\b|x\b|times\b)"
+)
+#: Generated blocks (``<!-- TAG:NAME -->`` ... ``<!-- /TAG:NAME -->``), whose figures their generator writes.
+BLOCK = re.compile(r"<!-- (\w+):([\w-]+) -->.*?<!-- /\1:\2 -->", flags=re.S)
+
+
+def unbound(documents: Iterable[Path] | None = None) -> list[tuple[Path, int, str]]:
+    """Figures with a unit that name no source, outside code, tables and generated blocks: ``(document, line, figure)``.
+
+    Not every one is a measurement (a payload of 250 kg, a 10 ms period, a test's tolerance are the code's own
+    constants); the list is where to look for one that is.
+    """
+    out = []
+    for doc in DOCUMENTS if documents is None else documents:
+        text = doc.read_text(encoding="utf-8")
+        blank = lambda m: "".join(c if c == "\n" else " " for c in m.group(0))  # noqa: E731
+        masked = COMMENT.sub(blank, BLOCK.sub(blank, CODE.sub(blank, text)))
+        for lineno, line in enumerate(masked.split("\n"), 1):
+            if line.lstrip().startswith("|"):
+                continue  # a table: generated, or a definition's
+            out += [(doc, lineno, m.group(0)) for m in WITH_UNIT.finditer(line)]
+    return out
+
+
+#: A bound figure's comment, on its own.
+COMMENT = re.compile(r"<!--=.*?-->", flags=re.S)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
-    ap.add_argument("--write", action="store_true", help="rewrite every stale figure from its source")
+    what = ap.add_mutually_exclusive_group()
+    what.add_argument("--write", action="store_true", help="rewrite every stale figure from its source")
+    what.add_argument("--unbound", action="store_true", help="list the figures with a unit that name no source")
     args = ap.parse_args(argv)
+    if args.unbound:
+        found = unbound()
+        for doc, line, fig in found:
+            print(f"{doc.relative_to(ROOT)}:{line}: {fig}")
+        print(f"{len(found)} figures with a unit name no source")
+        return 0
     try:
         if args.write:
             print(f"{write()} figures rewritten")

@@ -149,3 +149,22 @@ def test_the_commands_help_and_its_status_on_a_source_it_cannot_read(sources, tm
     monkeypatch.setattr(prose, "Sources", lambda: sources)
     assert prose.main([]) == 2
     assert capsys.readouterr().err.startswith("prose.py: error: no record 'main_job' figure 'none'")
+
+
+def test_unbound_lists_the_figures_with_a_unit_that_name_no_source(tmp_path, capsys, monkeypatch):
+    """What ``--unbound`` lists: a figure with a unit in a sentence that names no source, not one that does,
+    nor one in code, in a table or in a generated block (their generators write those)."""
+    text = (
+        "a 250 kg payload tracked at 0.28<!--= 0.28 --> mm and `3 mm` in code,\n| 4 mm | in a table |\n"
+        "<!-- records:x -->\n5 mm\n<!-- /records:x -->\nand 1.5 % at last\n"
+    )
+    doc = _doc(tmp_path, text)
+    assert [(line, fig) for _, line, fig in prose.unbound([doc])] == [(1, "250 kg"), (6, "1.5 %")]
+    monkeypatch.setattr(prose, "DOCUMENTS", (doc,))
+    monkeypatch.setattr(prose, "ROOT", tmp_path)
+    assert prose.main(["--unbound"]) == 0
+    assert capsys.readouterr().out.splitlines() == [
+        "doc.md:1: 250 kg",
+        "doc.md:6: 1.5 %",
+        "2 figures with a unit name no source",
+    ]

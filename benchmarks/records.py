@@ -98,6 +98,12 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         " perturbation pole at 40 rad/s) beside its default, on the estimation study's scenarios and the linear"
         " roll-pitch cue",
     ),
+    "tuning": (
+        "study_tuning",
+        [],
+        "every tunable controller tuned by one procedure (`stewart-pin tune --trials 16`, seed 0) on the paper"
+        " scenario and checked on the held-out roll-pitch cue, both plants",
+    ),
     "main_job_phases": (
         "bench_main_job",
         ["--phases"],
@@ -593,7 +599,33 @@ def _eso_variants_table(r: dict[str, Any], what: str) -> str:
     return "\n".join(lines)
 
 
+def _tuning_table(r: dict[str, Any], what: str) -> str:
+    """The tuning study as one row per controller: RMS leg error [mm], default design -> tuned, per plant and scenario."""
+    f = r["figures"]
+    names = list(dict.fromkeys(k.split("/")[1] for k in f if k.startswith("linear/")))
+    lines = [
+        f"{what}: {_source(r)}. RMS leg error [mm], the default design -> tuned:",
+        "",
+        "| controller | linear: paper (training) | roll-pitch (held out) | hydraulic: paper (training) | roll-pitch (held out) |",
+        "|---|---|---|---|---|",
+    ]
+    for name in names:
+        cells = []
+        for plant in ("linear", "hydraulic"):
+            stem = f"{plant}/{name}"
+            best = " (the default was best)" if f[f"{stem}/default_was_best"] else ""
+            cells.append(
+                f"{f[stem + '/train_default_rms_m'] * 1e3:.3g} -> {f[stem + '/train_tuned_rms_m'] * 1e3:.3g}{best}"
+            )
+            cells.append(
+                f"{f[stem + '/held_out_default_rms_m'] * 1e3:.3g} -> {f[stem + '/held_out_tuned_rms_m'] * 1e3:.3g}"
+            )
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
+    "tuning": _tuning_table,
     "eso_variants": _eso_variants_table,
     "robustness": _robustness_table,
     "main_job_against": _against_table,

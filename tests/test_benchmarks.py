@@ -125,6 +125,21 @@ def test_the_eso_variants_study_runs_every_variant_in_quick_mode(monkeypatch):
     assert f["paper/smc-eso 130/hf_fraction"] > 0.5 > f["paper/smc-eso/hf_fraction"]
 
 
+def test_the_tuning_study_tunes_every_controller_on_both_plants_in_quick_mode(monkeypatch):
+    """Its quick run (2 s, two candidates: the default and one): every controller on both plants, the tuned
+    design never worse than the default on the training scenario (the default is a candidate), and a knob
+    recorded exactly where the default was beaten."""
+    module = _script("study_tuning.py", monkeypatch)
+    f = module.main(["--quick"])
+    for plant in ("linear", "hydraulic"):
+        for name in module.CONTROLLERS:
+            stem = f"{plant}/{name}"
+            assert 0 < f[f"{stem}/train_tuned_rms_m"] <= f[f"{stem}/train_default_rms_m"], stem
+            assert f[f"{stem}/held_out_default_rms_m"] > 0 and f[f"{stem}/held_out_tuned_rms_m"] > 0
+            knobs = [k for k in f if k.startswith(f"{stem}/knob/")]
+            assert bool(knobs) == (f[f"{stem}/default_was_best"] == 0.0), stem
+
+
 def test_the_sweep_benchmark_compares_with_another_checkout_in_pairs():
     """``--against`` alternates fresh processes of two installations (here this one twice) and prints their ratio."""
     cmd = [sys.executable, str(BENCH / "bench_sweep.py"), "--quick", "--pairs", "1"]

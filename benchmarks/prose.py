@@ -45,6 +45,8 @@ DOCUMENTS = tuple(
     [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 )  # fmt: skip
 
+#: A bound figure's comment, on its own.
+COMMENT = re.compile(r"<!--=.*?-->", flags=re.S)
 #: A bound figure: a number (decimals, exponent; a sign unless it follows a word, a number or a comment,
 #: as in "0.26-0.46"), then the comment naming its source.
 FIGURE = re.compile(r"((?:(?<![\w.>)\]-])-)?(?<![\w.])\d+(?:\.\d+)?(?:e[-+]?\d+)?)<!--=\s*(.*?)\s*-->", flags=re.S)
@@ -247,10 +249,6 @@ def unbound(documents: Iterable[Path] | None = None) -> list[tuple[Path, int, st
                 continue  # a table: generated, or a definition's
             out += [(doc, lineno, m.group(0)) for m in WITH_UNIT.finditer(line)]
     return out
-
-
-#: A bound figure's comment, on its own.
-COMMENT = re.compile(r"<!--=.*?-->", flags=re.S)
 
 
 def main(argv: list[str] | None = None) -> int:

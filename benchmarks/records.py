@@ -21,7 +21,7 @@ import datetime
 import importlib
 import json
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -267,6 +267,18 @@ def _value(x: float) -> str:
     return f"{x:.3g}"
 
 
+def _table(lead: str, header: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
+    """``lead``, a blank line, and a Markdown table of ``header`` and ``rows`` (each a row's cells)."""
+    lines = [lead, "", "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _figures_table(r: dict[str, Any], what: str) -> str:
+    """A record as one figure per row: the rendering of every record without a table of its own."""
+    return _table(f"{what}: {_source(r)}.", ("figure", "value"), [(k, _value(v)) for k, v in r["figures"].items()])
+
+
 def render(records: dict[str, Any]) -> dict[str, str]:
     """Block name -> its Markdown: one table per recorded benchmark."""
     out = {}
@@ -278,14 +290,7 @@ def render(records: dict[str, Any]) -> dict[str, str]:
         if name in TABLES:  # a study with a table of its own
             out[name] = TABLES[name](r, what)
             continue
-        lines = [
-            f"{what}: {_source(r)}.",
-            "",
-            "| figure | value |",
-            "|---|---|",
-        ]
-        lines += [f"| {k} | {_value(v)} |" for k, v in r["figures"].items()]
-        out[name] = "\n".join(lines)
+        out[name] = _figures_table(r, what)
     out["readme_main_job"] = _main_job_sentence(records.get("main_job"))
     out["readme_suite"] = _suite_sentence(records.get("suite"), readme=True)
     out["suite"] = _suite_sentence(records.get("suite"), readme=False)
@@ -298,13 +303,7 @@ def _shaker_table(r: dict[str, Any], what: str) -> str:
     f = r["figures"]
     labels = list(dict.fromkeys(k.split("/")[0] for k in f))
     names = ("smc", "smc-fan", "smc-eso", "pid")
-    lines = [
-        f"{what}: {_source(r)}. RMS leg error as a share of the RMS leg motion (`psi_skill` in brackets;"
-        " the command's energy above 10 Hz where over 5 %; `failed`: the run left the stroke):",
-        "",
-        "| case | " + " | ".join(names) + " |",
-        "|---" * (len(names) + 1) + "|",
-    ]
+    rows = []
     for label in labels:
         cells = []
         for n in names:
@@ -321,8 +320,12 @@ def _shaker_table(r: dict[str, Any], what: str) -> str:
                 if hf is not None and hf > 0.05:
                     cell += f", {100 * hf:.2g} % > 10 Hz"
                 cells.append(cell)
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        rows.append([label, *cells])
+    lead = (
+        f"{what}: {_source(r)}. RMS leg error as a share of the RMS leg motion (`psi_skill` in brackets;"
+        " the command's energy above 10 Hz where over 5 %; `failed`: the run left the stroke):"
+    )
+    return _table(lead, ("case", *names), rows)
 
 
 def _linearised_loop_table(r: dict[str, Any], what: str) -> str:
@@ -537,7 +540,6 @@ def _fan_inputs_table(r: dict[str, Any], what: str) -> str:
     return "\n".join(lines)
 
 
-#: The records rendered as a table of their own (the others as one figure per row), by name.
 #: The main job's target against the version before the batch work: at most this share of its time.
 AGAINST_TARGET = 0.60
 
@@ -546,16 +548,10 @@ def _against_table(r: dict[str, Any], what: str) -> str:
     """The A/B of the main job against another installation, and whether the target holds."""
     f = r["figures"]
     verdict = "met" if f["ratio"] <= AGAINST_TARGET else "not met"
-    return "\n".join([
-        f"{what}: {_source(r)}.",
-        "",
-        "| figure | value |",
-        "|---|---|",
-        *[f"| {k} | {_value(v)} |" for k, v in f.items()],
-        "",
-        f"This version's warm job takes {f['ratio']:.2f} of that version's time: the target of at most "
-        f"{AGAINST_TARGET:.2f} is {verdict}.",
-    ])  # fmt: skip
+    return (
+        f"{_figures_table(r, what)}\n\nThis version's warm job takes {f['ratio']:.2f} of that version's time: "
+        f"the target of at most {AGAINST_TARGET:.2f} is {verdict}."
+    )
 
 
 def _robustness_table(r: dict[str, Any], what: str) -> str:
@@ -565,13 +561,7 @@ def _robustness_table(r: dict[str, Any], what: str) -> str:
     labels = list(dict.fromkeys(k.split("/")[0] for k in keys))
     cases = list(dict.fromkeys(tuple(k.split("/")[1:]) for k in keys))
     head = [f"{float(p):g} kg, K_sv {float(e) * 100:+g} %" for p, e in cases]
-    lines = [
-        f"{what}: {_source(r)}. RMS leg error [mm] (command variation [V/s] in brackets; `failed`: the run"
-        " stopped, a leg out of its stroke):",
-        "",
-        "| controller | " + " | ".join(head) + " |",
-        "|---" * (len(head) + 1) + "|",
-    ]
+    rows = []
     for label in labels:
         cells = []
         for p, e in cases:
@@ -580,8 +570,12 @@ def _robustness_table(r: dict[str, Any], what: str) -> str:
                 cells.append(f"{f[stem + '/rms_error_m'] * 1e3:.3g} ({f[stem + '/chattering_tv']:.3g})")
             else:
                 cells.append("failed" if stem + "/completed" in f else "")
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        rows.append([label, *cells])
+    lead = (
+        f"{what}: {_source(r)}. RMS leg error [mm] (command variation [V/s] in brackets; `failed`: the run"
+        " stopped, a leg out of its stroke):"
+    )
+    return _table(lead, ("controller", *head), rows)
 
 
 def _eso_variants_table(r: dict[str, Any], what: str) -> str:
@@ -590,25 +584,18 @@ def _eso_variants_table(r: dict[str, Any], what: str) -> str:
     rows = list(dict.fromkeys(k.rsplit("/", 1)[0] for k in f))
     cols = (("rms_error_m", "RMS e [mm]", 1e3), ("chattering_tv", "TV u [V/s]", 1.0), ("hf_fraction", "u > 10 Hz", 1.0),
             ("psi_nrmse", "Psi NRMSE", 1.0), ("psi_skill", "Psi skill", 1.0))  # fmt: skip
-    lines = [f"{what}: {_source(r)}.", "", "| scenario | ESO | " + " | ".join(c[1] for c in cols) + " |",
-             "|---" * (len(cols) + 2) + "|"]  # fmt: skip
-    for row in rows:
-        scenario, label = row.rsplit("/", 1)
-        cells = [f"{f[f'{row}/{k}'] * scale:.3g}" if f"{row}/{k}" in f else "-" for k, _, scale in cols]
-        lines.append(f"| {scenario} | {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    cells = [
+        [*row.rsplit("/", 1), *(f"{f[f'{row}/{k}'] * scale:.3g}" if f"{row}/{k}" in f else "-" for k, _, scale in cols)]
+        for row in rows
+    ]
+    return _table(f"{what}: {_source(r)}.", ("scenario", "ESO", *(c[1] for c in cols)), cells)
 
 
 def _tuning_table(r: dict[str, Any], what: str) -> str:
     """The tuning study as one row per controller: RMS leg error [mm], default design -> tuned, per plant and scenario."""
     f = r["figures"]
     names = list(dict.fromkeys(k.split("/")[1] for k in f if k.startswith("linear/")))
-    lines = [
-        f"{what}: {_source(r)}. RMS leg error [mm], the default design -> tuned:",
-        "",
-        "| controller | linear: paper (training) | roll-pitch (held out) | hydraulic: paper (training) | roll-pitch (held out) |",
-        "|---|---|---|---|---|",
-    ]
+    rows = []
     for name in names:
         cells = []
         for plant in ("linear", "hydraulic"):
@@ -620,10 +607,13 @@ def _tuning_table(r: dict[str, Any], what: str) -> str:
             cells.append(
                 f"{f[stem + '/held_out_default_rms_m'] * 1e3:.3g} -> {f[stem + '/held_out_tuned_rms_m'] * 1e3:.3g}"
             )
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        rows.append([name, *cells])
+    head = ("controller", "linear: paper (training)", "roll-pitch (held out)", "hydraulic: paper (training)",
+            "roll-pitch (held out)")  # fmt: skip
+    return _table(f"{what}: {_source(r)}. RMS leg error [mm], the default design -> tuned:", head, rows)
 
 
+#: The records rendered as a table of their own (the others as one figure per row), by name.
 TABLES: dict[str, Callable[[dict[str, Any], str], str]] = {
     "tuning": _tuning_table,
     "eso_variants": _eso_variants_table,

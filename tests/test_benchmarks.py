@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib.util
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -26,8 +25,11 @@ def _script(name: str, monkeypatch):  # noqa: ANN001, ANN202
 def _reads(document: str) -> str:
     """A document of ``docs/`` as it reads: one space between words, the comments that name a bound
     figure's source (``benchmarks/prose.py``) left out."""
+    sys.path.insert(0, str(BENCH))
+    import prose
+
     raw = (BENCH.parent / "docs" / document).read_text(encoding="utf-8")
-    return " ".join(re.sub(r"<!--=.*?-->", "", raw, flags=re.S).split())
+    return " ".join(prose.COMMENT.sub("", raw).split())
 
 
 @pytest.mark.parametrize(

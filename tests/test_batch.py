@@ -271,12 +271,13 @@ def test_identified_nominals_skips_analytic_scenarios_and_specs_that_cannot_be_b
     assert known[key].source == "identified"
 
 
-def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_32_runs():
+def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_32_runs(tmp_path):
     assert default_batch(10_000, 2) == 32
     assert default_batch(64, 2) == 8
     assert default_batch(3, 2) == 1
     with pytest.raises(InputError, match="batch"):
-        sweep([], "unused", batch=0)
+        sweep([], tmp_path / "out", batch=0)
+    assert not (tmp_path / "out").exists()  # refused before anything is written
 
 
 def test_a_batch_of_one_with_the_default_seed_and_noise_equals_simulate_and_reports_its_progress():

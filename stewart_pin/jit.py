@@ -16,27 +16,32 @@ Inside it, one folder per source folder (hashed from its path, as numba does), s
 checkouts never share an entry. Deleting the folder is always safe: the kernels then
 compile again on their next call.
 
-It also holds the one low-level helper compiled code needs to read a buffer it is handed by
-address (:func:`data_address` outside a kernel, :func:`float_pointer` inside): the batch's
-force law reads each run's Pinocchio mass matrix and bias where Pinocchio wrote them.
+It also holds the two low-level helpers compiled code needs: reading a buffer it is handed by
+address (:func:`data_address` outside a kernel, :func:`float_pointer` inside; the batch's
+force law reads each run's Pinocchio mass matrix and bias where Pinocchio wrote them), and
+scratch arrays on the kernel's own stack (:func:`stack_floats`), which the kernels called once
+per derivative evaluation use instead of ``np.empty``: a heap array costs about 25 ns to make
+and free, and those kernels made 23 of them per evaluation.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numba
 import numpy as np
 from numba import types
+from numba.core import cgutils
 from numba.core.caching import CacheImpl, UserProvidedCacheLocator
 from numba.extending import intrinsic
 
 from .errors import InputError
 
-__all__ = ["kernel", "cache_dir", "PACKAGE_ROOT", "float_pointer", "data_address"]
+__all__ = ["kernel", "cache_dir", "PACKAGE_ROOT", "float_pointer", "stack_floats", "data_address"]
 
 #: The package's own folder (``stewart_pin/``): only kernels defined under it are cached here.
 PACKAGE_ROOT = Path(__file__).resolve().parent
@@ -95,6 +100,35 @@ def float_pointer(typingctx: Any, address: Any) -> Any:
         return builder.inttoptr(args[0], context.get_value_type(sig.return_type))
 
     return signature, codegen
+
+
+@intrinsic
+def _stack_floats(typingctx: Any, size: Any) -> Any:
+    """Inside a kernel: room for ``size`` float64 on the calling kernel's stack, as a pointer for ``numba.carray``.
+
+    ``numba.carray(stack_floats(9), (3, 3))`` is a 3 x 3 scratch array that lives until the kernel
+    that wrote the call returns, uninitialised like ``np.empty`` but without the heap allocation.
+    A literal ``size`` is reserved once in the kernel's entry block; a run-time one (the tree's
+    ``nv``) where the call stands, so it must not stand inside a loop (each pass would take more
+    stack until the kernel returns). The array must not be returned or kept past the kernel.
+    """
+    if not isinstance(size, types.Integer):
+        return None
+    signature = types.CPointer(types.float64)(size)
+    literal = size.literal_value if isinstance(size, types.IntegerLiteral) else None
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        ty = context.get_value_type(types.float64)
+        if literal is not None:
+            return cgutils.alloca_once(builder, ty, size=literal)
+        return builder.alloca(ty, size=args[0])
+
+    return signature, codegen
+
+
+#: :func:`_stack_floats` as kernels call it, ``stack_floats(size)`` (typed so for mypy, which
+#: otherwise reads the intrinsic's typing function as its call).
+stack_floats = cast(Callable[[int], Any], _stack_floats)
 
 
 def data_address(array: np.ndarray, shape: tuple[int, ...], order: str) -> int:

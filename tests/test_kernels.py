@@ -16,6 +16,7 @@ import sys
 import numba.core.registry
 
 import stewart_pin
+from stewart_pin.jit import stack_floats
 from stewart_pin.kernels import KERNELS
 
 
@@ -123,3 +124,28 @@ def test_the_two_compiling_halves_are_every_warm_up_step_once_and_step_by_step_r
     warm_up(platform, lambda k, n, what: seen.append((k, n, what)), processes=1)
     assert [(k, what) for k, _, what in seen] == list(enumerate(names, 1)) and seen[-1][1] == len(names)
     assert needs_compiling() == []
+
+
+@numba.njit
+def _scratch_pair(n: int, v: float) -> float:  # pragma: no cover - compiled
+    a = numba.carray(stack_floats(9), (3, 3))  # a literal size: reserved once, in the entry block
+    b = numba.carray(stack_floats(n), (n,))  # a run-time size, where the call stands
+    a.fill(v)
+    b.fill(-v)
+    return a.sum() + 2.0 * b[0] + b[n - 1] * n
+
+
+@numba.njit
+def _many_scratch_calls(calls: int, n: int) -> float:  # pragma: no cover - compiled
+    acc = 0.0
+    for k in range(calls):
+        acc += _scratch_pair(n, 1.0)
+    return acc
+
+
+def test_stack_scratch_arrays_are_distinct_sized_as_asked_and_freed_on_return():
+    """``stack_floats`` (the kernels' scratch instead of ``np.empty``): two arrays never overlap, the
+    run-time size holds ``n`` values, and a kernel called 200,000 times with 8 kB of run-time scratch
+    (1.6 GB if the stack were not given back on each return) runs and gives each call's sum."""
+    assert _scratch_pair(5, 2.0) == 9 * 2.0 - 2 * 2.0 - 5 * 2.0
+    assert _many_scratch_calls(200_000, 1000) == 200_000 * (9.0 - 2.0 - 1000.0)

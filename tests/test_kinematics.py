@@ -209,33 +209,47 @@ finite = st.floats(min_value=-3.0, max_value=3.0, allow_nan=False)
 anything = st.floats(allow_nan=True, allow_infinity=True, width=64)
 
 
-POSE_OUTCOMES: dict[str, int] = {"asserted": 0, "refused": 0}
+POSE_DRAWS = st.one_of(
+    arrays(np.float64, 6, elements=finite), arrays(np.float64, 6, elements=st.one_of(finite, anything))
+)
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.one_of(arrays(np.float64, 6, elements=finite), arrays(np.float64, 6, elements=st.one_of(finite, anything))))
-def test_property_pose_calls_return_finite_values_or_raise_the_package_error(platform, dq):
-    """Half the draws are finite offsets (every one reaches the assertion), half may hold NaN or inf."""
+def _pose_call_outcome(platform, dq) -> str:  # noqa: ANN001
+    """``"refused"`` (the package's error) or ``"asserted"`` (finite lengths and Jacobian checked)."""
     q = platform.home_pose + dq
     try:
         lengths = platform.leg_lengths(q)
         J = platform.leg_jacobian(q)
     except sp.StewartError:
-        POSE_OUTCOMES["refused"] += 1
-        return
-    POSE_OUTCOMES["asserted"] += 1
+        return "refused"
     assert np.all(np.isfinite(lengths)) and np.all(np.isfinite(J))
     try:
         platform.check_pose(q)
     except sp.StewartError:
-        return
+        pass
+    return "asserted"
 
 
-def test_most_pose_property_draws_reached_the_assertion():
-    # runs after the property test above (file order): a test whose draws all stop early asserts nothing
-    if sum(POSE_OUTCOMES.values()) == 0:
-        pytest.skip("run with test_property_pose_calls_return_finite_values_or_raise_the_package_error")
-    assert POSE_OUTCOMES["asserted"] >= POSE_OUTCOMES["refused"], POSE_OUTCOMES
+@settings(max_examples=300, deadline=None)
+@given(POSE_DRAWS)
+def test_property_pose_calls_return_finite_values_or_raise_the_package_error(platform, dq):
+    """Half the draws are finite offsets (every one reaches the assertion), half may hold NaN or inf."""
+    _pose_call_outcome(platform, dq)
+
+
+def test_most_pose_property_draws_reached_the_assertion(platform):
+    # the property test's draws, counted here (on its own, whichever worker runs it): a strategy
+    # whose draws all stop early at the refusal would assert nothing
+    outcomes = {"asserted": 0, "refused": 0}
+
+    @settings(max_examples=100, deadline=None, database=None)
+    @given(POSE_DRAWS)
+    def count(dq):  # noqa: ANN001, ANN202
+        outcomes[_pose_call_outcome(platform, dq)] += 1
+
+    count()
+    assert sum(outcomes.values()) > 0
+    assert outcomes["asserted"] >= outcomes["refused"], outcomes
 
 
 small_pose = st.tuples(*[st.floats(-0.08, 0.08) for _ in range(3)], *[st.floats(-0.12, 0.12) for _ in range(3)]).map(

@@ -481,9 +481,11 @@ def sweep(
     return result
 
 
-#: Most runs in one task of a sweep: large enough that the lockstep loop pays, small enough that a
-#: killed sweep loses little and the tasks spread evenly over the workers.
-MAX_TASK_BATCH = 32
+#: Most runs in one task of a sweep: large enough that the lockstep loop pays (a linear run costs
+#: about 6 % less in tasks of 64 than of 32, record ``batch_tasks``; one task is one lockstep,
+#: ``LOCKSTEP_RUNS``), small enough that a killed sweep loses little and the tasks spread evenly
+#: over the workers (four per worker from 512 runs on two).
+MAX_TASK_BATCH = 64
 
 
 def default_batch(runs: int, workers: int | None = None) -> int:

@@ -3,7 +3,7 @@
 Usage:
     python benchmarks/bench_batch.py [--quick] [--runs N] [--repeats R] [--plant linear|hydraulic]
         [--controller NAME] [--scaling N1,N2,...] [--lockstep N:C1,C2,...] [--tasks N:S1,S2,...]
-        [--parts] [--skip-pairs] [--sweep N [--dask] [--identify-ab]]
+        [--parts] [--skip-pairs] [--sweep N [--sweep-workers W,...] [--sweep-baseline M] [--dask] [--identify-ab]]
 
 Prints, for Monte-Carlo runs of the paper scenario (payload, ``K_sv`` error and friction drawn
 per run, as ``sweep --monte-carlo`` draws them):
@@ -27,9 +27,12 @@ per run, as ``sweep --monte-carlo`` draws them):
   (``build``: its platform, reference, nominal model), the lockstep loop (``simulate_batch``),
   what a completed run adds (``finish_run``, of it the gravity share of ``Psi``) and its metrics,
   each timed around its calls (no profiler), the median of ``R`` repeats;
-- with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers (and
-  with ``--dask`` on a Dask cluster of as many workers on loopback), and the projection to
-  10,000 runs; with ``--identify-ab`` too (the hydraulic plant), the sweep on all workers as it
+- with ``--sweep N``, the wall time of an N-run Monte-Carlo sweep on 1 and on all workers
+  (``--sweep-workers``: on these counts only, ``all`` for every core; with ``--dask`` also on a
+  Dask cluster of as many workers on loopback), and the projection to 10,000 runs; with
+  ``--sweep-baseline M``, also the sweep of its first ``M`` runs alone just before and just
+  after, and the whole sweep's cost per run against theirs (the machine's drift and the cost's
+  flatness in the number of runs, measured in the same run); with ``--identify-ab`` too (the hydraulic plant), the sweep on all workers as it
   runs (the nominal model identified once, before the tasks: ``identified_nominals``) against
   the same sweep with each task identifying its own (the baseline), interleaved, ``R`` pairs.
 
@@ -92,6 +95,14 @@ def kernel_floor(plant: str, duration: float) -> tuple[float, int]:
     s = BUILTIN["paper"].replace(plant=plant, duration=duration, transient=min(1.0, duration / 2))
     steps = build(s).plant.steps_per_sample(s.dt)
     return statistics.median(times), round(duration / s.dt) * steps * 4
+
+
+def _sweep_wall(runs: list, workers: int) -> float:  # type: ignore[type-arg]
+    """Wall time [s] of the sweep of ``runs`` on a pool of ``workers`` processes, into a fresh folder."""
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        sweep(runs, d, workers=workers, summary=False)
+        return time.perf_counter() - t0
 
 
 def _dask_sweep(runs: list, workers: int) -> float:  # type: ignore[type-arg]
@@ -256,6 +267,10 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         "--skip-pairs", action="store_true", help="only the scaling, lockstep, tasks, parts and sweep figures"
     )
     ap.add_argument("--sweep", type=int, default=0, help="time a Monte-Carlo sweep of this many runs")
+    ap.add_argument("--sweep-workers", default="1,all", help="with --sweep: the worker counts, comma-separated")
+    ap.add_argument(
+        "--sweep-baseline", type=int, default=0, help="with --sweep: its first N runs swept alone before and after"
+    )
     ap.add_argument("--dask", action="store_true", help="with --sweep: also on a Dask cluster on loopback")
     ap.add_argument(
         "--identify-ab", action="store_true", help="with --sweep: identified once against once per task, in pairs"
@@ -287,14 +302,22 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         base = BUILTIN["paper"].replace(duration=duration, transient=min(1.0, duration / 2), plant=args.plant)
         runs = monte_carlo_runs(base, RANGES, [args.controller], args.sweep, 5)  # type: ignore[arg-type]
         every = len(os.sched_getaffinity(0))
-        for workers in sorted({1, every}):
-            with tempfile.TemporaryDirectory() as d:
-                t0 = time.perf_counter()
-                sweep(runs, d, workers=workers, summary=False)
-                wall = time.perf_counter() - t0
+        counts = [every if w == "all" else int(w) for w in args.sweep_workers.split(",")]
+        for workers in sorted(set(counts)):
+            if args.sweep_baseline:  # the machine's speed now, and the flatness of the cost per run in N
+                before = _sweep_wall(runs[: args.sweep_baseline], workers)
+            wall = _sweep_wall(runs, workers)
             out[f"{args.plant}_sweep_ms_per_run_{workers}_workers"] = wall / args.sweep * 1e3
             print(f"  sweep of {args.sweep} runs on {workers} worker(s): {wall:.1f} s wall, "
                   f"{wall / args.sweep * 1e3:.0f} ms per run; 10,000 runs would take {wall / args.sweep * 1e4 / 60:.1f} min")  # fmt: skip
+            if args.sweep_baseline:
+                after = _sweep_wall(runs[: args.sweep_baseline], workers)
+                base_ms = (before + after) / 2 / args.sweep_baseline * 1e3
+                out[f"{args.plant}_sweep_baseline_ms_per_run_{workers}_workers"] = base_ms
+                out[f"{args.plant}_sweep_ratio_to_baseline_{workers}_workers"] = wall / args.sweep * 1e3 / base_ms
+                print(f"  its first {args.sweep_baseline} runs alone, before and after: {before:.1f} s and {after:.1f} s,"
+                      f" {base_ms:.0f} ms per run; the whole sweep's cost per run is"
+                      f" {wall / args.sweep * 1e3 / base_ms:.2f} times theirs")  # fmt: skip
         if args.dask:
             wall = _dask_sweep(runs, every)
             out[f"{args.plant}_sweep_ms_per_run_dask_{every}_workers"] = wall / args.sweep * 1e3

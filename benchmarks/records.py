@@ -115,6 +115,12 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         "a Monte-Carlo sweep of 1024 ten-second linear runs of smc-fan (payload, K_sv error, friction drawn) on 1 and 2"
         " workers, and the projection to 10,000",
     ),
+    "sweep_10k": (
+        "bench_batch",
+        ["--skip-pairs", "--sweep", "10000", "--sweep-workers", "all", "--sweep-baseline", "1024"],
+        "the Monte-Carlo sweep of the target itself: 10,000 ten-second linear runs of smc-fan (payload, K_sv error,"
+        " friction drawn) on every core, between two sweeps of its first 1024 runs",
+    ),
     "batch_tasks": (
         "bench_batch",
         ["--skip-pairs", "--tasks", "128:32,64,128", "--repeats", "4"],

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from stewart_pin.analysis.runs import build, identified_key, make_controller, registry
 from stewart_pin.analysis.scenario import BUILTIN, scenario_from_dict
-from stewart_pin.analysis.sweep import default_batch, monte_carlo_runs, run_batch, run_spec, sweep
+from stewart_pin.analysis.sweep import MAX_TASK_BATCH, default_batch, monte_carlo_runs, run_batch, run_spec, sweep
 from stewart_pin.control.batching import Batchable
 
 import stewart_pin.simulation.batch as batch_module
@@ -271,8 +271,8 @@ def test_identified_nominals_skips_analytic_scenarios_and_specs_that_cannot_be_b
     assert known[key].source == "identified"
 
 
-def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_32_runs(tmp_path):
-    assert default_batch(10_000, 2) == 32
+def test_the_default_batch_keeps_four_tasks_per_worker_and_at_most_64_runs(tmp_path):
+    assert default_batch(10_000, 2) == 64 == MAX_TASK_BATCH == batch_module.LOCKSTEP_RUNS  # one lockstep
     assert default_batch(64, 2) == 8
     assert default_batch(3, 2) == 1
     with pytest.raises(InputError, match="batch"):

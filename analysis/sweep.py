@@ -481,10 +481,10 @@ def sweep(
     return result
 
 
-#: Most runs in one task of a sweep: large enough that the lockstep loop pays (a linear run costs
-#: about 6 % less in tasks of 64 than of 32, record ``batch_tasks``; one task is one lockstep,
-#: ``LOCKSTEP_RUNS``), small enough that a killed sweep loses little and the tasks spread evenly
-#: over the workers (four per worker from 512 runs on two).
+#: Most runs in one task of a sweep: one lockstep (``LOCKSTEP_RUNS``), small enough that a killed
+#: sweep loses little and the tasks spread evenly over the workers (four per worker from 512 runs
+#: on two). Tasks of 32, 64 and 128 runs cost the same per run within this machine's drift (record
+#: ``batch_tasks``), so the size follows the lockstep.
 MAX_TASK_BATCH = 64
 
 

@@ -3,7 +3,7 @@
 Usage:
     python benchmarks/bench_batch.py [--quick] [--runs N] [--repeats R] [--plant linear|hydraulic]
         [--controller NAME] [--scaling N1,N2,...] [--lockstep N:C1,C2,...] [--tasks N:S1,S2,...]
-        [--parts] [--skip-pairs] [--sweep N [--sweep-workers W,...] [--sweep-baseline M] [--dask] [--identify-ab]]
+        [--evaluation] [--parts] [--skip-pairs] [--sweep N [--sweep-workers W,...] [--sweep-baseline M] [--dask] [--identify-ab]]
 
 Prints, for Monte-Carlo runs of the paper scenario (payload, ``K_sv`` error and friction drawn
 per run, as ``sweep --monte-carlo`` draws them):
@@ -23,6 +23,9 @@ per run, as ``sweep --monte-carlo`` draws them):
 - with ``--tasks N:S1,S2,...``, the CPU per run of ``N`` runs given to ``run_batch`` in tasks of
   ``S1``, ``S2``, ... runs (as a sweep's tasks, the nominal model identified once before),
   interleaved (every other round in reverse order), the median of ``R`` repeats: what ``analysis.sweep.MAX_TASK_BATCH`` is chosen from;
+- with ``--evaluation``, one derivative evaluation of a lockstep of runs, part by part, per run:
+  the compiled kinematics, Pinocchio's ``crba`` + ``rnea`` (the floor), the compiled force law
+  and solve, and the whole evaluation, interleaved, with the own kernels' multiple of Pinocchio's;
 - with ``--parts``, where the CPU of one task of ``MAX_TASK_BATCH`` runs goes: each run's set-up
   (``build``: its platform, reference, nominal model), the lockstep loop (``simulate_batch``),
   what a completed run adds (``finish_run``, of it the gravity share of ``Psi``) and its metrics,
@@ -53,11 +56,12 @@ from collections import Counter
 import numpy as np
 import pinocchio as pin
 from stewart_pin.analysis.runs import build
-from stewart_pin.analysis.scenario import BUILTIN
+from stewart_pin.analysis.scenario import BUILTIN, scenario_from_dict
 from stewart_pin.analysis.sweep import monte_carlo_runs, run_batch, run_spec, sweep
 
 import stewart_pin as sp
 import stewart_pin.simulation.batch as batch_module
+from stewart_pin.simulation.plants.kernels import batch_kinematics as batch_kinematics_kernel
 
 #: The sweep module itself (``stewart_pin.analysis.sweep`` the attribute is its function of that name).
 sweep_module = importlib.import_module("stewart_pin.analysis.sweep")
@@ -152,6 +156,59 @@ def _pairs(args: argparse.Namespace, n: int, duration: float, repeats: int) -> d
         f"{args.plant}_shared_controller_gain": o_med / b_med,
         f"{args.plant}_batched_ratio_to_floor": b_med / floor,
     }
+
+
+def _evaluation(args: argparse.Namespace, repeats: int) -> dict[str, float]:
+    """One derivative evaluation of a lockstep of ``LOCKSTEP_RUNS`` runs, part by part, per run [us].
+
+    The parts of ``_BatchPlant._derivative``, each called alone on the same states (home, a small
+    rate, each run its own valve command): the compiled tree-state kernel of every run, Pinocchio's
+    ``crba`` + ``rnea`` per run (the floor), the compiled force law and Eq. 18's solve of every
+    run, and the whole evaluation; each the median of ``repeats`` x 7 rounds of 300 calls.
+    """
+    n = batch_module.LOCKSTEP_RUNS
+    specs = _specs(args.plant, args.controller, n, 2.0, 4000)
+    plants = [build(scenario_from_dict(d["scenario"], d["key"])).plant for d in specs]
+    bp = batch_module._BatchPlant(plants)
+    rng = np.random.default_rng(0)
+    X = np.ascontiguousarray([p.initial_state(p.platform.home_pose) for p in plants])
+    X[:, 6:12] = rng.normal(0.0, 0.01, (n, 6))
+    held = np.ascontiguousarray([p.hold(rng.normal(0.0, 0.5, 6)).value for p in plants])
+    out, idx = np.zeros_like(X), np.arange(n, dtype=np.int64)
+    kin, law = batch_kinematics_kernel, bp.kernel
+
+    def pinocchio() -> None:
+        for model, data, Q, Qd, bias in bp.args:
+            pin.crba(model, data, Q)
+            pin.rnea(model, data, Q, Qd, bias)
+
+    def force_law() -> None:
+        law(idx, bp.M, bp.h, bp.work, bp.nq, bp.nv, bp.rows, bp.support, held, bp.stroke, *bp.params, bp.wrench,
+            X, out, bp.status)  # fmt: skip
+
+    parts = {
+        "kinematics": lambda: kin(idx, X, bp.floats, bp.ints, bp.work, bp.ok),
+        "pinocchio": pinocchio,
+        "force_law": force_law,
+        "evaluation": lambda: bp._derivative(idx, X, held, out),
+    }
+    parts["evaluation"]()
+    per: dict[str, list[float]] = {name: [] for name in parts}
+    for _ in range(7 * repeats):
+        for name, fn in parts.items():  # interleaved: a drift of the machine's speed hits all
+            t0 = time.perf_counter()
+            for _ in range(300):
+                fn()
+            per[name].append((time.perf_counter() - t0) / 300 / n * 1e6)
+    med = {name: statistics.median(v) for name, v in per.items()}
+    print(f"  one derivative evaluation of {n} {args.plant} runs, per run (median of {7 * repeats} x 300 calls):")
+    for name, v in med.items():
+        print(f"    {name:<11} {v:6.2f} us  {v / med['pinocchio']:5.2f} x Pinocchio's")
+    out_ = {f"{args.plant}_evaluation_{name}_us": v for name, v in med.items()}
+    own = med["kinematics"] + med["force_law"]
+    out_[f"{args.plant}_evaluation_own_kernels_over_pinocchio"] = own / med["pinocchio"]
+    out_[f"{args.plant}_evaluation_over_pinocchio"] = med["evaluation"] / med["pinocchio"]
+    return out_
 
 
 def _lockstep(args: argparse.Namespace, duration: float, repeats: int) -> dict[str, float]:
@@ -262,6 +319,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--duration", type=float, default=None, help="run length [s] (default 10, --quick 2)")
     ap.add_argument("--lockstep", default="", help="N:C1,C2,...: N runs in chunks of C1, C2, ... runs")
     ap.add_argument("--tasks", default="", help="N:S1,S2,...: N runs given to run_batch in tasks of S1, S2, ... runs")
+    ap.add_argument("--evaluation", action="store_true", help="one derivative evaluation of a lockstep, part by part")
     ap.add_argument("--parts", action="store_true", help="where the CPU of one task of MAX_TASK_BATCH runs goes")
     ap.add_argument(
         "--skip-pairs", action="store_true", help="only the scaling, lockstep, tasks, parts and sweep figures"
@@ -292,6 +350,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             per = _cpu(lambda specs=specs: run_batch(specs)) / size
             out[f"{args.plant}_ms_per_run_at_N{size}"] = per * 1e3
             print(f"    N = {size:5d}: {per * 1e3:7.1f} ms")
+    if args.evaluation:
+        out.update(_evaluation(args, repeats))
     if args.lockstep:
         out.update(_lockstep(args, duration, repeats))
     if args.tasks:

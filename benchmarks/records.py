@@ -126,10 +126,20 @@ BENCHMARKS: dict[str, tuple[str, list[str], str]] = {
         ["--skip-pairs", "--tasks", "128:32,64,128", "--repeats", "4"],
         "128 ten-second linear Monte-Carlo runs of smc-fan given to run_batch in tasks of 32, 64 and 128 runs",
     ),
+    "evaluation_linear": (
+        "bench_batch",
+        ["--skip-pairs", "--evaluation"],
+        "one derivative evaluation of a lockstep of 64 linear runs, part by part, per run",
+    ),
+    "evaluation_hydraulic": (
+        "bench_batch",
+        ["--skip-pairs", "--evaluation", "--plant", "hydraulic"],
+        "one derivative evaluation of a lockstep of 64 hydraulic runs, part by part, per run",
+    ),
     "batch_parts": (
         "bench_batch",
         ["--skip-pairs", "--parts"],
-        "where the CPU of one sweep task of 32 ten-second linear runs of smc-fan goes",
+        "where the CPU of one sweep task of 64 ten-second linear runs of smc-fan goes (MAX_TASK_BATCH)",
     ),
     "batch_identify": (
         "bench_batch",

@@ -19,9 +19,8 @@ compile again on their next call.
 It also holds the two low-level helpers compiled code needs: reading a buffer it is handed by
 address (:func:`data_address` outside a kernel, :func:`float_pointer` inside; the batch's
 force law reads each run's Pinocchio mass matrix and bias where Pinocchio wrote them), and
-scratch arrays on the kernel's own stack (:func:`stack_floats`), which the kernels called once
-per derivative evaluation use instead of ``np.empty``: a heap array costs about 25 ns to make
-and free, and those kernels made 23 of them per evaluation.
+scratch arrays on the kernel's own stack (:data:`stack_vector`, :data:`stack_matrix`), which the
+kernels called once per derivative evaluation use instead of ``np.empty``.
 """
 
 from __future__ import annotations
@@ -38,10 +37,11 @@ from numba import types
 from numba.core import cgutils
 from numba.core.caching import CacheImpl, UserProvidedCacheLocator
 from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
 
 from .errors import InputError
 
-__all__ = ["kernel", "cache_dir", "PACKAGE_ROOT", "float_pointer", "stack_floats", "data_address"]
+__all__ = ["kernel", "cache_dir", "PACKAGE_ROOT", "float_pointer", "stack_vector", "stack_matrix", "data_address"]
 
 #: The package's own folder (``stewart_pin/``): only kernels defined under it are cached here.
 PACKAGE_ROOT = Path(__file__).resolve().parent
@@ -102,33 +102,69 @@ def float_pointer(typingctx: Any, address: Any) -> Any:
     return signature, codegen
 
 
-@intrinsic
-def _stack_floats(typingctx: Any, size: Any) -> Any:
-    """Inside a kernel: room for ``size`` float64 on the calling kernel's stack, as a pointer for ``numba.carray``.
-
-    ``numba.carray(stack_floats(9), (3, 3))`` is a 3 x 3 scratch array that lives until the kernel
-    that wrote the call returns, uninitialised like ``np.empty`` but without the heap allocation.
-    A literal ``size`` is reserved once in the kernel's entry block; a run-time one (the tree's
-    ``nv``) where the call stands, so it must not stand inside a loop (each pass would take more
-    stack until the kernel returns). The array must not be returned or kept past the kernel.
-    """
-    if not isinstance(size, types.Integer):
-        return None
-    signature = types.CPointer(types.float64)(size)
-    literal = size.literal_value if isinstance(size, types.IntegerLiteral) else None
+def _stack_array_codegen(ndim: int, literal: tuple[int, ...] | None) -> Any:
+    """The code of a C-contiguous float64 array on the calling kernel's stack (see :func:`stack_array`)."""
 
     def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
-        ty = context.get_value_type(types.float64)
-        if literal is not None:
-            return cgutils.alloca_once(builder, ty, size=literal)
-        return builder.alloca(ty, size=args[0])
+        intp = context.get_value_type(types.intp)
+        if literal is not None:  # reserved once, in the kernel's entry block
+            shape = [intp(n) for n in literal]
+            size = 1
+            for n in literal:
+                size *= n
+            data = cgutils.alloca_once(builder, context.get_value_type(types.float64), size=size)
+        else:  # a run-time size: reserved where the call stands
+            shape = [context.cast(builder, v, t, types.intp) for v, t in zip(args, sig.args)]
+            count = shape[0]
+            for n in shape[1:]:
+                count = builder.mul(count, n)
+            data = builder.alloca(context.get_value_type(types.float64), size=count)
+        strides = [intp(8)] * ndim
+        for k in range(ndim - 2, -1, -1):
+            strides[k] = builder.mul(strides[k + 1], shape[k + 1])
+        ary = make_array(sig.return_type)(context, builder)
+        populate_array(
+            ary,
+            data=data,
+            shape=cgutils.pack_array(builder, shape),
+            strides=cgutils.pack_array(builder, strides),
+            itemsize=intp(8),
+            meminfo=None,
+        )
+        return ary._getvalue()
 
-    return signature, codegen
+    return codegen
 
 
-#: :func:`_stack_floats` as kernels call it, ``stack_floats(size)`` (typed so for mypy, which
-#: otherwise reads the intrinsic's typing function as its call).
-stack_floats = cast(Callable[[int], Any], _stack_floats)
+def _stack_typing(*sizes: Any) -> Any:
+    if not all(isinstance(n, types.Integer) for n in sizes):
+        return None
+    literal = tuple(n.literal_value for n in sizes) if all(isinstance(n, types.IntegerLiteral) for n in sizes) else None
+    signature = types.Array(types.float64, len(sizes), "C")(*sizes)
+    return signature, _stack_array_codegen(len(sizes), literal)
+
+
+@intrinsic
+def _stack_vector(typingctx: Any, n: Any) -> Any:
+    return _stack_typing(n)
+
+
+@intrinsic
+def _stack_matrix(typingctx: Any, rows: Any, cols: Any) -> Any:
+    return _stack_typing(rows, cols)
+
+
+#: Inside a kernel: an uninitialised float64 array of ``n`` entries on the calling kernel's stack
+#: (``stack_vector(3)``, like ``np.empty(3)``); ``stack_matrix(rows, cols)`` a C-ordered matrix.
+#: The kernels called once per derivative evaluation keep their scratch so: a heap array costs
+#: about 25 ns to make and free, and they made 23 of them per evaluation. Literal sizes are
+#: reserved once, in the kernel's entry block; a run-time one (the tree's ``nv``) where the call
+#: stands, so such a call must not stand inside a loop (each pass would take more stack until
+#: the kernel returns). The array lives until the kernel that made the call returns: it must not
+#: be returned or kept. (Typed here for mypy, which otherwise reads the intrinsics' typing
+#: functions as their calls.)
+stack_vector = cast(Callable[[int], Any], _stack_vector)
+stack_matrix = cast(Callable[[int, int], Any], _stack_matrix)
 
 
 def data_address(array: np.ndarray, shape: tuple[int, ...], order: str) -> int:

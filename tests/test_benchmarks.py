@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -408,16 +409,19 @@ def test_what_docs_results_says_of_the_hydraulic_zoo_at_2_ms_and_capped_is_what_
 
 def test_what_docs_performance_says_against_the_monte_carlo_targets_is_what_the_batch_records_hold():
     """docs/performance.md, "Against the Monte-Carlo targets": a batched linear run's CPU and its multiple of the
-    floor, Pinocchio's kernels per evaluation (the floor over the run's evaluations), the sweep's wall time per
-    run on two workers and its projection to 10,000 runs, the hydraulic batch's multiple of its floor, as the
-    batch_linear, sweep_linear and batch_hydraulic records hold them."""
+    floor, Pinocchio's kernels per evaluation (the floor over the run's evaluations), the 1024-run sweep's wall
+    time per run on two workers and its projection to 10,000 runs, the 10,000-run sweep's minutes against the
+    10, its baseline sweeps and whether the target is said met or missed as the records say, the hydraulic
+    batch's multiple of its floor, and the evaluation's parts that hold the hydraulic target out of reach."""
     import json
 
     from stewart_pin.analysis.runs import build
     from stewart_pin.analysis.scenario import BUILTIN
 
     text = _reads("performance.md")
-    para = text[text.index("Against the Monte-Carlo targets") : text.index("What holds both")]
+    para = text[text.index("Against the Monte-Carlo targets") : text.index("## Against MuJoCo")]
+    para = re.sub(r"<!--= .*? -->", "", para)  # the figures' bindings (checked by benchmarks/prose.py)
+    para = " ".join(para.split())
     rec = json.loads((BENCH / "records.json").read_text(encoding="utf-8"))
     lin, hyd = rec["batch_linear"]["figures"], rec["batch_hydraulic"]["figures"]
     per_run, ratio = lin["linear_batched_ms_per_run"], lin["linear_batched_ratio_to_floor"]
@@ -426,9 +430,19 @@ def test_what_docs_performance_says_against_the_monte_carlo_targets_is_what_the_
     assert f"a linear run in a batch costs {per_run:.0f} ms of CPU" in para
     assert f"{ratio:.2g} times its floor of Pinocchio's kernels at {per_run / ratio / evaluations * 1e3:.2g} us" in para
     two = rec["sweep_linear"]["figures"]["linear_sweep_ms_per_run_2_workers"]
-    assert f"takes {two:.3g} ms of wall time per run on two workers" in para
-    assert f"10,000 runs in {two * 1e4 / 6e4:.1f} minutes, not 10" in para
+    assert f"took {two:.3g} ms of wall time per run on two workers" in para
+    assert f"10,000 runs in {two * 1e4 / 6e4:.1f} minutes, " + ("within the 10" if two <= 60 else "not 10") in para
+    big = rec["sweep_10k"]["figures"]
+    minutes = big["linear_sweep_ms_per_run_2_workers"] * 1e4 / 6e4
+    assert f"The 10,000-run sweep itself (`sweep_10k`) took {minutes:.1f} minutes" in para
+    if minutes > 10:  # the text says by how much it missed, and why the two sweeps differ
+        assert f"missed by {100 * (minutes / 10 - 1):.0f} % at the speed it had for `sweep_10k`" in para
+        assert big["linear_sweep_baseline_ms_per_run_2_workers"] > two  # the machine was slower then
+    assert f"{big['linear_sweep_ratio_to_baseline_2_workers']:.2g} times the short ones' (flat" in para
     assert f"The hydraulic batch is {hyd['hydraulic_batched_ratio_to_floor']:.2g} times its floor" in para
+    own = rec["evaluation_hydraulic"]["figures"]["hydraulic_evaluation_own_kernels_over_pinocchio"]
+    assert own > 0.5  # what the text concludes from: these kernels alone leave no room within 1.5 x the floor
+    assert f"and {own:.2g} times on the hydraulic one" in para
 
 
 def test_what_docs_performance_says_of_the_batch_against_mujoco_is_what_the_vs_mujoco_record_holds():

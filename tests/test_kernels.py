@@ -16,7 +16,7 @@ import sys
 import numba.core.registry
 
 import stewart_pin
-from stewart_pin.jit import stack_floats
+from stewart_pin.jit import stack_matrix, stack_vector
 from stewart_pin.kernels import KERNELS
 
 
@@ -128,11 +128,13 @@ def test_the_two_compiling_halves_are_every_warm_up_step_once_and_step_by_step_r
 
 @numba.njit
 def _scratch_pair(n: int, v: float) -> float:  # pragma: no cover - compiled
-    a = numba.carray(stack_floats(9), (3, 3))  # a literal size: reserved once, in the entry block
-    b = numba.carray(stack_floats(n), (n,))  # a run-time size, where the call stands
+    a = stack_matrix(3, 3)  # literal sizes: reserved once, in the entry block
+    b = stack_vector(n)  # a run-time size, where the call stands
+    c = stack_matrix(n, 2)
     a.fill(v)
     b.fill(-v)
-    return a.sum() + 2.0 * b[0] + b[n - 1] * n
+    c.fill(2.0 * v)
+    return a.sum() + 2.0 * b[0] + b[n - 1] * n + c[n - 1, 1] + c.size
 
 
 @numba.njit
@@ -144,8 +146,18 @@ def _many_scratch_calls(calls: int, n: int) -> float:  # pragma: no cover - comp
 
 
 def test_stack_scratch_arrays_are_distinct_sized_as_asked_and_freed_on_return():
-    """``stack_floats`` (the kernels' scratch instead of ``np.empty``): two arrays never overlap, the
-    run-time size holds ``n`` values, and a kernel called 200,000 times with 8 kB of run-time scratch
-    (1.6 GB if the stack were not given back on each return) runs and gives each call's sum."""
-    assert _scratch_pair(5, 2.0) == 9 * 2.0 - 2 * 2.0 - 5 * 2.0
-    assert _many_scratch_calls(200_000, 1000) == 200_000 * (9.0 - 2.0 - 1000.0)
+    """``stack_vector`` / ``stack_matrix`` (the kernels' scratch instead of ``np.empty``): C-ordered arrays of
+    the asked shape that never overlap, and a kernel called 200,000 times with 24 kB of run-time scratch
+    (4.8 GB if the stack were not given back on each return) runs and gives each call's sum."""
+    assert _scratch_pair(5, 2.0) == 9 * 2.0 - 2 * 2.0 - 5 * 2.0 + 4.0 + 10
+    assert _many_scratch_calls(200_000, 1000) == 200_000 * (9.0 - 2.0 - 1000.0 + 2.0 + 2000)
+
+
+@numba.njit
+def _scratch_layout() -> tuple:  # pragma: no cover - compiled
+    m = stack_matrix(2, 3)
+    return m.shape, m.strides, m.flags.c_contiguous
+
+
+def test_a_stack_matrix_is_c_ordered_with_the_asked_shape():
+    assert _scratch_layout() == ((2, 3), (24, 8), True)

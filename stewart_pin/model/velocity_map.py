@@ -32,11 +32,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from ..jit import kernel as _jit
-from ..jit import stack_floats
+from ..jit import stack_matrix, stack_vector
 from .kinematics import inverse_and_condition, leg_vector, unit_asin
 from .rotations import rate_map_dot_into, rotation_and_rate_map, rpy_quaternion_into
 
@@ -83,8 +82,8 @@ def tree_state_kernel(
     for i in range(6):
         if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
             return False
-    R = numba.carray(stack_floats(9), (3, 3))
-    E = numba.carray(stack_floats(9), (3, 3))
+    R = stack_matrix(3, 3)
+    E = stack_matrix(3, 3)
     rotation_and_rate_map(q[3], q[4], q[5], R, E)
     # platform configuration: position and quaternion [x, y, z, w]
     Q[ff_q] = q[0]
@@ -102,19 +101,17 @@ def tree_state_kernel(
             for m in range(3):
                 acc += R[m, i] * E[m, j]
             S[ff_v + 3 + i, 3 + j] = acc
-    Ed = numba.carray(stack_floats(9), (3, 3))
-    Ed.fill(0.0)
-    omega = numba.carray(stack_floats(3), (3,))
-    omega.fill(0.0)
+    Ed = stack_matrix(3, 3)
+    omega = stack_vector(3)
     if with_velocity:
         rate_map_dot_into(q[4], q[5], qd[4], qd[5], Ed)
         for i in range(3):
             omega[i] = E[i, 0] * qd[3] + E[i, 1] * qd[4] + E[i, 2] * qd[5]
-        wb = numba.carray(stack_floats(3), (3,))
+        wb = stack_vector(3)
         for i in range(3):
             wb[i] = R[0, i] * omega[0] + R[1, i] * omega[1] + R[2, i] * omega[2]
         # d/dt R^T = -[w_b]x R^T
-        Rtd = numba.carray(stack_floats(9), (3, 3))
+        Rtd = stack_matrix(3, 3)
         for j in range(3):
             c0, c1, c2 = R[j, 0], R[j, 1], R[j, 2]  # column j of R^T
             Rtd[0, j] = -(wb[1] * c2 - wb[2] * c1)
@@ -132,17 +129,17 @@ def tree_state_kernel(
                 for m in range(3):
                     acc += Rtd[i, m] * E[m, j] + R[m, i] * Ed[m, j]
                 Sdot[ff_v + 3 + i, 3 + j] = acc
-    ra = numba.carray(stack_floats(3), (3,))
-    u = numba.carray(stack_floats(3), (3,))
-    n = numba.carray(stack_floats(9), (3, 3))
-    nd = numba.carray(stack_floats(9), (3, 3))
-    rad = numba.carray(stack_floats(3), (3,))
-    v = numba.carray(stack_floats(3), (3,))
-    ud = numba.carray(stack_floats(3), (3,))
-    w2 = numba.carray(stack_floats(3), (3,))
-    w2d = numba.carray(stack_floats(3), (3,))
-    m1 = numba.carray(stack_floats(3), (3,))
-    m2 = numba.carray(stack_floats(3), (3,))
+    ra = stack_vector(3)
+    u = stack_vector(3)
+    n = stack_matrix(3, 3)
+    nd = stack_matrix(3, 3)
+    rad = stack_vector(3)
+    v = stack_vector(3)
+    ud = stack_vector(3)
+    w2 = stack_vector(3)
+    w2d = stack_vector(3)
+    m1 = stack_vector(3)
+    m2 = stack_vector(3)
     for k in range(6):
         ln = leg_vector(q, R, a[k], b[k], ra, u)
         ul0 = frames_T[k, 0, 0] * u[0] + frames_T[k, 0, 1] * u[1] + frames_T[k, 0, 2] * u[2]
@@ -415,7 +412,7 @@ def solve_forward_dynamics(
     the Cholesky factorisation reads no other.
     """
     nv = S.shape[0]
-    MS = numba.carray(stack_floats(nv * 6), (nv, 6))
+    MS = stack_matrix(nv, 6)
     for r in range(nv):
         lo, hi = nv + 1 + support[r], nv + 1 + support[r + 1]
         for j in range(6):
@@ -424,8 +421,8 @@ def solve_forward_dynamics(
                 c = support[p]
                 acc += M[r, c] * S[c, j]
             MS[r, j] = acc
-    MP = numba.carray(stack_floats(36), (6, 6))
-    rhs = numba.carray(stack_floats(6), (6,))
+    MP = stack_matrix(6, 6)
+    rhs = stack_vector(6)
     for i in range(6):
         for j in range(i + 1):
             acc = 0.0
@@ -486,8 +483,7 @@ def _cholesky_solve6(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:  # pr
     A non-positive pivot (a singular configuration) leaves NaN in ``x``, which the
     simulator reports as a non-finite state.
     """
-    L = numba.carray(stack_floats(36), (6, 6))
-    L.fill(0.0)
+    L = stack_matrix(6, 6)
     for j in range(6):
         d = A[j, j]
         for k in range(j):
@@ -502,7 +498,7 @@ def _cholesky_solve6(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:  # pr
             for k in range(j):
                 v -= L[i, k] * L[j, k]
             L[i, j] = v / L[j, j]
-    y = numba.carray(stack_floats(6), (6,))
+    y = stack_vector(6)
     for i in range(6):
         v = b[i]
         for k in range(i):

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ...jit import float_pointer, stack_floats
+from ...jit import float_pointer, stack_matrix, stack_vector
 from ...jit import kernel as _jit
 from ...model.actuator import seal_friction
 from ...model.kinematics import first_leg_outside
@@ -126,7 +126,7 @@ def hydraulic_leg_forces(
         i = first_leg_outside(legs[0], stroke, 0.0)
         if i >= 0:
             return i
-    rates = numba.carray(stack_floats(30), (5, 6))
+    rates = stack_matrix(5, 6)
     hydraulic_rates(x[12:18], x[18:24], x[24:30], x[30:36], legs[0], legs[1], cmd, stroke, par, rates)
     v_s = force_par[3, 0]
     for i in range(6):
@@ -180,7 +180,7 @@ def linear_forward(
 
     Returns the first leg outside its stroke (nothing is written then), else -1.
     """
-    f = numba.carray(stack_floats(6), (6,))
+    f = stack_vector(6)
     i = linear_leg_forces(valve, legs, stroke, True, par, f)
     if i >= 0:
         return i
@@ -212,7 +212,7 @@ def hydraulic_forward(
 
     Returns the first leg outside its stroke (nothing is written then), else -1.
     """
-    f = numba.carray(stack_floats(6), (6,))
+    f = stack_vector(6)
     i = hydraulic_leg_forces(x, legs, cmd, stroke, True, par, force_par, out, f)
     if i >= 0:
         return i

@@ -42,6 +42,7 @@ import tomllib
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_FILES = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "control").glob("*.py"))]
@@ -444,8 +445,13 @@ TESTING = ROOT / "docs" / "testing.md"
 EQUIVALENT = RECORDS / "equivalent.toml"
 
 
-def equivalents() -> list[dict[str, str]]:
-    """The entries of :data:`EQUIVALENT`, each with ``file``, ``code``, ``what`` and ``why``."""
+def equivalents() -> list[dict[str, Any]]:
+    """The entries of :data:`EQUIVALENT`, each with ``file``, ``code``, ``what`` and ``why``.
+
+    An entry may also have ``was``: the line's earlier code, rewritten since without changing what
+    the mutation does to it (a scratch array made on the stack instead of the heap, say), so that the
+    survivors of records made on the earlier code stay explained by the same reason.
+    """
     if not EQUIVALENT.exists():
         return []
     entries = tomllib.loads(EQUIVALENT.read_text(encoding="utf-8")).get("mutant", [])
@@ -454,6 +460,11 @@ def equivalents() -> list[dict[str, str]]:
         if missing:
             raise SystemExit(f"{EQUIVALENT.name}: an entry without {sorted(missing)}: {e}")
     return entries
+
+
+def _known(entries: list[dict[str, Any]]) -> set[tuple[str, str, str]]:
+    """Every (file, code, mutation) an entry explains: its code now and what the line was (``was``)."""
+    return {(e["file"], code, e["what"]) for e in entries for code in [e["code"], *e.get("was", [])]}
 
 
 def _is_equivalent(row: dict, known: set[tuple[str, str, str]]) -> bool:
@@ -468,7 +479,7 @@ def render_table() -> str:
     whose line's code is no longer in its file is marked "rewritten since" (the record is the
     file as it was when it ran).
     """
-    known = {(e["file"], e["code"], e["what"]) for e in equivalents()}
+    known = _known(equivalents())
     current: dict[str, set[str]] = {}
 
     def now(f: str) -> set[str]:
@@ -499,7 +510,8 @@ def render_table() -> str:
                 )
                 or "none"
             )
-            score = f"{k / max(len(mine) - eq, 1):.0%}" if judged else "-"
+            # no mutant left once the equivalent ones are set aside: there is nothing to score
+            score = ("n/a" if len(mine) == eq else f"{k / (len(mine) - eq):.0%}") if judged else "-"
             lines.append(
                 f"| `{path.stem}` ({rec['date']}) | `{f}` | {len(mine)} | {k} | {k / max(len(mine), 1):.0%} | "
                 f"{eq if judged else '-'} | {score} | {text} |"
@@ -512,7 +524,8 @@ def render_equivalents() -> str:
     lines = ["| module | code | mutation | why it is equivalent |", "|---|---|---|---|"]
     for e in sorted(equivalents(), key=lambda e: (e["file"], e["code"], e["what"])):
         code, why = (e[k].replace("|", "\\|") for k in ("code", "why"))  # a pipe would end the cell
-        lines.append(f"| `{e['file']}` | `{code}` | {e['what']} | {why} |")
+        was = "".join(" (was `" + w.replace("|", "\\|") + "`)" for w in e.get("was", []))
+        lines.append(f"| `{e['file']}` | `{code}`{was} | {e['what']} | {why} |")
     return "\n".join(lines)
 
 

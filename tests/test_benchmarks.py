@@ -198,7 +198,9 @@ def test_the_mutation_table_of_docs_testing_is_the_records_rendered():
 
 def test_every_equivalent_mutant_named_is_still_in_the_code_and_among_a_records_survivors():
     """An explanation of a survivor as equivalent holds for that line's code: if the line changed or the
-    mutant is now killed (or was never recorded surviving), the entry is stale and must go."""
+    mutant is now killed (or was never recorded surviving), the entry is stale and must go. What the line
+    was (``was``, a rewrite that leaves the mutation's effect as it was) must be gone from the code and
+    have survived in a record made on it."""
     sys.path.insert(0, str(BENCH))
     import json
 
@@ -215,6 +217,9 @@ def test_every_equivalent_mutant_named_is_still_in_the_code_and_among_a_records_
         code = {line.strip() for line in (root / e["file"]).read_text(encoding="utf-8").splitlines()}
         assert e["code"] in code, f"equivalent.toml: {e['file']} no longer has the line {e['code']!r}"
         assert (e["file"], e["code"], e["what"]) in survivors, f"equivalent.toml: no record has it surviving: {e}"
+        for was in e.get("was", []):  # the line's earlier code: rewritten since, and surviving in a record of it
+            assert was not in code, f"equivalent.toml: {e['file']} still has {was!r}, given as what the line was"
+            assert (e["file"], was, e["what"]) in survivors, f"equivalent.toml: no record has {was!r} surviving"
         assert len(e["why"]) > 20, e  # a reason, not a placeholder
     assert len({(e["file"], e["code"], e["what"]) for e in entries}) == len(entries), "an entry given twice"
 

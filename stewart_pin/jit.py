@@ -103,7 +103,7 @@ def float_pointer(typingctx: Any, address: Any) -> Any:
 
 
 def _stack_array_codegen(ndim: int, literal: tuple[int, ...] | None) -> Any:
-    """The code of a C-contiguous float64 array on the calling kernel's stack (see :func:`stack_array`)."""
+    """The code of a C-contiguous float64 array on the calling kernel's stack (see :data:`stack_vector`)."""
 
     def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
         intp = context.get_value_type(types.intp)

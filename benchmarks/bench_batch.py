@@ -373,11 +373,11 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             if args.sweep_baseline:
                 after = _sweep_wall(runs[: args.sweep_baseline], workers)
                 base_ms = (before + after) / 2 / args.sweep_baseline * 1e3
+                ratio = wall / args.sweep * 1e3 / base_ms
                 out[f"{args.plant}_sweep_baseline_ms_per_run_{workers}_workers"] = base_ms
-                out[f"{args.plant}_sweep_ratio_to_baseline_{workers}_workers"] = wall / args.sweep * 1e3 / base_ms
+                out[f"{args.plant}_sweep_ratio_to_baseline_{workers}_workers"] = ratio
                 print(f"  its first {args.sweep_baseline} runs alone, before and after: {before:.1f} s and {after:.1f} s,"
-                      f" {base_ms:.0f} ms per run; the whole sweep's cost per run is"
-                      f" {wall / args.sweep * 1e3 / base_ms:.2f} times theirs")  # fmt: skip
+                      f" {base_ms:.0f} ms per run; the whole sweep's cost per run is {ratio:.2f} times theirs")  # fmt: skip
         if args.dask:
             wall = _dask_sweep(runs, every)
             out[f"{args.plant}_sweep_ms_per_run_dask_{every}_workers"] = wall / args.sweep * 1e3
